@@ -1,0 +1,1 @@
+"""MJCF scenes shipped with macob (importable as `macob.models` for package data)."""
