@@ -2,13 +2,21 @@
 
 Public API:
     make_env(name, noise=0.0, seed=None, dmp="G", ...)   environments ("reference", "mujoco")
-    load_scene(path)                                     an MJCF scene's items and layout
+    explore(arch=..., env=..., iterations=..., seed=..., out=...)   one resumable trial
+    load_trial(path)                                     a trial's arrays and configuration
+    exploration_cells(points, low=-2.0, high=2.0, bins=10)          Table I's measure
+    load_scene(path)                                     an MJCF scene's items
 """
 
 from macob.envs import make_env
+from macob.evaluate.exploration import exploration_cells, exploration_curve
+from macob.explore.architectures import ARCHITECTURES
+from macob.explore.store import load_trial
+from macob.explore.trial import explore
 from macob.layout import SensoryLayout
 from macob.scene import load_scene
 
 __version__ = "0.1.0"
 
-__all__ = ["SensoryLayout", "__version__", "load_scene", "make_env"]
+__all__ = ["ARCHITECTURES", "SensoryLayout", "__version__", "exploration_cells",
+           "exploration_curve", "explore", "load_scene", "load_trial", "make_env"]

@@ -112,6 +112,13 @@ def model_path(name: str) -> Path:
     return path
 
 
+def scene_name(path: Path) -> str:
+    """How a trial records a scene: the shipped scene's name, or the file's absolute path."""
+    path = Path(path).resolve()
+    shipped = Path(str(resources.files("macob.models").joinpath(path.name))).resolve()
+    return path.stem if shipped == path else str(path)
+
+
 def _custom(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> dict[str, int]:
     return {mujoco.mj_id2name(model, obj, i): i for i in range(count)}
 

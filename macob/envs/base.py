@@ -16,7 +16,7 @@ import numpy as np
 
 from macob.dmp import DEFAULT_VARIANT, check_variant, rollout_many
 from macob.layout import SensoryLayout, layout_of
-from macob.scene import Scene
+from macob.scene import Scene, scene_name
 
 
 def wrap(angle):
@@ -65,7 +65,7 @@ class Environment(ABC):
     def config(self) -> dict:
         """What defines this environment, for trial records (JSON-serialisable)."""
         return {"env": self.name, "noise": self.noise, "dmp": self.dmp,
-                "scene": self.scene.path.name}
+                "scene": scene_name(self.scene.path)}
 
     def check_motor(self, motor, batch: bool) -> np.ndarray:
         """Validate motor command(s) and clip them to [-1, 1].

@@ -1,0 +1,140 @@
+"""The `macob` command: explore, render (and the study commands)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from macob.envs import BACKENDS
+
+
+class CommandError(Exception):
+    """A user error the CLI reports in one line."""
+
+
+def _add_env_options(parser: argparse.ArgumentParser):
+    parser.add_argument("--env", default="reference",
+                        help=f"environment: {', '.join(BACKENDS)} (default: reference)")
+    parser.add_argument("--noise", type=float, default=0.0,
+                        help="stick-angle noise std in units of pi (0.1: the paper's noisy "
+                             "condition; default 0)")
+    parser.add_argument("--dmp", default="G", help="DMP basis variant: A, B or G (default G)")
+
+
+def cmd_explore(args) -> int:
+    from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
+    from macob.explore.store import TrialStore
+    from macob.explore.trial import explore
+
+    store = TrialStore(args.out)
+    before = store.state()["iterations"] if store.exists() else 0
+    trial = explore(arch=args.arch, env=args.env, iterations=args.iterations, seed=args.seed,
+                    out=args.out, noise=args.noise, dmp=args.dmp,
+                    checkpoint_every=args.checkpoint_every, interest_form=args.interest_form,
+                    progress=not args.quiet)
+    cells = {name: exploration_cells(trial.layout.project(trial.sensory, name))
+             for name in TABLE_SPACES}
+    counts = np.bincount(trial.module_index, minlength=len(trial.module_names))
+    top = np.argsort(-counts)[:5]
+    if before >= args.iterations:
+        print(f"{trial.path} holds a finished trial: left alone")
+    elif before:
+        print(f"resumed from iteration {before}")
+    print(f"{trial.config['arch']} on {trial.config['env']['env']}: {trial.iterations} "
+          f"iterations in {trial.path}")
+    print("cells reached: " + ", ".join(f"{k} {v}" for k, v in cells.items()))
+    print("most chosen modules: " + ", ".join(
+        f"{trial.module_names[i]} {counts[i] / trial.iterations:.0%}" for i in top))
+    return 0
+
+
+def parse_motor(args, motor_dim: int) -> np.ndarray:
+    """A motor command from --motor (comma list or .npy file) or --random SEED."""
+    if (args.motor is None) == (args.random is None):
+        raise CommandError("give exactly one of --motor and --random")
+    if args.random is not None:
+        return np.random.default_rng(args.random).uniform(-1, 1, motor_dim)
+    if args.motor.endswith(".npy"):
+        path = Path(args.motor)
+        if not path.is_file():
+            raise CommandError(f"motor file not found: {path}")
+        motor = np.load(path)
+    else:
+        try:
+            motor = np.array([float(v) for v in args.motor.split(",")])
+        except ValueError:
+            raise CommandError(f"--motor must be comma-separated numbers, got {args.motor!r}")
+    return motor.reshape(-1) if motor.size == motor_dim else motor
+
+
+def cmd_render(args) -> int:
+    from macob.envs import make_env
+
+    env = make_env(args.env, noise=args.noise, seed=args.seed, dmp=args.dmp)
+    if not hasattr(env, "render_video"):
+        raise CommandError(f"the {args.env!r} environment cannot render; use --env mujoco")
+    motor = env.check_motor(parse_motor(args, env.motor_dim), batch=False)
+    out = Path(args.out)
+    size = (args.size, args.size)
+    if out.suffix.lower() == ".png":
+        env.render_png(motor, out, step=-1, size=size)
+    elif out.suffix.lower() in (".mp4", ".gif"):
+        env.render_video(motor, out, fps=args.fps, size=size)
+    else:
+        raise CommandError(f"--out must end in .mp4, .gif or .png, got {out.name!r}")
+    print(f"wrote {out}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from macob.explore.architectures import ARCHITECTURES
+    from macob.explore.trial import DEFAULT_CHECKPOINT_EVERY
+
+    parser = argparse.ArgumentParser(
+        prog="macob", description="Curiosity-driven tool-use discovery (IROS 2016) in MuJoCo.")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    p = commands.add_parser("explore", help="run or resume one exploration trial")
+    p.add_argument("--arch", required=True, help=f"architecture: {', '.join(ARCHITECTURES)}")
+    _add_env_options(p)
+    p.add_argument("--iterations", type=int, required=True)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", required=True, help="trial directory (resumed if unfinished)")
+    p.add_argument("--checkpoint-every", type=int, default=DEFAULT_CHECKPOINT_EVERY)
+    p.add_argument("--interest-form", default="code", choices=["code", "paper"],
+                   help="learning progress as the original code (default) or the paper's Eq. 2")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_explore)
+
+    p = commands.add_parser("render", help="render one movement to .mp4 / .gif / .png")
+    _add_env_options(p)
+    p.set_defaults(env="mujoco")
+    p.add_argument("--motor", help="comma-separated motor command, or a .npy file")
+    p.add_argument("--random", type=int, metavar="SEED", help="a random motor command")
+    p.add_argument("--seed", type=int, default=0, help="environment seed (animals, noise)")
+    p.add_argument("--out", required=True)
+    p.add_argument("--fps", type=int, default=25)
+    p.add_argument("--size", type=int, default=480, help="frame width and height in pixels")
+    p.set_defaults(func=cmd_render)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    from macob.explore.trial import TrialInterrupted
+
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except TrialInterrupted as interrupted:
+        print(f"macob: {interrupted}", file=sys.stderr)
+        return 130
+    except (CommandError, ValueError, FileNotFoundError, RuntimeError) as error:
+        print(f"macob: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,198 @@
+"""The seven exploration architectures of the paper, by their names (spec 4).
+
+    RmB          random motor babbling (one flat module, never uses its model)
+    F-NN-RGB     flat random goal babbling in the whole sensory space, NN model
+    F-LWLR-RGB   the same with the LWLR model and L-BFGS-B inverse
+    M-NN-RMB     modular: one module per sensory subspace, chosen uniformly (random model babbling)
+    M-NN-AMB     modular, chosen by learning progress (active model babbling, MACOB)
+    M-LWLR-RMB   modular random, LWLR
+    M-LWLR-AMB   modular active, LWLR
+
+One iteration (spec 4.2): read the interests, choose a module, let it produce a motor command
+(random during the first 10 iterations and while the module is not bootstrapped, else the
+inverse of a goal drawn uniformly in its box, plus exploration noise), execute, let every
+module learn (m, its projection of s), and update the chooser's interest.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from macob.layout import SensoryLayout
+from macob.learning import LWLRModel, MotorMemory, NNModel, NotBootstrapped, explore_noise
+from macob.learning.interest import InterestModel
+
+MOTOR_BABBLING_ITERATIONS = 10
+EPSILON = 0.1
+
+
+@dataclass(frozen=True)
+class Architecture:
+    """What distinguishes the paper's conditions: modules, model and module choice."""
+
+    name: str
+    modular: bool
+    model: str | None
+    choice: str
+
+
+ARCHITECTURES = {a.name: a for a in [
+    Architecture("RmB", modular=False, model=None, choice="random"),
+    Architecture("F-NN-RGB", modular=False, model="NN", choice="random"),
+    Architecture("F-LWLR-RGB", modular=False, model="LWLR", choice="random"),
+    Architecture("M-NN-RMB", modular=True, model="NN", choice="random"),
+    Architecture("M-NN-AMB", modular=True, model="NN", choice="prop"),
+    Architecture("M-LWLR-RMB", modular=True, model="LWLR", choice="random"),
+    Architecture("M-LWLR-AMB", modular=True, model="LWLR", choice="prop"),
+]}
+
+
+def architecture(name: str) -> Architecture:
+    if name not in ARCHITECTURES:
+        raise ValueError(f"unknown architecture {name!r}; valid architectures: "
+                         f"{', '.join(ARCHITECTURES)}")
+    return ARCHITECTURES[name]
+
+
+@dataclass(frozen=True)
+class Proposal:
+    """A produced motor command, the module that produced it and its goal (None: random)."""
+
+    motor: np.ndarray
+    module: int
+    goal: np.ndarray | None
+
+
+class Module:
+    """One sensory subspace: a sensorimotor model, an interest model and the bootstrap rule."""
+
+    def __init__(self, name: str, dims: slice, low: np.ndarray, high: np.ndarray,
+                 model, interest_form: str):
+        self.name = name
+        self.dims = dims
+        self.low, self.high = low, high
+        self.model = model
+        self.interest_model = InterestModel(low, high, form=interest_form)
+        self.bootstrapped = False
+        self._last: np.ndarray | None = None
+
+    @property
+    def interest(self) -> float:
+        return self.interest_model.interest
+
+    def perceive(self, motor: np.ndarray, outcome: np.ndarray):
+        """Learn one (m, s_i); bootstrapped once an outcome differs from the previous one."""
+        if self.model is not None:
+            self.model.update(motor, outcome)
+        if not self.bootstrapped and self._last is not None:
+            self.bootstrapped = bool((outcome != self._last).any())
+        self._last = outcome
+
+    def perceive_many(self, motor: np.ndarray, outcomes: np.ndarray):
+        """Learn a batch in one go, with the same resulting state as one at a time."""
+        if len(outcomes) == 0:
+            return
+        if self.model is not None:
+            self.model.update_many(motor, outcomes)
+        if not self.bootstrapped:
+            previous = outcomes[:-1] if self._last is None else np.vstack([self._last,
+                                                                          outcomes[:-1]])
+            current = outcomes[1:] if self._last is None else outcomes
+            self.bootstrapped = bool((current != previous).any())
+        self._last = outcomes[-1].copy()
+
+
+class Explorer:
+    """An architecture's modules over an environment's layout, driven by one Generator.
+
+    layout: the environment's sensory layout (modules are its subspaces, or one flat module)
+    rng: the trial's numpy Generator, the only source of randomness
+    interest_form: "code" (default, spec 4.3) or "paper" (Eq. 2)
+    sigma_ratio: exploration noise std as a fraction of the motor range (spec 3.7)
+    """
+
+    def __init__(self, arch: str | Architecture, layout: SensoryLayout, motor_dim: int,
+                 rng: np.random.Generator, interest_form: str = "code",
+                 sigma_ratio: float = 0.01):
+        self.arch = arch if isinstance(arch, Architecture) else architecture(arch)
+        self.layout = layout
+        self.motor_dim = motor_dim
+        self.rng = rng
+        self.sigma_ratio = sigma_ratio
+        self.t = 0
+        self.motor = MotorMemory(motor_dim)
+        if self.arch.modular:
+            spaces = [(name, layout.slice(name), *layout.bounds(name)) for name in layout.names]
+        else:
+            spaces = [("flat", slice(0, layout.dim), *layout.bounds())]
+        self.modules = [Module(name, dims, low, high, self._model(high.size), interest_form)
+                        for name, dims, low, high in spaces]
+
+    def _model(self, sensory_dim: int):
+        if self.arch.model == "NN":
+            return NNModel(self.motor_dim, sensory_dim, motor=self.motor)
+        if self.arch.model == "LWLR":
+            return LWLRModel(self.motor_dim, sensory_dim, motor=self.motor)
+        return None
+
+    @property
+    def module_names(self) -> list[str]:
+        return [module.name for module in self.modules]
+
+    def interests(self) -> np.ndarray:
+        """Current interest of every module, (n_modules,)."""
+        return np.array([module.interest for module in self.modules])
+
+    def choose(self, interests: np.ndarray) -> int:
+        """Uniform (RMB), or proportional to interest with 10% uniform (AMB, spec 4.2)."""
+        n = len(self.modules)
+        if self.arch.choice == "random" or n == 1:
+            return int(self.rng.integers(n))
+        total = interests.sum()
+        if total == 0 or self.rng.random() < EPSILON:
+            return int(self.rng.integers(n))
+        return int(self.rng.choice(n, p=interests / total))
+
+    def random_motor(self) -> np.ndarray:
+        return self.rng.uniform(-1.0, 1.0, self.motor_dim)
+
+    def propose(self) -> Proposal:
+        """Choose a module and produce a motor command (spec 4.2 steps 1-3)."""
+        index = self.choose(self.interests())
+        module = self.modules[index]
+        if self.arch.model is None or self.t < MOTOR_BABBLING_ITERATIONS:
+            return Proposal(self.random_motor(), index, None)
+        goal = self.rng.uniform(module.low, module.high)
+        if not module.bootstrapped:
+            return Proposal(self.random_motor(), index, goal)
+        try:
+            motor = module.model.inverse(goal)
+        except NotBootstrapped:
+            return Proposal(self.random_motor(), index, goal)
+        return Proposal(explore_noise(motor, self.rng, self.sigma_ratio), index, goal)
+
+    def observe(self, proposal: Proposal, sensory: np.ndarray):
+        """Every module learns (m, s_i); the chooser updates its interest (steps 5-7)."""
+        for module in self.modules:
+            module.perceive(proposal.motor, sensory[module.dims])
+        if proposal.goal is not None and self.arch.model is not None:
+            chooser = self.modules[proposal.module]
+            chooser.interest_model.update(proposal.goal, sensory[chooser.dims])
+        self.t += 1
+
+    def replay(self, motor: np.ndarray, sensory: np.ndarray, modules: np.ndarray,
+               goals: np.ndarray):
+        """Rebuild the state after len(motor) iterations from a trial's arrays.
+
+        goals: (n, sensory_dim) with the chooser's goal in its dims and NaN elsewhere (all NaN
+        for random iterations). Gives the same state as having run those iterations.
+        """
+        for module in self.modules:
+            module.perceive_many(motor, sensory[:, module.dims])
+        if self.arch.model is not None:
+            for t in np.flatnonzero(~np.isnan(goals).all(axis=1)):
+                chooser = self.modules[modules[t]]
+                chooser.interest_model.update(goals[t, chooser.dims], sensory[t, chooser.dims])
+        self.t = len(motor)

@@ -1,0 +1,201 @@
+"""The trial runner: one architecture on one environment for N iterations, safe on disk.
+
+Reproducible: the trial's seed spawns two Generators, one for the explorer and one for the
+environment, and nothing else is random. Resumable: every `checkpoint_every` iterations the new
+arrays and the RNG states are committed atomically; running the same trial again rebuilds the
+explorer from the arrays (models, bootstrap flags and interests are replayed exactly) and
+continues bit-identically. Ctrl-C commits a checkpoint before leaving.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from macob.envs import BACKENDS, Environment, make_env
+from macob.explore.architectures import Explorer, architecture
+from macob.explore.store import Trial, TrialStore, load_trial
+from macob.learning.interest import FORMS
+
+DEFAULT_CHECKPOINT_EVERY = 2000
+PACKAGES = ("macob", "numpy", "scipy", "scikit-learn", "mujoco", "dm-control")
+# Keys of the configuration that do not change the trial's results.
+NEUTRAL_KEYS = ("versions", "checkpoint_every")
+
+
+class TrialConfigError(ValueError):
+    """The requested trial conflicts with what the directory holds."""
+
+
+class TrialInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a trial; a checkpoint was written and the trial can be resumed."""
+
+    def __init__(self, path: Path, iterations: int):
+        super().__init__(f"interrupted: {iterations} iterations saved in {path}; "
+                         "run the same command again to resume")
+        self.path, self.iterations = path, iterations
+
+
+def versions() -> dict[str, str]:
+    found = {"python": platform.python_version()}
+    for package in PACKAGES:
+        try:
+            found[package] = metadata.version(package)
+        except metadata.PackageNotFoundError:
+            found[package] = "not installed"
+    return found
+
+
+def resolve_env(env, noise: float | None, dmp: str | None) -> Environment:
+    """An environment from a name (with noise / dmp) or an instance (used as given)."""
+    if isinstance(env, Environment):
+        if noise is not None or dmp is not None:
+            raise ValueError("noise and dmp are set on the environment instance; "
+                             "do not pass them to explore()")
+        return env
+    if env not in BACKENDS:
+        raise ValueError(f"unknown environment {env!r}; valid environments: {', '.join(BACKENDS)}")
+    return make_env(env, noise=0.0 if noise is None else noise, dmp=dmp or "G")
+
+
+def check_writable(out: Path):
+    """Refuse an output directory that cannot be created or written, before writing anything."""
+    probe = out
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
+        raise ValueError(f"cannot write the trial directory {out}: {probe} is not a writable "
+                         "directory")
+
+
+def trial_config(arch: str, env: Environment, iterations: int, seed: int, explorer: Explorer,
+                 interest_form: str, sigma_ratio: float, checkpoint_every: int) -> dict:
+    return {"arch": arch, "env": env.config(), "iterations": iterations, "seed": seed,
+            "interest_form": interest_form, "sigma_ratio": sigma_ratio,
+            "modules": explorer.module_names, "motor_dim": env.motor_dim,
+            "sensory_dim": env.sensory_dim, "checkpoint_every": checkpoint_every,
+            "versions": versions()}
+
+
+def config_conflicts(stored: dict, wanted: dict) -> list[str]:
+    """The keys whose values differ, ignoring those that do not change results."""
+    keys = (set(stored) | set(wanted)) - set(NEUTRAL_KEYS)
+    return sorted(k for k in keys if stored.get(k) != wanted.get(k))
+
+
+def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
+            out: str | Path | None = None, noise: float | None = None, dmp: str | None = None,
+            checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY, interest_form: str = "code",
+            sigma_ratio: float = 0.01, progress: bool = False) -> Trial:
+    """Run (or resume, or just load) one trial and return it.
+
+    arch: a paper architecture name ("RmB", "F-NN-RGB", ..., "M-LWLR-AMB")
+    env: "reference", "mujoco", or an Environment instance
+    out: the trial directory (required); a finished trial there is loaded and left alone, an
+        unfinished one with the same configuration is resumed, another configuration is refused
+    """
+    architecture(arch)
+    iterations, seed, checkpoint_every = int(iterations), int(seed), int(checkpoint_every)
+    if iterations <= 0:
+        raise ValueError(f"iterations must be > 0, got {iterations}")
+    if checkpoint_every <= 0:
+        raise ValueError(f"checkpoint_every must be > 0, got {checkpoint_every}")
+    if interest_form not in FORMS:
+        raise ValueError(f"unknown interest form {interest_form!r}; valid: {', '.join(FORMS)}")
+    if out is None:
+        raise ValueError("explore() needs an output directory (out=...)")
+    out = Path(out)
+    env = resolve_env(env, noise, dmp)
+    check_writable(out)
+
+    explorer_seed, env_seed = np.random.SeedSequence(seed).spawn(2)
+    explorer = Explorer(arch, env.layout, env.motor_dim, np.random.default_rng(explorer_seed),
+                        interest_form=interest_form, sigma_ratio=sigma_ratio)
+    env.rng = np.random.default_rng(env_seed)
+    config = trial_config(arch, env, iterations, seed, explorer, interest_form, sigma_ratio,
+                          checkpoint_every)
+    store = TrialStore(out)
+    if store.exists():
+        conflicts = config_conflicts(store.config(), config)
+        if conflicts:
+            raise TrialConfigError(
+                f"{out} holds a different trial (differs in: {', '.join(conflicts)}); "
+                "choose another directory")
+    elif out.exists() and any(out.iterdir()):
+        raise TrialConfigError(f"{out} exists and is not a trial directory; "
+                               "choose an empty or new directory")
+    else:
+        store.create(config)
+
+    state = store.state()
+    if state["iterations"] >= iterations:
+        return load_trial(out)
+    store.remove_stale_chunks()
+    if state["iterations"]:
+        done = store.load()
+        explorer.replay(done["motor"], done["sensory"], done["module"], done["goal"])
+        explorer.rng.bit_generator.state = state["rng"]["explorer"]
+        env.rng.bit_generator.state = state["rng"]["env"]
+    run(explorer, env, store, state, iterations, checkpoint_every, progress)
+    return load_trial(out)
+
+
+def run(explorer: Explorer, env: Environment, store: TrialStore, state: dict, iterations: int,
+        checkpoint_every: int, progress: bool):
+    """The exploration loop, from state["iterations"] to `iterations`, with checkpoints."""
+    n_modules, dim = len(explorer.modules), env.sensory_dim
+    start = state["iterations"]
+    bar = tqdm(total=iterations, initial=start, disable=not progress, unit="it",
+               desc=f"{explorer.arch.name} {store.path.name}", mininterval=0.5)
+    names = explorer.module_names
+
+    def buffers(n):
+        return {"motor": np.empty((n, env.motor_dim)), "sensory": np.empty((n, dim)),
+                "module": np.empty(n, dtype=np.int16), "goal": np.full((n, dim), np.nan),
+                "interest": np.empty((n, n_modules))}
+
+    def rng_states():
+        return {"explorer": explorer.rng.bit_generator.state, "env": env.rng.bit_generator.state}
+
+    def commit(chunk, count, rng):
+        nonlocal state
+        state = store.write_chunk(state["iterations"], {k: v[:count] for k, v in chunk.items()},
+                                  {**state, "rng": rng})
+
+    t = start
+    chunk, filled = buffers(min(checkpoint_every, iterations - t)), 0
+    try:
+        while t < iterations:
+            at_start = rng_states()
+            interests = explorer.interests()
+            proposal = explorer.propose()
+            sensory = env.execute(proposal.motor)
+            explorer.observe(proposal, sensory)
+            chunk["motor"][filled] = proposal.motor
+            chunk["sensory"][filled] = sensory
+            chunk["module"][filled] = proposal.module
+            chunk["interest"][filled] = interests
+            if proposal.goal is not None:
+                chunk["goal"][filled, explorer.modules[proposal.module].dims] = proposal.goal
+            filled += 1
+            t += 1
+            if filled == len(chunk["motor"]):
+                commit(chunk, filled, rng_states())
+                chunk, filled = buffers(min(checkpoint_every, iterations - t)), 0
+            if progress and t % 100 == 0:
+                bar.update(t - bar.n)
+                if t % 1000 == 0:
+                    top = np.argsort(-interests)[:3]
+                    bar.set_postfix_str(" ".join(f"{names[i]}={interests[i]:.2e}" for i in top))
+    except KeyboardInterrupt:
+        if filled:
+            commit(chunk, filled, at_start)
+        bar.close()
+        raise TrialInterrupted(store.path, state["iterations"]) from None
+    bar.update(t - bar.n)
+    bar.close()
