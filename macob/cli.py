@@ -1,8 +1,9 @@
-"""The `macob` command: explore, render (and the study commands)."""
+"""The `macob` command: explore, render, and the study commands evaluate, sweep, report."""
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -66,7 +67,8 @@ def parse_motor(args, motor_dim: int) -> np.ndarray:
         try:
             motor = np.array([float(v) for v in args.motor.split(",")])
         except ValueError:
-            raise CommandError(f"--motor must be comma-separated numbers, got {args.motor!r}")
+            raise CommandError(
+                f"--motor must be comma-separated numbers, got {args.motor!r}") from None
     return motor.reshape(-1) if motor.size == motor_dim else motor
 
 
@@ -86,6 +88,52 @@ def cmd_render(args) -> int:
     else:
         raise CommandError(f"--out must end in .mp4, .gif or .png, got {out.name!r}")
     print(f"wrote {out}")
+    return 0
+
+
+def cmd_evaluate(args) -> int:
+    from macob.evaluate.competence import evaluate_trial
+
+    models = [m.strip() for m in args.models.split(",") if m.strip()]
+    competence = evaluate_trial(args.dir, n_goals=args.goals, models=models, force=args.force,
+                                progress=not args.quiet)
+    medians = competence.medians()
+    print(f"median competence error in {args.dir} ({len(competence.goals)} goals x "
+          f"{', '.join(competence.spaces)}; stored in competence.npz / competence.json)")
+    print("iterations  " + "  ".join(f"{m:>8}" for m in competence.models))
+    for size, row in zip(competence.iterations, medians, strict=True):
+        print(f"{size:>10}  " + "  ".join(f"{v:8.4f}" for v in row))
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    from macob.sweep import SweepInterrupted, sweep
+
+    if args.workers is not None and args.workers < 1:
+        raise CommandError(f"--workers must be >= 1, got {args.workers}")
+    workers = args.workers or os.cpu_count() or 1
+    try:
+        result = sweep(args.file, args.out, workers=workers, scheduler=args.scheduler,
+                       progress=not args.quiet)
+    except SweepInterrupted as interrupted:
+        print(f"macob: {interrupted}", file=sys.stderr)
+        return 130
+    ran = len(result.results)
+    print(f"{result.done} of {result.total} trials finished in {result.out} ({result.skipped} "
+          f"already done, {ran} run now, {result.seconds:.0f} s)")
+    if result.failures:
+        label, message = next(iter(result.failures.items()))
+        raise CommandError(f"{len(result.failures)} trial(s) failed, first {label}: {message}; "
+                           "run the same command again to retry them")
+    print(f"next: macob report {args.out}")
+    return 0
+
+
+def cmd_report(args) -> int:
+    from macob.evaluate.report import main_summary, write_report
+
+    write_report(args.dir, video=not args.no_video)
+    print(main_summary(args.dir))
     return 0
 
 
@@ -119,6 +167,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=int, default=25)
     p.add_argument("--size", type=int, default=480, help="frame width and height in pixels")
     p.set_defaults(func=cmd_render)
+
+    p = commands.add_parser("evaluate", help="competence of one trial (Table II measure)")
+    p.add_argument("dir", help="a finished trial directory; the results are stored in it")
+    p.add_argument("--goals", type=int, default=1000,
+                   help="how many of the 1,000 shared goals (default 1000)")
+    p.add_argument("--models", default="NN,LWLR", help="exploitation models (default NN,LWLR)")
+    p.add_argument("--force", action="store_true", help="recompute a stored result")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_evaluate)
+
+    p = commands.add_parser("sweep", help="run a study: every condition x trial, then evaluate")
+    p.add_argument("file", help="conditions file (TOML), e.g. experiments/quick.toml")
+    p.add_argument("--out", required=True, help="sweep directory (re-run to resume)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: the number of cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on a Dask cluster: scheduler address (tcp://host:8786) or "
+                        "scheduler file")
+    p.add_argument("--quiet", action="store_true", help="no progress")
+    p.set_defaults(func=cmd_sweep)
+
+    p = commands.add_parser("report", help="tables, statistics, figures of a sweep directory")
+    p.add_argument("dir", help="a sweep directory (macob sweep --out DIR)")
+    p.add_argument("--no-video", action="store_true", help="skip the tool-use video")
+    p.set_defaults(func=cmd_report)
     return parser
 
 

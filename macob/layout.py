@@ -89,7 +89,7 @@ class SensoryLayout:
 
 
 def layout_of(scene) -> SensoryLayout:
-    """The sensory layout of a `macob.scene.Scene`: its items in order, the hand with its gripper."""
+    """The sensory layout of a `macob.scene.Scene`: its items in order, the hand with gripper."""
     items = [(name, scene.components + (("gripper",) if name == "hand" else ()))
              for name in scene.order]
     return SensoryLayout.from_items(items, len(scene.sample_steps), scene.sensory_bound)

@@ -73,7 +73,7 @@ class Environment(ABC):
         motor: (motor_dim,) or, with batch, (n, motor_dim); NaN / inf and wrong shapes raise.
         """
         motor = np.asarray(motor, dtype=float)
-        expected = "(n, %d)" % self.motor_dim if batch else "(%d,)" % self.motor_dim
+        expected = f"(n, {self.motor_dim})" if batch else f"({self.motor_dim},)"
         if motor.ndim != (2 if batch else 1) or motor.shape[-1] != self.motor_dim:
             raise ValueError(f"motor command must have shape {expected}, got {motor.shape}")
         if not np.isfinite(motor).all():
