@@ -14,10 +14,23 @@
       `tolerance_<name>` numeric gives the grasp (stick) or attach (object) distance. A tolerance
       of 0 makes an object unmovable (the original code's unreachable objects).
   Units: metres and radians; angles in the sensory vector are in units of pi (the paper's).
+
+  Physics (read by the MuJoCo backend, macob/envs/mujoco.py, which overrides the timestep, the servo
+  gains and the equality solref / solimp with its named settings; the values here are its defaults):
+    - no gravity in the plane, contacts off (the paper's items pass through each other);
+    - the discrete integrator (MuJoCo >= 4.0): servo gains and constraints implicit in one solve;
+    - arm hinges with armature 1 kg m^2 dominating the link inertia (~0.15), so that the servo
+      tuning does not depend on the configuration; stiff position servos kp = 400 I / h^2,
+      kv = 40 I / h (h = 2 ms), stable because the discrete integrator treats them implicitly;
+    - sticks and objects are light (10 g, 5 g) so that a held tool barely loads the arm;
+    - grasping: weld link3 <-> stick with the pose the paper's rule dictates (handle at the hand,
+      stick along the last segment); attachment: connect stick end <-> object origin. All start
+      inactive and are switched through mjData.eq_active at control steps; solref timeconst
+      h / 40 (near-rigid: the discrete integrator takes any time constant for equality rows).
 -->
 <mujoco model="tool_arm_2d">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.002" gravity="0 0 0" integrator="implicitfast">
+  <option timestep="0.002" gravity="0 0 0" integrator="discrete">
     <flag contact="disable"/>
   </option>
   <size memory="1M"/>
@@ -25,7 +38,7 @@
   <visual>
     <global offwidth="960" offheight="960"/>
     <quality shadowsize="0"/>
-    <headlight ambient="0.6 0.6 0.6" diffuse="0.4 0.4 0.4" specular="0 0 0"/>
+    <headlight ambient="0.45 0.45 0.45" diffuse="0.2 0.2 0.2" specular="0 0 0"/>
   </visual>
 
   <custom>
@@ -58,6 +71,7 @@
   </custom>
 
   <default>
+    <equality solref="0.00005 1" solimp="0.99 0.999 0.001 0.5 2"/>
     <default class="tool_arm">
       <geom contype="0" conaffinity="0" group="0"/>
       <site group="3" size="0.01"/>
@@ -71,17 +85,17 @@
         <geom type="box" size="0.006 0.03 0.01" rgba="0.25 0.25 0.3 1" mass="0.01"/>
       </default>
       <default class="stick">
-        <geom type="capsule" size="0.012" mass="0.1"/>
+        <geom type="capsule" size="0.012" mass="0.005"/>
         <default class="stick_slide">
-          <joint type="slide" armature="1"/>
+          <joint type="slide" armature="0.001"/>
         </default>
         <default class="stick_yaw">
-          <joint type="hinge" axis="0 0 1" armature="1"/>
+          <joint type="hinge" axis="0 0 1" armature="0.001"/>
         </default>
       </default>
       <default class="object">
-        <geom type="box" size="0.04 0.04 0.01" mass="0.05"/>
-        <joint type="slide" armature="1"/>
+        <geom type="box" size="0.04 0.04 0.01" mass="0.005"/>
+        <joint type="slide" armature="0.001"/>
         <default class="magnetic">
           <geom rgba="0.12 0.35 0.85 1"/>
         </default>
@@ -100,9 +114,11 @@
 
   <worldbody>
     <light name="top_light" pos="0 0.5 4" dir="0 0 -1" directional="true"/>
-    <geom name="floor" type="plane" pos="0 0.5 -0.05" size="1.8 1.3 0.1" rgba="0.96 0.96 0.93 1"
+    <geom name="floor" type="plane" pos="0 0.5 -0.05" size="2.2 2.2 0.1" rgba="0.96 0.96 0.93 1"
           contype="0" conaffinity="0"/>
-    <camera name="top" pos="0 0.5 4.2" xyaxes="1 0 0 0 1 0" fovy="40"/>
+    <!-- orthographic, straight down: fovy is the visible height in metres; x and y in
+         [-1.6, 1.6] and [-1.55, 1.65] hold every rest position and the reach of a held stick -->
+    <camera name="top" pos="0 0.05 4" xyaxes="1 0 0 0 1 0" projection="orthographic" fovy="3.2"/>
 
     <body name="link1" childclass="link" pos="0 0 0">
       <joint name="joint1"/>
@@ -197,21 +213,32 @@
     </body>
   </worldbody>
 
+  <!-- Grasp: the stick's handle (its body origin) at the hand site (0 0.2 0 in link3), the stick
+       along the last segment (+90 degrees about z from link3's frame); the backend rewrites the
+       quaternion when the stick-angle noise is on. Attach: the object's origin at the stick end. -->
   <equality>
-    <weld name="grasp_stick1" body1="link3" body2="stick1" active="false"/>
-    <weld name="grasp_stick2" body1="link3" body2="stick2" active="false"/>
-    <weld name="attach_magnetic1" body1="stick1" body2="magnetic1" active="false"/>
-    <weld name="attach_magnetic2" body1="stick1" body2="magnetic2" active="false"/>
-    <weld name="attach_magnetic3" body1="stick1" body2="magnetic3" active="false"/>
-    <weld name="attach_hookloop1" body1="stick2" body2="hookloop1" active="false"/>
-    <weld name="attach_hookloop2" body1="stick2" body2="hookloop2" active="false"/>
-    <weld name="attach_hookloop3" body1="stick2" body2="hookloop3" active="false"/>
+    <weld name="grasp_stick1" body1="link3" body2="stick1" anchor="0 0 0"
+          relpose="0 0.2 0 0.7071067811865476 0 0 0.7071067811865476" active="false"/>
+    <weld name="grasp_stick2" body1="link3" body2="stick2" anchor="0 0 0"
+          relpose="0 0.2 0 0.7071067811865476 0 0 0.7071067811865476" active="false"/>
+    <connect name="attach_magnetic1" body1="stick1" body2="magnetic1" anchor="0.5 0 0"
+             active="false"/>
+    <connect name="attach_magnetic2" body1="stick1" body2="magnetic2" anchor="0.5 0 0"
+             active="false"/>
+    <connect name="attach_magnetic3" body1="stick1" body2="magnetic3" anchor="0.5 0 0"
+             active="false"/>
+    <connect name="attach_hookloop1" body1="stick2" body2="hookloop1" anchor="0.5 0 0"
+             active="false"/>
+    <connect name="attach_hookloop2" body1="stick2" body2="hookloop2" anchor="0.5 0 0"
+             active="false"/>
+    <connect name="attach_hookloop3" body1="stick2" body2="hookloop3" anchor="0.5 0 0"
+             active="false"/>
   </equality>
 
   <actuator>
-    <position name="joint1" joint="joint1" kp="250000" kv="1000"/>
-    <position name="joint2" joint="joint2" kp="250000" kv="1000"/>
-    <position name="joint3" joint="joint3" kp="250000" kv="1000"/>
+    <position name="joint1" joint="joint1" kp="100000000" kv="20000"/>
+    <position name="joint2" joint="joint2" kp="100000000" kv="20000"/>
+    <position name="joint3" joint="joint3" kp="100000000" kv="20000"/>
     <position name="finger_left" joint="finger_left" kp="250" kv="5" ctrlrange="0 0.03"/>
     <position name="finger_right" joint="finger_right" kp="250" kv="5" ctrlrange="0 0.03"/>
   </actuator>

@@ -20,11 +20,12 @@ import numpy as np
 
 from macob.dmp import N_STEPS
 from macob.envs.base import Environment, Trajectory, wrap
+from macob.envs.render import RenderMixin
 from macob.scene import Scene, load_scene, stick_end
 
 
-class ReferenceEnv(Environment):
-    """`make_env("reference")`: exact, fast, numpy-only."""
+class ReferenceEnv(RenderMixin, Environment):
+    """`make_env("reference")`: exact, fast, numpy (renders by replaying its trajectories)."""
 
     name = "reference"
 

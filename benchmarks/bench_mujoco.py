@@ -1,0 +1,171 @@
+"""Figures of the MuJoCo backend: speed, fidelity to the reference env, rendering cost.
+
+    python benchmarks/bench_mujoco.py [--commands 1000] [--repeats 3]
+
+Prints (medians over repeats; the machines are shared, so timings are noisy):
+  * `execute` median and p90 (ms) on random motor commands, the mj_step count per movement,
+    the raw mj_step cost of the full and arm-only models, and the ratio to the 3 ms limit;
+  * the same for grasp-rich commands (they run on the full model with the rules);
+  * event agreement and error quantiles against the reference env on the 34 golden cases
+    (variant B) and on random + grasp-rich commands (variant G, found by babbling through the
+    reference env), animals excluded;
+  * seconds per rendered 480 x 480 frame, and per mp4.
+Runs on one core (the process is pinned to CPU 0 where the OS allows it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from macob import make_env
+from macob.envs.mujoco import GRASP_MARGIN
+
+TOOLS = ("stick1", "stick2", "magnetic1", "magnetic2", "magnetic3", "hookloop1", "hookloop2",
+         "hookloop3")
+GOLDEN = Path(__file__).resolve().parents[1] / "tests" / "data" / "golden_env_cases.npz"
+LIMIT_MS = 3.0
+
+
+def outcomes(env, s, atol=0.0):
+    rest = env.execute(np.zeros(env.motor_dim))
+    return np.stack([(np.abs(s[:, env.layout.slice(n)] - rest[env.layout.slice(n)]) > atol)
+                     .any(axis=1) for n in TOOLS], axis=1)
+
+
+def babble(n_random, n_grasps, seed, dmp="G"):
+    rng = np.random.default_rng(seed)
+    ref = make_env("reference", dmp=dmp, seed=seed)
+    pool = rng.uniform(-1, 1, (200 * n_grasps, 12))
+    moved = outcomes(ref, ref.execute_many(pool))
+    objects = np.flatnonzero(moved[:, 2:].any(axis=1))
+    sticks = np.setdiff1d(np.flatnonzero(moved.any(axis=1)), objects)
+    chosen = np.r_[objects[:n_grasps // 3], sticks[:n_grasps - min(len(objects), n_grasps // 3)]]
+    return rng.uniform(-1, 1, (n_random, 12)), pool[chosen]
+
+
+def animal_mask(layout):
+    keep = np.ones(layout.dim, dtype=bool)
+    for name in ("cat", "dog"):
+        keep[layout.slice(name)] = False
+    return keep
+
+
+def per_call_ms(env, motor):
+    times = np.empty(len(motor))
+    for i, m in enumerate(motor):
+        start = time.perf_counter()
+        env.execute(m)
+        times[i] = time.perf_counter() - start
+    return times * 1e3
+
+
+def raw_step_us(model, repeats):
+    data = mujoco.MjData(model)
+    data.ctrl[:3] = 0.5
+    n = 20000
+    costs = []
+    for _ in range(repeats):
+        mujoco.mj_resetData(model, data)
+        data.ctrl[:3] = 0.5
+        start = time.perf_counter()
+        mujoco.mj_step(model, data, n)
+        costs.append((time.perf_counter() - start) / n * 1e6)
+    return float(np.median(costs))
+
+
+def fidelity(motor, dmp, expected=None, atol=0.0):
+    ref = make_env("reference", dmp=dmp, seed=0)
+    env = make_env("mujoco", dmp=dmp, seed=0)
+    s = env.execute_many(motor)
+    expected = ref.execute_many(motor) if expected is None else expected
+    agree = (outcomes(env, s) == outcomes(ref, expected, atol)).all(axis=1)
+    errors = np.abs(s - expected)[agree][:, animal_mask(env.layout)]
+    per_command = errors.max(axis=1)
+    return agree, errors.ravel(), per_command
+
+
+def quantiles(values):
+    q = np.quantile(values, [0.5, 0.9, 0.99, 1.0])
+    return "median {:.1e}  p90 {:.1e}  p99 {:.1e}  max {:.1e}".format(*q)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--commands", type=int, default=1000)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args(argv)
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+
+    env = make_env("mujoco", seed=0)
+    physics = env.physics
+    kp, kv = env.model.actuator_gainprm[0, 0], -env.model.actuator_biasprm[0, 2]
+    print(f"MuJoCo {mujoco.__version__}; integrator discrete, timestep "
+          f"{physics.timestep * 1e3:g} ms, {physics.substeps} substeps per control step "
+          f"({physics.control_duration * 1e3:g} ms), servo kp {kp:.3g}, kv {kv:.3g}, solref "
+          f"{physics.solref_resolved}, grasp-prediction margin {GRASP_MARGIN} m")
+
+    random, grasps = babble(args.commands, args.commands, seed=7)
+    print("\n== speed (one core) ==")
+    per_step = env.steps_per_movement
+    full_us = raw_step_us(env.model, args.repeats)
+    arm_us = raw_step_us(env.arm_model, args.repeats)
+    env.execute_many(random[:50])   # warm up
+    medians, p90s = [], []
+    for _ in range(args.repeats):
+        env.fast_movements = 0
+        times = per_call_ms(env, random)
+        medians.append(np.median(times))
+        p90s.append(np.quantile(times, 0.9))
+    fast = env.fast_movements / len(random)
+    grasp_times = per_call_ms(env, grasps[: max(100, args.commands // 5)])
+    median = float(np.median(medians))
+    print(f"execute, random commands: median {median:.3f} ms, p90 {np.median(p90s):.3f} ms "
+          f"({fast:.1%} on the arm-only model); limit {LIMIT_MS} ms -> ratio "
+          f"{median / LIMIT_MS:.2f}")
+    print(f"execute, grasp-rich commands (full model + rules): median "
+          f"{np.median(grasp_times):.3f} ms, p90 {np.quantile(grasp_times, 0.9):.3f} ms")
+    print(f"mj_step per movement: {per_step} (50 control steps x {physics.substeps}), plus "
+          f"mj_kinematics at the sample and closing steps")
+    print(f"raw mj_step: full model {full_us:.2f} us, arm-only model {arm_us:.2f} us -> "
+          f"{per_step * arm_us / 1e3:.3f} ms / {per_step * full_us / 1e3:.3f} ms of stepping per "
+          f"movement")
+
+    print("\n== fidelity against the reference env (animals excluded) ==")
+    with np.load(GOLDEN) as golden:
+        agree, errors, per_command = fidelity(golden["motor"], "B", golden["sensory"], atol=1e-6)
+    print(f"golden cases (variant B, {len(agree)}): agreement {agree.mean():.1%}; per command "
+          f"max error {quantiles(per_command)} (the file holds 6 decimals)")
+    for label, motor in (("random", random), ("grasp-rich", grasps),
+                         ("all", np.vstack([random, grasps]))):
+        agree, errors, per_command = fidelity(motor, "G")
+        print(f"{label} ({len(motor)}, variant G): agreement {agree.mean():.2%}; all values "
+              f"{quantiles(errors)}; per command max {quantiles(per_command)}")
+
+    print("\n== rendering 480 x 480 ==")
+    from macob.envs.render import gl_backend
+
+    env.render_frames(grasps[0], size=(480, 480))   # context creation
+    costs = []
+    for r in range(args.repeats):
+        start = time.perf_counter()
+        env.render_frames(grasps[r], size=(480, 480))
+        costs.append((time.perf_counter() - start) / 50)
+    trajectory_ms = np.median(per_call_ms(env, grasps[:20]))
+    with tempfile.TemporaryDirectory() as folder:
+        start = time.perf_counter()
+        env.render_video(grasps[0], Path(folder) / "movie.mp4", size=(480, 480))
+        video = time.perf_counter() - start
+    print(f"backend {gl_backend()}: {np.median(costs) * 1e3:.1f} ms per frame (incl. the "
+          f"simulation, ~{trajectory_ms / 50:.2f} ms per frame); one 50-frame mp4 {video:.2f} s")
+
+
+if __name__ == "__main__":
+    main()

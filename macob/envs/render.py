@@ -1,0 +1,296 @@
+"""Headless frames, PNG snapshots and videos of movements, for any environment.
+
+A movement is rendered by kinematic playback of its `Trajectory` (the per-step joints, gripper
+state, stick handles and ends, objects and animals) on the scene's MJCF model, seen by the
+model's `top` camera (orthographic, straight down). The same code renders the reference env and
+the MuJoCo env: for the latter the trajectory is the simulated one.
+
+OpenGL: the backend is `MUJOCO_GL` when the user set it, else EGL when libEGL is installed,
+else OSMesa; on a machine without a display, importing this module sets `MUJOCO_GL` (and
+`PYOPENGL_PLATFORM`) accordingly when they are unset, so that dm_control picks the same backend.
+On a machine with neither library, `RenderError` says what to install (Debian: `apt-get install
+libegl1 libgl1-mesa-dri`, or `libosmesa6` for OSMesa). EGL works on CPU-only machines through
+Mesa's software rasteriser.
+
+Videos: mp4 (libx264, yuv420p, so even sizes) through imageio's bundled ffmpeg binary, or gif.
+All files are written atomically (temporary file, then `os.replace`).
+"""
+
+from __future__ import annotations
+
+import ctypes.util
+import os
+from pathlib import Path
+
+import numpy as np
+
+INSTALL_HINT = ("install the EGL libraries (Debian / Ubuntu: apt-get install libegl1 "
+                "libgl1-mesa-dri) or OSMesa (apt-get install libosmesa6, then MUJOCO_GL=osmesa)")
+VIDEO_SUFFIXES = (".mp4", ".gif")
+
+
+class RenderError(RuntimeError):
+    """Offscreen rendering is not possible on this machine, or a frame request is invalid."""
+
+
+def gl_backend() -> str:
+    """The OpenGL backend for offscreen rendering: the user's MUJOCO_GL, else egl, else osmesa."""
+    chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
+    if chosen:
+        return chosen
+    if ctypes.util.find_library("EGL"):
+        return "egl"
+    if ctypes.util.find_library("OSMesa"):
+        return "osmesa"
+    raise RenderError(f"no headless OpenGL library found (neither libEGL nor libOSMesa): "
+                      f"{INSTALL_HINT}")
+
+
+def _default_backend():
+    """Set MUJOCO_GL / PYOPENGL_PLATFORM for the rest of the process when they are unset and
+    there is no display (with one, dm_control's viewer wants its default, GLFW)."""
+    if os.environ.get("MUJOCO_GL") or os.environ.get("DISPLAY") or \
+            os.environ.get("WAYLAND_DISPLAY"):
+        return
+    try:
+        backend = gl_backend()
+    except RenderError:
+        return
+    os.environ["MUJOCO_GL"] = backend
+    os.environ.setdefault("PYOPENGL_PLATFORM", backend)
+
+
+_default_backend()
+
+import mujoco  # noqa: E402  (after MUJOCO_GL is set)
+
+
+def _context_class():
+    backend = gl_backend()
+    try:
+        if backend == "egl":
+            from mujoco.egl import GLContext
+        elif backend == "osmesa":
+            from mujoco.osmesa import GLContext
+        elif backend in ("glfw", "glx", "1", "on", "true", "enable", "enabled"):
+            from mujoco.glfw import GLContext
+        else:
+            raise RenderError(f"MUJOCO_GL={backend!r} is not a headless backend this module "
+                              f"knows; use egl or osmesa")
+    except ImportError as error:
+        raise RenderError(f"cannot load the {backend} OpenGL backend ({error}); "
+                          f"{INSTALL_HINT}") from error
+    return GLContext
+
+
+class Offscreen:
+    """An offscreen MuJoCo renderer of one model at one size, from one camera.
+
+    size: (width, height) in pixels. `render(data) -> (height, width, 3) uint8`.
+    """
+
+    def __init__(self, model: mujoco.MjModel, size=(480, 480), camera: str = "top"):
+        width, height = (int(v) for v in size)
+        if width < 2 or height < 2:
+            raise RenderError(f"frame size must be at least 2 x 2 pixels, got {size!r}")
+        self.model = model
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
+        model.vis.global_.offheight = max(model.vis.global_.offheight, height)
+        try:
+            self._gl = _context_class()(width, height)
+            self._gl.make_current()
+        except RenderError:
+            raise
+        except Exception as error:   # the GL library exists but gives no context
+            raise RenderError(f"cannot create a {gl_backend()} OpenGL context ({error}); "
+                              f"{INSTALL_HINT}") from error
+        self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._context)
+        self._scene = mujoco.MjvScene(model, maxgeom=max(100, 2 * model.ngeom))
+        self._option = mujoco.MjvOption()
+        self._camera = mujoco.MjvCamera()
+        camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        if camera_id < 0:
+            raise RenderError(f"the model has no camera named {camera!r}")
+        self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        self._camera.fixedcamid = camera_id
+        self._rect = mujoco.MjrRect(0, 0, width, height)
+        self._pixels = np.empty((height, width, 3), dtype=np.uint8)
+
+    def render(self, data: mujoco.MjData) -> np.ndarray:
+        self._gl.make_current()
+        mujoco.mjv_updateScene(self.model, data, self._option, None, self._camera,
+                               mujoco.mjtCatBit.mjCAT_ALL, self._scene)
+        mujoco.mjr_render(self._rect, self._scene, self._context)
+        mujoco.mjr_readPixels(self._pixels, None, self._rect, self._context)
+        return np.flipud(self._pixels).copy()
+
+    def close(self):
+        if getattr(self, "_gl", None) is not None:
+            self._gl.make_current()
+            self._context.free()
+            self._gl.free()
+            self._gl = None
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:   # interpreter shutdown: nothing left to free
+            pass
+
+
+class Player:
+    """Kinematic playback of trajectories on a scene's model (its own MjModel / MjData)."""
+
+    def __init__(self, scene):
+        from macob.envs.mujoco import ToolWorld
+
+        model = mujoco.MjModel.from_xml_path(str(scene.path))
+        self.scene = scene
+        self.world = ToolWorld(scene, model, mujoco.MjData(model))
+        self._renderers: dict[tuple[int, int], Offscreen] = {}
+
+    def renderer(self, size) -> Offscreen:
+        key = tuple(int(v) for v in size)
+        if key not in self._renderers:
+            self._renderers[key] = Offscreen(self.world.model, key)
+        return self._renderers[key]
+
+    def pose(self, trajectory, t: int):
+        """Pose the model at step t of a trajectory."""
+        p = trajectory.positions
+        sticks = [s.name for s in self.scene.sticks]
+        self.world.set_pose(
+            joints=trajectory.joints[t], gripper=trajectory.gripper[t],
+            handles={name: trajectory.handles[name][t] for name in sticks},
+            ends={name: p[name][t] for name in sticks},
+            objects={o.name: p[o.name][t] for o in self.world.objects},
+            animals={a.name: p[a.name][t] for a in self.scene.animals})
+        mujoco.mj_camlight(self.world.model, self.world.data)   # cameras and lights follow
+
+    def frames(self, trajectory, size=(480, 480), steps=None) -> np.ndarray:
+        """Frames (n, height, width, 3) uint8 of a trajectory's steps (default: all)."""
+        steps = range(len(trajectory.gripper)) if steps is None else steps
+        renderer = self.renderer(size)
+        frames = []
+        for t in steps:
+            self.pose(trajectory, t)
+            frames.append(renderer.render(self.world.data))
+        return np.stack(frames)
+
+
+def _player(env) -> Player:
+    player = getattr(env, "_player", None)
+    if player is None or player.scene is not env.scene:
+        player = Player(env.scene)
+        env._player = player
+    return player
+
+
+def render_frames(env, m, size=(480, 480)) -> np.ndarray:
+    """Frames of one movement: m (motor_dim,) -> (T, height, width, 3) uint8, T = 50.
+
+    size: (width, height). Runs `env.trajectory(m)` (same rules and random stream as
+    `execute`) and plays it back.
+    """
+    return _player(env).frames(env.trajectory(m), size)
+
+
+def _temporary(path: Path) -> Path:
+    return path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
+
+
+def _atomic(path, write) -> Path:
+    path = Path(path)
+    if not path.parent.is_dir():
+        raise ValueError(f"output folder does not exist: {path.parent}")
+    tmp = _temporary(path)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_video(frames: np.ndarray, path, fps: float = 25) -> Path:
+    """Write frames (T, height, width, 3) uint8 as an .mp4 (libx264, yuv420p) or .gif."""
+    import imageio.v2 as imageio
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in VIDEO_SUFFIXES:
+        raise ValueError(f"video path must end in {' or '.join(VIDEO_SUFFIXES)}, got {path.name!r}")
+    if not (np.isfinite(fps) and fps > 0):
+        raise ValueError(f"fps must be a positive number, got {fps!r}")
+    frames = np.asarray(frames)
+    if frames.ndim != 4 or frames.shape[-1] != 3 or frames.dtype != np.uint8:
+        raise ValueError(f"frames must be (T, height, width, 3) uint8, got {frames.shape} "
+                         f"{frames.dtype}")
+    height, width = frames.shape[1:3]
+    if suffix == ".mp4" and (width % 2 or height % 2):
+        raise ValueError(f"an mp4 (yuv420p) needs an even width and height, got {width} x "
+                         f"{height}")
+
+    def write(tmp: Path):
+        if suffix == ".gif":
+            imageio.mimsave(tmp, list(frames), format="GIF", duration=1.0 / fps, loop=0)
+            return
+        writer = imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps, codec="libx264",
+                                    pixelformat="yuv420p", macro_block_size=1,
+                                    ffmpeg_log_level="error")
+        try:
+            for frame in frames:
+                writer.append_data(frame)
+        finally:
+            writer.close()
+
+    return _atomic(path, write)
+
+
+def render_video(env, m, path, fps: float = 25, size=(480, 480)) -> Path:
+    """Write a video (.mp4 or .gif) of one movement, one frame per control step (50)."""
+    if Path(path).suffix.lower() not in VIDEO_SUFFIXES:
+        raise ValueError(f"video path must end in {' or '.join(VIDEO_SUFFIXES)}, "
+                         f"got {Path(path).name!r}")
+    if Path(path).suffix.lower() == ".mp4" and any(int(v) % 2 for v in size):
+        raise ValueError(f"an mp4 (yuv420p) needs an even width and height, got {size!r}")
+    return write_video(render_frames(env, m, size), path, fps)
+
+
+def render_png(env, m, path, step: int = -1, size=(480, 480)) -> Path:
+    """Write a PNG snapshot of one movement at control step `step` (default: the last)."""
+    import imageio.v2 as imageio
+
+    path = Path(path)
+    if path.suffix.lower() != ".png":
+        raise ValueError(f"snapshot path must end in .png, got {path.name!r}")
+    trajectory = env.trajectory(m)
+    steps = len(trajectory.gripper)
+    if not -steps <= step < steps:
+        raise ValueError(f"step must be in [-{steps}, {steps - 1}], got {step}")
+    frame = _player(env).frames(trajectory, size, steps=[step % steps])[0]
+    return _atomic(path, lambda tmp: imageio.imwrite(tmp, frame, format="PNG"))
+
+
+class RenderMixin:
+    """`render_frames`, `render_video` and `render_png` for an Environment (needs `scene` and
+    `trajectory`)."""
+
+    def render_frames(self, m, size=(480, 480)) -> np.ndarray:
+        """Frames of one movement, (50, height, width, 3) uint8; size is (width, height)."""
+        return render_frames(self, m, size)
+
+    def render_video(self, m, path, fps: float = 25, size=(480, 480)) -> Path:
+        """Write an .mp4 (libx264, yuv420p) or .gif of one movement, 50 frames."""
+        return render_video(self, m, path, fps=fps, size=size)
+
+    def render_png(self, m, path, step: int = -1, size=(480, 480)) -> Path:
+        """Write a PNG snapshot of one movement at one control step (default the last)."""
+        return render_png(self, m, path, step=step, size=size)
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state.pop("_player", None)   # GL contexts do not pickle; rebuilt on the next frame
+        return state

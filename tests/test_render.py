@@ -1,0 +1,129 @@
+"""Headless frames, videos and snapshots of movements (skipped where no OpenGL is available)."""
+
+import imageio.v2 as imageio
+import mujoco
+import numpy as np
+import pytest
+
+from macob import make_env
+from macob.envs import render
+from macob.envs.render import RenderError
+
+SIZE = (160, 160)
+# grasps stick 1, releases it and grasps it again (variant G): the arm sweeps the frame
+MOTOR = [0.391272, 0.568385, 0.03312, -0.008692, -0.039015, 0.167355, 0.214293, 0.680982,
+         -0.02723, -0.777544, -0.200845, -0.639103]
+
+
+@pytest.fixture(scope="module")
+def env():
+    env = make_env("mujoco", seed=0)
+    try:
+        render.render_frames(env, np.zeros(12), size=(16, 16))
+    except RenderError as error:
+        pytest.skip(f"no headless OpenGL here: {error}")
+    return env
+
+
+@pytest.fixture(scope="module")
+def frames(env):
+    return env.render_frames(MOTOR, size=SIZE)
+
+
+def pixel(model, x, y, size=SIZE):
+    """Pixel (row, column) of a world point (x, y) in the orthographic top camera."""
+    camera = model.camera("top")
+    height = model.cam_fovy[camera.id]
+    width = height * size[0] / size[1]
+    cx, cy = model.cam_pos[camera.id, :2]
+    return (int((0.5 - (y - cy) / height) * size[1]), int(((x - cx) / width + 0.5) * size[0]))
+
+
+def test_frames_shape_and_motion(frames):
+    assert frames.shape == (50,) + SIZE[::-1] + (3,) and frames.dtype == np.uint8
+    changed = [not np.array_equal(a, b) for a, b in zip(frames[:-1], frames[1:], strict=True)]
+    assert sum(changed) >= 40                    # frames differ over time
+
+
+def test_the_arm_pixels_move(frames):
+    grey = np.abs(frames.astype(int) - [115, 115, 128]).max(axis=-1) < 40   # the links' grey
+    first, last = grey[0], grey[-1]
+    assert first.sum() > 50 and last.sum() > 50
+    overlap = (first & last).sum() / (first | last).sum()
+    assert overlap < 0.5
+    centroid = [np.argwhere(g).mean(axis=0) for g in (grey[0], grey[25], grey[-1])]
+    assert np.linalg.norm(centroid[0] - centroid[-1]) > 5
+
+
+def test_scene_colours(env, frames):
+    """Fig. 1 colours: magnetic blue, hook-and-loop green, statics black, animals apart."""
+    model = env.model
+    start = frames[0].astype(int)
+
+    def colour(name):
+        return start[pixel(model, *model.body(name).pos[:2])]
+
+    for name in ("magnetic2", "magnetic3"):
+        r, g, b = colour(name)
+        assert b > r + 60 and b > g + 30, (name, r, g, b)
+    for name in ("hookloop2", "hookloop3"):
+        r, g, b = colour(name)
+        assert g > r + 60 and g > b + 60, (name, r, g, b)
+    for name in ("static1", "static4"):
+        assert colour(name).max() < 70, name
+    floor = start[pixel(model, 0.0, -1.3)]
+    assert floor.min() > 200                     # a light background
+    assert np.abs(colour("cat") - colour("dog")).max() > 40
+
+
+def test_video_is_written_with_the_expected_frame_count(env, tmp_path):
+    path = env.render_video(MOTOR, tmp_path / "movie.mp4", fps=25, size=SIZE)
+    assert path.stat().st_size > 1000
+    with imageio.get_reader(path) as reader:
+        meta = reader.get_meta_data()
+        count = reader.count_frames()
+        first = reader.get_data(0)
+    assert count == 50 and meta["fps"] == 25 and meta["codec"] == "h264"
+    assert first.shape == SIZE[::-1] + (3,)
+    assert not list(tmp_path.glob(".*"))        # no temporary file left behind
+
+
+def test_gif_and_png(env, tmp_path):
+    gif = env.render_video(np.zeros(12), tmp_path / "movie.gif", fps=10, size=(64, 48))
+    assert len(imageio.mimread(gif)) == 50
+    png = env.render_png(MOTOR, tmp_path / "snap.png", step=-1, size=SIZE)
+    image = imageio.imread(png)
+    assert image.shape == SIZE[::-1] + (3,) and image.dtype == np.uint8
+
+
+def test_bad_requests(env, tmp_path):
+    with pytest.raises(ValueError, match="even"):
+        env.render_video(np.zeros(12), tmp_path / "odd.mp4", size=(81, 80))
+    with pytest.raises(ValueError, match="must end"):
+        env.render_video(np.zeros(12), tmp_path / "movie.avi")
+    with pytest.raises(ValueError, match="step"):
+        env.render_png(np.zeros(12), tmp_path / "snap.png", step=50)
+    with pytest.raises(ValueError, match="folder"):
+        env.render_png(np.zeros(12), tmp_path / "missing" / "snap.png")
+
+
+def test_reference_env_renders_through_the_same_functions(env):
+    ref = make_env("reference", seed=0)
+    frames = render.render_frames(ref, MOTOR, size=SIZE)
+    sim = env.render_frames(MOTOR, size=SIZE)
+    assert frames.shape == sim.shape
+    # the same movement: the arm and sticks land on the same pixels (animals walk differently)
+    grey = [np.abs(f[-1].astype(int) - [115, 115, 128]).max(axis=-1) < 40 for f in (frames, sim)]
+    assert (grey[0] & grey[1]).sum() / (grey[0] | grey[1]).sum() > 0.8
+
+
+def test_backend_choice(monkeypatch):
+    monkeypatch.setenv("MUJOCO_GL", "osmesa")
+    assert render.gl_backend() == "osmesa"
+    monkeypatch.delenv("MUJOCO_GL")
+    monkeypatch.setattr(render.ctypes.util, "find_library", lambda name: None)
+    with pytest.raises(RenderError, match="apt-get install libegl1"):
+        render.gl_backend()
+    monkeypatch.setenv("MUJOCO_GL", "wgl")
+    with pytest.raises(RenderError, match="not a headless backend"):
+        render.Offscreen(mujoco.MjModel.from_xml_string("<mujoco/>"), (8, 8))
