@@ -4,7 +4,8 @@ Reproducible: the trial's seed spawns two Generators, one for the explorer and o
 environment, and nothing else is random. Resumable: every `checkpoint_every` iterations the new
 arrays and the RNG states are committed atomically; running the same trial again rebuilds the
 explorer from the arrays (models, bootstrap flags and interests are replayed exactly) and
-continues bit-identically. Ctrl-C commits a checkpoint before leaving.
+continues bit-identically. Ctrl-C commits a checkpoint before leaving. A trial uses one core:
+BLAS threads are limited to one while it runs (many small matrix products thrash otherwise).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from importlib import metadata
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from macob.envs import BACKENDS, Environment, make_env
@@ -141,7 +143,8 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
         explorer.replay(done["motor"], done["sensory"], done["module"], done["goal"])
         explorer.rng.bit_generator.state = state["rng"]["explorer"]
         env.rng.bit_generator.state = state["rng"]["env"]
-    run(explorer, env, store, state, iterations, checkpoint_every, progress)
+    with threadpool_limits(limits=1):
+        run(explorer, env, store, state, iterations, checkpoint_every, progress)
     return load_trial(out)
 
 

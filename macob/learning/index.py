@@ -1,0 +1,689 @@
+"""Growing exact k-nearest-neighbour index (spec 3.2).
+
+`GrowingIndex` stores a dataset that grows one point (or a batch) at a time and answers exact
+Euclidean k-nearest-neighbour queries at any time.
+
+Exactness and determinism
+-------------------------
+Results are those of a brute-force search that orders the stored points by
+``(distance, insertion index)``: ties (exact duplicates, equal distances) go to the lowest
+insertion index. Returned distances are always computed by one fixed formula,
+`distances_to` (coordinate differences squared and summed in coordinate order, then `sqrt`), on
+the stored coordinates, never taken from a tree. A result therefore depends only on the sequence
+of inserted points, not on how the index is organised inside: adding 1 000 points one at a time
+or as one batch gives bit-identical answers, distances included.
+
+Structure
+---------
+* Points are deduplicated: each distinct point (a *unique*, numbered in order of first insertion)
+  is stored once with its number of copies and a linked list of its insertion indices. The
+  "object at rest" outcome that repeats tens of thousands of times costs one row.
+* The uniques live in at most two static trees (`scipy.spatial.cKDTree` by default; a `big` tree
+  over the oldest uniques and a `mid` tree over more recent ones) plus a brute-force buffer of at
+  most `buffer_size` newest uniques. A full buffer is merged into the mid tree; when the mid tree
+  outgrows ``sqrt(2 * buffer_size * len(big))`` everything is merged into the big tree. Inserts
+  cost O(log n) amortised tree building, a query costs two tree searches and a small brute-force
+  pass.
+* A query asks every part for its nearest uniques, recomputes their distances with the fixed
+  formula and keeps the k best entries. Each part also yields a lower bound on the distance of
+  everything it did not return (the last tree distance shrunk by a relative 1e-12 margin, far
+  larger than the rounding difference between the tree's arithmetic and the fixed formula). When
+  the k-th best distance is not strictly below every bound (ties at the boundary), the query is
+  redone with more candidates, so the answer is exact in all cases.
+* Why scipy's cKDTree rather than scikit-learn's KDTree: the same static k-d tree, but
+  `KDTree.query` validates its input through scikit-learn's array checks on every call (about
+  50 us for one point, more than the search itself at 100k points in 6-D), and `cKDTree` builds
+  3 times faster. `backend="sklearn"` is kept for comparison; the answers are identical.
+* Above 32 dimensions (the 93-D flat outcome space) a tree prunes almost nothing, and the "auto"
+  backend scans all distinct points by one BLAS product instead (|p|^2 - 2 p.q + |q|^2 with a
+  rigorous rounding bound, the candidates then re-checked with the fixed formula).
+
+`Neighbourhood` is a frozen local copy of the index around a centre point that answers queries
+from nearby points with identical results (used by the LWLR inverse, whose finite-difference and
+line-search points are close together).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from macob.learning._blas import one_blas_thread
+
+__all__ = ["GrowingIndex", "Neighbourhood", "distances_to"]
+
+# Relative safety margin between a tree's own distance arithmetic and the fixed formula.
+_REL = 1e-12
+_NO_UID = np.int64(np.iinfo(np.int64).max)
+_INT = np.int32  # stored indices and counts (half the memory of int64; 2**31 points at most)
+# above this dimension a k-d tree prunes little (a uniform goal in the 93-D flat space is far from
+# every stored outcome): the "auto" backend scans by BLAS instead
+_BRUTE_ABOVE_DIM = 32
+_BRUTE_ROWS = 16  # queries scanned together by the brute backend (memory: rows x n floats)
+
+
+def distances_to(diff: np.ndarray) -> np.ndarray:
+    """Euclidean norms of `diff` over its last axis, by the one fixed formula of this module.
+
+    diff: (..., dim) float64 coordinate differences. Returns (...) float64: the squares are added
+    in coordinate order with element-wise operations only (no reduction whose summation order
+    could depend on the array's shape), then `sqrt` is taken. Identical inputs give bit-identical
+    outputs whatever the batch shape.
+    """
+    sq = diff * diff
+    if sq.shape[-1] == 1:
+        return np.sqrt(sq[..., 0])
+    acc = sq[..., 0] + sq[..., 1]
+    for j in range(2, sq.shape[-1]):
+        acc += sq[..., j]
+    return np.sqrt(acc, out=acc)
+
+
+def _distances_coord_major(diff_t: np.ndarray) -> np.ndarray:
+    """`distances_to` for differences laid out coordinate first, (dim, ...): the same
+    operations in the same order, so the same values.
+
+    For a C-contiguous block with at least 2 values per coordinate, numpy's reduction over the
+    leading axis is exactly the sequential sum (it adds whole coordinate slices in order) and
+    saves dim - 2 calls; a lone value would be summed pairwise, so it takes the loop.
+    """
+    sq = diff_t * diff_t
+    if len(sq) == 1:
+        return np.sqrt(sq[0])
+    if sq[0].size >= 2 and sq.flags.c_contiguous:
+        acc = np.add.reduce(sq, axis=0)
+    else:
+        acc = sq[0] + sq[1]
+        for j in range(2, len(sq)):
+            acc += sq[j]
+    return np.sqrt(acc, out=acc)
+
+
+class _ScipyTree:
+    """Static tree over (size, dim) points: `scipy.spatial.cKDTree` (the default backend)."""
+
+    __slots__ = ("tree",)
+
+    def __init__(self, points: np.ndarray):
+        from scipy.spatial import cKDTree
+
+        self.tree = cKDTree(points, leafsize=32, balanced_tree=False, compact_nodes=False)
+
+    def query(self, q: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        d, i = self.tree.query(q, k=k)
+        if k == 1:
+            d, i = d[:, None], i[:, None]
+        return d, i
+
+
+class _SklearnTree:
+    """Static tree over (size, dim) points: `sklearn.neighbors.KDTree` (for comparison)."""
+
+    __slots__ = ("tree",)
+
+    def __init__(self, points: np.ndarray):
+        from sklearn.neighbors import KDTree
+
+        self.tree = KDTree(points, leaf_size=40)
+
+    def query(self, q: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        return self.tree.query(q, k=k)
+
+
+_BACKENDS = {"scipy": _ScipyTree, "sklearn": _SklearnTree}
+
+
+class _RowTable:
+    """Open-addressing hash table mapping distinct float64 rows to their unique number.
+
+    The rows themselves are stored by the owner (`points`); the table holds only int32 slots
+    (-1 = empty), at most half full, keyed by Python's hash of the row's bytes (the layout may
+    vary between processes; lookups do not). Rows are compared bit for bit, which is exact
+    equality since the owner stores no -0.0 and no NaN.
+    """
+
+    def __init__(self):
+        self._slots = np.full(64, -1, dtype=_INT)
+        self._mask = 63
+
+    @staticmethod
+    def keys(rows: np.ndarray) -> list:
+        """The bytes of each row of a C-contiguous (m, dim) float64 array."""
+        return rows.view(np.dtype((np.void, rows.shape[1] * 8))).ravel().tolist()
+
+    def _homes(self, keys: list) -> np.ndarray:
+        return np.array([hash(k) for k in keys], dtype=np.int64) & self._mask
+
+    def find(self, key: bytes, points: np.ndarray) -> int:
+        """Unique number of the row whose bytes are `key`, or -1."""
+        slots, mask = self._slots, self._mask
+        slot = hash(key) & mask
+        while True:
+            u = int(slots[slot])
+            if u < 0:
+                return -1
+            if points[u].tobytes() == key:
+                return u
+            slot = (slot + 1) & mask
+
+    def insert(self, u: int, key: bytes, points: np.ndarray, n_unique: int) -> None:
+        """Insert unique u (absent from the table) whose row's bytes are `key`."""
+        if 2 * n_unique > len(self._slots):
+            self.insert_many(np.array([u]), points, n_unique)
+            return
+        slots, mask = self._slots, self._mask
+        slot = hash(key) & mask
+        while slots[slot] >= 0:
+            slot = (slot + 1) & mask
+        slots[slot] = u
+
+    def find_many(self, rows: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Unique numbers of (m, dim) rows, -1 where absent."""
+        out = np.full(len(rows), -1, dtype=np.int64)
+        active = np.arange(len(rows))
+        slot = self._homes(self.keys(rows))
+        while active.size:
+            u = self._slots[slot]
+            full = u >= 0
+            active, slot, u = active[full], slot[full], u[full]
+            same = (points[u] == rows[active]).all(axis=1)
+            out[active[same]] = u[same]
+            active, slot = active[~same], (slot[~same] + 1) & self._mask
+        return out
+
+    def insert_many(self, uids: np.ndarray, points: np.ndarray, n_unique: int) -> None:
+        """Insert uniques `uids` (absent from the table, distinct) whose rows are points[uids]."""
+        if 2 * n_unique > len(self._slots):  # grow (at most half full) and re-insert everything
+            size = 64
+            while size < 2 * n_unique:
+                size *= 2
+            self._slots = np.full(size, -1, dtype=_INT)
+            self._mask = size - 1
+            uids = np.arange(n_unique, dtype=np.int64)
+        pending = np.asarray(uids, dtype=np.int64)
+        slot = self._homes(self.keys(points[pending]))
+        while pending.size:
+            # among the pending uniques that see a free slot, the first one per slot takes it
+            cand = np.flatnonzero(self._slots[slot] < 0)
+            taken_slots, first = np.unique(slot[cand], return_index=True)
+            winners = cand[first]
+            self._slots[taken_slots] = pending[winners]
+            placed = np.zeros(pending.size, dtype=bool)
+            placed[winners] = True
+            pending, slot = pending[~placed], (slot[~placed] + 1) & self._mask
+
+    def nbytes(self) -> int:
+        return self._slots.nbytes
+
+
+def _grown(a: np.ndarray, need: int, fill=0) -> np.ndarray:
+    """`a` with room for at least `need` rows (capacity at least doubles, so appends cost O(1)
+    amortised; a large batch gets exactly the room it needs)."""
+    if need <= len(a):
+        return a
+    cap = max(16, 2 * len(a), need)
+    b = np.full((cap,) + a.shape[1:], fill, dtype=a.dtype)
+    b[: len(a)] = a
+    return b
+
+
+class GrowingIndex:
+    """Exact k-NN over a growing set of points in R^dim (spec 3.2).
+
+    dim: number of coordinates. buffer_size: most recent distinct points searched by brute force
+    before they are merged into a tree. backend: "scipy" (cKDTree), "sklearn" (KDTree), "brute"
+    (a BLAS scan with exact re-check; no trees) or "auto" (default: "brute" above 32 dimensions,
+    where trees prune little, else "scipy").
+
+    `add(x)` with x (dim,) or (n, dim); `query(x, k)` -> (distances float64, indices int64) with
+    shapes (k,) for one query (dim,) and (q, k) for a batch (q, dim); k is capped at `len(index)`
+    (an empty index answers with empty arrays). Indices are insertion indices (0-based). Ordering
+    is by (distance, insertion index); see the module docstring for the exactness guarantee.
+    """
+
+    def __init__(self, dim: int, *, buffer_size: int = 256, backend: str = "auto"):
+        if int(dim) != dim or dim < 1:
+            raise ValueError(f"GrowingIndex: dim must be a positive integer, got {dim!r}")
+        choices = sorted([*_BACKENDS, "brute", "auto"])
+        if backend not in choices:
+            raise ValueError(f"GrowingIndex: backend must be one of {choices}, got {backend!r}")
+        if backend == "auto":
+            backend = "brute" if dim > _BRUTE_ABOVE_DIM else "scipy"
+        if buffer_size < 1:
+            raise ValueError(f"GrowingIndex: buffer_size must be >= 1, got {buffer_size!r}")
+        self.dim = int(dim)
+        self.buffer_size = int(buffer_size)
+        self.backend = backend
+        self._n = 0  # insertions
+        self._nu = 0  # distinct points
+        self._max_count = 0
+        self._points = np.empty((0, self.dim))  # (cap_u, dim) distinct points, by first insertion
+        self._count = np.empty(0, dtype=_INT)  # copies of each distinct point
+        self._first = np.empty(0, dtype=_INT)  # first insertion index of each distinct point
+        self._last = np.empty(0, dtype=_INT)  # last insertion index of each distinct point
+        self._next = np.empty(0, dtype=_INT)  # next insertion of the same point, or -1
+        self._uid = np.empty(0, dtype=_INT)  # distinct point of each insertion
+        self._sqnorm = np.empty(0)  # squared norm of each distinct point (brute backend)
+        self._table: _RowTable | None = _RowTable()
+        self._reset_trees()
+
+    # ------------------------------------------------------------------ structure
+
+    def _reset_trees(self) -> None:
+        self._big = None  # tree over distinct points [0, _a)
+        self._mid = None  # tree over distinct points [_a, _b)
+        self._a = 0
+        self._b = 0  # brute-force buffer: distinct points [_b, _nu)
+
+    def _build(self, lo: int, hi: int):
+        return _BACKENDS[self.backend](self._points[lo:hi])
+
+    def _compact(self) -> None:
+        """Merge the buffer into the mid tree, or everything into the big tree."""
+        if self.backend == "brute":
+            return
+        nu, a = self._nu, self._a
+        mid_cap = max(4 * self.buffer_size, int(math.sqrt(2.0 * self.buffer_size * a)))
+        if nu - a > mid_cap:
+            self._big, self._mid = self._build(0, nu), None
+            self._a = self._b = nu
+        else:
+            self._mid = self._build(a, nu)
+            self._b = nu
+
+    def _ensure_trees(self) -> None:
+        if self._table is None:  # after unpickling: rebuild the hash table and one big tree
+            self._table = _RowTable()
+            if self._nu:
+                self._table.insert_many(np.arange(self._nu), self._points, self._nu)
+            self._reset_trees()
+            if self._nu > self.buffer_size:
+                self._compact()
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        nu, n = self._nu, self._n
+        state.update(
+            _points=self._points[:nu].copy(), _count=self._count[:nu].copy(),
+            _first=self._first[:nu].copy(), _last=self._last[:nu].copy(),
+            _next=self._next[:n].copy(), _uid=self._uid[:n].copy(),
+            _sqnorm=self._sqnorm[:nu].copy(),
+            _table=None, _big=None, _mid=None, _a=0, _b=0,
+        )
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+
+    # ------------------------------------------------------------------ sizes
+
+    def __len__(self) -> int:
+        return self._n
+
+    @property
+    def n_unique(self) -> int:
+        """Number of distinct points stored."""
+        return self._nu
+
+    def nbytes(self) -> int:
+        """Approximate memory held by the index (arrays, hash table, trees), in bytes."""
+        total = sum(a.nbytes for a in (self._points, self._count, self._first, self._last,
+                                        self._next, self._uid, self._sqnorm))
+        if self._table is not None:
+            total += self._table.nbytes()
+        for t, size in ((self._big, self._a), (self._mid, self._b - self._a)):
+            if t is not None:  # node arrays and index permutation; data is a view of _points
+                total += size * 8 + (size // 8 + 1) * 2 * (8 * 4 + 16 * self.dim)
+        return total
+
+    # ------------------------------------------------------------------ data access
+
+    def unique_of(self, idx) -> np.ndarray:
+        """Distinct-point number of each insertion index in `idx` (integer array)."""
+        return self._uid[np.asarray(idx)]
+
+    def points(self, idx) -> np.ndarray:
+        """Stored coordinates of the insertions `idx`: shape idx.shape + (dim,)."""
+        return self._points[self._uid[np.asarray(idx)]]
+
+    def __getitem__(self, i) -> np.ndarray:
+        return self.points(i)
+
+    # ------------------------------------------------------------------ insertion
+
+    def _as_points(self, x, what: str) -> np.ndarray:
+        x = np.asarray(x, dtype=np.float64)
+        if x.ndim not in (1, 2) or x.shape[-1] != self.dim:
+            raise ValueError(f"GrowingIndex.{what}: expected shape ({self.dim},) or "
+                             f"(n, {self.dim}), got {x.shape}")
+        if not np.isfinite(x).all():
+            raise ValueError(f"GrowingIndex.{what}: points must be finite, got {x!r}")
+        return x + 0.0  # a fresh contiguous copy, with -0.0 turned into 0.0
+
+    def _reserve(self, n_new: int, nu_new: int) -> None:
+        self._uid = _grown(self._uid, n_new)
+        self._next = _grown(self._next, n_new, fill=-1)
+        if nu_new > len(self._points):
+            self._points = _grown(self._points, nu_new)
+            self._count = _grown(self._count, nu_new)
+            self._first = _grown(self._first, nu_new)
+            self._last = _grown(self._last, nu_new)
+            if self.backend == "brute":
+                self._sqnorm = _grown(self._sqnorm, nu_new)
+
+    def add(self, x) -> None:
+        """Append one point x (dim,) or a batch x (n, dim), in row order."""
+        x = self._as_points(x, "add")
+        self._ensure_trees()
+        if x.ndim == 1:
+            self._add_one(x)
+        elif len(x) <= 8:
+            for row in x:
+                self._add_one(row)
+        else:
+            self._add_batch(x)
+
+    def _add_checked(self, x: np.ndarray) -> None:
+        """`add` of one point already checked: a finite float64 (dim,) array."""
+        self._ensure_trees()
+        self._add_one(x + 0.0)
+
+    def _add_one(self, x: np.ndarray) -> None:
+        i, nu = self._n, self._nu
+        key = x.tobytes()
+        u = self._table.find(key, self._points) if nu else -1
+        self._reserve(i + 1, nu + 1)
+        if u < 0:
+            u = nu
+            self._points[u] = x
+            if self.backend == "brute":
+                self._sqnorm[u] = x @ x
+            self._count[u] = 1
+            self._first[u] = i
+            self._nu = nu + 1
+            self._table.insert(u, key, self._points, self._nu)
+            if not self._max_count:
+                self._max_count = 1
+        else:
+            c = int(self._count[u]) + 1
+            self._count[u] = c
+            self._next[self._last[u]] = i
+            if c > self._max_count:
+                self._max_count = c
+        self._last[u] = i
+        self._uid[i] = u
+        self._n = i + 1
+        if self._nu - self._b > self.buffer_size:
+            self._compact()
+
+    def _add_batch(self, x: np.ndarray) -> None:
+        m = len(x)
+        if m == 0:
+            return
+        i0, nu0 = self._n, self._nu
+        # distinct rows of the batch, numbered in order of first occurrence
+        seen: dict = {}
+        inverse = np.fromiter((seen.setdefault(key, len(seen)) for key in _RowTable.keys(x)),
+                              dtype=np.int64, count=m)
+        rows = x[np.unique(inverse, return_index=True)[1]]
+        uid_rows = self._table.find_many(rows, self._points) if nu0 else np.full(len(rows), -1)
+        new = uid_rows < 0
+        n_new = int(new.sum())
+        self._reserve(i0 + m, nu0 + n_new)
+        uid_rows[new] = np.arange(nu0, nu0 + n_new)
+        self._points[nu0:nu0 + n_new] = rows[new]
+        if self.backend == "brute":
+            self._sqnorm[nu0:nu0 + n_new] = np.einsum("ij,ij->i", rows[new], rows[new])
+        self._nu = nu0 + n_new
+        if n_new:
+            self._table.insert_many(uid_rows[new], self._points, self._nu)
+        uid = uid_rows[inverse]
+        ins = np.arange(i0, i0 + m, dtype=np.int64)
+        self._uid[i0:i0 + m] = uid
+        # link the copies of each distinct point in insertion order
+        srt = np.argsort(uid, kind="stable")
+        us, ins_s = uid[srt], ins[srt]
+        same = us[:-1] == us[1:]
+        self._next[ins_s[:-1][same]] = ins_s[1:][same]
+        starts = np.flatnonzero(np.r_[True, ~same])
+        ends = np.flatnonzero(np.r_[~same, True])
+        gu, gfirst, glast = us[starts], ins_s[starts], ins_s[ends]
+        old = gu < nu0
+        self._next[self._last[gu[old]]] = gfirst[old]
+        self._first[gu[~old]] = gfirst[~old]
+        self._count[gu[~old]] = 0
+        self._count[gu] += ends - starts + 1
+        self._last[gu] = glast
+        self._max_count = max(self._max_count, int(self._count[gu].max()))
+        self._n = i0 + m
+        if self._nu - self._b > self.buffer_size:
+            self._compact()
+
+    # ------------------------------------------------------------------ queries
+
+    def _candidates(self, q: np.ndarray, kq: int):
+        """Candidate distinct points for queries q (r, dim): (uids (r, c), exact distances (r, c),
+        bound (r,)). Every distinct point that is not a candidate is at exact distance >= bound
+        (inf when all are candidates)."""
+        if self.backend == "brute":
+            return self._scan_candidates(q, kq)
+        r = len(q)
+        bound = np.full(r, np.inf)
+        us, ds = [], []
+        for tree, lo, size in ((self._big, 0, self._a), (self._mid, self._a, self._b - self._a)):
+            if tree is None or size == 0:
+                continue
+            if size <= kq + 1:
+                u = np.broadcast_to(np.arange(lo, lo + size), (r, size))
+            else:
+                td, ti = tree.query(q, kq + 1)
+                u = ti + lo
+                np.minimum(bound, td[:, -1] * (1.0 - _REL), out=bound)
+            us.append(u)
+            ds.append(distances_to(self._points[u] - q[:, None, :]))
+        nb = self._nu - self._b
+        if nb:
+            d = distances_to(q[:, None, :] - self._points[self._b:self._nu][None])
+            if nb <= 2 * (kq + 1):
+                us.append(np.broadcast_to(np.arange(self._b, self._nu), (r, nb)))
+                ds.append(d)
+            else:
+                part = np.argpartition(d, kq, axis=1)[:, : kq + 1]
+                d = np.take_along_axis(d, part, axis=1)
+                us.append(part + self._b)
+                ds.append(d)
+                np.minimum(bound, d.max(axis=1), out=bound)
+        if len(us) == 1:
+            return us[0], ds[0], bound
+        return np.concatenate(us, axis=1), np.concatenate(ds, axis=1), bound
+
+    def _scan_candidates(self, q: np.ndarray, kq: int):
+        """`_candidates` by a BLAS scan of every distinct point (the "brute" backend).
+
+        Squared distances |p|^2 - 2 p.q + |q|^2 are off by at most e = (dim + 4) eps
+        (max|p| + |q|)^2. Points within 2e of the (kq+1)-th smallest are candidates (at least
+        kq + 1 of them); every other point is farther than that value + e, the bound.
+        """
+        r, nu = len(q), self._nu
+        if nu <= kq + 1:
+            u = np.broadcast_to(np.arange(nu), (r, nu))
+            return u, distances_to(self._points[u] - q[:, None, :]), np.full(r, np.inf)
+        points, sqnorm = self._points[:nu], self._sqnorm[:nu]
+        qq = np.einsum("ij,ij->i", q, q)
+        err = (self.dim + 4) * 2.3e-16 * (math.sqrt(sqnorm.max()) + np.sqrt(qq)) ** 2
+        with one_blas_thread():  # a threaded product stalls on a busy machine
+            d2 = q @ points.T
+        d2 *= -2.0
+        d2 += sqnorm
+        d2 += qq[:, None]
+        kth = np.partition(d2, kq, axis=1)[:, kq]
+        rows, cols = np.nonzero(d2 <= (kth + 2.0 * err)[:, None])
+        counts = np.bincount(rows, minlength=r)
+        width = int(counts.max())
+        u = np.repeat(cols[np.cumsum(counts) - counts][:, None], width, axis=1)  # pad: 1st
+        d = np.full((r, width), np.inf)
+        pos = np.arange(len(rows)) - (np.cumsum(counts) - counts)[rows]
+        u[rows, pos] = cols
+        d[rows, pos] = distances_to(points[cols] - q[rows])
+        bound = np.sqrt(np.maximum(kth + err, 0.0)) * (1.0 - _REL)
+        return u, d, bound
+
+    def _select(self, u: np.ndarray, d: np.ndarray, bound: np.ndarray, k: int,
+                uid_sorted: bool = False):
+        """The k best entries among candidates u (r, c) at exact distances d (r, c).
+
+        uid_sorted: every row of u is increasing (then a stable sort by distance suffices).
+        Returns (dist (r, k), idx (r, k), ok (r,)); ok is False where the k-th distance is not
+        strictly below `bound` (then a point outside the candidates could belong to the answer).
+        """
+        r, c = u.shape
+        if k == 1:
+            dmin = d.min(axis=1)
+            umin = np.where(d == dmin[:, None], u, _NO_UID).min(axis=1)
+            return dmin[:, None], self._first[umin][:, None], dmin < bound
+        if uid_sorted:
+            order = np.argsort(d, axis=1, kind="stable")
+            us = u[0][order] if u.strides[0] == 0 else np.take_along_axis(u, order, axis=1)
+        else:
+            order = np.lexsort((u, d))
+            us = np.take_along_axis(u, order, axis=1)
+        dsrt = np.take_along_axis(d, order, axis=1)
+        if c >= k:
+            if self._max_count == 1:
+                return dsrt[:, :k], self._first[us[:, :k]], dsrt[:, k - 1] < bound
+            simple = (self._count[us[:, :k]] == 1).all(axis=1)
+        else:
+            simple = np.zeros(r, dtype=bool)
+        if simple.all():
+            return dsrt[:, :k], self._first[us[:, :k]], dsrt[:, k - 1] < bound
+        dist = np.empty((r, k))
+        idx = np.empty((r, k), dtype=np.int64)
+        if simple.any():
+            dist[simple] = dsrt[simple, :k]
+            idx[simple] = self._first[us[simple, :k]]
+        g = ~simple
+        dist[g], idx[g] = self._expand(us[g], dsrt[g], k)
+        return dist, idx, dist[:, k - 1] < bound
+
+    def _expand(self, us: np.ndarray, ds: np.ndarray, k: int):
+        """Top-k (distance, insertion index) entries, counting every copy of each candidate."""
+        g, c = us.shape
+        cnt = np.minimum(self._count[us], k)
+        ins = np.full((g, c, k), _NO_UID, dtype=np.int64)
+        cur = self._first[us].astype(np.int64)
+        ins[..., 0] = cur
+        for j in range(1, k):
+            valid = cnt > j
+            if not valid.any():
+                break
+            cur = np.where(valid, self._next[np.where(valid, cur, 0)], 0)
+            ins[..., j] = np.where(valid, cur, _NO_UID)
+        dd = np.where(ins != _NO_UID, ds[..., None], np.inf).reshape(g, c * k)
+        ins = ins.reshape(g, c * k)
+        order = np.lexsort((ins, dd))[:, :k]
+        return np.take_along_axis(dd, order, axis=1), np.take_along_axis(ins, order, axis=1)
+
+    def _knn(self, q: np.ndarray, k: int):
+        """Exact k-NN of q (r, dim), 1 <= k <= len(self)."""
+        self._ensure_trees()
+        if self.backend == "brute" and len(q) > _BRUTE_ROWS:
+            parts = [self._knn(q[i:i + _BRUTE_ROWS], k) for i in range(0, len(q), _BRUTE_ROWS)]
+            return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))
+        kq = k
+        u, d, bound = self._candidates(q, kq)
+        dist, idx, ok = self._select(u, d, bound, k)
+        rows = np.flatnonzero(~ok)
+        while rows.size:  # ties at a boundary: retry those rows with more candidates
+            kq = min(4 * kq, self._nu)
+            u, d, bound = self._candidates(q[rows], kq)
+            dr, ir, okr = self._select(u, d, bound, k)
+            if kq == self._nu:  # every distinct point was a candidate: the answer is exact
+                okr[:] = True
+            dist[rows[okr]], idx[rows[okr]] = dr[okr], ir[okr]
+            rows = rows[~okr]
+        return dist, idx
+
+    def query(self, x, k: int):
+        """k nearest stored points of x (dim,) or of each row of x (q, dim).
+
+        Returns (distances float64, insertion indices int64), shapes (k,) or (q, k), sorted by
+        (distance, insertion index); k is capped at len(self).
+        """
+        if int(k) != k or k < 1:
+            raise ValueError(f"GrowingIndex.query: k must be a positive integer, got {k!r}")
+        q = self._as_points(x, "query")
+        single = q.ndim == 1
+        q2 = q[None] if single else q
+        k = min(int(k), self._n)
+        if k == 0:
+            dist, idx = np.empty((len(q2), 0)), np.empty((len(q2), 0), dtype=np.int64)
+        elif len(q2) == 0:
+            dist, idx = np.empty((0, k)), np.empty((0, k), dtype=np.int64)
+        else:
+            dist, idx = self._knn(q2, k)
+            idx = idx.astype(np.int64, copy=False)
+        return (dist[0], idx[0]) if single else (dist, idx)
+
+    def neighbourhood(self, center, size: int) -> Neighbourhood:
+        """A frozen local index around `center` (dim,) holding at least its `size` nearest
+        distinct points; valid until the next `add`."""
+        c = self._as_points(center, "neighbourhood")
+        if c.ndim != 1:
+            raise ValueError(f"GrowingIndex.neighbourhood: center must have shape ({self.dim},)")
+        if self._nu == 0:
+            return Neighbourhood(self, c, np.empty(0, dtype=np.int64), np.inf)
+        self._ensure_trees()
+        u, d, bound = self._candidates(c[None], max(1, min(int(size), self._nu)))
+        members = u[0][d[0] < bound[0]]
+        return Neighbourhood(self, c, members, float(bound[0]))
+
+
+class Neighbourhood:
+    """Exact k-NN for queries near a centre, from a frozen subset of an index's distinct points.
+
+    `members` are distinct points of `index`; every other distinct point is at distance >= `bound`
+    from `center`. For a query y at distance delta from the centre, every non-member is at least
+    bound - delta away (triangle inequality), so when y's k-th distance among the members is
+    strictly smaller (with a 1e-12 relative margin), the members give exactly the index's answer,
+    bit for bit: same fixed distance formula, same ordering.
+    """
+
+    __slots__ = ("index", "center", "members", "bound", "_points_t", "_n")
+
+    def __init__(self, index: GrowingIndex, center: np.ndarray, members: np.ndarray, bound: float):
+        self.index = index
+        self.center = center
+        self.members = np.sort(members)
+        self.bound = bound
+        self._points_t = np.ascontiguousarray(index._points[self.members].T)  # (dim, m)
+        self._n = len(index)
+
+    def __len__(self) -> int:
+        return len(self.members)
+
+    def query(self, y: np.ndarray, k: int):
+        """(distances (q, k), insertion indices (q, k), ok (q,)) for queries y (q, dim).
+
+        Rows where ok is False are not answered (garbage): ask the index itself.
+        """
+        index = self.index
+        if len(index) != self._n:
+            raise RuntimeError("Neighbourhood: the index changed since this neighbourhood was "
+                               "built")
+        q = len(y)
+        k = min(int(k), self._n)
+        if len(self.members) == 0 or k == 0:
+            return np.empty((q, k)), np.empty((q, k), dtype=np.int64), np.zeros(q, dtype=bool)
+        off = y - self.center  # any formula will do here: the margin covers its rounding
+        delta = np.sqrt((off * off).sum(axis=1))
+        bound = (self.bound - delta * (1.0 + _REL)) * (1.0 - _REL)
+        y_t = np.ascontiguousarray(y.T)
+        d = _distances_coord_major(y_t[:, :, None] - self._points_t[:, None, :])
+        if k > 1 and index._max_count == 1 and len(self.members) >= k:
+            # distinct points only, members by increasing number: a stable sort is the order
+            order = np.argsort(d, axis=1, kind="stable")[:, :k]
+            dist = d[np.arange(q)[:, None], order]
+            return dist, index._first[self.members[order]], dist[:, k - 1] < bound
+        u = np.broadcast_to(self.members, d.shape)
+        return index._select(u, d, bound, k, uid_sorted=True)

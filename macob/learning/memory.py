@@ -1,0 +1,131 @@
+"""The motor side of the sensorimotor databases, shareable between modules (spec 3.2, 4.2).
+
+In a modular explorer every module appends the same executed motor vector at every iteration
+(spec 4.2 step 5), so the 15 modules' databases hold identical motor arrays. `MotorMemory` holds
+that array once, with one lazily maintained `GrowingIndex` over it (the LWLR forward query and the
+NN forward), and each model keeps only its sensory side.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from macob.learning.index import GrowingIndex
+
+__all__ = ["MotorMemory"]
+
+
+def _as_rows(x, dim: int, what: str, batch: bool) -> np.ndarray:
+    x = np.asarray(x, dtype=np.float64)
+    shape = f"(n, {dim})" if batch else f"({dim},)"
+    if x.ndim != (2 if batch else 1) or x.shape[-1] != dim:
+        raise ValueError(f"{what}: expected shape {shape}, got {x.shape}")
+    if not np.isfinite(x).all():
+        raise ValueError(f"{what}: values must be finite, got {x!r}")
+    return x
+
+
+class MotorMemory:
+    """A growing (n, dim) float64 array of motor vectors with a lazily maintained k-NN index.
+
+    dim: motor dimension. Storage grows by doubling; `array` is a read-only view of the n rows.
+    `index` is a `GrowingIndex` over the rows, brought up to date when it is accessed (so a
+    memory used only by NN inverses never builds one).
+
+    Models append through `claim(position, m)`: the first model to store its position-th point
+    appends m, the others check that the memory already holds exactly that m there.
+    """
+
+    def __init__(self, dim: int):
+        if int(dim) != dim or dim < 1:
+            raise ValueError(f"MotorMemory: dim must be a positive integer, got {dim!r}")
+        self.dim = int(dim)
+        self._data = np.empty((0, self.dim))
+        self._n = 0
+        self._index: GrowingIndex | None = None
+
+    def __len__(self) -> int:
+        return self._n
+
+    @property
+    def array(self) -> np.ndarray:
+        """(n, dim) read-only view of the stored motor vectors."""
+        view = self._data[: self._n]
+        view.flags.writeable = False
+        return view
+
+    @property
+    def index(self) -> GrowingIndex:
+        """Exact k-NN index over `array` (insertion index = row), up to date."""
+        if self._index is None:
+            self._index = GrowingIndex(self.dim)
+        done = len(self._index)
+        if done < self._n:
+            self._index.add(self._data[done: self._n])
+        return self._index
+
+    def _reserve(self, need: int) -> None:
+        if need > len(self._data):
+            cap = max(64, 2 * len(self._data), need)  # doubling, or exactly a large batch
+            data = np.empty((cap, self.dim))
+            data[: self._n] = self._data[: self._n]
+            self._data = data
+
+    def append(self, m) -> None:
+        """Append one motor vector m (dim,)."""
+        self._append(_as_rows(m, self.dim, "MotorMemory.append", batch=False))
+
+    def _append(self, m: np.ndarray) -> None:
+        if self._n == len(self._data):
+            self._reserve(self._n + 1)
+        self._data[self._n] = m
+        self._n += 1
+
+    def extend(self, motor) -> None:
+        """Append motor vectors (n, dim) in row order."""
+        motor = _as_rows(motor, self.dim, "MotorMemory.extend", batch=True)
+        self._reserve(self._n + len(motor))
+        self._data[self._n: self._n + len(motor)] = motor
+        self._n += len(motor)
+
+    def claim(self, position: int, m: np.ndarray) -> None:
+        """Make row `position` hold m (dim,): append it if position == len(self), else check it.
+
+        Raises ValueError when the memory holds a different vector there, or when position is
+        beyond the end (a model cannot skip points).
+        """
+        if position == self._n:
+            self._append(_as_rows(m, self.dim, "MotorMemory.claim", batch=False))
+        elif position < self._n:
+            if not (self._data[position] == m).all():
+                raise ValueError(f"MotorMemory: row {position} holds {self._data[position]!r}, "
+                                 f"not the motor vector {m!r} given by a model sharing it")
+        else:
+            raise ValueError(f"MotorMemory: a model at position {position} is ahead of the "
+                             f"shared memory ({self._n} rows)")
+
+    def claim_many(self, position: int, motor: np.ndarray) -> None:
+        """`claim` for the rows position .. position + len(motor) - 1 at once."""
+        if position > self._n:
+            raise ValueError(f"MotorMemory: a model at position {position} is ahead of the "
+                             f"shared memory ({self._n} rows)")
+        overlap = min(self._n - position, len(motor))
+        if overlap and not np.array_equal(self._data[position: position + overlap],
+                                          motor[:overlap]):
+            raise ValueError(f"MotorMemory: rows {position}..{position + overlap - 1} differ from "
+                             f"the motor vectors given by a model sharing the memory")
+        if overlap < len(motor):
+            self.extend(motor[overlap:])
+
+    def nbytes(self) -> int:
+        """Approximate memory held (array capacity and index), in bytes."""
+        return self._data.nbytes + (self._index.nbytes() if self._index is not None else 0)
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_data"] = self._data[: self._n].copy()
+        state["_index"] = None  # rebuilt in one batch on first use
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)

@@ -1,0 +1,289 @@
+"""Sensorimotor models of one module: NN and LWLR + L-BFGS-B (spec 3.2-3.7).
+
+A model stores every observation (m, s) of its module, m (motor_dim,) in [-1, 1] and s
+(sensory_dim,) the module's projection of the outcome (spec 3.2), and answers
+
+* `forward(m) -> s`: the predicted outcome of a motor command;
+* `inverse(s_goal) -> m`: a motor command in [-1, 1]^motor_dim expected to reach the goal.
+
+`NNModel` (spec 3.4): the inverse returns a copy of the stored motor vector whose outcome is
+nearest to the goal, the forward the outcome of the nearest stored motor vector.
+
+`LWLRModel` (spec 3.5-3.6): the forward is locally weighted linear regression over the k nearest
+motor vectors (`macob.learning.lwlr`); the inverse minimises e(m) = |forward(m) - s_goal|^2 by
+L-BFGS-B in [-1, 1]^motor_dim from the NN inverse, with a budget of `maxfun` evaluations that
+counts the finite-difference ones (`macob.learning.lbfgs`).
+
+Too few points (spec 3.3 rule 1): `forward` and `inverse` raise `NotBootstrapped` while fewer
+than 1 (NN) or k (LWLR) points are stored; the explorer then uses a uniform random motor command.
+The other bootstrap rules (two distinct outcomes, the first 10 random iterations) belong to the
+explorer.
+
+Sharing (spec 4.2 step 5): the models of a modular explorer all store the same motor vectors.
+Pass one `MotorMemory` as `motor=` to all of them: each model then keeps only its sensory side
+(deduplicated, in its own `GrowingIndex`), and `update` appends m to the memory (first model to
+reach that position) or checks that the memory already holds exactly m there.
+
+Exploration noise (spec 3.7) is `explore_noise`, the one place for that rule.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from macob.learning.index import GrowingIndex
+from macob.learning.lbfgs import MinimizeResult, minimize_budgeted
+from macob.learning.lwlr import lwlr_predict
+from macob.learning.memory import MotorMemory, _as_rows
+
+__all__ = ["LWLRModel", "MOTOR_HIGH", "MOTOR_LOW", "NNModel", "NotBootstrapped",
+           "explore_noise"]
+
+MOTOR_LOW, MOTOR_HIGH = -1.0, 1.0
+
+
+class NotBootstrapped(ValueError):
+    """A model holds fewer points than it needs to infer (spec 3.3 rule 1)."""
+
+
+def explore_noise(m, rng: np.random.Generator, sigma_ratio: float = 0.01) -> np.ndarray:
+    """Exploration noise of spec 3.7: clip(m + N(0, (sigma_ratio * 2)^2 I), -1, 1).
+
+    m: (motor_dim,) motor command; rng: the trial's Generator (draws motor_dim normals);
+    sigma_ratio: Explauto's sigma_explo_ratio, times the motor range 2 (0.01 gives 0.02).
+    """
+    m = np.asarray(m, dtype=np.float64)
+    sigma = sigma_ratio * (MOTOR_HIGH - MOTOR_LOW)
+    return np.clip(m + rng.normal(0.0, sigma, size=m.shape), MOTOR_LOW, MOTOR_HIGH)
+
+
+class _Model:
+    """Shared plumbing: the (shared or own) motor memory and the model's sensory index."""
+
+    _needed = 1
+
+    def __init__(self, motor_dim: int, sensory_dim: int, motor: MotorMemory | None = None):
+        for name, value in (("motor_dim", motor_dim), ("sensory_dim", sensory_dim)):
+            if int(value) != value or value < 1:
+                raise ValueError(f"{type(self).__name__}: {name} must be a positive integer, "
+                                 f"got {value!r}")
+        self.motor_dim, self.sensory_dim = int(motor_dim), int(sensory_dim)
+        if motor is None:
+            motor = MotorMemory(self.motor_dim)
+        elif not isinstance(motor, MotorMemory) or motor.dim != self.motor_dim:
+            raise ValueError(f"{type(self).__name__}: motor must be a MotorMemory of dimension "
+                             f"{self.motor_dim}, got {motor!r}")
+        self.motor = motor
+        self._sensory = GrowingIndex(self.sensory_dim)
+
+    def __len__(self) -> int:
+        return len(self._sensory)
+
+    @property
+    def sensory(self) -> np.ndarray:
+        """(n, sensory_dim) copy of the stored outcomes, in insertion order."""
+        return self._sensory.points(np.arange(len(self)))
+
+    @property
+    def sensory_index(self) -> GrowingIndex:
+        """The exact k-NN index over the stored outcomes (insertion index = row)."""
+        return self._sensory
+
+    def update(self, m, s) -> None:
+        """Store one observation: m (motor_dim,), s (sensory_dim,)."""
+        m = _as_rows(m, self.motor_dim, f"{type(self).__name__}.update m", batch=False)
+        s = _as_rows(s, self.sensory_dim, f"{type(self).__name__}.update s", batch=False)
+        self.motor.claim(len(self), m)
+        self._sensory._add_checked(s)
+
+    def update_many(self, motor, sensory) -> None:
+        """Store observations in row order: motor (n, motor_dim), sensory (n, sensory_dim).
+
+        Gives the same state, and bit-identical later results, as n calls to `update`.
+        """
+        motor = _as_rows(motor, self.motor_dim, f"{type(self).__name__}.update_many motor", True)
+        sensory = _as_rows(sensory, self.sensory_dim,
+                           f"{type(self).__name__}.update_many sensory", True)
+        if len(motor) != len(sensory):
+            raise ValueError(f"{type(self).__name__}.update_many: {len(motor)} motor vectors "
+                             f"but {len(sensory)} outcomes")
+        if len(motor) == 0:
+            return
+        self.motor.claim_many(len(self), motor)
+        self._sensory.add(sensory)
+
+    def _require(self, what: str) -> None:
+        if len(self) < self._needed:
+            raise NotBootstrapped(f"{type(self).__name__}.{what}: {len(self)} points stored, "
+                                  f"{self._needed} needed")
+
+    def _motor_index(self) -> GrowingIndex:
+        if len(self.motor) != len(self):
+            raise ValueError(f"{type(self).__name__}: the shared motor memory holds "
+                             f"{len(self.motor)} vectors but this model {len(self)} outcomes; "
+                             f"update every model sharing it before querying")
+        return self.motor.index
+
+    def _goals(self, s_goal, what: str) -> np.ndarray:
+        s_goal = np.asarray(s_goal, dtype=np.float64)
+        if s_goal.ndim not in (1, 2) or s_goal.shape[-1] != self.sensory_dim:
+            raise ValueError(f"{type(self).__name__}.{what}: expected a goal of shape "
+                             f"({self.sensory_dim},) or (q, {self.sensory_dim}), "
+                             f"got {s_goal.shape}")
+        if not np.isfinite(s_goal).all():
+            raise ValueError(f"{type(self).__name__}.{what}: goal must be finite, got {s_goal!r}")
+        return s_goal
+
+    def _commands(self, m, what: str) -> np.ndarray:
+        m = np.asarray(m, dtype=np.float64)
+        if m.ndim not in (1, 2) or m.shape[-1] != self.motor_dim:
+            raise ValueError(f"{type(self).__name__}.{what}: expected a motor command of shape "
+                             f"({self.motor_dim},) or (q, {self.motor_dim}), got {m.shape}")
+        if not np.isfinite(m).all():
+            raise ValueError(f"{type(self).__name__}.{what}: motor command must be finite")
+        return m
+
+    def nn_inverse(self, s_goal) -> np.ndarray:
+        """The stored motor vector whose outcome is nearest to s_goal (ties: first stored).
+
+        s_goal: (sensory_dim,) -> (motor_dim,) copy; or (q, sensory_dim) -> (q, motor_dim).
+        """
+        self._require("inverse")
+        s_goal = self._goals(s_goal, "inverse")
+        _, idx = self._sensory.query(s_goal, 1)
+        return self.motor.array[idx[..., 0]].copy()
+
+    def nbytes(self) -> int:
+        """Approximate memory of the model's own side (the sensory index), in bytes."""
+        return self._sensory.nbytes()
+
+
+class NNModel(_Model):
+    """Nearest-neighbour forward and inverse models (spec 3.4).
+
+    motor_dim, sensory_dim: dimensions of m and s; motor: a shared `MotorMemory` (or None).
+    """
+
+    _needed = 1
+
+    def forward(self, m) -> np.ndarray:
+        """Outcome of the nearest stored motor vector: (motor_dim,) -> (sensory_dim,), or
+        (q, motor_dim) -> (q, sensory_dim)."""
+        self._require("forward")
+        m = self._commands(m, "forward")
+        _, idx = self._motor_index().query(m, 1)
+        return self._sensory.points(idx[..., 0])
+
+    def inverse(self, s_goal) -> np.ndarray:
+        """Copy of the stored motor vector whose outcome is nearest to s_goal: (sensory_dim,)
+        -> (motor_dim,), or (q, sensory_dim) -> (q, motor_dim)."""
+        return self.nn_inverse(s_goal)
+
+
+class LWLRModel(_Model):
+    """LWLR forward model and L-BFGS-B inverse model (spec 3.5-3.6).
+
+    k: neighbours of the regression (also the minimum number of points); sigma: kernel width;
+    maxfun: budget of objective evaluations of one inverse, finite differences included;
+    motor: a shared `MotorMemory` (or None). Keyword-only tuning: regression "gram" (default:
+    the same minimum-norm solution through the pseudo-inverse of the k x k Gram matrix, 2.5-3.5x
+    faster and numerically cleaner) or "pinv" (the original's literal formula and order of
+    operations, whose rounding noise differs on clustered data; see `macob.learning.lwlr`);
+    neighbourhood_size: distinct motor vectors fetched around a point and reused by the inverse
+    while the optimiser stays near it (results identical).
+
+    `last_inverse` holds the `MinimizeResult` of the latest inverse (evaluations, stop reason).
+    """
+
+    def __init__(self, motor_dim: int, sensory_dim: int, k: int = 10, sigma: float = 0.1,
+                 maxfun: int = 200, motor: MotorMemory | None = None, *,
+                 regression: str = "gram", neighbourhood_size: int = 32):
+        super().__init__(motor_dim, sensory_dim, motor)
+        if int(k) != k or k < 1:
+            raise ValueError(f"LWLRModel: k must be a positive integer, got {k!r}")
+        if not sigma > 0:
+            raise ValueError(f"LWLRModel: sigma must be positive, got {sigma!r}")
+        if int(maxfun) != maxfun or maxfun < 1:
+            raise ValueError(f"LWLRModel: maxfun must be a positive integer, got {maxfun!r}")
+        if regression not in ("gram", "pinv"):
+            raise ValueError(f"LWLRModel: regression must be 'gram' or 'pinv', got {regression!r}")
+        self.k, self.sigma, self.maxfun = int(k), float(sigma), int(maxfun)
+        self.regression = regression
+        self.neighbourhood_size = max(int(neighbourhood_size), self.k)
+        self.last_inverse: MinimizeResult | None = None
+
+    @property
+    def _needed(self) -> int:
+        return self.k
+
+    def _predict(self, m: np.ndarray, dist: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        return lwlr_predict(self.motor._data[idx], self._sensory.points(idx), dist, m,
+                            self.sigma, self.regression)
+
+    def forward(self, m) -> np.ndarray:
+        """LWLR prediction: (motor_dim,) -> (sensory_dim,), or (q, motor_dim) ->
+        (q, sensory_dim)."""
+        self._require("forward")
+        m = self._commands(m, "forward")
+        m2 = m[None] if m.ndim == 1 else m
+        dist, idx = self._motor_index().query(m2, self.k)
+        out = self._predict(m2, dist, idx)
+        return out[0] if m.ndim == 1 else out
+
+    def _objective(self, goal: np.ndarray, plain: bool):
+        """e(M) = |LWLR(M) - goal|^2 row by row, (q, motor_dim) -> (q,)."""
+        index, k = self._motor_index(), self.k
+        caches = []
+
+        def neighbours(x):
+            if plain:
+                return index.query(x, k)
+            for j, nb in enumerate(caches):  # usually the latest neighbourhood answers all
+                d, i, ok = nb.query(x, k)
+                if ok.all():
+                    if j:
+                        caches.insert(0, caches.pop(j))
+                    return d, i
+                if ok.any():
+                    break
+            else:
+                ok = np.zeros(len(x), dtype=bool)
+                d, i = np.empty((len(x), k)), np.empty((len(x), k), dtype=np.int64)
+            dist, idx = d, i
+            rows = np.flatnonzero(~ok)
+            while rows.size:  # fetch a neighbourhood around the first point not answered
+                nb = index.neighbourhood(x[rows[0]], self.neighbourhood_size)
+                caches.insert(0, nb)
+                del caches[4:]
+                d, i, ok = nb.query(x[rows], k)
+                if not ok[0]:  # a tie at the neighbourhood's edge: ask the index
+                    d, i = index.query(x[rows], k)
+                    ok[:] = True
+                dist[rows[ok]], idx[rows[ok]] = d[ok], i[ok]
+                rows = rows[~ok]
+            return dist, idx
+
+        def fun_batch(x):
+            dist, idx = neighbours(x)
+            diff = self._predict(x, dist, idx) - goal
+            return (diff * diff).sum(axis=1)
+
+        return fun_batch
+
+    def inverse(self, s_goal, *, plain: bool = False) -> np.ndarray:
+        """Motor command minimising |forward(m) - s_goal|^2 in [-1, 1]^motor_dim (spec 3.6).
+
+        s_goal: (sensory_dim,) -> (motor_dim,); a batch (q, sensory_dim) -> (q, motor_dim) runs
+        one inverse per row. plain=True uses scipy's own finite differences and a full k-NN query
+        per evaluation (the reference the default fast path reproduces).
+        """
+        self._require("inverse")
+        s_goal = self._goals(s_goal, "inverse")
+        if s_goal.ndim == 2:
+            return np.array([self.inverse(g, plain=plain) for g in s_goal]).reshape(
+                len(s_goal), self.motor_dim)
+        start = self.nn_inverse(s_goal)
+        res = minimize_budgeted(self._objective(s_goal, plain), start, maxfun=self.maxfun,
+                                lower=MOTOR_LOW, upper=MOTOR_HIGH, fast=not plain)
+        self.last_inverse = res
+        return res.x

@@ -1,0 +1,217 @@
+"""GrowingIndex: exact k-NN equal to brute force, deterministic, history-independent."""
+
+import pickle
+
+import numpy as np
+import pytest
+
+from macob.learning import GrowingIndex
+from macob.learning.index import _distances_coord_major, distances_to
+
+
+def brute_force(points, q, k):
+    """Reference: order all stored points by (distance, insertion index)."""
+    d = distances_to(points - q)
+    order = np.lexsort((np.arange(len(points)), d))[:k]
+    return d[order], order
+
+
+def assert_brute(index, points, queries, ks):
+    for k in ks:
+        dist, idx = index.query(queries, k)
+        kk = min(k, len(points))
+        assert dist.shape == idx.shape == (len(queries), kk)
+        assert dist.dtype == np.float64 and idx.dtype == np.int64
+        for row, q in enumerate(queries):
+            bd, bi = brute_force(points, q, kk)
+            np.testing.assert_array_equal(idx[row], bi)
+            np.testing.assert_array_equal(dist[row], bd)
+        d1, i1 = index.query(queries[0], k)  # a single query gives the batch's first row
+        np.testing.assert_array_equal(d1, dist[0])
+        np.testing.assert_array_equal(i1, idx[0])
+
+
+def duplicate_heavy(rng, n, dim):
+    """Half copies of one 'object at rest' point, a quarter from a coarse grid (many equal
+    distances), a quarter continuous."""
+    rest = np.full(dim, 0.3)
+    grid = rng.integers(-2, 3, (n // 4, dim)) * 0.5
+    cont = rng.normal(size=(n - n // 2 - n // 4, dim))
+    pts = np.vstack([np.repeat(rest[None], n // 2, axis=0), grid, cont])
+    return pts[rng.permutation(n)]
+
+
+@pytest.mark.parametrize("dim, backend", [(1, "auto"), (2, "auto"), (6, "auto"), (12, "auto"),
+                                          (6, "brute"), (40, "auto")])
+def test_random_data_equals_brute_force(dim, backend):
+    rng = np.random.default_rng(dim)
+    pts = rng.uniform(-1, 1, (3000, dim))
+    index = GrowingIndex(dim, buffer_size=64, backend=backend)
+    index.add(pts[:1000])
+    for p in pts[1000:]:
+        index.add(p)
+    queries = np.vstack([rng.uniform(-1.2, 1.2, (15, dim)), pts[rng.integers(0, 3000, 5)]])
+    assert_brute(index, pts, queries, [1, 2, 10, 40])
+    assert len(index) == 3000 and index.n_unique == 3000
+
+
+@pytest.mark.parametrize("dim, backend", [(2, "auto"), (6, "auto"), (6, "brute"), (6, "sklearn")])
+def test_duplicate_heavy_data_equals_brute_force(dim, backend):
+    rng = np.random.default_rng(10 + dim)
+    pts = duplicate_heavy(rng, 2000, dim)
+    index = GrowingIndex(dim, buffer_size=32, backend=backend)
+    for p in pts:
+        index.add(p)
+    assert index.n_unique < 1000
+    queries = np.vstack([np.full((1, dim), 0.3), rng.integers(-2, 3, (10, dim)) * 0.5,
+                         rng.uniform(-1, 1, (10, dim)), np.full((1, dim), 0.3 + 1e-9)])
+    assert_brute(index, pts, queries, [1, 3, 10, 60, 1500])
+    # the 1000 copies of the rest point come out in insertion order
+    _, idx = index.query(np.full(dim, 0.3), 1000)
+    np.testing.assert_array_equal(idx, np.flatnonzero((pts == 0.3).all(axis=1)))
+
+
+def test_every_insertion_across_rebuilds():
+    rng = np.random.default_rng(3)
+    dim = 3
+    pts = duplicate_heavy(rng, 1200, dim)
+    pts[::7] = rng.uniform(-1, 1, (len(pts[::7]), dim))
+    index = GrowingIndex(dim, buffer_size=8)  # a rebuild every few distinct points
+    rebuilds = set()
+    for i, p in enumerate(pts):
+        index.add(p)
+        rebuilds.add((index._a, index._b))
+        q = np.vstack([rng.uniform(-1, 1, (2, dim)), rng.integers(-2, 3, (1, dim)) * 0.5])
+        assert_brute(index, pts[: i + 1], q, [1, 4] if i % 10 else [1, 4, 25])
+    assert len(rebuilds) > 20  # the big and the mid tree were rebuilt many times
+
+
+def test_insertion_history_does_not_matter():
+    rng = np.random.default_rng(4)
+    dim = 6
+    pts = duplicate_heavy(rng, 1500, dim)
+    one_by_one = GrowingIndex(dim, buffer_size=16)
+    for p in pts:
+        one_by_one.add(p)
+    batch = GrowingIndex(dim, buffer_size=16)
+    batch.add(pts)
+    chunks = GrowingIndex(dim)
+    for part in np.array_split(pts, [3, 10, 100, 101, 700]):
+        chunks.add(part)
+    backends = [GrowingIndex(dim, backend=b) for b in ("sklearn", "brute")]
+    for index in backends:
+        index.add(pts)
+    queries = np.vstack([rng.normal(size=(40, dim)), pts[:5]])
+    for k in (1, 10, 100):
+        ref = one_by_one.query(queries, k)
+        for index in (batch, chunks, *backends):
+            out = index.query(queries, k)
+            np.testing.assert_array_equal(out[0], ref[0])
+            np.testing.assert_array_equal(out[1], ref[1])
+
+
+def test_fixed_distance_formula_does_not_depend_on_the_batch():
+    rng = np.random.default_rng(20)
+    for dim in (1, 2, 7, 8, 12, 93):
+        for shape in [(1,), (2,), (1, 1), (1, 5), (7, 1), (3, 4), (13, 30)]:
+            diff = rng.normal(size=shape + (dim,)) * rng.choice([1e-9, 1.0, 1e3])
+            ref = distances_to(diff)
+            assert ref.shape == shape
+            np.testing.assert_array_equal(_distances_coord_major(np.moveaxis(diff, -1, 0).copy()),
+                                          ref)
+            for i in np.ndindex(shape):  # each difference alone gives the same value
+                assert distances_to(diff[i][None])[0] == ref[i]
+            seq = sum(diff[..., j] ** 2 for j in range(dim)) if dim > 1 else diff[..., 0] ** 2
+            np.testing.assert_array_equal(ref, np.sqrt(seq))  # squares added in coordinate order
+
+
+def test_k_capped_shapes_and_empty_index():
+    index = GrowingIndex(2)
+    d, i = index.query(np.zeros(2), 5)
+    assert d.shape == i.shape == (0,)
+    d, i = index.query(np.zeros((3, 2)), 5)
+    assert d.shape == i.shape == (3, 0)
+    index.add(np.array([1.0, 0.0]))
+    index.add(np.array([0.0, 2.0]))
+    d, i = index.query(np.zeros(2), 5)
+    np.testing.assert_array_equal(i, [0, 1])
+    np.testing.assert_array_equal(d, [1.0, 2.0])
+    assert len(index) == 2
+    d, i = index.query(np.zeros((4, 2)), 1)
+    assert d.shape == (4, 1)
+    d, i = index.query(np.zeros((0, 2)), 1)
+    assert d.shape == (0, 1)
+
+
+def test_invalid_inputs():
+    index = GrowingIndex(3)
+    with pytest.raises(ValueError, match="shape"):
+        index.add(np.zeros(2))
+    with pytest.raises(ValueError, match="finite"):
+        index.add(np.array([0.0, np.nan, 1.0]))
+    with pytest.raises(ValueError, match="k must"):
+        index.query(np.zeros(3), 0)
+    with pytest.raises(ValueError, match="dim"):
+        GrowingIndex(0)
+    with pytest.raises(ValueError, match="backend"):
+        GrowingIndex(2, backend="faiss")
+
+
+def test_signed_zero_is_one_point():
+    index = GrowingIndex(2)
+    index.add(np.array([0.0, 1.0]))
+    index.add(np.array([-0.0, 1.0]))
+    assert index.n_unique == 1
+    d, i = index.query(np.array([0.0, 0.0]), 2)
+    np.testing.assert_array_equal(i, [0, 1])
+    np.testing.assert_array_equal(d, [1.0, 1.0])
+
+
+def test_pickle_round_trip_and_continue():
+    rng = np.random.default_rng(5)
+    pts = duplicate_heavy(rng, 900, 4)
+    index = GrowingIndex(4, buffer_size=16)
+    index.add(pts[:600])
+    clone = pickle.loads(pickle.dumps(index))
+    for p in pts[600:]:
+        index.add(p)
+        clone.add(p)
+    q = rng.normal(size=(10, 4))
+    for k in (1, 7):
+        np.testing.assert_array_equal(index.query(q, k)[1], clone.query(q, k)[1])
+        np.testing.assert_array_equal(index.query(q, k)[0], clone.query(q, k)[0])
+    assert_brute(clone, pts, q, [1, 7])
+
+
+def test_points_accessor():
+    rng = np.random.default_rng(6)
+    pts = duplicate_heavy(rng, 200, 3)
+    index = GrowingIndex(3)
+    index.add(pts)
+    np.testing.assert_array_equal(index.points(np.arange(200)), pts)
+    np.testing.assert_array_equal(index[[3, 5]], pts[[3, 5]])
+
+
+def test_neighbourhood_answers_equal_the_index():
+    rng = np.random.default_rng(7)
+    dim = 5
+    rest = rng.uniform(-1, 1, (1, dim))
+    pts = np.vstack([rng.uniform(-1, 1, (3000, dim)), np.repeat(rest, 50, axis=0)])
+    index = GrowingIndex(dim, buffer_size=64)
+    index.add(pts)
+    answered = 0
+    for center in np.vstack([rest, rng.uniform(-1, 1, (20, dim))]):
+        nb = index.neighbourhood(center, 30)
+        scale = np.r_[np.full(10, 1e-8), rng.choice([1e-3, 0.05, 0.3], 30)][:, None]
+        ys = center + rng.normal(size=(40, dim)) * scale
+        for k in (1, 10):
+            d, i, ok = nb.query(ys, k)
+            ref_d, ref_i = index.query(ys, k)
+            np.testing.assert_array_equal(d[ok], ref_d[ok])
+            np.testing.assert_array_equal(i[ok], ref_i[ok])
+            assert ok[:10].all()  # finite-difference-sized moves stay inside
+            answered += ok.sum()
+    assert answered > 500
+    index.add(np.zeros(dim))
+    with pytest.raises(RuntimeError, match="changed"):
+        nb.query(ys, 1)
