@@ -9,8 +9,13 @@ Prints (medians over repeats; the machines are shared, so timings are noisy):
   * event agreement and error quantiles against the reference env on the 34 golden cases
     (variant B) and on random + grasp-rich commands (variant G, found by babbling through the
     reference env), animals excluded;
-  * seconds per rendered 480 x 480 frame, and per mp4.
-Runs on one core (the process is pinned to CPU 0 where the OS allows it).
+  * seconds per rendered 480 x 480 frame, and per mp4;
+  * for the 3-D scene (`make_env("mujoco-3d")`): how often random commands (DMP variant G) move
+    each item (`--babble` commands; grasp-rich commands are taken from them), `execute` median and
+    p90 on random and grasp-rich commands, the raw mj_step cost, and seconds per 480 x 480 frame
+    from the perspective camera.
+Runs on one core (the process is pinned to CPU 0 where the OS allows it). `--only 2d` or
+`--only 3d` runs one part.
 """
 
 from __future__ import annotations
@@ -100,9 +105,20 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--commands", type=int, default=1000)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--babble", type=int, default=20000,
+                        help="random commands babbled through the 3-D scene (default 20000)")
+    parser.add_argument("--only", choices=["2d", "3d"], default=None)
     args = parser.parse_args(argv)
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+    if args.only != "3d":
+        two_d(args)
+    if args.only != "2d":
+        three_d(args)
+
+
+def two_d(args):
+    """The 2-D scene: speed, fidelity to the reference env, rendering."""
 
     env = make_env("mujoco", seed=0)
     physics = env.physics
@@ -165,6 +181,71 @@ def main(argv=None):
         video = time.perf_counter() - start
     print(f"backend {gl_backend()}: {np.median(costs) * 1e3:.1f} ms per frame (incl. the "
           f"simulation, ~{trajectory_ms / 50:.2f} ms per frame); one 50-frame mp4 {video:.2f} s")
+
+
+def three_d(args):
+    """The 3-D scene: babbling rates, speed, rendering."""
+    env = make_env("mujoco-3d", seed=0)
+    print(f"\n== 3-D scene ({env.scene.path.name}: {len(env.scene.arm.joints)} joints, motor "
+          f"{env.motor_dim}-D, sensory {env.sensory_dim}-D) ==")
+    rng = np.random.default_rng(11)
+    pool = rng.uniform(-1, 1, (args.babble, env.motor_dim))
+    start = time.perf_counter()
+    s = env.execute_many(pool)
+    babble_ms = (time.perf_counter() - start) / len(pool) * 1e3
+    rest = env.execute(np.zeros(env.motor_dim))
+    moved = np.stack([(s[:, env.layout.slice(n)] != rest[env.layout.slice(n)]).any(axis=1)
+                      for n in env.layout.names if n not in ("hand", "cat", "dog")], axis=1)
+    names = [n for n in env.layout.names if n not in ("hand", "cat", "dog")]
+    rates = moved.mean(axis=0)
+    print(f"random babbling ({len(pool)} commands, variant G; {babble_ms:.3f} ms per movement "
+          f"through execute_many): fraction of commands that move each item")
+    for name, rate, count in zip(names, rates, moved.sum(axis=0), strict=True):
+        error = np.sqrt(rate * (1 - rate) / len(pool))
+        print(f"  {name:10s} {rate:7.3%} +- {error:.3%} ({count})")
+    grasps = pool[moved[:, :2].any(axis=1)]
+    objects = pool[moved[:, 2:].any(axis=1)]
+    print(f"  any stick {moved[:, :2].any(axis=1).mean():.3%}, any object "
+          f"{moved[:, 2:].any(axis=1).mean():.3%}")
+
+    random = rng.uniform(-1, 1, (args.commands, env.motor_dim))
+    env.execute_many(random[:50])   # warm up
+    medians, p90s = [], []
+    for _ in range(args.repeats):
+        env.fast_movements = 0
+        times = per_call_ms(env, random)
+        medians.append(np.median(times))
+        p90s.append(np.quantile(times, 0.9))
+    fast = env.fast_movements / len(random)
+    rich = np.vstack([objects, grasps])[:max(100, args.commands // 5)]
+    grasp_times = per_call_ms(env, rich)
+    full_us = raw_step_us(env.model, args.repeats)
+    arm_us = raw_step_us(env.arm_model, args.repeats)
+    median = float(np.median(medians))
+    print(f"execute, random commands: median {median:.3f} ms, p90 {np.median(p90s):.3f} ms "
+          f"({fast:.1%} on the arm-only model); limit {LIMIT_MS} ms -> ratio "
+          f"{median / LIMIT_MS:.2f}")
+    print(f"execute, grasp-rich commands ({len(rich)}, {min(len(objects), len(rich))} catching an "
+          f"object; full model + rules): median {np.median(grasp_times):.3f} ms, p90 "
+          f"{np.quantile(grasp_times, 0.9):.3f} ms")
+    noisy = make_env("mujoco-3d", seed=0, noise=0.1)
+    noisy_times = per_call_ms(noisy, rich)
+    print(f"execute, grasp-rich commands, stick noise 0.1: median {np.median(noisy_times):.3f} "
+          f"ms, p90 {np.quantile(noisy_times, 0.9):.3f} ms")
+    print(f"raw mj_step: full model {full_us:.2f} us, arm-only model {arm_us:.2f} us -> "
+          f"{env.steps_per_movement * arm_us / 1e3:.3f} ms / "
+          f"{env.steps_per_movement * full_us / 1e3:.3f} ms of stepping per movement")
+
+    from macob.envs.render import gl_backend
+
+    env.render_frames(rich[0], size=(480, 480))   # context creation
+    costs = []
+    for r in range(args.repeats):
+        start = time.perf_counter()
+        env.render_frames(rich[r % len(rich)], size=(480, 480))
+        costs.append((time.perf_counter() - start) / 50)
+    print(f"rendering 480 x 480 from the {env.scene.camera!r} camera ({gl_backend()}): "
+          f"{np.median(costs) * 1e3:.1f} ms per frame (incl. the simulation)")
 
 
 if __name__ == "__main__":

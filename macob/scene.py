@@ -5,11 +5,20 @@ the MuJoCo environment are built from the `Scene` this module extracts. The file
 by MuJoCo itself, so defaults, angle units and nested frames are resolved exactly as the
 simulator sees them. See `models/tool_arm_2d.xml` for the conventions (`item_*` texts and
 `tolerance_*` numerics in `<custom>`).
+
+A scene is planar or spatial: the numeric `space_dim` in `<custom>` (2 when absent) says how
+many world coordinates each item reports (x, y or x, y, z), so the sensory layout, the modules
+and the MuJoCo backend follow the model. The arm is read generically: its hinge joints are those
+on the path from the root body to the `hand` site's body, in that order, with their world axes;
+a segment runs from one jointed body's origin to the next (the last one to the hand). The
+optional text `camera` names the model camera videos are rendered from (default "top").
+`models/tool_arm_3d.xml` is the spatial scene.
 """
 
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -19,6 +28,8 @@ import numpy as np
 
 ROLES = ("hand", "stick", "object", "animal", "static")
 KINDS = ("magnetic", "hookloop")
+COMPONENTS = ("x", "y", "z")
+SPACE_DIMS = (2, 3)
 
 
 class SceneError(ValueError):
@@ -27,17 +38,29 @@ class SceneError(ValueError):
 
 @dataclass(frozen=True)
 class Arm:
-    """The serial planar arm: link lengths (m) and rest orientation (units of pi)."""
+    """The serial arm, base to hand.
+
+    base: (dim,) world position of the first segment's origin; lengths: segment lengths (m);
+    angle_shift: rest orientation of the first segment, units of pi (in 2-D its angle in the
+    plane, 0.5 = pointing up; in 3-D its elevation above the xy plane, 0.5 = vertical);
+    joints: the hinge joints, base to hand; axes: (n_joints, 3) their world axes at rest.
+    """
 
     base: np.ndarray
     lengths: tuple[float, ...]
     angle_shift: float
     joints: tuple[str, ...]
+    axes: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
 class Stick:
-    """A stick grasped by its handle; its end attracts objects of the same kind."""
+    """A stick grasped by its handle; its end attracts objects of the same kind.
+
+    handle: (dim,) rest position; angle: azimuth of the rest direction in the xy plane, units of
+    pi (the 2-D stick angle); direction: (dim,) unit rest direction, handle -> end; quat: (4,)
+    rest orientation of the stick body in the world (MuJoCo's w, x, y, z).
+    """
 
     name: str
     kind: str
@@ -45,11 +68,15 @@ class Stick:
     angle: float
     length: float
     tolerance: float
+    direction: np.ndarray | None = None
+    quat: np.ndarray | None = None
 
     @property
     def end(self) -> np.ndarray:
-        """Rest position of the stick end, (2,)."""
-        return stick_end(self.handle, self.angle, self.length)
+        """Rest position of the stick end, (dim,)."""
+        if len(self.handle) == 2:
+            return stick_end(self.handle, self.angle, self.length)
+        return self.handle + self.length * self.direction
 
 
 @dataclass(frozen=True)
@@ -65,7 +92,11 @@ class Item:
 
 @dataclass(frozen=True)
 class Scene:
-    """Everything the environments need to know about one MJCF scene."""
+    """Everything the environments need to know about one MJCF scene.
+
+    components: the world coordinates each item reports, ("x", "y") or ("x", "y", "z");
+    camera: the model camera videos are rendered from.
+    """
 
     path: Path
     arm: Arm
@@ -76,6 +107,12 @@ class Scene:
     sensory_bound: float
     animal_step_std: float
     components: tuple[str, ...] = ("x", "y")
+    camera: str = "top"
+
+    @property
+    def dim(self) -> int:
+        """Spatial dimension of the scene: 2 (planar) or 3."""
+        return len(self.components)
 
     @property
     def objects(self) -> tuple[Item, ...]:
@@ -150,8 +187,12 @@ def load_scene(path: str | Path = "tool_arm_2d") -> Scene:
         i = numerics[name]
         return model.numeric_data[model.numeric_adr[i]:model.numeric_adr[i] + model.numeric_size[i]]
 
-    def body_xy(name: str) -> np.ndarray:
-        return data.body(name).xpos[:2].copy()
+    dim = int(numeric("space_dim")[0]) if "space_dim" in numerics else 2
+    if dim not in SPACE_DIMS:
+        raise SceneError(f"{path.name}: space_dim must be 2 or 3, got {dim}")
+
+    def body_position(name: str) -> np.ndarray:
+        return data.body(name).xpos[:dim].copy()
 
     roles: dict[str, list[str]] = {}
     order = []
@@ -169,42 +210,74 @@ def load_scene(path: str | Path = "tool_arm_2d") -> Scene:
     if [n for n in order if roles[n][0] == "hand"] != ["hand"]:
         raise SceneError(f"{path.name}: exactly one item must have role 'hand'")
 
-    joints, offsets = [], []
-    body = "link1"
-    while True:
-        joints.append(model.joint(model.body(body).jntadr[0]).name)
-        child = f"link{len(joints) + 1}"
-        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, child) < 0:
-            break
-        offsets.append(model.body(child).pos[:2])
-        body = child
-    offsets.append(model.site("hand").pos[:2])
-    lengths = tuple(float(np.hypot(*v)) for v in offsets)
-    arm = Arm(base=body_xy("link1"), lengths=lengths,
-              angle_shift=float(np.arctan2(offsets[0][1], offsets[0][0]) / np.pi),
-              joints=tuple(joints))
-
+    arm = _read_arm(model, data, dim, path.name)
     sticks, items = [], []
     for name in order:
         role, kind = roles[name][0], (roles[name][1] if len(roles[name]) > 1 else None)
         if role == "hand":
             continue
         if role == "stick":
-            handle = data.site(f"{name}_handle").xpos[:2].copy()
+            handle = data.site(f"{name}_handle").xpos[:dim].copy()
+            direction = data.site(f"{name}_end").xpos[:dim] - handle
             xmat = data.body(name).xmat.reshape(3, 3)
             sticks.append(Stick(
                 name=name, kind=kind, handle=handle,
                 angle=float(np.arctan2(xmat[1, 0], xmat[0, 0]) / np.pi),
                 length=float(np.linalg.norm(model.site(f"{name}_end").pos
                                             - model.site(f"{name}_handle").pos)),
-                tolerance=float(numeric(f"tolerance_{name}")[0])))
+                tolerance=float(numeric(f"tolerance_{name}")[0]),
+                direction=direction / np.linalg.norm(direction),
+                quat=data.body(name).xquat.copy()))
         else:
             tolerance = float(numeric(f"tolerance_{name}")[0]) if role == "object" else 0.0
-            items.append(Item(name=name, role=role, kind=kind, position=body_xy(name),
+            items.append(Item(name=name, role=role, kind=kind, position=body_position(name),
                               tolerance=tolerance))
-    for array in [arm.base] + [s.handle for s in sticks] + [i.position for i in items]:
+    arrays = [arm.base, arm.axes] + [i.position for i in items]
+    for array in arrays + [a for s in sticks for a in (s.handle, s.direction, s.quat)]:
         array.setflags(write=False)
+    camera = _text(model, texts["camera"]) if "camera" in texts else "top"
+    if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
+        raise SceneError(f"{path.name}: the video camera {camera!r} is not a camera of the model")
     steps = tuple(int(v) for v in numeric("sample_steps"))
     return Scene(path=path, arm=arm, sticks=tuple(sticks), items=tuple(items), order=tuple(order),
                  sample_steps=steps, sensory_bound=float(numeric("sensory_bound")[0]),
-                 animal_step_std=float(numeric("animal_step_std")[0]))
+                 animal_step_std=float(numeric("animal_step_std")[0]),
+                 components=COMPONENTS[:dim], camera=camera)
+
+
+def _read_arm(model: mujoco.MjModel, data: mujoco.MjData, dim: int, file: str) -> Arm:
+    """The arm chain: the hinge joints on the path from the root to the `hand` site's body."""
+    hand = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "hand")
+    if hand < 0:
+        raise SceneError(f"{file}: the arm needs a site named 'hand' on its last link")
+    path, body = [], int(model.site_bodyid[hand])
+    while body != 0:
+        path.append(body)
+        body = int(model.body_parentid[body])
+    path.reverse()
+    chain, joints = [], []
+    for body in path:
+        ids = range(model.body_jntadr[body], model.body_jntadr[body] + model.body_jntnum[body])
+        if not ids:
+            if chain:
+                raise SceneError(f"{file}: arm body {model.body(body).name!r} has no joint")
+            continue
+        if any(model.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE for j in ids):
+            raise SceneError(f"{file}: the arm's joints must be hinges "
+                             f"(body {model.body(body).name!r})")
+        chain.append(body)
+        joints.extend(ids)
+    if not chain:
+        raise SceneError(f"{file}: the arm has no joint between the root and the hand site")
+    # segment vectors in their parent frames: exact lengths (0.3, not 0.8 - 0.5)
+    offsets = [model.body_pos[b] for b in chain[1:]] + [model.site_pos[hand]]
+    lengths = tuple(math.hypot(*v) for v in offsets)
+    first = (data.xpos[chain[1]] if len(chain) > 1 else data.site_xpos[hand]) - data.xpos[chain[0]]
+    if dim == 2:
+        shift = np.arctan2(first[1], first[0])
+    else:
+        shift = np.arctan2(first[2], np.hypot(first[0], first[1]))
+    return Arm(base=data.xpos[chain[0], :dim].copy(), lengths=lengths,
+               angle_shift=float(shift / np.pi),
+               joints=tuple(model.joint(j).name for j in joints),
+               axes=data.xaxis[list(joints)].copy())

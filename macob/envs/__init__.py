@@ -9,14 +9,18 @@ from macob.envs.base import Environment, Trajectory
 BACKENDS = {
     "reference": "macob.envs.reference:ReferenceEnv",
     "mujoco": "macob.envs.mujoco:MujocoEnv",
+    "mujoco-3d": "macob.envs.mujoco:Mujoco3DEnv",
 }
 
 
 def make_env(name: str = "reference", **kwargs) -> Environment:
-    """Build an environment by name: "reference" (kinematic, exact) or "mujoco" (physics).
+    """Build an environment by name: "reference" (kinematic, exact, the 2-D scene), "mujoco"
+    (physics, the 2-D scene by default) or "mujoco-3d" (physics, the 3-D scene `tool_arm_3d`).
 
     Keyword arguments go to the backend: noise (stick-angle std, units of pi), seed, dmp
-    ("A", "B" or "G"), and for MuJoCo its physics settings.
+    ("A", "B" or "G"), scene (a shipped scene name, an MJCF path or a `Scene`:
+    `make_env("mujoco", scene="tool_arm_3d")` is the "mujoco-3d" world), and for MuJoCo its
+    physics settings.
     """
     if name not in BACKENDS:
         raise ValueError(f"unknown environment {name!r}; valid environments: "

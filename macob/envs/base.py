@@ -31,7 +31,7 @@ class Trajectory:
     joints: (T, n_joints) arm joint angles relative to the parent link, units of pi
     gripper: (T,) gripper state, +1 open / -1 closed
     positions: item name -> (T, c) position of each sensory item (hand, stick ends, objects,
-        animals, statics), in the order of the layout
+        animals, statics), in the order of the layout; c = the scene's dim (2 or 3)
     handles: stick name -> (T, c) handle position
     sensory: (dim,) the sensory vector of the movement
     """
@@ -44,11 +44,21 @@ class Trajectory:
 
 
 class Environment(ABC):
-    """A tool-use world: `execute(m) -> s`, batched `execute_many`, `trajectory`, `layout`."""
+    """A tool-use world: `execute(m) -> s`, batched `execute_many`, `trajectory`, `layout`.
+
+    `space_dims` lists the scene dimensions a backend simulates (2: planar, 3: spatial); a
+    scene of another dimension is refused with a ValueError.
+    """
 
     name: str = ""
+    space_dims: tuple[int, ...] = (2, 3)
 
     def __init__(self, scene: Scene, noise: float = 0.0, seed=None, dmp: str = DEFAULT_VARIANT):
+        if scene.dim not in self.space_dims:
+            raise ValueError(
+                f"the {self.name!r} environment simulates {' or '.join(map(str, self.space_dims))}"
+                f"-D scenes; {scene.path.name} is {scene.dim}-D (space_dim {scene.dim}): use "
+                f"make_env('mujoco', scene={scene_name(scene.path)!r})")
         noise = float(noise)
         if not np.isfinite(noise) or noise < 0:
             raise ValueError(f"noise must be a finite number >= 0 (units of pi), got {noise!r}")

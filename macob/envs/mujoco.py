@@ -1,6 +1,10 @@
 """The MuJoCo environment: the paper's world simulated in MuJoCo physics (`make_env("mujoco")`).
 
-The scene is `models/tool_arm_2d.xml`. Per control step (one of the 50 DMP samples):
+One backend for planar and spatial scenes: `models/tool_arm_2d.xml` by default, and
+`models/tool_arm_3d.xml` (a yaw and 3 pitch joints; `make_env("mujoco-3d")`, or
+`make_env("mujoco", scene="tool_arm_3d")`). Positions are the scene's `dim` world coordinates
+(x, y or x, y, z); the arm chain, its joint axes and the grasp alignment come from the model.
+Per control step (one of the 50 DMP samples):
 
 1. the hinge servos (position actuators) get the clipped DMP joint targets (units of pi -> rad)
    and the two fingers are driven open (command >= 0) or closed; a held stick whose gripper
@@ -8,20 +12,27 @@ The scene is `models/tool_arm_2d.xml`. Per control step (one of the 50 DMP sampl
 2. `substeps` physics steps of `timestep` each (joint angles come out of the simulation);
 3. `mj_kinematics`, then the paper's rules on the *simulated* hand, in the reference order
    (arm -> stick 1 -> stick 2 -> objects): a free stick is grasped when the gripper goes open ->
-   closed (change == +1) with the hand strictly within tolerance of its handle; it is then
-   placed at the pose the rule dictates (handle at the hand, along the last segment, + noise),
-   given the hand's velocity, and welded to the last link (`mjData.eq_active`). Under
-   stick-angle noise a held stick (and what it carries) is re-placed at every held step, the
-   weld's relative pose following. An object of tolerance > 0 is caught when the end of the stick
-   of its kind comes strictly within tolerance: placed at the end and connected to it until
-   the reset, even after the stick is dropped. Animals are mocap bodies random-walking from
-   `env.rng` (std 0.01 per step); statics are fixed; contacts are off; there is no gravity.
+   closed (change == +1) with the hand strictly within tolerance of its handle (Euclidean
+   distance over the scene's coordinates); it is then placed at the pose the rule dictates,
+   from the full pose of the last link: handle at the hand, oriented as the grasp weld's
+   relpose in the last link's frame (the stick along the last segment), turned by
+   noise * pi * N(0, 1) rad about the last arm joint's axis when the noise is on (in 2-D that
+   is the paper's angle noise; in 3-D the last pitch axis, so the stick turns in the arm's
+   plane); it is given the hand's velocity and welded to the last link (`mjData.eq_active`).
+   Under stick-angle noise a held stick (and what it carries) is re-placed at every held
+   step, the weld's relative pose following. An object of tolerance > 0 is caught when the end
+   of the stick of its kind comes strictly within tolerance: placed at the end and connected
+   to it until the reset, even after the stick is dropped. Animals are mocap bodies
+   random-walking in x and y from `env.rng` (std 0.01 per step; on the table in 3-D); statics
+   are fixed; contacts are off; there is no gravity.
 
 Sensory vectors are read from the simulation (sites and bodies after `mj_kinematics`) at the
 scene's sample steps; an item that has not moved yet reports the scene's exact rest constants,
-so unmoved items are bit-identical from call to call and equal to the reference env's.
+so unmoved items are bit-identical from call to call (and, in 2-D, equal to the reference
+env's).
 
-Speed. Before a movement, the hand is predicted kinematically from the DMP targets; when it
+Speed. Before a movement, the hand is predicted from the DMP targets by the model's forward
+kinematics (`mj_kinematics` of the arm-only model at the closing steps); when it
 never closes the gripper within tolerance + `GRASP_MARGIN` of a stick's rest handle, no tool can
 move, and the movement runs on an arm-only copy of the model (tools, animals and statics
 removed: they are decoupled from the arm while nothing is grasped, so the arm moves the same,
@@ -64,7 +75,7 @@ import mujoco
 import numpy as np
 
 from macob.dmp import N_STEPS
-from macob.envs.base import Environment, Trajectory, wrap
+from macob.envs.base import Environment, Trajectory
 from macob.envs.render import RenderMixin
 from macob.scene import Scene, load_scene
 
@@ -179,14 +190,15 @@ def apply_physics(model: mujoco.MjModel, joints: tuple[str, ...], physics: Physi
 
 
 def compile_models(scene: Scene, physics: PhysicsSettings):
-    """The full model of a scene and its arm-only copy (tools, animals, statics removed)."""
+    """The full model of a scene and its arm-only copy (tools, animals, statics and the world
+    body's scenery removed)."""
     full = mujoco.MjModel.from_xml_path(str(scene.path))
     spec = mujoco.MjSpec.from_file(str(scene.path))
     root = full.body_rootid[full.jnt_bodyid[_name2id(full, mujoco.mjtObj.mjOBJ_JOINT,
                                                       scene.arm.joints[0])]]
     arm_bodies = {full.body(b).name for b in range(full.nbody) if full.body_rootid[b] == root}
     arm_bodies.add(full.body(0).name)
-    for element in list(spec.equalities) + [g for g in spec.geoms if g.name == "floor"]:
+    for element in list(spec.equalities) + list(spec.worldbody.geoms):
         spec.delete(element)   # (equalities first: they refer to the bodies)
     for body in list(spec.bodies):
         if body.name and body.name not in arm_bodies:
@@ -197,45 +209,122 @@ def compile_models(scene: Scene, physics: PhysicsSettings):
     return full, arm
 
 
+def _quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = np.empty(4)
+    mujoco.mju_mulQuat(out, a, b)
+    return out
+
+
+def _quat_conjugate(q: np.ndarray) -> np.ndarray:
+    return np.array([q[0], -q[1], -q[2], -q[3]])
+
+
+def _quat_matrix(q: np.ndarray) -> np.ndarray:
+    out = np.empty(9)
+    mujoco.mju_quat2Mat(out, q)
+    return out.reshape(3, 3)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two (3,) vectors (np.cross costs ~10 us per call)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
+def _axis_turn(axis: np.ndarray, angle: float) -> np.ndarray:
+    """The quaternion of a turn by `angle` (rad) about a unit `axis` (3,)."""
+    out = np.empty(4)
+    mujoco.mju_axisAngle2Quat(out, axis, angle)
+    return out
+
+
+def _turn_between(a: np.ndarray, b: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """The shortest turn taking unit vector a (3,) onto unit vector b; for b = -a, half a turn
+    about `normal` (a unit vector perpendicular to a)."""
+    axis = _cross(a, b)
+    sine = np.linalg.norm(axis)
+    if sine < 1e-12:
+        return np.array([1.0, 0.0, 0.0, 0.0]) if a @ b > 0 else _axis_turn(normal, np.pi)
+    return _axis_turn(axis / sine, float(np.arctan2(sine, a @ b)))
+
+
+def _padded(vector, dim: int) -> np.ndarray:
+    """A (dim,) world vector as (3,), zero beyond dim."""
+    out = np.zeros(3)
+    out[:dim] = vector
+    return out
+
+
 @dataclass
-class _Planar:
-    """A body that moves in the plane through 2 slides (and, for a stick, a yaw hinge)."""
+class _Body:
+    """A body of the world that moves through one slide per world coordinate (x, y[, z]) and,
+    for a stick, turns through a hinge (2-D: about z) or a ball joint (3-D).
+
+    The slides come first in the body, so their axes do not turn with it; the body hangs from
+    the world body, so its world orientation is its rest orientation times the joint's turn.
+    """
 
     body: int
-    qpos: np.ndarray       # qpos addresses: slide, slide[, hinge]
-    qvel: np.ndarray       # the matching dof addresses
-    rest: np.ndarray       # (2,) rest position of the body origin
-    rest_angle: float      # rest orientation, units of pi
-    inverse: np.ndarray    # (2, 2): world displacement -> slide values
+    qpos: np.ndarray       # slide qpos addresses, (dim,)
+    qvel: np.ndarray       # slide dof addresses, (dim,)
+    rest: np.ndarray       # (dim,) rest position of the body origin
+    rest_quat: np.ndarray  # (4,) rest orientation in the world
+    inverse: np.ndarray    # (dim, dim): world displacement -> slide values
+    turn: str | None       # None, "hinge" or "ball"
+    turn_qpos: int = -1
+    turn_qvel: int = -1
+    axis: np.ndarray | None = None   # (3,) world axis of the hinge
 
     @classmethod
-    def of(cls, model, data, name: str) -> _Planar:
+    def of(cls, model, data, name: str, dim: int) -> _Body:
         body = _name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
-        joints = range(model.body_jntadr[body], model.body_jntadr[body] + model.body_jntnum[body])
-        slides = [j for j in joints if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE]
-        hinges = [j for j in joints if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
-        if len(slides) != 2 or len(hinges) > 1:
-            raise ValueError(f"body {name!r} must move through 2 slide joints (and at most one "
-                             f"hinge); it has {len(slides)} slides, {len(hinges)} hinges")
-        axes = data.xaxis[slides, :2].T
-        xmat = data.xmat[body].reshape(3, 3)
+        joints = list(range(model.body_jntadr[body],
+                            model.body_jntadr[body] + model.body_jntnum[body]))
+        kinds = mujoco.mjtJoint
+        slides = [j for j in joints if model.jnt_type[j] == kinds.mjJNT_SLIDE]
+        turns = [j for j in joints if model.jnt_type[j] == kinds.mjJNT_HINGE
+                 or model.jnt_type[j] == kinds.mjJNT_BALL]
+        if (len(slides) != dim or len(turns) > 1 or len(slides) + len(turns) != len(joints)
+                or (turns and turns[0] < max(slides)) or model.body_parentid[body] != 0):
+            names = [model.joint(j).name for j in joints]
+            raise ValueError(f"body {name!r} must hang from the world body and move through "
+                             f"{dim} slide joints, then at most one hinge or ball joint; it has "
+                             f"{len(slides)} slides and the joints {names}")
+        turn = None
+        if turns:
+            turn = "hinge" if model.jnt_type[turns[0]] == kinds.mjJNT_HINGE else "ball"
         return cls(body=body,
-                   qpos=np.array([model.jnt_qposadr[j] for j in slides + hinges]),
-                   qvel=np.array([model.jnt_dofadr[j] for j in slides + hinges]),
-                   rest=data.xpos[body, :2].copy(),
-                   rest_angle=float(np.arctan2(xmat[1, 0], xmat[0, 0]) / np.pi),
-                   inverse=np.linalg.inv(axes))
+                   qpos=np.array([model.jnt_qposadr[j] for j in slides]),
+                   qvel=np.array([model.jnt_dofadr[j] for j in slides]),
+                   rest=data.xpos[body, :dim].copy(),
+                   rest_quat=data.xquat[body].copy(),
+                   inverse=np.linalg.inv(data.xaxis[slides, :dim].T),
+                   turn=turn,
+                   turn_qpos=int(model.jnt_qposadr[turns[0]]) if turns else -1,
+                   turn_qvel=int(model.jnt_dofadr[turns[0]]) if turns else -1,
+                   axis=data.xaxis[turns[0]].copy() if turn == "hinge" else None)
 
-    def place(self, data, position, angle=None, velocity=(0.0, 0.0), spin=0.0):
-        """Put the body origin at `position` (2,), oriented at `angle` (units of pi)."""
-        data.qpos[self.qpos[:2]] = self.inverse @ (np.asarray(position) - self.rest)
-        data.qvel[self.qvel[:2]] = self.inverse @ np.asarray(velocity)
-        if len(self.qpos) == 3:
-            data.qpos[self.qpos[2]] = np.pi * wrap(angle - self.rest_angle)
-            data.qvel[self.qvel[2]] = spin
+    def place(self, data, position, quat=None, velocity=None, omega=None):
+        """Put the body origin at `position` (dim,), oriented as `quat` (4,, world; turning
+        bodies only), moving at `velocity` (dim,) and turning at `omega` (3,, world, rad/s)."""
+        data.qpos[self.qpos] = self.inverse @ (np.asarray(position) - self.rest)
+        data.qvel[self.qvel] = 0.0 if velocity is None else self.inverse @ np.asarray(velocity)
+        omega = np.zeros(3) if omega is None else np.asarray(omega)
+        if self.turn == "hinge":
+            turn = _quat_multiply(quat, _quat_conjugate(self.rest_quat))
+            angle = 2.0 * np.arctan2(turn[1:] @ self.axis, turn[0])
+            data.qpos[self.turn_qpos] = np.mod(angle + np.pi, 2.0 * np.pi) - np.pi
+            data.qvel[self.turn_qvel] = omega @ self.axis
+        elif self.turn == "ball":
+            q, v = self.turn_qpos, self.turn_qvel
+            data.qpos[q:q + 4] = _quat_multiply(_quat_conjugate(self.rest_quat), quat)
+            data.qvel[v:v + 3] = _quat_matrix(quat).T @ omega   # (a ball's is in its frame)
 
     def stop(self, data):
         data.qvel[self.qvel] = 0.0
+        if self.turn is not None:
+            v = self.turn_qvel
+            data.qvel[v:v + (1 if self.turn == "hinge" else 3)] = 0.0
 
 
 class ToolWorld:
@@ -245,12 +334,13 @@ class ToolWorld:
     the physics, then `apply_rules()` (kinematics, grasps, noisy re-placement, attachments).
     Shared by `MujocoEnv` and the dm_control task (`macob.envs.control`). `rng` needs
     `standard_normal()` (a numpy Generator or RandomState); `noise` is the stick-angle std in
-    units of pi.
+    units of pi. Positions are the scene's `dim` world coordinates (x, y[, z]).
     """
 
     def __init__(self, scene: Scene, model: mujoco.MjModel, data: mujoco.MjData,
                  noise: float = 0.0, rng=None):
         self.scene, self.model, self.data = scene, model, data
+        self.dim = dim = scene.dim
         self.noise = float(noise)
         self.rng = rng
         obj = mujoco.mjtObj
@@ -258,8 +348,9 @@ class ToolWorld:
         self.servo, self.fingers = _arm_actuators(model, scene.arm.joints)
         self.finger_open = model.actuator_ctrlrange[self.fingers, 1].copy()
         self.finger_closed = model.actuator_ctrlrange[self.fingers, 0].copy()
-        self.joint_qpos = np.array([model.jnt_qposadr[_name2id(model, obj.mjOBJ_JOINT, j)]
-                                    for j in scene.arm.joints])
+        joint_ids = [_name2id(model, obj.mjOBJ_JOINT, j) for j in scene.arm.joints]
+        self.joint_qpos = np.array([model.jnt_qposadr[j] for j in joint_ids])
+        self.noise_joint = joint_ids[-1]   # stick-angle noise turns about the last joint's axis
         self.finger_qpos = np.array([model.jnt_qposadr[model.actuator_trnid[a, 0]]
                                      for a in self.fingers], dtype=int)
         data.qpos[self.finger_qpos] = self.finger_open
@@ -267,13 +358,23 @@ class ToolWorld:
         mujoco.mj_kinematics(model, data)
         self.hand = _name2id(model, obj.mjOBJ_SITE, "hand")
         self.link = model.site_bodyid[self.hand]
-        self.sticks = [_Planar.of(model, data, s.name) for s in scene.sticks]
+        self.sticks = [_Body.of(model, data, s.name, dim) for s in scene.sticks]
         self.stick_ends = [_name2id(model, obj.mjOBJ_SITE, f"{s.name}_end") for s in scene.sticks]
         self.stick_handles = [_name2id(model, obj.mjOBJ_SITE, f"{s.name}_handle")
                               for s in scene.sticks]
+        for k, stick in enumerate(scene.sticks):
+            if model.site_bodyid[self.stick_ends[k]] != self.sticks[k].body or \
+                    model.site_bodyid[self.stick_handles[k]] != self.sticks[k].body:
+                raise ValueError(f"the sites {stick.name}_handle and {stick.name}_end must be "
+                                 f"on the body {stick.name!r}")
+        self.handle_offset = [model.site_pos[h].copy() for h in self.stick_handles]
+        self.end_offset = [model.site_pos[e].copy() for e in self.stick_ends]
         self.tol2 = np.array([s.tolerance ** 2 for s in scene.sticks])
         self.grasp_eq = np.array([_name2id(model, obj.mjOBJ_EQUALITY, f"grasp_{s.name}")
                                   for s in scene.sticks], dtype=int)
+        # the stick's orientation in the last link's frame when held: the weld's relpose, the
+        # model's statement of "along the last segment"
+        self.grasp_quat = [model.eq_data[eq, 6:10].copy() for eq in self.grasp_eq]
         for k, eq in enumerate(self.grasp_eq):
             # handle site (stick frame) on the hand site (link frame); relquat set per grasp
             model.eq_data[eq, 0:3] = model.site_pos[self.stick_handles[k]]
@@ -281,7 +382,7 @@ class ToolWorld:
             model.eq_data[eq, 11] = 0.0
         kinds = {s.kind: k for k, s in enumerate(scene.sticks)}
         self.objects = [o for o in scene.objects if o.tolerance > 0]
-        self.object_bodies = [_Planar.of(model, data, o.name) for o in self.objects]
+        self.object_bodies = [_Body.of(model, data, o.name, dim) for o in self.objects]
         self.object_stick = np.array([kinds[o.kind] for o in self.objects], dtype=int)
         self.object_tol2 = np.array([o.tolerance ** 2 for o in self.objects])
         self.attach_eq = np.array([_name2id(model, obj.mjOBJ_EQUALITY, f"attach_{o.name}")
@@ -293,8 +394,8 @@ class ToolWorld:
                                  for a in scene.animals], dtype=int)
         if (self.animals < 0).any():
             raise ValueError("animals must be mocap bodies")
-        ends = data.site_xpos[np.array(self.stick_ends, dtype=int)[self.object_stick], :2]
-        rest = np.array([o.rest for o in self.object_bodies]).reshape(-1, 2)
+        ends = data.site_xpos[np.array(self.stick_ends, dtype=int)[self.object_stick], :dim]
+        rest = np.array([o.rest for o in self.object_bodies]).reshape(-1, dim)
         self._catch_at_rest = ((ends - rest) ** 2).sum(axis=1) < self.object_tol2
         self.fresh = True
         self._eq_data = model.eq_data.copy()
@@ -342,12 +443,10 @@ class ToolWorld:
                 self.held[k] = False
             self._update()
 
-    def hand_pose(self) -> tuple[np.ndarray, float]:
-        """Simulated hand position (2,) and absolute angle of the last segment (units of pi)."""
+    def hand_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Simulated hand position (dim,) and world orientation (4,) of the last link."""
         d = self.data
-        hand = d.site_xpos[self.hand, :2]
-        segment = hand - d.xpos[self.link, :2]
-        return hand, float(np.arctan2(segment[1], segment[0]) / np.pi)
+        return d.site_xpos[self.hand, :self.dim].copy(), d.xquat[self.link].copy()
 
     def apply_rules(self) -> bool:
         """The paper's stick and object rules on the simulated state (call it right after the
@@ -355,7 +454,7 @@ class ToolWorld:
 
         Positions are brought up to date only when a rule can fire (a closing gripper, a held
         stick under noise, an object its stick could reach); call `kinematics()` before
-        reading them.
+        reading them. Distances are Euclidean over the scene's `dim` coordinates.
         """
         m, d = self.model, self.data
         self.fresh = False
@@ -364,20 +463,16 @@ class ToolWorld:
         mujoco.mj_kinematics(m, d)
         self.fresh = True
         placed = False
-        hand = None
+        dim = self.dim
         for k in range(len(self.sticks)):
             if self.held[k]:
                 if self.noise and self.change == 0.0:
-                    hand = self.hand_pose() if hand is None else hand
-                    self._hold(k, *hand)
+                    self._hold(k)
                     placed = True
             elif self.change == 1.0:
-                position = d.site_xpos[self.hand]
-                handle = d.site_xpos[self.stick_handles[k]]
-                dx, dy = position[0] - handle[0], position[1] - handle[1]
-                if dx * dx + dy * dy < self.tol2[k]:
-                    hand = self.hand_pose() if hand is None else hand
-                    self._hold(k, *hand)
+                gap = d.site_xpos[self.hand, :dim] - d.site_xpos[self.stick_handles[k], :dim]
+                if (gap * gap).sum() < self.tol2[k]:
+                    self._hold(k)
                     d.eq_active[self.grasp_eq[k]] = 1
                     self.held[k] = self.grasped[k] = True
                     placed = True
@@ -385,10 +480,9 @@ class ToolWorld:
             mujoco.mj_kinematics(m, d)
         caught = False
         for j in np.flatnonzero(self._watch()):
-            end = d.site_xpos[self.stick_ends[self.object_stick[j]]]
-            rest = self.object_bodies[j].rest
-            dx, dy = end[0] - rest[0], end[1] - rest[1]
-            if dx * dx + dy * dy < self.object_tol2[j]:
+            gap = d.site_xpos[self.stick_ends[self.object_stick[j]], :dim] - \
+                self.object_bodies[j].rest
+            if (gap * gap).sum() < self.object_tol2[j]:
                 self._carry(j)
                 d.eq_active[self.attach_eq[j]] = 1
                 self.caught[j] = caught = True
@@ -412,36 +506,40 @@ class ToolWorld:
             mujoco.mj_kinematics(self.model, self.data)
             self.fresh = True
 
-    def _hold(self, k: int, hand: np.ndarray, hand_angle: float):
-        """Place stick k at the hand along the last segment (+ noise), moving with the hand."""
-        m, d = self.model, self.data
-        angle = hand_angle
+    def _hold(self, k: int):
+        """Place stick k as the grasp rule dictates, moving with the hand: its handle at the hand,
+        oriented along the last segment (the weld's relpose in the last link's frame), turned
+        by noise * pi * N(0, 1) rad about the last arm joint's axis when the noise is on (in 2-D
+        that is the paper's angle noise; in 3-D it turns the stick in the arm's plane)."""
+        m, d, dim = self.model, self.data, self.dim
+        link = d.xquat[self.link].copy()
+        quat = _quat_multiply(link, self.grasp_quat[k])
         if self.noise:
-            angle = float(wrap(hand_angle + self.noise * self.rng.standard_normal()))
+            angle = np.pi * self.noise * self.rng.standard_normal()
+            quat = _quat_multiply(_axis_turn(d.xaxis[self.noise_joint], angle), quat)
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self.hand)
-        velocity = self._jacp[:2] @ d.qvel
-        spin = float(self._jacr[2] @ d.qvel)
-        self.sticks[k].place(d, hand, angle, velocity, spin)
-        xmat = d.xmat[self.link]
-        relative = np.pi * angle - np.arctan2(xmat[3], xmat[0])
-        m.eq_data[self.grasp_eq[k], 6:10] = (np.cos(relative / 2), 0.0, 0.0,
-                                              np.sin(relative / 2))
+        velocity = self._jacp @ d.qvel
+        omega = self._jacr @ d.qvel
+        rotation = _quat_matrix(quat)
+        hand = d.site_xpos[self.hand]
+        origin = hand - rotation @ self.handle_offset[k]
+        origin_velocity = velocity + _cross(omega, origin - hand)
+        self.sticks[k].place(d, origin[:dim], quat, origin_velocity[:dim], omega)
+        m.eq_data[self.grasp_eq[k], 6:10] = _quat_multiply(_quat_conjugate(link), quat)
         carried = np.flatnonzero(self.caught & (self.object_stick == k))
         if carried.size:
-            length = self.scene.sticks[k].length
-            offset = length * np.array([np.cos(np.pi * angle), np.sin(np.pi * angle)])
+            end = origin + rotation @ self.end_offset[k]
+            end_velocity = velocity + _cross(omega, end - hand)
             for j in carried:
-                self.object_bodies[j].place(d, hand + offset,
-                                            velocity=velocity + spin * np.array([-offset[1],
-                                                                                 offset[0]]))
+                self.object_bodies[j].place(d, end[:dim], velocity=end_velocity[:dim])
 
     def _carry(self, j: int):
         """Place object j at the end of its stick, moving with it."""
         m, d = self.model, self.data
         end_site = self.stick_ends[self.object_stick[j]]
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, end_site)
-        self.object_bodies[j].place(d, d.site_xpos[end_site, :2].copy(),
-                                    velocity=self._jacp[:2] @ d.qvel)
+        self.object_bodies[j].place(d, d.site_xpos[end_site, :self.dim].copy(),
+                                    velocity=(self._jacp @ d.qvel)[:self.dim])
 
     def check(self, what: str = "the movement"):
         """Raise `SimulationError` if MuJoCo warned or the state is not finite."""
@@ -458,17 +556,28 @@ class ToolWorld:
     # -- kinematic poses (rendering) --------------------------------------------------------
     def set_pose(self, joints, gripper: float, handles, ends, objects, animals):
         """Pose the model kinematically (no physics): arm joints (n,) units of pi, gripper state,
-        stick handles / ends {name: (2,)}, objects {name: (2,)}, animals {name: (2,)}."""
-        m, d = self.model, self.data
+        stick handles / ends {name: (dim,)}, objects {name: (dim,)}, animals {name: (dim,)}.
+
+        A stick is turned from its rest orientation by the shortest turn onto its handle -> end
+        direction (its roll about its own axis, invisible, is not recorded)."""
+        m, d, dim = self.model, self.data, self.dim
         d.qpos[self.joint_qpos] = np.pi * np.asarray(joints)
         d.qpos[self.finger_qpos] = self.finger_open if gripper >= 0 else self.finger_closed
-        for stick, planar in zip(self.scene.sticks, self.sticks, strict=True):
-            direction = np.asarray(ends[stick.name]) - np.asarray(handles[stick.name])
-            planar.place(d, handles[stick.name], np.arctan2(direction[1], direction[0]) / np.pi)
-        for item, planar in zip(self.objects, self.object_bodies, strict=True):
-            planar.place(d, objects[item.name])
+        for k, (stick, body) in enumerate(zip(self.scene.sticks, self.sticks, strict=True)):
+            rest = _quat_matrix(body.rest_quat)
+            along = rest @ (self.end_offset[k] - self.handle_offset[k])
+            along /= np.linalg.norm(along)
+            direction = _padded(np.asarray(ends[stick.name]) - np.asarray(handles[stick.name]),
+                                dim)
+            direction /= np.linalg.norm(direction)
+            quat = _quat_multiply(_turn_between(along, direction, rest[:, 2]), body.rest_quat)
+            origin = _padded(handles[stick.name], dim) - \
+                _quat_matrix(quat) @ self.handle_offset[k]
+            body.place(d, origin[:dim], quat)
+        for item, body in zip(self.objects, self.object_bodies, strict=True):
+            body.place(d, objects[item.name])
         for animal, mocap in zip(self.scene.animals, self.animals, strict=True):
-            d.mocap_pos[mocap, :2] = animals[animal.name]
+            d.mocap_pos[mocap, :dim] = animals[animal.name]
         mujoco.mj_kinematics(m, d)
 
 
@@ -476,18 +585,21 @@ class MujocoEnv(RenderMixin, Environment):
     """`make_env("mujoco")`: the paper's world in MuJoCo physics, same interface as "reference".
 
     noise: stick-angle std (units of pi); seed: of `env.rng` (animals, noise); dmp: "A", "B" or
-    "G"; physics settings: timestep (s), substeps (per control step), servo_kp, servo_kv,
-    solref, solimp (see the module docstring for the defaults and why).
+    "G"; scene: a shipped scene name ("tool_arm_2d", "tool_arm_3d"), an MJCF path or a `Scene`;
+    physics settings: timestep (s), substeps (per control step), servo_kp, servo_kv, solref,
+    solimp (see the module docstring for the defaults and why).
     """
 
     name = "mujoco"
+    default_scene = "tool_arm_2d"
 
     def __init__(self, noise: float = 0.0, seed=None, dmp: str = "G",
-                 scene: Scene | str = "tool_arm_2d", *, timestep: float = DEFAULT_TIMESTEP,
+                 scene: Scene | str | None = None, *, timestep: float = DEFAULT_TIMESTEP,
                  substeps: int = DEFAULT_SUBSTEPS, servo_kp: float | None = None,
                  servo_kv: float | None = None, solref: tuple[float, float] | None = None,
                  solimp: tuple[float, ...] = DEFAULT_SOLIMP):
-        scene = load_scene(scene) if isinstance(scene, str) else scene
+        scene = self.default_scene if scene is None else scene
+        scene = scene if isinstance(scene, Scene) else load_scene(scene)
         super().__init__(scene, noise=noise, seed=seed, dmp=dmp)
         self.physics = PhysicsSettings(timestep=timestep, substeps=substeps, servo_kp=servo_kp,
                                        servo_kv=servo_kv, solref=solref, solimp=solimp)
@@ -496,17 +608,17 @@ class MujocoEnv(RenderMixin, Environment):
         self.world = ToolWorld(scene, self.model, self.data, noise=self.noise, rng=self.rng)
         self._arm = ToolWorld(self._arm_scene(scene), self.arm_model,
                               mujoco.MjData(self.arm_model))
+        self._pose_data = mujoco.MjData(self.arm_model)   # forward kinematics of targets
         self.steps_per_movement = N_STEPS * self.physics.substeps
-        arm = scene.arm
-        self._lengths = np.array(arm.lengths)
-        self._handles = np.array([s.handle for s in scene.sticks])
+        self._dim = dim = scene.dim
+        self._handles = np.array([s.handle for s in scene.sticks]).reshape(-1, dim)
         self._tol2 = np.array([s.tolerance for s in scene.sticks]) ** 2
         self._margin2 = (np.array([s.tolerance for s in scene.sticks]) + GRASP_MARGIN) ** 2
-        self._animal_start = np.array([a.position for a in scene.animals])
-        self._index = {sub.name: np.arange(sub.start, sub.start + 2 * sub.n_samples).reshape(2, -1)
-                       for sub in self.layout.subspaces}
+        self._animal_start = np.array([a.position for a in scene.animals]).reshape(-1, dim)
+        self._index = {sub.name: np.arange(sub.start, sub.start + dim * sub.n_samples)
+                       .reshape(dim, -1) for sub in self.layout.subspaces}
         hand = self.layout["hand"]
-        self._gripper_index = np.arange(hand.start + 2 * hand.n_samples, hand.stop)
+        self._gripper_index = np.arange(hand.start + dim * hand.n_samples, hand.stop)
         self._animal_index = np.array([self._index[a.name] for a in scene.animals])
         self._sample_step = np.zeros(N_STEPS, dtype=bool)
         self._sample_step[self._steps] = True
@@ -534,10 +646,16 @@ class MujocoEnv(RenderMixin, Environment):
 
     # -- targets ----------------------------------------------------------------------------
     def _kinematic_hand(self, targets: np.ndarray) -> np.ndarray:
-        """Hand positions (..., 2) of the joint targets (..., n_dofs) by forward kinematics."""
-        angles = np.cumsum(targets[..., :-1], axis=-1) + self.scene.arm.angle_shift
-        hand = np.exp(1j * np.pi * angles) @ self._lengths
-        return np.stack([hand.real, hand.imag], axis=-1) + self.scene.arm.base
+        """Hand positions (k, dim) of joint targets (k, n_dofs), by the model's forward
+        kinematics (the arm-only model, whatever its chain)."""
+        m, d = self.arm_model, self._pose_data
+        qpos = self._arm.joint_qpos
+        hand = np.empty((len(targets), self._dim))
+        for i, target in enumerate(targets):
+            d.qpos[qpos] = np.pi * target[:-1]
+            mujoco.mj_kinematics(m, d)
+            hand[i] = d.site_xpos[self._arm.hand, :self._dim]
+        return hand
 
     def _may_grasp(self, targets: np.ndarray) -> np.ndarray:
         """(n,) bool: commands whose kinematic hand closes the gripper near a rest handle."""
@@ -561,7 +679,7 @@ class MujocoEnv(RenderMixin, Environment):
 
     # -- the two paths ----------------------------------------------------------------------
     def _run_arm(self, targets: np.ndarray, record: bool = False):
-        """Arm-only movement: the hand (n, 2) and joints (n, n_joints) at the sample steps (or
+        """Arm-only movement: the hand (n, dim) and joints (n, n_joints) at the sample steps (or
         every step with `record`), or None if the simulated hand closes the gripper within
         tolerance of a stick's rest handle (a grasp: the full model must run)."""
         world = self._arm
@@ -573,7 +691,8 @@ class MujocoEnv(RenderMixin, Environment):
         closing[1:] = is_open[:-1] & ~is_open[1:]
         keep = np.ones(N_STEPS, dtype=bool) if record else self._sample_step
         look = closing | keep
-        hand = np.empty((keep.sum(), 2))
+        dim = self._dim
+        hand = np.empty((keep.sum(), dim))
         joints = np.empty((keep.sum(), len(world.joint_qpos)))
         site, k, j = world.hand, self.physics.substeps, 0
         for t in range(N_STEPS):
@@ -581,7 +700,7 @@ class MujocoEnv(RenderMixin, Environment):
             mujoco.mj_step(m, d, k)
             if look[t]:
                 mujoco.mj_kinematics(m, d)
-                position = d.site_xpos[site, :2]
+                position = d.site_xpos[site, :dim]
                 if closing[t] and (((position - self._handles) ** 2).sum(axis=1)
                                    < self._tol2).any():
                     return None
@@ -593,40 +712,40 @@ class MujocoEnv(RenderMixin, Environment):
         return hand, joints / np.pi
 
     def _run_full(self, targets: np.ndarray, walk: np.ndarray, record: bool = False):
-        """Full-model movement with the rules: samples {name: (n_samples, 2)} (or every step
+        """Full-model movement with the rules: samples {name: (n_samples, dim)} (or every step
         with `record`) of the items that moved, the hand and the joints (T, n_joints)."""
         world = self.world
         world.rng, world.noise = self.rng, self.noise   # (a trial may swap env.rng)
         m, d = self.model, self.data
         world.reset()
-        k = self.physics.substeps
+        k, dim = self.physics.substeps, self._dim
         steps = np.arange(N_STEPS) if record else self._steps
         n = len(steps)
-        hand = np.empty((n, 2))
-        ends = {s.name: np.empty((n, 2)) for s in self.scene.sticks}
-        handles = {s.name: np.empty((n, 2)) for s in self.scene.sticks}
-        objects = {o.name: np.empty((n, 2)) for o in world.objects}
+        hand = np.empty((n, dim))
+        ends = {s.name: np.empty((n, dim)) for s in self.scene.sticks}
+        handles = {s.name: np.empty((n, dim)) for s in self.scene.sticks}
+        objects = {o.name: np.empty((n, dim)) for o in world.objects}
         joints = np.empty((n, len(self.scene.arm.joints)))
         moved_at = {}   # item -> first recorded row where it has moved
         j = 0
         for t in range(N_STEPS):
             world.control(targets[t])
-            d.mocap_pos[world.animals, :2] = walk[t]
+            d.mocap_pos[world.animals, :dim] = walk[t]
             mujoco.mj_step(m, d, k)
             world.apply_rules()
             if record or self._sample_step[t]:
                 world.kinematics()
-                hand[j] = d.site_xpos[world.hand, :2]
+                hand[j] = d.site_xpos[world.hand, :dim]
                 joints[j] = d.qpos[world.joint_qpos] / np.pi
                 for s, stick in enumerate(self.scene.sticks):
                     if world.grasped[s]:
                         moved_at.setdefault(stick.name, j)
-                        ends[stick.name][j] = d.site_xpos[world.stick_ends[s], :2]
-                        handles[stick.name][j] = d.site_xpos[world.stick_handles[s], :2]
+                        ends[stick.name][j] = d.site_xpos[world.stick_ends[s], :dim]
+                        handles[stick.name][j] = d.site_xpos[world.stick_handles[s], :dim]
                 for o, item in enumerate(world.objects):
                     if world.caught[o]:
                         moved_at.setdefault(item.name, j)
-                        objects[item.name][j] = d.xpos[world.object_bodies[o].body, :2]
+                        objects[item.name][j] = d.xpos[world.object_bodies[o].body, :dim]
                 j += 1
         world.check("a movement")
         moved = {}
@@ -642,9 +761,13 @@ class MujocoEnv(RenderMixin, Environment):
         return hand, moved, handles, joints
 
     def _walk(self) -> np.ndarray:
-        """The animals' random walks over one movement, (T, n_animals, 2)."""
+        """The animals' random walks over one movement, (T, n_animals, dim): steps of
+        N(0, std^2) in x and y (on the table in 3-D, where z stays at the start)."""
         steps = self.rng.normal(0.0, self.scene.animal_step_std,
-                                (N_STEPS,) + self._animal_start.shape)
+                                (N_STEPS, len(self._animal_start), 2))
+        if self._dim > 2:
+            steps = np.concatenate([steps, np.zeros(steps.shape[:2] + (self._dim - 2,))],
+                                   axis=-1)
         return self._animal_start + np.cumsum(steps, axis=0)
 
     def _simulate(self, targets: np.ndarray, may_grasp: bool, walk: np.ndarray,
@@ -655,7 +778,7 @@ class MujocoEnv(RenderMixin, Environment):
             arm = self._run_arm(targets, record)
             if arm is not None:
                 self.fast_movements += 1
-                handles = {name: np.broadcast_to(h, (len(arm[0]), 2))
+                handles = {name: np.broadcast_to(h, (len(arm[0]), self._dim))
                            for name, h in self._rest_handles.items()}
                 return arm[0], {}, handles, arm[1]
         return self._run_full(targets, walk, record)
@@ -692,7 +815,7 @@ class MujocoEnv(RenderMixin, Environment):
             hand, moved, handles, joints = self._simulate(targets, may_grasp, walk, record=True)
         except SimulationError as error:
             raise SimulationError(f"{error} Motor command: {m.tolist()}") from None
-        positions = {name: np.broadcast_to(pos, (N_STEPS, 2))
+        positions = {name: np.broadcast_to(pos, (N_STEPS, self._dim))
                      for name, pos in self._rest_positions.items()}
         positions |= moved | {"hand": hand}
         positions |= {a.name: walk[:, k] for k, a in enumerate(self.scene.animals)}
@@ -701,3 +824,26 @@ class MujocoEnv(RenderMixin, Environment):
         sensory = self.sample({k: v[None] for k, v in positions.items()}, gripper[None])[0]
         return Trajectory(joints=joints, gripper=gripper, positions=positions, handles=handles,
                           sensory=sensory)
+
+
+class Mujoco3DEnv(MujocoEnv):
+    """`make_env("mujoco-3d")`: the MuJoCo backend on the spatial scene `tool_arm_3d` (a yaw
+    and 3 pitch joints: 15 motor parameters; hand 12-D, every other item 9-D).
+
+    The same class as "mujoco" with another default scene, so that trial records name the
+    backend that made them; `make_env("mujoco", scene="tool_arm_3d")` is the same world.
+    A `scene` must be spatial (space_dim 3).
+    """
+
+    name = "mujoco-3d"
+    default_scene = "tool_arm_3d"
+
+    def __init__(self, noise: float = 0.0, seed=None, dmp: str = "G",
+                 scene: Scene | str | None = None, **physics):
+        scene = self.default_scene if scene is None else scene
+        scene = scene if isinstance(scene, Scene) else load_scene(scene)
+        if scene.dim != 3:
+            raise ValueError(f"the mujoco-3d environment needs a spatial scene (space_dim 3); "
+                             f"{scene.path.name} is {scene.dim}-D: use make_env('mujoco', "
+                             f"scene=...)")
+        super().__init__(noise=noise, seed=seed, dmp=dmp, scene=scene, **physics)

@@ -28,6 +28,7 @@ class ReferenceEnv(RenderMixin, Environment):
     """`make_env("reference")`: exact, fast, numpy (renders by replaying its trajectories)."""
 
     name = "reference"
+    space_dims = (2,)   # the paper's planar kinematics
 
     def __init__(self, noise: float = 0.0, seed=None, dmp: str = "G",
                  scene: Scene | str = "tool_arm_2d"):

@@ -2,8 +2,9 @@
 
 A movement is rendered by kinematic playback of its `Trajectory` (the per-step joints, gripper
 state, stick handles and ends, objects and animals) on the scene's MJCF model, seen by the
-model's `top` camera (orthographic, straight down). The same code renders the reference env and
-the MuJoCo env: for the latter the trajectory is the simulated one.
+scene's video camera (`Scene.camera`: the 2-D scene's `top`, orthographic and straight down; the
+3-D scene's `perspective`, from the front-top). The same code renders the reference env and the
+MuJoCo env, in 2-D and 3-D: for the MuJoCo env the trajectory is the simulated one.
 
 OpenGL: the backend is `MUJOCO_GL` when the user set it, else EGL when libEGL is installed,
 else OSMesa; on a machine without a display, importing this module sets `MUJOCO_GL` (and
@@ -150,10 +151,12 @@ class Player:
         self.world = ToolWorld(scene, model, mujoco.MjData(model))
         self._renderers: dict[tuple[int, int], Offscreen] = {}
 
-    def renderer(self, size) -> Offscreen:
-        key = tuple(int(v) for v in size)
+    def renderer(self, size, camera: str | None = None) -> Offscreen:
+        """The renderer of one frame size and camera (default: the scene's video camera)."""
+        camera = self.scene.camera if camera is None else camera
+        key = (*(int(v) for v in size), camera)
         if key not in self._renderers:
-            self._renderers[key] = Offscreen(self.world.model, key)
+            self._renderers[key] = Offscreen(self.world.model, key[:2], camera=camera)
         return self._renderers[key]
 
     def pose(self, trajectory, t: int):
@@ -168,10 +171,10 @@ class Player:
             animals={a.name: p[a.name][t] for a in self.scene.animals})
         mujoco.mj_camlight(self.world.model, self.world.data)   # cameras and lights follow
 
-    def frames(self, trajectory, size=(480, 480), steps=None) -> np.ndarray:
+    def frames(self, trajectory, size=(480, 480), steps=None, camera=None) -> np.ndarray:
         """Frames (n, height, width, 3) uint8 of a trajectory's steps (default: all)."""
         steps = range(len(trajectory.gripper)) if steps is None else steps
-        renderer = self.renderer(size)
+        renderer = self.renderer(size, camera)
         frames = []
         for t in steps:
             self.pose(trajectory, t)
@@ -187,13 +190,13 @@ def _player(env) -> Player:
     return player
 
 
-def render_frames(env, m, size=(480, 480)) -> np.ndarray:
+def render_frames(env, m, size=(480, 480), camera: str | None = None) -> np.ndarray:
     """Frames of one movement: m (motor_dim,) -> (T, height, width, 3) uint8, T = 50.
 
-    size: (width, height). Runs `env.trajectory(m)` (same rules and random stream as
-    `execute`) and plays it back.
+    size: (width, height); camera: a camera of the scene's model (default `Scene.camera`).
+    Runs `env.trajectory(m)` (same rules and random stream as `execute`) and plays it back.
     """
-    return _player(env).frames(env.trajectory(m), size)
+    return _player(env).frames(env.trajectory(m), size, camera=camera)
 
 
 def _temporary(path: Path) -> Path:
@@ -249,17 +252,19 @@ def write_video(frames: np.ndarray, path, fps: float = 25) -> Path:
     return _atomic(path, write)
 
 
-def render_video(env, m, path, fps: float = 25, size=(480, 480)) -> Path:
+def render_video(env, m, path, fps: float = 25, size=(480, 480),
+                 camera: str | None = None) -> Path:
     """Write a video (.mp4 or .gif) of one movement, one frame per control step (50)."""
     if Path(path).suffix.lower() not in VIDEO_SUFFIXES:
         raise ValueError(f"video path must end in {' or '.join(VIDEO_SUFFIXES)}, "
                          f"got {Path(path).name!r}")
     if Path(path).suffix.lower() == ".mp4" and any(int(v) % 2 for v in size):
         raise ValueError(f"an mp4 (yuv420p) needs an even width and height, got {size!r}")
-    return write_video(render_frames(env, m, size), path, fps)
+    return write_video(render_frames(env, m, size, camera), path, fps)
 
 
-def render_png(env, m, path, step: int = -1, size=(480, 480)) -> Path:
+def render_png(env, m, path, step: int = -1, size=(480, 480),
+               camera: str | None = None) -> Path:
     """Write a PNG snapshot of one movement at control step `step` (default: the last)."""
     import imageio.v2 as imageio
 
@@ -270,7 +275,7 @@ def render_png(env, m, path, step: int = -1, size=(480, 480)) -> Path:
     steps = len(trajectory.gripper)
     if not -steps <= step < steps:
         raise ValueError(f"step must be in [-{steps}, {steps - 1}], got {step}")
-    frame = _player(env).frames(trajectory, size, steps=[step % steps])[0]
+    frame = _player(env).frames(trajectory, size, steps=[step % steps], camera=camera)[0]
     return _atomic(path, lambda tmp: imageio.imwrite(tmp, frame, format="PNG"))
 
 
@@ -278,17 +283,20 @@ class RenderMixin:
     """`render_frames`, `render_video` and `render_png` for an Environment (needs `scene` and
     `trajectory`)."""
 
-    def render_frames(self, m, size=(480, 480)) -> np.ndarray:
-        """Frames of one movement, (50, height, width, 3) uint8; size is (width, height)."""
-        return render_frames(self, m, size)
+    def render_frames(self, m, size=(480, 480), camera: str | None = None) -> np.ndarray:
+        """Frames of one movement, (50, height, width, 3) uint8; size is (width, height);
+        camera: a model camera (default the scene's video camera)."""
+        return render_frames(self, m, size, camera)
 
-    def render_video(self, m, path, fps: float = 25, size=(480, 480)) -> Path:
+    def render_video(self, m, path, fps: float = 25, size=(480, 480),
+                     camera: str | None = None) -> Path:
         """Write an .mp4 (libx264, yuv420p) or .gif of one movement, 50 frames."""
-        return render_video(self, m, path, fps=fps, size=size)
+        return render_video(self, m, path, fps=fps, size=size, camera=camera)
 
-    def render_png(self, m, path, step: int = -1, size=(480, 480)) -> Path:
+    def render_png(self, m, path, step: int = -1, size=(480, 480),
+                   camera: str | None = None) -> Path:
         """Write a PNG snapshot of one movement at one control step (default the last)."""
-        return render_png(self, m, path, step=step, size=size)
+        return render_png(self, m, path, step=step, size=size, camera=camera)
 
     def __getstate__(self):
         state = self.__dict__.copy()

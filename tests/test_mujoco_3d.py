@@ -1,0 +1,269 @@
+"""The MuJoCo backend on the 3-D scene: grasps, attachments, noise, determinism, explorers and
+videos, against an independent kinematic statement of the paper's rules in 3-D."""
+
+import pickle
+
+import imageio.v2 as imageio
+import numpy as np
+import pytest
+
+from macob import ARCHITECTURES, explore, make_env
+from macob.dmp import rollout_many
+from macob.evaluate.exploration import exploration_cells
+from macob.explore.architectures import Explorer
+from macob.layout import layout_of
+
+# found by random babbling (np.random.default_rng(1).uniform(-1, 1, (6000, 15)), rounded to 6
+# decimals, commands 5900 and 1456): each grasps one stick and catches its reachable object
+MAGNETIC = [-0.404319, -0.946266, -0.099238, -0.066694, 0.384953, -0.285443, 0.210401, 0.593627,
+            0.363716, -0.092554, -0.562785, -0.752873, 0.744791, -0.865834, -0.359307]
+HOOKLOOP = [0.900679, -0.542667, 0.02723, 0.638446, -0.444053, 0.980063, 0.609228, -0.082918,
+            0.3202, 0.245448, 0.206396, 0.449966, 0.04022, -0.444134, -0.742347]
+TOOLS = ("stick1", "stick2", "magnetic1", "magnetic2", "magnetic3", "hookloop1", "hookloop2",
+         "hookloop3")
+ANIMALS = ("cat", "dog")
+
+
+@pytest.fixture(scope="module")
+def env():
+    return make_env("mujoco-3d", seed=0)
+
+
+@pytest.fixture(scope="module")
+def babbling(env):
+    motor = np.random.default_rng(3).uniform(-1, 1, (3000, 15))
+    return motor, make_env("mujoco-3d", seed=0).execute_many(motor)
+
+
+def forward(joints):
+    """Hand (T, 3) and last segment direction (T, 3) of joints (T, 4), units of pi: a yaw about z,
+    then 3 pitches about -y (the model's documented convention), segments 0.5, 0.3, 0.2."""
+    yaw = np.pi * joints[:, :1]
+    pitch = np.pi * np.cumsum(joints[:, 1:], axis=1)
+    direction = np.stack([-np.sin(pitch) * np.cos(yaw), -np.sin(pitch) * np.sin(yaw),
+                          np.cos(pitch)], axis=-1)
+    return (direction * np.array([0.5, 0.3, 0.2])[:, None]).sum(axis=1), direction[:, -1]
+
+
+def kinematic(scene, m):
+    """The paper's rules in 3-D on the kinematic arm: {item: (50, 3)} of one command."""
+    targets = np.clip(rollout_many(np.asarray(m)[None], "G"), -1, 1)[0]
+    hand, direction = forward(targets[:, :4])
+    state = np.where(targets[:, -1] >= 0, 1.0, -1.0)
+    change = (np.r_[0.0, state[:-1]] - state) / 2
+    tracks = {"hand": hand}
+    for stick in scene.sticks:
+        handle, end, held = stick.handle, stick.end, False
+        track = np.empty((50, 3))
+        for t in range(50):
+            near = ((hand[t] - handle) ** 2).sum() < stick.tolerance ** 2
+            if held and change[t] != 0:
+                held = False
+            elif held or (change[t] == 1 and near):
+                held = True
+                handle, end = hand[t], hand[t] + stick.length * direction[t]
+            track[t] = end
+        tracks[stick.name] = track
+    for item in scene.objects:
+        track = np.tile(item.position, (50, 1))
+        if item.tolerance > 0:
+            end = tracks[scene.stick_of_kind(item.kind).name]
+            caught = ((end - item.position) ** 2).sum(axis=1) < item.tolerance ** 2
+            if caught.any():
+                track[np.argmax(caught):] = end[np.argmax(caught):]
+        tracks[item.name] = track
+    return tracks
+
+
+def moved(env, s, names=TOOLS):
+    """(n, len(names)) bool: which items differ from their exact rest constants."""
+    rest = env.execute(np.zeros(15))
+    return np.stack([(s[:, env.layout.slice(n)] != rest[env.layout.slice(n)]).any(axis=1)
+                     for n in names], axis=1)
+
+
+def test_make_env_and_dimensions(env):
+    assert env.name == "mujoco-3d" and env.scene.dim == 3
+    assert env.motor_dim == 15 and env.sensory_dim == 12 + 9 * 14
+    assert env.layout == layout_of(env.scene)
+    config = env.config()
+    assert config["env"] == "mujoco-3d" and config["scene"] == "tool_arm_3d"
+    assert config["physics"]["servo_kp"] == [1e8] * 4
+    same = make_env("mujoco", scene="tool_arm_3d", seed=0)
+    motor = np.vstack([MAGNETIC, np.full(15, 0.3)])
+    expected = make_env("mujoco-3d", seed=0).execute_many(motor)
+    assert np.array_equal(same.execute_many(motor), expected)
+    rebuilt = make_env(config["env"], scene=config["scene"], seed=0)   # as an evaluation does
+    assert rebuilt.layout == env.layout
+    with pytest.raises(ValueError, match=r"shape \(15,\)"):
+        env.execute(np.zeros(12))
+
+
+def test_rest_pose(env):
+    s = env.execute(np.zeros(15))
+    hand = env.layout.slice("hand")
+    np.testing.assert_allclose(s[hand], [0] * 3 + [0] * 3 + [1] * 3 + [1] * 3, atol=1e-12)
+    for stick in env.scene.sticks:
+        assert np.array_equal(s[env.layout.slice(stick.name)], np.repeat(stick.end, 3))
+    for item in env.scene.items:
+        if item.role != "animal":
+            assert np.array_equal(s[env.layout.slice(item.name)], np.repeat(item.position, 3))
+
+
+@pytest.mark.parametrize("motor, stick, obj", [(MAGNETIC, "stick1", "magnetic1"),
+                                               (HOOKLOOP, "stick2", "hookloop1")])
+def test_scripted_command_grasps_the_stick_and_catches_its_object(env, motor, stick, obj):
+    traj = env.trajectory(motor)
+    hand = traj.positions["hand"]
+    held = np.abs(traj.handles[stick] - hand).max(axis=1) < 1e-6
+    assert held.sum() >= 3
+    # the full 3-D grasp pose: handle at the hand, the stick along the last segment
+    fk_hand, segment = forward(traj.joints)
+    np.testing.assert_allclose(hand, fk_hand, atol=1e-9)
+    along = (traj.positions[stick] - traj.handles[stick])[held] / 0.5
+    np.testing.assert_allclose(along, segment[held], atol=1e-5)
+    # the object is caught and follows the stick end to the end of the movement
+    rest = env.scene.objects[[o.name for o in env.scene.objects].index(obj)].position
+    caught = (traj.positions[obj] != rest).any(axis=1)
+    assert caught[-1] and np.abs(traj.positions[obj][-1] - rest).max() > 0.1
+    first = np.argmax(caught)
+    np.testing.assert_allclose(traj.positions[obj][first:], traj.positions[stick][first:],
+                               atol=1e-6)
+    # only this stick and this object moved, bit for bit
+    s = env.execute(motor)
+    assert list(moved(env, s[None])[0]) == [n in (stick, obj) for n in TOOLS]
+    # and the kinematic statement of the rules agrees
+    expected = kinematic(env.scene, motor)
+    for name in ("hand", stick, obj):
+        np.testing.assert_allclose(traj.positions[name], expected[name], atol=1e-5)
+
+
+def test_random_babbling_rates_and_agreement(env, babbling):
+    """Sticks are grasped in ~1.3 % of random commands, reachable objects moved in ~0.15 %;
+    every command agrees with the kinematic rules in its events, to ~1e-6 in its values."""
+    motor, s = babbling
+    events = moved(env, s)
+    rates = dict(zip(TOOLS, events.mean(axis=0), strict=True))
+    assert 0.005 <= rates["stick1"] <= 0.025 and 0.005 <= rates["stick2"] <= 0.025, rates
+    assert 0.0003 <= rates["magnetic1"] + rates["hookloop1"] <= 0.01, rates
+    assert not events[:, [3, 4, 6, 7]].any()          # tolerance 0: never moved
+    statics = [n for n in env.layout.names if n.startswith("static")]
+    assert not moved(env, s, statics).any()
+    check = np.r_[np.flatnonzero(events.any(axis=1)), np.arange(100)]
+    steps = list(env.scene.sample_steps)
+    for i in check:
+        expected = kinematic(env.scene, motor[i])
+        for name in ("hand",) + TOOLS:
+            block = s[i, env.layout.slice(name)][:9].reshape(3, 3)
+            want = np.clip(expected[name][steps].T, -1.5, 1.5)
+            rest = env.execute(np.zeros(15))[env.layout.slice(name)][:9].reshape(3, 3)
+            if name != "hand":
+                assert (block != rest).any() == (want != rest).any(), (i, name)
+            np.testing.assert_allclose(block, want, atol=1e-5, err_msg=f"{i} {name}")
+
+
+def test_fast_path_for_movements_without_grasp():
+    env = make_env("mujoco-3d", seed=0)
+    env.execute_many(np.random.default_rng(1).uniform(-1, 1, (40, 15)))
+    assert env.fast_movements >= 35
+    env.fast_movements = 0
+    env.execute(np.array(MAGNETIC))
+    assert env.fast_movements == 0
+
+
+def test_same_seed_same_output_batch_single_trajectory():
+    motor = np.vstack([MAGNETIC, HOOKLOOP, np.random.default_rng(4).uniform(-1, 1, (4, 15))])
+    batch = make_env("mujoco-3d", seed=4, noise=0.1).execute_many(motor)
+    again = make_env("mujoco-3d", seed=4, noise=0.1).execute_many(motor)
+    single = make_env("mujoco-3d", seed=4, noise=0.1)
+    traj = make_env("mujoco-3d", seed=4, noise=0.1)
+    assert np.array_equal(batch, again)
+    assert np.array_equal(batch, np.array([single.execute(m) for m in motor]))
+    assert np.array_equal(batch, np.array([traj.trajectory(m).sensory for m in motor]))
+    copy = pickle.loads(pickle.dumps(make_env("mujoco-3d", seed=4, noise=0.1)))   # (workers)
+    assert np.array_equal(batch, copy.execute_many(motor))
+
+
+def test_stick_noise_turns_about_the_last_pitch_axis():
+    clean = make_env("mujoco-3d", seed=0).trajectory(MAGNETIC)
+    noisy = make_env("mujoco-3d", seed=0, noise=0.1).trajectory(MAGNETIC)
+    held = np.abs(clean.handles["stick1"] - clean.positions["hand"]).max(axis=1) < 1e-6
+    assert held.sum() >= 20
+    np.testing.assert_allclose(noisy.handles["stick1"][held], noisy.positions["hand"][held],
+                               atol=1e-6)
+    along = noisy.positions["stick1"] - noisy.handles["stick1"]
+    np.testing.assert_allclose(np.linalg.norm(along, axis=1), 0.5, atol=1e-6)
+    _, segment = forward(noisy.joints)
+    yaw = np.pi * noisy.joints[:, 0]
+    axis = np.stack([np.sin(yaw), -np.cos(yaw), np.zeros_like(yaw)], axis=1)   # pitch axis
+    direction = along[held] / 0.5
+    np.testing.assert_allclose((direction * axis[held]).sum(axis=1), 0, atol=1e-6)   # in plane
+    sine = (np.cross(segment[held], direction) * axis[held]).sum(axis=1)
+    deviation = np.arctan2(sine, (segment[held] * direction).sum(axis=1)) / np.pi
+    assert 0.05 < deviation.std() < 0.2
+    assert len(np.unique(deviation.round(9))) == held.sum()   # fresh at every held step
+
+
+def test_animals_walk_on_the_table():
+    env = make_env("mujoco-3d", seed=0)
+    s = env.execute_many(np.zeros((300, 15)))
+    cat = s[:, env.layout.slice("cat")].reshape(-1, 3, 3)
+    np.testing.assert_allclose((cat[:, :2, 0] - [-0.25, 0.95]).std(axis=0), 0.04, rtol=0.15)
+    assert (cat[:, 2] == 0.0).all()                     # z stays on the table top
+
+
+@pytest.mark.parametrize("arch", list(ARCHITECTURES))
+def test_explore_every_architecture(arch, tmp_path):
+    trial = explore(arch=arch, env="mujoco-3d", iterations=200, seed=0, out=tmp_path / arch)
+    assert trial.motor.shape == (200, 15) and trial.sensory.shape == (200, 138)
+    assert trial.config["env"]["env"] == "mujoco-3d"
+    assert trial.layout == make_env("mujoco-3d").layout
+    layout = trial.layout
+    explorer = Explorer(arch, layout, 15, np.random.default_rng(0))
+    if arch.startswith("M-"):
+        assert trial.module_names == list(layout.names)
+        assert [(m.name, m.high.size) for m in explorer.modules] == \
+            [("hand", 12)] + [(n, 9) for n in layout.names[1:]]
+    else:
+        assert trial.module_names == ["flat"] and explorer.modules[0].high.size == 138
+    for name in ("magnetic1", "hookloop1"):
+        assert exploration_cells(layout.project(trial.sensory, name)) >= 1
+
+
+def test_render_a_3d_movement(env, tmp_path):
+    from macob.envs.render import RenderError
+
+    size = (160, 120)
+    try:
+        frames = env.render_frames(HOOKLOOP, size=size)
+    except RenderError as error:
+        pytest.skip(f"no headless OpenGL here: {error}")
+    assert frames.shape == (50, 120, 160, 3) and frames.dtype == np.uint8
+    changed = [not np.array_equal(a, b) for a, b in zip(frames[:-1], frames[1:], strict=True)]
+    assert sum(changed) >= 40
+    start = frames[0].astype(int)
+
+    def colour(position):
+        """The pixel of a world point in the perspective camera."""
+        camera = env.model.camera("perspective")
+        rotation = env.data.cam_xmat[camera.id].reshape(3, 3)
+        local = rotation.T @ (np.asarray(position) - env.data.cam_xpos[camera.id])
+        focal = size[1] / 2 / np.tan(np.radians(env.model.cam_fovy[camera.id]) / 2)
+        column = int(size[0] / 2 + focal * local[0] / -local[2])
+        row = int(size[1] / 2 - focal * local[1] / -local[2])
+        return start[row, column]
+
+    env.world.reset()   # (camera poses are in data after kinematics)
+    for name in ("magnetic2", "magnetic3"):
+        r, g, b = colour(env.model.body(name).pos)
+        assert b > r + 60 and b > g + 30, (name, r, g, b)
+    for name in ("hookloop2", "hookloop3"):
+        r, g, b = colour(env.model.body(name).pos)
+        assert g > r + 50 and g > b + 50, (name, r, g, b)
+    for name in ("static1", "static4"):
+        assert colour(env.model.body(name).pos).max() < 80, name
+    path = env.render_video(HOOKLOOP, tmp_path / "movie.mp4", size=(160, 120))
+    with imageio.get_reader(path) as reader:
+        assert reader.count_frames() == 50
+    top = imageio.imread(env.render_png(HOOKLOOP, tmp_path / "top.png", size=size, camera="top"))
+    assert top.shape == frames[-1].shape and not np.array_equal(top, frames[-1])
