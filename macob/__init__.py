@@ -1,7 +1,7 @@
 """macob: curiosity-driven tool-use discovery (IROS 2016 MACOB) in MuJoCo physics.
 
 Public API:
-    make_env(name, noise=0.0, seed=None, dmp="G", ...)   environments ("reference", "mujoco")
+    make_env(name, noise=0.0, seed=None, dmp="G", ...)   "reference", "mujoco", "mujoco-3d"
     explore(arch=..., env=..., iterations=..., seed=..., out=...)   one resumable trial
     load_trial(path)                                     a trial's arrays and configuration
     exploration_cells(points, low=-2.0, high=2.0, bins=10)          Table I's measure
