@@ -1,0 +1,63 @@
+"""The statistics of the paper's tables (spec 5.1, 5.2, 8).
+
+    five_numbers(values)        min, Q1, median, Q3, max (numpy percentiles, linear)
+    table_i_numbers(values)     the same truncated with int(), as Table I prints them
+    mann_whitney(lower, higher) one-sided Mann-Whitney U p-value that `lower` < `higher`
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+FIVE = ("min", "q1", "median", "q3", "max")
+
+
+def five_numbers(values) -> tuple[float, float, float, float, float]:
+    """(min, Q1, median, Q3, max) of a 1-D sample, numpy's linear-interpolation percentiles."""
+    values = np.asarray(values, dtype=float).ravel()
+    if values.size == 0:
+        raise ValueError("five_numbers needs at least one value")
+    q = np.percentile(values, [0, 25, 50, 75, 100])
+    return tuple(float(v) for v in q)
+
+
+def table_i_numbers(values) -> tuple[int, int, int, int, int]:
+    """Table I's row of a pooled sample of cell counts: five_numbers truncated with int()."""
+    return tuple(int(v) for v in five_numbers(values))
+
+
+@dataclass(frozen=True)
+class Test:
+    """One Mann-Whitney U test that `lower` < `higher`."""
+
+    statistic: float
+    p: float
+    n_lower: int
+    n_higher: int
+
+
+def mann_whitney(lower, higher) -> Test:
+    """One-sided Mann-Whitney U test (scipy) of the hypothesis that `lower` < `higher`.
+
+    lower, higher: 1-D samples (pooled values of two conditions). The p-value is scipy's
+    `mannwhitneyu(lower, higher, alternative="less")` (exact for small samples without ties,
+    else the normal approximation with continuity correction).
+    """
+    lower = np.asarray(lower, dtype=float).ravel()
+    higher = np.asarray(higher, dtype=float).ravel()
+    if lower.size == 0 or higher.size == 0:
+        raise ValueError("mann_whitney needs two non-empty samples")
+    result = stats.mannwhitneyu(lower, higher, alternative="less")
+    return Test(float(result.statistic), float(result.pvalue), lower.size, higher.size)
+
+
+def format_p(p: float) -> str:
+    """A p-value for a table: 3 significant digits, '< 1e-300' below the float range."""
+    if p == 0:
+        return "< 1e-300"
+    if p >= 0.001:
+        return f"{p:.3f}"
+    return f"{p:.1e}"

@@ -1,0 +1,420 @@
+"""Sweeps: every (condition, trial index) of a study is one independent trial, run then evaluated.
+
+    sweep(study, out, workers=2)                       a local process pool
+    sweep(study, out, scheduler="tcp://host:8786")     a Dask distributed cluster
+
+On disk (`out`):
+
+    sweep.json                    the study (conditions, evaluation) and every trial's seed
+    conditions.toml               a copy of the conditions file
+    <condition>/trial-<i>/        one trial directory (macob.explore): config.json (arch, env,
+                                  seed, ...), state.json, chunk_*.npz, then competence.npz /
+                                  competence.json (macob.evaluate.competence) and sweep.json
+                                  (condition, index, seed, the run times)
+    <condition>/trial-<i>.lock    held while a process works on that trial
+
+A trial is a pure function of its specification: its seed comes from the condition name and
+index, and `explore` resumes a checkpointed trial bit-identically. So re-running a sweep skips
+the finished trials and resumes the others, and a trial whose worker died is simply run again
+(on Dask: rescheduled by the scheduler, with `retries` for errors); it continues from its last
+checkpoint. The lock file makes a second process wait instead of writing the same trial at the
+same time (a worker that the scheduler thinks dead may still be running).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import platform
+import signal
+import threading
+import time
+import uuid
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import asdict, dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+
+from macob.atomic import read_json, write_json, write_text
+from macob.conditions import Condition, Evaluation, Study, TrialSpec, load_study
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX
+    fcntl = None
+
+SWEEP_FILE = "sweep.json"
+CONDITIONS_COPY = "conditions.toml"
+TRIAL_RECORD = "sweep.json"
+# Rough cost of one iteration (ms), only to start the longest trials first.
+ENV_COST = {"reference": 0.05, "mujoco": 2.5}
+MODEL_COST = {None: 0.0, "NN": 0.8, "LWLR": 10.0}
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a sweep: checkpoints are on disk; the same command resumes."""
+
+    def __init__(self, out: Path, done: int, total: int):
+        super().__init__(f"interrupted: {done} of {total} trials finished in {out}; "
+                         "run the same command again to resume")
+
+
+@dataclass
+class SweepResult:
+    """What a sweep did: trial counts, per-trial summaries, failures (label -> message)."""
+
+    out: Path
+    total: int
+    skipped: int = 0
+    results: list[dict] = field(default_factory=list)
+    failures: dict[str, str] = field(default_factory=dict)
+    seconds: float = 0.0
+
+    @property
+    def done(self) -> int:
+        return self.skipped + len(self.results)
+
+
+# ---------------------------------------------------------------------------------------------
+# One trial (runs in a worker)
+
+@contextlib.contextmanager
+def _trial_lock(path: Path):
+    """An exclusive lock on <trial dir>.lock (blocks while another process holds it).
+
+    The file names the host and PID of the holder; the lock dies with its process.
+    """
+    lock = path.with_name(path.name + ".lock")
+    with open(lock, "a+") as handle:
+        if fcntl is not None:
+            fcntl.flock(handle, fcntl.LOCK_EX)
+        handle.seek(0)
+        handle.truncate()
+        handle.write(f"{platform.node()} {os.getpid()}\n")  # who works on it, for humans
+        handle.flush()
+        try:
+            yield
+        finally:
+            if fcntl is not None:
+                fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+@contextlib.contextmanager
+def _interruptible():
+    """Let Ctrl-C reach the trial (pool workers ignore it while idle), in the main thread only."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@contextlib.contextmanager
+def _plain_interrupt():
+    """TrialInterrupted -> KeyboardInterrupt, which (unlike it) crosses process boundaries."""
+    from macob.explore.trial import TrialInterrupted
+
+    try:
+        yield
+    except TrialInterrupted as interrupted:
+        raise KeyboardInterrupt(str(interrupted)) from None
+
+
+_STOP = None  # in pool workers: an Event the sweep sets on Ctrl-C, so queued trials do not start
+
+
+def _init_pool_worker(stop=None):
+    """Pool workers ignore Ctrl-C while idle and use one BLAS thread each."""
+    global _STOP
+    _STOP = stop
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - threadpoolctl comes with scikit-learn
+        return
+    threadpool_limits(1)
+
+
+def run_trial(spec: TrialSpec, out: str) -> dict:
+    """Run (or resume) one trial of a sweep, then evaluate it; idempotent. Returns a summary."""
+    from macob.evaluate.competence import evaluate_trial, stored_settings
+    from macob.evaluate.report import exploration_summary
+    from macob.explore.store import TrialStore
+    from macob.explore.trial import explore
+
+    if _STOP is not None and _STOP.is_set():
+        raise KeyboardInterrupt("the sweep was interrupted")
+    path = Path(out) / spec.path
+    path.parent.mkdir(parents=True, exist_ok=True)
+    c, e = spec.condition, spec.evaluation
+    with _trial_lock(path), _interruptible(), _plain_interrupt():
+        store = TrialStore(path)
+        before = store.state()["iterations"] if store.exists() else 0
+        start = time.perf_counter()
+        trial = explore(c.arch, c.env, c.iterations, spec.seed, path, noise=c.noise, dmp=c.dmp,
+                        checkpoint_every=c.checkpoint_every, interest_form=c.interest_form,
+                        sigma_ratio=c.sigma_ratio)
+        explored = time.perf_counter()
+        had = stored_settings(path)
+        competence = evaluate_trial(path, e.goals, e.models, e.checkpoints)
+        evaluated = time.perf_counter()
+        record_path = path / TRIAL_RECORD
+        record = read_json(record_path) if record_path.is_file() else {
+            "study": spec.study, "condition": c.name, "index": spec.index, "seed": spec.seed,
+            "runs": []}
+        run = {"host": platform.node(), "pid": os.getpid(), "from_iteration": before,
+               "to_iteration": trial.iterations,
+               "explore_seconds": explored - start if before < c.iterations else 0.0,
+               "evaluate_seconds": evaluated - explored if had != competence.settings else 0.0}
+        if run["explore_seconds"] or run["evaluate_seconds"]:
+            record["runs"].append(run)
+            write_json(record_path, record)
+        cells = exploration_summary(path)["cells"]
+    medians = competence.medians()[-1]
+    return {"label": spec.label, "seed": spec.seed, **run,
+            "cells": cells,
+            "competence": dict(zip(competence.models, medians.tolist(), strict=True))}
+
+
+# ---------------------------------------------------------------------------------------------
+# Planning
+
+def is_done(out: Path, spec: TrialSpec) -> bool:
+    """Explored to the end and evaluated with the study's settings."""
+    from macob.evaluate.competence import SUMMARY_FILE, evaluation_settings
+
+    path = out / spec.path
+    state, config = path / "state.json", path / "config.json"
+    if not (state.is_file() and config.is_file() and (path / SUMMARY_FILE).is_file()):
+        return False
+    config = read_json(config)
+    if read_json(state)["iterations"] < config["iterations"]:
+        return False
+    e = spec.evaluation
+    wanted = evaluation_settings(config, e.goals, e.models, e.checkpoints)
+    return read_json(path / SUMMARY_FILE).get("settings") == wanted
+
+
+def check_existing(out: Path, specs: list[TrialSpec]):
+    """Refuse, before running anything, trial directories that hold another configuration."""
+    bad = []
+    for spec in specs:
+        config = out / spec.path / "config.json"
+        if not config.is_file():
+            continue
+        have, c = read_json(config), spec.condition
+        wanted = {"arch": c.arch, "iterations": c.iterations, "seed": spec.seed,
+                  "env": c.env, "noise": c.noise, "dmp": c.dmp,
+                  "interest_form": c.interest_form, "sigma_ratio": c.sigma_ratio}
+        found = {"arch": have.get("arch"), "iterations": have.get("iterations"),
+                 "seed": have.get("seed"), "env": have["env"].get("env"),
+                 "noise": have["env"].get("noise"), "dmp": have["env"].get("dmp"),
+                 "interest_form": have.get("interest_form"),
+                 "sigma_ratio": have.get("sigma_ratio")}
+        diff = [f"{k} {found[k]!r} (wanted {wanted[k]!r})" for k in wanted
+                if found[k] != wanted[k]]
+        if diff:
+            bad.append(f"{spec.label}: {', '.join(diff)}")
+    if bad:
+        more = f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""
+        raise ValueError(f"{out} holds trials of another study: {bad[0]}{more}; "
+                         "use another --out directory")
+
+
+def cost(spec: TrialSpec) -> float:
+    """A rough estimate of a trial's run time, to start the longest first."""
+    from macob.explore.architectures import architecture
+
+    c = spec.condition
+    return c.iterations * (ENV_COST.get(c.env, 2.5) + MODEL_COST[architecture(c.arch).model])
+
+
+def write_sweep_record(out: Path, study: Study):
+    """sweep.json (the study and every trial's seed) and a copy of the conditions file."""
+    out.mkdir(parents=True, exist_ok=True)
+    if study.source is not None:
+        write_text(out / CONDITIONS_COPY, Path(study.source).read_text())
+    history = read_json(out / SWEEP_FILE).get("runs", []) if (out / SWEEP_FILE).is_file() else []
+    write_json(out / SWEEP_FILE, {"runs": history,
+        "study": study.name, "description": study.description, "seed": study.seed,
+        "source": None if study.source is None else str(study.source),
+        "evaluation": asdict(study.evaluation),
+        "conditions": [asdict(c) for c in study.conditions],
+        "trials": [{"condition": t.condition.name, "index": t.index, "seed": t.seed,
+                    "path": str(t.path)} for t in study.trials()]})
+
+
+def read_sweep(out: str | Path) -> tuple[Study, list[TrialSpec]]:
+    """The study a sweep directory was run with (from its sweep.json) and its trials."""
+    out = Path(out)
+    file = out / SWEEP_FILE
+    if not file.is_file():
+        raise FileNotFoundError(f"{out} is not a sweep directory (no {SWEEP_FILE}); "
+                                "run `macob sweep FILE --out DIR` first")
+    data = read_json(file)
+    evaluation = Evaluation(**{k: tuple(v) if isinstance(v, list) else v
+                               for k, v in data["evaluation"].items()})
+    conditions = tuple(Condition(**c) for c in data["conditions"])
+    study = Study(name=data["study"], conditions=conditions, evaluation=evaluation,
+                  description=data.get("description", ""), seed=data.get("seed", 0),
+                  source=None if data.get("source") is None else Path(data["source"]))
+    return study, study.trials()
+
+
+# ---------------------------------------------------------------------------------------------
+# Running
+
+def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
+          scheduler: str | None = None, progress: bool = True, retries: int = 3) -> SweepResult:
+    """Run every trial of a study that is not finished, then evaluate it.
+
+    study: a Study or a conditions file
+    out: the sweep directory (created; shared by all workers when on a cluster)
+    workers: local processes (ignored with a scheduler); 1 runs in this process
+    scheduler: a Dask scheduler address ("tcp://host:8786"), a scheduler file (JSON), or a
+        cluster object with a `scheduler_address` (e.g. dask_jobqueue.SLURMCluster)
+    retries: Dask retries of a trial that raised (a trial lost with its worker is rescheduled
+        by the scheduler, up to distributed.scheduler.allowed-failures times)
+    """
+    study = load_study(study) if not isinstance(study, Study) else study
+    out = Path(out).resolve()
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    specs = study.trials()
+    check_existing(out, specs)
+    write_sweep_record(out, study)
+    pending = sorted((s for s in specs if not is_done(out, s)), key=cost, reverse=True)
+    result = SweepResult(out=out, total=len(specs), skipped=len(specs) - len(pending))
+    if not pending:
+        return result
+
+    from tqdm import tqdm
+
+    bar = tqdm(total=result.total, initial=result.skipped, unit="trial", disable=not progress,
+               desc=study.name, dynamic_ncols=True, smoothing=0)
+    start = time.perf_counter()
+
+    def finished(label: str, summary: dict | None, error: BaseException | None):
+        if error is not None:
+            result.failures[label] = f"{type(error).__name__}: {error}"
+            bar.write(f"failed {label}: {result.failures[label]}")
+        else:
+            result.results.append(summary)
+            if progress:
+                cells = " ".join(f"{k} {v}" for k, v in summary["cells"].items())
+                comp = " ".join(f"{k} {v:.3f}" for k, v in summary["competence"].items())
+                bar.write(f"done {label} ({summary['explore_seconds']:.0f} s): cells {cells}; "
+                          f"median error {comp}")
+        bar.update()
+        bar.set_postfix_str(f"{len(result.failures)} failed" if result.failures else "")
+
+    try:
+        if scheduler is not None:
+            _run_dask(pending, out, scheduler, retries, finished)
+        elif workers == 1:
+            _run_inline(pending, out, finished)
+        else:
+            _run_pool(pending, out, workers, finished)
+    except KeyboardInterrupt:
+        bar.close()
+        raise SweepInterrupted(out, result.done, result.total) from None
+    finally:
+        result.seconds = time.perf_counter() - start
+        _record_run(out, result, workers, scheduler)
+    bar.close()
+    return result
+
+
+def _record_run(out: Path, result: SweepResult, workers: int, scheduler):
+    """Append this run (wall time, executor, counts) to the sweep's history in sweep.json."""
+    record = read_json(out / SWEEP_FILE)
+    where = (f"dask {getattr(scheduler, 'scheduler_address', scheduler)}" if scheduler
+             else f"{workers} local worker(s)")
+    record.setdefault("runs", []).append({
+        "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "seconds": round(result.seconds, 1),
+        "executor": where, "host": platform.node(), "ran": len(result.results),
+        "skipped": result.skipped, "failed": len(result.failures), "total": result.total})
+    write_json(out / SWEEP_FILE, record)
+
+
+def _run_inline(pending, out, finished):
+    for spec in pending:
+        try:
+            summary = run_trial(spec, str(out))
+        except Exception as error:  # noqa: BLE001 - reported per trial
+            finished(spec.label, None, error)
+        else:
+            finished(spec.label, summary, None)
+
+
+def _run_pool(pending, out, workers, finished):
+    context = get_context("spawn")
+    stop = context.Event()
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=context,
+                               initializer=_init_pool_worker, initargs=(stop,))
+    futures = {}
+    try:
+        futures = {pool.submit(run_trial, spec, str(out)): spec for spec in pending}
+        remaining = set(futures)
+        while remaining:
+            done, remaining = wait(remaining, return_when=FIRST_COMPLETED)
+            for future in done:
+                error = future.exception()
+                if isinstance(error, BrokenProcessPool):
+                    cause = f" ({error.__cause__})" if error.__cause__ else ""
+                    raise RuntimeError(f"a worker process died{cause}: {error}; checkpoints "
+                                       "are saved: run the same command again to resume") from None
+                if isinstance(error, KeyboardInterrupt):
+                    raise KeyboardInterrupt
+                finished(futures[future].label, None if error else future.result(), error)
+    except BaseException:
+        stop.set()  # trials already handed to a worker return at once
+        for future in futures:
+            future.cancel()
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+
+
+def _connect(scheduler):
+    """A distributed.Client for an address, a scheduler file or a cluster object."""
+    from distributed import Client
+
+    address = getattr(scheduler, "scheduler_address", scheduler)
+    try:
+        if isinstance(address, str | Path) and Path(address).is_file():
+            return Client(scheduler_file=str(address), timeout="30s")
+        return Client(address, timeout="30s")
+    except OSError as error:
+        raise RuntimeError(f"cannot reach the Dask scheduler {address}: {error}") from None
+
+
+def _run_dask(pending, out, scheduler, retries, finished):
+    from distributed import as_completed
+
+    client = _connect(scheduler)
+    token = uuid.uuid4().hex[:8]
+    try:
+        futures = {}
+        for rank, spec in enumerate(pending):
+            future = client.submit(run_trial, spec, str(out), pure=False, retries=retries,
+                                   priority=len(pending) - rank,
+                                   key=f"macob-{token}-{spec.label.replace('/', '-')}")
+            futures[future] = spec
+        for future in as_completed(futures):
+            spec = futures[future]
+            if future.status == "error":
+                finished(spec.label, None, future.exception())
+            elif future.status == "cancelled":
+                finished(spec.label, None, RuntimeError("cancelled by the cluster"))
+            else:
+                finished(spec.label, future.result(), None)
+    except BaseException:
+        client.cancel(list(futures))
+        raise
+    finally:
+        client.close()

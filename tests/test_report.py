@@ -1,0 +1,234 @@
+"""The report's numbers, recomputed from the trial arrays; figures; the video line."""
+
+from __future__ import annotations
+
+import csv
+import shutil
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from macob.cli import main
+from macob.envs.reference import ReferenceEnv
+from macob.evaluate import paper, report
+from macob.evaluate.competence import load_competence
+from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
+from macob.explore.store import TrialStore, load_trial
+from macob.sweep import read_sweep, sweep
+
+STUDY = """
+[study]
+name = "report-test"
+description = "A tiny study for the report tests"
+env = "reference"
+trials = 3
+iterations = 400
+checkpoint_every = 200
+
+[evaluation]
+goals = 12
+models = ["NN", "LWLR"]
+checkpoints = [0.0, 0.5, 1.0]
+
+[grid]
+architectures = ["RmB", "F-NN-RGB", "M-NN-RMB", "M-NN-AMB"]
+noise = [0.0, 0.1]
+"""
+
+
+def read_csv(path: Path) -> list[dict]:
+    with open(path) as handle:
+        return list(csv.DictReader(handle))
+
+
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory):
+    root = tmp_path_factory.mktemp("report")
+    conditions = root / "study.toml"
+    conditions.write_text(STUDY)
+    out = root / "out"
+    sweep(conditions, out, workers=1, progress=False)
+    report.write_report(out, video=False)
+    return out
+
+
+def test_table_i_is_recomputed_from_the_trial_arrays(swept):
+    study, specs = read_sweep(swept)
+    rows = {r["condition"]: r for r in read_csv(swept / "table1.csv")}
+    assert list(rows) == [c.name for c in study.conditions]
+    for condition in study.conditions:
+        cells = []
+        for spec in (s for s in specs if s.condition == condition):
+            trial = load_trial(swept / spec.path)
+            cells += [exploration_cells(trial.layout.project(trial.sensory, s))
+                      for s in TABLE_SPACES]
+        assert len(cells) == 6
+        expected = [int(v) for v in np.percentile(cells, [0, 25, 50, 75, 100])]
+        row = rows[condition.name]
+        assert [int(row[k]) for k in ("min", "q1", "median", "q3", "max")] == expected
+        published = paper.TABLE_I[(condition.arch, condition.noise > 0)]
+        assert [int(row[f"paper_{k}"]) for k in ("min", "q1", "median", "q3", "max")] == list(
+            published)
+        assert int(row["trials"]) == 3
+
+
+def test_table_ii_is_recomputed_from_the_trial_arrays(swept):
+    study, specs = read_sweep(swept)
+    rows = {r["condition"]: r for r in read_csv(swept / "table2.csv")}
+    for condition in study.conditions:
+        errors = {"NN": [], "LWLR": []}
+        for spec in (s for s in specs if s.condition == condition):
+            result = load_competence(swept / spec.path)
+            assert list(result.iterations) == [0, 200, 400]
+            recomputed = np.linalg.norm(result.reached - result.goals, axis=-1)
+            for model in errors:
+                errors[model].append(recomputed[-1, result.models.index(model)].ravel())
+        for model, values in errors.items():
+            pooled = np.concatenate(values)
+            assert pooled.size == 3 * 2 * 12
+            assert float(rows[condition.name][model]) == pytest.approx(np.median(pooled),
+                                                                       abs=1e-6)
+            assert float(rows[condition.name][f"paper_{model}"]) == paper.table_ii(
+                condition.arch, condition.noise, model)
+
+
+def test_mann_whitney_rows_match_scipy(swept):
+    rows = read_csv(swept / "mannwhitney.csv")
+    claims = {(r["claim"], r["noise"], r["model"]) for r in rows}
+    assert ("M-NN-RMB < M-NN-AMB", "No", "") in claims
+    assert ("every RMB condition has a larger error than every AMB condition", "No",
+            "LWLR") in claims
+    row = next(r for r in rows if r["claim"] == "M-NN-RMB < M-NN-AMB")
+    pooled = {}
+    for name in (row["lower"], row["higher"]):
+        trials = [t for t in (swept / name).iterdir() if t.is_dir()]
+        pooled[name] = [exploration_cells(load_trial(t).layout.project(load_trial(t).sensory, s))
+                        for t in sorted(trials) for s in TABLE_SPACES]
+    expected = stats.mannwhitneyu(pooled[row["lower"]], pooled[row["higher"]],
+                                  alternative="less").pvalue
+    assert float(row["p"]) == pytest.approx(expected)
+    assert row["agrees"] == str(expected < 1e-23)
+    # Flat < modular: 3 flat-like conditions present (RmB, F-NN-RGB) x 2 modular, per noise.
+    flat = [r for r in rows if r["table"] == "I" and r["claim"].startswith("every flat")]
+    assert len(flat) == 2 * 2 * 2
+
+
+def test_report_names_what_produced_it_and_links_its_figures(swept):
+    text = (swept / "report.md").read_text()
+    assert "Produced by the **reference** environment, DMP variant **G**, **3** trials per " \
+           "condition of **400** iterations" in text
+    assert "Trials finished and evaluated: **24 of 24**." in text
+    assert "A tiny study for the report tests" in text
+    line = next(li for li in text.splitlines() if li.startswith("| M-NN-AMB | Yes |"))
+    assert "| 156 | 431 | 517 | 721 | 1453 |" in line  # the paper's row, adjacent
+    for name in ("fig3_end_positions.png", "fig4_interests.png", "exploration.png",
+                 "competence.png"):
+        assert f"]({name})" in text
+        assert (swept / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "Video not rendered (disabled)." in text
+    curves = read_csv(swept / "competence_curves.csv")
+    assert {r["iterations"] for r in curves} == {"0", "200", "400"}
+    trials = read_csv(swept / "trials.csv")
+    assert len(trials) == 24 and {"seed", "cells_magnetic1", "median_error_LWLR"} <= set(
+        trials[0])
+
+
+def test_partial_sweeps_are_reported_as_such(swept, tmp_path):
+    partial = tmp_path / "partial"
+    shutil.copytree(swept, partial)
+    (partial / "RmB" / "noise-0" / "trial-002" / "competence.json").unlink()
+    report.write_report(partial, video=False)
+    text = (partial / "report.md").read_text()
+    assert "Trials finished and evaluated: **23 of 24**." in text
+    assert "Missing (not yet finished or evaluated): RmB/noise-0/trial-002." in text
+    row = next(r for r in read_csv(partial / "table1.csv") if r["condition"] == "RmB/noise-0")
+    assert row["trials"] == "2"
+
+
+def test_cli_report(swept, tmp_path, capsys):
+    assert main(["report", str(swept), "--no-video"]) == 0
+    printed = capsys.readouterr().out
+    assert f"report: {swept / 'report.md'}" in printed
+    assert str(swept / "table1.csv") in printed and str(swept / "exploration.png") in printed
+    assert main(["report", str(tmp_path / "nothing")]) == 2
+    assert "not a sweep directory" in capsys.readouterr().err
+
+
+# --- the tool-use video ----------------------------------------------------------------------
+
+@pytest.fixture
+def moved_trial(tmp_path):
+    """A hand-made trial whose database holds movements that moved magnetic1."""
+    env = ReferenceEnv()
+    motor = np.random.default_rng(0).uniform(-1, 1, (4000, 12))
+    sensory = env.execute_many(motor)
+    n = len(motor)
+    store = TrialStore(tmp_path / "trial")
+    store.create({"arch": "RmB", "env": env.config(), "iterations": n, "seed": 1,
+                  "modules": ["flat"], "motor_dim": 12, "sensory_dim": 93})
+    store.write_chunk(0, {"motor": motor, "sensory": sensory,
+                          "module": np.zeros(n, dtype=np.int16),
+                          "goal": np.full((n, 93), np.nan), "interest": np.zeros((n, 1))},
+                      {"iterations": 0, "chunks": [], "rng": None})
+    trial = SimpleNamespace(path=store.path, cells={"magnetic1": 2}, spec=SimpleNamespace(index=0))
+    result = SimpleNamespace(condition=SimpleNamespace(noise=0.0, name="RmB/noise-0"),
+                             trials=[trial])
+    return [result], motor, sensory
+
+
+class RenderingEnv(ReferenceEnv):
+    rendered = []
+
+    def render_video(self, m, path, fps=25, size=(480, 480)):
+        self.rendered.append((np.array(m), fps, size))
+        Path(path).write_bytes(b"mp4")
+
+
+def test_the_video_shows_a_movement_that_moved_magnetic1(moved_trial, tmp_path, monkeypatch):
+    conditions, motor, sensory = moved_trial
+    monkeypatch.setattr("macob.envs.make_env", lambda name, **kw: RenderingEnv(noise=0.0))
+    line = report.render_tool_use(conditions, tmp_path / "tool_use.mp4")
+    assert line.startswith("[tool_use.mp4](tool_use.mp4): iteration ")
+    (m, fps, size), = RenderingEnv.rendered
+    assert (fps, size) == (25, (480, 480))
+    env = ReferenceEnv()
+    dims = env.layout.final_position("magnetic1")
+    rest = env.execute(np.zeros(12))[dims]
+    assert np.linalg.norm(env.execute(m)[dims] - rest) > 0.05
+    assert (tmp_path / "tool_use.mp4").read_bytes() == b"mp4"
+
+
+class NoRenderEnv:
+    """An environment without rendering."""
+
+    def __init__(self):
+        self._env = ReferenceEnv()
+        self.layout, self.motor_dim, self.execute = (self._env.layout, self._env.motor_dim,
+                                                     self._env.execute)
+
+
+def test_without_rendering_the_report_says_so_in_one_line(moved_trial, tmp_path, monkeypatch):
+    conditions, _, _ = moved_trial
+
+    def unavailable(name, **kwargs):
+        raise RuntimeError("no OpenGL context")
+
+    monkeypatch.setattr("macob.envs.make_env", unavailable)
+    line = report.render_tool_use(conditions, tmp_path / "tool_use.mp4")
+    assert line == ("Video not rendered: the reference environment is unavailable "
+                    "(no OpenGL context).")
+    monkeypatch.setattr("macob.envs.make_env", lambda name, **kw: NoRenderEnv())
+    line = report.render_tool_use(conditions, tmp_path / "tool_use.mp4")
+    assert line == "Video not rendered: the reference environment cannot render."
+    assert not (tmp_path / "tool_use.mp4").exists()
+
+
+def test_the_report_renders_a_real_video(moved_trial, tmp_path):
+    conditions, _, _ = moved_trial
+    line = report.render_tool_use(conditions, tmp_path / "tool_use.mp4")
+    assert line.startswith("[tool_use.mp4](tool_use.mp4): iteration ")
+    assert "re-executed without noise in the reference environment" in line
+    assert (tmp_path / "tool_use.mp4").stat().st_size > 1000
