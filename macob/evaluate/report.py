@@ -15,7 +15,7 @@
     competence.png            median competence error vs iterations
     tool_use.mp4              a movement that moved magnetic1, rendered
 
-Numbers follow spec 5.1 / 5.2: cells are counted on the [-2, 2]^6 grid with 10 bins, pooled
+Numbers follow spec 5.1 / 5.2: cells are counted on the [-2, 2]^d grid with 10 bins, pooled
 over the two spaces and the trials, printed truncated (int()); Table II pools the errors of both
 spaces and all goals of all trials at the last checkpoint. Only trials that are finished and
 evaluated count; the report says how many that is.
@@ -575,7 +575,8 @@ def write_report(out: str | Path, video: bool = True) -> Path:
         md += [study.description, ""]
     md += _study_lines(study, conditions) + [""]
     md += ["## Table I: exploration of the spaces of interest", "",
-           "Cells reached in magnetic1 and hookloop1 ([-2, 2]^6 grid, 10 bins per dimension), "
+           "Cells reached in magnetic1 and hookloop1 ([-2, 2]^d grid over their d-D spaces: 6-D in "
+           "the 2-D scene, 9-D in the 3-D one; 10 bins per dimension), "
            "pooled over the two spaces and the trials; min, Q1, median, Q3, max truncated to "
            "integers. *paper*: Forestier & Oudeyer 2016, Table I.", ""]
     md.append(_md_table(
