@@ -139,12 +139,20 @@ def stick_end(handle: np.ndarray, angle, length: float) -> np.ndarray:
     return handle + length * np.stack([np.cos(a), np.sin(a)], axis=-1)
 
 
+def models_dir() -> Path:
+    """The folder of the shipped scenes: the installed `macob.models` package data, or the
+    checkout's top-level `models/` when macob is imported from a source tree."""
+    try:
+        return Path(str(resources.files("macob.models")))
+    except ModuleNotFoundError:
+        return Path(__file__).resolve().parent.parent / "models"
+
+
 def model_path(name: str) -> Path:
     """Path of a scene shipped with macob (`models/<name>.xml`)."""
-    path = Path(str(resources.files("macob.models").joinpath(f"{name}.xml")))
+    path = models_dir() / f"{name}.xml"
     if not path.is_file():
-        shipped = sorted(p.name[:-4] for p in resources.files("macob.models").iterdir()
-                         if p.name.endswith(".xml"))
+        shipped = sorted(p.stem for p in models_dir().glob("*.xml"))
         raise SceneError(f"unknown scene {name!r}; shipped scenes: {', '.join(shipped)}")
     return path
 
@@ -152,7 +160,7 @@ def model_path(name: str) -> Path:
 def scene_name(path: Path) -> str:
     """How a trial records a scene: the shipped scene's name, or the file's absolute path."""
     path = Path(path).resolve()
-    shipped = Path(str(resources.files("macob.models").joinpath(path.name))).resolve()
+    shipped = (models_dir() / path.name).resolve()
     return path.stem if shipped == path else str(path)
 
 
