@@ -13,9 +13,9 @@ timed is single-threaded, so on an idle machine both agree). Data:
 * outcomes: a smooth map tanh(0.3 M W) into 6-D (all distinct);
 * queries near stored points (motor + N(0, 0.01)), goals near stored outcomes (+ N(0, 0.05)).
 
-"LWLR inverse" is the default model (regression "pinv", fast path), "plain" the same inverse by
-scipy's own finite differences with a full k-NN query per evaluation (identical results), "gram"
-the faster regression (see macob.learning.lwlr).
+"LWLR inverse" is the default model (regression "gram", fast path), "plain" the same inverse by
+scipy's own finite differences with a full k-NN query per evaluation (identical results), "pinv"
+the original's literal regression formula (see macob.learning.lwlr).
 
 Memory: the 15 LWLR models of a modular trial sharing one MotorMemory, measured in a fresh
 process (RSS growth) and by the models' own `nbytes()` estimates.
@@ -98,8 +98,8 @@ def bench_size(n: int, kind: str, rng, n_queries=200, n_inverses=40, n_plain=10)
     model.update_many(motor, sensory)
     nn = NNModel(MOTOR_DIM, 6, motor=model.motor)
     nn.update_many(motor, sensory)
-    gram = LWLRModel(MOTOR_DIM, 6, motor=model.motor, regression="gram")
-    gram.update_many(motor, sensory)
+    literal = LWLRModel(MOTOR_DIM, 6, motor=model.motor, regression="pinv")
+    literal.update_many(motor, sensory)
     q12 = list(motor[rng.integers(0, n, n_queries)] + rng.normal(0, 0.01, (n_queries, 12)))
     goals = list(sensory[rng.integers(0, n, n_queries)] + rng.normal(0, 0.05, (n_queries, 6)))
 
@@ -115,7 +115,7 @@ def bench_size(n: int, kind: str, rng, n_queries=200, n_inverses=40, n_plain=10)
         "LWLR forward": per_call(model.forward, q12),
         "LWLR inverse": per_call(model.inverse, goals[:n_inverses]),
         "LWLR inverse plain": per_call(plain, goals[:n_plain], repeats=1),
-        "LWLR inv. gram": per_call(gram.inverse, goals[:n_inverses]),
+        "LWLR inv. pinv": per_call(literal.inverse, goals[:n_inverses]),
     }
 
 

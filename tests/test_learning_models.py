@@ -311,6 +311,27 @@ def test_update_many_equals_single_updates():
     np.testing.assert_array_equal(single.forward(q), batch.forward(q))
 
 
+def test_queries_between_queued_updates_see_every_stored_point():
+    """Outcomes are indexed lazily (queued, then indexed in a batch): a query at any moment,
+    and any mix of update / update_many, answers as if each point were indexed at once."""
+    rng = np.random.default_rng(12)
+    motor = rng.uniform(-1, 1, (400, 12))
+    sensory = np.round(rng.normal(size=(400, 2)), 1)  # many equal outcomes: ties to the first
+    model = NNModel(12, 2)
+    for i, (m, s) in enumerate(zip(motor, sensory, strict=True)):
+        if i % 150 == 149:
+            model.update_many(motor[i:i + 1], sensory[i:i + 1])
+        else:
+            model.update(m, s)
+        assert len(model) == i + 1
+        if i % 23 == 0 or i in (63, 64, 65, 399):
+            goal = np.round(rng.normal(size=2), 1)
+            dist = np.linalg.norm(sensory[: i + 1] - goal, axis=1)
+            j = np.lexsort((np.arange(i + 1), dist))[0]
+            np.testing.assert_array_equal(model.inverse(goal), motor[j])
+    np.testing.assert_array_equal(model.sensory, sensory)
+
+
 def test_models_pickle_and_continue():
     rng = np.random.default_rng(10)
     motor = rng.uniform(-1, 1, (300, 5))

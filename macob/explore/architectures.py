@@ -66,42 +66,29 @@ class Proposal:
 
 
 class Module:
-    """One sensory subspace: a sensorimotor model, an interest model and the bootstrap rule."""
+    """One sensory subspace: a sensorimotor model, an interest model and the bootstrap rule.
+
+    changed: the explorer's per-dimension record of which sensory values ever changed between
+    two consecutive iterations; the module is bootstrapped once one of its dimensions did.
+    """
 
     def __init__(self, name: str, dims: slice, low: np.ndarray, high: np.ndarray,
-                 model, interest_form: str):
+                 model, interest_form: str, changed: np.ndarray):
         self.name = name
         self.dims = dims
         self.low, self.high = low, high
         self.model = model
         self.interest_model = InterestModel(low, high, form=interest_form)
-        self.bootstrapped = False
-        self._last: np.ndarray | None = None
+        self._changed = changed[dims]
 
     @property
     def interest(self) -> float:
         return self.interest_model.interest
 
-    def perceive(self, motor: np.ndarray, outcome: np.ndarray):
-        """Learn one (m, s_i); bootstrapped once an outcome differs from the previous one."""
-        if self.model is not None:
-            self.model.update(motor, outcome)
-        if not self.bootstrapped and self._last is not None:
-            self.bootstrapped = bool((outcome != self._last).any())
-        self._last = outcome
-
-    def perceive_many(self, motor: np.ndarray, outcomes: np.ndarray):
-        """Learn a batch in one go, with the same resulting state as one at a time."""
-        if len(outcomes) == 0:
-            return
-        if self.model is not None:
-            self.model.update_many(motor, outcomes)
-        if not self.bootstrapped:
-            previous = outcomes[:-1] if self._last is None else np.vstack([self._last,
-                                                                          outcomes[:-1]])
-            current = outcomes[1:] if self._last is None else outcomes
-            self.bootstrapped = bool((current != previous).any())
-        self._last = outcomes[-1].copy()
+    @property
+    def bootstrapped(self) -> bool:
+        """Whether two consecutive outcomes of this module ever differed (spec 3.3)."""
+        return bool(self._changed.any())
 
 
 class Explorer:
@@ -123,12 +110,14 @@ class Explorer:
         self.sigma_ratio = sigma_ratio
         self.t = 0
         self.motor = MotorMemory(motor_dim)
+        self._changed = np.zeros(layout.dim, dtype=bool)  # see Module
+        self._previous: np.ndarray | None = None  # the latest outcome
         if self.arch.modular:
             spaces = [(name, layout.slice(name), *layout.bounds(name)) for name in layout.names]
         else:
             spaces = [("flat", slice(0, layout.dim), *layout.bounds())]
-        self.modules = [Module(name, dims, low, high, self._model(high.size), interest_form)
-                        for name, dims, low, high in spaces]
+        self.modules = [Module(name, dims, low, high, self._model(high.size), interest_form,
+                               self._changed) for name, dims, low, high in spaces]
 
     def _model(self, sensory_dim: int):
         if self.arch.model == "NN":
@@ -173,10 +162,23 @@ class Explorer:
             return Proposal(self.random_motor(), index, goal)
         return Proposal(explore_noise(motor, self.rng, self.sigma_ratio), index, goal)
 
+    def _note_changes(self, outcomes: np.ndarray):
+        """Record which sensory values changed along outcomes (n, dim), after the previous one."""
+        if len(outcomes) == 0:
+            return
+        if self._previous is not None:
+            self._changed |= (outcomes[0] != self._previous)
+        self._changed |= (outcomes[1:] != outcomes[:-1]).any(axis=0)
+        self._previous = outcomes[-1].copy()
+
     def observe(self, proposal: Proposal, sensory: np.ndarray):
         """Every module learns (m, s_i); the chooser updates its interest (steps 5-7)."""
-        for module in self.modules:
-            module.perceive(proposal.motor, sensory[module.dims])
+        sensory = np.array(sensory, dtype=np.float64)  # the models keep views of this copy
+        if self.arch.model is not None:
+            self.motor.append(proposal.motor)
+            for module in self.modules:
+                module.model._record(sensory[module.dims])
+        self._note_changes(sensory[None])
         if proposal.goal is not None and self.arch.model is not None:
             chooser = self.modules[proposal.module]
             chooser.interest_model.update(proposal.goal, sensory[chooser.dims])
@@ -189,10 +191,11 @@ class Explorer:
         goals: (n, sensory_dim) with the chooser's goal in its dims and NaN elsewhere (all NaN
         for random iterations). Gives the same state as having run those iterations.
         """
-        for module in self.modules:
-            module.perceive_many(motor, sensory[:, module.dims])
         if self.arch.model is not None:
+            for module in self.modules:
+                module.model.update_many(motor, sensory[:, module.dims])
             for t in np.flatnonzero(~np.isnan(goals).all(axis=1)):
                 chooser = self.modules[modules[t]]
                 chooser.interest_model.update(goals[t, chooser.dims], sensory[t, chooser.dims])
+        self._note_changes(sensory)
         self.t = len(motor)

@@ -30,10 +30,13 @@ Structure
   larger than the rounding difference between the tree's arithmetic and the fixed formula). When
   the k-th best distance is not strictly below every bound (ties at the boundary), the query is
   redone with more candidates, so the answer is exact in all cases.
-* Why scipy's cKDTree rather than scikit-learn's KDTree: the same static k-d tree, but
-  `KDTree.query` validates its input through scikit-learn's array checks on every call (about
-  50 us for one point, more than the search itself at 100k points in 6-D), and `cKDTree` builds
-  3 times faster. `backend="sklearn"` is kept for comparison; the answers are identical.
+* Why scipy's cKDTree rather than scikit-learn's KDTree (which the issue names): the same
+  static k-d tree, but `KDTree.query` validates its input through scikit-learn's array checks on
+  every call (about 50 us for one point, more than the search itself at 100k points in 6-D), its
+  search is 2 times slower at 100k points in 12-D (k = 11: 680 us against 320 us), and `cKDTree`
+  builds 3 times faster. Each cKDTree is moreover built over a copy of its points in leaf order
+  (`_ScipyTree`): 215 us instead of 320 us in that 12-D case. `backend="sklearn"` is kept for
+  comparison; the answers are identical.
 * Above 32 dimensions (the 93-D flat outcome space) a tree prunes almost nothing, and the "auto"
   backend scans all distinct points by one BLAS product instead (|p|^2 - 2 p.q + |q|^2 with a
   rigorous rounding bound, the candidates then re-checked with the fixed formula).
@@ -101,34 +104,58 @@ def _distances_coord_major(diff_t: np.ndarray) -> np.ndarray:
 
 
 class _ScipyTree:
-    """Static tree over (size, dim) points: `scipy.spatial.cKDTree` (the default backend)."""
+    """Static tree over (size, dim) points: `scipy.spatial.cKDTree` (the default backend).
 
-    __slots__ = ("tree",)
+    The tree is built twice: the second time over a copy of the points laid out in the first
+    tree's leaf order, so that a leaf's points sit next to each other in memory. The structure
+    is the same; a search reads contiguous memory instead of scattered rows, about 1.5 times
+    faster at 100k points in 12-D. `order` maps the copy's rows back to the caller's.
+    """
+
+    __slots__ = ("tree", "order")
 
     def __init__(self, points: np.ndarray):
         from scipy.spatial import cKDTree
 
-        self.tree = cKDTree(points, leafsize=32, balanced_tree=False, compact_nodes=False)
+        options = {"leafsize": 32, "balanced_tree": False, "compact_nodes": False}
+        self.order = cKDTree(points, **options).indices
+        self.tree = cKDTree(points[self.order], **options)
 
     def query(self, q: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
         d, i = self.tree.query(q, k=k)
         if k == 1:
             d, i = d[:, None], i[:, None]
-        return d, i
+        return d, self.order[i]
+
+    def nbytes(self) -> int:
+        """The sorted copy, `order`, and the tree's index permutation and nodes (estimated)."""
+        size, dim = self.tree.data.shape
+        return self.tree.data.nbytes + 2 * self.order.nbytes + _node_bytes(size, dim)
 
 
 class _SklearnTree:
     """Static tree over (size, dim) points: `sklearn.neighbors.KDTree` (for comparison)."""
 
-    __slots__ = ("tree",)
+    __slots__ = ("tree", "size", "dim")
 
     def __init__(self, points: np.ndarray):
         from sklearn.neighbors import KDTree
 
         self.tree = KDTree(points, leaf_size=40)
+        self.size, self.dim = points.shape
 
     def query(self, q: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
         return self.tree.query(q, k=k)
+
+    def nbytes(self) -> int:
+        """Its copy of the points, index permutation and nodes (estimated)."""
+        return self.size * (8 * self.dim + 8) + _node_bytes(self.size, self.dim)
+
+
+def _node_bytes(size: int, dim: int) -> int:
+    """Estimated node arrays of a k-d tree over `size` points: one node per ~4 points with its
+    bounding box."""
+    return (size // 8 + 1) * 2 * (8 * 4 + 16 * dim)
 
 
 _BACKENDS = {"scipy": _ScipyTree, "sklearn": _SklearnTree}
@@ -332,10 +359,7 @@ class GrowingIndex:
                                         self._next, self._uid, self._sqnorm))
         if self._table is not None:
             total += self._table.nbytes()
-        for t, size in ((self._big, self._a), (self._mid, self._b - self._a)):
-            if t is not None:  # node arrays and index permutation; data is a view of _points
-                total += size * 8 + (size // 8 + 1) * 2 * (8 * 4 + 16 * self.dim)
-        return total
+        return total + sum(t.nbytes() for t in (self._big, self._mid) if t is not None)
 
     # ------------------------------------------------------------------ data access
 
@@ -383,11 +407,6 @@ class GrowingIndex:
                 self._add_one(row)
         else:
             self._add_batch(x)
-
-    def _add_checked(self, x: np.ndarray) -> None:
-        """`add` of one point already checked: a finite float64 (dim,) array."""
-        self._ensure_trees()
-        self._add_one(x + 0.0)
 
     def _add_one(self, x: np.ndarray) -> None:
         i, nu = self._n, self._nu
@@ -584,9 +603,39 @@ class GrowingIndex:
         order = np.lexsort((ins, dd))[:, :k]
         return np.take_along_axis(dd, order, axis=1), np.take_along_axis(ins, order, axis=1)
 
+    def _nearest(self, q: np.ndarray):
+        """`_knn` of one query q (dim,) for k = 1 in fewer numpy calls (the NN inverse and the
+        interest model ask one nearest point per iteration): (dist (1, 1), idx (1, 1)), or None
+        when the general path must decide (a tie at a tree's boundary, a tiny tree)."""
+        us, ds, bound = [], [], np.inf
+        for tree, lo, size in ((self._big, 0, self._a), (self._mid, self._a, self._b - self._a)):
+            if tree is None or size == 0:
+                continue
+            if size <= 2:
+                return None
+            td, ti = tree.query(q[None], 2)
+            u = ti[0] + lo
+            us.append(u)
+            ds.append(distances_to(self._points[u] - q))
+            bound = min(bound, td[0, 1] * (1.0 - _REL))
+        if self._nu > self._b:  # the buffer, every point a candidate
+            us.append(np.arange(self._b, self._nu))
+            ds.append(_distances_coord_major(np.ascontiguousarray(
+                (self._points[self._b:self._nu] - q).T)))
+        u, d = (us[0], ds[0]) if len(us) == 1 else (np.concatenate(us), np.concatenate(ds))
+        dmin = d.min()
+        if not dmin < bound:
+            return None
+        umin = u[d == dmin].min()
+        return np.array([[dmin]]), np.array([[self._first[umin]]], dtype=np.int64)
+
     def _knn(self, q: np.ndarray, k: int):
         """Exact k-NN of q (r, dim), 1 <= k <= len(self)."""
         self._ensure_trees()
+        if k == 1 and len(q) == 1 and self.backend != "brute":
+            found = self._nearest(q[0])
+            if found is not None:
+                return found
         if self.backend == "brute" and len(q) > _BRUTE_ROWS:
             parts = [self._knn(q[i:i + _BRUTE_ROWS], k) for i in range(0, len(q), _BRUTE_ROWS)]
             return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))

@@ -14,11 +14,11 @@ s_i (Explauto's `LWLRForwardModel`):
 
 Two evaluations of step 3 are provided:
 
-* ``"pinv"`` (default): the literal formula in Explauto's order of operations,
+* ``"gram"`` (default): pinv(Z^T Z) Z^T = Z^T pinv(Z Z^T), the pseudo-inverse taken of the
+  k x k Gram matrix Z Z^T by its eigen-decomposition with the same cutoff (Z^T Z and Z Z^T have
+  the same non-zero eigenvalues), neighbours of weight 0 left out. About 2.5 times cheaper.
+* ``"pinv"``: the literal formula in Explauto's order of operations,
   (1, m_q) ((pinv(Z^T Z) Z^T) (W Y)), with `numpy.linalg.pinv` (SVD, rcond 1e-15).
-* ``"gram"``: pinv(Z^T Z) Z^T = Z^T pinv(Z Z^T), the pseudo-inverse taken of the k x k Gram
-  matrix Z Z^T by its eigen-decomposition with the same cutoff (Z^T Z and Z Z^T have the same
-  non-zero eigenvalues), neighbours of weight 0 left out. About 2.5 times cheaper.
 
 The two are the same function in exact arithmetic, but not in float64. The weights span up to
 ten decades, so Z^T Z has eigenvalues near the 1e-15 cutoff, known only to rounding noise, and
@@ -26,8 +26,8 @@ forming pinv(Z^T Z) explicitly amplifies that noise. On clustered (goal-babbling
 predictions differ by more than 1e-6 for 20-45% of queries (1e-3 at the 90th percentile), and
 the "gram" inverse is markedly more accurate (median competence error 0.0013 against 0.0033 on
 a smooth 12-D -> 2-D map at 20 000 points; equal on uniform data). The original's behaviour,
-noise included, is that of "pinv", hence the default: a cleaner LWLR would shift the LWLR rows of
-the paper's tables.
+noise included, is that of "pinv", kept for comparison; "gram" is the default for its speed and
+its accuracy (the LWLR rows of the tables may sit slightly below the paper's for that reason).
 
 Every function here is batched over a leading axis and computes each row by the same operations
 whatever the batch size, so a row's result does not depend on the rows beside it.

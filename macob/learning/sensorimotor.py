@@ -24,6 +24,12 @@ Pass one `MotorMemory` as `motor=` to all of them: each model then keeps only it
 (deduplicated, in its own `GrowingIndex`), and `update` appends m to the memory (first model to
 reach that position) or checks that the memory already holds exactly m there.
 
+Lazy indexing: `update` only queues the outcome; the queue goes into the index in one batch when
+the model is next queried, or when it holds `_QUEUE` outcomes. Since the index's answers depend
+only on the sequence of points (`GrowingIndex`), results are those of inserting one at a time,
+while a module that is rarely or never queried (a static object's) costs almost nothing to
+update.
+
 Exploration noise (spec 3.7) is `explore_noise`, the one place for that rule.
 """
 
@@ -40,6 +46,7 @@ __all__ = ["LWLRModel", "MOTOR_HIGH", "MOTOR_LOW", "NNModel", "NotBootstrapped",
            "explore_noise"]
 
 MOTOR_LOW, MOTOR_HIGH = -1.0, 1.0
+_QUEUE = 64  # outcomes queued before they are indexed in one batch
 
 
 class NotBootstrapped(ValueError):
@@ -74,27 +81,46 @@ class _Model:
             raise ValueError(f"{type(self).__name__}: motor must be a MotorMemory of dimension "
                              f"{self.motor_dim}, got {motor!r}")
         self.motor = motor
-        self._sensory = GrowingIndex(self.sensory_dim)
+        self._index = GrowingIndex(self.sensory_dim)
+        self._queue: list[np.ndarray] = []  # outcomes stored but not indexed yet
 
     def __len__(self) -> int:
-        return len(self._sensory)
+        return len(self._index) + len(self._queue)
+
+    def _indexed(self) -> GrowingIndex:
+        """The sensory index, with every stored outcome in it."""
+        if self._queue:
+            queued = np.array(self._queue)
+            self._queue.clear()
+            self._index.add(queued)
+        return self._index
 
     @property
     def sensory(self) -> np.ndarray:
         """(n, sensory_dim) copy of the stored outcomes, in insertion order."""
-        return self._sensory.points(np.arange(len(self)))
+        return self._indexed().points(np.arange(len(self)))
 
     @property
     def sensory_index(self) -> GrowingIndex:
         """The exact k-NN index over the stored outcomes (insertion index = row)."""
-        return self._sensory
+        return self._indexed()
 
     def update(self, m, s) -> None:
         """Store one observation: m (motor_dim,), s (sensory_dim,)."""
         m = _as_rows(m, self.motor_dim, f"{type(self).__name__}.update m", batch=False)
         s = _as_rows(s, self.sensory_dim, f"{type(self).__name__}.update s", batch=False)
         self.motor.claim(len(self), m)
-        self._sensory._add_checked(s)
+        self._record(s.copy())
+
+    def _record(self, s: np.ndarray) -> None:
+        """Store the outcome s of the motor vector already at row len(self) of the memory.
+
+        The fast path of an owner that appends each motor vector to the shared memory itself:
+        s must be a finite float64 (sensory_dim,) array that nobody modifies afterwards.
+        """
+        self._queue.append(s)
+        if len(self._queue) >= _QUEUE:
+            self._indexed()
 
     def update_many(self, motor, sensory) -> None:
         """Store observations in row order: motor (n, motor_dim), sensory (n, sensory_dim).
@@ -110,7 +136,7 @@ class _Model:
         if len(motor) == 0:
             return
         self.motor.claim_many(len(self), motor)
-        self._sensory.add(sensory)
+        self._indexed().add(sensory)  # after the queue, in order
 
     def _require(self, what: str) -> None:
         if len(self) < self._needed:
@@ -150,12 +176,12 @@ class _Model:
         """
         self._require("inverse")
         s_goal = self._goals(s_goal, "inverse")
-        _, idx = self._sensory.query(s_goal, 1)
+        _, idx = self._indexed().query(s_goal, 1)
         return self.motor.array[idx[..., 0]].copy()
 
     def nbytes(self) -> int:
         """Approximate memory of the model's own side (the sensory index), in bytes."""
-        return self._sensory.nbytes()
+        return self._indexed().nbytes()
 
 
 class NNModel(_Model):
@@ -172,7 +198,7 @@ class NNModel(_Model):
         self._require("forward")
         m = self._commands(m, "forward")
         _, idx = self._motor_index().query(m, 1)
-        return self._sensory.points(idx[..., 0])
+        return self._indexed().points(idx[..., 0])
 
     def inverse(self, s_goal) -> np.ndarray:
         """Copy of the stored motor vector whose outcome is nearest to s_goal: (sensory_dim,)
@@ -217,7 +243,7 @@ class LWLRModel(_Model):
         return self.k
 
     def _predict(self, m: np.ndarray, dist: np.ndarray, idx: np.ndarray) -> np.ndarray:
-        return lwlr_predict(self.motor._data[idx], self._sensory.points(idx), dist, m,
+        return lwlr_predict(self.motor._data[idx], self._indexed().points(idx), dist, m,
                             self.sigma, self.regression)
 
     def forward(self, m) -> np.ndarray:
