@@ -31,28 +31,10 @@ import numpy as np
 
 from macob import make_env
 from macob.envs.mujoco import GRASP_MARGIN
+from macob.envs.probe import moved, tool_commands
 
-TOOLS = ("stick1", "stick2", "magnetic1", "magnetic2", "magnetic3", "hookloop1", "hookloop2",
-         "hookloop3")
 GOLDEN = Path(__file__).resolve().parents[1] / "tests" / "data" / "golden_env_cases.npz"
 LIMIT_MS = 3.0
-
-
-def outcomes(env, s, atol=0.0):
-    rest = env.execute(np.zeros(env.motor_dim))
-    return np.stack([(np.abs(s[:, env.layout.slice(n)] - rest[env.layout.slice(n)]) > atol)
-                     .any(axis=1) for n in TOOLS], axis=1)
-
-
-def babble(n_random, n_grasps, seed, dmp="G"):
-    rng = np.random.default_rng(seed)
-    ref = make_env("reference", dmp=dmp, seed=seed)
-    pool = rng.uniform(-1, 1, (200 * n_grasps, 12))
-    moved = outcomes(ref, ref.execute_many(pool))
-    objects = np.flatnonzero(moved[:, 2:].any(axis=1))
-    sticks = np.setdiff1d(np.flatnonzero(moved.any(axis=1)), objects)
-    chosen = np.r_[objects[:n_grasps // 3], sticks[:n_grasps - min(len(objects), n_grasps // 3)]]
-    return rng.uniform(-1, 1, (n_random, 12)), pool[chosen]
 
 
 def animal_mask(layout):
@@ -69,6 +51,22 @@ def per_call_ms(env, motor):
         env.execute(m)
         times[i] = time.perf_counter() - start
     return times * 1e3
+
+
+def random_speed(env, random, repeats):
+    """Print the `execute` median and p90 on random commands (medians over repeats)."""
+    env.execute_many(random[:50])   # warm up
+    medians, p90s = [], []
+    for _ in range(repeats):
+        env.fast_movements = 0
+        times = per_call_ms(env, random)
+        medians.append(np.median(times))
+        p90s.append(np.quantile(times, 0.9))
+    fast = env.fast_movements / len(random)
+    median = float(np.median(medians))
+    print(f"execute, random commands: median {median:.3f} ms, p90 {np.median(p90s):.3f} ms "
+          f"({fast:.1%} on the arm-only model); limit {LIMIT_MS} ms -> ratio "
+          f"{median / LIMIT_MS:.2f}")
 
 
 def raw_step_us(model, repeats):
@@ -90,7 +88,7 @@ def fidelity(motor, dmp, expected=None, atol=0.0):
     env = make_env("mujoco", dmp=dmp, seed=0)
     s = env.execute_many(motor)
     expected = ref.execute_many(motor) if expected is None else expected
-    agree = (outcomes(env, s) == outcomes(ref, expected, atol)).all(axis=1)
+    agree = (moved(env, s) == moved(ref, expected, atol)).all(axis=1)
     errors = np.abs(s - expected)[agree][:, animal_mask(env.layout)]
     per_command = errors.max(axis=1)
     return agree, errors.ravel(), per_command
@@ -128,24 +126,13 @@ def two_d(args):
           f"({physics.control_duration * 1e3:g} ms), servo kp {kp:.3g}, kv {kv:.3g}, solref "
           f"{physics.solref_resolved}, grasp-prediction margin {GRASP_MARGIN} m")
 
-    random, grasps = babble(args.commands, args.commands, seed=7)
+    random, grasps = tool_commands(args.commands, args.commands, seed=7)
     print("\n== speed (one core) ==")
     per_step = env.steps_per_movement
     full_us = raw_step_us(env.model, args.repeats)
     arm_us = raw_step_us(env.arm_model, args.repeats)
-    env.execute_many(random[:50])   # warm up
-    medians, p90s = [], []
-    for _ in range(args.repeats):
-        env.fast_movements = 0
-        times = per_call_ms(env, random)
-        medians.append(np.median(times))
-        p90s.append(np.quantile(times, 0.9))
-    fast = env.fast_movements / len(random)
+    random_speed(env, random, args.repeats)
     grasp_times = per_call_ms(env, grasps[: max(100, args.commands // 5)])
-    median = float(np.median(medians))
-    print(f"execute, random commands: median {median:.3f} ms, p90 {np.median(p90s):.3f} ms "
-          f"({fast:.1%} on the arm-only model); limit {LIMIT_MS} ms -> ratio "
-          f"{median / LIMIT_MS:.2f}")
     print(f"execute, grasp-rich commands (full model + rules): median "
           f"{np.median(grasp_times):.3f} ms, p90 {np.quantile(grasp_times, 0.9):.3f} ms")
     print(f"mj_step per movement: {per_step} (50 control steps x {physics.substeps}), plus "
@@ -193,38 +180,25 @@ def three_d(args):
     start = time.perf_counter()
     s = env.execute_many(pool)
     babble_ms = (time.perf_counter() - start) / len(pool) * 1e3
-    rest = env.execute(np.zeros(env.motor_dim))
-    moved = np.stack([(s[:, env.layout.slice(n)] != rest[env.layout.slice(n)]).any(axis=1)
-                      for n in env.layout.names if n not in ("hand", "cat", "dog")], axis=1)
     names = [n for n in env.layout.names if n not in ("hand", "cat", "dog")]
-    rates = moved.mean(axis=0)
+    events = moved(env, s, names)
+    rates = events.mean(axis=0)
     print(f"random babbling ({len(pool)} commands, variant G; {babble_ms:.3f} ms per movement "
           f"through execute_many): fraction of commands that move each item")
-    for name, rate, count in zip(names, rates, moved.sum(axis=0), strict=True):
+    for name, rate, count in zip(names, rates, events.sum(axis=0), strict=True):
         error = np.sqrt(rate * (1 - rate) / len(pool))
         print(f"  {name:10s} {rate:7.3%} +- {error:.3%} ({count})")
-    grasps = pool[moved[:, :2].any(axis=1)]
-    objects = pool[moved[:, 2:].any(axis=1)]
-    print(f"  any stick {moved[:, :2].any(axis=1).mean():.3%}, any object "
-          f"{moved[:, 2:].any(axis=1).mean():.3%}")
+    grasps = pool[events[:, :2].any(axis=1)]
+    objects = pool[events[:, 2:].any(axis=1)]
+    print(f"  any stick {events[:, :2].any(axis=1).mean():.3%}, any object "
+          f"{events[:, 2:].any(axis=1).mean():.3%}")
 
     random = rng.uniform(-1, 1, (args.commands, env.motor_dim))
-    env.execute_many(random[:50])   # warm up
-    medians, p90s = [], []
-    for _ in range(args.repeats):
-        env.fast_movements = 0
-        times = per_call_ms(env, random)
-        medians.append(np.median(times))
-        p90s.append(np.quantile(times, 0.9))
-    fast = env.fast_movements / len(random)
+    random_speed(env, random, args.repeats)
     rich = np.vstack([objects, grasps])[:max(100, args.commands // 5)]
     grasp_times = per_call_ms(env, rich)
     full_us = raw_step_us(env.model, args.repeats)
     arm_us = raw_step_us(env.arm_model, args.repeats)
-    median = float(np.median(medians))
-    print(f"execute, random commands: median {median:.3f} ms, p90 {np.median(p90s):.3f} ms "
-          f"({fast:.1%} on the arm-only model); limit {LIMIT_MS} ms -> ratio "
-          f"{median / LIMIT_MS:.2f}")
     print(f"execute, grasp-rich commands ({len(rich)}, {min(len(objects), len(rich))} catching an "
           f"object; full model + rules): median {np.median(grasp_times):.3f} ms, p90 "
           f"{np.quantile(grasp_times, 0.9):.3f} ms")

@@ -9,6 +9,7 @@ import pytest
 
 from macob import ARCHITECTURES, explore, make_env
 from macob.dmp import rollout_many
+from macob.envs.probe import moved
 from macob.evaluate.exploration import exploration_cells
 from macob.explore.architectures import Explorer
 from macob.layout import layout_of
@@ -73,13 +74,6 @@ def kinematic(scene, m):
                 track[np.argmax(caught):] = end[np.argmax(caught):]
         tracks[item.name] = track
     return tracks
-
-
-def moved(env, s, names=TOOLS):
-    """(n, len(names)) bool: which items differ from their exact rest constants."""
-    rest = env.execute(np.zeros(15))
-    return np.stack([(s[:, env.layout.slice(n)] != rest[env.layout.slice(n)]).any(axis=1)
-                     for n in names], axis=1)
 
 
 def test_make_env_and_dimensions(env):

@@ -9,10 +9,11 @@ import pytest
 from macob import make_env
 from macob.envs import mujoco as mujoco_env
 from macob.envs.mujoco import MujocoEnv, PhysicsSettings, SimulationError
+from macob.envs.probe import moved, tool_commands
 
 ANIMALS = ("cat", "dog")
 TOOLS = ("stick1", "stick2", "magnetic1", "magnetic2", "magnetic3", "hookloop1", "hookloop2",
-         "hookloop3")
+         "hookloop3")  # the columns of `moved`
 # grasps stick 1 at step 2, releases it at step 26 and grasps it again at step 29 (variant G)
 REGRASP = [0.391272, 0.568385, 0.03312, -0.008692, -0.039015, 0.167355, 0.214293, 0.680982,
            -0.02723, -0.777544, -0.200845, -0.639103]
@@ -25,23 +26,9 @@ def keep(layout, drop=ANIMALS):
     return mask
 
 
-def outcomes(env, s, atol=0.0):
-    """(n, 8) bool: which sticks and objects moved (differ from the exact rest constants)."""
-    rest = env.execute(np.zeros(env.motor_dim))
-    return np.stack([(np.abs(s[:, env.layout.slice(n)] - rest[env.layout.slice(n)]) > atol)
-                     .any(axis=1) for n in TOOLS], axis=1)
-
-
 def babble(n_random, n_grasps, seed, dmp="G"):
-    """Random commands and grasp-rich ones (found by random babbling through the reference)."""
-    rng = np.random.default_rng(seed)
-    ref = make_env("reference", dmp=dmp, seed=seed)
-    pool = rng.uniform(-1, 1, (200 * n_grasps, 12))
-    moved = outcomes(ref, ref.execute_many(pool))
-    objects = np.flatnonzero(moved[:, 2:].any(axis=1))
-    sticks = np.setdiff1d(np.flatnonzero(moved.any(axis=1)), objects)
-    chosen = np.r_[objects[:n_grasps // 3], sticks[:n_grasps - min(len(objects), n_grasps // 3)]]
-    return np.vstack([rng.uniform(-1, 1, (n_random, 12)), pool[chosen]])
+    """Random commands and tool-using ones (found by random babbling through the reference)."""
+    return np.vstack(tool_commands(n_random, n_grasps, seed, dmp))
 
 
 def compare(motor, dmp="G"):
@@ -49,10 +36,10 @@ def compare(motor, dmp="G"):
     ref = make_env("reference", dmp=dmp, seed=0)
     env = make_env("mujoco", dmp=dmp, seed=0)
     expected, s = ref.execute_many(motor), env.execute_many(motor)
-    agree = (outcomes(ref, expected) == outcomes(env, s)).all(axis=1)
+    agree = (moved(ref, expected) == moved(env, s)).all(axis=1)
     mask = keep(env.layout)
     errors = np.abs(s - expected)[agree][:, mask].max(axis=1)
-    return agree, errors, outcomes(ref, expected)
+    return agree, errors, moved(ref, expected)
 
 
 @pytest.fixture(scope="module")
@@ -104,7 +91,7 @@ def test_golden_cases(golden):
     motor, expected = golden
     env = make_env("mujoco", dmp="B", seed=0)
     s = env.execute_many(motor)
-    assert (outcomes(env, s) == outcomes(env, expected, atol=1e-6)).all()   # 6 decimals
+    assert (moved(env, s) == moved(env, expected, atol=1e-6)).all()   # 6 decimals
     errors = np.abs(s - expected)[:, keep(env.layout)].max(axis=1)
     assert np.median(errors) <= 1e-3 and errors.max() <= 2e-2, errors
 
@@ -149,10 +136,10 @@ def test_unmoved_items_are_bit_identical():
     motor = np.random.default_rng(0).uniform(-1, 1, (40, 12))
     s = env.execute_many(motor)
     rest = env.execute(np.zeros(12))
-    moved = outcomes(env, s)
+    events = moved(env, s)
     for k, name in enumerate(TOOLS):
         block = env.layout.slice(name)
-        assert (s[~moved[:, k], block] == rest[block]).all()
+        assert (s[~events[:, k], block] == rest[block]).all()
     statics = ~keep(env.layout, drop=[n for n in env.layout.names if n.startswith("static")])
     assert (s[:, statics] == rest[statics]).all()
 

@@ -3,6 +3,7 @@ import pytest
 
 from macob import make_env
 from macob.envs.base import wrap
+from macob.envs.probe import moved, tool_commands, tool_items
 
 CONSTANT = ["cat", "dog", "magnetic2", "magnetic3", "hookloop2", "hookloop3"]
 M = np.array([0.5, -0.3, 0.2, 0.1, -0.7, 0.9, 0.0, -0.2, 0.3, -0.4, 0.8, -0.1])
@@ -264,3 +265,18 @@ def test_bad_batch_and_names():
 def test_interface_dims(env):
     assert env.motor_dim == 12 and env.sensory_dim == 93
     assert env.layout.dim == 93
+
+
+def test_probe_finds_tool_commands_and_what_they_moved():
+    random, tool = tool_commands(n_random=5, n_tool=9, seed=3)
+    assert random.shape == (5, 12) and tool.shape == (9, 12)
+    env = make_env("reference", seed=0)
+    assert tool_items(env) == ("stick1", "stick2", "magnetic1", "magnetic2", "magnetic3",
+                               "hookloop1", "hookloop2", "hookloop3")
+    events = moved(env, env.execute_many(tool))
+    assert events.shape == (9, 8) and events.any(axis=1).all()  # every one moves something
+    assert events[:, 2:].any(axis=1).sum() == 3  # a third catch an object (through a stick)
+    assert not events[:, [3, 4, 6, 7]].any()  # the unreachable objects never move
+    assert not moved(env, env.execute(np.zeros(12))).any()
+    hand_moved = moved(env, env.execute_many(random), names=["hand"])
+    assert hand_moved.shape == (5, 1) and hand_moved.all()

@@ -329,10 +329,7 @@ def figure_end_positions(conditions, path: Path) -> str | None:
         ax.title.set_fontsize(8)
     axes.ravel()[0].legend(fontsize=7, markerscale=4, loc="lower left")
     fig.suptitle("Fig. 3: end positions of the two objects over a trial", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path.name
+    return _save(plt, fig, path)
 
 
 def figure_interests(conditions, path: Path) -> str | None:
@@ -358,10 +355,7 @@ def figure_interests(conditions, path: Path) -> str | None:
                  f"trial {trial.spec.index} (grey: always 0)")
     ax.title.set_fontsize(9)
     ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path.name
+    return _save(plt, fig, path)
 
 
 def exploration_curve_rows(conditions) -> list[dict]:
@@ -394,15 +388,25 @@ def figure_exploration(conditions, path: Path) -> str | None:
             x = result.trials[0].curve_x
             curves = np.array([t.curves[s] for t in result.trials for s in TABLE_SPACES])
             q1, median, q3 = np.percentile(curves, [25, 50, 75], axis=0)
-            (line,) = ax.plot(x, median, lw=1.5, label=result.condition.arch)
-            ax.fill_between(x, q1, q3, color=line.get_color(), alpha=0.2, lw=0)
+            _band(ax, x, median, q1, q3, result.condition.arch, alpha=0.2, lw=1.5)
         ax.set(xlabel="iterations", ylabel="cells reached (magnetic1, hookloop1)",
                title=f"exploration, noise {noise_label(noise)}")
         ax.legend(fontsize=7)
+    return _save(plt, fig, path)
+
+
+def _save(plt, fig, path: Path) -> str:
+    """Write a figure as PNG, free it, and return its file name (for the report's links)."""
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path.name
+
+
+def _band(ax, x, median, q1, q3, label: str, alpha: float, **line_style):
+    """A median line with its Q1-Q3 band in the line's colour."""
+    (line,) = ax.plot(x, median, label=label, **line_style)
+    ax.fill_between(x, q1, q3, color=line.get_color(), alpha=alpha, lw=0)
 
 
 def competence_curve_rows(conditions, models) -> list[dict]:
@@ -436,19 +440,13 @@ def figure_competence(curve_rows, conditions, models, path: Path) -> str | None:
             for result in by_noise[noise]:
                 rows = [r for r in curve_rows if r["condition"] == result.condition.name
                         and r["model"] == model]
-                x = [r["iterations"] for r in rows]
-                (line,) = ax.plot(x, [r["median"] for r in rows], marker="o", ms=3,
-                                  label=result.condition.arch)
-                ax.fill_between(x, [r["trial_median_q1"] for r in rows],
-                                [r["trial_median_q3"] for r in rows], color=line.get_color(),
-                                alpha=0.15, lw=0)
+                _band(ax, [r["iterations"] for r in rows], [r["median"] for r in rows],
+                      [r["trial_median_q1"] for r in rows], [r["trial_median_q3"] for r in rows],
+                      result.condition.arch, alpha=0.15, marker="o", ms=3)
             ax.set(xlabel="iterations", ylabel="median competence error",
                    title=f"{model} exploitation, noise {noise_label(noise)}")
             ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path.name
+    return _save(plt, fig, path)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -150,24 +150,21 @@ class _Model:
                              f"update every model sharing it before querying")
         return self.motor.index
 
+    def _checked(self, x, dim: int, noun: str, what: str) -> np.ndarray:
+        """x as float64 of shape (dim,) or (q, dim), finite; else a ValueError naming it."""
+        x = np.asarray(x, dtype=np.float64)
+        if x.ndim not in (1, 2) or x.shape[-1] != dim:
+            raise ValueError(f"{type(self).__name__}.{what}: expected {noun} of shape ({dim},) "
+                             f"or (q, {dim}), got {x.shape}")
+        if not np.isfinite(x).all():
+            raise ValueError(f"{type(self).__name__}.{what}: {noun} must be finite, got {x!r}")
+        return x
+
     def _goals(self, s_goal, what: str) -> np.ndarray:
-        s_goal = np.asarray(s_goal, dtype=np.float64)
-        if s_goal.ndim not in (1, 2) or s_goal.shape[-1] != self.sensory_dim:
-            raise ValueError(f"{type(self).__name__}.{what}: expected a goal of shape "
-                             f"({self.sensory_dim},) or (q, {self.sensory_dim}), "
-                             f"got {s_goal.shape}")
-        if not np.isfinite(s_goal).all():
-            raise ValueError(f"{type(self).__name__}.{what}: goal must be finite, got {s_goal!r}")
-        return s_goal
+        return self._checked(s_goal, self.sensory_dim, "a goal", what)
 
     def _commands(self, m, what: str) -> np.ndarray:
-        m = np.asarray(m, dtype=np.float64)
-        if m.ndim not in (1, 2) or m.shape[-1] != self.motor_dim:
-            raise ValueError(f"{type(self).__name__}.{what}: expected a motor command of shape "
-                             f"({self.motor_dim},) or (q, {self.motor_dim}), got {m.shape}")
-        if not np.isfinite(m).all():
-            raise ValueError(f"{type(self).__name__}.{what}: motor command must be finite")
-        return m
+        return self._checked(m, self.motor_dim, "a motor command", what)
 
     def nn_inverse(self, s_goal) -> np.ndarray:
         """The stored motor vector whose outcome is nearest to s_goal (ties: first stored).

@@ -1,0 +1,87 @@
+"""Per-trial time and peak memory of each architecture (issue figures; prints, asserts nothing).
+
+    python benchmarks/bench_trials.py                          # reference + mujoco, 100k
+    python benchmarks/bench_trials.py --envs reference --iterations 20000 --archs RmB M-NN-AMB
+
+Every (environment, architecture) is one real trial (`macob.explore`, checkpoints on disk, seed
+0) in a fresh process on one core. The process's CPU time is read at every checkpoint, so one
+100,000-iteration trial also gives the time of its first 20,000 iterations. CPU time rather than
+wall time: the machine may be shared, and the trial is single-threaded, so on an idle machine
+the two agree. Peak memory is the child's maximum resident set size (the library, the
+environment, the explorer's models and one checkpoint buffer).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+
+from macob.explore.architectures import ARCHITECTURES
+
+MARKS = (20_000, 100_000)
+
+
+def child(arch: str, env: str, iterations: int) -> dict:
+    """Run one trial here and return its CPU times at the checkpoints and its peak memory."""
+    from macob import explore
+    from macob.explore import store
+
+    cpu = {}
+    write_chunk = store.TrialStore.write_chunk
+
+    def timed_write_chunk(self, start, arrays, state):
+        committed = write_chunk(self, start, arrays, state)
+        cpu[committed["iterations"]] = time.process_time() - begin
+        return committed
+
+    store.TrialStore.write_chunk = timed_write_chunk
+    with tempfile.TemporaryDirectory() as out:
+        begin, wall = time.process_time(), time.perf_counter()
+        explore(arch=arch, env=env, iterations=iterations, seed=0, out=f"{out}/trial",
+                checkpoint_every=2000)
+        wall = time.perf_counter() - wall
+    return {"arch": arch, "env": env, "iterations": iterations, "cpu": cpu, "wall": wall,
+            "max_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--envs", nargs="+", default=["reference", "mujoco"])
+    parser.add_argument("--archs", nargs="+", default=list(ARCHITECTURES))
+    parser.add_argument("--iterations", type=int, default=max(MARKS))
+    parser.add_argument("--json", help="also write the rows to this file")
+    parser.add_argument("--child", nargs=3, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.child:
+        print(json.dumps(child(args.child[0], args.child[1], int(args.child[2]))))
+        return
+    rows = []
+    print(f"{'env':>9} {'architecture':>12} " + " ".join(
+        f"{f'{m // 1000}k it. (s)':>13} {'ms / it.':>9}" for m in MARKS if m <= args.iterations)
+        + f" {'peak MB':>8}", flush=True)
+    for env in args.envs:
+        for arch in args.archs:
+            run = subprocess.run([sys.executable, __file__, "--child", arch, env,
+                                  str(args.iterations)], capture_output=True, text=True,
+                                 check=True)
+            row = json.loads(run.stdout.strip().splitlines()[-1])
+            rows.append(row)
+            cells = []
+            for mark in MARKS:
+                if mark <= args.iterations:
+                    seconds = row["cpu"][str(mark)]
+                    cells.append(f"{seconds:>13.1f} {seconds / mark * 1e3:>9.3f}")
+            print(f"{env:>9} {arch:>12} " + " ".join(cells) + f" {row['max_rss_mb']:>8.0f}",
+                  flush=True)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(rows, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
