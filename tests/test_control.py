@@ -62,3 +62,30 @@ def test_bad_action():
     env.reset()
     with pytest.raises(ValueError, match="action"):
         env.step([0.0, 0.0, 0.0])
+
+
+def test_spatial_scene_episode_matches_the_mujoco_3d_env():
+    """The 3-D scene through dm_control: 5 actions, (3,) positions, the same simulated tool use
+    (this command grasps the magnetic stick and catches magnetic1)."""
+    motor = [-0.404319, -0.946266, -0.099238, -0.066694, 0.384953, -0.285443, 0.210401,
+             0.593627, 0.363716, -0.092554, -0.562785, -0.752873, 0.744791, -0.865834,
+             -0.359307]
+    mj = make_env("mujoco-3d", seed=0)
+    targets = mj.targets(np.array([motor]))[0]
+    expected = mj.trajectory(motor)
+    env = load(seed=0, scene="tool_arm_3d")
+    assert env.action_spec().shape == (5,)
+    timestep = env.reset()
+    assert list(timestep.observation) == list(mj.layout.names) + ["gripper"]
+    assert env.physics.space_dim() == 3 and env.physics.hand().shape == (3,)
+    observations = []
+    while not timestep.last():
+        timestep = env.step(targets[len(observations)])
+        observations.append(timestep.observation)
+    for name in ("hand", "stick1", "magnetic1", "hookloop1", "static1"):
+        track = np.array([o[name] for o in observations])
+        assert track.shape == (50, 3)
+        np.testing.assert_allclose(track, expected.positions[name], atol=1e-9)
+    assert np.abs(observations[-1]["magnetic1"] - observations[0]["magnetic1"]).max() > 0.05
+    cats = np.array([o["cat"] for o in observations])
+    assert len(np.unique(cats[:, 2])) == 50  # animals walk in 3-D

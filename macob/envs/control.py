@@ -2,11 +2,13 @@
 
 One environment step is one control step of `macob.envs.mujoco` (`substeps` physics steps):
 
-    action       (4,) in [-1, 1]: joint 1..3 servo targets (units of pi, relative to the parent
-                 link, like the DMP outputs) and the gripper command (>= 0 open, < 0 closed)
-    observation  {item: (2,) position} for the hand, the stick ends, the objects, the animals and
-                 the statics (the sensory layout's names), plus "gripper" (1,): the gripper state
-                 (+1 open, -1 closed, 0 before the first step)
+    action       (joints + 1,) in [-1, 1]: the joints' servo targets (units of pi, relative to
+                 the parent link, like the DMP outputs) and the gripper command (>= 0 open,
+                 < 0 closed); 4 numbers in the 2-D scene, 5 in the 3-D one
+    observation  {item: (dim,) position} for the hand, the stick ends, the objects, the animals
+                 and the statics (the sensory layout's names; dim is the scene's space_dim, 2 or
+                 3), plus "gripper" (1,): the gripper state (+1 open, -1 closed, 0 before the
+                 first step)
     reward       `reward(physics) -> float` when given, else 0 (the paper's world has none)
 
 The grasp, release and attach rules are the MuJoCo env's (`ToolWorld`), applied to the simulated
@@ -14,7 +16,7 @@ hand after every step; animals random-walk (std 0.01 per step) from the task's r
 An episode lasts 50 steps by default (one movement), or `time_limit` seconds.
 
     from macob.envs.control import load
-    env = load(seed=0)
+    env = load(seed=0)                        # or load(scene="tool_arm_3d")
     timestep = env.reset()
     timestep = env.step([0.1, -0.2, 0.3, -1.0])
     from dm_control import viewer; viewer.launch(env)   # with a display
@@ -51,9 +53,15 @@ from macob.scene import Scene, load_scene
 class Physics(dm_mujoco.Physics):
     """The tool-use scene's MuJoCo physics (a `dm_control.mujoco.Physics`)."""
 
+    def space_dim(self) -> int:
+        """2 (planar scene) or 3 (spatial): the model's `space_dim` numeric, 2 when absent."""
+        model = self.model.ptr
+        i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, "space_dim")
+        return 2 if i < 0 else int(model.numeric_data[model.numeric_adr[i]])
+
     def hand(self) -> np.ndarray:
-        """The hand position (2,)."""
-        return self.named.data.site_xpos["hand", :2].copy()
+        """The hand position (space_dim,)."""
+        return self.named.data.site_xpos["hand", :self.space_dim()].copy()
 
 
 class ToolUse(base.Task):
@@ -92,8 +100,9 @@ class ToolUse(base.Task):
                              f"[-1, 1], got {action!r}")
         world.control(action)
         if len(world.animals):
-            step = self.random.normal(0.0, self.scene.animal_step_std, (len(world.animals), 2))
-            physics.data.mocap_pos[world.animals, :2] += step
+            dim = self.scene.dim
+            step = self.random.normal(0.0, self.scene.animal_step_std, (len(world.animals), dim))
+            physics.data.mocap_pos[world.animals, :dim] += step
         if physics.legacy_step:   # mj_step2 would reuse constraints computed before a release
             mujoco.mj_step1(physics.model.ptr, physics.data.ptr)
 
@@ -105,19 +114,19 @@ class ToolUse(base.Task):
 
     def get_observation(self, physics):
         world = self.world(physics)
-        d = physics.data.ptr
+        d, dim = physics.data.ptr, self.scene.dim
         moved = {s.name: world.grasped[k] for k, s in enumerate(self.scene.sticks)}
         moved |= {o.name: world.caught[k] for k, o in enumerate(world.objects)}
-        ends = {s.name: d.site_xpos[world.stick_ends[k], :2] for k, s in
+        ends = {s.name: d.site_xpos[world.stick_ends[k], :dim] for k, s in
                 enumerate(self.scene.sticks)}
-        bodies = {o.name: d.xpos[world.object_bodies[k].body, :2] for k, o in
+        bodies = {o.name: d.xpos[world.object_bodies[k].body, :dim] for k, o in
                   enumerate(world.objects)}
-        animals = {a.name: d.mocap_pos[world.animals[k], :2] for k, a in
+        animals = {a.name: d.mocap_pos[world.animals[k], :dim] for k, a in
                    enumerate(self.scene.animals)}
         obs = collections.OrderedDict()
         for name in self.scene.order:
             if name == "hand":
-                obs[name] = d.site_xpos[world.hand, :2].copy()
+                obs[name] = d.site_xpos[world.hand, :dim].copy()
             elif name in animals:
                 obs[name] = animals[name].copy()
             elif moved.get(name):
