@@ -30,7 +30,7 @@ Structure
   larger than the rounding difference between the tree's arithmetic and the fixed formula). When
   the k-th best distance is not strictly below every bound (ties at the boundary), the query is
   redone with more candidates, so the answer is exact in all cases.
-* Why scipy's cKDTree rather than scikit-learn's KDTree (which the issue names): the same
+* Why scipy's cKDTree rather than scikit-learn's KDTree (the usual choice): the same
   static k-d tree, but `KDTree.query` validates its input through scikit-learn's array checks on
   every call (about 50 us for one point, more than the search itself at 100k points in 6-D), its
   search is 2 times slower at 100k points in 12-D (k = 11: 680 us against 320 us), and `cKDTree`

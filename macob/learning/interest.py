@@ -11,6 +11,8 @@ gives I = 0, and a module whose outcome never changes keeps an interest of exact
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from macob.learning.index import GrowingIndex
@@ -33,6 +35,12 @@ class InterestModel:
         self._previous_goals: list[np.ndarray] = []
         self._outcomes: list[np.ndarray] = []
 
+    @staticmethod
+    def _norm(v: np.ndarray) -> float:
+        """`np.linalg.norm` of a vector, by its own formula (sqrt of the dot product), without
+        its argument handling."""
+        return math.sqrt(v.dot(v))
+
     @property
     def interest(self) -> float:
         return abs(self.progress)
@@ -43,12 +51,12 @@ class InterestModel:
             _, nearest = self._goals.query(goal, 1)
             j = int(nearest[0])
             previous = self._outcomes[j]
-            now = np.linalg.norm(goal - outcome) / self.dist_max
+            now = self._norm(goal - outcome) / self.dist_max
             if self.form == "code":
-                progress = abs(np.linalg.norm(goal - previous) / self.dist_max - now)
+                progress = abs(self._norm(goal - previous) / self.dist_max - now)
             else:
                 old_goal = self._previous_goals[j]
-                progress = np.linalg.norm(old_goal - previous) / self.dist_max - now
+                progress = self._norm(old_goal - previous) / self.dist_max - now
             self.progress += (progress - self.progress) * self.rate
         self._goals.add(goal)
         self._previous_goals.append(np.array(goal, dtype=float))
