@@ -147,9 +147,10 @@ class Explorer:
     def random_motor(self) -> np.ndarray:
         return self.rng.uniform(-1.0, 1.0, self.motor_dim)
 
-    def propose(self) -> Proposal:
-        """Choose a module and produce a motor command (spec 4.2 steps 1-3)."""
-        index = self.choose(self.interests())
+    def propose(self, interests: np.ndarray | None = None) -> Proposal:
+        """Choose a module and produce a motor command (spec 4.2 steps 1-3); `interests`: the
+        current `interests()` when the caller already read them (the trial loop records them)."""
+        index = self.choose(self.interests() if interests is None else interests)
         module = self.modules[index]
         if self.arch.model is None or self.t < MOTOR_BABBLING_ITERATIONS:
             return Proposal(self.random_motor(), index, None)

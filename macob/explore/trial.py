@@ -176,7 +176,7 @@ def run(explorer: Explorer, env: Environment, store: TrialStore, state: dict, it
         while t < iterations:
             at_start = rng_states()
             interests = explorer.interests()
-            proposal = explorer.propose()
+            proposal = explorer.propose(interests)  # the interests it chooses from, recorded
             sensory = env.execute(proposal.motor)
             explorer.observe(proposal, sensory)
             chunk["motor"][filled] = proposal.motor
