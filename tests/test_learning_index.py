@@ -215,3 +215,34 @@ def test_neighbourhood_answers_equal_the_index():
     index.add(np.zeros(dim))
     with pytest.raises(RuntimeError, match="changed"):
         nb.query(ys, 1)
+
+
+def test_neighbourhood_nearest_gives_the_index_answer_and_a_true_gap():
+    rng = np.random.default_rng(8)
+    dim = 12
+    centres = rng.uniform(-1, 1, (4, dim))
+    pts = centres[rng.integers(0, 4, 4000)] + rng.normal(0, 0.05, (4000, dim))
+    index = GrowingIndex(dim, buffer_size=64)
+    index.add(pts)
+    answered = refused = 0
+    for center in pts[rng.integers(0, len(pts), 30)]:
+        nb = index.neighbourhood(center, 32)
+        scale = rng.choice([0.0, 1e-8, 0.01, 0.1, 1], 20)[:, None]
+        for y in center + rng.normal(size=(20, dim)) * scale:
+            found = nb.nearest(y, 10)
+            if not nb.may_answer(y):
+                assert found is None
+            if found is None:
+                refused += 1
+                continue
+            d, i, gap = found
+            ref_d, ref_i = index.query(y, 10)
+            np.testing.assert_array_equal(d, ref_d)
+            np.testing.assert_array_equal(i, ref_i)
+            others = np.delete(distances_to(pts - y), i)
+            assert d[-1] < gap <= others.min()
+            answered += 1
+    assert answered > 200 and refused > 20
+    dup = GrowingIndex(dim)
+    dup.add(np.vstack([pts[:50], pts[:5]]))  # duplicate points: left to the index
+    assert dup.neighbourhood(pts[0], 32).nearest(pts[0], 10) is None

@@ -6,14 +6,16 @@ import numpy as np
 import pytest
 
 from macob.learning import (
+    GrowingIndex,
     LWLRModel,
     MotorMemory,
     NNModel,
     NotBootstrapped,
     explore_noise,
     minimize_budgeted,
+    sensorimotor,
 )
-from macob.learning.lwlr import lwlr_predict
+from macob.learning.lwlr import _interpolate, interpolant_near, lwlr_predict, lwlr_weights
 
 
 def smooth_map(m):
@@ -206,13 +208,18 @@ def test_lwlr_inverse_respects_the_evaluation_budget():
         model = filled(LWLRModel(12, 3, maxfun=maxfun), motor,
                        np.sin(motor @ rng.normal(size=(12, 3))))
         evaluated = []
-        predict = model._predict
+        objective = model._objective
 
-        def counting(m, dist, idx, predict=predict, evaluated=evaluated):
-            evaluated.append(len(m))
-            return predict(m, dist, idx)
+        def counting(goal, plain, objective=objective, evaluated=evaluated):
+            fun = objective(goal, plain)
 
-        model._predict = counting
+            def counted(x):  # every LWLR evaluation is a row passed to the objective
+                evaluated.append(len(x))
+                return fun(x)
+
+            return counted
+
+        model._objective = counting
         for plain in (False, True):
             evaluated.clear()
             m = model.inverse(rng.uniform(-1, 1, 3), plain=plain)
@@ -377,3 +384,107 @@ def test_explore_noise():
     assert abs(draws.std() - 0.02) < 0.002
     edge = np.array([explore_noise(np.ones(12), np.random.default_rng(s)) for s in range(50)])
     assert edge.max() == 1.0
+
+
+def check_near_against_rows(x, m, s, sigma, index=None, k=10):
+    """`interpolant_near` for the rows x near x[0] (index: over the points m, outcomes s; by
+    default an index of exactly these k points), against each row alone (its own k-NN,
+    `_interpolate` and `lwlr_predict` with ids): where it answers, every row alone takes the
+    interpolant and gives the same prediction bit for bit; where it says "weighted Gram", none
+    takes it. Returns its outcome: "interpolant", "gram" or "undecided"."""
+    dm = m.shape[1]
+    if index is None:
+        index = GrowingIndex(dm)
+        index.add(m)
+    d0, i0, gap = index.neighbourhood(x[0], 32).nearest(x[0], k)
+    pred, gram = interpolant_near(x, m[i0], s[i0], d0, i0, gap, sigma, {})
+    for j, row in enumerate(x):
+        d, i = index.query(row, k)
+        alone = np.empty((1, s.shape[1]))
+        interpolated = _interpolate(lwlr_weights(d[None], sigma, dm), m[i][None], s[i][None],
+                                    row[None], i[None], alone)[0]
+        assert interpolated if pred is not None else not (gram and interpolated)
+        if pred is not None:
+            np.testing.assert_array_equal(pred[j], alone[0])
+        if j == 0:  # the route lwlr_predict takes
+            np.testing.assert_array_equal(
+                lwlr_predict(m[i][None], s[i][None], d[None], row[None], sigma, ids=i[None]),
+                alone if interpolated else
+                lwlr_predict(m[i][None], s[i][None], d[None], row[None], sigma))
+    return "interpolant" if pred is not None else "gram" if gram else "undecided"
+
+
+def test_interpolant_near_decides_as_every_row_alone():
+    """Rows up to 0.1 apart, and kernel widths that put the weights' spread near a threshold of
+    the test, make the margins matter. Odd cases use an index of exactly k points (no other
+    point, gap infinite), even ones a clustered index of 3000."""
+    rng = np.random.default_rng(11)
+    dm, ds, k = 12, 3, 10
+    centres = rng.uniform(-1, 1, (5, dm))
+    motor = np.clip(centres[rng.integers(0, 5, 3000)] + rng.normal(0, 0.05, (3000, dm)), -1, 1)
+    sensory = np.tanh(motor @ rng.normal(size=(dm, ds)))
+    big = GrowingIndex(dm)
+    big.add(motor)
+    outcomes = []
+    for case in range(900):
+        if case % 2:
+            m = rng.uniform(-1, 1, dm) + rng.normal(0, rng.choice([0.01, 0.1]), (k, dm))
+            s, index = np.tanh(m @ rng.normal(size=(dm, ds))), GrowingIndex(dm)
+            index.add(m)
+            x0 = m.mean(axis=0) + rng.normal(0, 0.02, dm)
+        else:
+            m, s, index = motor, sensory, big
+            x0 = motor[rng.integers(len(motor))] + rng.normal(0, 0.02, dm)
+        x = np.vstack([x0, x0 + rng.normal(0, rng.choice([1e-8, 1e-4, 1e-2, 0.1]), (12, dm))])
+        d0, i0 = index.query(x0, k)
+        # (w_min / w_max)^2 = exp(-(d_max^2 - d_min^2) / sigma^2): aim at 1e-12 (the spread
+        # threshold) or 1e-12 lambda_max / lambda_min (the certainty threshold), within e
+        xx = np.c_[np.ones(k), m[i0]]
+        lam = np.linalg.eigvalsh(xx @ xx.T)
+        target = 1e-12 * (lam[-1] / lam[0] if case % 3 else 1.0) * np.exp(rng.uniform(-1, 1))
+        sigma = (np.sqrt((d0[-1] ** 2 - d0[0] ** 2) / -np.log(target)) if 0 < target < 1 else
+                 0.1)
+        outcomes.append(check_near_against_rows(x, m, s, sigma, index, k))
+    counts = {o: outcomes.count(o) for o in ("interpolant", "gram", "undecided")}
+    assert min(counts.values()) >= 30, counts
+
+
+def test_interpolant_near_margin_at_the_zero_weight_threshold():
+    """Nine neighbours at about 0.1 and one at 0.3, with kernel widths around the one that puts
+    the far one's weight at the zero threshold: rows 1e-4 apart may see it zero or not, which
+    `interpolant_near` must not decide."""
+    rng = np.random.default_rng(13)
+    dm = 12
+    m = rng.normal(size=(10, dm))
+    m *= (np.r_[np.full(9, 0.1), 0.3] / np.linalg.norm(m, axis=1))[:, None]
+    s = np.tanh(m @ rng.normal(size=(dm, 2)))
+    x = np.vstack([np.zeros(dm), rng.normal(0, 1e-4, (12, dm))])
+    # exp(-(0.3^2 - 0.1^2) / (2 sigma^2)) ~ 9 * 1e-10 / 12, the threshold relative to the sum
+    sigma0 = np.sqrt(0.08 / (2 * -np.log(9 * 1e-10 / dm)))
+    outcomes = [check_near_against_rows(x, m, s, sigma0 * f) for f in np.linspace(0.995, 1.005, 41)]
+    assert "undecided" in outcomes and "interpolant" in outcomes
+
+
+def test_lwlr_inverse_fast_equals_plain_on_clustered_data():
+    """Goal-babbling-like data, where most requests take `interpolant_near`: still bit for bit."""
+    rng = np.random.default_rng(12)
+    dm, ds = 12, 6
+    centres = rng.uniform(-1, 1, (6, dm))
+    motor = np.clip(centres[rng.integers(0, 6, 4000)] + rng.normal(0, 0.03, (4000, dm)), -1, 1)
+    model = filled(LWLRModel(dm, ds), motor, np.tanh(motor @ rng.normal(size=(dm, ds)) * 0.5))
+    answered = []
+    near = sensorimotor.interpolant_near
+
+    def counting(*args):
+        pred, gram = near(*args)
+        answered.append(pred is not None)
+        return pred, gram
+
+    sensorimotor.interpolant_near = counting
+    try:
+        for goal in model.sensory[rng.integers(0, len(motor), 25)] + rng.normal(0, 0.05, (25, ds)):
+            fast = model.inverse(goal)
+            np.testing.assert_array_equal(fast, model.inverse(goal, plain=True))
+    finally:
+        sensorimotor.interpolant_near = near
+    assert np.mean(answered) > 0.5

@@ -698,7 +698,7 @@ class Neighbourhood:
     bit for bit: same fixed distance formula, same ordering.
     """
 
-    __slots__ = ("index", "center", "members", "bound", "_points_t", "_n")
+    __slots__ = ("index", "center", "members", "bound", "_points_t", "_n", "_first")
 
     def __init__(self, index: GrowingIndex, center: np.ndarray, members: np.ndarray, bound: float):
         self.index = index
@@ -707,9 +707,40 @@ class Neighbourhood:
         self.bound = bound
         self._points_t = np.ascontiguousarray(index._points[self.members].T)  # (dim, m)
         self._n = len(index)
+        self._first = index._first[self.members]  # each member's first insertion index
 
     def __len__(self) -> int:
         return len(self.members)
+
+    def may_answer(self, y: np.ndarray) -> bool:
+        """False when `query` certainly answers nothing for the point y (dim,): y lies at least
+        `bound` from the centre (a cheap test before a query)."""
+        off = y - self.center
+        return math.sqrt(off.dot(off)) * (1.0 + _REL) < self.bound
+
+    def nearest(self, y: np.ndarray, k: int):
+        """The k nearest stored points of one point y (dim,), with a gap: (distances (k,),
+        insertion indices (k,), gap), every other stored point lying at least `gap` from y, and
+        the k-th distance strictly below it (distances by the fixed formula, as `query`).
+
+        None when the neighbourhood cannot tell (y too far from the centre, a tie at the k-th
+        distance) or the index holds duplicate points: then ask `query` or the index.
+        """
+        index = self.index
+        if len(index) != self._n:
+            raise RuntimeError("Neighbourhood: the index changed since this neighbourhood was "
+                               "built")
+        m = len(self.members)
+        if index._max_count != 1 or not 1 <= k <= m:
+            return None
+        off = y - self.center
+        bound = (self.bound - math.sqrt(off.dot(off)) * (1.0 + _REL)) * (1.0 - _REL)
+        d = _distances_coord_major(y[:, None] - self._points_t)
+        order = np.argsort(d, kind="stable")  # members are by increasing insertion index
+        gap = min(bound, d[order[k]]) if m > k else bound
+        if not d[order[k - 1]] < gap:
+            return None
+        return d[order[:k]], self._first[order[:k]], gap
 
     def query(self, y: np.ndarray, k: int):
         """(distances (q, k), insertion indices (q, k), ok (q,)) for queries y (q, dim).
@@ -733,6 +764,6 @@ class Neighbourhood:
             # distinct points only, members by increasing number: a stable sort is the order
             order = np.argsort(d, axis=1, kind="stable")[:, :k]
             dist = d[np.arange(q)[:, None], order]
-            return dist, index._first[self.members[order]], dist[:, k - 1] < bound
+            return dist, self._first[order], dist[:, k - 1] < bound
         u = np.broadcast_to(self.members, d.shape)
         return index._select(u, d, bound, k, uid_sorted=True)

@@ -15,31 +15,53 @@ s_i (Explauto's `LWLRForwardModel`):
 Two evaluations of step 3 are provided:
 
 * ``"gram"`` (default): pinv(Z^T Z) Z^T = Z^T pinv(Z Z^T), the pseudo-inverse taken of the
-  k x k Gram matrix Z Z^T by its eigen-decomposition with the same cutoff (Z^T Z and Z Z^T have
-  the same non-zero eigenvalues), neighbours of weight 0 left out. About 2.5 times cheaper.
+  k x k Gram matrix Z Z^T = W X X^T W (Z^T Z and Z Z^T have the same non-zero eigenvalues, so
+  the same cutoff applies), neighbours of weight 0 left out. Two exact routes to it:
+
+  - *interpolant*: with r <= motor_dim + 1 non-zero neighbours whose rows X_i are linearly
+    independent, Z has full row rank, the weighted residual can be made 0, and the minimum-norm
+    solution is B = X^T (X X^T)^-1 Y whatever the weights: the minimum-norm affine interpolant of
+    those neighbours. It holds while the cutoff removes nothing, which is certain when
+    lambda_min(X X^T) w_min^2 > 1e-12 lambda_max(X X^T) w_max^2 (a bound on the eigenvalues
+    of W X X^T W, kept 1000 times above the 1e-15 cutoff). B depends on the set of non-zero
+    neighbours only (given by `ids`) and is computed from the unweighted X X^T in increasing
+    id, so a row's result does not depend on the rows beside it. `interpolant_near` decides the
+    route of a point and its finite-difference points from the point's own neighbours (the
+    others lie within 1e-8: same neighbours, weights within a factor 1 +- 1e-6), so that such
+    a request of the L-BFGS-B inverse costs one neighbour search and at most one r x r
+    eigen-decomposition instead of 13 of each, and its finite-difference gradient is exact to
+    rounding. About 3 requests in 4 take it in a goal-babbling trial.
+  - *weighted Gram*: every other row (far, graded weights whose smallest eigenvalues meet the
+    cutoff; more than motor_dim + 1 neighbours; no `ids`) takes the eigen-decomposition of its
+    own W X X^T W with the cutoff.
 * ``"pinv"``: the literal formula in Explauto's order of operations,
   (1, m_q) ((pinv(Z^T Z) Z^T) (W Y)), with `numpy.linalg.pinv` (SVD, rcond 1e-15).
 
-The two are the same function in exact arithmetic, but not in float64. The weights span up to
+These are the same function in exact arithmetic, but not in float64. The weights span up to
 ten decades, so Z^T Z has eigenvalues near the 1e-15 cutoff, known only to rounding noise, and
-forming pinv(Z^T Z) explicitly amplifies that noise. On clustered (goal-babbling) data the two
-predictions differ by more than 1e-6 for 20-45% of queries (1e-3 at the 90th percentile), and
-the "gram" inverse is markedly more accurate (median competence error 0.0013 against 0.0033 on
-a smooth 12-D -> 2-D map at 20 000 points; equal on uniform data). The original's behaviour,
-noise included, is that of "pinv", kept for comparison; "gram" is the default for its speed and
-its accuracy (the LWLR rows of the tables may sit slightly below the paper's for that reason).
+forming pinv(Z^T Z) explicitly amplifies that noise. On clustered (goal-babbling) data the
+"pinv" and weighted-Gram predictions differ by more than 1e-6 for 20-45% of queries (1e-3 at
+the 90th percentile), and "gram" gives the more accurate inverse (median competence error
+0.0013 against 0.0033 on a smooth 12-D -> 2-D map at 20 000 points; equal on uniform data).
+The original's behaviour, noise included, is that of "pinv", kept for comparison; "gram" is the
+default for its speed and its accuracy (the LWLR rows of the tables may sit slightly below the
+paper's for that reason).
 
-Every function here is batched over a leading axis and computes each row by the same operations
-whatever the batch size, so a row's result does not depend on the rows beside it.
+Every function here computes each row by the same operations whatever the batch, so a row's
+result does not depend on the rows beside it.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-__all__ = ["lwlr_predict", "lwlr_weights"]
+__all__ = ["interpolant_near", "lwlr_predict", "lwlr_weights"]
 
 RCOND = 1e-15
+_MARGIN = 1e3  # the interpolant is used only this far above the cutoff
+_NO_ID = np.int64(np.iinfo(np.int64).max)
 
 
 def lwlr_weights(dist: np.ndarray, sigma: float, motor_dim: int) -> np.ndarray:
@@ -50,10 +72,13 @@ def lwlr_weights(dist: np.ndarray, sigma: float, motor_dim: int) -> np.ndarray:
     sigma_sq = float(sigma) * float(sigma)
     raw = np.exp(-(dist * dist) / (2.0 * sigma_sq))
     total = raw.sum(axis=1, keepdims=True)
-    w = np.divide(raw, total, out=np.zeros_like(raw), where=raw > total * 1e-10 / motor_dim)
     underflow = total[:, 0] == 0.0
     if underflow.any():
+        w = np.divide(raw, total, out=np.zeros_like(raw), where=raw > total * 1e-10 / motor_dim)
         w[underflow] = 1.0 / dist.shape[1]
+        return w
+    w = raw / total
+    w[raw <= total * 1e-10 / motor_dim] = 0.0
     return w
 
 
@@ -101,12 +126,160 @@ def _pinv_predict(w, motor_nb, sensory_nb, query):
     return (xq @ ((_pinv(zt @ z) @ zt) @ wy))[:, 0]
 
 
+def _interpolant(motor_rows: np.ndarray, sensory_rows: np.ndarray):
+    """The minimum-norm affine interpolant of r neighbours given in increasing id:
+    (B (motor_dim + 1, sensory_dim) or None, lambda_min, lambda_max) with lambda the
+    eigenvalues of X X^T, X = (1, m); B is None when X X^T is singular."""
+    x = np.empty((len(motor_rows), motor_rows.shape[1] + 1))
+    x[:, 0] = 1.0
+    x[:, 1:] = motor_rows
+    lam, u = np.linalg.eigh(x @ x.T)
+    if not lam[0] > 0:
+        return None, lam[0], lam[-1]
+    return x.T @ ((u / lam) @ (u.T @ sensory_rows)), lam[0], lam[-1]
+
+
+def _evaluate(beta: np.ndarray, query: np.ndarray) -> np.ndarray:
+    """(1, m_q) B for every row of query (q, motor_dim), each row alone."""
+    xq = np.empty((len(query), 1, query.shape[1] + 1))
+    xq[:, 0, 0] = 1.0
+    xq[:, 0, 1:] = query
+    return (xq @ beta)[:, 0]
+
+
+def _certain(lam_min, lam_max, w_min_sq, w_max_sq, slack: float = 1.0):
+    """The test of the interpolant route (module docstring), `slack` >= 1 times stricter."""
+    return lam_min * w_min_sq > _MARGIN * RCOND * slack * lam_max * w_max_sq
+
+
+def _interpolate(w, motor_nb, sensory_nb, query, ids, out) -> np.ndarray:
+    """The interpolant route of "gram" (module docstring) for the rows where it is certain:
+    writes their predictions into `out` (q, sensory_dim) and returns the (q,) mask of those
+    rows. w (q, k) final weights; ids (q, k) integer identities of the neighbours."""
+    q, k, dm = motor_nb.shape
+    done = np.zeros(q, dtype=bool)
+    nonzero = w > 0
+    count = nonzero.sum(axis=1)
+    w_max_sq = w.max(axis=1) ** 2
+    w_min_sq = np.where(nonzero, w, np.inf).min(axis=1) ** 2
+    # the test needs at least this weight spread (lambda_min <= lambda_max)
+    todo = np.flatnonzero(_certain(1.0, 1.0, w_min_sq, w_max_sq) & (count <= dm + 1))
+    if not todo.size:
+        return done
+    # each row's non-zero neighbours' ids in increasing order, the others last: rows with equal
+    # keys share their neighbours
+    key = np.where(nonzero[todo], np.asarray(ids, dtype=np.int64)[todo], _NO_ID)
+    sorted_key = np.sort(key, axis=1)
+    while todo.size:
+        first = todo[0]
+        cols = np.argsort(key[0], kind="stable")[:count[first]]
+        same = (sorted_key == sorted_key[0]).all(axis=1)
+        if same.all():  # the usual case: one neighbourhood for the whole batch
+            group, todo = todo, todo[:0]
+        else:
+            group, todo, key, sorted_key = todo[same], todo[~same], key[~same], sorted_key[~same]
+        beta, lam_min, lam_max = _interpolant(motor_nb[first, cols], sensory_nb[first, cols])
+        if beta is None:
+            continue
+        certain = _certain(lam_min, lam_max, w_min_sq[group], w_max_sq[group])
+        if not certain.all():
+            if not certain.any():
+                continue
+            group = group[certain]
+        out[group] = _evaluate(beta, query[group])
+        done[group] = True
+    return done
+
+
+def interpolant_near(query: np.ndarray, motor_nb: np.ndarray, sensory_nb: np.ndarray,
+                     dist: np.ndarray, ids: np.ndarray, gap: float, sigma: float,
+                     cache: dict | None = None) -> tuple[np.ndarray | None, bool]:
+    """The "gram" route of points close together, decided from the neighbours of the first.
+
+    query: (q, motor_dim), every row near query[0] (an optimiser's point and its
+    finite-difference points); motor_nb (k, motor_dim), sensory_nb (k, sensory_dim), dist (k,)
+    sorted and ids (k,): query[0]'s k nearest stored points; gap: every other stored point is at
+    least this far from query[0]; cache: a dict keeping interpolants by neighbour set while the
+    data does not change.
+
+    Every row has the same neighbours when they are closer to query[0] than the gap allows, and
+    weights of the same pattern and nearly the same spread (their distances differ by at most
+    |row - query[0]|). Returns (predictions, False) when the interpolant route is then certain
+    for every row: `lwlr_predict(..., "gram", ids)` of every row, bit for bit; (None, True) when
+    it is certain for none (every row takes the weighted-Gram route); (None, False) otherwise.
+    """
+    q, dm = query.shape
+    off = query - query[0]
+    delta = math.sqrt((off * off).sum(axis=1).max()) * (1.0 + _MARGIN * 1e-12) if q > 1 else 0.0
+    # the same k nearest points for every row
+    if q > 1 and not dist[-1] + 2.0 * delta < gap * (1.0 - _MARGIN * 1e-12):
+        return None, False
+    two_sigma_sq = 2.0 * float(sigma) * float(sigma)
+    raw = np.exp(-(dist * dist) / two_sigma_sq)
+    total = raw.sum()
+    if not total > 1e-290:
+        return None, False
+    # a row's raw weights and their sum are within exp(+-slack) of query[0]'s
+    far = dist[-1] + delta
+    slack = (2.0 * far * delta + delta * delta) / two_sigma_sq + 1e-12 * (1.0 + far * far /
+                                                                          two_sigma_sq)
+    if slack > 1.0:  # rows too far apart for the margins to tell anything
+        return None, False
+    threshold = total * 1e-10 / dm
+    nonzero = raw > threshold
+    if not ((raw > threshold * math.exp(2.0 * slack + 1e-12)) | ~nonzero).all() or \
+            not (nonzero | (raw < threshold * math.exp(-2.0 * slack - 1e-12))).all():
+        return None, False  # a weight near the threshold: the pattern could differ between rows
+    cols = np.flatnonzero(nonzero)
+    if len(cols) > dm + 1:
+        return None, True
+    w = raw[cols] / total
+    w_min_sq, w_max_sq = w.min() ** 2, w.max() ** 2
+    spread = math.exp(8.0 * slack + 1e-10)  # a row's w_min^2 / w_max^2 within this factor
+    if not _certain(spread, 1.0, w_min_sq, w_max_sq):
+        return None, True  # too spread for the test in every row
+    cols = cols[np.argsort(ids[cols], kind="stable")]
+    key = ids[cols].tobytes()
+    found = cache.get(key) if cache is not None else None
+    if found is None:
+        found = _interpolant(motor_nb[cols], sensory_nb[cols])
+        if cache is not None:
+            cache[key] = found
+    beta, lam_min, lam_max = found
+    if beta is None:
+        return None, True
+    if _certain(lam_min, lam_max, w_min_sq, w_max_sq, spread):
+        return _evaluate(beta, query), False
+    return None, not _certain(lam_min * spread, lam_max, w_min_sq, w_max_sq)
+
+
+def _weighted_gram(w, motor_nb, sensory_nb, query, out) -> None:
+    """The weighted-Gram route of "gram" for every row, into `out`. Neighbours of weight exactly
+    0 only add zero rows and columns to the Gram matrix, i.e. zero eigenvalues, which the cutoff
+    drops: each row is solved on its non-zero neighbours only (an r x r eigen-decomposition),
+    rows sharing one pattern together."""
+    nonzero = w > 0
+    if nonzero.all():
+        out[:] = _gram_predict(w, motor_nb, sensory_nb, query)
+    elif (nonzero == nonzero[0]).all():
+        cols = np.flatnonzero(nonzero[0])
+        out[:] = _gram_predict(w[:, cols], motor_nb[:, cols], sensory_nb[:, cols], query)
+    else:
+        for i in range(len(w)):
+            cols = np.flatnonzero(nonzero[i])
+            out[i] = _gram_predict(w[i:i + 1, cols], motor_nb[i:i + 1, cols],
+                                   sensory_nb[i:i + 1, cols], query[i:i + 1])[0]
+
+
 def lwlr_predict(motor_nb: np.ndarray, sensory_nb: np.ndarray, dist: np.ndarray,
-                 query: np.ndarray, sigma: float, method: str = "gram") -> np.ndarray:
+                 query: np.ndarray, sigma: float, method: str = "gram",
+                 ids: np.ndarray | None = None) -> np.ndarray:
     """LWLR predictions at the query motor vectors.
 
     motor_nb: (q, k, motor_dim) neighbours' motor vectors; sensory_nb: (q, k, sensory_dim) their
-    outcomes; dist: (q, k) their distances to the queries; query: (q, motor_dim).
+    outcomes; dist: (q, k) their distances to the queries; query: (q, motor_dim); ids: (q, k)
+    integer identities of the neighbours (e.g. their insertion indices: equal ids, equal
+    points), which let "gram" solve rows sharing a neighbourhood once (module docstring).
     Returns (q, sensory_dim) float64.
     """
     q, k, dm = motor_nb.shape
@@ -115,18 +288,14 @@ def lwlr_predict(motor_nb: np.ndarray, sensory_nb: np.ndarray, dist: np.ndarray,
         return _pinv_predict(w, motor_nb, sensory_nb, query)
     if method != "gram":
         raise ValueError(f"lwlr_predict: method must be 'gram' or 'pinv', got {method!r}")
-    # Neighbours of weight exactly 0 only add zero rows and columns to the Gram matrix, i.e. zero
-    # eigenvalues, which the cutoff drops: each row is solved on its non-zero neighbours only (an
-    # r x r eigen-decomposition; r is often 1-4). Rows sharing one pattern go together.
-    nonzero = w > 0
-    if nonzero.all():
-        return _gram_predict(w, motor_nb, sensory_nb, query)
-    if (nonzero == nonzero[0]).all():
-        cols = np.flatnonzero(nonzero[0])
-        return _gram_predict(w[:, cols], motor_nb[:, cols], sensory_nb[:, cols], query)
     out = np.empty((q, sensory_nb.shape[2]))
-    for i in range(q):
-        cols = np.flatnonzero(nonzero[i])
-        out[i] = _gram_predict(w[i:i + 1, cols], motor_nb[i:i + 1, cols],
-                               sensory_nb[i:i + 1, cols], query[i:i + 1])[0]
+    rows = np.arange(q)
+    if ids is not None:
+        rows = np.flatnonzero(~_interpolate(w, motor_nb, sensory_nb, query, ids, out))
+    if rows.size == q:
+        _weighted_gram(w, motor_nb, sensory_nb, query, out)
+    elif rows.size:
+        part = np.empty((rows.size, out.shape[1]))
+        _weighted_gram(w[rows], motor_nb[rows], sensory_nb[rows], query[rows], part)
+        out[rows] = part
     return out

@@ -39,7 +39,7 @@ import numpy as np
 
 from macob.learning.index import GrowingIndex
 from macob.learning.lbfgs import MinimizeResult, minimize_budgeted
-from macob.learning.lwlr import lwlr_predict
+from macob.learning.lwlr import interpolant_near, lwlr_predict
 from macob.learning.memory import MotorMemory, _as_rows
 
 __all__ = ["LWLRModel", "MOTOR_HIGH", "MOTOR_LOW", "NNModel", "NotBootstrapped",
@@ -239,9 +239,12 @@ class LWLRModel(_Model):
     def _needed(self) -> int:
         return self.k
 
-    def _predict(self, m: np.ndarray, dist: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    def _predict(self, m: np.ndarray, dist: np.ndarray, idx: np.ndarray,
+                 interpolate: bool = True) -> np.ndarray:
+        """LWLR at m (q, motor_dim) from its k-NN; interpolate=False when no row can take the
+        interpolant route (`interpolant_near`), which skips trying it."""
         return lwlr_predict(self.motor._data[idx], self._indexed().points(idx), dist, m,
-                            self.sigma, self.regression)
+                            self.sigma, self.regression, ids=idx if interpolate else None)
 
     def forward(self, m) -> np.ndarray:
         """LWLR prediction: (motor_dim,) -> (sensory_dim,), or (q, motor_dim) ->
@@ -254,14 +257,40 @@ class LWLRModel(_Model):
         return out[0] if m.ndim == 1 else out
 
     def _objective(self, goal: np.ndarray, plain: bool):
-        """e(M) = |LWLR(M) - goal|^2 row by row, (q, motor_dim) -> (q,)."""
+        """e(M) = |LWLR(M) - goal|^2 row by row, (q, motor_dim) -> (q,).
+
+        Unless plain, the k-NN come from neighbourhoods fetched around the optimiser's points
+        and reused while it stays near them, and a point with its finite-difference points is
+        first tried by `interpolant_near` from the point's own neighbours; both give the plain
+        results bit for bit.
+        """
         index, k = self._motor_index(), self.k
-        caches = []
+        caches = []  # neighbourhoods fetched by this inverse, the latest used first
+        interpolants = {}  # by neighbour set: the data does not change during an inverse
+        near = not plain and self.regression == "gram" and k <= self.motor_dim + 1
+
+        def fetch(x0):
+            nb = index.neighbourhood(x0, self.neighbourhood_size)
+            caches.insert(0, nb)
+            del caches[4:]
+            return nb
+
+        def nearest(x0):  # (dist, idx, gap) of one point, or None
+            for j, nb in enumerate(caches):
+                if nb.may_answer(x0):
+                    found = nb.nearest(x0, k)
+                    if found is not None:
+                        if j:
+                            caches.insert(0, caches.pop(j))
+                        return found
+            return fetch(x0).nearest(x0, k)
 
         def neighbours(x):
             if plain:
                 return index.query(x, k)
             for j, nb in enumerate(caches):  # usually the latest neighbourhood answers all
+                if not nb.may_answer(x[0]):
+                    continue
                 d, i, ok = nb.query(x, k)
                 if ok.all():
                     if j:
@@ -275,10 +304,7 @@ class LWLRModel(_Model):
             dist, idx = d, i
             rows = np.flatnonzero(~ok)
             while rows.size:  # fetch a neighbourhood around the first point not answered
-                nb = index.neighbourhood(x[rows[0]], self.neighbourhood_size)
-                caches.insert(0, nb)
-                del caches[4:]
-                d, i, ok = nb.query(x[rows], k)
+                d, i, ok = fetch(x[rows[0]]).query(x[rows], k)
                 if not ok[0]:  # a tie at the neighbourhood's edge: ask the index
                     d, i = index.query(x[rows], k)
                     ok[:] = True
@@ -286,9 +312,22 @@ class LWLRModel(_Model):
                 rows = rows[~ok]
             return dist, idx
 
-        def fun_batch(x):
+        def predict(x):
+            gram = False
+            if near:
+                found = nearest(x[0])
+                if found is not None:
+                    dist, idx, gap = found
+                    pred, gram = interpolant_near(x, self.motor._data[idx],
+                                                  self._indexed().points(idx), dist, idx, gap,
+                                                  self.sigma, interpolants)
+                    if pred is not None:
+                        return pred
             dist, idx = neighbours(x)
-            diff = self._predict(x, dist, idx) - goal
+            return self._predict(x, dist, idx, interpolate=not gram)
+
+        def fun_batch(x):
+            diff = predict(x) - goal
             return (diff * diff).sum(axis=1)
 
         return fun_batch
