@@ -41,8 +41,10 @@ These are the same function in exact arithmetic, but not in float64. The weights
 ten decades, so Z^T Z has eigenvalues near the 1e-15 cutoff, known only to rounding noise, and
 forming pinv(Z^T Z) explicitly amplifies that noise. On clustered (goal-babbling) data the
 "pinv" and weighted-Gram predictions differ by more than 1e-6 for 20-45% of queries (1e-3 at
-the 90th percentile), and "gram" gives the more accurate inverse (median competence error
-0.0013 against 0.0033 on a smooth 12-D -> 2-D map at 20 000 points; equal on uniform data).
+the 90th percentile), and "gram" gives the slightly more accurate inverse: on the hand position
+of a 12-joint planar arm (joint angles pi/4 m) learnt from 20 000 clustered commands, goals
+reached by perturbed stored commands, the median error is 0.0032 against 0.0037 (mean 0.0083
+against 0.0113); on uniform commands the two are equal (0.0039).
 The original's behaviour, noise included, is that of "pinv", kept for comparison; "gram" is the
 default for its speed and its accuracy (the LWLR rows of the tables may sit slightly below the
 paper's for that reason).

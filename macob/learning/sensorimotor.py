@@ -267,7 +267,8 @@ class LWLRModel(_Model):
         index, k = self._motor_index(), self.k
         caches = []  # neighbourhoods fetched by this inverse, the latest used first
         interpolants = {}  # by neighbour set: the data does not change during an inverse
-        near = not plain and self.regression == "gram" and k <= self.motor_dim + 1
+        near = (not plain and self.regression == "gram" and k <= self.motor_dim + 1
+                and index.n_unique == len(index))  # Neighbourhood.nearest: distinct points
 
         def fetch(x0):
             nb = index.neighbourhood(x0, self.neighbourhood_size)
