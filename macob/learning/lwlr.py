@@ -84,22 +84,32 @@ def lwlr_weights(dist: np.ndarray, sigma: float, motor_dim: int) -> np.ndarray:
     return w
 
 
+def _augmented(query: np.ndarray) -> np.ndarray:
+    """(q, 1, motor_dim + 1) rows (1, m_q) of the queries (q, motor_dim)."""
+    xq = np.empty((len(query), 1, query.shape[1] + 1))
+    xq[:, 0, 0] = 1.0
+    xq[:, 0, 1:] = query
+    return xq
+
+
+def _weighted(w, motor_nb, sensory_nb):
+    """Z = W X with X = (1, m), (q, k, motor_dim + 1), and W Y (q, k, sensory_dim)."""
+    q, k, dm = motor_nb.shape
+    wc = w[..., None]
+    z = np.empty((q, k, dm + 1))
+    z[..., 0] = w
+    np.multiply(motor_nb, wc, out=z[..., 1:])
+    return z, np.multiply(sensory_nb, wc, out=np.empty(sensory_nb.shape))
+
+
 def _gram_predict(w, motor_nb, sensory_nb, query):
     """Step 3-4 through the eigen-decomposition of the Gram matrix Z Z^T (see the module
     docstring). Shapes as in `lwlr_predict`, with w (q, k) the final weights."""
-    q, k, dm = motor_nb.shape
-    wc = w[..., None]
-    z = np.empty((q, k, dm + 1))  # Z = W X with X = (1, m)
-    z[..., 0] = w
-    np.multiply(motor_nb, wc, out=z[..., 1:])
-    wy = np.multiply(sensory_nb, wc, out=np.empty(sensory_nb.shape))  # W Y
-    xq = np.empty((q, 1, dm + 1))
-    xq[:, 0, 0] = 1.0
-    xq[:, 0, 1:] = query
+    z, wy = _weighted(w, motor_nb, sensory_nb)
     zt = z.transpose(0, 2, 1)
     lam, u = np.linalg.eigh(z @ zt)  # ascending eigenvalues of the (q, k, k) Gram matrix
     inv = np.divide(1.0, lam, out=np.zeros_like(lam), where=lam > RCOND * lam[:, -1:])
-    a = ((xq @ zt) @ u) * inv[:, None, :]  # (1, m_q) Z^T U diag(1 / lambda)
+    a = ((_augmented(query) @ zt) @ u) * inv[:, None, :]  # (1, m_q) Z^T U diag(1 / lambda)
     return ((a @ u.transpose(0, 2, 1)) @ wy)[:, 0]
 
 
@@ -115,17 +125,9 @@ def _pinv(a: np.ndarray) -> np.ndarray:
 
 def _pinv_predict(w, motor_nb, sensory_nb, query):
     """Steps 3-4 literally, in Explauto's order: B = (pinv(Z^T Z) Z^T) (W Y), (1, m_q) B."""
-    q, k, dm = motor_nb.shape
-    wc = w[..., None]
-    z = np.empty((q, k, dm + 1))  # Z = W X with X = (1, m)
-    z[..., 0] = w
-    np.multiply(motor_nb, wc, out=z[..., 1:])
-    wy = np.multiply(sensory_nb, wc, out=np.empty(sensory_nb.shape))
-    xq = np.empty((q, 1, dm + 1))
-    xq[:, 0, 0] = 1.0
-    xq[:, 0, 1:] = query
+    z, wy = _weighted(w, motor_nb, sensory_nb)
     zt = z.transpose(0, 2, 1)
-    return (xq @ ((_pinv(zt @ z) @ zt) @ wy))[:, 0]
+    return (_augmented(query) @ ((_pinv(zt @ z) @ zt) @ wy))[:, 0]
 
 
 def _interpolant(motor_rows: np.ndarray, sensory_rows: np.ndarray):
@@ -143,10 +145,7 @@ def _interpolant(motor_rows: np.ndarray, sensory_rows: np.ndarray):
 
 def _evaluate(beta: np.ndarray, query: np.ndarray) -> np.ndarray:
     """(1, m_q) B for every row of query (q, motor_dim), each row alone."""
-    xq = np.empty((len(query), 1, query.shape[1] + 1))
-    xq[:, 0, 0] = 1.0
-    xq[:, 0, 1:] = query
-    return (xq @ beta)[:, 0]
+    return (_augmented(query) @ beta)[:, 0]
 
 
 def _certain(lam_min, lam_max, w_min_sq, w_max_sq, slack: float = 1.0):
