@@ -27,7 +27,7 @@ Two evaluations of step 3 are provided:
     neighbours only (given by `ids`) and is computed from the unweighted X X^T in increasing
     id, so a row's result does not depend on the rows beside it. `interpolant_near` decides the
     route of a point and its finite-difference points from the point's own neighbours (the
-    others lie within 1e-8: same neighbours, weights within a factor 1 +- 1e-6), so that such
+    others lie within 1e-8: the same neighbours and nearly the same weights), so that such
     a request of the L-BFGS-B inverse costs one neighbour search and at most one r x r
     eigen-decomposition instead of 13 of each, and its finite-difference gradient is exact to
     rounding. About 3 requests in 4 take it in a goal-babbling trial.
@@ -66,21 +66,29 @@ _MARGIN = 1e3  # the interpolant is used only this far above the cutoff
 _NO_ID = np.int64(np.iinfo(np.int64).max)
 
 
+def _raw_weights(dist: np.ndarray, sigma: float, motor_dim: int):
+    """Spec 3.5 step 2 for dist (q, k): (raw Gaussian weights (q, k), their sums (q, 1), the
+    zero thresholds sum * 1e-10 / motor_dim (q, 1))."""
+    sigma_sq = float(sigma) * float(sigma)
+    raw = np.exp(-(dist * dist) / (2.0 * sigma_sq))
+    total = raw.sum(axis=1, keepdims=True)
+    return raw, total, total * 1e-10 / motor_dim
+
+
 def lwlr_weights(dist: np.ndarray, sigma: float, motor_dim: int) -> np.ndarray:
     """Normalised, thresholded Gaussian weights (spec 3.5 steps 2-3).
 
     dist: (q, k) neighbour distances. Returns (q, k) float64, each row summing to 1.
     """
-    sigma_sq = float(sigma) * float(sigma)
-    raw = np.exp(-(dist * dist) / (2.0 * sigma_sq))
-    total = raw.sum(axis=1, keepdims=True)
+    raw, total, threshold = _raw_weights(dist, sigma, motor_dim)
     underflow = total[:, 0] == 0.0
-    if underflow.any():
-        w = np.divide(raw, total, out=np.zeros_like(raw), where=raw > total * 1e-10 / motor_dim)
-        w[underflow] = 1.0 / dist.shape[1]
-        return w
+    some = underflow.any()
+    if some:  # those rows: raw all 0, then weights 1/k
+        total = np.where(underflow[:, None], 1.0, total)
     w = raw / total
-    w[raw <= total * 1e-10 / motor_dim] = 0.0
+    w[raw <= threshold] = 0.0
+    if some:
+        w[underflow] = 1.0 / dist.shape[1]
     return w
 
 
@@ -134,9 +142,7 @@ def _interpolant(motor_rows: np.ndarray, sensory_rows: np.ndarray):
     """The minimum-norm affine interpolant of r neighbours given in increasing id:
     (B (motor_dim + 1, sensory_dim) or None, lambda_min, lambda_max) with lambda the
     eigenvalues of X X^T, X = (1, m); B is None when X X^T is singular."""
-    x = np.empty((len(motor_rows), motor_rows.shape[1] + 1))
-    x[:, 0] = 1.0
-    x[:, 1:] = motor_rows
+    x = _augmented(motor_rows)[:, 0]  # X = (1, m), (r, motor_dim + 1)
     lam, u = np.linalg.eigh(x @ x.T)
     if not lam[0] > 0:
         return None, lam[0], lam[-1]
@@ -215,18 +221,17 @@ def interpolant_near(query: np.ndarray, motor_nb: np.ndarray, sensory_nb: np.nda
     # the same k nearest points for every row
     if q > 1 and not dist[-1] + 2.0 * delta < gap * (1.0 - _MARGIN * 1e-12):
         return None, False
-    two_sigma_sq = 2.0 * float(sigma) * float(sigma)
-    raw = np.exp(-(dist * dist) / two_sigma_sq)
-    total = raw.sum()
+    raw, total, threshold = _raw_weights(dist[None], sigma, dm)
+    raw, total, threshold = raw[0], float(total[0, 0]), float(threshold[0, 0])
     if not total > 1e-290:
         return None, False
     # a row's raw weights and their sum are within exp(+-slack) of query[0]'s
+    two_sigma_sq = 2.0 * float(sigma) * float(sigma)
     far = dist[-1] + delta
     slack = (2.0 * far * delta + delta * delta) / two_sigma_sq + 1e-12 * (1.0 + far * far /
                                                                           two_sigma_sq)
     if slack > 1.0:  # rows too far apart for the margins to tell anything
         return None, False
-    threshold = total * 1e-10 / dm
     nonzero = raw > threshold
     if not ((raw > threshold * math.exp(2.0 * slack + 1e-12)) | ~nonzero).all() or \
             not (nonzero | (raw < threshold * math.exp(-2.0 * slack - 1e-12))).all():
