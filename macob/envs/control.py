@@ -7,9 +7,26 @@ One environment step is one control step of `macob.envs.mujoco` (`substeps` phys
                  < 0 closed); 4 numbers in the 2-D scene, 5 in the 3-D one
     observation  {item: (dim,) position} for the hand, the stick ends, the objects, the animals
                  and the statics (the sensory layout's names; dim is the scene's space_dim, 2 or
-                 3), plus "gripper" (1,): the gripper state (+1 open, -1 closed, 0 before the
-                 first step)
-    reward       `reward(physics) -> float` when given, else 0 (the paper's world has none)
+                 3), "gripper" (1,): the gripper state (+1 open, -1 closed, 0 before the first
+                 step), "joints" (joints,): the simulated joint angles (units of pi), and in a
+                 goal task "goal" (dim,)
+    reward       the task's (below)
+
+Tasks (`load(task=...)`):
+
+    "play"          the paper's world: no goal; reward `reward(physics) -> float` when given,
+                    else 0
+    "bring"         bring `object` (default magnetic1; any of `macob.envs.goals.goal_items`) to
+                    a goal drawn at each episode start from the task's random state (uniform in
+                    the positions the arm can bring it to, `macob.envs.goals`), or to the fixed
+                    `goal`; dense reward in [0, 1]: 1 within `distance_threshold` of the goal,
+                    then falling linearly with the distance d, clip(1 - (d - threshold) / (2 r),
+                    0, 1), r the goal region's radius
+    "bring_sparse"  the same goal, reward 1 within `distance_threshold`, else 0
+
+Rewards follow the Control Suite's convention (in [0, 1]); the Gymnasium environments
+(`macob.gym`) use gymnasium-robotics' (0 / -1 and -d) on the same distance. Episodes never
+terminate: they end at the time limit (discount 1).
 
 The grasp, release and attach rules are the MuJoCo env's (`ToolWorld`), applied to the simulated
 hand after every step; animals random-walk (std 0.01 per step) from the task's random state.
@@ -17,6 +34,7 @@ An episode lasts 50 steps by default (one movement), or `time_limit` seconds.
 
     from macob.envs.control import load
     env = load(seed=0)                        # or load(scene="tool_arm_3d")
+    env = load(task="bring_sparse", object="hookloop1", seed=0)
     timestep = env.reset()
     timestep = env.step([0.1, -0.2, 0.3, -1.0])
     from dm_control import viewer; viewer.launch(env)   # with a display
@@ -39,6 +57,7 @@ from dm_control.suite import base
 from dm_env import specs
 
 from macob.dmp import N_STEPS
+from macob.envs.goals import DEFAULT_THRESHOLD, GoalSpace, goal_space
 from macob.envs.mujoco import (
     DEFAULT_SOLIMP,
     DEFAULT_SUBSTEPS,
@@ -64,17 +83,44 @@ class Physics(dm_mujoco.Physics):
         return self.named.data.site_xpos["hand", :self.space_dim()].copy()
 
 
-class ToolUse(base.Task):
-    """The paper's world as a dm_control task: servo targets in, item positions out."""
+TASKS = {"play": None, "bring": "dense", "bring_sparse": "sparse"}
 
-    def __init__(self, scene: Scene, noise: float = 0.0, random=None, reward=None):
-        super().__init__(random=random)
+
+class ToolUse(base.Task):
+    """The paper's world as a dm_control task: servo targets in, item positions out.
+
+    goal: a `GoalSpace` for the goal tasks (None: play); reward_type: "dense" or "sparse";
+    fixed_goal: (dim,) the goal of every episode (None: drawn at each episode start);
+    reward: `reward(physics) -> float` of the play task. `goal` holds the current episode's goal.
+    """
+
+    def __init__(self, scene: Scene, noise: float = 0.0, random=None, reward=None,
+                 goal: GoalSpace | None = None, reward_type: str = "dense", fixed_goal=None):
+        if reward_type not in ("dense", "sparse"):
+            raise ValueError(f"reward_type must be 'dense' or 'sparse', got {reward_type!r}")
+        if fixed_goal is not None and goal is None:
+            raise ValueError("a fixed goal needs a goal task (task='bring' or 'bring_sparse')")
+        super().__init__()
+        self._world: ToolWorld | None = None
+        self.reseed(random)
         self.scene = scene
         self.noise = float(noise)
         self.reward = reward
-        self._world: ToolWorld | None = None
+        self.goal_space = goal
+        self.reward_type = reward_type
+        self.fixed_goal = None if fixed_goal is None else goal.check(fixed_goal)
+        self.goal: np.ndarray | None = None
         self._rest = {s.name: np.array(s.end) for s in scene.sticks}
         self._rest |= {i.name: np.array(i.position) for i in scene.items}
+
+    def reseed(self, random):
+        """Replace the task's random state (goals, animals, stick noise): a seed, a RandomState,
+        or a numpy Generator used as is (a Gymnasium env's `np_random`)."""
+        if not isinstance(random, np.random.RandomState | np.random.Generator):
+            random = np.random.RandomState(random)
+        self._random = random
+        if self._world is not None:
+            self._world.rng = random
 
     def world(self, physics) -> ToolWorld:
         """The rules bound to this physics (built on first use)."""
@@ -86,6 +132,9 @@ class ToolUse(base.Task):
 
     def initialize_episode(self, physics):
         self.world(physics).reset()
+        if self.goal_space is not None:
+            self.goal = self.goal_space.sample(self.random) if self.fixed_goal is None \
+                else self.fixed_goal.copy()
 
     def action_spec(self, physics):
         joints = self.scene.arm.joints
@@ -112,52 +161,75 @@ class ToolUse(base.Task):
         world.kinematics()
         world.check("a control step")
 
-    def get_observation(self, physics):
+    def position(self, physics, name: str) -> np.ndarray:
+        """The current position (dim,) of one sensory item (a copy)."""
         world = self.world(physics)
         d, dim = physics.data.ptr, self.scene.dim
-        moved = {s.name: world.grasped[k] for k, s in enumerate(self.scene.sticks)}
-        moved |= {o.name: world.caught[k] for k, o in enumerate(world.objects)}
-        ends = {s.name: d.site_xpos[world.stick_ends[k], :dim] for k, s in
-                enumerate(self.scene.sticks)}
-        bodies = {o.name: d.xpos[world.object_bodies[k].body, :dim] for k, o in
-                  enumerate(world.objects)}
-        animals = {a.name: d.mocap_pos[world.animals[k], :dim] for k, a in
-                   enumerate(self.scene.animals)}
-        obs = collections.OrderedDict()
-        for name in self.scene.order:
-            if name == "hand":
-                obs[name] = d.site_xpos[world.hand, :dim].copy()
-            elif name in animals:
-                obs[name] = animals[name].copy()
-            elif moved.get(name):
-                obs[name] = (ends | bodies)[name].copy()
-            else:
-                obs[name] = self._rest[name].copy()
+        if name == "hand":
+            return d.site_xpos[world.hand, :dim].copy()
+        for k, stick in enumerate(self.scene.sticks):
+            if stick.name == name and world.grasped[k]:
+                return d.site_xpos[world.stick_ends[k], :dim].copy()
+        for k, item in enumerate(world.objects):
+            if item.name == name and world.caught[k]:
+                return d.xpos[world.object_bodies[k].body, :dim].copy()
+        for k, animal in enumerate(self.scene.animals):
+            if animal.name == name:
+                return d.mocap_pos[world.animals[k], :dim].copy()
+        return self._rest[name].copy()
+
+    def get_observation(self, physics):
+        world = self.world(physics)
+        obs = collections.OrderedDict((name, self.position(physics, name))
+                                      for name in self.scene.order)
         obs["gripper"] = np.array([world.gripper])
+        obs["joints"] = physics.data.qpos[world.joint_qpos] / np.pi
+        if self.goal_space is not None:
+            obs["goal"] = self.goal.copy()
         return obs
 
+    def distance(self, physics) -> float:
+        """Distance (m) of the goal object to the goal (goal tasks)."""
+        return float(self.goal_space.distance(self.position(physics, self.goal_space.item),
+                                              self.goal))
+
     def get_reward(self, physics):
-        return 0.0 if self.reward is None else float(self.reward(physics))
+        if self.goal_space is None:
+            return 0.0 if self.reward is None else float(self.reward(physics))
+        d, space = self.distance(physics), self.goal_space
+        if self.reward_type == "sparse":
+            return float(d < space.threshold)
+        return float(np.clip(1.0 - (d - space.threshold) / (2.0 * space.radius), 0.0, 1.0))
 
 
 def load(noise: float = 0.0, seed=None, scene: Scene | str = "tool_arm_2d",
-         time_limit: float | None = None, reward=None, *, timestep: float = DEFAULT_TIMESTEP,
-         substeps: int = DEFAULT_SUBSTEPS, servo_kp: float | None = None,
-         servo_kv: float | None = None, solref=None, solimp=DEFAULT_SOLIMP
-         ) -> control.Environment:
+         time_limit: float | None = None, reward=None, *, task: str = "play",
+         object: str = "magnetic1", goal=None, distance_threshold: float = DEFAULT_THRESHOLD,
+         timestep: float = DEFAULT_TIMESTEP, substeps: int = DEFAULT_SUBSTEPS,
+         servo_kp: float | None = None, servo_kv: float | None = None, solref=None,
+         solimp=DEFAULT_SOLIMP) -> control.Environment:
     """A `dm_control.rl.control.Environment` of the tool-use world.
 
     noise: stick-angle std (units of pi); seed: of the task's random state; time_limit: episode
-    length in simulated seconds (default: 50 control steps, one movement); reward: optional
-    `reward(physics) -> float`; the physics settings are `MujocoEnv`'s.
+    length in simulated seconds (default: 50 control steps, one movement); task: "play",
+    "bring" or "bring_sparse" (see the module docstring); reward: optional `reward(physics) ->
+    float` of the play task; object: the item to bring; goal: (dim,) a fixed goal (default:
+    one drawn per episode); distance_threshold: the success distance (m); the physics settings
+    are `MujocoEnv`'s.
     """
+    if task not in TASKS:
+        raise ValueError(f"unknown task {task!r}; valid tasks: {', '.join(TASKS)}")
+    if reward is not None and task != "play":
+        raise ValueError(f"reward= is the play task's; the {task!r} task has its own reward")
     scene = load_scene(scene) if isinstance(scene, str) else scene
+    goals = None if task == "play" else goal_space(scene, object, distance_threshold)
     settings = PhysicsSettings(timestep=timestep, substeps=substeps, servo_kp=servo_kp,
                                servo_kv=servo_kv, solref=solref, solimp=solimp)
     model, _ = compile_models(scene, settings)
     physics = Physics.from_model(core.MjModel(model))
-    task = ToolUse(scene, noise=noise, random=seed, reward=reward)
+    tool_use = ToolUse(scene, noise=noise, random=seed, reward=reward, goal=goals,
+                       reward_type=TASKS[task] or "dense", fixed_goal=goal)
     if time_limit is None:
         time_limit = N_STEPS * settings.control_duration * (1 - 1e-9)
-    return control.Environment(physics, task, time_limit=time_limit,
+    return control.Environment(physics, tool_use, time_limit=time_limit,
                                n_sub_steps=settings.substeps, legacy_step=False)
