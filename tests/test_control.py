@@ -3,6 +3,8 @@
 import dm_env
 import numpy as np
 import pytest
+from absl.testing import absltest
+from dm_env import test_utils
 
 from macob import make_env
 from macob.envs.control import ToolUse, load
@@ -19,8 +21,9 @@ def test_specs_and_reset():
     first = env.reset()
     assert first.step_type == dm_env.StepType.FIRST
     names = make_env("mujoco").layout.names
-    assert list(first.observation) == list(names) + ["gripper"]
-    assert all(v.shape == (2,) for k, v in first.observation.items() if k != "gripper")
+    assert list(first.observation) == list(names) + ["gripper", "joints"]
+    assert all(v.shape == (2,) for k, v in first.observation.items() if k in names)
+    np.testing.assert_array_equal(first.observation["joints"], [0.0, 0.0, 0.0])
     np.testing.assert_allclose(first.observation["hand"], [0.0, 1.0], atol=1e-12)
     assert first.observation["gripper"][0] == 0.0
     assert isinstance(env.task, ToolUse)
@@ -44,6 +47,7 @@ def test_short_episode_matches_the_mujoco_env():
         track = np.array([o[name] for o in observations])
         np.testing.assert_allclose(track, expected.positions[name], atol=1e-9)
     np.testing.assert_array_equal([o["gripper"][0] for o in observations], expected.gripper)
+    np.testing.assert_allclose([o["joints"] for o in observations], expected.joints, atol=1e-9)
     assert env.step(targets[0]).step_type == dm_env.StepType.FIRST   # auto reset
 
 
@@ -76,7 +80,7 @@ def test_spatial_scene_episode_matches_the_mujoco_3d_env():
     env = load(seed=0, scene="tool_arm_3d")
     assert env.action_spec().shape == (5,)
     timestep = env.reset()
-    assert list(timestep.observation) == list(mj.layout.names) + ["gripper"]
+    assert list(timestep.observation) == list(mj.layout.names) + ["gripper", "joints"]
     assert env.physics.space_dim() == 3 and env.physics.hand().shape == (3,)
     observations = []
     while not timestep.last():
@@ -89,3 +93,95 @@ def test_spatial_scene_episode_matches_the_mujoco_3d_env():
     assert np.abs(observations[-1]["magnetic1"] - observations[0]["magnetic1"]).max() > 0.05
     cats = np.array([o["cat"] for o in observations])
     assert len(np.unique(cats[:, 2])) == 50  # animals walk in 3-D
+
+
+# --- goal tasks ------------------------------------------------------------------------------
+
+# catches magnetic1 with stick 1 and leaves it at CAUGHT (variant G, the reference env's value)
+CATCH = [0.363538, -0.027745, -0.519518, -0.603115, -0.226084, -0.637467, 0.872314, -0.9599,
+         0.05893, 0.849147, 0.122423, -0.627551]
+CAUGHT = [-1.04109582, 0.53914184]
+
+
+def run_movement(env, motor):
+    """Drive one movement's DMP targets step by step: the list of (non-FIRST) timesteps."""
+    targets = make_env("mujoco").targets(np.array([motor]))[0]
+    return [env.step(target) for target in targets]
+
+
+def test_bring_sparse_rewards_the_carried_object():
+    env = load(task="bring_sparse", goal=CAUGHT, seed=0)
+    first = env.reset()
+    np.testing.assert_array_equal(first.observation["goal"], CAUGHT)
+    steps = run_movement(env, CATCH)
+    assert steps[-1].last() and steps[-1].discount == 1.0
+    np.testing.assert_allclose(steps[-1].observation["magnetic1"], CAUGHT, atol=1e-6)
+    rewards = [s.reward for s in steps]
+    assert rewards[-1] == 1.0 and rewards[0] == 0.0 and set(rewards) == {0.0, 1.0}
+    far = load(task="bring_sparse", goal=[1.0, -1.0], seed=0)
+    far.reset()
+    assert {s.reward for s in run_movement(far, CATCH)} == {0.0}
+
+
+def test_bring_dense_reward_is_the_distance_mapped_to_0_1():
+    env = load(task="bring", seed=3)
+    first = env.reset()
+    space = env.task.goal_space
+    goal = first.observation["goal"]
+    assert space.contains(goal) and env.task.goal is not goal
+    for step in run_movement(env, CATCH)[::7]:
+        d = np.linalg.norm(step.observation["magnetic1"] - goal)
+        expected = min(1.0, max(0.0, 1.0 - (d - space.threshold) / (2 * space.radius)))
+        assert step.reward == pytest.approx(expected, abs=1e-12)
+        assert 0.0 <= step.reward <= 1.0
+
+
+def test_goals_are_seeded_and_drawn_per_episode():
+    goals = [load(task="bring", seed=7).reset().observation["goal"] for _ in range(2)]
+    np.testing.assert_array_equal(goals[0], goals[1])
+    env = load(task="bring", seed=7, object="hookloop1")
+    episodes = [env.reset().observation["goal"] for _ in range(3)]
+    assert len({tuple(g) for g in episodes}) == 3
+    assert all(env.task.goal_space.contains(g) for g in episodes)
+    spatial = load(task="bring_sparse", scene="tool_arm_3d", object="stick2", seed=0)
+    goal = spatial.reset().observation["goal"]
+    assert goal.shape == (3,) and goal[2] >= 0.0 and np.linalg.norm(goal) <= 1.5
+
+
+def test_bad_task_arguments():
+    with pytest.raises(ValueError, match="unknown task 'fetch'"):
+        load(task="fetch")
+    with pytest.raises(ValueError, match="unknown goal object 'static1'.*magnetic1, hookloop1"):
+        load(task="bring", object="static1")
+    with pytest.raises(ValueError, match="goal for magnetic1 must be 2 finite numbers"):
+        load(task="bring", goal=[0.0, np.nan])
+    with pytest.raises(ValueError, match="reward= is the play task's"):
+        load(task="bring_sparse", reward=lambda physics: 1.0)
+    with pytest.raises(ValueError, match="fixed goal needs a goal task"):
+        load(goal=[0.0, 1.0])
+
+
+class _Conformance(test_utils.EnvironmentTestMixin):
+    """dm_env's conformance tests, over more than one episode (60 random actions)."""
+
+    task = "play"
+
+    def make_object_under_test(self):
+        return load(task=self.task, seed=0)
+
+    def make_action_sequence(self):
+        rng = np.random.default_rng(0)
+        for _ in range(60):
+            yield rng.uniform(-1.0, 1.0, 4)
+
+
+class TestBringConformance(_Conformance, absltest.TestCase):
+    task = "bring"
+
+
+class TestBringSparseConformance(_Conformance, absltest.TestCase):
+    task = "bring_sparse"
+
+
+class TestPlayConformance(_Conformance, absltest.TestCase):
+    task = "play"
