@@ -1,8 +1,10 @@
 """The Gymnasium environments (macob.gym): API conformance, rewards, seeding, bad input."""
 
+import re
 import subprocess
 import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,6 +24,7 @@ from macob.scene import load_scene  # noqa: E402
 CATCH = [0.363538, -0.027745, -0.519518, -0.603115, -0.226084, -0.637467, 0.872314, -0.9599,
          0.05893, 0.849147, 0.122423, -0.627551]
 CAUGHT = [-1.04109582, 0.53914184]
+DOCS = Path(__file__).resolve().parent.parent / "docs" / "rl.md"
 SHAPES = {  # id: action, observation, goal dims
     "macob/ToolArmMovement-v0": (12, 93, 2),
     "macob/ToolArmMovement3D-v0": (15, 138, 3),
@@ -236,3 +239,23 @@ def test_nothing_else_in_macob_imports_gymnasium():
             "macob.make_env('mujoco'); "
             "assert 'gymnasium' not in sys.modules, sorted(m for m in sys.modules if 'gym' in m)")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_make_imports_the_module_from_the_id():
+    code = ("import gymnasium; env = gymnasium.make('macob.gym:macob/ToolArm-v0'); "
+            "assert env.action_space.shape == (4,)")
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_docs_examples_run_and_print_what_the_docs_say(capsys):
+    text = DOCS.read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    assert len(blocks) == 3
+    outputs = []
+    for block in blocks:
+        exec(compile(block, str(DOCS), "exec"), {"__name__": "docs_rl"})
+        outputs.append(capsys.readouterr().out)
+    assert re.fullmatch(r"random policy: goal reached in \d+% of 100 episodes of 10 movements\n",
+                        outputs[0])
+    assert outputs[1] == re.search(r"It prints.*?```text\n(.*?)```", text, re.S).group(1)
+    assert re.fullmatch(r"goal \[.*\], return of a random episode: 0\.0\n", outputs[2])
