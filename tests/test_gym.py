@@ -145,6 +145,21 @@ def test_a_tool_use_movement_earns_the_reward():
             env.step(CATCH)
 
 
+def test_a_spatial_tool_use_movement_earns_the_reward():
+    """The 3-D scene: this command grasps the magnetic stick and catches magnetic1."""
+    motor = [-0.404319, -0.946266, -0.099238, -0.066694, 0.384953, -0.285443, 0.210401,
+             0.593627, 0.363716, -0.092554, -0.562785, -0.752873, 0.744791, -0.865834,
+             -0.359307]
+    mj = make_env("mujoco-3d")
+    caught = mj.execute(motor)[mj.layout.final_position("magnetic1")]
+    assert np.linalg.norm(caught - [-1.1, 0.0, 0.0]) > 0.05
+    env = gym.make("macob/ToolArmMovement3D-v0", reward_type="dense")
+    env.reset(seed=0, options={"goal": caught + [0.0, 0.0, 0.05]})
+    obs, reward, terminated, truncated, info = env.step(motor)
+    np.testing.assert_array_equal(obs["achieved_goal"], caught)
+    assert reward == pytest.approx(-0.05, abs=1e-12) and info["is_success"] == 1.0
+
+
 def test_control_steps_earn_the_reward_at_the_carried_position():
     env = gym.make("macob/ToolArm-v0", max_steps=50)
     obs, _ = env.reset(seed=0, options={"goal": CAUGHT})

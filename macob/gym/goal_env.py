@@ -17,7 +17,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from macob.envs.goals import DEFAULT_THRESHOLD, GoalSpace, goal_space
+from macob.envs.goals import GoalSpace, goal_space
 from macob.scene import Scene
 
 REWARD_TYPES = ("sparse", "dense")
@@ -69,4 +69,4 @@ class GoalEnv(gymnasium.Env):
         return obs, float(self.compute_reward(achieved, self.goal, info)), info
 
 
-__all__ = ["DEFAULT_THRESHOLD", "GoalEnv", "REWARD_TYPES"]
+__all__ = ["GoalEnv", "REWARD_TYPES"]
