@@ -89,16 +89,17 @@ TASKS = {"play": None, "bring": "dense", "bring_sparse": "sparse"}
 class ToolUse(base.Task):
     """The paper's world as a dm_control task: servo targets in, item positions out.
 
-    goal: a `GoalSpace` for the goal tasks (None: play); reward_type: "dense" or "sparse";
+    goal_space: a `GoalSpace` for the goal tasks (None: play); reward_type: "dense" or "sparse";
     fixed_goal: (dim,) the goal of every episode (None: drawn at each episode start);
     reward: `reward(physics) -> float` of the play task. `goal` holds the current episode's goal.
     """
 
     def __init__(self, scene: Scene, noise: float = 0.0, random=None, reward=None,
-                 goal: GoalSpace | None = None, reward_type: str = "dense", fixed_goal=None):
+                 goal_space: GoalSpace | None = None, reward_type: str = "dense",
+                 fixed_goal=None):
         if reward_type not in ("dense", "sparse"):
             raise ValueError(f"reward_type must be 'dense' or 'sparse', got {reward_type!r}")
-        if fixed_goal is not None and goal is None:
+        if fixed_goal is not None and goal_space is None:
             raise ValueError("a fixed goal needs a goal task (task='bring' or 'bring_sparse')")
         super().__init__()
         self._world: ToolWorld | None = None
@@ -106,9 +107,9 @@ class ToolUse(base.Task):
         self.scene = scene
         self.noise = float(noise)
         self.reward = reward
-        self.goal_space = goal
+        self.goal_space = goal_space
         self.reward_type = reward_type
-        self.fixed_goal = None if fixed_goal is None else goal.check(fixed_goal)
+        self.fixed_goal = None if fixed_goal is None else goal_space.check(fixed_goal)
         self.goal: np.ndarray | None = None
         self._rest = {s.name: np.array(s.end) for s in scene.sticks}
         self._rest |= {i.name: np.array(i.position) for i in scene.items}
@@ -227,7 +228,7 @@ def load(noise: float = 0.0, seed=None, scene: Scene | str = "tool_arm_2d",
                                servo_kv=servo_kv, solref=solref, solimp=solimp)
     model, _ = compile_models(scene, settings)
     physics = Physics.from_model(core.MjModel(model))
-    tool_use = ToolUse(scene, noise=noise, random=seed, reward=reward, goal=goals,
+    tool_use = ToolUse(scene, noise=noise, random=seed, reward=reward, goal_space=goals,
                        reward_type=TASKS[task] or "dense", fixed_goal=goal)
     if time_limit is None:
         time_limit = N_STEPS * settings.control_duration * (1 - 1e-9)
