@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from macob import version
 from macob.envs import BACKENDS
 
 
@@ -16,13 +18,23 @@ class CommandError(Exception):
     """A user error the CLI reports in one line."""
 
 
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Every option's help ends in "(default: ...)", except required ones, flags and options
+    whose default is None (their help says what happens without them)."""
+
+    def _get_help_string(self, action):
+        if action.required or action.default is None or action.default is False:
+            return action.help
+        return super()._get_help_string(action)
+
+
 def _add_env_options(parser: argparse.ArgumentParser):
     parser.add_argument("--env", default="reference",
-                        help=f"environment: {', '.join(BACKENDS)} (default: reference)")
+                        help=f"environment: {', '.join(BACKENDS)}")
     parser.add_argument("--noise", type=float, default=0.0,
-                        help="stick-angle noise std in units of pi (0.1: the paper's noisy "
-                             "condition; default 0)")
-    parser.add_argument("--dmp", default="G", help="DMP basis variant: A, B or G (default G)")
+                        help="stick-angle noise std in units of pi; the paper's noisy "
+                             "condition is 0.1")
+    parser.add_argument("--dmp", default="G", help="DMP basis variant: A, B or G")
 
 
 def cmd_explore(args) -> int:
@@ -142,18 +154,25 @@ def build_parser() -> argparse.ArgumentParser:
     from macob.explore.trial import DEFAULT_CHECKPOINT_EVERY
 
     parser = argparse.ArgumentParser(
-        prog="macob", description="Curiosity-driven tool-use discovery (IROS 2016) in MuJoCo.")
-    commands = parser.add_subparsers(dest="command", required=True)
+        prog="macob", description="Curiosity-driven tool-use discovery (IROS 2016) in MuJoCo.",
+        formatter_class=HelpFormatter)
+    parser.add_argument("--version", action="version", version=f"%(prog)s {version()}")
+    commands = parser.add_subparsers(
+        dest="command", required=True,
+        parser_class=functools.partial(argparse.ArgumentParser, formatter_class=HelpFormatter))
 
     p = commands.add_parser("explore", help="run or resume one exploration trial")
-    p.add_argument("--arch", required=True, help=f"architecture: {', '.join(ARCHITECTURES)}")
+    p.add_argument("--arch", required=True,
+                   help=f"architecture: {', '.join(ARCHITECTURES)} (any letter case)")
     _add_env_options(p)
-    p.add_argument("--iterations", type=int, required=True)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--iterations", type=int, required=True,
+                   help="length of the trial (the paper: 100000)")
+    p.add_argument("--seed", type=int, default=0, help="trial seed")
     p.add_argument("--out", required=True, help="trial directory (resumed if unfinished)")
-    p.add_argument("--checkpoint-every", type=int, default=DEFAULT_CHECKPOINT_EVERY)
+    p.add_argument("--checkpoint-every", type=int, default=DEFAULT_CHECKPOINT_EVERY,
+                   help="iterations between checkpoints")
     p.add_argument("--interest-form", default="code", choices=["code", "paper"],
-                   help="learning progress as the original code (default) or the paper's Eq. 2")
+                   help="learning progress as the original code or the paper's Eq. 2")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_explore)
 
@@ -163,16 +182,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--motor", help="comma-separated motor command, or a .npy file")
     p.add_argument("--random", type=int, metavar="SEED", help="a random motor command")
     p.add_argument("--seed", type=int, default=0, help="environment seed (animals, noise)")
-    p.add_argument("--out", required=True)
-    p.add_argument("--fps", type=int, default=25)
+    p.add_argument("--out", required=True, help="output file: .mp4, .gif or .png")
+    p.add_argument("--fps", type=int, default=25, help="frames per second of a video")
     p.add_argument("--size", type=int, default=480, help="frame width and height in pixels")
     p.set_defaults(func=cmd_render)
 
     p = commands.add_parser("evaluate", help="competence of one trial (Table II measure)")
     p.add_argument("dir", help="a finished trial directory; the results are stored in it")
     p.add_argument("--goals", type=int, default=1000,
-                   help="how many of the 1,000 shared goals (default 1000)")
-    p.add_argument("--models", default="NN,LWLR", help="exploitation models (default NN,LWLR)")
+                   help="how many of the 1,000 shared goals")
+    p.add_argument("--models", default="NN,LWLR", help="exploitation models, comma-separated")
     p.add_argument("--force", action="store_true", help="recompute a stored result")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_evaluate)

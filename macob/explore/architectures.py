@@ -16,6 +16,7 @@ module learn (m, its projection of s), and update the chooser's interest.
 
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,10 +51,20 @@ ARCHITECTURES = {a.name: a for a in [
 
 
 def architecture(name: str) -> Architecture:
-    if name not in ARCHITECTURES:
-        raise ValueError(f"unknown architecture {name!r}; valid architectures: "
-                         f"{', '.join(ARCHITECTURES)}")
-    return ARCHITECTURES[name]
+    """The architecture of a paper name, in any letter case ("m-nn-amb" is M-NN-AMB).
+
+    An unknown name raises ValueError naming the closest paper names ("did you mean ...").
+    """
+    folded = {key.casefold(): a for key, a in ARCHITECTURES.items()}
+    found = folded.get(str(name).strip().casefold())
+    if found is not None:
+        return found
+    close = difflib.get_close_matches(str(name).upper(), [k.upper() for k in ARCHITECTURES],
+                                      n=2, cutoff=0.6)
+    hint = (f"did you mean {' or '.join(folded[c.casefold()].name for c in close)}? "
+            if close else "")
+    raise ValueError(f"unknown architecture {name!r}; {hint}valid architectures: "
+                     f"{', '.join(ARCHITECTURES)}")
 
 
 @dataclass(frozen=True)

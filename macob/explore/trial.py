@@ -101,7 +101,7 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
     out: the trial directory (required); a finished trial there is loaded and left alone, an
         unfinished one with the same configuration is resumed, another configuration is refused
     """
-    architecture(arch)
+    arch = architecture(arch).name
     iterations, seed, checkpoint_every = int(iterations), int(seed), int(checkpoint_every)
     if iterations <= 0:
         raise ValueError(f"iterations must be > 0, got {iterations}")
