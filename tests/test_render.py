@@ -10,6 +10,7 @@ from macob.envs import render
 from macob.envs.render import RenderError
 
 SIZE = (160, 160)
+ARM_RGB = (255, 36, 30)   # the links' red as rendered (rgba 0.8 0.12 0.1 under the scene's light)
 # grasps stick 1, releases it and grasps it again (variant G): the arm sweeps the frame
 MOTOR = [0.391272, 0.568385, 0.03312, -0.008692, -0.039015, 0.167355, 0.214293, 0.680982,
          -0.02723, -0.777544, -0.200845, -0.639103]
@@ -30,6 +31,11 @@ def frames(env):
     return env.render_frames(MOTOR, size=SIZE)
 
 
+def arm_pixels(frames):
+    """Where the arm's links are: their red, (..., height, width) bool."""
+    return np.abs(frames.astype(int) - ARM_RGB).max(axis=-1) < 40
+
+
 def pixel(model, x, y, size=SIZE):
     """Pixel (row, column) of a world point (x, y) in the orthographic top camera."""
     camera = model.camera("top")
@@ -46,12 +52,12 @@ def test_frames_shape_and_motion(frames):
 
 
 def test_the_arm_pixels_move(frames):
-    grey = np.abs(frames.astype(int) - [115, 115, 128]).max(axis=-1) < 40   # the links' grey
-    first, last = grey[0], grey[-1]
+    arm = arm_pixels(frames)
+    first, last = arm[0], arm[-1]
     assert first.sum() > 50 and last.sum() > 50
     overlap = (first & last).sum() / (first | last).sum()
     assert overlap < 0.5
-    centroid = [np.argwhere(g).mean(axis=0) for g in (grey[0], grey[25], grey[-1])]
+    centroid = [np.argwhere(g).mean(axis=0) for g in (arm[0], arm[25], arm[-1])]
     assert np.linalg.norm(centroid[0] - centroid[-1]) > 5
 
 
@@ -71,7 +77,7 @@ def test_scene_colours(env, frames):
         assert g > r + 60 and g > b + 60, (name, r, g, b)
     for name in ("static1", "static4"):
         assert colour(name).max() < 70, name
-    floor = start[pixel(model, 0.0, -1.3)]
+    floor = start[pixel(model, 1.0, -0.6)]
     assert floor.min() > 200                     # a light background
     assert np.abs(colour("cat") - colour("dog")).max() > 40
 
@@ -113,8 +119,8 @@ def test_reference_env_renders_through_the_same_functions(env):
     sim = env.render_frames(MOTOR, size=SIZE)
     assert frames.shape == sim.shape
     # the same movement: the arm and sticks land on the same pixels (animals walk differently)
-    grey = [np.abs(f[-1].astype(int) - [115, 115, 128]).max(axis=-1) < 40 for f in (frames, sim)]
-    assert (grey[0] & grey[1]).sum() / (grey[0] | grey[1]).sum() > 0.8
+    arm = [arm_pixels(f[-1]) for f in (frames, sim)]
+    assert (arm[0] & arm[1]).sum() / (arm[0] | arm[1]).sum() > 0.8
 
 
 def test_backend_choice(monkeypatch):
