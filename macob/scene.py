@@ -28,6 +28,7 @@ import numpy as np
 
 ROLES = ("hand", "stick", "object", "animal", "static")
 KINDS = ("magnetic", "hookloop")
+KIND_LABELS = {"magnetic": "magnetic", "hookloop": "hook-and-loop"}   # kinds in words
 COMPONENTS = ("x", "y", "z")
 SPACE_DIMS = (2, 3)
 
@@ -125,6 +126,25 @@ class Scene:
     @property
     def statics(self) -> tuple[Item, ...]:
         return tuple(i for i in self.items if i.role == "static")
+
+    def family(self, name: str) -> str:
+        """What an item is, for figures: "hand", "stick", an object's kind ("magnetic",
+        "hookloop"), "animal" or "static"."""
+        if name == "hand":
+            return "hand"
+        if name in {s.name for s in self.sticks}:
+            return "stick"
+        for item in self.items:
+            if item.name == name:
+                return item.kind if item.role == "object" else item.role
+        raise SceneError(f"{self.path.name}: no item named {name!r}")
+
+    def label(self, name: str) -> str:
+        """An item's name for figures and captions: sticks by their kind ("magnetic stick")."""
+        for stick in self.sticks:
+            if stick.name == name:
+                return f"{KIND_LABELS.get(stick.kind, stick.kind)} stick"
+        return name
 
     def stick_of_kind(self, kind: str) -> Stick:
         for stick in self.sticks:
