@@ -7,11 +7,13 @@ import shutil
 from pathlib import Path
 from types import SimpleNamespace
 
+import imageio.v2 as imageio
 import numpy as np
 import pytest
 from scipy import stats
 
 from macob.cli import main
+from macob.envs.probe import moved
 from macob.envs.reference import ReferenceEnv
 from macob.evaluate import paper, report
 from macob.evaluate.competence import load_competence
@@ -173,32 +175,42 @@ def moved_trial(tmp_path):
                           "module": np.zeros(n, dtype=np.int16),
                           "goal": np.full((n, 93), np.nan), "interest": np.zeros((n, 1))},
                       {"iterations": 0, "chunks": [], "rng": None})
-    trial = SimpleNamespace(path=store.path, cells={"magnetic1": 2}, spec=SimpleNamespace(index=0))
-    result = SimpleNamespace(condition=SimpleNamespace(noise=0.0, name="RmB/noise-0"),
+    trial = SimpleNamespace(path=store.path, cells={"magnetic1": 2, "hookloop1": 1},
+                            spec=SimpleNamespace(index=0))
+    result = SimpleNamespace(condition=SimpleNamespace(noise=0.0, name="RmB/noise-0", arch="RmB"),
                              trials=[trial])
     return [result], motor, sensory
 
 
 class RenderingEnv(ReferenceEnv):
+    """The reference env with stand-in frames: each movement's frames a grey of its own."""
+
     rendered = []
 
-    def render_video(self, m, path, fps=25, size=(480, 480)):
-        self.rendered.append((np.array(m), fps, size))
-        Path(path).write_bytes(b"mp4")
+    def render_frames(self, m, size=(480, 480)):
+        self.rendered.append((np.array(m), size))
+        grey = 40 * len(self.rendered) % 256
+        return np.full((50, size[1], size[0], 3), grey, dtype=np.uint8)
 
 
-def test_the_video_shows_a_movement_that_moved_magnetic1(moved_trial, tmp_path, monkeypatch):
+def test_the_video_shows_the_first_movements_that_moved_each_tool(moved_trial, tmp_path,
+                                                                    monkeypatch):
     conditions, motor, sensory = moved_trial
+    RenderingEnv.rendered = []
     monkeypatch.setattr("macob.envs.make_env", lambda name, **kw: RenderingEnv(noise=0.0))
     line = report.render_tool_use(conditions, tmp_path / "tool_use.mp4")
-    assert line.startswith("[tool_use.mp4](tool_use.mp4): iteration ")
-    (m, fps, size), = RenderingEnv.rendered
-    assert (fps, size) == (25, (480, 480))
+    assert line.startswith("[tool_use.mp4](tool_use.mp4): ")
     env = ReferenceEnv()
-    dims = env.layout.final_position("magnetic1")
-    rest = env.execute(np.zeros(12))[dims]
-    assert np.linalg.norm(env.execute(m)[dims] - rest) > 0.05
-    assert (tmp_path / "tool_use.mp4").read_bytes() == b"mp4"
+    events = moved(env, sensory)                          # sticks, then objects
+    firsts = sorted({int(np.argmax(events[:, j])) for j in range(events.shape[1])
+                     if events[:, j].any()})
+    assert len(firsts) >= 3                               # both sticks and magnetic1
+    assert [(m.tolist(), size) for m, size in RenderingEnv.rendered] == [
+        (motor[t].tolist(), (640, 480)) for t in firsts]
+    assert f"{len(firsts)} movements of RmB/noise-0 trial 0" in line
+    assert f"iteration {firsts[0] + 1}: " in line
+    with imageio.get_reader(tmp_path / "tool_use.mp4") as reader:
+        assert reader.count_frames() == len(firsts) * (15 + 50 + 30)
 
 
 class NoRenderEnv:
@@ -229,6 +241,6 @@ def test_without_rendering_the_report_says_so_in_one_line(moved_trial, tmp_path,
 def test_the_report_renders_a_real_video(moved_trial, tmp_path):
     conditions, _, _ = moved_trial
     line = report.render_tool_use(conditions, tmp_path / "tool_use.mp4")
-    assert line.startswith("[tool_use.mp4](tool_use.mp4): iteration ")
+    assert line.startswith("[tool_use.mp4](tool_use.mp4): ")
     assert "re-executed without noise in the reference environment" in line
     assert (tmp_path / "tool_use.mp4").stat().st_size > 1000

@@ -13,7 +13,7 @@
     fig4_interests.png        interest of every module vs iterations in an AMB trial
     exploration.png           cells vs iterations per architecture, quartile bands
     competence.png            median competence error vs iterations
-    tool_use.mp4              a movement that moved magnetic1, rendered
+    tool_use.mp4              a captioned montage of the first tool and object discoveries
 
 Numbers follow spec 5.1 / 5.2: cells are counted on the [-2, 2]^d grid with 10 bins, pooled
 over the two spaces and the trials, printed truncated (int()); Table II pools the errors of both
@@ -397,7 +397,7 @@ def module_colours(scene, names) -> dict[str, tuple]:
     colours = {}
     for family, members in families.items():
         cmap = plt.get_cmap(FAMILY_COLOURS[family])
-        shades = np.linspace(0.9, 0.5, len(members)) if len(members) > 1 else [0.75]
+        shades = np.linspace(0.9, 0.6, len(members)) if len(members) > 1 else [0.75]
         colours.update({name: cmap(shade) for name, shade in zip(members, shades, strict=True)})
     return colours
 
@@ -567,47 +567,46 @@ def figure_competence(curve_rows, conditions, models, path: Path) -> str | None:
 # Video
 
 def render_tool_use(conditions, path: Path, candidates: int = 20) -> str:
-    """Render a movement that moved magnetic1 to an mp4; returns one line for the report.
+    """Render the tool-use montage (macob.evaluate.montage) to an mp4; one line for the report.
 
-    The movement comes from the trial that moved magnetic1 most (noise-free conditions first),
-    re-executed in its environment without noise to check that it still moves the object.
+    The trial: noise-free conditions first, the one whose spaces of interest have the most
+    cells reached (both objects moved first). Its first movements that moved each tool and
+    object are re-executed in its environment without noise and shown if they still move it.
     """
     from macob.envs import make_env
+    from macob.evaluate import montage  # rendering (OpenGL) only when a video is asked for
 
-    results = [(t.cells["magnetic1"], r, t) for r in conditions for t in r.trials]
-    results = [x for x in results if x[0] > 1]
-    if not results:
-        return "No trial moved magnetic1, so there is no tool-use video."
-    results.sort(key=lambda x: (x[1].condition.noise != 0, -x[0]))
-    _, result, trial = results[0]
+    trials = [(r, t) for r in conditions for t in r.trials]
+    if not trials:
+        return "No finished trial, so there is no tool-use video."
+    result, trial = min(trials, key=lambda rt: (
+        rt[0].condition.noise != 0, -sum(rt[1].cells[s] > 1 for s in TABLE_SPACES),
+        -sum(rt[1].cells.values())))
     config = read_json(trial.path / "config.json")["env"]
     name = config["env"]
+    label = f"{result.condition.name} trial {trial.spec.index}"
     try:
         env = make_env(name, noise=0.0, dmp=config["dmp"], seed=0)
     except Exception as error:  # noqa: BLE001 - the report says why in one line
         return f"Video not rendered: the {name} environment is unavailable ({error})."
-    if not hasattr(env, "render_video"):
+    if not hasattr(env, "render_frames"):
         return f"Video not rendered: the {name} environment cannot render."
     arrays = read_arrays(trial.path, ("motor", "sensory"))
-    dims = env.layout.final_position("magnetic1")
-    rest_end = env.execute(np.zeros(env.motor_dim))[dims]
-    moved = np.linalg.norm(arrays["sensory"][:, dims] - rest_end, axis=1)
-    for t in np.argsort(-moved, kind="stable")[:candidates]:
-        if moved[t] <= 0.05:
-            break
-        m = arrays["motor"][t]
-        try:
-            distance = np.linalg.norm(env.execute(m)[dims] - rest_end)
-            if distance <= 0.05:
-                continue
-            env.render_video(m, path, fps=25, size=(480, 480))
-        except Exception as error:  # noqa: BLE001
-            return f"Video not rendered: {type(error).__name__}: {error}."
-        return (f"[{path.name}]({path.name}): iteration {t} of {result.condition.name} trial "
-                f"{trial.spec.index}, re-executed without noise in the {name} environment: "
-                f"magnetic1 moved by {distance:.2f}.")
-    return ("Video not rendered: none of the movements that moved magnetic1 in "
-            f"{result.condition.name} trial {trial.spec.index} moves it without noise.")
+    segments = montage.discoveries(env, arrays["motor"], arrays["sensory"],
+                                   candidates=candidates)
+    if not segments:
+        return f"No movement of {label} moves a tool or an object, so there is no video."
+    noise = noise_title(result.condition.noise)
+    title = f"{result.condition.arch} ({noise}), trial {trial.spec.index}"
+    try:
+        montage.write_montage(env, segments, path, title)
+    except Exception as error:  # noqa: BLE001
+        return f"Video not rendered: {type(error).__name__}: {error}."
+    firsts = "; ".join(f"iteration {s.iteration + 1}: "
+                       f"{', '.join(env.scene.label(n) for n in s.first)}" for s in segments)
+    return (f"[{path.name}]({path.name}): {len(segments)} movements of {label}, the first that "
+            f"moved each tool and object ({firsts}), re-executed without noise in the {name} "
+            "environment, each captioned and held a moment.")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -723,10 +722,12 @@ def write_report(out: str | Path, video: bool = True) -> Path:
         md.append("None of the paper's comparisons can be made with the conditions present.")
     md += ["", "## Figures", ""]
     captions = {
-        "fig3": "Fig. 3: end positions of magnetic1 (blue) and hookloop1 (red) at every "
+        "fig3": "Fig. 3: end positions of magnetic1 (blue) and hookloop1 (green) at every "
                 "iteration of one trial per architecture (the noise-free condition's first "
-                "trial).",
-        "fig4": "Fig. 4: interest of each module along the iterations of an AMB trial.",
+                "trial), in arm lengths; the squares are their rest positions, where they stay "
+                "when a movement does not move them.",
+        "fig4": "Fig. 4: interest of each module along the iterations of an AMB trial, one "
+                "colour family per kind of module.",
         "exploration": "Cells reached vs iterations (median and Q1-Q3 band over the trials and "
                        "the two spaces) per architecture.",
         "competence": "Median competence error vs iterations (pooled), with the Q1-Q3 band of "
