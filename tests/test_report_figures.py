@@ -192,7 +192,9 @@ def test_the_montage_has_one_captioned_segment_per_discovery(tool_trial, tmp_pat
     assert written.lengths == (5 + 50 + 10,) * 3 and written.starts == (0, 65, 130)
     for segment, (first, second) in zip(segments, written.captions, strict=True):
         assert first == f"M-NN-AMB, trial 0, iteration {segment.iteration + 1}"
-        assert second.startswith("first to move: ") and "(moved: " in second
+        assert second.startswith("first to move: ")
+        also = [n for n in segment.moved if n not in segment.first]
+        assert ("(also moved: " in second) == bool(also)
     assert "magnetic stick" in " ".join(c[1] for c in written.captions)
     bands = [montage.caption_band(c, 320).astype(float) for c in written.captions]
     top = montage.CAPTION_HEIGHT

@@ -80,13 +80,20 @@ def caption(scene, segment: Segment, title: str) -> tuple[str, str]:
     def names(items):
         return ", ".join(scene.label(n) for n in items)
 
+    also = [n for n in segment.moved if n not in segment.first]
     return (f"{title}, iteration {segment.iteration + 1}",
-            f"first to move: {names(segment.first)}   (moved: {names(segment.moved)})")
+            f"first to move: {names(segment.first)}"
+            + (f" (also moved: {names(also)})" if also else ""))
 
 
 def caption_band(lines, width: int, height: int = CAPTION_HEIGHT) -> np.ndarray:
-    """A dark band (height, width, 3) uint8 with up to two lines of white text."""
-    font = ImageFont.truetype(font_manager.findfont("DejaVu Sans"), FONT_SIZE)
+    """A dark band (height, width, 3) uint8 with two lines of white text, shrunk to fit."""
+    path = font_manager.findfont("DejaVu Sans")
+    size = FONT_SIZE
+    font = ImageFont.truetype(path, size)
+    while size > 8 and max(font.getlength(line) for line in lines) > width - 20:
+        size -= 1
+        font = ImageFont.truetype(path, size)
     image = Image.new("RGB", (width, height), (30, 30, 36))
     draw = ImageDraw.Draw(image)
     for i, line in enumerate(lines):
