@@ -15,6 +15,7 @@ import os
 import re
 import subprocess
 import sys
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,7 +24,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = sorted([ROOT / "README.md", *(ROOT / "docs").rglob("*.md")])
-FENCE = re.compile(r"^```python[ \t]*\n(.*?)^```[ \t]*$", re.MULTILINE | re.DOTALL)
+FENCE = re.compile(r"^([ \t]*)```python[ \t]*\n(.*?)^\1```[ \t]*$", re.MULTILINE | re.DOTALL)
 MARKER = re.compile(r"<!--\s*docs-test:\s*(.*?)\s*-->\s*\Z", re.DOTALL)
 SHORTEN = re.compile(r'shorten\s+"([^"]*)"\s*->\s*"([^"]*)"')
 
@@ -47,7 +48,8 @@ def blocks(path: Path) -> list[Block]:
     text = path.read_text()
     found = []
     for match in FENCE.finditer(text):
-        block = Block(path, text.count("\n", 0, match.start()) + 1, match.group(1))
+        block = Block(path, text.count("\n", 0, match.start()) + 1,
+                      textwrap.dedent(match.group(2)))
         before = text[:match.start()].rstrip().rsplit("\n\n", 1)[-1]
         marker = MARKER.search(before)
         if marker:
@@ -88,10 +90,12 @@ def test_markers_are_read(tmp_path):
     doc = tmp_path / "x.md"
     doc.write_text('text\n\n<!-- docs-test: shorten "n=100000" -> "n=10" -->\n```python\n'
                    'n=100000\n```\n\n<!-- docs-test: skip (a cluster) -->\n```python\nboom\n'
-                   '```\n\n```python\nprint(n)\n```\n')
+                   '```\n\n```python\nprint(n)\n```\n\n* a list item:\n\n  ```python\n'
+                   '  if n:\n      print(n)\n  ```\n')
     found = blocks(doc)
     assert [(b.line, b.code, b.skip) for b in found] == [
-        (4, "n=10\n", None), (9, "boom\n", "a cluster"), (13, "print(n)\n", None)]
+        (4, "n=10\n", None), (9, "boom\n", "a cluster"), (13, "print(n)\n", None),
+        (19, "if n:\n    print(n)\n", None)]
 
 
 @pytest.mark.parametrize("path", DOCS, ids=[str(p.relative_to(ROOT)) for p in DOCS])
