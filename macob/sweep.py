@@ -16,28 +16,28 @@ On disk (`out`):
 A trial is a pure function of its specification: its seed comes from the condition name and
 index, and `explore` resumes a checkpointed trial bit-identically. So re-running a sweep skips
 the finished trials and resumes the others, and a trial whose worker died is simply run again
-(on Dask: rescheduled by the scheduler, with `retries` for errors); it continues from its last
-checkpoint. The lock file makes a second process wait instead of writing the same trial at the
-same time (a worker that the scheduler thinks dead may still be running).
+(locally: in a fresh worker, up to `POOL_RETRIES` times, macob.pool; on Dask: rescheduled by the
+scheduler, with `retries` for errors); it continues from its last checkpoint. The lock file makes
+a second process wait instead of writing the same trial at the same time (a worker that the
+scheduler thinks dead may still be running). SIGTERM stops a sweep like Ctrl-C.
 """
 
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 import platform
 import signal
 import threading
 import time
 import uuid
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 
 from macob.atomic import read_json, write_json, write_text
 from macob.conditions import Condition, Evaluation, Study, TrialSpec, load_study
+from macob.pool import run_pool
 
 try:
     import fcntl
@@ -50,6 +50,7 @@ TRIAL_RECORD = "sweep.json"
 # Rough cost of one iteration (ms), only to start the longest trials first.
 ENV_COST = {"reference": 0.05, "mujoco": 2.5}
 MODEL_COST = {None: 0.0, "NN": 0.8, "LWLR": 10.0}
+POOL_RETRIES = 2  # fresh workers a trial gets when its local worker dies
 
 
 class SweepInterrupted(KeyboardInterrupt):
@@ -100,58 +101,16 @@ def _trial_lock(path: Path):
                 fcntl.flock(handle, fcntl.LOCK_UN)
 
 
-@contextlib.contextmanager
-def _interruptible():
-    """Let Ctrl-C reach the trial (pool workers ignore it while idle), in the main thread only."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
-@contextlib.contextmanager
-def _plain_interrupt():
-    """TrialInterrupted -> KeyboardInterrupt, which (unlike it) crosses process boundaries."""
-    from macob.explore.trial import TrialInterrupted
-
-    try:
-        yield
-    except TrialInterrupted as interrupted:
-        raise KeyboardInterrupt(str(interrupted)) from None
-
-
-_STOP = None  # in pool workers: an Event the sweep sets on Ctrl-C, so queued trials do not start
-
-
-def _init_pool_worker(stop=None):
-    """Pool workers ignore Ctrl-C while idle and use one BLAS thread each."""
-    global _STOP
-    _STOP = stop
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover - threadpoolctl comes with scikit-learn
-        return
-    threadpool_limits(1)
-
-
 def run_trial(spec: TrialSpec, out: str) -> dict:
     """Run (or resume) one trial of a sweep, then evaluate it; idempotent. Returns a summary."""
     from macob.evaluate.competence import evaluate_trial, stored_settings
-    from macob.evaluate.report import exploration_summary
     from macob.explore.store import TrialStore
     from macob.explore.trial import explore
 
-    if _STOP is not None and _STOP.is_set():
-        raise KeyboardInterrupt("the sweep was interrupted")
     path = Path(out) / spec.path
     path.parent.mkdir(parents=True, exist_ok=True)
     c, e = spec.condition, spec.evaluation
-    with _trial_lock(path), _interruptible(), _plain_interrupt():
+    with _trial_lock(path):
         store = TrialStore(path)
         before = store.state()["iterations"] if store.exists() else 0
         start = time.perf_counter()
@@ -173,10 +132,26 @@ def run_trial(spec: TrialSpec, out: str) -> dict:
         if run["explore_seconds"] or run["evaluate_seconds"]:
             record["runs"].append(run)
             write_json(record_path, record)
-        cells = exploration_summary(path)["cells"]
+        return trial_summary(spec, out, run)
+
+
+def trial_summary(spec: TrialSpec, out: str | Path, run: dict | None = None) -> dict:
+    """What a sweep reports of a finished trial: its seed, run, cells and median errors.
+
+    run: this run's record; by default the trial's last recorded run (zeros when there is none).
+    """
+    from macob.evaluate.competence import load_competence
+    from macob.evaluate.report import exploration_summary
+
+    path = Path(out) / spec.path
+    if run is None:
+        record_path = path / TRIAL_RECORD
+        runs = read_json(record_path)["runs"] if record_path.is_file() else []
+        run = runs[-1] if runs else {"explore_seconds": 0.0, "evaluate_seconds": 0.0}
+    competence = load_competence(path)
     medians = competence.medians()[-1]
     return {"label": spec.label, "seed": spec.seed, **run,
-            "cells": cells,
+            "cells": exploration_summary(path)["cells"],
             "competence": dict(zip(competence.models, medians.tolist(), strict=True))}
 
 
@@ -197,6 +172,18 @@ def is_done(out: Path, spec: TrialSpec) -> bool:
     e = spec.evaluation
     wanted = evaluation_settings(config, e.goals, e.models, e.checkpoints)
     return read_json(path / SUMMARY_FILE).get("settings") == wanted
+
+
+def check_out(out: Path):
+    """Refuse, before writing anything, an `out` that is a file, a trial directory or read-only."""
+    existing = next(p for p in (out, *out.parents) if p.exists())
+    if not existing.is_dir():
+        raise ValueError(f"{existing} is a file, not a directory; give a sweep directory")
+    if (out / "config.json").is_file():
+        raise ValueError(f"{out} is the directory of a single trial (macob explore); give the "
+                         "sweep a directory of its own")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise ValueError(f"{existing} is not writable; give another --out directory")
 
 
 def check_existing(out: Path, specs: list[TrialSpec]):
@@ -256,6 +243,9 @@ def read_sweep(out: str | Path) -> tuple[Study, list[TrialSpec]]:
         raise FileNotFoundError(f"{out} is not a sweep directory (no {SWEEP_FILE}); "
                                 "run `macob sweep FILE --out DIR` first")
     data = read_json(file)
+    if (out / "config.json").is_file() or not isinstance(data, dict) or "conditions" not in data:
+        raise ValueError(f"{out} is not a sweep directory ({file} is not a sweep's record; a "
+                         "trial directory?); give the directory of `macob sweep FILE --out DIR`")
     evaluation = Evaluation(**{k: tuple(v) if isinstance(v, list) else v
                                for k, v in data["evaluation"].items()})
     conditions = tuple(Condition(**c) for c in data["conditions"])
@@ -269,7 +259,8 @@ def read_sweep(out: str | Path) -> tuple[Study, list[TrialSpec]]:
 # Running
 
 def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
-          scheduler: str | None = None, progress: bool = True, retries: int = 3) -> SweepResult:
+          scheduler: str | None = None, progress: bool = True, retries: int = 3,
+          security=None) -> SweepResult:
     """Run every trial of a study that is not finished, then evaluate it.
 
     study: a Study or a conditions file
@@ -279,15 +270,20 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
         cluster object with a `scheduler_address` (e.g. dask_jobqueue.SLURMCluster)
     retries: Dask retries of a trial that raised (a trial lost with its worker is rescheduled
         by the scheduler, up to distributed.scheduler.allowed-failures times)
+    security: a distributed.security.Security for a TLS scheduler (default: the cluster
+        object's, else Dask's configuration, distributed.comm.tls.*)
+    Nothing is written before the study, `out` and the scheduler are checked.
     """
     study = load_study(study) if not isinstance(study, Study) else study
     out = Path(out).resolve()
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
+    check_out(out)
     specs = study.trials()
     check_existing(out, specs)
-    write_sweep_record(out, study)
     pending = sorted((s for s in specs if not is_done(out, s)), key=cost, reverse=True)
+    client = _connect(scheduler, security) if scheduler is not None and pending else None
+    write_sweep_record(out, study)
     result = SweepResult(out=out, total=len(specs), skipped=len(specs) - len(pending))
     if not pending:
         return result
@@ -313,12 +309,13 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
         bar.set_postfix_str(f"{len(result.failures)} failed" if result.failures else "")
 
     try:
-        if scheduler is not None:
-            _run_dask(pending, out, scheduler, retries, finished)
-        elif workers == 1:
-            _run_inline(pending, out, finished)
-        else:
-            _run_pool(pending, out, workers, finished)
+        with _terminate_interrupts():
+            if client is not None:
+                _run_dask(pending, out, client, retries, finished)
+            elif workers == 1:
+                _run_inline(pending, out, finished)
+            else:
+                _run_pool(pending, out, workers, finished, bar.write)
     except KeyboardInterrupt:
         bar.close()
         raise SweepInterrupted(out, result.done, result.total) from None
@@ -351,55 +348,61 @@ def _run_inline(pending, out, finished):
             finished(spec.label, summary, None)
 
 
-def _run_pool(pending, out, workers, finished):
-    context = get_context("spawn")
-    stop = context.Event()
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=context,
-                               initializer=_init_pool_worker, initargs=(stop,))
-    futures = {}
+@contextlib.contextmanager
+def _terminate_interrupts():
+    """SIGTERM raises KeyboardInterrupt (as Ctrl-C does) in the main thread while a sweep runs."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt("terminated")
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
     try:
-        futures = {pool.submit(run_trial, spec, str(out)): spec for spec in pending}
-        remaining = set(futures)
-        while remaining:
-            done, remaining = wait(remaining, return_when=FIRST_COMPLETED)
-            for future in done:
-                error = future.exception()
-                if isinstance(error, BrokenProcessPool):
-                    cause = f" ({error.__cause__})" if error.__cause__ else ""
-                    raise RuntimeError(f"a worker process died{cause}: {error}; checkpoints "
-                                       "are saved: run the same command again to resume") from None
-                if isinstance(error, KeyboardInterrupt):
-                    raise KeyboardInterrupt
-                finished(futures[future].label, None if error else future.result(), error)
-    except BaseException:
-        stop.set()  # trials already handed to a worker return at once
-        for future in futures:
-            future.cancel()
-        pool.shutdown(wait=True, cancel_futures=True)
-        raise
-    pool.shutdown(wait=True)
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
-def _connect(scheduler):
-    """A distributed.Client for an address, a scheduler file or a cluster object."""
+def _run_pool(pending, out, workers, finished, say):
+    run_pool(functools.partial(run_trial, out=str(out)), pending, workers,
+             lambda spec, summary, error: finished(spec.label, summary, error),
+             retries=POOL_RETRIES, describe=lambda spec: spec.label, say=say)
+
+
+def _connect(scheduler, security=None):
+    """A distributed.Client for an address, a scheduler file or a cluster object.
+
+    The connection timeout is Dask's distributed.comm.timeouts.connect (30 s by default).
+    """
+    import dask
     from distributed import Client
 
     address = getattr(scheduler, "scheduler_address", scheduler)
+    if security is None:
+        security = getattr(scheduler, "security", None)
+    timeout = dask.config.get("distributed.comm.timeouts.connect")
     try:
         if isinstance(address, str | Path) and Path(address).is_file():
-            return Client(scheduler_file=str(address), timeout="30s")
-        return Client(address, timeout="30s")
-    except OSError as error:
-        raise RuntimeError(f"cannot reach the Dask scheduler {address}: {error}") from None
+            return Client(scheduler_file=str(address), timeout=timeout, security=security)
+        return Client(address, timeout=timeout, security=security)
+    except (OSError, ValueError, TypeError) as error:
+        message = str(error).splitlines()[0] if str(error) else type(error).__name__
+        raise RuntimeError(f"cannot reach the Dask scheduler {address}: {message}") from None
 
 
-def _run_dask(pending, out, scheduler, retries, finished):
+def _run_dask(pending, out, client, retries, finished):
+    """Run the trials on a connected client (closed at the end).
+
+    A trial whose future the cluster cancelled or lost (the scheduler died, say) but that is
+    finished on disk is reported as done: a worker completed it.
+    """
     from distributed import as_completed
 
-    client = _connect(scheduler)
     token = uuid.uuid4().hex[:8]
+    futures = {}
     try:
-        futures = {}
         for rank, spec in enumerate(pending):
             future = client.submit(run_trial, spec, str(out), pure=False, retries=retries,
                                    priority=len(pending) - rank,
@@ -407,14 +410,19 @@ def _run_dask(pending, out, scheduler, retries, finished):
             futures[future] = spec
         for future in as_completed(futures):
             spec = futures[future]
-            if future.status == "error":
-                finished(spec.label, None, future.exception())
-            elif future.status == "cancelled":
-                finished(spec.label, None, RuntimeError("cancelled by the cluster"))
-            else:
+            if future.status == "finished":
                 finished(spec.label, future.result(), None)
+            elif is_done(out, spec):
+                finished(spec.label, trial_summary(spec, out), None)
+            elif future.status == "error":
+                finished(spec.label, None, future.exception())
+            else:
+                finished(spec.label, None, RuntimeError(
+                    f"{future.status} by the cluster; its last checkpoint is kept"))
     except BaseException:
-        client.cancel(list(futures))
+        with contextlib.suppress(Exception):
+            client.cancel(list(futures))
         raise
     finally:
-        client.close()
+        with contextlib.suppress(Exception):
+            client.close()

@@ -1,0 +1,173 @@
+"""Local-pool faults, real processes and signals: a killed worker, a terminated or killed sweep."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from macob.evaluate.competence import load_competence
+from macob.explore.store import TrialStore, load_trial
+from macob.sweep import read_sweep, sweep
+
+psutil = pytest.importorskip("psutil")
+
+STUDY = """
+[study]
+name = "faults"
+env = "reference"
+trials = 2
+iterations = {iterations}
+checkpoint_every = 200
+
+[evaluation]
+goals = 10
+models = ["NN"]
+
+[grid]
+architectures = ["M-NN-AMB", "M-NN-RMB"]
+noise = [0.0]
+"""
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _conditions(tmp_path: Path, iterations: int) -> Path:
+    path = tmp_path / "faults.toml"
+    path.write_text(STUDY.format(iterations=iterations))
+    return path
+
+
+def _wait_for(predicate, timeout: float, what: str):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        found = predicate()
+        if found:
+            return found
+        time.sleep(0.02)
+    raise TimeoutError(f"timed out waiting for {what}")
+
+
+def _partial(out: Path, specs) -> list[str]:
+    """The trials with a checkpoint that are not finished."""
+    labels = []
+    for spec in specs:
+        try:
+            iterations = TrialStore(out / spec.path).state()["iterations"]
+        except (FileNotFoundError, ValueError):
+            continue
+        if 0 < iterations < spec.condition.iterations:
+            labels.append(spec.label)
+    return labels
+
+
+def _workers(pid: int) -> list:
+    """The pool's worker processes of the sweep process `pid`."""
+    return [p for p in psutil.Process(pid).children()
+            if any("spawn_main" in part for part in p.cmdline())]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
+
+
+def test_a_killed_worker_costs_one_retry_not_the_sweep(tmp_path, capsys):
+    conditions = _conditions(tmp_path, 4000)
+    out = tmp_path / "pool"
+    outcome = {}
+
+    def run():
+        try:
+            outcome["result"] = sweep(conditions, out, workers=2, progress=True)
+        except BaseException as error:  # noqa: BLE001 - re-raised in the test thread
+            outcome["error"] = error
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    try:
+        specs = _wait_for(lambda: (out / "sweep.json").is_file() and read_sweep(out)[1], 30,
+                          "the sweep record")
+        _wait_for(lambda: len(_partial(out, specs)) == 2, 120, "both workers to checkpoint")
+        victim = _workers(os.getpid())[0].pid
+        os.kill(victim, signal.SIGKILL)
+    finally:
+        thread.join(300)
+    assert not thread.is_alive(), "the sweep did not finish"
+    if "error" in outcome:
+        raise outcome["error"]
+    result = outcome["result"]
+    printed = capsys.readouterr().out
+    retried = re.findall(rf"worker {victim} killed by SIGKILL while running (\S+); retrying it "
+                         r"in a fresh worker \(1 of 2\)", printed)
+    assert len(retried) == 1, printed
+    label = retried[0]
+    assert not result.failures
+    assert sorted(r["label"] for r in result.results) == sorted(s.label for s in specs)
+    runs = json.loads((out / label / "sweep.json").read_text())["runs"]
+    assert len(runs) == 1 and runs[0]["from_iteration"] > 0 and runs[0]["pid"] != victim
+
+    clean = tmp_path / "clean"
+    sweep(conditions, clean, workers=1, progress=False)
+    for spec in specs:
+        state = TrialStore(out / spec.path).state()
+        assert state["iterations"] == spec.condition.iterations
+        assert sorted(p.name for p in (out / spec.path).glob("chunk_*.npz")) == sorted(
+            state["chunks"])
+        a, b = load_trial(out / spec.path), load_trial(clean / spec.path)
+        for key in ("motor", "sensory", "module_index", "goals", "interests"):
+            np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
+        np.testing.assert_array_equal(load_competence(out / spec.path).errors,
+                                      load_competence(clean / spec.path).errors)
+
+
+def _start_sweep(conditions: Path, out: Path) -> subprocess.Popen:
+    command = [sys.executable, "-m", "macob.cli", "sweep", str(conditions), "--out", str(out),
+               "--workers", "2", "--quiet"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True, env=env, cwd=ROOT)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_no_worker_outlives_the_sweep(tmp_path, sig):
+    conditions = _conditions(tmp_path, 50_000)
+    out = tmp_path / "pool"
+    proc = _start_sweep(conditions, out)
+    children = []
+    try:
+        specs = _wait_for(lambda: (out / "sweep.json").is_file() and read_sweep(out)[1], 60,
+                          "the sweep record")
+        _wait_for(lambda: len(_partial(out, specs)) == 2, 120, "both workers to checkpoint")
+        children = psutil.Process(proc.pid).children(recursive=True)
+        assert len(_workers(proc.pid)) == 2  # and multiprocessing's resource tracker
+        os.kill(proc.pid, sig)  # the main process only, as a batch system or `kill` does
+        _, err = proc.communicate(timeout=60)
+        _wait_for(lambda: not any(_alive(c.pid) for c in children), 30,
+                  "the workers to leave")
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        for child in children:
+            if _alive(child.pid):
+                child.kill()
+    if sig == signal.SIGTERM:
+        assert proc.returncode == 130
+        assert err.strip().splitlines() == [
+            f"macob: interrupted: 0 of 4 trials finished in {out}; "
+            "run the same command again to resume"]
+    # Both running trials were checkpointed by their workers on the way out.
+    saved = [TrialStore(out / s.path).state()["iterations"] for s in specs
+             if TrialStore(out / s.path).state_path.is_file()]
+    assert len(saved) >= 2 and all(0 < n < 50_000 for n in saved)
