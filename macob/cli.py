@@ -3,17 +3,26 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from macob.atomic import read_json
 from macob.envs import BACKENDS
 
 
 class CommandError(Exception):
     """A user error the CLI reports in one line."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line (exit code 2)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def _add_env_options(parser: argparse.ArgumentParser):
@@ -53,23 +62,50 @@ def cmd_explore(args) -> int:
 
 
 def parse_motor(args, motor_dim: int) -> np.ndarray:
-    """A motor command from --motor (comma list or .npy file) or --random SEED."""
+    """A motor command (motor_dim,) in [-1, 1] from --motor (comma list or .npy file) or --random.
+
+    A command of another shape or with a value outside [-1, 1] is refused (not reshaped or
+    clipped): the movement rendered is the one given.
+    """
     if (args.motor is None) == (args.random is None):
         raise CommandError("give exactly one of --motor and --random")
     if args.random is not None:
         return np.random.default_rng(args.random).uniform(-1, 1, motor_dim)
-    if args.motor.endswith(".npy"):
-        path = Path(args.motor)
-        if not path.is_file():
-            raise CommandError(f"motor file not found: {path}")
-        motor = np.load(path)
+    if args.motor.endswith((".npy", ".npz")):
+        motor = _load_motor_file(Path(args.motor))
     else:
         try:
             motor = np.array([float(v) for v in args.motor.split(",")])
         except ValueError:
             raise CommandError(
                 f"--motor must be comma-separated numbers, got {args.motor!r}") from None
-    return motor.reshape(-1) if motor.size == motor_dim else motor
+    if motor.shape != (motor_dim,):
+        raise CommandError(f"--motor must hold {motor_dim} values, shape ({motor_dim},); got "
+                           f"shape {motor.shape}")
+    if not np.isfinite(motor).all():
+        raise CommandError(f"--motor holds a non-finite value at index "
+                           f"{int(np.argmin(np.isfinite(motor)))}")
+    outside = np.flatnonzero(np.abs(motor) > 1)
+    if outside.size:
+        raise CommandError(f"--motor values must be in [-1, 1], got {motor[outside[0]]:g} at "
+                           f"index {outside[0]} ({outside.size} outside)")
+    return motor
+
+
+def _load_motor_file(path: Path) -> np.ndarray:
+    """The float array of a .npy file (numpy.save), read without pickles."""
+    if path.suffix == ".npz":
+        raise CommandError(f"--motor takes a .npy file (numpy.save of one array), got {path}")
+    if not path.is_file():
+        raise CommandError(f"motor file not found: {path}")
+    try:
+        motor = np.load(path, allow_pickle=False)
+    except (ValueError, OSError, EOFError):
+        raise CommandError(f"{path} is not a .npy file of numbers (numpy.save); pickled "
+                           "objects are not read") from None
+    if not np.issubdtype(motor.dtype, np.number):
+        raise CommandError(f"{path} holds {motor.dtype} values, expected numbers")
+    return motor.astype(float)
 
 
 def cmd_render(args) -> int:
@@ -95,6 +131,8 @@ def cmd_evaluate(args) -> int:
     from macob.evaluate.competence import evaluate_trial
 
     models = [m.strip() for m in args.models.split(",") if m.strip()]
+    if not models:
+        raise CommandError(f"--models must name at least one of NN, LWLR, got {args.models!r}")
     competence = evaluate_trial(args.dir, n_goals=args.goals, models=models, force=args.force,
                                 progress=not args.quiet)
     medians = competence.medians()
@@ -114,7 +152,7 @@ def cmd_sweep(args) -> int:
     workers = args.workers or os.cpu_count() or 1
     try:
         result = sweep(args.file, args.out, workers=workers, scheduler=args.scheduler,
-                       progress=not args.quiet)
+                       progress=not args.quiet, security=_security(args))
     except SweepInterrupted as interrupted:
         print(f"macob: {interrupted}", file=sys.stderr)
         return 130
@@ -129,6 +167,27 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def _security(args):
+    """A distributed Security from --tls-ca-file / --tls-cert / --tls-key, or None (Dask's
+    configuration, distributed.comm.tls.*, applies)."""
+    files = {"--tls-ca-file": args.tls_ca_file, "--tls-cert": args.tls_cert,
+             "--tls-key": args.tls_key}
+    if not any(files.values()):
+        return None
+    if args.scheduler is None:
+        raise CommandError("--tls-ca-file, --tls-cert and --tls-key are for --scheduler")
+    if not (args.tls_ca_file and args.tls_cert):
+        raise CommandError("a TLS scheduler needs --tls-ca-file and --tls-cert (and --tls-key "
+                           "unless the key is in the certificate file)")
+    for option, file in files.items():
+        if file and not Path(file).is_file():
+            raise CommandError(f"{option}: file not found: {file}")
+    from distributed.security import Security
+
+    return Security(tls_ca_file=args.tls_ca_file, tls_client_cert=args.tls_cert,
+                    tls_client_key=args.tls_key, require_encryption=True)
+
+
 def cmd_report(args) -> int:
     from macob.evaluate.report import main_summary, write_report
 
@@ -141,7 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
     from macob.explore.architectures import ARCHITECTURES
     from macob.explore.trial import DEFAULT_CHECKPOINT_EVERY
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="macob", description="Curiosity-driven tool-use discovery (IROS 2016) in MuJoCo.")
     commands = parser.add_subparsers(dest="command", required=True)
 
@@ -185,6 +244,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on a Dask cluster: scheduler address (tcp://host:8786) or "
                         "scheduler file")
+    for option, what in (("--tls-ca-file", "CA certificate"), ("--tls-cert", "certificate"),
+                         ("--tls-key", "private key")):
+        p.add_argument(option, metavar="FILE",
+                       help=f"TLS scheduler: this client's {what} (PEM), as for dask worker")
     p.add_argument("--quiet", action="store_true", help="no progress")
     p.set_defaults(func=cmd_sweep)
 
@@ -195,17 +258,44 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    from macob.explore.trial import TrialInterrupted
+def _json_file(error: json.JSONDecodeError) -> str:
+    """The file a JSONDecodeError was raised for: the `path` of its innermost read_json."""
+    path, frame = "a JSON file", error.__traceback__
+    while frame is not None:
+        if frame.tb_frame.f_code is read_json.__code__:
+            path = str(frame.tb_frame.f_locals.get("path", path))
+        frame = frame.tb_next
+    return path
 
-    args = build_parser().parse_args(argv)
+
+def _check_seeds(args):
+    for option in ("seed", "random"):
+        value = getattr(args, option, None)
+        if isinstance(value, int) and value < 0:
+            raise CommandError(f"--{option} is a random seed: it must be a non-negative "
+                               f"integer, got {value}")
+
+
+def main(argv: list[str] | None = None) -> int:
     try:
+        from macob.explore.trial import TrialInterrupted
+
+        args = build_parser().parse_args(argv)
+        _check_seeds(args)
         return args.func(args)
     except TrialInterrupted as interrupted:
         print(f"macob: {interrupted}", file=sys.stderr)
         return 130
-    except (CommandError, ValueError, FileNotFoundError, RuntimeError) as error:
-        print(f"macob: error: {error}", file=sys.stderr)
+    except KeyboardInterrupt:
+        print("macob: interrupted", file=sys.stderr)
+        return 130
+    except json.JSONDecodeError as error:
+        print(f"macob: error: {_json_file(error)} is damaged: not valid JSON ({error})",
+              file=sys.stderr)
+        return 2
+    except (CommandError, ValueError, OSError, RuntimeError) as error:
+        message = str(error).splitlines()[0] if str(error) else type(error).__name__
+        print(f"macob: error: {message}", file=sys.stderr)
         return 2
 
 

@@ -328,7 +328,10 @@ def load_study(path: str | Path) -> Study:
     if not path.is_file():
         raise ConditionsError(f"conditions file not found: {path}")
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as error:
+        raise ConditionsError(f"{path}: not a TOML text file (byte {error.start} is not "
+                              "UTF-8)") from None
     except tomllib.TOMLDecodeError as error:
         raise ConditionsError(f"{path}: invalid TOML: {error}") from None
     study = parse_study(data, str(path))

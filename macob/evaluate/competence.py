@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import time
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -225,16 +226,25 @@ def save_competence(path: str | Path, competence: Competence, seconds: float | N
 
 
 def load_competence(path: str | Path) -> Competence | None:
-    """The result stored in a trial directory, or None when there is none."""
+    """The result stored in a trial directory, or None when there is none.
+
+    A damaged file raises ValueError naming it.
+    """
     file = Path(path) / RESULT_FILE
     if not file.is_file():
         return None
-    with np.load(file) as data:
-        return Competence(iterations=data["iterations"], goals=data["goals"],
-                          motor=data["motor"], reached=data["reached"], errors=data["errors"],
-                          models=tuple(str(v) for v in data["models"]),
-                          spaces=tuple(str(v) for v in data["spaces"]),
-                          settings=json.loads(str(data["settings"])))
+    try:
+        with np.load(file, allow_pickle=False) as data:
+            return Competence(iterations=data["iterations"], goals=data["goals"],
+                              motor=data["motor"], reached=data["reached"],
+                              errors=data["errors"],
+                              models=tuple(str(v) for v in data["models"]),
+                              spaces=tuple(str(v) for v in data["spaces"]),
+                              settings=json.loads(str(data["settings"])))
+    except (ValueError, OSError, EOFError, KeyError, zipfile.BadZipFile) as error:
+        raise ValueError(f"{file} is damaged (not a readable .npz: {type(error).__name__}); "
+                         f"recompute it with "
+                         f"`macob evaluate {path} --force`") from None
 
 
 def stored_settings(path: str | Path) -> dict | None:
