@@ -1,7 +1,9 @@
-"""A sweep on a real Dask cluster (scheduler + 2 workers on 127.0.0.1) survives a killed worker."""
+"""Sweeps on real Dask clusters on 127.0.0.1: a killed worker, a TLS-secured scheduler."""
 
 from __future__ import annotations
 
+import datetime
+import ipaddress
 import json
 import os
 import signal
@@ -39,6 +41,8 @@ noise = [0.0]
 """
 
 DASK = str(Path(sys.executable).with_name("dask"))
+LOCAL_DASHBOARD = "127.0.0.1:0"  # `--no-dashboard` is ignored: the dashboard would be public
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _start(args: list[str], log: Path) -> subprocess.Popen:
@@ -95,12 +99,14 @@ def test_sweep_survives_a_killed_worker(tmp_path):
     procs = []
     try:
         procs.append(_start(["scheduler", "--host", "127.0.0.1", "--port", "0",
-                             "--no-dashboard", "--scheduler-file", str(scheduler_file)],
+                             "--dashboard-address", LOCAL_DASHBOARD,
+                             "--scheduler-file", str(scheduler_file)],
                             tmp_path / "scheduler.log"))
         _wait_for(scheduler_file.is_file, 60, "the scheduler", procs)
         workers = [_start(["worker", "--scheduler-file", str(scheduler_file),
                            "--host", "127.0.0.1", "--nworkers", "1", "--nthreads", "1",
-                           "--no-nanny", "--no-dashboard", "--death-timeout", "60",
+                           "--no-nanny", "--dashboard-address", LOCAL_DASHBOARD,
+                           "--death-timeout", "60",
                            "--name", f"w{i}", "--local-directory", str(tmp_path / f"w{i}")],
                           tmp_path / f"worker{i}.log") for i in range(2)]
         procs += workers
@@ -165,3 +171,85 @@ def test_sweep_survives_a_killed_worker(tmp_path):
         np.testing.assert_array_equal(a.goals, b.goals)
         np.testing.assert_array_equal(load_competence(out / spec.path).errors,
                                       load_competence(local / spec.path).errors)
+
+
+def _throwaway_certificates(folder: Path) -> dict[str, str]:
+    """A CA and one certificate + key it signed for 127.0.0.1 (PEM files), valid for a day."""
+    x509 = pytest.importorskip("cryptography.x509")
+    from cryptography.hazmat.primitives import hashes, serialization
+    from cryptography.hazmat.primitives.asymmetric import ec
+    from cryptography.x509.oid import NameOID
+
+    now = datetime.datetime.now(datetime.UTC)
+
+    def certificate(name: str, key, issuer, issuer_key, ca: bool):
+        builder = (x509.CertificateBuilder()
+                   .subject_name(x509.Name([x509.NameAttribute(NameOID.COMMON_NAME, name)]))
+                   .issuer_name(issuer).public_key(key.public_key())
+                   .serial_number(x509.random_serial_number())
+                   .not_valid_before(now - datetime.timedelta(minutes=5))
+                   .not_valid_after(now + datetime.timedelta(days=1))
+                   .add_extension(x509.BasicConstraints(ca=ca, path_length=None), critical=True))
+        if not ca:
+            builder = builder.add_extension(x509.SubjectAlternativeName(
+                [x509.IPAddress(ipaddress.ip_address("127.0.0.1")), x509.DNSName("localhost")]),
+                critical=False)
+        return builder.sign(issuer_key, hashes.SHA256())
+
+    ca_key, key = ec.generate_private_key(ec.SECP256R1()), ec.generate_private_key(ec.SECP256R1())
+    ca_name = x509.Name([x509.NameAttribute(NameOID.COMMON_NAME, "macob test CA")])
+    ca = certificate("macob test CA", ca_key, ca_name, ca_key, ca=True)
+    cert = certificate("127.0.0.1", key, ca_name, ca_key, ca=False)
+    files = {"ca": folder / "ca.pem", "cert": folder / "cert.pem", "key": folder / "key.pem"}
+    files["ca"].write_bytes(ca.public_bytes(serialization.Encoding.PEM))
+    files["cert"].write_bytes(cert.public_bytes(serialization.Encoding.PEM))
+    files["key"].write_bytes(key.private_bytes(serialization.Encoding.PEM,
+                                               serialization.PrivateFormat.PKCS8,
+                                               serialization.NoEncryption()))
+    return {k: str(v) for k, v in files.items()}
+
+
+TLS_STUDY = STUDY.replace("trials = 3", "trials = 1").replace("iterations = 2500",
+                                                                "iterations = 300")
+
+
+def test_sweep_on_a_tls_scheduler(tmp_path):
+    certs = _throwaway_certificates(tmp_path)
+    tls = ["--tls-ca-file", certs["ca"], "--tls-cert", certs["cert"], "--tls-key", certs["key"]]
+    conditions = tmp_path / "tls.toml"
+    conditions.write_text(TLS_STUDY)
+    scheduler_file = tmp_path / "scheduler.json"
+    procs = []
+    try:
+        procs.append(_start(["scheduler", "--host", "127.0.0.1", "--port", "0", "--protocol",
+                             "tls", "--dashboard-address", LOCAL_DASHBOARD, *tls,
+                             "--scheduler-file", str(scheduler_file)], tmp_path / "s.log"))
+        _wait_for(scheduler_file.is_file, 60, "the scheduler", procs)
+        assert json.loads(scheduler_file.read_text())["address"].startswith("tls://127.0.0.1:")
+        procs.append(_start(["worker", "--scheduler-file", str(scheduler_file), "--host",
+                             "127.0.0.1", "--protocol", "tls", "--nworkers", "1", "--nthreads",
+                             "1", "--no-nanny", "--dashboard-address", LOCAL_DASHBOARD, *tls,
+                             "--local-directory", str(tmp_path / "w")], tmp_path / "w.log"))
+        command = [sys.executable, "-m", "macob.cli", "sweep", str(conditions), "--quiet",
+                   "--scheduler", str(scheduler_file)]
+        env = {**os.environ, "PYTHONPATH": str(ROOT),
+               "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "5s"}
+        # Without the certificates the client is refused, in one line, and writes nothing.
+        plain = subprocess.run([*command, "--out", str(tmp_path / "plain")], env=env,
+                               capture_output=True, text=True, timeout=120)
+        assert plain.returncode == 2 and "cannot reach the Dask scheduler" in plain.stderr
+        assert len(plain.stderr.strip().splitlines()) == 1, plain.stderr
+        assert not (tmp_path / "plain").exists()
+        secured = subprocess.run([*command, "--out", str(tmp_path / "tls"), *tls], env=env,
+                                 capture_output=True, text=True, timeout=300)
+        assert secured.returncode == 0, secured.stderr
+        assert "2 of 2 trials finished" in secured.stdout
+    finally:
+        for proc in reversed(procs):
+            _stop(proc)
+    local = tmp_path / "local"
+    sweep(conditions, local, workers=1, progress=False)
+    for spec in load_study(conditions).trials():
+        a, b = load_trial(tmp_path / "tls" / spec.path), load_trial(local / spec.path)
+        for key in ("motor", "sensory", "module_index", "interests"):
+            np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
