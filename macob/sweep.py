@@ -296,7 +296,8 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
 
     def finished(label: str, summary: dict | None, error: BaseException | None):
         if error is not None:
-            result.failures[label] = f"{type(error).__name__}: {error}"
+            first = str(error).strip().splitlines()[0] if str(error).strip() else ""
+            result.failures[label] = f"{type(error).__name__}: {first}"
             bar.write(f"failed {label}: {result.failures[label]}")
         else:
             result.results.append(summary)
@@ -392,6 +393,24 @@ def _connect(scheduler, security=None):
         raise RuntimeError(f"cannot reach the Dask scheduler {address}: {message}") from None
 
 
+@contextlib.contextmanager
+def _quiet_dask_logs():
+    """Silence distributed's own error logs (tracebacks of a lost scheduler) while a sweep runs:
+    the sweep reports every trial's outcome in one line itself."""
+    import logging
+
+    names = ["distributed", *(n for n in logging.root.manager.loggerDict
+                              if n.startswith("distributed."))]
+    levels = {name: logging.getLogger(name).level for name in names}
+    for name in names:
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for name, level in levels.items():
+            logging.getLogger(name).setLevel(level)
+
+
 def _run_dask(pending, out, client, retries, finished):
     """Run the trials on a connected client (closed at the end).
 
@@ -402,27 +421,34 @@ def _run_dask(pending, out, client, retries, finished):
 
     token = uuid.uuid4().hex[:8]
     futures = {}
-    try:
-        for rank, spec in enumerate(pending):
-            future = client.submit(run_trial, spec, str(out), pure=False, retries=retries,
-                                   priority=len(pending) - rank,
-                                   key=f"macob-{token}-{spec.label.replace('/', '-')}")
-            futures[future] = spec
-        for future in as_completed(futures):
-            spec = futures[future]
-            if future.status == "finished":
-                finished(spec.label, future.result(), None)
-            elif is_done(out, spec):
-                finished(spec.label, trial_summary(spec, out), None)
-            elif future.status == "error":
-                finished(spec.label, None, future.exception())
-            else:
-                finished(spec.label, None, RuntimeError(
-                    f"{future.status} by the cluster; its last checkpoint is kept"))
-    except BaseException:
-        with contextlib.suppress(Exception):
-            client.cancel(list(futures))
-        raise
-    finally:
-        with contextlib.suppress(Exception):
-            client.close()
+    with _quiet_dask_logs():
+        try:
+            for rank, spec in enumerate(pending):
+                future = client.submit(run_trial, spec, str(out), pure=False, retries=retries,
+                                       priority=len(pending) - rank,
+                                       key=f"macob-{token}-{spec.label.replace('/', '-')}")
+                futures[future] = spec
+            for future in as_completed(futures):
+                spec = futures[future]
+                try:
+                    summary = future.result() if future.status == "finished" else None
+                except Exception:  # noqa: BLE001 - the result was lost with the scheduler
+                    summary = None
+                if summary is not None:
+                    finished(spec.label, summary, None)
+                elif is_done(out, spec):
+                    finished(spec.label, trial_summary(spec, out), None)
+                elif future.status == "error":
+                    finished(spec.label, None, future.exception())
+                else:
+                    lost = "the scheduler was lost" if client.status != "running" else (
+                        f"{future.status} by the cluster")
+                    finished(spec.label, None, RuntimeError(
+                        f"{lost}; its last checkpoint is kept"))
+        except BaseException:
+            with contextlib.suppress(Exception):
+                client.cancel(list(futures))
+            raise
+        finally:
+            with contextlib.suppress(Exception):
+                client.close()
