@@ -97,8 +97,10 @@ class _Slot:
 
 def _how(exitcode: int | None) -> str:
     if exitcode is not None and exitcode < 0:
-        with_name = signal.Signals(-exitcode).name if -exitcode in signal.valid_signals() else ""
-        return f"killed by {with_name or f'signal {-exitcode}'}"
+        try:
+            return f"killed by {signal.Signals(-exitcode).name}"
+        except ValueError:
+            return f"killed by signal {-exitcode}"
     return f"exit code {exitcode}"
 
 
