@@ -253,3 +253,54 @@ def test_sweep_on_a_tls_scheduler(tmp_path):
         a, b = load_trial(tmp_path / "tls" / spec.path), load_trial(local / spec.path)
         for key in ("motor", "sensory", "module_index", "interests"):
             np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
+
+
+def test_a_lost_scheduler_keeps_the_finished_trials(tmp_path, capfd):
+    """kill -9 of the scheduler once a trial is finished: that trial and any other a worker
+    finished count as done, each unfinished one is one line, and no traceback is printed."""
+    conditions = tmp_path / "lost.toml"
+    conditions.write_text(STUDY.replace("iterations = 2500", "iterations = 1500"))
+    specs = load_study(conditions).trials()
+    out = tmp_path / "cluster"
+    scheduler_file = tmp_path / "scheduler.json"
+    procs = []
+    outcome = {}
+    try:
+        procs.append(_start(["scheduler", "--host", "127.0.0.1", "--port", "0",
+                             "--dashboard-address", LOCAL_DASHBOARD,
+                             "--scheduler-file", str(scheduler_file)], tmp_path / "s.log"))
+        _wait_for(scheduler_file.is_file, 60, "the scheduler", procs)
+        procs.append(_start(["worker", "--scheduler-file", str(scheduler_file), "--host",
+                             "127.0.0.1", "--nworkers", "1", "--nthreads", "1", "--no-nanny",
+                             "--dashboard-address", LOCAL_DASHBOARD, "--death-timeout", "5",
+                             "--local-directory", str(tmp_path / "w")], tmp_path / "w.log"))
+
+        def run():
+            try:
+                outcome["result"] = sweep(conditions, out, scheduler=str(scheduler_file),
+                                          progress=True)
+            except BaseException as error:  # noqa: BLE001 - re-raised in the test thread
+                outcome["error"] = error
+
+        thread = threading.Thread(target=run)
+        thread.start()
+        _wait_for(lambda: list(out.glob("*/*/*/competence.json")), 120, "a finished trial",
+                  procs)
+        at_kill = {str(p.parent.relative_to(out)) for p in out.glob("*/*/*/competence.json")}
+        os.kill(procs[0].pid, signal.SIGKILL)
+        thread.join(120)
+        assert not thread.is_alive(), "the sweep did not return"
+    finally:
+        for proc in reversed(procs):
+            _stop(proc)
+    if "error" in outcome:
+        raise outcome["error"]
+    result = outcome["result"]
+    done = {r["label"] for r in result.results}
+    finished_on_disk = {s.label for s in specs if (out / s.path / "competence.json").is_file()}
+    assert at_kill <= done <= finished_on_disk
+    assert set(result.failures) == {s.label for s in specs} - done
+    assert set(result.failures.values()) <= {
+        "RuntimeError: the scheduler was lost; its last checkpoint is kept"}
+    printed = capfd.readouterr()
+    assert "Traceback" not in printed.out + printed.err

@@ -19,7 +19,8 @@ from macob.evaluate.competence import load_competence
 from macob.explore.store import TrialStore, load_trial
 from macob.sweep import read_sweep, sweep
 
-psutil = pytest.importorskip("psutil")
+pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").is_file(),
+                                reason="processes are looked up in /proc")
 
 STUDY = """
 [study]
@@ -69,21 +70,48 @@ def _partial(out: Path, specs) -> list[str]:
     return labels
 
 
-def _workers(pid: int) -> list:
+def _stat(pid: int) -> tuple[str, int] | None:
+    """(state, parent PID) of a process from /proc, or None when there is no such process."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except (FileNotFoundError, ProcessLookupError):
+        return None
+    state, ppid = stat[stat.rindex(")") + 2:].split()[:2]
+    return state, int(ppid)
+
+
+def _children(pid: int) -> list[int]:
+    """The PIDs of every descendant of `pid`."""
+    parents = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit() and (stat := _stat(int(entry.name))) is not None:
+            parents[int(entry.name)] = stat[1]
+    found, frontier = [], [pid]
+    while frontier:
+        frontier = [p for p, parent in parents.items() if parent in frontier]
+        found += frontier
+    return found
+
+
+def _workers(pid: int) -> list[int]:
     """The pool's worker processes of the sweep process `pid`."""
-    return [p for p in psutil.Process(pid).children()
-            if any("spawn_main" in part for part in p.cmdline())]
+    workers = []
+    for child in _children(pid):
+        try:
+            if b"spawn_main" in Path(f"/proc/{child}/cmdline").read_bytes():
+                workers.append(child)
+        except FileNotFoundError:
+            continue
+    return workers
 
 
 def _alive(pid: int) -> bool:
-    try:
-        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
-    except psutil.NoSuchProcess:
-        return False
+    stat = _stat(pid)
+    return stat is not None and stat[0] != "Z"
 
 
 def test_a_killed_worker_costs_one_retry_not_the_sweep(tmp_path, capsys):
-    conditions = _conditions(tmp_path, 4000)
+    conditions = _conditions(tmp_path, 3000)
     out = tmp_path / "pool"
     outcome = {}
 
@@ -99,7 +127,7 @@ def test_a_killed_worker_costs_one_retry_not_the_sweep(tmp_path, capsys):
         specs = _wait_for(lambda: (out / "sweep.json").is_file() and read_sweep(out)[1], 30,
                           "the sweep record")
         _wait_for(lambda: len(_partial(out, specs)) == 2, 120, "both workers to checkpoint")
-        victim = _workers(os.getpid())[0].pid
+        victim = _workers(os.getpid())[0]
         os.kill(victim, signal.SIGKILL)
     finally:
         thread.join(300)
@@ -149,19 +177,18 @@ def test_no_worker_outlives_the_sweep(tmp_path, sig):
         specs = _wait_for(lambda: (out / "sweep.json").is_file() and read_sweep(out)[1], 60,
                           "the sweep record")
         _wait_for(lambda: len(_partial(out, specs)) == 2, 120, "both workers to checkpoint")
-        children = psutil.Process(proc.pid).children(recursive=True)
+        children = _children(proc.pid)
         assert len(_workers(proc.pid)) == 2  # and multiprocessing's resource tracker
         os.kill(proc.pid, sig)  # the main process only, as a batch system or `kill` does
         _, err = proc.communicate(timeout=60)
-        _wait_for(lambda: not any(_alive(c.pid) for c in children), 30,
-                  "the workers to leave")
+        _wait_for(lambda: not any(_alive(c) for c in children), 30, "the workers to leave")
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
         for child in children:
-            if _alive(child.pid):
-                child.kill()
+            if _alive(child):
+                os.kill(child, signal.SIGKILL)
     if sig == signal.SIGTERM:
         assert proc.returncode == 130
         assert err.strip().splitlines() == [
