@@ -12,6 +12,7 @@ import numpy as np
 
 from macob.atomic import read_json
 from macob.envs import BACKENDS
+from macob.explore.trial import TrialInterrupted
 
 
 class CommandError(Exception):
@@ -278,8 +279,6 @@ def _check_seeds(args):
 
 def main(argv: list[str] | None = None) -> int:
     try:
-        from macob.explore.trial import TrialInterrupted
-
         args = build_parser().parse_args(argv)
         _check_seeds(args)
         return args.func(args)

@@ -15,6 +15,7 @@ A worker whose parent dies (even by SIGKILL) interrupts itself: `func` sees a Ke
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pickle
 import signal
@@ -125,13 +126,12 @@ def run_pool(func, items, workers: int, finished, retries: int = 2, describe=str
     slots = [start() for _ in range(min(workers, len(queue)))]
 
     def died(index: int):
+        """The worker of slots[index] died: retry its item (a fresh worker starts when needed)."""
         slot = slots[index]
         slot.process.join()
-        key, item = slot.item
+        (key, item), slot.item = slot.item, None
         deaths[key] += 1
         how = _how(slot.process.exitcode)
-        slot.conn.close()
-        slots[index] = start()
         if deaths[key] <= retries:
             queue.appendleft((key, item))
             say(f"worker {slot.process.pid} {how} while running {describe(item)}; retrying it "
@@ -157,7 +157,8 @@ def run_pool(func, items, workers: int, finished, retries: int = 2, describe=str
                         slot.conn.close()
                         slots[index] = slot = start()
                     slot.item = queue.popleft()
-                    slot.conn.send(slot.item[1])
+                    with contextlib.suppress(OSError):  # it just died: its sentinel tells
+                        slot.conn.send(slot.item[1])
             busy = {w: i for i, s in enumerate(slots) if s.item
                     for w in (s.conn, s.process.sentinel)}
             for index in sorted(set(busy[w] for w in connection.wait(list(busy)))):

@@ -17,6 +17,7 @@ import pytest
 
 from macob.evaluate.competence import load_competence
 from macob.explore.store import TrialStore, load_trial
+from macob.pool import WorkerDied, run_pool
 from macob.sweep import read_sweep, sweep
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").is_file(),
@@ -198,3 +199,24 @@ def test_no_worker_outlives_the_sweep(tmp_path, sig):
     saved = [TrialStore(out / s.path).state()["iterations"] for s in specs
              if TrialStore(out / s.path).state_path.is_file()]
     assert len(saved) >= 2 and all(0 < n < 50_000 for n in saved)
+
+
+def _double_or_die(item: int) -> int:
+    """Pool work for the test below: item 3 kills its worker every time."""
+    if item == 3:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return 2 * item
+
+
+def test_the_retries_of_a_dying_item_are_bounded():
+    results, lines = {}, []
+    run_pool(_double_or_die, range(6), 2,
+             lambda item, value, error: results.setdefault(item, (value, error)),
+             retries=2, say=lines.append)
+    assert sorted(results) == list(range(6))
+    assert {k: v for k, (v, _) in results.items() if k != 3} == {0: 0, 1: 2, 2: 4, 4: 8, 5: 10}
+    value, error = results[3]
+    assert value is None and isinstance(error, WorkerDied)
+    assert str(error) == "its worker died 3 times, last killed by SIGKILL"
+    assert [line.split(" killed by SIGKILL while running 3; ")[1] for line in lines] == [
+        "retrying it in a fresh worker (1 of 2)", "retrying it in a fresh worker (2 of 2)"]
