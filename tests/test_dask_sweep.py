@@ -209,6 +209,14 @@ def _throwaway_certificates(folder: Path) -> dict[str, str]:
     return {k: str(v) for k, v in files.items()}
 
 
+def _address(scheduler_file: Path) -> str | None:
+    """The address in a scheduler file, once it is completely written."""
+    try:
+        return json.loads(scheduler_file.read_text())["address"]
+    except (FileNotFoundError, ValueError, KeyError):
+        return None
+
+
 TLS_STUDY = STUDY.replace("trials = 3", "trials = 1").replace("iterations = 2500",
                                                                 "iterations = 300")
 
@@ -224,8 +232,8 @@ def test_sweep_on_a_tls_scheduler(tmp_path):
         procs.append(_start(["scheduler", "--host", "127.0.0.1", "--port", "0", "--protocol",
                              "tls", "--dashboard-address", LOCAL_DASHBOARD, *tls,
                              "--scheduler-file", str(scheduler_file)], tmp_path / "s.log"))
-        _wait_for(scheduler_file.is_file, 60, "the scheduler", procs)
-        assert json.loads(scheduler_file.read_text())["address"].startswith("tls://127.0.0.1:")
+        _wait_for(lambda: _address(scheduler_file), 60, "the scheduler", procs)
+        assert _address(scheduler_file).startswith("tls://127.0.0.1:")
         procs.append(_start(["worker", "--scheduler-file", str(scheduler_file), "--host",
                              "127.0.0.1", "--protocol", "tls", "--nworkers", "1", "--nthreads",
                              "1", "--no-nanny", "--dashboard-address", LOCAL_DASHBOARD, *tls,
