@@ -277,7 +277,7 @@ def test_a_lost_scheduler_keeps_the_finished_trials(tmp_path, capfd):
         procs.append(_start(["scheduler", "--host", "127.0.0.1", "--port", "0",
                              "--dashboard-address", LOCAL_DASHBOARD,
                              "--scheduler-file", str(scheduler_file)], tmp_path / "s.log"))
-        _wait_for(scheduler_file.is_file, 60, "the scheduler", procs)
+        _wait_for(lambda: _address(scheduler_file), 60, "the scheduler", procs)
         procs.append(_start(["worker", "--scheduler-file", str(scheduler_file), "--host",
                              "127.0.0.1", "--nworkers", "1", "--nthreads", "1", "--no-nanny",
                              "--dashboard-address", LOCAL_DASHBOARD, "--death-timeout", "5",
