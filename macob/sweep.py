@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import json
 import os
 import platform
 import signal
@@ -383,14 +384,26 @@ def _connect(scheduler, security=None):
     address = getattr(scheduler, "scheduler_address", scheduler)
     if security is None:
         security = getattr(scheduler, "security", None)
+    if isinstance(address, str | Path) and Path(address).is_file():
+        address = _scheduler_file_address(Path(address))
     timeout = dask.config.get("distributed.comm.timeouts.connect")
     try:
-        if isinstance(address, str | Path) and Path(address).is_file():
-            return Client(scheduler_file=str(address), timeout=timeout, security=security)
         return Client(address, timeout=timeout, security=security)
-    except (OSError, ValueError, TypeError) as error:
+    except Exception as error:  # noqa: BLE001 - distributed raises many kinds; one line
         message = str(error).splitlines()[0] if str(error) else type(error).__name__
         raise RuntimeError(f"cannot reach the Dask scheduler {address}: {message}") from None
+
+
+def _scheduler_file_address(file: Path) -> str:
+    """The address in a scheduler file (`dask scheduler --scheduler-file`)."""
+    try:
+        address = json.loads(file.read_text())["address"]
+    except (ValueError, KeyError, TypeError):
+        raise RuntimeError(f"{file} is not a Dask scheduler file (JSON with an \"address\", "
+                           "as `dask scheduler --scheduler-file` writes)") from None
+    if not isinstance(address, str):
+        raise RuntimeError(f"{file}: the scheduler address must be a string, got {address!r}")
+    return address
 
 
 @contextlib.contextmanager

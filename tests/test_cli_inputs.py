@@ -116,6 +116,8 @@ CASES = {
                   "--workers must be >= 1"),
     "TLS key without scheduler": (["sweep", "tiny.toml", "--out", "new", "--tls-cert", "afile"],
                                   "are for --scheduler"),
+    "not a scheduler file": (["sweep", "tiny.toml", "--out", "new", "--scheduler", "afile"],
+                             "afile is not a Dask scheduler file"),
     "unreachable scheduler": (["sweep", "tiny.toml", "--out", "new", "--scheduler",
                                "tcp://127.0.0.1:9"], "cannot reach the Dask scheduler"),
 }
