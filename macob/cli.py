@@ -297,8 +297,13 @@ def _check_seeds(args):
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    parser = build_parser()
+    if not argv:
+        parser.print_usage(sys.stderr)
+        return 2
     try:
-        args = build_parser().parse_args(argv)
+        args = parser.parse_args(argv)
         _check_seeds(args)
         return args.func(args)
     except TrialInterrupted as interrupted:
