@@ -1,46 +1,124 @@
-"""Atomic file writes: a temporary file in the same folder, then `os.replace`.
+"""Atomic, durable file writes: a temporary file in the same folder, fsync, `os.replace`, fsync
+of the folder.
 
-A crash or Ctrl-C never leaves a half-written file under the final name.
+A crash or a signal never leaves a half-written file under the final name, and once a write
+returns the file survives a power cut. Files get the mode the umask allows (0666 & ~umask), like
+`open()`, not the temporary file's private 0600.
 """
 
 from __future__ import annotations
 
+import io
 import json
 import os
+import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
 
+PAUSE_ENV = "MACOB_TEST_PAUSE_AT"
+PAUSE_SECONDS_ENV = "MACOB_TEST_PAUSE_SECONDS"
+_passed: dict[str, int] = {}
 
-def _replace_with(path: Path, write) -> Path:
+
+def _read_umask() -> int:
+    """The process umask, read without changing it where /proc allows (no race with threads)."""
+    try:
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except OSError:
+        pass
+    mask = os.umask(0o022)  # set-and-restore at import, before any thread writes a file
+    os.umask(mask)
+    return mask
+
+
+FILE_MODE = 0o666 & ~_read_umask()
+
+
+def pause_at(point: str):
+    """Test hook: block here when MACOB_TEST_PAUSE_AT names `point` (or `point@k`, its k-th pass).
+
+    Prints "macob-test: paused at <point>" to stderr, then sleeps MACOB_TEST_PAUSE_SECONDS
+    (default 30), so a test can signal or kill a writer at a known instant. A no-op otherwise.
+    """
+    wanted = os.environ.get(PAUSE_ENV)
+    if not wanted:
+        return
+    _passed[point] = _passed.get(point, 0) + 1
+    name, _, nth = wanted.partition("@")
+    if name == point and _passed[point] == int(nth or 1):
+        sys.stderr.write(f"macob-test: paused at {point}\n")
+        sys.stderr.flush()
+        time.sleep(float(os.environ.get(PAUSE_SECONDS_ENV, "30")))
+
+
+def fsync_dir(path: Path):
+    """Make a rename or unlink in folder `path` durable."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def write_bytes(path: Path, payload: bytes, point: str | None = None) -> Path:
+    """Write `payload` to `path` atomically and durably.
+
+    point: a name for `pause_at`: "<point>-partial" halfway through the temporary file,
+        "<point>-written" once the file is durable under its final name.
+    """
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, FILE_MODE)
         with os.fdopen(fd, "wb") as handle:
-            write(handle)
+            half = len(payload) // 2
+            handle.write(payload[:half])
+            if point:
+                handle.flush()
+                pause_at(f"{point}-partial")
+            handle.write(payload[half:])
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    fsync_dir(path.parent)
+    if point:
+        pause_at(f"{point}-written")
     return path
+
+
+def json_bytes(data) -> bytes:
+    """JSON as written by `write_json` (sorted keys, indented)."""
+    return json.dumps(data, indent=2, sort_keys=True).encode()
 
 
 def write_json(path: Path, data) -> Path:
     """Write JSON atomically (sorted keys, indented)."""
-    payload = json.dumps(data, indent=2, sort_keys=True).encode()
-    return _replace_with(path, lambda handle: handle.write(payload))
+    return write_bytes(path, json_bytes(data))
 
 
 def write_text(path: Path, text: str) -> Path:
-    return _replace_with(path, lambda handle: handle.write(text.encode()))
+    return write_bytes(path, text.encode())
+
+
+def npz_bytes(compressed: bool = False, **arrays) -> bytes:
+    """The bytes of an .npz file holding `arrays` (zlib-compressed members if `compressed`)."""
+    buffer = io.BytesIO()
+    (np.savez_compressed if compressed else np.savez)(buffer, **arrays)
+    return buffer.getvalue()
 
 
 def save_npz(path: Path, **arrays) -> Path:
     """Save arrays to an uncompressed .npz atomically."""
-    return _replace_with(path, lambda handle: np.savez(handle, **arrays))
+    return write_bytes(path, npz_bytes(**arrays))
 
 
 def read_json(path: Path):

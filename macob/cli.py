@@ -35,7 +35,7 @@ def cmd_explore(args) -> int:
     trial = explore(arch=args.arch, env=args.env, iterations=args.iterations, seed=args.seed,
                     out=args.out, noise=args.noise, dmp=args.dmp,
                     checkpoint_every=args.checkpoint_every, interest_form=args.interest_form,
-                    progress=not args.quiet)
+                    progress=not args.quiet, wait=args.wait)
     cells = {name: exploration_cells(trial.layout.project(trial.sensory, name))
              for name in TABLE_SPACES}
     counts = np.bincount(trial.module_index, minlength=len(trial.module_names))
@@ -155,6 +155,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--interest-form", default="code", choices=["code", "paper"],
                    help="learning progress as the original code (default) or the paper's Eq. 2")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--wait", action="store_true",
+                   help="if another process writes --out, wait for it instead of refusing")
     p.set_defaults(func=cmd_explore)
 
     p = commands.add_parser("render", help="render one movement to .mp4 / .gif / .png")
@@ -203,7 +205,7 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except TrialInterrupted as interrupted:
         print(f"macob: {interrupted}", file=sys.stderr)
-        return 130
+        return interrupted.exit_code
     except (CommandError, ValueError, FileNotFoundError, RuntimeError) as error:
         print(f"macob: error: {error}", file=sys.stderr)
         return 2

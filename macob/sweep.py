@@ -38,11 +38,8 @@ from pathlib import Path
 
 from macob.atomic import read_json, write_json, write_text
 from macob.conditions import Condition, Evaluation, Study, TrialSpec, load_study
-
-try:
-    import fcntl
-except ImportError:  # pragma: no cover - not POSIX
-    fcntl = None
+from macob.explore.lock import trial_lock
+from macob.explore.store import DamagedTrialError, TrialStore
 
 SWEEP_FILE = "sweep.json"
 CONDITIONS_COPY = "conditions.toml"
@@ -79,25 +76,10 @@ class SweepResult:
 # ---------------------------------------------------------------------------------------------
 # One trial (runs in a worker)
 
-@contextlib.contextmanager
 def _trial_lock(path: Path):
-    """An exclusive lock on <trial dir>.lock (blocks while another process holds it).
-
-    The file names the host and PID of the holder; the lock dies with its process.
-    """
-    lock = path.with_name(path.name + ".lock")
-    with open(lock, "a+") as handle:
-        if fcntl is not None:
-            fcntl.flock(handle, fcntl.LOCK_EX)
-        handle.seek(0)
-        handle.truncate()
-        handle.write(f"{platform.node()} {os.getpid()}\n")  # who works on it, for humans
-        handle.flush()
-        try:
-            yield
-        finally:
-            if fcntl is not None:
-                fcntl.flock(handle, fcntl.LOCK_UN)
+    """The trial's exclusive lock (macob.explore.lock, shared with `macob explore`); a worker
+    waits while another process holds it."""
+    return trial_lock(path, wait=True)
 
 
 @contextlib.contextmanager
@@ -184,7 +166,8 @@ def run_trial(spec: TrialSpec, out: str) -> dict:
 # Planning
 
 def is_done(out: Path, spec: TrialSpec) -> bool:
-    """Explored to the end and evaluated with the study's settings."""
+    """Explored to the end, every chunk intact (checksums), and evaluated with the study's
+    settings. A damaged trial is not done: running it recomputes the damaged part."""
     from macob.evaluate.competence import SUMMARY_FILE, evaluation_settings
 
     path = out / spec.path
@@ -196,7 +179,13 @@ def is_done(out: Path, spec: TrialSpec) -> bool:
         return False
     e = spec.evaluation
     wanted = evaluation_settings(config, e.goals, e.models, e.checkpoints)
-    return read_json(path / SUMMARY_FILE).get("settings") == wanted
+    if read_json(path / SUMMARY_FILE).get("settings") != wanted:
+        return False
+    try:
+        TrialStore(path).verify()
+    except DamagedTrialError:
+        return False
+    return True
 
 
 def check_existing(out: Path, specs: list[TrialSpec]):

@@ -47,16 +47,12 @@ VIDEO = "tool_use.mp4"
 # Per-trial summaries
 
 def read_arrays(path: Path, keys: tuple[str, ...]) -> dict[str, np.ndarray]:
-    """Some of a trial's committed arrays (e.g. only "sensory"), concatenated over its chunks."""
+    """Some of a trial's committed arrays (e.g. only "sensory"), verified and concatenated over
+    its chunks (DamagedTrialError names a damaged chunk)."""
     from macob.explore.store import TrialStore
 
-    store = TrialStore(path)
-    parts = {key: [] for key in keys}
-    for name in store.state()["chunks"]:
-        with np.load(path / name) as chunk:
-            for key in keys:
-                parts[key].append(chunk[key])
-    return {key: np.concatenate(v) if v else np.empty((0,)) for key, v in parts.items()}
+    arrays = TrialStore(path).load(keys)
+    return arrays or {key: np.empty((0,)) for key in keys}
 
 
 def curve_points(iterations: int) -> np.ndarray:

@@ -1,28 +1,79 @@
 """A trial directory on disk: configuration, checkpointed chunks of arrays, and the state.
 
     config.json          what defines the trial (architecture, environment, seed, ...) + versions
-    chunk_<a>_<b>.npz    iterations [a, b): motor (n, motor_dim), sensory (n, sensory_dim),
-                         module (n,) chosen module index, goal (n, sensory_dim) (NaN outside the
-                         chooser's dims, all NaN for random iterations), interest (n, n_modules)
-    state.json           the committed iteration count, the chunk files, the RNG states
+    chunk_<a>_<b>.npz    iterations [a, b), zlib-compressed (lossless): motor (n, motor_dim),
+                         sensory (n, sensory_dim), module (n,) chosen module index, goal
+                         (n, sensory_dim) (NaN outside the chooser's dims, all NaN for random
+                         iterations), interest (n, n_modules)
+    state.json           the committed iteration count, the chunk files in order, the RNG states
+                         after the last chunk ("rng"), and per chunk its sha256 and the RNG states
+                         after it ("checkpoints": {file: {"sha256": hex, "rng": {...}}})
 
-Each chunk and then the state are written atomically, so the state always names complete chunks;
-a chunk the state does not name is a leftover of an interrupted write and is ignored.
+A commit writes the chunk durably (fsync of the file and the folder), then the state that names
+it, each atomically: the state only ever names complete chunks, and a chunk the state does not
+name (or a `.tmp` file) is a leftover of an interrupted write, removed on the next run. Reading
+verifies every chunk against its checksum; a damaged or missing chunk raises DamagedTrialError
+naming it and the last intact checkpoint, from which `heal` lets the trial be recomputed.
+States written before checksums existed (uncompressed chunks, no "checkpoints") are read as they
+are: the zip CRC of each member still catches damage, and healing such a trial recomputes it
+from iteration 0, since the RNG states of its inner checkpoints were not kept.
 """
 
 from __future__ import annotations
 
+import errno
+import hashlib
+import io
+import shutil
+import zipfile
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
-from macob.atomic import read_json, save_npz, write_json
+from macob.atomic import fsync_dir, json_bytes, npz_bytes, read_json, write_bytes
 from macob.layout import SensoryLayout, layout_of
 from macob.scene import load_scene
 
 ARRAYS = ("motor", "sensory", "module", "goal", "interest")
+
+
+class DamagedTrialError(ValueError):
+    """A chunk named by the state is missing or does not match its checksum."""
+
+    def __init__(self, file: Path, reason: str, intact: int):
+        super().__init__(f"{file} is damaged ({reason}); the last intact checkpoint is at "
+                         f"iteration {intact}; run `macob explore` (or the sweep) with the same "
+                         "options again to recompute the rest")
+        self.file, self.reason, self.intact = Path(file), reason, intact
+
+
+class StoreWriteError(RuntimeError):
+    """A write to the trial directory failed (full disk, I/O error); the last checkpoint stands."""
+
+
+def sha256(payload: bytes) -> str:
+    return hashlib.sha256(payload).hexdigest()
+
+
+def is_stray_tmp(path: Path) -> bool:
+    """A temporary file left by an interrupted atomic write (".<name>.<random>.tmp")."""
+    return path.name.startswith(".") and path.name.endswith(".tmp")
+
+
+def chunk_range(name: str) -> tuple[int, int]:
+    """The iterations [a, b) of chunk file `name` ("chunk_<a>_<b>.npz")."""
+    a, b = name.removeprefix("chunk_").removesuffix(".npz").split("_")
+    return int(a), int(b)
+
+
+def _human(n: int) -> str:
+    for unit in ("B", "KB", "MB", "GB"):
+        if n < 1024 or unit == "GB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1024
+    raise AssertionError
 
 
 class TrialStore:
@@ -47,39 +98,119 @@ class TrialStore:
 
     def state(self) -> dict:
         if not self.state_path.is_file():
-            return {"iterations": 0, "chunks": [], "rng": None}
+            return {"iterations": 0, "chunks": [], "rng": None, "checkpoints": {}}
         return read_json(self.state_path)
+
+    def _write(self, path: Path, payload: bytes, point: str, intact: int):
+        """write_bytes, with a failure said in one line (StoreWriteError)."""
+        try:
+            write_bytes(path, payload, point)
+        except OSError as error:
+            free = _human(shutil.disk_usage(self.path).free)
+            what = "the disk is full" if error.errno == errno.ENOSPC else error.strerror
+            raise StoreWriteError(
+                f"cannot write {path}: {what} ({free} free); the last checkpoint, at iteration "
+                f"{intact}, is intact; free some space and run the same command again") from None
 
     def create(self, config: dict):
         self.path.mkdir(parents=True, exist_ok=True)
-        write_json(self.config_path, config)
+        self.write_config(config)
+
+    def write_config(self, config: dict):
+        self._write(self.config_path, json_bytes(config), "config", self.state()["iterations"])
 
     def write_chunk(self, start: int, arrays: dict[str, np.ndarray], state: dict) -> dict:
-        """Write iterations [start, start + n) and commit the new state; returns it."""
+        """Commit iterations [start, start + n): the chunk, durably, then the state naming it.
+
+        state: the committed state with "rng" set to the RNG states after this chunk.
+        Returns the new state.
+        """
         n = len(arrays["motor"])
         name = f"chunk_{start:08d}_{start + n:08d}.npz"
-        save_npz(self.path / name, **arrays)
-        state = {**state, "iterations": start + n, "chunks": state["chunks"] + [name]}
-        write_json(self.state_path, state)
+        payload = npz_bytes(compressed=True, **arrays)
+        self._write(self.path / name, payload, "chunk", start)
+        checkpoints = {**state.get("checkpoints", {}),
+                       name: {"sha256": sha256(payload), "rng": state["rng"]}}
+        state = {**state, "iterations": start + n, "chunks": state["chunks"] + [name],
+                 "checkpoints": checkpoints}
+        self._write(self.state_path, json_bytes(state), "state", start)
         return state
 
-    def load(self) -> dict[str, np.ndarray]:
-        """The committed arrays, concatenated over the chunks."""
-        parts = {key: [] for key in ARRAYS}
-        for name in self.state()["chunks"]:
-            with np.load(self.path / name) as chunk:
-                for key in ARRAYS:
-                    parts[key].append(chunk[key])
-        if not parts["motor"]:
-            return {}
-        return {key: np.concatenate(values) for key, values in parts.items()}
+    def _chunk_bytes(self, state: dict, index: int) -> bytes:
+        """The bytes of the index-th chunk of `state`, checked against its recorded checksum."""
+        name = state["chunks"][index]
+        intact = chunk_range(name)[0]
+        try:
+            payload = (self.path / name).read_bytes()
+        except FileNotFoundError:
+            raise DamagedTrialError(self.path / name, "missing", intact) from None
+        except OSError as error:
+            raise DamagedTrialError(self.path / name, error.strerror, intact) from None
+        recorded = state.get("checkpoints", {}).get(name, {}).get("sha256")
+        if recorded is not None and sha256(payload) != recorded:
+            raise DamagedTrialError(self.path / name, "checksum mismatch", intact)
+        return payload
 
-    def remove_stale_chunks(self):
-        """Delete chunk files the committed state does not name (interrupted writes)."""
+    def _chunk_arrays(self, state: dict, index: int, keys: tuple[str, ...]) -> dict:
+        """Arrays `keys` of the index-th chunk, verified (checksum, zip CRC, length)."""
+        name = state["chunks"][index]
+        a, b = chunk_range(name)
+        payload = self._chunk_bytes(state, index)
+        try:
+            with np.load(io.BytesIO(payload), allow_pickle=False) as chunk:
+                arrays = {key: chunk[key] for key in keys}
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as error:
+            reason = str(error).splitlines()[0] if str(error) else type(error).__name__
+            raise DamagedTrialError(self.path / name, f"unreadable: {reason}", a) from None
+        if any(len(v) != b - a for v in arrays.values()):
+            raise DamagedTrialError(self.path / name, f"not {b - a} rows", a)
+        return arrays
+
+    def load(self, keys: tuple[str, ...] = ARRAYS) -> dict[str, np.ndarray]:
+        """The committed arrays `keys`, verified and concatenated over the chunks ({} if none)."""
+        state = self.state()
+        parts = [self._chunk_arrays(state, i, keys) for i in range(len(state["chunks"]))]
+        if not parts:
+            return {}
+        return {key: np.concatenate([part[key] for part in parts]) for key in keys}
+
+    def verify(self):
+        """Raise DamagedTrialError if a committed chunk is missing or damaged (checksums only;
+        chunks without a recorded checksum are decoded, so their zip CRCs are checked)."""
+        state = self.state()
+        for i, name in enumerate(state["chunks"]):
+            if state.get("checkpoints", {}).get(name, {}).get("sha256") is None:
+                self._chunk_arrays(state, i, ARRAYS)
+            else:
+                self._chunk_bytes(state, i)
+
+    def heal(self, damage: DamagedTrialError) -> dict:
+        """Drop the damaged chunk and every chunk after it; commit the last intact checkpoint
+        whose RNG states are known (iteration 0 if none) and return that state."""
+        state = self.state()
+        keep = state["chunks"].index(damage.file.name)
+        checkpoints = state.get("checkpoints", {})
+        while keep and checkpoints.get(state["chunks"][keep - 1], {}).get("rng") is None:
+            keep -= 1
+        kept = state["chunks"][:keep]
+        healed = {**state, "chunks": kept,
+                  "iterations": chunk_range(kept[-1])[1] if kept else 0,
+                  "rng": checkpoints[kept[-1]]["rng"] if kept else None,
+                  "checkpoints": {name: checkpoints[name] for name in kept}}
+        self._write(self.state_path, json_bytes(healed), "state", healed["iterations"])
+        self.remove_strays()
+        return healed
+
+    def remove_strays(self):
+        """Delete chunk files the committed state does not name and `.tmp` files (both left by
+        interrupted writes). Only the lock holder may call this."""
         named = set(self.state()["chunks"])
-        for path in self.path.glob("chunk_*.npz"):
-            if path.name not in named:
-                path.unlink()
+        strays = [p for p in self.path.glob("chunk_*.npz") if p.name not in named]
+        strays += [p for p in self.path.iterdir() if is_stray_tmp(p)]
+        for path in strays:
+            path.unlink(missing_ok=True)
+        if strays:
+            fsync_dir(self.path)
 
 
 @dataclass
@@ -116,13 +247,8 @@ class Trial:
         return layout_of(load_scene(self.config["env"]["scene"]))
 
 
-def load_trial(path: str | Path) -> Trial:
-    """Load a trial directory written by `macob.explore` (finished or not)."""
-    store = TrialStore(path)
-    if not store.exists():
-        raise FileNotFoundError(f"{path} is not a trial directory (no config.json)")
-    config = store.config()
-    arrays = store.load()
+def trial_of(path: str | Path, config: dict, arrays: dict[str, np.ndarray]) -> Trial:
+    """A Trial from its configuration and arrays (`TrialStore.load`; {} for no iterations)."""
     if not arrays:
         n_modules = len(config["modules"])
         motor_dim, sensory_dim = config["motor_dim"], config["sensory_dim"]
@@ -132,3 +258,12 @@ def load_trial(path: str | Path) -> Trial:
     return Trial(path=Path(path), config=config, motor=arrays["motor"],
                  sensory=arrays["sensory"], module_index=arrays["module"],
                  goals=arrays["goal"], interests=arrays["interest"])
+
+
+def load_trial(path: str | Path) -> Trial:
+    """Load a trial directory written by `macob.explore` (finished or not), verifying every
+    chunk (DamagedTrialError names a damaged one)."""
+    store = TrialStore(path)
+    if not store.exists():
+        raise FileNotFoundError(f"{path} is not a trial directory (no config.json)")
+    return trial_of(path, store.config(), store.load())

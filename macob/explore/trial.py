@@ -4,14 +4,20 @@ Reproducible: the trial's seed spawns two Generators, one for the explorer and o
 environment, and nothing else is random. Resumable: every `checkpoint_every` iterations the new
 arrays and the RNG states are committed atomically; running the same trial again rebuilds the
 explorer from the arrays (models, bootstrap flags and interests are replayed exactly) and
-continues bit-identically. Ctrl-C commits a checkpoint before leaving. A trial uses one core:
+continues bit-identically; a finished trial asked for more iterations continues the same way.
+Ctrl-C or SIGTERM ends the trial at the next whole iteration and commits it before leaving
+(macob.explore.stop); one process at a time writes a trial directory (macob.explore.lock);
+damaged chunks are recomputed (macob.explore.store). A trial uses one core:
 BLAS threads are limited to one while it runs (many small matrix products thrash otherwise).
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import platform
+import signal
+import sys
 from importlib import metadata
 from pathlib import Path
 
@@ -21,13 +27,24 @@ from tqdm import tqdm
 
 from macob.envs import BACKENDS, Environment, make_env
 from macob.explore.architectures import Explorer, architecture
-from macob.explore.store import Trial, TrialStore, load_trial
+from macob.explore.lock import trial_lock
+from macob.explore.stop import Stopped, StopSignals
+from macob.explore.store import (
+    DamagedTrialError,
+    Trial,
+    TrialStore,
+    is_stray_tmp,
+    load_trial,
+    trial_of,
+)
 from macob.learning.interest import FORMS
 
 DEFAULT_CHECKPOINT_EVERY = 2000
 PACKAGES = ("macob", "numpy", "scipy", "scikit-learn", "mujoco", "dm-control")
-# Keys of the configuration that do not change the trial's results.
-NEUTRAL_KEYS = ("versions", "checkpoint_every")
+# Keys of the configuration that do not change the trial's results. The first N iterations of a
+# trial do not depend on its length, so "iterations" only says how far to go (a longer run
+# continues the stored trial; explore() refuses one shorter than what is stored).
+NEUTRAL_KEYS = ("versions", "checkpoint_every", "iterations")
 
 
 class TrialConfigError(ValueError):
@@ -35,12 +52,13 @@ class TrialConfigError(ValueError):
 
 
 class TrialInterrupted(KeyboardInterrupt):
-    """Ctrl-C during a trial; a checkpoint was written and the trial can be resumed."""
+    """SIGINT (Ctrl-C) or SIGTERM during a trial; the whole iterations done were committed and
+    the trial can be resumed. exit_code: 128 + the signal number (130, 143)."""
 
-    def __init__(self, path: Path, iterations: int):
-        super().__init__(f"interrupted: {iterations} iterations saved in {path}; "
-                         "run the same command again to resume")
-        self.path, self.iterations = path, iterations
+    def __init__(self, path: Path, iterations: int, signum: int = signal.SIGINT):
+        super().__init__(f"interrupted by {signal.Signals(signum).name}: {iterations} iterations "
+                         f"saved in {path}; run the same command again to resume")
+        self.path, self.iterations, self.exit_code = path, iterations, 128 + signum
 
 
 def versions() -> dict[str, str]:
@@ -93,13 +111,17 @@ def config_conflicts(stored: dict, wanted: dict) -> list[str]:
 def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
             out: str | Path | None = None, noise: float | None = None, dmp: str | None = None,
             checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY, interest_form: str = "code",
-            sigma_ratio: float = 0.01, progress: bool = False) -> Trial:
-    """Run (or resume, or just load) one trial and return it.
+            sigma_ratio: float = 0.01, progress: bool = False, wait: bool = False) -> Trial:
+    """Run (or resume, extend, heal, or just load) one trial and return it.
 
     arch: a paper architecture name ("RmB", "F-NN-RGB", ..., "M-LWLR-AMB")
     env: "reference", "mujoco", or an Environment instance
     out: the trial directory (required); a finished trial there is loaded and left alone, an
-        unfinished one with the same configuration is resumed, another configuration is refused
+        unfinished one with the same configuration is resumed, a finished one asked for more
+        iterations is continued (as if run to the new length from the start), one holding more
+        iterations than asked or another configuration is refused; damaged chunks are dropped
+        with the chunks after them and recomputed
+    wait: if another process writes `out`, wait for it (else TrialLocked names it)
     """
     architecture(arch)
     iterations, seed, checkpoint_every = int(iterations), int(seed), int(checkpoint_every)
@@ -114,6 +136,7 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
     out = Path(out)
     env = resolve_env(env, noise, dmp)
     check_writable(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
 
     explorer_seed, env_seed = np.random.SeedSequence(seed).spawn(2)
     explorer = Explorer(arch, env.layout, env.motor_dim, np.random.default_rng(explorer_seed),
@@ -122,35 +145,73 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
     config = trial_config(arch, env, iterations, seed, explorer, interest_form, sigma_ratio,
                           checkpoint_every)
     store = TrialStore(out)
+    with StopSignals() as stop:
+        try:
+            with contextlib.ExitStack() as held:
+                with stop.immediate():  # waiting for the lock: a signal stops at once
+                    held.enter_context(trial_lock(out, wait=wait))
+                return _explore_locked(explorer, env, store, config, checkpoint_every,
+                                       progress, stop)
+        except Stopped as stopped:
+            done = store.state()["iterations"] if store.exists() else 0
+            raise TrialInterrupted(out, done, stopped.signum) from None
+
+
+def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, config: dict,
+                    checkpoint_every: int, progress: bool, stop: StopSignals) -> Trial:
+    """explore() once the trial's lock is held: check, clean, heal, replay, run."""
+    out, iterations = store.path, config["iterations"]
     if store.exists():
-        conflicts = config_conflicts(store.config(), config)
+        stored = store.config()
+        conflicts = config_conflicts(stored, config)
         if conflicts:
             raise TrialConfigError(
                 f"{out} holds a different trial (differs in: {', '.join(conflicts)}); "
                 "choose another directory")
-    elif out.exists() and any(out.iterdir()):
+        done = store.state()["iterations"]
+        if iterations < done:
+            raise TrialConfigError(
+                f"{out} holds {done} iterations, more than the {iterations} asked; ask for "
+                f"--iterations {done} or more (load_trial reads it), or choose another directory")
+        if stored["iterations"] != iterations:
+            store.write_config({**stored, "iterations": iterations})
+    elif out.exists() and any(not is_stray_tmp(p) for p in out.iterdir()):
         raise TrialConfigError(f"{out} exists and is not a trial directory; "
                                "choose an empty or new directory")
     else:
         store.create(config)
 
+    store.remove_strays()
+    try:
+        with stop.immediate():
+            done = store.load()
+    except DamagedTrialError as damage:
+        state = store.heal(damage)
+        print(f"macob: {damage.file} is damaged ({damage.reason}): dropped with the chunks after "
+              f"it; recomputing from the last intact checkpoint, iteration "
+              f"{state['iterations']}", file=sys.stderr)
+        with stop.immediate():
+            done = store.load()
     state = store.state()
     if state["iterations"] >= iterations:
-        return load_trial(out)
-    store.remove_stale_chunks()
+        return trial_of(out, store.config(), done)
     if state["iterations"]:
-        done = store.load()
-        explorer.replay(done["motor"], done["sensory"], done["module"], done["goal"])
+        with stop.immediate():
+            explorer.replay(done["motor"], done["sensory"], done["module"], done["goal"])
         explorer.rng.bit_generator.state = state["rng"]["explorer"]
         env.rng.bit_generator.state = state["rng"]["env"]
     with threadpool_limits(limits=1):
-        run(explorer, env, store, state, iterations, checkpoint_every, progress)
+        run(explorer, env, store, state, iterations, checkpoint_every, progress, stop)
     return load_trial(out)
 
 
 def run(explorer: Explorer, env: Environment, store: TrialStore, state: dict, iterations: int,
-        checkpoint_every: int, progress: bool):
-    """The exploration loop, from state["iterations"] to `iterations`, with checkpoints."""
+        checkpoint_every: int, progress: bool, stop: StopSignals):
+    """The exploration loop, from state["iterations"] to `iterations`, with checkpoints.
+
+    A signal noted by `stop` ends it at the next whole iteration: the iterations done are
+    committed with the RNG states after them, then TrialInterrupted is raised.
+    """
     n_modules, dim = len(explorer.modules), env.sensory_dim
     start = state["iterations"]
     bar = tqdm(total=iterations, initial=start, disable=not progress, unit="it",
@@ -173,7 +234,7 @@ def run(explorer: Explorer, env: Environment, store: TrialStore, state: dict, it
     t = start
     chunk, filled = buffers(min(checkpoint_every, iterations - t)), 0
     try:
-        while t < iterations:
+        while t < iterations and stop.signum is None:
             at_start = rng_states()
             interests = explorer.interests()
             proposal = explorer.propose(interests)  # the interests it chooses from, recorded
@@ -195,10 +256,17 @@ def run(explorer: Explorer, env: Environment, store: TrialStore, state: dict, it
                 if t % 1000 == 0:
                     top = np.argsort(-interests)[:3]
                     bar.set_postfix_str(" ".join(f"{names[i]}={interests[i]:.2e}" for i in top))
-    except KeyboardInterrupt:
+        bar.update(t - bar.n)
+        if stop.signum is not None:
+            if filled:
+                commit(chunk, filled, rng_states())
+            raise TrialInterrupted(store.path, state["iterations"], stop.signum)
+    except KeyboardInterrupt as interrupt:
+        if isinstance(interrupt, TrialInterrupted):
+            raise
+        # raised by code inside the iteration (not by a signal): keep the whole ones before it
         if filled:
             commit(chunk, filled, at_start)
-        bar.close()
         raise TrialInterrupted(store.path, state["iterations"]) from None
-    bar.update(t - bar.n)
-    bar.close()
+    finally:
+        bar.close()
