@@ -18,8 +18,9 @@ import pytest
 
 from macob import explore, load_trial
 from macob.atomic import PAUSE_ENV, PAUSE_SECONDS_ENV
+from macob.cli import main
 from macob.explore.store import TrialStore
-from macob.sweep import _trial_lock
+from macob.sweep import _trial_lock, is_done, read_sweep, sweep
 
 REPO = Path(__file__).resolve().parents[1]
 ARRAYS = ("motor", "sensory", "module_index", "goals", "interests")
@@ -210,3 +211,42 @@ def test_files_follow_the_umask(tmp_path):
     assert done.returncode == 0, done.stderr
     for path in [*out.iterdir(), out.with_name("t.lock")]:
         assert stat.S_IMODE(path.stat().st_mode) == 0o644, path
+
+
+SMALL_STUDY = """
+[study]
+name = "tiny"
+env = "reference"
+trials = 1
+iterations = 300
+checkpoint_every = 100
+
+[evaluation]
+goals = 10
+models = ["NN"]
+
+[grid]
+architectures = ["M-NN-AMB"]
+noise = [0.0]
+"""
+
+
+def test_sweep_and_report_see_a_damaged_chunk_and_the_sweep_heals_it(tmp_path, capsys):
+    conditions = tmp_path / "tiny.toml"
+    conditions.write_text(SMALL_STUDY)
+    out = tmp_path / "out"
+    sweep(conditions, out, workers=1, progress=False)
+    spec = read_sweep(out)[1][0]
+    trial = out / spec.path
+    before = load_trial(trial)
+    chunk = trial / "chunk_00000100_00000200.npz"
+    chunk.write_bytes(chunk.read_bytes()[:-40])
+    assert not is_done(out, spec)
+    capsys.readouterr()
+    assert main(["report", str(out), "--no-video"]) == 2
+    errors = capsys.readouterr().err.splitlines()
+    assert len(errors) == 1 and f"{chunk} is damaged" in errors[0]
+    result = sweep(conditions, out, workers=1, progress=False)
+    assert result.skipped == 0 and len(result.results) == 1 and not result.failures
+    assert is_done(out, spec)
+    assert_same(load_trial(trial), before)

@@ -139,6 +139,7 @@ def _seconds(path: Path) -> tuple[float | None, float | None]:
 def collect(out: str | Path) -> tuple[Study, list[ConditionResult]]:
     """The sweep's study and, per condition, its finished and evaluated trials."""
     from macob.evaluate.competence import evaluation_settings
+    from macob.explore.store import TrialStore
     from macob.sweep import read_sweep
 
     out = Path(out)
@@ -160,6 +161,7 @@ def collect(out: str | Path) -> tuple[Study, list[ConditionResult]]:
                 or read_json(summary_file).get("settings") != wanted):
             result.unfinished.append(spec.label)
             continue
+        TrialStore(path).verify()  # a damaged chunk: DamagedTrialError, one line naming it
         explored = exploration_summary(path)
         competence = load_competence(path)
         explore_s, evaluate_s = _seconds(path)
