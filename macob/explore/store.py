@@ -107,10 +107,12 @@ class TrialStore:
             write_bytes(path, payload, point)
         except OSError as error:
             free = _human(shutil.disk_usage(self.path).free)
-            what = "the disk is full" if error.errno == errno.ENOSPC else error.strerror
+            full = error.errno in (errno.ENOSPC, errno.EDQUOT)
+            what = "the disk is full" if full else error.strerror
+            fix = "free some space" if full else "fix that"
             raise StoreWriteError(
                 f"cannot write {path}: {what} ({free} free); the last checkpoint, at iteration "
-                f"{intact}, is intact; free some space and run the same command again") from None
+                f"{intact}, is intact; {fix} and run the same command again") from None
 
     def create(self, config: dict):
         self.path.mkdir(parents=True, exist_ok=True)

@@ -150,8 +150,11 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
             with contextlib.ExitStack() as held:
                 with stop.immediate():  # waiting for the lock: a signal stops at once
                     held.enter_context(trial_lock(out, wait=wait))
-                return _explore_locked(explorer, env, store, config, checkpoint_every,
-                                       progress, stop)
+                trial = _explore_locked(explorer, env, store, config, checkpoint_every,
+                                        progress, stop)
+            if stop.signum is not None:  # noted after the last commit: stop all the same
+                raise TrialInterrupted(out, trial.iterations, stop.signum)
+            return trial
         except Stopped as stopped:
             done = store.state()["iterations"] if store.exists() else 0
             raise TrialInterrupted(out, done, stopped.signum) from None
@@ -168,11 +171,11 @@ def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, con
             raise TrialConfigError(
                 f"{out} holds a different trial (differs in: {', '.join(conflicts)}); "
                 "choose another directory")
-        done = store.state()["iterations"]
-        if iterations < done:
+        have = store.state()["iterations"]
+        if iterations < have:
             raise TrialConfigError(
-                f"{out} holds {done} iterations, more than the {iterations} asked; ask for "
-                f"--iterations {done} or more (load_trial reads it), or choose another directory")
+                f"{out} holds {have} iterations, more than the {iterations} asked; ask for "
+                f"--iterations {have} or more (load_trial reads it), or choose another directory")
         if stored["iterations"] != iterations:
             store.write_config({**stored, "iterations": iterations})
     elif out.exists() and any(not is_stray_tmp(p) for p in out.iterdir()):
