@@ -147,14 +147,21 @@ def test_second_explore_refuses_and_wait_takes_over_from_a_dead_holder(tmp_path,
 
 
 def test_two_explores_started_together_one_computes(tmp_path, clean):
+    """Both start at once; the one that gets the lock pauses after its first commit (30 s, far
+    longer than the other's start-up), the other must refuse meanwhile."""
     out = tmp_path / "t"
-    both = [start(out, pause="state-written@1", seconds=5) for _ in range(2)]
-    results = [finish(process) for process in both]
-    codes = sorted(code for code, _, _ in results)
-    assert codes == [0, 2], results
-    winner = next(p for p, (code, _, _) in zip(both, results, strict=True) if code == 0)
-    loser_errors = next(errors for code, _, errors in results if code == 2)
-    assert len(loser_errors) == 1 and f"PID {winner.pid})" in loser_errors[0]
+    both = [start(out, pause="state-written@1") for _ in range(2)]
+    deadline = time.monotonic() + TIMEOUT
+    while all(p.poll() is None for p in both) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    loser = next(p for p in both if p.poll() is not None)
+    winner = next(p for p in both if p is not loser)
+    code, _, errors = finish(loser)
+    assert code == 2 and len(errors) == 1 and f"PID {winner.pid})" in errors[0], errors
+    assert winner.poll() is None  # still computing (paused inside its run)
+    winner.kill()
+    winner.wait(timeout=TIMEOUT)
+    rerun(out)
     assert_same(load_trial(out), clean)
 
 
