@@ -108,7 +108,7 @@ def test_strays_are_removed_on_resume(tmp_path, clean):
     state = json.loads((out / "state.json").read_text())
     (out / "chunk_00000300_00000400.npz").write_bytes(b"half")
     (out / ".state.json.abc.tmp").write_bytes(b"{")
-    explore(iterations=300, out=out, **RUN)
+    assert_same(explore(iterations=300, out=out, **RUN), clean)
     assert sorted(p.name for p in out.glob("chunk_*")) == state["chunks"]
     assert not list(out.glob(".*.tmp"))
 

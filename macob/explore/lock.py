@@ -31,7 +31,7 @@ class TrialLocked(RuntimeError):
 
 def lock_path(path: Path) -> Path:
     """Where the lock of trial directory `path` lives: beside it, `<name>.lock`."""
-    path = Path(path)
+    path = Path(path).resolve()  # "." or "runs/t3/" name their folder too
     return path.with_name(path.name + ".lock")
 
 
