@@ -38,12 +38,9 @@ from pathlib import Path
 
 from macob.atomic import read_json, write_json, write_text
 from macob.conditions import Condition, Evaluation, Study, TrialSpec, load_study
+from macob.explore.lock import trial_lock
+from macob.explore.store import DamagedTrialError, TrialStore
 from macob.pool import run_pool
-
-try:
-    import fcntl
-except ImportError:  # pragma: no cover - not POSIX
-    fcntl = None
 
 SWEEP_FILE = "sweep.json"
 CONDITIONS_COPY = "conditions.toml"
@@ -81,25 +78,10 @@ class SweepResult:
 # ---------------------------------------------------------------------------------------------
 # One trial (runs in a worker)
 
-@contextlib.contextmanager
 def _trial_lock(path: Path):
-    """An exclusive lock on <trial dir>.lock (blocks while another process holds it).
-
-    The file names the host and PID of the holder; the lock dies with its process.
-    """
-    lock = path.with_name(path.name + ".lock")
-    with open(lock, "a+") as handle:
-        if fcntl is not None:
-            fcntl.flock(handle, fcntl.LOCK_EX)
-        handle.seek(0)
-        handle.truncate()
-        handle.write(f"{platform.node()} {os.getpid()}\n")  # who works on it, for humans
-        handle.flush()
-        try:
-            yield
-        finally:
-            if fcntl is not None:
-                fcntl.flock(handle, fcntl.LOCK_UN)
+    """The trial's exclusive lock (macob.explore.lock, shared with `macob explore`); a worker
+    waits while another process holds it."""
+    return trial_lock(path, wait=True)
 
 
 def run_trial(spec: TrialSpec, out: str) -> dict:
@@ -160,7 +142,8 @@ def trial_summary(spec: TrialSpec, out: str | Path, run: dict | None = None) -> 
 # Planning
 
 def is_done(out: Path, spec: TrialSpec) -> bool:
-    """Explored to the end and evaluated with the study's settings."""
+    """Explored to the end, every chunk intact (checksums), and evaluated with the study's
+    settings. A damaged trial is not done: running it recomputes the damaged part."""
     from macob.evaluate.competence import SUMMARY_FILE, evaluation_settings
 
     path = out / spec.path
@@ -168,11 +151,17 @@ def is_done(out: Path, spec: TrialSpec) -> bool:
     if not (state.is_file() and config.is_file() and (path / SUMMARY_FILE).is_file()):
         return False
     config = read_json(config)
-    if read_json(state)["iterations"] < config["iterations"]:
+    if read_json(state)["iterations"] < max(config["iterations"], spec.condition.iterations):
         return False
     e = spec.evaluation
     wanted = evaluation_settings(config, e.goals, e.models, e.checkpoints)
-    return read_json(path / SUMMARY_FILE).get("settings") == wanted
+    if read_json(path / SUMMARY_FILE).get("settings") != wanted:
+        return False
+    try:
+        TrialStore(path).verify()
+    except DamagedTrialError:
+        return False
+    return True
 
 
 def check_out(out: Path):
@@ -187,8 +176,14 @@ def check_out(out: Path):
         raise ValueError(f"{existing} is not writable; give another --out directory")
 
 
+def _extends(key: str, found, wanted) -> bool:
+    """A stored trial shorter than the study's is continued (`explore` extends it)."""
+    return key == "iterations" and isinstance(found, int) and found < wanted
+
+
 def check_existing(out: Path, specs: list[TrialSpec]):
-    """Refuse, before running anything, trial directories that hold another configuration."""
+    """Refuse, before running anything, trial directories that hold another configuration
+    (a shorter trial of the same configuration is not another one: it is extended)."""
     bad = []
     for spec in specs:
         config = out / spec.path / "config.json"
@@ -204,7 +199,7 @@ def check_existing(out: Path, specs: list[TrialSpec]):
                  "interest_form": have.get("interest_form"),
                  "sigma_ratio": have.get("sigma_ratio")}
         diff = [f"{k} {found[k]!r} (wanted {wanted[k]!r})" for k in wanted
-                if found[k] != wanted[k]]
+                if found[k] != wanted[k] and not _extends(k, found[k], wanted[k])]
         if diff:
             bad.append(f"{spec.label}: {', '.join(diff)}")
     if bad:

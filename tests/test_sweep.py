@@ -144,9 +144,20 @@ def test_a_directory_of_another_study_is_refused_before_running(conditions, tmp_
     spec = load_study(conditions).trials()[0]
     explore("RmB", "reference", 50, 123, out / spec.path)
     with pytest.raises(ValueError, match=r"holds trials of another study: RmB/noise-0/trial-000:"
-                                         r" iterations 50 \(wanted 300\), seed 123"):
+                                         r" seed 123 \(wanted \d+\); use another"):
         sweep(conditions, out, workers=1, progress=False)
     assert not (out / "sweep.json").exists()
+
+
+def test_a_longer_study_extends_the_finished_trials_bit_identically(conditions, tmp_path):
+    out = tmp_path / "out"
+    sweep(conditions, out, workers=1, progress=False)
+    longer = tmp_path / "longer.toml"
+    longer.write_text(STUDY.replace("iterations = 300", "iterations = 400"))
+    result = sweep(longer, out, workers=1, progress=False)
+    assert result.skipped == 0 and not result.failures
+    for spec in load_study(longer).trials():
+        assert_same_trial(load_trial(out / spec.path), direct(spec, tmp_path / spec.path))
 
 
 def test_failures_are_reported_not_fatal(conditions, tmp_path, monkeypatch, capsys):

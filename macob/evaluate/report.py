@@ -47,16 +47,12 @@ VIDEO = "tool_use.mp4"
 # Per-trial summaries
 
 def read_arrays(path: Path, keys: tuple[str, ...]) -> dict[str, np.ndarray]:
-    """Some of a trial's committed arrays (e.g. only "sensory"), concatenated over its chunks."""
+    """Some of a trial's committed arrays (e.g. only "sensory"), verified and concatenated over
+    its chunks (DamagedTrialError names a damaged chunk)."""
     from macob.explore.store import TrialStore
 
-    store = TrialStore(path)
-    parts = {key: [] for key in keys}
-    for name in store.state()["chunks"]:
-        with np.load(path / name) as chunk:
-            for key in keys:
-                parts[key].append(chunk[key])
-    return {key: np.concatenate(v) if v else np.empty((0,)) for key, v in parts.items()}
+    arrays = TrialStore(path).load(keys)
+    return arrays or {key: np.empty((0,)) for key in keys}
 
 
 def curve_points(iterations: int) -> np.ndarray:
@@ -143,6 +139,7 @@ def _seconds(path: Path) -> tuple[float | None, float | None]:
 def collect(out: str | Path) -> tuple[Study, list[ConditionResult]]:
     """The sweep's study and, per condition, its finished and evaluated trials."""
     from macob.evaluate.competence import evaluation_settings
+    from macob.explore.store import TrialStore
     from macob.sweep import read_sweep
 
     out = Path(out)
@@ -164,6 +161,7 @@ def collect(out: str | Path) -> tuple[Study, list[ConditionResult]]:
                 or read_json(summary_file).get("settings") != wanted):
             result.unfinished.append(spec.label)
             continue
+        TrialStore(path).verify()  # a damaged chunk: DamagedTrialError, one line naming it
         explored = exploration_summary(path)
         competence = load_competence(path)
         explore_s, evaluate_s = _seconds(path)
