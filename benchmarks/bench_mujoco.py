@@ -88,7 +88,7 @@ def fidelity(motor, dmp, expected=None, atol=0.0):
     env = make_env("mujoco", dmp=dmp, seed=0)
     s = env.execute_many(motor)
     expected = ref.execute_many(motor) if expected is None else expected
-    agree = (moved(env, s) == moved(ref, expected, atol)).all(axis=1)
+    agree = (moved(env, s) == moved(ref, expected, atol=atol)).all(axis=1)
     errors = np.abs(s - expected)[agree][:, animal_mask(env.layout)]
     per_command = errors.max(axis=1)
     return agree, errors.ravel(), per_command
