@@ -19,17 +19,14 @@ scene's sample steps; an item that has not moved yet reports the scene's exact r
 so unmoved items are bit-identical from call to call (and, in 2-D, equal to the reference
 env's). Animals are the random walk itself (nothing in the physics depends on them).
 
-Two paths. Before a movement, the hand is predicted from the DMP targets by the model's forward
-kinematics (`mj_kinematics` of the arm-only model at the closing steps); when it never closes
-the gripper within tolerance + `GRASP_MARGIN` of a stick's rest handle, no tool can move, and
-the movement runs on the arm-only model (tools, animals and statics removed: they are
-decoupled from the arm while nothing is grasped, so the arm moves the same, to rounding). The
-simulated hand is still checked at every closing step; if it does come within tolerance the
-movement is re-run on the tool model (`compile_tool_model`: the arm, the sticks and the
-objects a stick can catch). Each reset is one `mj_setState`. `execute`, `execute_many` and
-`trajectory` take the same path for the same command and consume `env.rng` in the same order
-(the animals' walk, then the stick noise step by step): their results are bit-identical for the
-same seed.
+Two models. A movement runs on the arm-only model (`compile_models`: tools, animals and statics
+removed; they are decoupled from the arm while nothing is grasped, so the arm moves the same, to
+rounding) until the simulated hand closes the gripper within tolerance of a stick's rest handle;
+from that control step on, it runs on the tool model (`compile_tool_model`: the arm, the sticks
+and the objects a stick can catch) with the rules, the arm's state handed over (from the start if an object is
+within a stick's reach at rest). Each reset is one `mj_setState`. `execute`, `execute_many` and `trajectory` take the same path for the same
+command and consume `env.rng` in the same order (the animals' walk, then the stick noise step
+by step): their results are bit-identical for the same seed.
 """
 
 from __future__ import annotations
@@ -54,10 +51,17 @@ from macob.envs.render import RenderMixin
 from macob.envs.world import ToolWorld
 from macob.scene import Scene, load_scene
 
-GRASP_MARGIN = 0.02     # m: the kinematic prediction's margin over the grasp tolerance
-
-__all__ = ["GRASP_MARGIN", "Mujoco3DEnv", "MujocoEnv", "PhysicsSettings", "SimulationError",
+__all__ = ["Mujoco3DEnv", "MujocoEnv", "PhysicsSettings", "SimulationError",
            "ToolWorld"]
+
+
+def _hinge_dofs(model: mujoco.MjModel, joints: tuple[str, ...]) -> np.ndarray:
+    """The dof addresses (n,) of the arm's joints, which must be hinges or slides."""
+    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joints]
+    kinds = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
+    if any(model.jnt_type[i] not in kinds for i in ids):
+        raise ValueError(f"the arm's joints {joints} must be hinges or slides")
+    return model.jnt_dofadr[ids].copy()
 
 
 class MujocoEnv(RenderMixin, Environment):
@@ -95,12 +99,13 @@ class MujocoEnv(RenderMixin, Environment):
                                 mujoco.MjData(self.tool_model), noise=self.noise, rng=self.rng)
         self._arm = ToolWorld(self._arm_scene(scene), self.arm_model,
                               mujoco.MjData(self.arm_model))
-        self._pose_data = mujoco.MjData(self.arm_model)   # forward kinematics of targets
         self.steps_per_movement = N_STEPS * self.physics.substeps
         self._dim = dim = scene.dim
         self._handles = np.array([s.handle for s in scene.sticks]).reshape(-1, dim)
         self._tol2 = np.array([s.tolerance for s in scene.sticks]) ** 2
-        self._margin2 = (np.array([s.tolerance for s in scene.sticks]) + GRASP_MARGIN) ** 2
+        self._arm_dofs = _hinge_dofs(self.arm_model, scene.arm.joints)
+        self._tool_dofs = _hinge_dofs(self.tool_model, scene.arm.joints)
+        self._arm_first = self._tools.quiet   # (at rest: no object within a stick's reach)
         self._animal_start = np.array([a.position for a in scene.animals]).reshape(-1, dim)
         self._index = {sub.name: np.arange(sub.start, sub.start + dim * sub.n_samples)
                        .reshape(dim, -1) for sub in self.layout.subspaces}
@@ -137,98 +142,92 @@ class MujocoEnv(RenderMixin, Environment):
         physics["servo_kv"] = (-self.model.actuator_biasprm[servo, 2]).tolist()
         return super().config() | {"physics": physics}
 
-    # -- targets ----------------------------------------------------------------------------
-    def _kinematic_hand(self, targets: np.ndarray) -> np.ndarray:
-        """Hand positions (k, dim) of joint targets (k, n_dofs), by the model's forward
-        kinematics (the arm-only model, whatever its chain)."""
-        m, d = self.arm_model, self._pose_data
-        qpos = self._arm.joint_qpos
-        hand = np.empty((len(targets), self._dim))
-        for i, target in enumerate(targets):
-            d.qpos[qpos] = np.pi * target[:-1]
-            mujoco.mj_kinematics(m, d)
-            hand[i] = d.site_xpos[self._arm.hand, :self._dim]
-        return hand
-
-    def _may_grasp(self, targets: np.ndarray) -> np.ndarray:
-        """(n,) bool: commands whose kinematic hand closes the gripper near a rest handle."""
-        is_open = targets[..., -1] >= 0.0
-        rows, steps = np.nonzero(is_open[:, :-1] & ~is_open[:, 1:])
-        near = np.zeros(len(targets), dtype=bool)
-        if rows.size:
-            hand = self._kinematic_hand(targets[rows, steps + 1])
-            d2 = ((hand[:, None, :] - self._handles[None]) ** 2).sum(axis=-1)
-            near[rows[(d2 < self._margin2).any(axis=1)]] = True
-        return near
-
-    # -- the two paths ----------------------------------------------------------------------
-    def _run_arm(self, targets: np.ndarray, record: bool = False):
-        """Arm-only movement: the hand (n, dim) and joints (n, n_joints) at the sample steps (or
-        every step with `record`), or None if the simulated hand closes the gripper within
-        tolerance of a stick's rest handle (a grasp: the tool model must run)."""
+    # -- one movement -----------------------------------------------------------------------
+    def _run_arm(self, targets: np.ndarray, keep: list, hand: np.ndarray, joints: np.ndarray):
+        """Run the movement on the arm-only model, writing the hand and joints (rad) of the
+        steps marked in `keep` into `hand` and `joints`, until the simulated hand closes the
+        gripper within tolerance of a stick's rest handle. Returns (t, j, state): that step
+        (N_STEPS if none), the rows written and (qpos, qvel, qacc_warmstart, time) just before
+        its physics steps."""
         world = self._arm
         m, d = world.model, world.data
         world.rewind()
-        ctrl = np.empty((N_STEPS, m.nu))
-        ctrl[:, world.servo] = np.pi * targets[:, :-1]
-        ctrl[:, world.fingers] = np.where(targets[:, -1:] >= 0.0, world.finger_open,
-                                          world.finger_closed)
+        ctrl = np.pi * targets[:, :-1]
         is_open = targets[:, -1] >= 0.0
         closing = np.zeros(N_STEPS, dtype=bool)
         closing[1:] = is_open[:-1] & ~is_open[1:]
-        keep = np.ones(N_STEPS, dtype=bool) if record else self._sample_step
-        look = (closing | keep).tolist()
-        closing, keep = closing.tolist(), keep.tolist()
-        n = sum(keep)
-        dim = self._dim
-        hand = np.empty((n, dim))
-        joints = np.empty((n, len(world.joint_qpos)))
-        site, k, j = world.hand, self.physics.substeps, 0
+        closing = closing.tolist()
+        dim, site, k, j = self._dim, world.hand, self.physics.substeps, 0
         step, kinematics = mujoco.mj_step, mujoco.mj_kinematics
         position = d.site_xpos[site, :dim]   # (a view, up to date after kinematics)
         qpos, joint_qpos = d.qpos, world.joint_qpos
         for t in range(N_STEPS):
             d.ctrl = ctrl[t]
-            step(m, d, k)
-            if look[t]:
+            if closing[t]:
+                state = (qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.time)
+                step(m, d, k)
                 kinematics(m, d)
-                if closing[t] and (((position - self._handles) ** 2).sum(axis=1)
-                                   < self._tol2).any():
-                    return None
+                if (((position - self._handles) ** 2).sum(axis=1) < self._tol2).any():
+                    world.check("a movement")
+                    return t, j, state
+            else:
+                step(m, d, k)
                 if keep[t]:
-                    hand[j] = position
-                    joints[j] = qpos[joint_qpos]
-                    j += 1
+                    kinematics(m, d)
+            if keep[t]:
+                hand[j] = position
+                joints[j] = qpos[joint_qpos]
+                j += 1
         world.check("a movement")
-        return hand, joints / np.pi
+        return N_STEPS, j, None
 
-    def _run_full(self, targets: np.ndarray, record: bool = False):
-        """Tool-model movement with the rules: samples {name: (n_samples, dim)} (or every step
-        with `record`) of the items that moved, the hand and the joints (T, n_joints)."""
+    def _hand_over(self, targets: np.ndarray, t: int, state):
+        """Put the tool world at control step t, the arm in the arm-only world's `state` (the
+        tools at rest: nothing has moved them yet)."""
+        world = self._tools
+        d = world.data
+        world.control(targets[t - 1])   # (the gripper state before step t)
+        qpos, qvel, warmstart, time = state
+        d.qpos[world.joint_qpos] = qpos[self._arm.joint_qpos]
+        d.qvel[self._tool_dofs] = qvel[self._arm_dofs]
+        d.qacc_warmstart[self._tool_dofs] = warmstart[self._arm_dofs]
+        d.time = time
+
+    def _run(self, targets: np.ndarray, record: bool = False):
+        """One movement: the hand (n, dim), {moved item: track (n, dim)}, the stick handles
+        {name: (n, dim)} (None: all at rest) and the joints (n, n_joints), at the samples (or
+        every step with `record`). It runs on the arm-only model until the simulated hand
+        closes the gripper near a stick's handle, then on the tool model with the rules."""
+        keep = np.ones(N_STEPS, dtype=bool) if record else self._sample_step
+        keep = keep.tolist()
+        n, dim = sum(keep), self._dim
+        hand = np.empty((n, dim))
+        joints = np.empty((n, len(self.scene.arm.joints)))
+        start, j = 0, 0
+        if self._arm_first:
+            start, j, state = self._run_arm(targets, keep, hand, joints)
+            if start == N_STEPS:
+                self.fast_movements += 1
+                return hand, {}, None, joints / np.pi
         world = self._tools
         world.rng, world.noise = self.rng, self.noise   # (a trial may swap env.rng)
-        m, d = world.model, world.data
         world.reset()
-        k, dim = self.physics.substeps, self._dim
-        steps = np.arange(N_STEPS) if record else self._steps
-        n = len(steps)
-        hand = np.empty((n, dim))
+        if start:
+            self._hand_over(targets, start, state)
+        m, d = world.model, world.data
+        k = self.physics.substeps
         ends = {s.name: np.empty((n, dim)) for s in self.scene.sticks}
         handles = {s.name: np.empty((n, dim)) for s in self.scene.sticks}
         objects = {o.name: np.empty((n, dim)) for o in world.objects}
-        joints = np.empty((n, len(self.scene.arm.joints)))
         moved_at = {}   # item -> first recorded row where it has moved
-        sample = np.ones(N_STEPS, dtype=bool) if record else self._sample_step
-        sample = sample.tolist()
-        j = 0
-        for t in range(N_STEPS):
+        for t in range(start, N_STEPS):
             world.control(targets[t])
             mujoco.mj_step(m, d, k)
             world.apply_rules()
-            if sample[t]:
+            if keep[t]:
                 world.kinematics()
                 hand[j] = d.site_xpos[world.hand, :dim]
-                joints[j] = d.qpos[world.joint_qpos] / np.pi
+                joints[j] = d.qpos[world.joint_qpos]
                 for s, stick in enumerate(self.scene.sticks):
                     if world.grasped[s]:
                         moved_at.setdefault(stick.name, j)
@@ -250,7 +249,7 @@ class MujocoEnv(RenderMixin, Environment):
                 track[:moved_at[name]] = self._rest_handles[name]
             else:
                 track[:] = self._rest_handles[name]
-        return hand, moved, handles, joints
+        return hand, moved, handles, joints / np.pi
 
     def _walk(self) -> np.ndarray:
         """The animals' random walks over one movement, (T, n_animals, dim): steps of
@@ -262,20 +261,9 @@ class MujocoEnv(RenderMixin, Environment):
                                    axis=-1)
         return self._animal_start + np.cumsum(steps, axis=0)
 
-    def _simulate(self, targets: np.ndarray, may_grasp: bool, record: bool = False):
-        """One movement on the arm-only model when no grasp can happen, else on the tool one:
-        hand, {moved item: track}, stick handles (None: all at rest), joints (at the samples,
-        or every step)."""
-        if not may_grasp:
-            arm = self._run_arm(targets, record)
-            if arm is not None:
-                self.fast_movements += 1
-                return arm[0], {}, None, arm[1]
-        return self._run_full(targets, record)
-
-    def _movement(self, targets: np.ndarray, may_grasp: bool) -> np.ndarray:
+    def _movement(self, targets: np.ndarray) -> np.ndarray:
         walk = self._walk()
-        hand, moved, _, _ = self._simulate(targets, may_grasp)
+        hand, moved, _, _ = self._run(targets)
         s = self._rest.copy()
         for name, track in moved.items():
             s[self._index[name]] = track.T
@@ -291,18 +279,16 @@ class MujocoEnv(RenderMixin, Environment):
         for i in range(len(motor)):
             targets = self.targets(motor[i:i + 1])
             try:
-                s[i] = self._movement(targets[0], self._may_grasp(targets)[0])
+                s[i] = self._movement(targets[0])
             except SimulationError as error:
                 raise SimulationError(f"{error} Motor command: {motor[i].tolist()}") from None
         return s
 
     def _trajectory(self, m: np.ndarray) -> Trajectory:
-        targets = self.targets(m[None])
-        may_grasp = self._may_grasp(targets)[0]
-        targets = targets[0]
+        targets = self.targets(m[None])[0]
         walk = self._walk()
         try:
-            hand, moved, handles, joints = self._simulate(targets, may_grasp, record=True)
+            hand, moved, handles, joints = self._run(targets, record=True)
         except SimulationError as error:
             raise SimulationError(f"{error} Motor command: {m.tolist()}") from None
         if handles is None:

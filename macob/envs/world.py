@@ -287,7 +287,7 @@ class ToolWorld:
             return False
         mujoco.mj_kinematics(m, d)
         self.fresh = True
-        placed = False
+        placed = grasped = False
         dim = self.dim
         for k in range(len(self.sticks)):
             if self.held[k]:
@@ -300,11 +300,13 @@ class ToolWorld:
                     self._hold(k)
                     d.eq_active[self.grasp_eq[k]] = 1
                     self.held[k] = self.grasped[k] = True
-                    placed = True
+                    placed = grasped = True
         if placed:
             mujoco.mj_kinematics(m, d)
+        if grasped:
+            self._update()   # (the objects of a stick grasped now can be caught now)
         caught = False
-        for j in np.flatnonzero(self._watch()):
+        for j in self._watching:
             gap = d.site_xpos[self.stick_ends[self.object_stick[j]], :dim] - \
                 self.object_bodies[j].rest
             if (gap * gap).sum() < self.object_tol2[j]:
@@ -313,7 +315,6 @@ class ToolWorld:
                 self.caught[j] = caught = True
         if caught:
             mujoco.mj_kinematics(m, d)
-        if placed or caught:
             self._update()
         return placed or caught
 
@@ -322,8 +323,16 @@ class ToolWorld:
         return ~self.caught & (self.grasped[self.object_stick] | self._catch_at_rest)
 
     def _update(self):
-        """Whether the rules must look at the state at steps without a closing gripper."""
-        self._active = bool((self.noise and self.held.any()) or self._watch().any())
+        """The objects to watch, and whether the rules must look at the state at steps without
+        a closing gripper."""
+        self._watching = np.flatnonzero(self._watch()).tolist()
+        self._active = bool((self.noise and self.held.any()) or self._watching)
+
+    @property
+    def quiet(self) -> bool:
+        """Whether the rules can fire only at a closing gripper (nothing held under noise, no
+        object a stick could catch): then a step without a closing gripper changes nothing."""
+        return not self._active
 
     def kinematics(self):
         """Bring site and body positions up to date (after `apply_rules`)."""
