@@ -27,6 +27,8 @@ Physics defaults (measured on the 2-core CPU machines with MuJoCo 4.0.1; figures
                objects within ~1e-7 of the rule's pose (h / 10: ~1e-5; 2 h: ~1e-3 and wrong
                outcomes, the soft weld lagging the hand across the 0.25 attach threshold).
     solimp     (0.99, 0.999, 0.001, 0.5, 2): near-rigid constraints.
+    islands    off: the constraints all bind to the arm, one island; discovering islands costs
+               more than it saves (results agree to rounding, ~1e-15).
 A blow-up (a MuJoCo warning, a non-finite state) raises `SimulationError`; it is never returned.
 """
 
@@ -137,6 +139,7 @@ def apply_physics(model: mujoco.MjModel, joints: tuple[str, ...], physics: Physi
                            f"this is {mujoco.__version__}: pip install -U mujoco")
     model.opt.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE
     model.opt.timestep = physics.timestep
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ISLAND)   # (one island: the arm)
     servo, _ = arm_actuators(model, joints)
     dofs = [model.jnt_dofadr[name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in joints]
     kp, kv = physics.gains(model.dof_armature[dofs].copy())
