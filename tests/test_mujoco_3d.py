@@ -82,7 +82,7 @@ def test_make_env_and_dimensions(env):
     assert env.layout == layout_of(env.scene)
     config = env.config()
     assert config["env"] == "mujoco-3d" and config["scene"] == "tool_arm_3d"
-    assert config["physics"]["servo_kp"] == [1e8] * 4
+    assert config["physics"]["servo_kp"] == [2.25e8] * 4
     same = make_env("mujoco", scene="tool_arm_3d", seed=0)
     motor = np.vstack([MAGNETIC, np.full(15, 0.3)])
     expected = make_env("mujoco-3d", seed=0).execute_many(motor)
@@ -134,7 +134,7 @@ def test_scripted_command_grasps_the_stick_and_catches_its_object(env, motor, st
 
 def test_random_babbling_rates_and_agreement(env, babbling):
     """Sticks are grasped in ~1.3 % of random commands, reachable objects moved in ~0.15 %;
-    every command agrees with the kinematic rules in its events, to ~1e-6 in its values."""
+    every command agrees with the kinematic rules in its events, to 1e-6 in its values."""
     motor, s = babbling
     events = moved(env, s)
     rates = dict(zip(TOOLS, events.mean(axis=0), strict=True))
@@ -153,7 +153,7 @@ def test_random_babbling_rates_and_agreement(env, babbling):
             rest = env.execute(np.zeros(15))[env.layout.slice(name)][:9].reshape(3, 3)
             if name != "hand":
                 assert (block != rest).any() == (want != rest).any(), (i, name)
-            np.testing.assert_allclose(block, want, atol=1e-5, err_msg=f"{i} {name}")
+            np.testing.assert_allclose(block, want, atol=1e-6, err_msg=f"{i} {name}")
 
 
 def test_fast_path_for_movements_without_grasp():

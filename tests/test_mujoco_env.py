@@ -93,7 +93,8 @@ def test_golden_cases(golden):
     s = env.execute_many(motor)
     assert (moved(env, s) == moved(env, expected, atol=1e-6)).all()   # 6 decimals
     errors = np.abs(s - expected)[:, keep(env.layout)].max(axis=1)
-    assert np.median(errors) <= 1e-3 and errors.max() <= 2e-2, errors
+    # no worse than the backend's first figures (median 6.8e-8, max 2.1e-7); now ~1e-8, 5e-8
+    assert np.median(errors) <= 6.8e-8 and errors.max() <= 2.1e-7, errors
 
 
 def test_fidelity_thousand_commands():
@@ -101,8 +102,9 @@ def test_fidelity_thousand_commands():
     motor = babble(n_random=1000, n_grasps=1000, seed=7)
     agree, errors, events = compare(motor)
     assert events[1000:].any(axis=1).all() and events[1000:, 2:].any(axis=1).sum() >= 300
-    assert agree.mean() >= 0.99
-    assert np.median(errors) <= 1e-3 and errors.max() <= 2e-2
+    assert agree.all()
+    # no worse than the backend's first figures (median 5.2e-8, max 4.9e-7); now ~7e-9, 1e-7
+    assert np.median(errors) <= 5.2e-8 and errors.max() <= 4.9e-7, errors
 
 
 def test_grasp_release_regrasp_follows_reference():

@@ -23,10 +23,11 @@ Two models. A movement runs on the arm-only model (`compile_models`: tools, anim
 removed; they are decoupled from the arm while nothing is grasped, so the arm moves the same, to
 rounding) until the simulated hand closes the gripper within tolerance of a stick's rest handle;
 from that control step on, it runs on the tool model (`compile_tool_model`: the arm, the sticks
-and the objects a stick can catch) with the rules, the arm's state handed over (from the start if an object is
-within a stick's reach at rest). Each reset is one `mj_setState`. `execute`, `execute_many` and `trajectory` take the same path for the same
-command and consume `env.rng` in the same order (the animals' walk, then the stick noise step
-by step): their results are bit-identical for the same seed.
+and the objects a stick can catch) with the rules, the arm's state handed over (from the start
+if an object is within a stick's reach at rest). Each reset is one `mj_setState`. `execute`,
+`execute_many` and `trajectory` take the same path for the same command and consume `env.rng`
+in the same order (the animals' walk, then the stick noise step by step): their results are
+bit-identical for the same seed.
 """
 
 from __future__ import annotations

@@ -17,11 +17,12 @@ Physics defaults (measured on the 2-core CPU machines with MuJoCo 4.0.1; figures
     timestep   2 ms.
     substeps   5 per control step: a control step lasts 10 ms of simulated time (a movement
                0.5 s; the DMP's own clock would say 2 s). The joints end every control step
-               within ~1e-7 rad of the targets (the DMP's targets jump by up to pi per step);
-               with 4 substeps the sensory vectors are off by up to ~1e-4, with 3 by ~1e-3.
-    servo_kp   400 * armature / timestep^2 (1e8 N m / rad for the scene's armature 1 kg m^2),
-    servo_kv   40 * armature / timestep (2e4 N m s / rad, critical damping of kp): with the
-               implicit gains one substep shrinks the tracking error about tenfold.
+               within ~1e-8 rad of the targets (the DMP's targets jump by up to pi per step).
+    servo_kp   900 * armature / timestep^2 (2.25e8 N m / rad for the scene's armature 1 kg m^2),
+    servo_kv   60 * armature / timestep (3e4 N m s / rad, critical damping of kp): with the
+               implicit gains one substep shrinks the tracking error by 1 / sqrt(1 + 60 + 900)
+               = 1 / 31 (by 1 / 21 with the earlier 400 and 40, whose errors against the
+               reference env were about 7 times larger after 5 substeps).
     solref     (timestep / 40, 1): the discrete integrator takes any time constant for equality
                rows (timeconst -> 0 is the rigid limit); h / 40 keeps held sticks and carried
                objects within ~1e-7 of the rule's pose (h / 10: ~1e-5; 2 h: ~1e-3 and wrong
@@ -43,8 +44,8 @@ from macob.scene import Scene
 
 DEFAULT_TIMESTEP = 0.002
 DEFAULT_SUBSTEPS = 5
-SERVO_KP_STEPS = 400.0  # kp = SERVO_KP_STEPS * armature / timestep^2
-SERVO_KV_STEPS = 40.0   # kv = SERVO_KV_STEPS * armature / timestep
+SERVO_KP_STEPS = 900.0  # kp = SERVO_KP_STEPS * armature / timestep^2
+SERVO_KV_STEPS = 60.0   # kv = SERVO_KV_STEPS * armature / timestep (critical: 2 sqrt(KP))
 SOLREF_STEPS = 40.0     # solref timeconst = timestep / SOLREF_STEPS
 DEFAULT_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
