@@ -225,3 +225,42 @@ def _can_render():
     except RenderError:
         return False
     return True
+
+
+def test_simulated_models():
+    """Frozen massless fingers, unlimited arm joints; the arm-only and tool models hold what
+    their movements need."""
+    env = make_env("mujoco", seed=0)
+
+    def bodies(model):
+        return {model.body(b).name for b in range(model.nbody)}
+
+    arm = {"world", "link1", "link2", "link3"}
+    assert bodies(env.arm_model) == arm
+    assert bodies(env.tool_model) == arm | {"stick1", "stick2", "magnetic1", "hookloop1"}
+    assert env.tool_model.neq == 4 and env.tool_model.nmocap == 0
+    assert {"finger_left", "cat", "static1", "magnetic2"} <= bodies(env.model)
+    for model in (env.model, env.arm_model, env.tool_model):
+        assert model.nu == 3 and not model.jnt_limited.any()
+        assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_DISCRETE
+    assert env.model.body("finger_left").mass[0] == 0.0
+    assert env.model.nv == env.tool_model.nv + 8   # 4 unmovable objects x 2 slides
+
+
+def test_arm_prefix_hands_over_to_the_tool_model(monkeypatch):
+    """Starting on the arm-only model and switching at the grasp gives, to rounding, what the
+    tool model gives on its own, with the random stream consumed the same way."""
+    motor = np.vstack([babble(n_random=4, n_grasps=12, seed=3), [REGRASP]])
+    env = make_env("mujoco", seed=1, noise=0.1)
+    whole = make_env("mujoco", seed=1, noise=0.1)
+    monkeypatch.setattr(whole, "_arm_first", False)
+    for m in motor:   # every step: a state handed over without its velocities is off by ~1e-14
+        a, b = env.trajectory(m), whole.trajectory(m)
+        np.testing.assert_allclose(a.joints, b.joints, atol=2e-15, rtol=0)
+        for name in ("hand", "stick1", "stick2", "magnetic1", "hookloop1"):
+            np.testing.assert_allclose(a.positions[name], b.positions[name], atol=2e-15, rtol=0)
+    s, expected = env.execute_many(motor), whole.execute_many(motor)
+    np.testing.assert_allclose(s, expected, atol=2e-15, rtol=0)
+    assert (moved(env, s) == moved(whole, expected)).all()
+    assert env.fast_movements >= 8 and whole.fast_movements == 0
+    assert env.rng.bit_generator.state == whole.rng.bit_generator.state
