@@ -198,6 +198,7 @@ def compile_models(scene: Scene, physics: PhysicsSettings):
     arm = _edited(scene, _arm_bodies(full, scene))
     for model in (full, arm):
         apply_physics(model, scene.arm.joints, physics)
+    arm.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)   # (it has none)
     return full, arm
 
 
