@@ -153,7 +153,8 @@ class MujocoEnv(RenderMixin, Environment):
         world = self._arm
         m, d = world.model, world.data
         world.rewind()
-        ctrl = np.pi * targets[:, :-1]
+        ctrl = np.zeros((N_STEPS, m.nu))   # (the fingers are frozen: the servos only)
+        ctrl[:, world.servo] = np.pi * targets[:, :-1]
         is_open = targets[:, -1] >= 0.0
         closing = np.zeros(N_STEPS, dtype=bool)
         closing[1:] = is_open[:-1] & ~is_open[1:]
