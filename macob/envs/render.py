@@ -65,6 +65,8 @@ _default_backend()
 
 import mujoco  # noqa: E402  (after MUJOCO_GL is set)
 
+from macob.envs.world import ToolWorld  # noqa: E402
+
 
 def _context_class():
     backend = gl_backend()
@@ -144,8 +146,6 @@ class Player:
     """Kinematic playback of trajectories on a scene's model (its own MjModel / MjData)."""
 
     def __init__(self, scene):
-        from macob.envs.mujoco import ToolWorld
-
         model = mujoco.MjModel.from_xml_path(str(scene.path))
         self.scene = scene
         self.world = ToolWorld(scene, model, mujoco.MjData(model))
