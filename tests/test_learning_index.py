@@ -7,6 +7,7 @@ import pytest
 
 from macob.learning import GrowingIndex
 from macob.learning.index import _distances_coord_major, distances_to
+from macob.learning.scan import VaryingScan, sq_distances32
 
 
 def brute_force(points, q, k):
@@ -246,3 +247,93 @@ def test_neighbourhood_nearest_gives_the_index_answer_and_a_true_gap():
     dup = GrowingIndex(dim)
     dup.add(np.vstack([pts[:50], pts[:5]]))  # duplicate points: left to the index
     assert dup.neighbourhood(pts[0], 32).nearest(pts[0], 10) is None
+
+
+def flat_outcomes(rng, n, dim=93, late=(40, 41), late_from=None):
+    """Outcomes like the flat 93-D space: a third of the coordinates vary at every step, the
+    `late` ones start varying at point `late_from`, the others never vary; a quarter of the
+    points are exact copies and a coarse grid in a few coordinates makes equal distances."""
+    pts = np.tile(rng.uniform(-1.5, 1.5, dim), (n, 1))
+    moving = np.arange(0, dim, 3)
+    pts[:, moving] = rng.uniform(-1.5, 1.5, (n, len(moving)))
+    pts[:, moving[:4]] = rng.integers(-3, 4, (n, 4)) * 0.5
+    start = n // 2 if late_from is None else late_from
+    pts[start:, list(late)] = rng.uniform(-1.5, 1.5, (n - start, len(late)))
+    copies = rng.integers(1, n, n // 4)
+    pts[copies] = pts[rng.integers(0, copies)]  # copies of earlier points
+    return pts
+
+
+def scan_queries(rng, pts, dim=93):
+    """Uniform goals, stored points, and stored points moved only in constant coordinates (whose
+    distances tie with those of other points sharing their varying coordinates)."""
+    moved = pts[rng.integers(0, len(pts), 5)].copy()
+    moved[:, 2] += 0.25
+    grid = pts[rng.integers(0, len(pts), 5)].copy()
+    grid[:, 0] = 0.25  # halfway between grid values: many equal distances
+    return np.vstack([rng.uniform(-1.5, 1.5, (8, dim)), pts[rng.integers(0, len(pts), 5)],
+                      moved, grid])
+
+
+@pytest.mark.parametrize("backend", ["scan", "brute"])
+def test_flat_space_equals_brute_force_as_coordinates_start_varying(backend):
+    rng = np.random.default_rng(30)
+    pts = flat_outcomes(rng, 1200, late_from=700)
+    index = GrowingIndex(93, backend=backend)
+    for start, stop in ((0, 1), (1, 9), (9, 300), (300, 700), (700, 701), (701, 1200)):
+        index.add(pts[start:stop])  # batches of 1, 8 (one at a time inside) and more
+        assert_brute(index, pts[:stop], scan_queries(rng, pts[:stop]), [1, 2, 10, 50])
+    assert index.n_unique < 1200
+    if backend == "scan":  # the two late coordinates joined the scanned ones
+        assert 40 in index._scan.cols and 41 in index._scan.cols
+
+
+def test_scan_one_point_at_a_time_and_after_pickling():
+    rng = np.random.default_rng(31)
+    pts = flat_outcomes(rng, 400, late_from=250)
+    index = GrowingIndex(93)
+    assert index.backend == "scan"
+    for i, p in enumerate(pts):
+        index.add(p)
+        if i % 37 == 0 or i in (249, 250, 251):
+            assert_brute(index, pts[:i + 1], scan_queries(rng, pts[:i + 1])[::3], [1, 3])
+    clone = pickle.loads(pickle.dumps(index))
+    q = scan_queries(rng, pts)
+    for k in (1, 5):
+        np.testing.assert_array_equal(clone.query(q, k)[1], index.query(q, k)[1])
+        np.testing.assert_array_equal(clone.query(q, k)[0], index.query(q, k)[0])
+
+
+def test_scan_kernel_equals_its_plain_body_and_respects_its_error_bound():
+    rng = np.random.default_rng(32)
+    pts = flat_outcomes(rng, 600)
+    scan = VaryingScan(93)
+    scan.extend(pts, pts)
+    q = scan_queries(rng, pts)
+    compiled = scan.candidates(q, 3)
+    plain = scan.candidates(q, 3, kernel=sq_distances32.py_func)
+    for a, b in zip(compiled, plain):  # the same candidates, and bounds equal to rounding
+        np.testing.assert_allclose(a, b, rtol=1e-6)
+    out = np.empty((len(q), len(pts)), dtype=np.float32)
+    sq_distances32(scan.data[:len(pts)], q[:, scan.cols].astype(np.float32), out)
+    exact = ((q[:, None, scan.cols] - pts[None, :, scan.cols]) ** 2).sum(axis=2)
+    assert np.all(np.abs(out - exact) <= 1e-5 * (exact + 1e-6))
+    rows, points, bound = compiled
+    full = distances_to(q[:, None, :] - pts[None])
+    outside = np.ones(full.shape, dtype=bool)
+    outside[rows, points] = False
+    assert np.all(full[outside] >= np.repeat(bound[:, None], len(pts), axis=1)[outside])
+
+
+def test_scan_falls_back_beyond_the_float32_range():
+    rng = np.random.default_rng(33)
+    pts = rng.uniform(-1, 1, (300, 40))
+    index = GrowingIndex(40)
+    index.add(pts)
+    q = rng.uniform(-1, 1, (3, 40))
+    q[0, 5] = 3e17
+    assert_brute(index, pts, q, [1, 4])
+    big = pts.copy()
+    big[7, 3] = -2e17
+    index.add(big[7])
+    assert_brute(index, np.vstack([pts, big[7]]), q[1:], [1, 4])

@@ -38,8 +38,10 @@ Structure
   (`_ScipyTree`): 215 us instead of 320 us in that 12-D case. `backend="sklearn"` is kept for
   comparison; the answers are identical.
 * Above 32 dimensions (the 93-D flat outcome space) a tree prunes almost nothing, and the "auto"
-  backend scans all distinct points by one BLAS product instead (|p|^2 - 2 p.q + |q|^2 with a
-  rigorous rounding bound, the candidates then re-checked with the fixed formula).
+  backend scans all distinct points instead ("scan": `macob.learning.scan.VaryingScan`, a float32
+  pass over the coordinates that vary among the stored points with a rigorous rounding bound;
+  the candidates are then re-checked with the fixed formula). The plain "brute" backend does the
+  same scan by one float64 BLAS product over every coordinate (|p|^2 - 2 p.q + |q|^2).
 
 `Neighbourhood` is a frozen local copy of the index around a centre point that answers queries
 from nearby points with identical results (used by the LWLR inverse, whose finite-difference and
@@ -53,6 +55,7 @@ import math
 import numpy as np
 
 from macob.learning._blas import one_blas_thread
+from macob.learning.scan import VaryingScan
 
 __all__ = ["GrowingIndex", "Neighbourhood", "distances_to"]
 
@@ -260,7 +263,8 @@ class GrowingIndex:
 
     dim: number of coordinates. buffer_size: most recent distinct points searched by brute force
     before they are merged into a tree. backend: "scipy" (cKDTree), "sklearn" (KDTree), "brute"
-    (a BLAS scan with exact re-check; no trees) or "auto" (default: "brute" above 32 dimensions,
+    (a float64 BLAS scan with exact re-check; no trees), "scan" (a float32 scan over the varying
+    coordinates with exact re-check; no trees) or "auto" (default: "scan" above 32 dimensions,
     where trees prune little, else "scipy").
 
     `add(x)` with x (dim,) or (n, dim); `query(x, k)` -> (distances float64, indices int64) with
@@ -272,11 +276,11 @@ class GrowingIndex:
     def __init__(self, dim: int, *, buffer_size: int = 256, backend: str = "auto"):
         if int(dim) != dim or dim < 1:
             raise ValueError(f"GrowingIndex: dim must be a positive integer, got {dim!r}")
-        choices = sorted([*_BACKENDS, "brute", "auto"])
+        choices = sorted([*_BACKENDS, "brute", "scan", "auto"])
         if backend not in choices:
             raise ValueError(f"GrowingIndex: backend must be one of {choices}, got {backend!r}")
         if backend == "auto":
-            backend = "brute" if dim > _BRUTE_ABOVE_DIM else "scipy"
+            backend = "scan" if dim > _BRUTE_ABOVE_DIM else "scipy"
         if buffer_size < 1:
             raise ValueError(f"GrowingIndex: buffer_size must be >= 1, got {buffer_size!r}")
         self.dim = int(dim)
@@ -291,7 +295,8 @@ class GrowingIndex:
         self._last = np.empty(0, dtype=_INT)  # last insertion index of each distinct point
         self._next = np.empty(0, dtype=_INT)  # next insertion of the same point, or -1
         self._uid = np.empty(0, dtype=_INT)  # distinct point of each insertion
-        self._sqnorm = np.empty(0)  # squared norm of each distinct point (brute backend)
+        self._sqnorm = np.empty(0)  # squared norm of each distinct point (brute, scan backends)
+        self._scan = VaryingScan(self.dim) if backend == "scan" else None
         self._table: _RowTable | None = _RowTable()
         self._reset_trees()
 
@@ -308,7 +313,7 @@ class GrowingIndex:
 
     def _compact(self) -> None:
         """Merge the buffer into the mid tree, or everything into the big tree."""
-        if self.backend == "brute":
+        if self._scanned:
             return
         nu, a = self._nu, self._a
         mid_cap = max(4 * self.buffer_size, int(math.sqrt(2.0 * self.buffer_size * a)))
@@ -319,11 +324,19 @@ class GrowingIndex:
             self._mid = self._build(a, nu)
             self._b = nu
 
+    @property
+    def _scanned(self) -> bool:
+        """Whether queries scan every distinct point (no trees)."""
+        return self.backend in ("brute", "scan")
+
     def _ensure_trees(self) -> None:
-        if self._table is None:  # after unpickling: rebuild the hash table and one big tree
+        if self._table is None:  # after unpickling: rebuild the hash table, scan and big tree
             self._table = _RowTable()
             if self._nu:
                 self._table.insert_many(np.arange(self._nu), self._points, self._nu)
+            if self.backend == "scan":
+                self._scan = VaryingScan(self.dim)
+                self._scan.extend(self._points[:self._nu], self._points[:self._nu])
             self._reset_trees()
             if self._nu > self.buffer_size:
                 self._compact()
@@ -336,7 +349,7 @@ class GrowingIndex:
             _first=self._first[:nu].copy(), _last=self._last[:nu].copy(),
             _next=self._next[:n].copy(), _uid=self._uid[:n].copy(),
             _sqnorm=self._sqnorm[:nu].copy(),
-            _table=None, _big=None, _mid=None, _a=0, _b=0,
+            _table=None, _scan=None, _big=None, _mid=None, _a=0, _b=0,
         )
         return state
 
@@ -359,6 +372,8 @@ class GrowingIndex:
                                         self._next, self._uid, self._sqnorm))
         if self._table is not None:
             total += self._table.nbytes()
+        if self._scan is not None:
+            total += self._scan.nbytes()
         return total + sum(t.nbytes() for t in (self._big, self._mid) if t is not None)
 
     # ------------------------------------------------------------------ data access
@@ -393,7 +408,7 @@ class GrowingIndex:
             self._count = _grown(self._count, nu_new)
             self._first = _grown(self._first, nu_new)
             self._last = _grown(self._last, nu_new)
-            if self.backend == "brute":
+            if self._scanned:
                 self._sqnorm = _grown(self._sqnorm, nu_new)
 
     def add(self, x) -> None:
@@ -416,8 +431,10 @@ class GrowingIndex:
         if u < 0:
             u = nu
             self._points[u] = x
-            if self.backend == "brute":
+            if self._scanned:
                 self._sqnorm[u] = x @ x
+            if self._scan is not None:
+                self._scan.extend(x[None], self._points[:nu + 1])
             self._count[u] = 1
             self._first[u] = i
             self._nu = nu + 1
@@ -452,8 +469,10 @@ class GrowingIndex:
         self._reserve(i0 + m, nu0 + n_new)
         uid_rows[new] = np.arange(nu0, nu0 + n_new)
         self._points[nu0:nu0 + n_new] = rows[new]
-        if self.backend == "brute":
+        if self._scanned:
             self._sqnorm[nu0:nu0 + n_new] = np.einsum("ij,ij->i", rows[new], rows[new])
+        if self._scan is not None:
+            self._scan.extend(rows[new], self._points[:nu0 + n_new])
         self._nu = nu0 + n_new
         if n_new:
             self._table.insert_many(uid_rows[new], self._points, self._nu)
@@ -485,7 +504,9 @@ class GrowingIndex:
         """Candidate distinct points for queries q (r, dim): (uids (r, c), exact distances (r, c),
         bound (r,)). Every distinct point that is not a candidate is at exact distance >= bound
         (inf when all are candidates)."""
-        if self.backend == "brute":
+        if self.backend == "scan" and self._scan.can_answer(q):
+            return self._varying_candidates(q, kq)
+        if self._scanned:
             return self._scan_candidates(q, kq)
         r = len(q)
         bound = np.full(r, np.inf)
@@ -538,15 +559,32 @@ class GrowingIndex:
         d2 += qq[:, None]
         kth = np.partition(d2, kq, axis=1)[:, kq]
         rows, cols = np.nonzero(d2 <= (kth + 2.0 * err)[:, None])
-        counts = np.bincount(rows, minlength=r)
-        width = int(counts.max())
-        u = np.repeat(cols[np.cumsum(counts) - counts][:, None], width, axis=1)  # pad: 1st
-        d = np.full((r, width), np.inf)
-        pos = np.arange(len(rows)) - (np.cumsum(counts) - counts)[rows]
-        u[rows, pos] = cols
-        d[rows, pos] = distances_to(points[cols] - q[rows])
-        bound = np.sqrt(np.maximum(kth + err, 0.0)) * (1.0 - _REL)
+        u, d = self._padded(q, rows, cols)
+        return u, d, np.sqrt(np.maximum(kth + err, 0.0)) * (1.0 - _REL)
+
+    def _varying_candidates(self, q: np.ndarray, kq: int):
+        """`_candidates` by the float32 scan over the varying coordinates (the "scan" backend)."""
+        nu = self._nu
+        if nu <= kq + 1:
+            u = np.broadcast_to(np.arange(nu), (len(q), nu))
+            return u, distances_to(self._points[u] - q[:, None, :]), np.full(len(q), np.inf)
+        rows, cols, bound = self._scan.candidates(q, kq)
+        u, d = self._padded(q, rows, cols)
         return u, d, bound
+
+    def _padded(self, q: np.ndarray, rows: np.ndarray, cols: np.ndarray):
+        """Candidate pairs (query row, distinct point), by row then point, as (uids (r, c),
+        exact distances (r, c)); a short row is padded with its first candidate."""
+        r = len(q)
+        counts = np.bincount(rows, minlength=r)
+        starts = np.cumsum(counts) - counts
+        width = int(counts.max())
+        u = np.repeat(cols[starts][:, None], width, axis=1)  # pad: 1st
+        d = np.full((r, width), np.inf)
+        pos = np.arange(len(rows)) - starts[rows]
+        u[rows, pos] = cols
+        d[rows, pos] = distances_to(self._points[cols] - q[rows])
+        return u, d
 
     def _select(self, u: np.ndarray, d: np.ndarray, bound: np.ndarray, k: int,
                 uid_sorted: bool = False):
@@ -632,11 +670,11 @@ class GrowingIndex:
     def _knn(self, q: np.ndarray, k: int):
         """Exact k-NN of q (r, dim), 1 <= k <= len(self)."""
         self._ensure_trees()
-        if k == 1 and len(q) == 1 and self.backend != "brute":
+        if k == 1 and len(q) == 1 and not self._scanned:
             found = self._nearest(q[0])
             if found is not None:
                 return found
-        if self.backend == "brute" and len(q) > _BRUTE_ROWS:
+        if self._scanned and len(q) > _BRUTE_ROWS:
             parts = [self._knn(q[i:i + _BRUTE_ROWS], k) for i in range(0, len(q), _BRUTE_ROWS)]
             return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))
         kq = k

@@ -31,8 +31,7 @@ class InterestModel:
         self.rate = float(rate)
         self.form = form
         self.progress = 0.0
-        self._goals = GrowingIndex(len(low))
-        self._previous_goals: list[np.ndarray] = []
+        self._goals = GrowingIndex(len(low))  # every goal, in order (it stores their coordinates)
         self._outcomes: list[np.ndarray] = []
 
     @staticmethod
@@ -55,10 +54,9 @@ class InterestModel:
             if self.form == "code":
                 progress = abs(self._norm(goal - previous) / self.dist_max - now)
             else:
-                old_goal = self._previous_goals[j]
+                old_goal = self._goals.points(j)
                 progress = self._norm(old_goal - previous) / self.dist_max - now
             self.progress += (progress - self.progress) * self.rate
         self._goals.add(goal)
-        self._previous_goals.append(np.array(goal, dtype=float))
         self._outcomes.append(np.array(outcome, dtype=float))
         return self.interest
