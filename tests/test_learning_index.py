@@ -312,7 +312,7 @@ def test_scan_kernel_equals_its_plain_body_and_respects_its_error_bound():
     q = scan_queries(rng, pts)
     compiled = scan.candidates(q, 3)
     plain = scan.candidates(q, 3, kernel=sq_distances32.py_func)
-    for a, b in zip(compiled, plain):  # the same candidates, and bounds equal to rounding
+    for a, b in zip(compiled, plain, strict=True):  # the same candidates; bounds to rounding
         np.testing.assert_allclose(a, b, rtol=1e-6)
     out = np.empty((len(q), len(pts)), dtype=np.float32)
     sq_distances32(scan.data[:len(pts)], q[:, scan.cols].astype(np.float32), out)

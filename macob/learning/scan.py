@@ -1,4 +1,4 @@
-"""Candidate filter for exact k-NN in many dimensions: a float32 scan over the coordinates that vary.
+"""Candidate filter for exact k-NN in many dimensions: a float32 scan over the varying coordinates.
 
 `VaryingScan` keeps a float32 copy of a growing set of float64 points, restricted to the
 coordinates in which some point differs from the first one (the *varying* coordinates; the
