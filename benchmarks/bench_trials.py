@@ -4,8 +4,10 @@
     python benchmarks/bench_trials.py --envs reference --iterations 20000 --archs RmB M-NN-AMB
 
 Every (environment, architecture) is one real trial (`macob.explore`, checkpoints on disk, seed
-0) in a fresh process on one core. The process's CPU time is read at every checkpoint, so one
-100,000-iteration trial also gives the time of its first 20,000 iterations. CPU time rather than
+0) in a fresh process on one core. The process's CPU time is read at every checkpoint (every 2,000
+iterations), so one 100,000-iteration trial also gives the time of its first 20,000 iterations,
+and the cost of an iteration at 10k, 50k and 100k points (the CPU time of the 2,000 iterations
+that end there, divided by 2,000): how the cost grows with the database. CPU time rather than
 wall time: the machine may be shared, and the trial is single-threaded, so on an idle machine
 the two agree. Peak memory is the child's maximum resident set size (the library, the
 environment, the explorer's models and one checkpoint buffer).
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -24,6 +27,8 @@ import time
 from macob.explore.architectures import ARCHITECTURES
 
 MARKS = (20_000, 100_000)
+POINTS = (10_000, 50_000, 100_000)
+STEP = 2_000  # checkpoint interval
 
 
 def child(arch: str, env: str, iterations: int) -> dict:
@@ -43,7 +48,7 @@ def child(arch: str, env: str, iterations: int) -> dict:
     with tempfile.TemporaryDirectory() as out:
         begin, wall = time.process_time(), time.perf_counter()
         explore(arch=arch, env=env, iterations=iterations, seed=0, out=f"{out}/trial",
-                checkpoint_every=2000)
+                checkpoint_every=STEP)
         wall = time.perf_counter() - wall
     return {"arch": arch, "env": env, "iterations": iterations, "cpu": cpu, "wall": wall,
             "max_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
@@ -63,7 +68,8 @@ def main(argv=None):
     rows = []
     print(f"{'env':>9} {'architecture':>12} " + " ".join(
         f"{f'{m // 1000}k it. (s)':>13} {'ms / it.':>9}" for m in MARKS if m <= args.iterations)
-        + f" {'peak MB':>8}", flush=True)
+        + "".join(f" {f'at {p // 1000}k':>8}" for p in POINTS if p <= args.iterations)
+        + f" {'peak MB':>8}  load", flush=True)
     for env in args.envs:
         for arch in args.archs:
             run = subprocess.run([sys.executable, __file__, "--child", arch, env,
@@ -76,8 +82,13 @@ def main(argv=None):
                 if mark <= args.iterations:
                     seconds = row["cpu"][str(mark)]
                     cells.append(f"{seconds:>13.1f} {seconds / mark * 1e3:>9.3f}")
-            print(f"{env:>9} {arch:>12} " + " ".join(cells) + f" {row['max_rss_mb']:>8.0f}",
-                  flush=True)
+            for p in POINTS:
+                if p <= args.iterations:
+                    ms = (row["cpu"][str(p)] - row["cpu"].get(str(p - STEP), 0.0)) / STEP * 1e3
+                    cells.append(f"{ms:>8.3f}")
+            row["load"] = os.getloadavg()
+            print(f"{env:>9} {arch:>12} " + " ".join(cells) + f" {row['max_rss_mb']:>8.0f}  "
+                  + " ".join(f"{x:.1f}" for x in row["load"]), flush=True)
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=1)
