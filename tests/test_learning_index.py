@@ -7,6 +7,7 @@ import pytest
 
 from macob.learning import GrowingIndex
 from macob.learning.index import _distances_coord_major, distances_to
+from macob.learning.rows import add_rows, rehash, table_size
 from macob.learning.scan import VaryingScan, sq_distances32
 
 
@@ -337,3 +338,35 @@ def test_scan_falls_back_beyond_the_float32_range():
     big[7, 3] = -2e17
     index.add(big[7])
     assert_brute(index, np.vstack([pts, big[7]]), q[1:], [1, 4])
+
+
+def test_row_kernels_equal_their_plain_bodies():
+    rng = np.random.default_rng(34)
+    pts = duplicate_heavy(rng, 500, 3)
+    arrays = {}
+    for name, add, re_hash in (("compiled", add_rows, rehash),
+                               ("plain", add_rows.py_func, rehash.py_func)):
+        points = np.zeros((500, 3))
+        count, first, last = (np.zeros(500, dtype=np.int32) for _ in range(3))
+        nxt, uid = np.full(500, -1, dtype=np.int32), np.zeros(500, dtype=np.int32)
+        slots = np.full(table_size(250), -1, dtype=np.int32)
+        nu, top = add(pts[:250], points, 0, slots, count, first, last, nxt, uid, 0)
+        slots = np.full(table_size(500), -1, dtype=np.int32)  # grown: rehash, then the rest
+        re_hash(points, nu, slots)
+        nu, top2 = add(pts[250:], points, nu, slots, count, first, last, nxt, uid, 250)
+        arrays[name] = (nu, max(top, top2), points[:nu], count[:nu], first[:nu], last[:nu], nxt,
+                        uid, slots)
+    for a, b in zip(arrays["compiled"], arrays["plain"], strict=True):
+        np.testing.assert_array_equal(a, b)
+    nu, top, points, count, first, last, nxt, uid, _ = arrays["compiled"]
+    distinct, index_of, copies = np.unique(pts, axis=0, return_index=True, return_counts=True)
+    assert nu == len(distinct) and top == copies.max()
+    np.testing.assert_array_equal(points, pts[np.sort(index_of)])  # by first insertion
+    np.testing.assert_array_equal(points[uid], pts)
+    np.testing.assert_array_equal(first, np.sort(index_of))
+    for u in range(nu):  # each unique's linked list holds its insertions in order
+        chain = [first[u]]
+        while nxt[chain[-1]] >= 0:
+            chain.append(nxt[chain[-1]])
+        np.testing.assert_array_equal(chain, np.flatnonzero(uid == u))
+        assert chain[-1] == last[u] and len(chain) == count[u]

@@ -16,8 +16,9 @@ or as one batch gives bit-identical answers, distances included.
 Structure
 ---------
 * Points are deduplicated: each distinct point (a *unique*, numbered in order of first insertion)
-  is stored once with its number of copies and a linked list of its insertion indices. The
-  "object at rest" outcome that repeats tens of thousands of times costs one row.
+  is stored once with its number of copies and a linked list of its insertion indices (found
+  and inserted through a hash table by the kernels of `macob.learning.rows`). The "object at
+  rest" outcome that repeats tens of thousands of times costs one row.
 * The uniques live in at most two static trees (`scipy.spatial.cKDTree` by default; a `big` tree
   over the oldest uniques and a `mid` tree over more recent ones) plus a brute-force buffer of at
   most `buffer_size` newest uniques. A full buffer is merged into the mid tree; when the mid tree
@@ -55,6 +56,7 @@ import math
 import numpy as np
 
 from macob.learning._blas import one_blas_thread
+from macob.learning.rows import add_rows, rehash, table_size
 from macob.learning.scan import VaryingScan
 
 __all__ = ["GrowingIndex", "Neighbourhood", "distances_to"]
@@ -66,6 +68,7 @@ _INT = np.int32  # stored indices and counts (half the memory of int64; 2**31 po
 # above this dimension a k-d tree prunes little (a uniform goal in the 93-D flat space is far from
 # every stored outcome): the "auto" backend scans by BLAS instead
 _BRUTE_ABOVE_DIM = 32
+_ADD_ROWS = 4096  # rows inserted together (room for as many new uniques is reserved)
 _BRUTE_ROWS = 16  # queries scanned together by the brute backend (memory: rows x n floats)
 
 
@@ -164,89 +167,6 @@ def _node_bytes(size: int, dim: int) -> int:
 _BACKENDS = {"scipy": _ScipyTree, "sklearn": _SklearnTree}
 
 
-class _RowTable:
-    """Open-addressing hash table mapping distinct float64 rows to their unique number.
-
-    The rows themselves are stored by the owner (`points`); the table holds only int32 slots
-    (-1 = empty), at most half full, keyed by Python's hash of the row's bytes (the layout may
-    vary between processes; lookups do not). Rows are compared bit for bit, which is exact
-    equality since the owner stores no -0.0 and no NaN.
-    """
-
-    def __init__(self):
-        self._slots = np.full(64, -1, dtype=_INT)
-        self._mask = 63
-
-    @staticmethod
-    def keys(rows: np.ndarray) -> list:
-        """The bytes of each row of a C-contiguous (m, dim) float64 array."""
-        return rows.view(np.dtype((np.void, rows.shape[1] * 8))).ravel().tolist()
-
-    def _homes(self, keys: list) -> np.ndarray:
-        return np.array([hash(k) for k in keys], dtype=np.int64) & self._mask
-
-    def find(self, key: bytes, points: np.ndarray) -> int:
-        """Unique number of the row whose bytes are `key`, or -1."""
-        slots, mask = self._slots, self._mask
-        slot = hash(key) & mask
-        while True:
-            u = int(slots[slot])
-            if u < 0:
-                return -1
-            if points[u].tobytes() == key:
-                return u
-            slot = (slot + 1) & mask
-
-    def insert(self, u: int, key: bytes, points: np.ndarray, n_unique: int) -> None:
-        """Insert unique u (absent from the table) whose row's bytes are `key`."""
-        if 2 * n_unique > len(self._slots):
-            self.insert_many(np.array([u]), points, n_unique)
-            return
-        slots, mask = self._slots, self._mask
-        slot = hash(key) & mask
-        while slots[slot] >= 0:
-            slot = (slot + 1) & mask
-        slots[slot] = u
-
-    def find_many(self, rows: np.ndarray, points: np.ndarray) -> np.ndarray:
-        """Unique numbers of (m, dim) rows, -1 where absent."""
-        out = np.full(len(rows), -1, dtype=np.int64)
-        active = np.arange(len(rows))
-        slot = self._homes(self.keys(rows))
-        while active.size:
-            u = self._slots[slot]
-            full = u >= 0
-            active, slot, u = active[full], slot[full], u[full]
-            same = (points[u] == rows[active]).all(axis=1)
-            out[active[same]] = u[same]
-            active, slot = active[~same], (slot[~same] + 1) & self._mask
-        return out
-
-    def insert_many(self, uids: np.ndarray, points: np.ndarray, n_unique: int) -> None:
-        """Insert uniques `uids` (absent from the table, distinct) whose rows are points[uids]."""
-        if 2 * n_unique > len(self._slots):  # grow (at most half full) and re-insert everything
-            size = 64
-            while size < 2 * n_unique:
-                size *= 2
-            self._slots = np.full(size, -1, dtype=_INT)
-            self._mask = size - 1
-            uids = np.arange(n_unique, dtype=np.int64)
-        pending = np.asarray(uids, dtype=np.int64)
-        slot = self._homes(self.keys(points[pending]))
-        while pending.size:
-            # among the pending uniques that see a free slot, the first one per slot takes it
-            cand = np.flatnonzero(self._slots[slot] < 0)
-            taken_slots, first = np.unique(slot[cand], return_index=True)
-            winners = cand[first]
-            self._slots[taken_slots] = pending[winners]
-            placed = np.zeros(pending.size, dtype=bool)
-            placed[winners] = True
-            pending, slot = pending[~placed], (slot[~placed] + 1) & self._mask
-
-    def nbytes(self) -> int:
-        return self._slots.nbytes
-
-
 def _grown(a: np.ndarray, need: int, fill=0) -> np.ndarray:
     """`a` with room for at least `need` rows (capacity at least doubles, so appends cost O(1)
     amortised; a large batch gets exactly the room it needs)."""
@@ -297,7 +217,7 @@ class GrowingIndex:
         self._uid = np.empty(0, dtype=_INT)  # distinct point of each insertion
         self._sqnorm = np.empty(0)  # squared norm of each distinct point (brute, scan backends)
         self._scan = VaryingScan(self.dim) if backend == "scan" else None
-        self._table: _RowTable | None = _RowTable()
+        self._slots: np.ndarray | None = np.full(table_size(0), -1, dtype=_INT)  # hash table
         self._reset_trees()
 
     # ------------------------------------------------------------------ structure
@@ -330,10 +250,9 @@ class GrowingIndex:
         return self.backend in ("brute", "scan")
 
     def _ensure_trees(self) -> None:
-        if self._table is None:  # after unpickling: rebuild the hash table, scan and big tree
-            self._table = _RowTable()
-            if self._nu:
-                self._table.insert_many(np.arange(self._nu), self._points, self._nu)
+        if self._slots is None:  # after unpickling: rebuild the hash table, scan and big tree
+            self._slots = np.full(table_size(self._nu), -1, dtype=_INT)
+            rehash(self._points, self._nu, self._slots)
             if self.backend == "scan":
                 self._scan = VaryingScan(self.dim)
                 self._scan.extend(self._points[:self._nu], self._points[:self._nu])
@@ -349,7 +268,7 @@ class GrowingIndex:
             _first=self._first[:nu].copy(), _last=self._last[:nu].copy(),
             _next=self._next[:n].copy(), _uid=self._uid[:n].copy(),
             _sqnorm=self._sqnorm[:nu].copy(),
-            _table=None, _scan=None, _big=None, _mid=None, _a=0, _b=0,
+            _slots=None, _scan=None, _big=None, _mid=None, _a=0, _b=0,
         )
         return state
 
@@ -370,8 +289,8 @@ class GrowingIndex:
         """Approximate memory held by the index (arrays, hash table, trees), in bytes."""
         total = sum(a.nbytes for a in (self._points, self._count, self._first, self._last,
                                         self._next, self._uid, self._sqnorm))
-        if self._table is not None:
-            total += self._table.nbytes()
+        if self._slots is not None:
+            total += self._slots.nbytes
         if self._scan is not None:
             total += self._scan.nbytes()
         return total + sum(t.nbytes() for t in (self._big, self._mid) if t is not None)
@@ -415,86 +334,27 @@ class GrowingIndex:
         """Append one point x (dim,) or a batch x (n, dim), in row order."""
         x = self._as_points(x, "add")
         self._ensure_trees()
-        if x.ndim == 1:
-            self._add_one(x)
-        elif len(x) <= 8:
-            for row in x:
-                self._add_one(row)
-        else:
-            self._add_batch(x)
+        rows = x[None] if x.ndim == 1 else x
+        for start in range(0, len(rows), _ADD_ROWS):  # bounded room reserved for new uniques
+            self._insert(rows[start:start + _ADD_ROWS])
 
-    def _add_one(self, x: np.ndarray) -> None:
-        i, nu = self._n, self._nu
-        key = x.tobytes()
-        u = self._table.find(key, self._points) if nu else -1
-        self._reserve(i + 1, nu + 1)
-        if u < 0:
-            u = nu
-            self._points[u] = x
-            if self._scanned:
-                self._sqnorm[u] = x @ x
-            if self._scan is not None:
-                self._scan.extend(x[None], self._points[:nu + 1])
-            self._count[u] = 1
-            self._first[u] = i
-            self._nu = nu + 1
-            self._table.insert(u, key, self._points, self._nu)
-            if not self._max_count:
-                self._max_count = 1
-        else:
-            c = int(self._count[u]) + 1
-            self._count[u] = c
-            self._next[self._last[u]] = i
-            if c > self._max_count:
-                self._max_count = c
-        self._last[u] = i
-        self._uid[i] = u
-        self._n = i + 1
-        if self._nu - self._b > self.buffer_size:
-            self._compact()
-
-    def _add_batch(self, x: np.ndarray) -> None:
-        m = len(x)
-        if m == 0:
-            return
-        i0, nu0 = self._n, self._nu
-        # distinct rows of the batch, numbered in order of first occurrence
-        seen: dict = {}
-        inverse = np.fromiter((seen.setdefault(key, len(seen)) for key in _RowTable.keys(x)),
-                              dtype=np.int64, count=m)
-        rows = x[np.unique(inverse, return_index=True)[1]]
-        uid_rows = self._table.find_many(rows, self._points) if nu0 else np.full(len(rows), -1)
-        new = uid_rows < 0
-        n_new = int(new.sum())
-        self._reserve(i0 + m, nu0 + n_new)
-        uid_rows[new] = np.arange(nu0, nu0 + n_new)
-        self._points[nu0:nu0 + n_new] = rows[new]
-        if self._scanned:
-            self._sqnorm[nu0:nu0 + n_new] = np.einsum("ij,ij->i", rows[new], rows[new])
-        if self._scan is not None:
-            self._scan.extend(rows[new], self._points[:nu0 + n_new])
-        self._nu = nu0 + n_new
-        if n_new:
-            self._table.insert_many(uid_rows[new], self._points, self._nu)
-        uid = uid_rows[inverse]
-        ins = np.arange(i0, i0 + m, dtype=np.int64)
-        self._uid[i0:i0 + m] = uid
-        # link the copies of each distinct point in insertion order
-        srt = np.argsort(uid, kind="stable")
-        us, ins_s = uid[srt], ins[srt]
-        same = us[:-1] == us[1:]
-        self._next[ins_s[:-1][same]] = ins_s[1:][same]
-        starts = np.flatnonzero(np.r_[True, ~same])
-        ends = np.flatnonzero(np.r_[~same, True])
-        gu, gfirst, glast = us[starts], ins_s[starts], ins_s[ends]
-        old = gu < nu0
-        self._next[self._last[gu[old]]] = gfirst[old]
-        self._first[gu[~old]] = gfirst[~old]
-        self._count[gu[~old]] = 0
-        self._count[gu] += ends - starts + 1
-        self._last[gu] = glast
-        self._max_count = max(self._max_count, int(self._count[gu].max()))
+    def _insert(self, x: np.ndarray) -> None:
+        """Append the rows x (m, dim), C-contiguous, with no -0.0 (`macob.learning.rows`)."""
+        m, i0, nu0 = len(x), self._n, self._nu
+        self._reserve(i0 + m, nu0 + m)
+        if len(self._slots) < 2 * (nu0 + m):
+            self._slots = np.full(table_size(nu0 + m), -1, dtype=_INT)
+            rehash(self._points, nu0, self._slots)
+        self._nu, top = add_rows(x, self._points, nu0, self._slots, self._count, self._first,
+                                 self._last, self._next, self._uid, i0)
         self._n = i0 + m
+        self._max_count = max(self._max_count, top)
+        if self._nu > nu0:
+            new = self._points[nu0:self._nu]
+            if self._scanned:
+                self._sqnorm[nu0:self._nu] = np.einsum("ij,ij->i", new, new)
+            if self._scan is not None:
+                self._scan.extend(new, self._points[:self._nu])
         if self._nu - self._b > self.buffer_size:
             self._compact()
 
