@@ -7,6 +7,7 @@ import pytest
 
 from macob.learning import GrowingIndex
 from macob.learning.index import _distances_coord_major, distances_to
+from macob.learning.nearest import fixed_distance, nearest_of
 from macob.learning.rows import add_rows, rehash, table_size
 from macob.learning.scan import VaryingScan, sq_distances32
 
@@ -370,3 +371,20 @@ def test_row_kernels_equal_their_plain_bodies():
             chain.append(nxt[chain[-1]])
         np.testing.assert_array_equal(chain, np.flatnonzero(uid == u))
         assert chain[-1] == last[u] and len(chain) == count[u]
+
+
+def test_nearest_kernel_uses_the_fixed_formula_bit_for_bit():
+    rng = np.random.default_rng(35)
+    for dim in (1, 2, 3, 6, 12, 40):
+        points = rng.normal(size=(300, dim)) * rng.choice([1e-7, 1.0, 1e5], size=(300, 1))
+        q = rng.normal(size=dim)
+        ref = distances_to(points - q)
+        for distance in (fixed_distance, fixed_distance.py_func):
+            np.testing.assert_array_equal([distance(p, q) for p in points], ref)
+        points[[17, 40, 41]] = points[5]  # equal distances, the nearest: the lowest unique wins
+        q = points[5] + 1e-3 * np.abs(points[5]).max()
+        ref = distances_to(points - q)
+        for nearest in (nearest_of, nearest_of.py_func):
+            assert nearest(points, np.array([40, 41, 17]), 18, 300, q) == (ref[17], 17)
+            assert nearest(points, np.array([41, 40]), 42, 300, q) == (ref[40], 40)
+            assert nearest(points, np.empty(0, dtype=np.int64), 0, 300, q) == (ref[5], 5)

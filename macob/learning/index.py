@@ -56,6 +56,7 @@ import math
 import numpy as np
 
 from macob.learning._blas import one_blas_thread
+from macob.learning.nearest import nearest_of
 from macob.learning.rows import add_rows, rehash, table_size
 from macob.learning.scan import VaryingScan
 
@@ -64,6 +65,7 @@ __all__ = ["GrowingIndex", "Neighbourhood", "distances_to"]
 # Relative safety margin between a tree's own distance arithmetic and the fixed formula.
 _REL = 1e-12
 _NO_UID = np.int64(np.iinfo(np.int64).max)
+_NO_CANDIDATES = np.empty(0, dtype=np.int64)
 _INT = np.int32  # stored indices and counts (half the memory of int64; 2**31 points at most)
 # above this dimension a k-d tree prunes little (a uniform goal in the 93-D flat space is far from
 # every stored outcome): the "auto" backend scans by BLAS instead
@@ -505,26 +507,23 @@ class GrowingIndex:
         """`_knn` of one query q (dim,) for k = 1 in fewer numpy calls (the NN inverse and the
         interest model ask one nearest point per iteration): (dist (1, 1), idx (1, 1)), or None
         when the general path must decide (a tie at a tree's boundary, a tiny tree)."""
-        us, ds, bound = [], [], np.inf
+        candidates, bound = [], np.inf
         for tree, lo, size in ((self._big, 0, self._a), (self._mid, self._a, self._b - self._a)):
             if tree is None or size == 0:
                 continue
             if size <= 2:
                 return None
             td, ti = tree.query(q[None], 2)
-            u = ti[0] + lo
-            us.append(u)
-            ds.append(distances_to(self._points[u] - q))
+            candidates.append(ti[0] + lo)
             bound = min(bound, td[0, 1] * (1.0 - _REL))
-        if self._nu > self._b:  # the buffer, every point a candidate
-            us.append(np.arange(self._b, self._nu))
-            ds.append(_distances_coord_major(np.ascontiguousarray(
-                (self._points[self._b:self._nu] - q).T)))
-        u, d = (us[0], ds[0]) if len(us) == 1 else (np.concatenate(us), np.concatenate(ds))
-        dmin = d.min()
+        if len(candidates) != 1:
+            candidates = np.concatenate(candidates) if candidates else _NO_CANDIDATES
+        else:
+            candidates = candidates[0]
+        dmin, umin = nearest_of(self._points, candidates.astype(np.int64, copy=False), self._b,
+                                self._nu, q)
         if not dmin < bound:
             return None
-        umin = u[d == dmin].min()
         return np.array([[dmin]]), np.array([[self._first[umin]]], dtype=np.int64)
 
     def _knn(self, q: np.ndarray, k: int):

@@ -1,0 +1,45 @@
+"""The nearest of a few stored points to one query, by `GrowingIndex`'s fixed distance formula.
+
+`nearest_of` is the last step of a k = 1 query (the NN inverse and the interest model ask one per
+iteration): the exact distances of the trees' candidates and of the brute-force buffer, and the
+nearest with ties to the lowest unique, in one compiled loop (numba, cached on disk) instead of a
+dozen small numpy calls. `fixed_distance` is `macob.learning.index.distances_to` for one
+difference: the squares added in coordinate order, then the square root, no fused operations,
+so the values are bit for bit those of the index. The Python bodies (`.py_func`) are the
+readable reference, tested equal.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+__all__ = ["fixed_distance", "nearest_of"]
+
+
+@numba.njit(cache=True)
+def fixed_distance(p: np.ndarray, q: np.ndarray) -> float:
+    """|p - q| for p, q (dim,) float64: ((p0-q0)^2 + (p1-q1)^2) + (p2-q2)^2 + ..., then sqrt."""
+    t = p[0] - q[0]
+    acc = t * t
+    for j in range(1, len(q)):
+        t = p[j] - q[j]
+        acc += t * t
+    return math.sqrt(acc)
+
+
+@numba.njit(cache=True)
+def nearest_of(points: np.ndarray, candidates: np.ndarray, lo: int, hi: int, q: np.ndarray):
+    """(distance, unique) of the nearest to q (dim,) among the uniques `candidates` (c,) int64
+    and lo .. hi - 1, whose rows are in points (cap, dim); ties go to the lowest unique.
+    At least one unique must be given."""
+    best, best_u = math.inf, -1
+    c = len(candidates)
+    for t in range(c + hi - lo):
+        u = candidates[t] if t < c else lo + t - c
+        d = fixed_distance(points[u], q)
+        if d < best or (d == best and u < best_u):
+            best, best_u = d, u
+    return best, best_u
