@@ -145,6 +145,7 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
         env.rng.bit_generator.state = state["rng"]["env"]
     with threadpool_limits(limits=1):
         run(explorer, env, store, state, iterations, checkpoint_every, progress)
+    del explorer  # its models are freed before the trial's arrays are loaded (peak memory)
     return load_trial(out)
 
 
