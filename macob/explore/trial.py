@@ -205,6 +205,7 @@ def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, con
         env.rng.bit_generator.state = state["rng"]["env"]
     with threadpool_limits(limits=1):
         run(explorer, env, store, state, iterations, checkpoint_every, progress, stop)
+    del explorer  # its models are freed before the trial's arrays are loaded (peak memory)
     return load_trial(out)
 
 

@@ -16,8 +16,9 @@ or as one batch gives bit-identical answers, distances included.
 Structure
 ---------
 * Points are deduplicated: each distinct point (a *unique*, numbered in order of first insertion)
-  is stored once with its number of copies and a linked list of its insertion indices. The
-  "object at rest" outcome that repeats tens of thousands of times costs one row.
+  is stored once with its number of copies and a linked list of its insertion indices (found
+  and inserted through a hash table by the kernels of `macob.learning.rows`). The "object at
+  rest" outcome that repeats tens of thousands of times costs one row.
 * The uniques live in at most two static trees (`scipy.spatial.cKDTree` by default; a `big` tree
   over the oldest uniques and a `mid` tree over more recent ones) plus a brute-force buffer of at
   most `buffer_size` newest uniques. A full buffer is merged into the mid tree; when the mid tree
@@ -38,8 +39,10 @@ Structure
   (`_ScipyTree`): 215 us instead of 320 us in that 12-D case. `backend="sklearn"` is kept for
   comparison; the answers are identical.
 * Above 32 dimensions (the 93-D flat outcome space) a tree prunes almost nothing, and the "auto"
-  backend scans all distinct points by one BLAS product instead (|p|^2 - 2 p.q + |q|^2 with a
-  rigorous rounding bound, the candidates then re-checked with the fixed formula).
+  backend scans all distinct points instead ("scan": `macob.learning.scan.VaryingScan`, a float32
+  pass over the coordinates that vary among the stored points with a rigorous rounding bound;
+  the candidates are then re-checked with the fixed formula). The plain "brute" backend does the
+  same scan by one float64 BLAS product over every coordinate (|p|^2 - 2 p.q + |q|^2).
 
 `Neighbourhood` is a frozen local copy of the index around a centre point that answers queries
 from nearby points with identical results (used by the LWLR inverse, whose finite-difference and
@@ -53,16 +56,21 @@ import math
 import numpy as np
 
 from macob.learning._blas import one_blas_thread
+from macob.learning.nearest import nearest_of
+from macob.learning.rows import add_rows, rehash, table_size
+from macob.learning.scan import VaryingScan
 
 __all__ = ["GrowingIndex", "Neighbourhood", "distances_to"]
 
 # Relative safety margin between a tree's own distance arithmetic and the fixed formula.
 _REL = 1e-12
 _NO_UID = np.int64(np.iinfo(np.int64).max)
+_NO_CANDIDATES = np.empty(0, dtype=np.int64)
 _INT = np.int32  # stored indices and counts (half the memory of int64; 2**31 points at most)
 # above this dimension a k-d tree prunes little (a uniform goal in the 93-D flat space is far from
 # every stored outcome): the "auto" backend scans by BLAS instead
 _BRUTE_ABOVE_DIM = 32
+_ADD_ROWS = 4096  # rows inserted together (room for as many new uniques is reserved)
 _BRUTE_ROWS = 16  # queries scanned together by the brute backend (memory: rows x n floats)
 
 
@@ -161,89 +169,6 @@ def _node_bytes(size: int, dim: int) -> int:
 _BACKENDS = {"scipy": _ScipyTree, "sklearn": _SklearnTree}
 
 
-class _RowTable:
-    """Open-addressing hash table mapping distinct float64 rows to their unique number.
-
-    The rows themselves are stored by the owner (`points`); the table holds only int32 slots
-    (-1 = empty), at most half full, keyed by Python's hash of the row's bytes (the layout may
-    vary between processes; lookups do not). Rows are compared bit for bit, which is exact
-    equality since the owner stores no -0.0 and no NaN.
-    """
-
-    def __init__(self):
-        self._slots = np.full(64, -1, dtype=_INT)
-        self._mask = 63
-
-    @staticmethod
-    def keys(rows: np.ndarray) -> list:
-        """The bytes of each row of a C-contiguous (m, dim) float64 array."""
-        return rows.view(np.dtype((np.void, rows.shape[1] * 8))).ravel().tolist()
-
-    def _homes(self, keys: list) -> np.ndarray:
-        return np.array([hash(k) for k in keys], dtype=np.int64) & self._mask
-
-    def find(self, key: bytes, points: np.ndarray) -> int:
-        """Unique number of the row whose bytes are `key`, or -1."""
-        slots, mask = self._slots, self._mask
-        slot = hash(key) & mask
-        while True:
-            u = int(slots[slot])
-            if u < 0:
-                return -1
-            if points[u].tobytes() == key:
-                return u
-            slot = (slot + 1) & mask
-
-    def insert(self, u: int, key: bytes, points: np.ndarray, n_unique: int) -> None:
-        """Insert unique u (absent from the table) whose row's bytes are `key`."""
-        if 2 * n_unique > len(self._slots):
-            self.insert_many(np.array([u]), points, n_unique)
-            return
-        slots, mask = self._slots, self._mask
-        slot = hash(key) & mask
-        while slots[slot] >= 0:
-            slot = (slot + 1) & mask
-        slots[slot] = u
-
-    def find_many(self, rows: np.ndarray, points: np.ndarray) -> np.ndarray:
-        """Unique numbers of (m, dim) rows, -1 where absent."""
-        out = np.full(len(rows), -1, dtype=np.int64)
-        active = np.arange(len(rows))
-        slot = self._homes(self.keys(rows))
-        while active.size:
-            u = self._slots[slot]
-            full = u >= 0
-            active, slot, u = active[full], slot[full], u[full]
-            same = (points[u] == rows[active]).all(axis=1)
-            out[active[same]] = u[same]
-            active, slot = active[~same], (slot[~same] + 1) & self._mask
-        return out
-
-    def insert_many(self, uids: np.ndarray, points: np.ndarray, n_unique: int) -> None:
-        """Insert uniques `uids` (absent from the table, distinct) whose rows are points[uids]."""
-        if 2 * n_unique > len(self._slots):  # grow (at most half full) and re-insert everything
-            size = 64
-            while size < 2 * n_unique:
-                size *= 2
-            self._slots = np.full(size, -1, dtype=_INT)
-            self._mask = size - 1
-            uids = np.arange(n_unique, dtype=np.int64)
-        pending = np.asarray(uids, dtype=np.int64)
-        slot = self._homes(self.keys(points[pending]))
-        while pending.size:
-            # among the pending uniques that see a free slot, the first one per slot takes it
-            cand = np.flatnonzero(self._slots[slot] < 0)
-            taken_slots, first = np.unique(slot[cand], return_index=True)
-            winners = cand[first]
-            self._slots[taken_slots] = pending[winners]
-            placed = np.zeros(pending.size, dtype=bool)
-            placed[winners] = True
-            pending, slot = pending[~placed], (slot[~placed] + 1) & self._mask
-
-    def nbytes(self) -> int:
-        return self._slots.nbytes
-
-
 def _grown(a: np.ndarray, need: int, fill=0) -> np.ndarray:
     """`a` with room for at least `need` rows (capacity at least doubles, so appends cost O(1)
     amortised; a large batch gets exactly the room it needs)."""
@@ -260,7 +185,8 @@ class GrowingIndex:
 
     dim: number of coordinates. buffer_size: most recent distinct points searched by brute force
     before they are merged into a tree. backend: "scipy" (cKDTree), "sklearn" (KDTree), "brute"
-    (a BLAS scan with exact re-check; no trees) or "auto" (default: "brute" above 32 dimensions,
+    (a float64 BLAS scan with exact re-check; no trees), "scan" (a float32 scan over the varying
+    coordinates with exact re-check; no trees) or "auto" (default: "scan" above 32 dimensions,
     where trees prune little, else "scipy").
 
     `add(x)` with x (dim,) or (n, dim); `query(x, k)` -> (distances float64, indices int64) with
@@ -272,11 +198,11 @@ class GrowingIndex:
     def __init__(self, dim: int, *, buffer_size: int = 256, backend: str = "auto"):
         if int(dim) != dim or dim < 1:
             raise ValueError(f"GrowingIndex: dim must be a positive integer, got {dim!r}")
-        choices = sorted([*_BACKENDS, "brute", "auto"])
+        choices = sorted([*_BACKENDS, "brute", "scan", "auto"])
         if backend not in choices:
             raise ValueError(f"GrowingIndex: backend must be one of {choices}, got {backend!r}")
         if backend == "auto":
-            backend = "brute" if dim > _BRUTE_ABOVE_DIM else "scipy"
+            backend = "scan" if dim > _BRUTE_ABOVE_DIM else "scipy"
         if buffer_size < 1:
             raise ValueError(f"GrowingIndex: buffer_size must be >= 1, got {buffer_size!r}")
         self.dim = int(dim)
@@ -291,8 +217,9 @@ class GrowingIndex:
         self._last = np.empty(0, dtype=_INT)  # last insertion index of each distinct point
         self._next = np.empty(0, dtype=_INT)  # next insertion of the same point, or -1
         self._uid = np.empty(0, dtype=_INT)  # distinct point of each insertion
-        self._sqnorm = np.empty(0)  # squared norm of each distinct point (brute backend)
-        self._table: _RowTable | None = _RowTable()
+        self._sqnorm = np.empty(0)  # squared norm of each distinct point (brute, scan backends)
+        self._scan = VaryingScan(self.dim) if backend == "scan" else None
+        self._slots: np.ndarray | None = np.full(table_size(0), -1, dtype=_INT)  # hash table
         self._reset_trees()
 
     # ------------------------------------------------------------------ structure
@@ -308,7 +235,7 @@ class GrowingIndex:
 
     def _compact(self) -> None:
         """Merge the buffer into the mid tree, or everything into the big tree."""
-        if self.backend == "brute":
+        if self._scanned:
             return
         nu, a = self._nu, self._a
         mid_cap = max(4 * self.buffer_size, int(math.sqrt(2.0 * self.buffer_size * a)))
@@ -319,11 +246,18 @@ class GrowingIndex:
             self._mid = self._build(a, nu)
             self._b = nu
 
+    @property
+    def _scanned(self) -> bool:
+        """Whether queries scan every distinct point (no trees)."""
+        return self.backend in ("brute", "scan")
+
     def _ensure_trees(self) -> None:
-        if self._table is None:  # after unpickling: rebuild the hash table and one big tree
-            self._table = _RowTable()
-            if self._nu:
-                self._table.insert_many(np.arange(self._nu), self._points, self._nu)
+        if self._slots is None:  # after unpickling: rebuild the hash table, scan and big tree
+            self._slots = np.full(table_size(self._nu), -1, dtype=_INT)
+            rehash(self._points, self._nu, self._slots)
+            if self.backend == "scan":
+                self._scan = VaryingScan(self.dim)
+                self._scan.extend(self._points[:self._nu], self._points[:self._nu])
             self._reset_trees()
             if self._nu > self.buffer_size:
                 self._compact()
@@ -336,7 +270,7 @@ class GrowingIndex:
             _first=self._first[:nu].copy(), _last=self._last[:nu].copy(),
             _next=self._next[:n].copy(), _uid=self._uid[:n].copy(),
             _sqnorm=self._sqnorm[:nu].copy(),
-            _table=None, _big=None, _mid=None, _a=0, _b=0,
+            _slots=None, _scan=None, _big=None, _mid=None, _a=0, _b=0,
         )
         return state
 
@@ -357,8 +291,10 @@ class GrowingIndex:
         """Approximate memory held by the index (arrays, hash table, trees), in bytes."""
         total = sum(a.nbytes for a in (self._points, self._count, self._first, self._last,
                                         self._next, self._uid, self._sqnorm))
-        if self._table is not None:
-            total += self._table.nbytes()
+        if self._slots is not None:
+            total += self._slots.nbytes
+        if self._scan is not None:
+            total += self._scan.nbytes()
         return total + sum(t.nbytes() for t in (self._big, self._mid) if t is not None)
 
     # ------------------------------------------------------------------ data access
@@ -393,89 +329,34 @@ class GrowingIndex:
             self._count = _grown(self._count, nu_new)
             self._first = _grown(self._first, nu_new)
             self._last = _grown(self._last, nu_new)
-            if self.backend == "brute":
+            if self._scanned:
                 self._sqnorm = _grown(self._sqnorm, nu_new)
 
     def add(self, x) -> None:
         """Append one point x (dim,) or a batch x (n, dim), in row order."""
         x = self._as_points(x, "add")
         self._ensure_trees()
-        if x.ndim == 1:
-            self._add_one(x)
-        elif len(x) <= 8:
-            for row in x:
-                self._add_one(row)
-        else:
-            self._add_batch(x)
+        rows = x[None] if x.ndim == 1 else x
+        for start in range(0, len(rows), _ADD_ROWS):  # bounded room reserved for new uniques
+            self._insert(rows[start:start + _ADD_ROWS])
 
-    def _add_one(self, x: np.ndarray) -> None:
-        i, nu = self._n, self._nu
-        key = x.tobytes()
-        u = self._table.find(key, self._points) if nu else -1
-        self._reserve(i + 1, nu + 1)
-        if u < 0:
-            u = nu
-            self._points[u] = x
-            if self.backend == "brute":
-                self._sqnorm[u] = x @ x
-            self._count[u] = 1
-            self._first[u] = i
-            self._nu = nu + 1
-            self._table.insert(u, key, self._points, self._nu)
-            if not self._max_count:
-                self._max_count = 1
-        else:
-            c = int(self._count[u]) + 1
-            self._count[u] = c
-            self._next[self._last[u]] = i
-            if c > self._max_count:
-                self._max_count = c
-        self._last[u] = i
-        self._uid[i] = u
-        self._n = i + 1
-        if self._nu - self._b > self.buffer_size:
-            self._compact()
-
-    def _add_batch(self, x: np.ndarray) -> None:
-        m = len(x)
-        if m == 0:
-            return
-        i0, nu0 = self._n, self._nu
-        # distinct rows of the batch, numbered in order of first occurrence
-        seen: dict = {}
-        inverse = np.fromiter((seen.setdefault(key, len(seen)) for key in _RowTable.keys(x)),
-                              dtype=np.int64, count=m)
-        rows = x[np.unique(inverse, return_index=True)[1]]
-        uid_rows = self._table.find_many(rows, self._points) if nu0 else np.full(len(rows), -1)
-        new = uid_rows < 0
-        n_new = int(new.sum())
-        self._reserve(i0 + m, nu0 + n_new)
-        uid_rows[new] = np.arange(nu0, nu0 + n_new)
-        self._points[nu0:nu0 + n_new] = rows[new]
-        if self.backend == "brute":
-            self._sqnorm[nu0:nu0 + n_new] = np.einsum("ij,ij->i", rows[new], rows[new])
-        self._nu = nu0 + n_new
-        if n_new:
-            self._table.insert_many(uid_rows[new], self._points, self._nu)
-        uid = uid_rows[inverse]
-        ins = np.arange(i0, i0 + m, dtype=np.int64)
-        self._uid[i0:i0 + m] = uid
-        # link the copies of each distinct point in insertion order
-        srt = np.argsort(uid, kind="stable")
-        us, ins_s = uid[srt], ins[srt]
-        same = us[:-1] == us[1:]
-        self._next[ins_s[:-1][same]] = ins_s[1:][same]
-        starts = np.flatnonzero(np.r_[True, ~same])
-        ends = np.flatnonzero(np.r_[~same, True])
-        gu, gfirst, glast = us[starts], ins_s[starts], ins_s[ends]
-        old = gu < nu0
-        self._next[self._last[gu[old]]] = gfirst[old]
-        self._first[gu[~old]] = gfirst[~old]
-        self._count[gu[~old]] = 0
-        self._count[gu] += ends - starts + 1
-        self._last[gu] = glast
-        self._max_count = max(self._max_count, int(self._count[gu].max()))
+    def _insert(self, x: np.ndarray) -> None:
+        """Append the rows x (m, dim), C-contiguous, with no -0.0 (`macob.learning.rows`)."""
+        m, i0, nu0 = len(x), self._n, self._nu
+        self._reserve(i0 + m, nu0 + m)
+        if len(self._slots) < 2 * (nu0 + m):
+            self._slots = np.full(table_size(nu0 + m), -1, dtype=_INT)
+            rehash(self._points, nu0, self._slots)
+        self._nu, top = add_rows(x, self._points, nu0, self._slots, self._count, self._first,
+                                 self._last, self._next, self._uid, i0)
         self._n = i0 + m
+        self._max_count = max(self._max_count, top)
+        if self._nu > nu0:
+            new = self._points[nu0:self._nu]
+            if self._scanned:
+                self._sqnorm[nu0:self._nu] = np.einsum("ij,ij->i", new, new)
+            if self._scan is not None:
+                self._scan.extend(new, self._points[:self._nu])
         if self._nu - self._b > self.buffer_size:
             self._compact()
 
@@ -485,7 +366,9 @@ class GrowingIndex:
         """Candidate distinct points for queries q (r, dim): (uids (r, c), exact distances (r, c),
         bound (r,)). Every distinct point that is not a candidate is at exact distance >= bound
         (inf when all are candidates)."""
-        if self.backend == "brute":
+        if self.backend == "scan" and self._scan.can_answer(q):
+            return self._varying_candidates(q, kq)
+        if self._scanned:
             return self._scan_candidates(q, kq)
         r = len(q)
         bound = np.full(r, np.inf)
@@ -538,15 +421,32 @@ class GrowingIndex:
         d2 += qq[:, None]
         kth = np.partition(d2, kq, axis=1)[:, kq]
         rows, cols = np.nonzero(d2 <= (kth + 2.0 * err)[:, None])
-        counts = np.bincount(rows, minlength=r)
-        width = int(counts.max())
-        u = np.repeat(cols[np.cumsum(counts) - counts][:, None], width, axis=1)  # pad: 1st
-        d = np.full((r, width), np.inf)
-        pos = np.arange(len(rows)) - (np.cumsum(counts) - counts)[rows]
-        u[rows, pos] = cols
-        d[rows, pos] = distances_to(points[cols] - q[rows])
-        bound = np.sqrt(np.maximum(kth + err, 0.0)) * (1.0 - _REL)
+        u, d = self._padded(q, rows, cols)
+        return u, d, np.sqrt(np.maximum(kth + err, 0.0)) * (1.0 - _REL)
+
+    def _varying_candidates(self, q: np.ndarray, kq: int):
+        """`_candidates` by the float32 scan over the varying coordinates (the "scan" backend)."""
+        nu = self._nu
+        if nu <= kq + 1:
+            u = np.broadcast_to(np.arange(nu), (len(q), nu))
+            return u, distances_to(self._points[u] - q[:, None, :]), np.full(len(q), np.inf)
+        rows, cols, bound = self._scan.candidates(q, kq)
+        u, d = self._padded(q, rows, cols)
         return u, d, bound
+
+    def _padded(self, q: np.ndarray, rows: np.ndarray, cols: np.ndarray):
+        """Candidate pairs (query row, distinct point), by row then point, as (uids (r, c),
+        exact distances (r, c)); a short row is padded with its first candidate."""
+        r = len(q)
+        counts = np.bincount(rows, minlength=r)
+        starts = np.cumsum(counts) - counts
+        width = int(counts.max())
+        u = np.repeat(cols[starts][:, None], width, axis=1)  # pad: 1st
+        d = np.full((r, width), np.inf)
+        pos = np.arange(len(rows)) - starts[rows]
+        u[rows, pos] = cols
+        d[rows, pos] = distances_to(self._points[cols] - q[rows])
+        return u, d
 
     def _select(self, u: np.ndarray, d: np.ndarray, bound: np.ndarray, k: int,
                 uid_sorted: bool = False):
@@ -607,36 +507,33 @@ class GrowingIndex:
         """`_knn` of one query q (dim,) for k = 1 in fewer numpy calls (the NN inverse and the
         interest model ask one nearest point per iteration): (dist (1, 1), idx (1, 1)), or None
         when the general path must decide (a tie at a tree's boundary, a tiny tree)."""
-        us, ds, bound = [], [], np.inf
+        candidates, bound = [], np.inf
         for tree, lo, size in ((self._big, 0, self._a), (self._mid, self._a, self._b - self._a)):
             if tree is None or size == 0:
                 continue
             if size <= 2:
                 return None
             td, ti = tree.query(q[None], 2)
-            u = ti[0] + lo
-            us.append(u)
-            ds.append(distances_to(self._points[u] - q))
+            candidates.append(ti[0] + lo)
             bound = min(bound, td[0, 1] * (1.0 - _REL))
-        if self._nu > self._b:  # the buffer, every point a candidate
-            us.append(np.arange(self._b, self._nu))
-            ds.append(_distances_coord_major(np.ascontiguousarray(
-                (self._points[self._b:self._nu] - q).T)))
-        u, d = (us[0], ds[0]) if len(us) == 1 else (np.concatenate(us), np.concatenate(ds))
-        dmin = d.min()
+        if len(candidates) != 1:
+            candidates = np.concatenate(candidates) if candidates else _NO_CANDIDATES
+        else:
+            candidates = candidates[0]
+        dmin, umin = nearest_of(self._points, candidates.astype(np.int64, copy=False), self._b,
+                                self._nu, q)
         if not dmin < bound:
             return None
-        umin = u[d == dmin].min()
         return np.array([[dmin]]), np.array([[self._first[umin]]], dtype=np.int64)
 
     def _knn(self, q: np.ndarray, k: int):
         """Exact k-NN of q (r, dim), 1 <= k <= len(self)."""
         self._ensure_trees()
-        if k == 1 and len(q) == 1 and self.backend != "brute":
+        if k == 1 and len(q) == 1 and not self._scanned:
             found = self._nearest(q[0])
             if found is not None:
                 return found
-        if self.backend == "brute" and len(q) > _BRUTE_ROWS:
+        if self._scanned and len(q) > _BRUTE_ROWS:
             parts = [self._knn(q[i:i + _BRUTE_ROWS], k) for i in range(0, len(q), _BRUTE_ROWS)]
             return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))
         kq = k
