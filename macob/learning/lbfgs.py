@@ -11,10 +11,17 @@ maxfun = 200 counting those finite-difference evaluations, ftol = gtol = 0 and m
   L-BFGS-B ready-made. The steps are those of scipy's own `approx_derivative` for "2-point" with
   an absolute step (`fd_steps`): h = 1e-8, flipped to -1e-8 where x + h would leave the bounds,
   the difference divided by the exactly representable (x_i + h_i) - x_i. The optimiser therefore
-  sees bit-identical values to the plain path. The L-BFGS-B iterations are scipy's own `setulb`
-  routine, driven by the loop of `scipy.optimize._minimize_lbfgsb` without its per-call
-  bookkeeping (0.3 ms per inverse); should that private routine be missing or change signature,
-  `scipy.optimize.minimize(jac=...)` is used instead, with the same results.
+  sees bit-identical values to the plain path. The iterations are run by one of two drivers
+  (`driver`):
+
+  - ``"private"``: scipy's own `setulb` step routine (`scipy.optimize._lbfgsb`, the signature of
+    scipy >= 1.15), driven by the loop of `scipy.optimize._minimize_lbfgsb` without its per-call
+    bookkeeping;
+  - ``"public"``: `scipy.optimize.minimize(method="L-BFGS-B", jac=...)` with the same budget;
+  - ``"auto"`` (default): "private" when that routine exists and, on a small test problem run
+    once per process, gives exactly the public driver's result; "public" otherwise (another
+    scipy whose private routine is missing, has another signature or behaves differently).
+
 * ``fast=False``: the plain path, `scipy.optimize.minimize` with its own finite differences, one
   call per point.
 
@@ -38,8 +45,9 @@ from scipy.optimize import minimize
 
 from macob.learning._blas import one_blas_thread
 
-__all__ = ["MinimizeResult", "fd_steps", "minimize_budgeted"]
+__all__ = ["DRIVERS", "MinimizeResult", "fd_steps", "minimize_budgeted", "private_driver_usable"]
 
+DRIVERS = ("auto", "private", "public")
 _EPS_2POINT = float(np.finfo(np.float64).eps) ** 0.5
 
 
@@ -81,30 +89,71 @@ def fd_steps(x: np.ndarray, lower: np.ndarray, upper: np.ndarray, eps: float = 1
     return h
 
 
+class _Budgeted:
+    """The batched objective of the fast path with its evaluation count (module docstring).
+
+    `evaluate(x)` -> (f, gradient) at a point x (d,) that nobody modifies afterwards; the
+    gradient is None when the budget leaves room for f only, and _BudgetExhausted is raised
+    when it leaves none.
+    """
+
+    def __init__(self, fun_batch, x0, lower, upper, maxfun: int, eps: float):
+        self.fun_batch, self.maxfun, self.eps = fun_batch, maxfun, eps
+        self.lower, self.upper = lower, upper
+        self.d = d = x0.size
+        self.count = self.requests = 0
+        self.last = x0
+        self.diag = np.arange(1, d + 1) * d + np.arange(d)  # flat positions of (i + 1, i)
+        # fd_steps reduces to +-eps when eps exceeds every coordinate's rounding and the box is
+        # wide
+        lo, hi = float(lower.min()), float(upper.max())
+        self.simple = 0 < 2 * eps <= float((upper - lower).min()) and \
+            eps > 4e-16 * max(abs(lo), abs(hi))
+
+    def evaluate(self, x):
+        count, d = self.count, self.d
+        if count + 1 > self.maxfun:
+            raise _BudgetExhausted
+        self.count, self.last = count + 1, x
+        self.requests += 1
+        if count + 1 + d > self.maxfun:
+            return self.fun_batch(x[None])[0], None
+        eps = self.eps
+        h = np.where(x + eps > self.upper, -eps, eps) if self.simple else \
+            fd_steps(x, self.lower, self.upper, eps)
+        xh = x + h
+        pts = np.empty((d + 1, d))
+        pts[:] = x
+        pts.flat[self.diag] = xh
+        values = self.fun_batch(pts)
+        f0 = values[0]
+        self.count += d
+        return f0, (values[1:] - f0) / (xh - x)
+
+
 _SETULB = None  # (setulb, status messages, task messages), False when unusable
 
 
-def _drive_setulb(fun, jac, x0, lower, upper, maxcor, maxls=20):
-    """The loop of scipy's `_minimize_lbfgsb` for finite bounds, ftol = gtol = 0 and a callable
-    gradient, without the `ScalarFunction` bookkeeping (about 0.3 ms per inverse).
-
-    Same calls in the same order: f then the gradient at x0, then at every "FG" request whose
-    point differs from the last evaluated one, on copies of the point. Returns (x, message), or
-    None when this scipy's private `setulb` is missing or has another signature (the caller then
-    uses `scipy.optimize.minimize`, with identical results).
-    """
-    global _SETULB
-    if _SETULB is None:
-        try:
-            from scipy.optimize import _lbfgsb
-            from scipy.optimize._lbfgsb_py import status_messages, task_messages
-
-            _SETULB = (_lbfgsb.setulb, status_messages, task_messages)
-        except (ImportError, AttributeError):  # pragma: no cover
-            _SETULB = False
-    if _SETULB is False:  # pragma: no cover
+def _setulb():
+    """scipy's private L-BFGS-B routine and its messages, or None when they cannot be imported
+    (the signature is checked by `private_driver_usable`)."""
+    try:  # private scipy >= 1.15 names: their absence is a normal case
+        from scipy.optimize import _lbfgsb
+        from scipy.optimize._lbfgsb_py import status_messages, task_messages
+    except ImportError:
         return None
-    setulb, status_messages, task_messages = _SETULB
+    setulb = getattr(_lbfgsb, "setulb", None)
+    return None if setulb is None else (setulb, status_messages, task_messages)
+
+
+def _drive_setulb(evaluate, x0, lower, upper, maxcor, routine, maxls=20):
+    """The loop of scipy's `_minimize_lbfgsb` for finite bounds, ftol = gtol = 0 and a callable
+    gradient, without the `ScalarFunction` bookkeeping: (x, message).
+
+    Same calls in the same order: f and the gradient at x0, then at every "FG" request whose
+    point differs from the last evaluated one, on a copy of the point.
+    """
+    setulb, status_messages, task_messages = routine
     n, m = x0.size, maxcor
     nbd = np.full(n, 2, dtype=np.int32)  # lower and upper bounds
     x = np.array(x0, dtype=np.float64)
@@ -117,101 +166,117 @@ def _drive_setulb(fun, jac, x0, lower, upper, maxcor, maxls=20):
     lsave = np.zeros(4, dtype=np.int32)
     isave = np.zeros(44, dtype=np.int32)
     dsave = np.zeros(29, dtype=np.float64)
-    # ScalarFunction evaluates f and the gradient at x0 when it is built, then caches them
-    seen = x.copy()
-    cached = (fun(seen.copy()), np.atleast_1d(jac(seen.copy())))
-    first = True
+    seen = x.copy()  # ScalarFunction evaluates f and the gradient at x0 when it is built
+    cached = evaluate(seen)
+    if cached[1] is None:
+        raise _BudgetExhausted
     while True:
-        g = g.astype(np.float64)
-        try:
-            setulb(m, x, lower, upper, nbd, f, g, 0.0, 0.0, wa, iwa, task, lsave, isave, dsave,
-                   maxls, ln_task)
-        except TypeError:  # pragma: no cover - another scipy's signature, nothing done yet
-            if first:
-                _SETULB = False
-                return None
-            raise
-        first = False
+        g = g.astype(np.float64)  # a fresh copy, as scipy's loop hands setulb
+        setulb(m, x, lower, upper, nbd, f, g, 0.0, 0.0, wa, iwa, task, lsave, isave, dsave,
+               maxls, ln_task)
         if task[0] == 3:
-            if not np.array_equal(x, seen):
+            if not (x == seen).all():
                 seen = x.copy()
-                cached = (fun(seen.copy()), np.atleast_1d(jac(seen.copy())))
+                cached = evaluate(seen)
+                if cached[1] is None:
+                    raise _BudgetExhausted
             f, g = cached
         elif task[0] != 1:
             break
     return x, status_messages[task[0]] + ": " + task_messages[task[1]]
 
 
+def _check_problem(x):
+    """A small smooth test objective (q, 3) -> (q,) whose minimum lies on the box's edge."""
+    return ((x - np.array([0.3, -0.7, 1.4])) ** 2 * np.array([1.0, 4.0, 0.5])).sum(axis=1) + \
+        np.sin(3.0 * x[:, 0]) * x[:, 1]
+
+
+def private_driver_usable() -> bool:
+    """Whether scipy's private `setulb` routine exists, takes the signature the private driver
+    uses, and gives exactly the public driver's result on a small test problem (checked once
+    per process)."""
+    global _SETULB
+    if _SETULB is None:
+        routine = _setulb()
+        _SETULB = False
+        if routine is not None:
+            try:
+                runs = [minimize_budgeted(_check_problem, np.array([0.5, 0.5, -0.5]), maxfun=60,
+                                          driver=driver, routine=routine)
+                        for driver in ("private", "public")]
+            except Exception:  # noqa: BLE001 - any failure of a private routine: do not use it
+                runs = None
+            if runs and np.array_equal(runs[0].x, runs[1].x) and runs[0].nfev == runs[1].nfev:
+                _SETULB = routine
+    return _SETULB is not False
+
+
 def minimize_budgeted(fun_batch, x0, *, maxfun: int = 200, lower: float = -1.0,
                       upper: float = 1.0, maxcor: int = 10, eps: float = 1e-8,
-                      fast: bool = True) -> MinimizeResult:
+                      fast: bool = True, driver: str = "auto", routine=None) -> MinimizeResult:
     """Minimise fun_batch over the box [lower, upper]^d from x0 with at most `maxfun` evaluations.
 
     fun_batch: callable (q, d) float64 -> (q,) float64, each row evaluated independently (a row's
     value must not depend on the other rows). x0: (d,) start point (clipped to the box).
+    driver: who runs the fast path's iterations, one of `DRIVERS` (module docstring); routine:
+    the private routine to use (for the check of `private_driver_usable`).
     """
+    if driver not in DRIVERS:
+        raise ValueError(f"minimize_budgeted: driver must be one of {DRIVERS}, got {driver!r}")
     x0 = np.clip(np.asarray(x0, dtype=np.float64).reshape(-1), lower, upper)
     d = x0.size
     lb, ub = np.full(d, float(lower)), np.full(d, float(upper))
-    state = {"count": 0, "requests": 0, "last": x0, "g": None}
-    diag = np.arange(d)
-    # fd_steps reduces to +-eps when eps exceeds every coordinate's rounding and the box is wide
-    simple_steps = 0 < 2 * eps <= upper - lower and eps > 4e-16 * max(abs(lower), abs(upper))
-
-    def fun_fast(x):  # x: scipy's private copy
-        count = state["count"]
-        if count + 1 > maxfun:
-            raise _BudgetExhausted
-        if count + 1 + d <= maxfun:  # f and its finite differences in one batch
-            h = np.where(x + eps > ub, -eps, eps) if simple_steps else fd_steps(x, lb, ub, eps)
-            xh = x + h
-            pts = np.repeat(x[None], d + 1, axis=0)
-            pts[diag + 1, diag] = xh
-            values = fun_batch(pts)
-            f0 = values[0]
-            state["g"] = (values[1:] - f0) / (xh - x)
-        else:
-            f0 = fun_batch(x[None])[0]
-            state["g"] = None
-        state["count"] = count + 1
-        state["requests"] += 1
-        state["last"] = x
-        state["f"] = f0
-        return f0
-
-    def jac_fast(x):  # scipy always asks the gradient right after f at the same point
-        if state["count"] + d > maxfun:
-            raise _BudgetExhausted
-        if state["g"] is None or not (x == state["last"]).all():  # pragma: no cover
-            raise RuntimeError("L-BFGS-B asked a gradient without its function value")
-        state["count"] += d
-        return state["g"]
-
-    def fun_plain(x):
-        count = state["count"]
-        if count + 1 > maxfun:
-            raise _BudgetExhausted
-        if count % (d + 1) == 0:  # scipy asks f(x) then the d finite-difference points
-            state["last"] = x.copy()
-            state["requests"] += 1
-        state["count"] = count + 1
-        return fun_batch(x[None])[0]
-
-    options = {"maxfun": maxfun, "ftol": 0.0, "gtol": 0.0, "maxcor": maxcor, "eps": eps}
-    bounds = list(zip(lb, ub, strict=True))
+    budget = _Budgeted(fun_batch, x0, lb, ub, maxfun, eps)
+    if fast and routine is None and driver != "public" and private_driver_usable():
+        routine = _SETULB
+    if fast and driver == "private" and routine is None:
+        raise ValueError("minimize_budgeted: scipy's private L-BFGS-B routine is not usable "
+                         "with this scipy; use driver='auto' or 'public'")
     with one_blas_thread():
         try:
-            out = _drive_setulb(fun_fast, jac_fast, x0, lb, ub, maxcor) if fast else None
-            if out is not None:
-                x, stop = out
-            elif fast:
-                res = minimize(fun_fast, x0, jac=jac_fast, method="L-BFGS-B", bounds=bounds,
-                               options=options)
-                x, stop = res.x, str(res.message)
+            if fast and routine is not None and driver != "public":
+                x, stop = _drive_setulb(budget.evaluate, x0, lb, ub, maxcor, routine)
             else:
-                res = minimize(fun_plain, x0, method="L-BFGS-B", bounds=bounds,
-                               options=options)
-                x, stop = res.x, str(res.message)
+                x, stop = _public(budget, fun_batch, x0, lb, ub, maxfun, maxcor, eps, fast)
         except _BudgetExhausted:
-            x, stop = state["last"], "budget"
-    return MinimizeResult(np.clip(x, lower, upper), state["count"], state["requests"], stop)
+            x, stop = budget.last, "budget"
+    return MinimizeResult(np.clip(x, lower, upper), budget.count, budget.requests, stop)
+
+
+def _public(budget: _Budgeted, fun_batch, x0, lb, ub, maxfun, maxcor, eps, fast):
+    """The run through `scipy.optimize.minimize`: with the batched gradient (fast) or scipy's own
+    finite differences (plain), the count kept by `budget` either way. Returns (x, message)."""
+    options = {"maxfun": maxfun, "maxiter": maxfun, "ftol": 0.0, "gtol": 0.0, "maxcor": maxcor,
+               "eps": eps}
+    bounds = list(zip(lb, ub, strict=True))
+    if fast:
+        gradient = {}
+
+        def fun(x):
+            f, gradient["g"] = budget.evaluate(x.copy())
+            return f
+
+        def jac(x):  # scipy asks the gradient right after f at the same point
+            if gradient.get("g") is None:
+                raise _BudgetExhausted
+            if not (x == budget.last).all():
+                raise RuntimeError("L-BFGS-B asked a gradient without its function value")
+            return gradient["g"]
+
+        res = minimize(fun, x0, jac=jac, method="L-BFGS-B", bounds=bounds, options=options)
+        return res.x, str(res.message)
+    d = x0.size
+
+    def fun_plain(x):  # scipy asks f(x), then its d finite-difference points
+        count = budget.count
+        if count + 1 > maxfun:
+            raise _BudgetExhausted
+        if count % (d + 1) == 0:
+            budget.last = x.copy()
+            budget.requests += 1
+        budget.count = count + 1
+        return fun_batch(x[None])[0]
+
+    res = minimize(fun_plain, x0, method="L-BFGS-B", bounds=bounds, options=options)
+    return res.x, str(res.message)
