@@ -12,8 +12,9 @@ from macob.learning import (
     NNModel,
     NotBootstrapped,
     explore_noise,
+    lbfgs,
+    lwlr_objective,
     minimize_budgeted,
-    sensorimotor,
 )
 from macob.learning.lwlr import _interpolate, interpolant_near, lwlr_predict, lwlr_weights
 
@@ -208,7 +209,7 @@ def test_lwlr_inverse_respects_the_evaluation_budget():
         model = filled(LWLRModel(12, 3, maxfun=maxfun), motor,
                        np.sin(motor @ rng.normal(size=(12, 3))))
         evaluated = []
-        objective = model._objective
+        objective = model.objective
 
         def counting(goal, plain, objective=objective, evaluated=evaluated):
             fun = objective(goal, plain)
@@ -219,7 +220,7 @@ def test_lwlr_inverse_respects_the_evaluation_budget():
 
             return counted
 
-        model._objective = counting
+        model.objective = counting
         for plain in (False, True):
             evaluated.clear()
             m = model.inverse(rng.uniform(-1, 1, 3), plain=plain)
@@ -256,6 +257,44 @@ def test_budgeted_minimizer_counts_finite_differences():
     # the box is respected
     res = minimize_budgeted(lambda x: -x.sum(axis=1), np.zeros(2), maxfun=100)
     np.testing.assert_array_equal(res.x, [1.0, 1.0])
+
+
+def test_public_driver_without_the_private_routine_keeps_the_budget_and_the_quality(monkeypatch):
+    """A scipy whose private `setulb` is missing, or takes another signature: the automatic
+    choice runs `scipy.optimize.minimize`, within the budget and as accurate as the fast path."""
+    rng = np.random.default_rng(21)
+    motor = np.clip(rng.uniform(-1, 1, (40, 12))[rng.integers(0, 40, 3000)]
+                    + rng.normal(0, 0.1, (3000, 12)), -1, 1)
+    model = filled(LWLRModel(12, 6), motor, np.tanh(motor @ rng.normal(size=(12, 6)) * 0.4))
+    goals = model.sensory[rng.integers(0, len(motor), 12)] + rng.normal(0, 0.05, (12, 6))
+
+    def errors():
+        return np.array([np.linalg.norm(model.forward(model.inverse(g)) - g) for g in goals])
+
+    fast = errors()
+    evaluated = []
+    objective = model.objective
+
+    def counting(goal, plain):
+        fun = objective(goal, plain)
+        return lambda x: evaluated.append(len(x)) or fun(x)
+
+    monkeypatch.setattr(model, "objective", counting)
+    for routine in (None, (lambda *args: (_ for _ in ()).throw(TypeError("18 arguments")),
+                           {}, {})):
+        monkeypatch.setattr(lbfgs, "_SETULB", None)
+        monkeypatch.setattr(lbfgs, "_setulb", lambda routine=routine: routine)
+        assert not lbfgs.private_driver_usable()
+        public = []
+        for g in goals:
+            evaluated.clear()
+            public.append(np.linalg.norm(model.forward(model.inverse(g)) - g))
+            assert sum(evaluated) == model.last_inverse.nfev <= model.maxfun
+        assert np.median(public) <= np.median(fast) * 1.05 + 1e-9
+        assert np.median(public) < 0.5 * np.median([np.linalg.norm(model.forward(
+            model.nn_inverse(g)) - g) for g in goals])  # it did optimise
+    with pytest.raises(ValueError, match="private"):
+        minimize_budgeted(lambda x: (x * x).sum(axis=1), np.zeros(2), driver="private")
 
 
 # ---------------------------------------------------------------- shared motor memory
@@ -465,26 +504,29 @@ def test_interpolant_near_margin_at_the_zero_weight_threshold():
     assert "undecided" in outcomes and "interpolant" in outcomes
 
 
-def test_lwlr_inverse_fast_equals_plain_on_clustered_data():
-    """Goal-babbling-like data, where most requests take `interpolant_near`: still bit for bit."""
+def test_lwlr_inverse_fast_equals_plain_on_clustered_data(monkeypatch):
+    """Goal-babbling-like data, where most requests take `interpolant_near`'s interpolant and
+    others (wider clusters) its same-neighbours weighted-Gram route: still bit for bit."""
     rng = np.random.default_rng(12)
     dm, ds = 12, 6
-    centres = rng.uniform(-1, 1, (6, dm))
-    motor = np.clip(centres[rng.integers(0, 6, 4000)] + rng.normal(0, 0.03, (4000, dm)), -1, 1)
-    model = filled(LWLRModel(dm, ds), motor, np.tanh(motor @ rng.normal(size=(dm, ds)) * 0.5))
-    answered = []
-    near = sensorimotor.interpolant_near
+    routes = {}
+    near = lwlr_objective.interpolant_near
 
     def counting(*args):
         pred, gram = near(*args)
-        answered.append(pred is not None)
+        route = "interpolant" if pred is not None else "gram" if gram else "undecided"
+        routes[width] = routes.get(width, []) + [route]
         return pred, gram
 
-    sensorimotor.interpolant_near = counting
-    try:
-        for goal in model.sensory[rng.integers(0, len(motor), 25)] + rng.normal(0, 0.05, (25, ds)):
+    monkeypatch.setattr(lwlr_objective, "interpolant_near", counting)
+    for clusters, width, n in ((6, 0.03, 4000), (40, 0.3, 3000)):
+        centres = rng.uniform(-1, 1, (clusters, dm))
+        motor = np.clip(centres[rng.integers(0, clusters, n)] + rng.normal(0, width, (n, dm)),
+                        -1, 1)
+        model = filled(LWLRModel(dm, ds), motor,
+                       np.tanh(motor @ rng.normal(size=(dm, ds)) * 0.5))
+        for goal in model.sensory[rng.integers(0, n, 25)] + rng.normal(0, 0.05, (25, ds)):
             fast = model.inverse(goal)
             np.testing.assert_array_equal(fast, model.inverse(goal, plain=True))
-    finally:
-        sensorimotor.interpolant_near = near
-    assert np.mean(answered) > 0.5
+    assert routes[0.03].count("interpolant") > 0.5 * len(routes[0.03])
+    assert routes[0.3].count("gram") > 0.1 * len(routes[0.3])

@@ -38,8 +38,9 @@ from __future__ import annotations
 import numpy as np
 
 from macob.learning.index import GrowingIndex
-from macob.learning.lbfgs import MinimizeResult, minimize_budgeted
-from macob.learning.lwlr import interpolant_near, lwlr_predict
+from macob.learning.lbfgs import DRIVERS, MinimizeResult, minimize_budgeted
+from macob.learning.lwlr import lwlr_predict
+from macob.learning.lwlr_objective import FastObjective
 from macob.learning.memory import MotorMemory, _as_rows
 
 __all__ = ["LWLRModel", "MOTOR_HIGH", "MOTOR_LOW", "NNModel", "NotBootstrapped",
@@ -213,14 +214,16 @@ class LWLRModel(_Model):
     faster and numerically cleaner) or "pinv" (the original's literal formula and order of
     operations, whose rounding noise differs on clustered data; see `macob.learning.lwlr`);
     neighbourhood_size: distinct motor vectors fetched around a point and reused by the inverse
-    while the optimiser stays near it (results identical).
+    while the optimiser stays near it (results identical); driver: who runs the L-BFGS-B
+    iterations, "auto", "private" or "public" (`macob.learning.lbfgs`).
 
     `last_inverse` holds the `MinimizeResult` of the latest inverse (evaluations, stop reason).
     """
 
     def __init__(self, motor_dim: int, sensory_dim: int, k: int = 10, sigma: float = 0.1,
                  maxfun: int = 200, motor: MotorMemory | None = None, *,
-                 regression: str = "gram", neighbourhood_size: int = 32):
+                 regression: str = "gram", neighbourhood_size: int = 32,
+                 driver: str = "auto"):
         super().__init__(motor_dim, sensory_dim, motor)
         if int(k) != k or k < 1:
             raise ValueError(f"LWLRModel: k must be a positive integer, got {k!r}")
@@ -233,18 +236,14 @@ class LWLRModel(_Model):
         self.k, self.sigma, self.maxfun = int(k), float(sigma), int(maxfun)
         self.regression = regression
         self.neighbourhood_size = max(int(neighbourhood_size), self.k)
+        if driver not in DRIVERS:
+            raise ValueError(f"LWLRModel: driver must be one of {DRIVERS}, got {driver!r}")
+        self.driver = driver
         self.last_inverse: MinimizeResult | None = None
 
     @property
     def _needed(self) -> int:
         return self.k
-
-    def _predict(self, m: np.ndarray, dist: np.ndarray, idx: np.ndarray,
-                 interpolate: bool = True) -> np.ndarray:
-        """LWLR at m (q, motor_dim) from its k-NN; interpolate=False when no row can take the
-        interpolant route (`interpolant_near`), which skips trying it."""
-        return lwlr_predict(self.motor._data[idx], self._indexed().points(idx), dist, m,
-                            self.sigma, self.regression, ids=idx if interpolate else None)
 
     def forward(self, m) -> np.ndarray:
         """LWLR prediction: (motor_dim,) -> (sensory_dim,), or (q, motor_dim) ->
@@ -253,85 +252,22 @@ class LWLRModel(_Model):
         m = self._commands(m, "forward")
         m2 = m[None] if m.ndim == 1 else m
         dist, idx = self._motor_index().query(m2, self.k)
-        out = self._predict(m2, dist, idx)
+        out = lwlr_predict(self.motor.array[idx], self._indexed().points(idx), dist, m2,
+                           self.sigma, self.regression, ids=idx)
         return out[0] if m.ndim == 1 else out
 
-    def _objective(self, goal: np.ndarray, plain: bool):
-        """e(M) = |LWLR(M) - goal|^2 row by row, (q, motor_dim) -> (q,).
+    def error(self, m, s_goal) -> np.ndarray:
+        """e(m) = |forward(m) - s_goal|^2: m (q, motor_dim), s_goal (sensory_dim,) -> (q,)."""
+        diff = self.forward(m) - s_goal
+        return (diff * diff).sum(axis=1)
 
-        Unless plain, the k-NN come from neighbourhoods fetched around the optimiser's points
-        and reused while it stays near them, and a point with its finite-difference points is
-        first tried by `interpolant_near` from the point's own neighbours; both give the plain
-        results bit for bit.
-        """
-        index, k = self._motor_index(), self.k
-        caches = []  # neighbourhoods fetched by this inverse, the latest used first
-        interpolants = {}  # by neighbour set: the data does not change during an inverse
-        near = (not plain and self.regression == "gram" and k <= self.motor_dim + 1
-                and index.n_unique == len(index))  # Neighbourhood.nearest: distinct points
-
-        def fetch(x0):
-            nb = index.neighbourhood(x0, self.neighbourhood_size)
-            caches.insert(0, nb)
-            del caches[4:]
-            return nb
-
-        def nearest(x0):  # (dist, idx, gap) of one point, or None
-            for j, nb in enumerate(caches):
-                if nb.may_answer(x0):
-                    found = nb.nearest(x0, k)
-                    if found is not None:
-                        if j:
-                            caches.insert(0, caches.pop(j))
-                        return found
-            return fetch(x0).nearest(x0, k)
-
-        def neighbours(x):
-            if plain:
-                return index.query(x, k)
-            for j, nb in enumerate(caches):  # usually the latest neighbourhood answers all
-                if not nb.may_answer(x[0]):
-                    continue
-                d, i, ok = nb.query(x, k)
-                if ok.all():
-                    if j:
-                        caches.insert(0, caches.pop(j))
-                    return d, i
-                if ok.any():
-                    break
-            else:
-                ok = np.zeros(len(x), dtype=bool)
-                d, i = np.empty((len(x), k)), np.empty((len(x), k), dtype=np.int64)
-            dist, idx = d, i
-            rows = np.flatnonzero(~ok)
-            while rows.size:  # fetch a neighbourhood around the first point not answered
-                d, i, ok = fetch(x[rows[0]]).query(x[rows], k)
-                if not ok[0]:  # a tie at the neighbourhood's edge: ask the index
-                    d, i = index.query(x[rows], k)
-                    ok[:] = True
-                dist[rows[ok]], idx[rows[ok]] = d[ok], i[ok]
-                rows = rows[~ok]
-            return dist, idx
-
-        def predict(x):
-            gram = False
-            if near:
-                found = nearest(x[0])
-                if found is not None:
-                    dist, idx, gap = found
-                    pred, gram = interpolant_near(x, self.motor._data[idx],
-                                                  self._indexed().points(idx), dist, idx, gap,
-                                                  self.sigma, interpolants)
-                    if pred is not None:
-                        return pred
-            dist, idx = neighbours(x)
-            return self._predict(x, dist, idx, interpolate=not gram)
-
-        def fun_batch(x):
-            diff = predict(x) - goal
-            return (diff * diff).sum(axis=1)
-
-        return fun_batch
+    def objective(self, s_goal: np.ndarray, plain: bool = False):
+        """e(M) for the L-BFGS-B inverse towards s_goal (sensory_dim,): `error` (plain) or the
+        `FastObjective` that gives its values bit for bit. A callable (q, motor_dim) -> (q,)."""
+        if plain:
+            return lambda m: self.error(m, s_goal)
+        return FastObjective(self.motor.array, self._motor_index(), self._indexed(), s_goal,
+                             self.k, self.sigma, self.regression, self.neighbourhood_size)
 
     def inverse(self, s_goal, *, plain: bool = False) -> np.ndarray:
         """Motor command minimising |forward(m) - s_goal|^2 in [-1, 1]^motor_dim (spec 3.6).
@@ -346,7 +282,8 @@ class LWLRModel(_Model):
             return np.array([self.inverse(g, plain=plain) for g in s_goal]).reshape(
                 len(s_goal), self.motor_dim)
         start = self.nn_inverse(s_goal)
-        res = minimize_budgeted(self._objective(s_goal, plain), start, maxfun=self.maxfun,
-                                lower=MOTOR_LOW, upper=MOTOR_HIGH, fast=not plain)
+        res = minimize_budgeted(self.objective(s_goal, plain), start, maxfun=self.maxfun,
+                                lower=MOTOR_LOW, upper=MOTOR_HIGH, fast=not plain,
+                                driver=self.driver)
         self.last_inverse = res
         return res.x
