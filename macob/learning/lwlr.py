@@ -232,20 +232,26 @@ def interpolant_near(query: np.ndarray, motor_nb: np.ndarray, sensory_nb: np.nda
                                                                           two_sigma_sq)
     if slack > 1.0:  # rows too far apart for the margins to tell anything
         return None, False
-    nonzero = raw > threshold
-    if not ((raw > threshold * math.exp(2.0 * slack + 1e-12)) | ~nonzero).all() or \
-            not (nonzero | (raw < threshold * math.exp(-2.0 * slack - 1e-12))).all():
-        return None, False  # a weight near the threshold: the pattern could differ between rows
-    cols = np.flatnonzero(nonzero)
+    # every raw weight clear of the threshold by the slack, on either side: the same pattern of
+    # zero weights in every row (a Python loop: k is small)
+    above = threshold * math.exp(2.0 * slack + 1e-12)
+    below = threshold * math.exp(-2.0 * slack - 1e-12)
+    cols, raw = [], raw.tolist()
+    for i, r in enumerate(raw):
+        if r > above:
+            cols.append(i)
+        elif not r < below:
+            return None, False
     if len(cols) > dm + 1:
         return None, True
-    w = raw[cols] / total
-    w_min_sq, w_max_sq = w.min() ** 2, w.max() ** 2
+    w = [raw[i] / total for i in cols]
+    w_min_sq, w_max_sq = min(w) ** 2, max(w) ** 2
     spread = math.exp(8.0 * slack + 1e-10)  # a row's w_min^2 / w_max^2 within this factor
     if not _certain(spread, 1.0, w_min_sq, w_max_sq):
         return None, True  # too spread for the test in every row
-    cols = cols[np.argsort(ids[cols], kind="stable")]
-    key = ids[cols].tobytes()
+    ids_list = ids.tolist()
+    cols.sort(key=ids_list.__getitem__)
+    key = tuple(ids_list[i] for i in cols)
     found = cache.get(key) if cache is not None else None
     if found is None:
         found = _interpolant(motor_nb[cols], sensory_nb[cols])

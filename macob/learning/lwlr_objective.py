@@ -6,7 +6,9 @@ same values bit for bit on the batches L-BFGS-B asks (a point and its finite-dif
 all within 1e-8 of the point), by two exact shortcuts:
 
 * neighbourhoods: the k-NN come from `Neighbourhood`s fetched around the optimiser's points and
-  reused while it stays near them (the last 4, the latest used first);
+  reused while it stays near them (the last 4, the latest used first). The 2nd to 4th batches
+  of an inverse are the first line search's trial points, far apart, whose neighbourhoods are
+  almost never used again: those fetch only the k + 1 nearest points;
 * the interpolant route: the batch is first tried by `interpolant_near` from the first point's
   own k-NN and gap. When that proves every row takes the interpolant route, one interpolant
   (cached by neighbour set for the inverse) answers all rows; when it proves that every row
@@ -26,6 +28,7 @@ from macob.learning.lwlr import interpolant_near, lwlr_predict
 __all__ = ["FastObjective"]
 
 _KEPT = 4  # neighbourhoods kept by one inverse
+_SMALL = range(2, 5)  # batches (counted from 1) whose neighbourhoods hold only k + 1 points
 
 
 class FastObjective:
@@ -45,12 +48,14 @@ class FastObjective:
         self.neighbourhood_size = neighbourhood_size
         self.kept: list[Neighbourhood] = []  # the latest used first
         self.interpolants: dict = {}  # by neighbour set
+        self.batches = 0
         # interpolant_near needs the gram regression, at most motor_dim + 1 neighbours, and
         # distinct points (for Neighbourhood.nearest)
         self.near = (regression == "gram" and k <= motor.shape[1] + 1
                      and index.n_unique == len(index))
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
+        self.batches += 1
         diff = self.predict(x) - self.goal
         return (diff * diff).sum(axis=1)
 
@@ -83,7 +88,8 @@ class FastObjective:
         return np.take_along_axis(d, order, axis=1), idx[order]
 
     def _fetch(self, y: np.ndarray) -> Neighbourhood:
-        nb = self.index.neighbourhood(y, self.neighbourhood_size)
+        size = self.k + 1 if self.batches in _SMALL else self.neighbourhood_size
+        nb = self.index.neighbourhood(y, size)
         self.kept.insert(0, nb)
         del self.kept[_KEPT:]
         return nb
