@@ -13,9 +13,11 @@ timed is single-threaded, so on an idle machine both agree). Data:
 * outcomes: a smooth map tanh(0.3 M W) into 6-D (all distinct);
 * queries near stored points (motor + N(0, 0.01)), goals near stored outcomes (+ N(0, 0.05)).
 
-"LWLR inverse" is the default model (regression "gram", fast path), "plain" the same inverse by
-scipy's own finite differences with a full k-NN query per evaluation (identical results), "pinv"
-the original's literal regression formula (see macob.learning.lwlr).
+"LWLR inverse" is the default model (regression "gram", fast path), "public" the same inverse
+driven by `scipy.optimize.minimize` instead of scipy's private `setulb` routine (the fallback for
+another scipy; identical results here), "plain" the same inverse by scipy's own finite
+differences with a full k-NN query per evaluation (identical results), "pinv" the original's
+literal regression formula (see macob.learning.lwlr).
 
 Memory: the 15 LWLR models of a modular trial sharing one MotorMemory, measured in a fresh
 process (RSS growth) and by the models' own `nbytes()` estimates.
@@ -100,6 +102,8 @@ def bench_size(n: int, kind: str, rng, n_queries=200, n_inverses=40, n_plain=10)
     nn.update_many(motor, sensory)
     literal = LWLRModel(MOTOR_DIM, 6, motor=model.motor, regression="pinv")
     literal.update_many(motor, sensory)
+    public = LWLRModel(MOTOR_DIM, 6, motor=model.motor, driver="public")
+    public.update_many(motor, sensory)
     q12 = list(motor[rng.integers(0, n, n_queries)] + rng.normal(0, 0.01, (n_queries, 12)))
     goals = list(sensory[rng.integers(0, n, n_queries)] + rng.normal(0, 0.05, (n_queries, 6)))
 
@@ -114,6 +118,7 @@ def bench_size(n: int, kind: str, rng, n_queries=200, n_inverses=40, n_plain=10)
         "NN inverse": per_call(nn.inverse, goals),
         "LWLR forward": per_call(model.forward, q12),
         "LWLR inverse": per_call(model.inverse, goals[:n_inverses]),
+        "LWLR inv. public": per_call(public.inverse, goals[:n_inverses]),
         "LWLR inverse plain": per_call(plain, goals[:n_plain], repeats=1),
         "LWLR inv. pinv": per_call(literal.inverse, goals[:n_inverses]),
     }

@@ -10,9 +10,11 @@ A model stores every observation (m, s) of its module, m (motor_dim,) in [-1, 1]
 nearest to the goal, the forward the outcome of the nearest stored motor vector.
 
 `LWLRModel` (spec 3.5-3.6): the forward is locally weighted linear regression over the k nearest
-motor vectors (`macob.learning.lwlr`); the inverse minimises e(m) = |forward(m) - s_goal|^2 by
-L-BFGS-B in [-1, 1]^motor_dim from the NN inverse, with a budget of `maxfun` evaluations that
-counts the finite-difference ones (`macob.learning.lbfgs`).
+motor vectors (`macob.learning.lwlr`); the inverse minimises e(m) = |forward(m) - s_goal|^2
+(`LWLRModel.error`) by L-BFGS-B in [-1, 1]^motor_dim from the NN inverse, with a budget of
+`maxfun` evaluations that counts the finite-difference ones (`macob.learning.lbfgs`). By default
+the evaluations go through `macob.learning.lwlr_objective.FastObjective`, which gives e's values
+bit for bit at a fraction of the cost; ``plain=True`` evaluates `error` itself.
 
 Too few points (spec 3.3 rule 1): `forward` and `inverse` raise `NotBootstrapped` while fewer
 than 1 (NN) or k (LWLR) points are stored; the explorer then uses a uniform random motor command.
