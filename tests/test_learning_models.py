@@ -244,9 +244,9 @@ def test_budgeted_minimizer_counts_finite_differences():
         res = minimize_budgeted(rosen, np.full(4, -0.5), maxfun=maxfun, fast=fast)
         assert res.stop == "budget" and sum(calls) == res.nfev <= maxfun
         # 40 f+g requests of 1 + 4 evaluations fill 200; with 202 the 41st request's f fits
-        # but not its gradient (the plain path evaluates 1 of its 4 differences before stopping)
-        assert res.requests == 40 if maxfun == 200 else 41
-        assert res.nfev == (200 if maxfun == 200 else 201 if fast else 202)
+        # but not its gradient: it is received (its point is the result), nothing evaluated
+        assert res.requests == (40 if maxfun == 200 else 41)
+        assert res.nfev == 200
         results.append(res.x)
     np.testing.assert_array_equal(results[0], results[1])
     np.testing.assert_array_equal(results[2], results[3])

@@ -25,15 +25,15 @@ maxfun = 200 counting those finite-difference evaluations, ftol = gtol = 0 and m
 * ``fast=False``: the plain path, `scipy.optimize.minimize` with its own finite differences, one
   call per point.
 
-The budget: evaluations are counted as they are requested, f(x) first and then the d
-finite-difference points; the request that would exceed `maxfun` stops the run (inside scipy, by
-an exception that is caught), so at most `maxfun` evaluations are made. The result is then the
-last point at which L-BFGS-B requested f and its gradient: the line-search trial point the
-original returns (spec 3.6). Deviations from scipy 0.15.1, which the spec allows: that version
-checked the count only before each f+g request (up to 208 evaluations for maxfun = 200), and its
-trial point was about to be evaluated, here it has been. A run that stops by itself (no decrease,
-zero projected gradient, line-search failure) returns scipy's final iterate. The point is clipped
-to the bounds (iterates stay inside them anyway).
+The budget: each f-and-gradient request costs 1 + d evaluations, f(x) and the d
+finite-difference points; the first request that does not fit in what is left of `maxfun` stops
+the run (inside scipy, by an exception that is caught), so at most `maxfun` evaluations are made.
+The result is then the point of that last request, the line-search trial point the original
+returns (spec 3.6); its f alone, which nothing would use, is not evaluated. A deviation from
+scipy 0.15.1, which the spec allows: that version checked the count only before each f+g request
+(up to 208 evaluations for maxfun = 200). A run that stops by itself (no decrease, zero
+projected gradient, line-search failure) returns scipy's final iterate. The point is clipped to
+the bounds (iterates stay inside them anyway).
 """
 
 from __future__ import annotations
@@ -92,9 +92,8 @@ def fd_steps(x: np.ndarray, lower: np.ndarray, upper: np.ndarray, eps: float = 1
 class _Budgeted:
     """The batched objective of the fast path with its evaluation count (module docstring).
 
-    `evaluate(x)` -> (f, gradient) at a point x (d,) that nobody modifies afterwards; the
-    gradient is None when the budget leaves room for f only, and _BudgetExhausted is raised
-    when it leaves none.
+    `evaluate(x)` -> (f, gradient) at a point x (d,) that nobody modifies afterwards, or
+    _BudgetExhausted when the budget has no room left for both (x is then `last`).
     """
 
     def __init__(self, fun_batch, x0, lower, upper, maxfun: int, eps: float):
@@ -114,10 +113,10 @@ class _Budgeted:
         count, d = self.count, self.d
         if count + 1 > self.maxfun:
             raise _BudgetExhausted
-        self.count, self.last = count + 1, x
+        self.last = x
         self.requests += 1
         if count + 1 + d > self.maxfun:
-            return self.fun_batch(x[None])[0], None
+            raise _BudgetExhausted
         eps = self.eps
         h = np.where(x + eps > self.upper, -eps, eps) if self.simple else \
             fd_steps(x, self.lower, self.upper, eps)
@@ -127,7 +126,7 @@ class _Budgeted:
         pts.flat[self.diag] = xh
         values = self.fun_batch(pts)
         f0 = values[0]
-        self.count += d
+        self.count = count + 1 + d
         return f0, (values[1:] - f0) / (xh - x)
 
 
@@ -168,8 +167,6 @@ def _drive_setulb(evaluate, x0, lower, upper, maxcor, routine, maxls=20):
     dsave = np.zeros(29, dtype=np.float64)
     seen = x.copy()  # ScalarFunction evaluates f and the gradient at x0 when it is built
     cached = evaluate(seen)
-    if cached[1] is None:
-        raise _BudgetExhausted
     while True:
         g = g.astype(np.float64)  # a fresh copy, as scipy's loop hands setulb
         setulb(m, x, lower, upper, nbd, f, g, 0.0, 0.0, wa, iwa, task, lsave, isave, dsave,
@@ -178,8 +175,6 @@ def _drive_setulb(evaluate, x0, lower, upper, maxcor, routine, maxls=20):
             if not (x == seen).all():
                 seen = x.copy()
                 cached = evaluate(seen)
-                if cached[1] is None:
-                    raise _BudgetExhausted
             f, g = cached
         elif task[0] != 1:
             break
@@ -258,8 +253,6 @@ def _public(budget: _Budgeted, fun_batch, x0, lb, ub, maxfun, maxcor, eps, fast)
             return f
 
         def jac(x):  # scipy asks the gradient right after f at the same point
-            if gradient.get("g") is None:
-                raise _BudgetExhausted
             if not (x == budget.last).all():
                 raise RuntimeError("L-BFGS-B asked a gradient without its function value")
             return gradient["g"]
@@ -275,6 +268,8 @@ def _public(budget: _Budgeted, fun_batch, x0, lb, ub, maxfun, maxcor, eps, fast)
         if count % (d + 1) == 0:
             budget.last = x.copy()
             budget.requests += 1
+            if count + 1 + d > maxfun:
+                raise _BudgetExhausted
         budget.count = count + 1
         return fun_batch(x[None])[0]
 
