@@ -293,6 +293,13 @@ def test_public_driver_without_the_private_routine_keeps_the_budget_and_the_qual
         assert np.median(public) <= np.median(fast) * 1.05 + 1e-9
         assert np.median(public) < 0.5 * np.median([np.linalg.norm(model.forward(
             model.nn_inverse(g)) - g) for g in goals])  # it did optimise
+    # a routine that runs but behaves otherwise (here: stops at once) is refused too
+    def stops(m, x, lower, upper, nbd, f, g, factr, pgtol, wa, iwa, task, *rest):
+        task[:] = 4, 0
+
+    monkeypatch.setattr(lbfgs, "_SETULB", None)
+    monkeypatch.setattr(lbfgs, "_setulb", lambda: (stops, {4: "STOP"}, {0: "AT ONCE"}))
+    assert not lbfgs.private_driver_usable()
     with pytest.raises(ValueError, match="private"):
         minimize_budgeted(lambda x: (x * x).sum(axis=1), np.zeros(2), driver="private")
 
