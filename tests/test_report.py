@@ -112,7 +112,8 @@ def test_mann_whitney_rows_match_scipy(swept):
     expected = stats.mannwhitneyu(pooled[row["lower"]], pooled[row["higher"]],
                                   alternative="less").pvalue
     assert float(row["p"]) == pytest.approx(expected)
-    assert row["agrees"] == str(expected < 1e-23)
+    assert float(row["smallest_p"]) == pytest.approx(1 / 924)  # 6 against 6 values
+    assert row["verdict"] == ("yes at this n" if expected < 0.05 else "no")
     # Flat < modular: 3 flat-like conditions present (RmB, F-NN-RGB) x 2 modular, per noise.
     flat = [r for r in rows if r["table"] == "I" and r["claim"].startswith("every flat")]
     assert len(flat) == 2 * 2 * 2

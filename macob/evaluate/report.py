@@ -34,9 +34,10 @@ import numpy as np
 from macob.atomic import read_json, write_json, write_text
 from macob.conditions import Condition, Study, TrialSpec
 from macob.evaluate import paper
+from macob.evaluate.claims import central_claim_rows, paper_claim_rows, summarise
 from macob.evaluate.competence import SUMMARY_FILE, load_competence
 from macob.evaluate.exploration import TABLE_SPACES, exploration_curve
-from macob.evaluate.stats import format_p, mann_whitney, table_i_numbers
+from macob.evaluate.stats import format_p, table_i_numbers
 
 EXPLORATION_FILE = "exploration.json"
 CURVE_POINTS = 101
@@ -209,45 +210,6 @@ def table_ii_rows(conditions: list[ConditionResult], models) -> list[dict]:
                           if result.trials else None)
             row[f"paper_{model}"] = paper.table_ii(c.arch, c.noise, model)
         rows.append(row)
-    return rows
-
-
-def _setting(c: Condition) -> tuple:
-    """What must be equal for two conditions to be compared (all but arch and noise)."""
-    return (c.env, c.dmp, c.iterations, c.interest_form, c.sigma_ratio)
-
-
-def claim_rows(conditions: list[ConditionResult], models) -> list[dict]:
-    """One row per (claim, pair of conditions, model) the study can test."""
-    groups: dict[tuple, dict[tuple[str, bool], ConditionResult]] = {}
-    for result in conditions:
-        noisy = paper.paper_noise(result.condition.noise)
-        if noisy is not None and result.trials:
-            groups.setdefault(_setting(result.condition), {})[
-                (result.condition.arch, noisy)] = result
-    rows = []
-    for setting, found in groups.items():
-        for claim in paper.CLAIMS:
-            for model in claim.models or (None,):
-                if model is not None and model not in models:
-                    continue
-                for lower, higher in claim.pairs:
-                    a, b = found.get((lower, claim.noise)), found.get((higher, claim.noise))
-                    if a is None or b is None:
-                        continue
-                    if model is None:
-                        x, y = a.pooled_cells(), b.pooled_cells()
-                    else:
-                        x, y = a.pooled_errors(model), b.pooled_errors(model)
-                    test = mann_whitney(x, y)
-                    rows.append({"table": claim.table, "claim": claim.text,
-                                 "noise": noise_label(a.condition.noise),
-                                 "model": model or "", "lower": a.condition.name,
-                                 "higher": b.condition.name, "n_lower": test.n_lower,
-                                 "n_higher": test.n_higher, "U": test.statistic, "p": test.p,
-                                 "paper_p_below": claim.p_below,
-                                 "agrees": bool(test.p < claim.p_below),
-                                 "setting": "/".join(str(v) for v in setting)})
     return rows
 
 
@@ -653,7 +615,8 @@ def write_report(out: str | Path, video: bool = True) -> Path:
     study, conditions = collect(out)
     models = study.evaluation.models
     t1, t2 = table_i_rows(conditions), table_ii_rows(conditions, models)
-    tests = claim_rows(conditions, models)
+    central = central_claim_rows(conditions, models)
+    tests = paper_claim_rows(conditions, models)
     trial_rows = [{"condition": r.condition.name, "architecture": r.condition.arch,
                    "noise": r.condition.noise, "index": t.spec.index, "seed": t.spec.seed,
                    **{f"cells_{s}": t.cells[s] for s in TABLE_SPACES},
@@ -662,7 +625,9 @@ def write_report(out: str | Path, video: bool = True) -> Path:
                   for r in conditions for t in r.trials]
     e_curves = exploration_curve_rows(conditions)
     c_curves = competence_curve_rows(conditions, models)
-    files = {"table1.csv": t1, "table2.csv": t2, "mannwhitney.csv": tests,
+    files = {"table1.csv": t1, "table2.csv": t2,
+             "mannwhitney.csv": [{"source": "central", **r} for r in central]
+             + [{"source": "paper", **r} for r in tests],
              "trials.csv": trial_rows, "exploration_curves.csv": e_curves,
              "competence_curves.csv": c_curves}
     for name, rows in files.items():
@@ -695,29 +660,17 @@ def write_report(out: str | Path, video: bool = True) -> Path:
           r["median"], r["q3"], r["max"], r["paper_min"], r["paper_q1"], r["paper_median"],
           r["paper_q3"], r["paper_max"]] for r in t1]))
     md += ["", "## Table II: competence", "",
-           "Median competence error (L2 distance between goal and reached final position, raw "
-           "units) at the last checkpoint, pooled over the two spaces, the goals and the "
-           "trials; executed in the noise-free environment. *paper*: Table II.", ""]
+           "Median competence error (L2 distance between goal and reached final position, in "
+           "the arm's units: the arm is 1.0 long) at the last checkpoint, pooled over the two "
+           "spaces, the goals and the trials; executed in the noise-free environment. "
+           "*paper*: Table II.", ""]
     header = ["architecture", "noise", "trials"]
     for m in models:
         header += [f"{m} exploitation", f"paper {m}"]
     md.append(_md_table(header, [
         [r["architecture"], noise_label(r["noise"]), r["trials"]]
         + [v for m in models for v in (r[m], r[f"paper_{m}"])] for r in t2]))
-    md += ["", "## Statistics: the comparisons the paper reports", "",
-           "One-sided Mann-Whitney U tests (`scipy.stats.mannwhitneyu`, alternative \"less\") on "
-           "the pooled values: Table I cells (the first condition reaching fewer), Table II "
-           "errors (the first condition with the smaller error). *agrees*: p below the paper's "
-           "bound.", ""]
-    if tests:
-        md.append(_md_table(
-            ["table", "claim", "noise", "model", "pairs", "largest p (weakest pair)", "paper",
-             "agrees"], _claim_summary(tests)))
-        agree = sum(r["agrees"] for r in tests)
-        md += ["", f"{agree} of {len(tests)} pairwise comparisons reach the paper's "
-               "significance level (every pair with its U and p: mannwhitney.csv)."]
-    else:
-        md.append("None of the paper's comparisons can be made with the conditions present.")
+    md += [""] + _claims_lines(study, central, tests)
     md += ["", "## Figures", ""]
     captions = {
         "fig3": "Fig. 3: end positions of magnetic1 (blue) and hookloop1 (green) at every "
@@ -745,22 +698,51 @@ def write_report(out: str | Path, video: bool = True) -> Path:
     return report
 
 
-def _claim_summary(tests: list[dict]) -> list[list]:
-    """One row per (claim, noise, model): how many pairs agree and the weakest pair."""
-    groups: dict[tuple, list[dict]] = {}
-    for row in tests:
-        key = (row["table"], row["claim"], row["noise"], row["model"], row["setting"])
-        groups.setdefault(key, []).append(row)
-    rows = []
-    for (table, claim, noise, model, _), group in groups.items():
-        worst = max(group, key=lambda r: r["p"])
-        agree = sum(r["agrees"] for r in group)
-        rows.append([table, claim, noise, model or "–", len(group),
-                     f"{format_p(worst['p'])} ({worst['lower']} vs {worst['higher']})",
-                     f"< {worst['paper_p_below']:g}",
-                     "yes" if agree == len(group) else
-                     "no" if len(group) == 1 else f"{agree} of {len(group)} pairs"])
-    return rows
+def _claims_lines(study: Study, central: list[dict], tests: list[dict]) -> list[str]:
+    """The statistics section: the central claim, then the paper's comparisons, each with its
+    verdict at this study's n."""
+    short = any(c.iterations < paper.PAPER_ITERATIONS for c in study.conditions)
+    header = ["table", "claim", "noise", "model", "pairs", "weakest pair: p", "smallest p at "
+              "this n", "needed", "reproduces"]
+
+    def table(rows):
+        return _md_table(header, [
+            [g.table, g.claim, g.noise, g.model or "–", g.pairs,
+             f"{format_p(g.weakest['p'])} ({g.weakest['lower']} vs {g.weakest['higher']})",
+             format_p(g.weakest["smallest_p"]), f"< {g.weakest['threshold']:g}", g.verdict]
+            for g in summarise(rows)])
+
+    md = ["## Statistics", "",
+          "One-sided Mann-Whitney U tests (`scipy.stats.mannwhitneyu`) on pooled values: Table I "
+          "pools the cells of both spaces of every trial, Table II the errors of every goal of "
+          "both spaces of every trial, each goal counted as an independent value (as the paper "
+          "does; the goals of one trial share its database, so Table II's p-values overstate "
+          "the evidence). Positions and errors are in the arm's units (the arm is 1.0 long). "
+          "*smallest p at this n*: the p-value of completely separated samples of these sizes; "
+          "no data can give less. *reproduces*: **yes** when p is below what is needed; **yes "
+          "at this n** when what is needed is below the smallest p these sizes allow (the "
+          "paper's bounds came from 200 values per condition) and p < 0.05; **no** otherwise. "
+          "Every pair with its U and p: mannwhitney.csv.", "",
+          "### The central claim: modular architectures explore more and reach goals better", "",
+          "Per noise level, the 4 modular architectures pooled against RmB, F-NN-RGB and "
+          "F-LWLR-RGB pooled (p < 0.01), and every modular architecture against RmB and against "
+          "F-NN-RGB (p < 0.05); Table II with NN exploitation.", ""]
+    md.append(table(central) if central else "Not testable with the conditions present.")
+    md += ["", "### The comparisons the paper reports as significant", ""]
+    if not tests:
+        return md + ["None of the paper's comparisons can be made with the conditions present.",
+                     ""]
+    md.append(table(tests))
+    done = sum(r["verdict"] != "no" for r in tests)
+    md += ["", f"{done} of {len(tests)} pairwise comparisons reproduce at this n."]
+    if short:
+        md += ["", "The paper's comparisons are at 100,000 iterations. Those between active and "
+               "random model babbling (AMB > RMB) need that length: the bandit moves to the "
+               "tools only after the hand module's interest has decayed. In the macob repository, "
+               "docs/results/reference20k.md has results at 20,000 and 100,000 iterations, and "
+               "experiments/iros2016-tenth.toml (14 conditions x 10 trials x 100,000 "
+               "iterations) writes its report to docs/results/iros2016-tenth/."]
+    return md + [""]
 
 
 def _runtime_lines(conditions, history: list[dict]) -> list[str]:

@@ -3,6 +3,7 @@
     five_numbers(values)        min, Q1, median, Q3, max (numpy percentiles, linear)
     table_i_numbers(values)     the same truncated with int(), as Table I prints them
     mann_whitney(lower, higher) one-sided Mann-Whitney U p-value that `lower` < `higher`
+    smallest_p(n1, n2)          the smallest p-value that test can give with n1 and n2 values
 """
 
 from __future__ import annotations
@@ -52,6 +53,14 @@ def mann_whitney(lower, higher) -> Test:
         raise ValueError("mann_whitney needs two non-empty samples")
     result = stats.mannwhitneyu(lower, higher, alternative="less")
     return Test(float(result.statistic), float(result.pvalue), lower.size, higher.size)
+
+
+def smallest_p(n_lower: int, n_higher: int) -> float:
+    """The p-value of `mann_whitney` for two completely separated samples of these sizes (every
+    `lower` value below every `higher` one, no ties): no data of these sizes can give less.
+    1 / C(n1 + n2, n1) where scipy's test is exact, its normal approximation where it is not."""
+    lower = np.arange(n_lower, dtype=float)
+    return mann_whitney(lower, n_lower + np.arange(n_higher, dtype=float)).p
 
 
 def format_p(p: float) -> str:

@@ -1,0 +1,88 @@
+"""The claims a study tests: the smallest p at n, verdicts, the central claim's rows."""
+
+from __future__ import annotations
+
+from math import comb
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from macob.conditions import Condition
+from macob.evaluate.claims import central_claim_rows, paper_claim_rows, summarise, verdict
+from macob.evaluate.paper import FLAT, MODULAR
+from macob.evaluate.stats import smallest_p
+
+
+@pytest.mark.parametrize("n1, n2", [(1, 1), (3, 4), (6, 6), (7, 5)])
+def test_smallest_p_is_one_over_the_orderings_where_the_test_is_exact(n1, n2):
+    assert smallest_p(n1, n2) == pytest.approx(1 / comb(n1 + n2, n1), rel=1e-12)
+
+
+@pytest.mark.parametrize("n", [8, 20, 200])
+def test_smallest_p_is_the_floor_of_real_samples(n):
+    rng = np.random.default_rng(n)
+    for _ in range(20):
+        x, y = rng.normal(size=n), rng.normal(size=n) + rng.uniform(0, 5)
+        assert stats.mannwhitneyu(x, y, alternative="less").pvalue >= smallest_p(n, n) * (
+            1 - 1e-12)
+    assert smallest_p(n, n) == pytest.approx(
+        stats.mannwhitneyu(np.arange(n), np.arange(n) + n, alternative="less").pvalue)
+
+
+def test_verdicts():
+    assert verdict(1e-30, 1e-23, 1e-40) == "yes"
+    assert verdict(1e-3, 1e-23, 1e-3) == "yes at this n"      # the bound is out of reach
+    assert verdict(0.2, 1e-23, 1e-3) == "no"                   # out of reach, and no direction
+    assert verdict(1e-3, 1e-5, 1e-8) == "no"                   # reachable and not reached
+    assert verdict(0.049, 0.05, 1e-8) == "yes" and verdict(0.05, 0.05, 1e-8) == "no"
+
+
+def result(arch: str, noise: float, cells, errors):
+    condition = Condition(name=f"{arch}/{noise}", arch=arch, noise=noise, trials=len(cells) // 2)
+    return SimpleNamespace(condition=condition, trials=[object()],
+                           pooled_cells=lambda: np.asarray(cells, float),
+                           pooled_errors=lambda model: np.asarray(errors, float))
+
+
+def study(better: float):
+    """Modular conditions `better` times the non-modular ones (cells up, errors down)."""
+    rng = np.random.default_rng(0)
+    rows = []
+    for noise in (0.0, 0.1):
+        for arch in FLAT + MODULAR:
+            gain = better if arch in MODULAR else 1.0
+            rows.append(result(arch, noise, rng.uniform(10, 20, 6) * gain,
+                               rng.uniform(0.1, 0.2, 60) / gain))
+    return rows
+
+
+def test_the_central_claim_holds_when_modular_is_better():
+    rows = central_claim_rows(study(better=3.0), models=("NN", "LWLR"))
+    # per noise and table: 1 pooled + 4 modular x 2 baselines
+    assert len(rows) == 2 * 2 * (1 + 8)
+    assert {r["model"] for r in rows} == {"", "NN"}
+    assert all(r["verdict"] == "yes" for r in rows)
+    pooled = next(r for r in rows if r["claim"].startswith("modular pooled"))
+    assert (pooled["n_lower"], pooled["n_higher"]) == (18, 24)  # 3 x 6 against 4 x 6 cells
+    assert pooled["threshold"] == 0.01
+    groups = summarise(rows)
+    assert len(groups) == 2 * 2 * 3 and all(g.verdict == "yes" for g in groups)
+
+
+def test_the_central_claim_fails_when_modular_is_worse():
+    rows = central_claim_rows(study(better=1 / 3), models=("NN",))
+    assert all(r["verdict"] == "no" for r in rows)
+    assert {g.verdict for g in summarise(rows)} == {"no", "0 of 4 pairs"}
+
+
+def test_paper_claims_are_judged_against_the_floor_at_this_n():
+    rows = paper_claim_rows(study(better=3.0), models=("NN", "LWLR"))
+    amb = [r for r in rows if r["claim"] == "M-NN-RMB < M-NN-AMB"]
+    assert len(amb) == 1 and amb[0]["smallest_p"] == pytest.approx(1 / comb(12, 6))
+    flat = [r for r in rows if r["table"] == "I" and r["claim"].startswith("every flat")]
+    assert len(flat) == 2 * 3 * 4 and all(r["verdict"] == "yes" for r in flat)
+    table_ii = [r for r in rows if r["table"] == "II" and r["claim"].startswith("every flat")]
+    # 60 against 60 errors cannot reach the paper's 1e-100: the direction is what reproduces
+    assert table_ii and all(r["verdict"] == "yes at this n" for r in table_ii)
