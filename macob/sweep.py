@@ -30,6 +30,7 @@ import json
 import os
 import platform
 import signal
+import sys
 import threading
 import time
 import uuid
@@ -38,6 +39,7 @@ from pathlib import Path
 
 from macob.atomic import read_json, write_json, write_text
 from macob.conditions import Condition, Evaluation, Study, TrialSpec, load_study
+from macob.estimate import trial_seconds
 from macob.explore.lock import trial_lock
 from macob.explore.store import DamagedTrialError, TrialStore
 from macob.pool import run_pool
@@ -46,8 +48,6 @@ SWEEP_FILE = "sweep.json"
 CONDITIONS_COPY = "conditions.toml"
 TRIAL_RECORD = "sweep.json"
 # Rough cost of one iteration (ms), only to start the longest trials first.
-ENV_COST = {"reference": 0.05, "mujoco": 2.5}
-MODEL_COST = {None: 0.0, "NN": 0.8, "LWLR": 10.0}
 POOL_RETRIES = 2  # fresh workers a trial gets when its local worker dies
 
 
@@ -208,14 +208,6 @@ def check_existing(out: Path, specs: list[TrialSpec]):
                          "use another --out directory")
 
 
-def cost(spec: TrialSpec) -> float:
-    """A rough estimate of a trial's run time, to start the longest first."""
-    from macob.explore.architectures import architecture
-
-    c = spec.condition
-    return c.iterations * (ENV_COST.get(c.env, 2.5) + MODEL_COST[architecture(c.arch).model])
-
-
 def write_sweep_record(out: Path, study: Study):
     """sweep.json (the study and every trial's seed) and a copy of the conditions file."""
     out.mkdir(parents=True, exist_ok=True)
@@ -277,7 +269,7 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
     check_out(out)
     specs = study.trials()
     check_existing(out, specs)
-    pending = sorted((s for s in specs if not is_done(out, s)), key=cost, reverse=True)
+    pending = sorted((s for s in specs if not is_done(out, s)), key=trial_seconds, reverse=True)
     client = _connect(scheduler, security) if scheduler is not None and pending else None
     write_sweep_record(out, study)
     result = SweepResult(out=out, total=len(specs), skipped=len(specs) - len(pending))
@@ -286,8 +278,19 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
 
     from tqdm import tqdm
 
-    bar = tqdm(total=result.total, initial=result.skipped, unit="trial", disable=not progress,
-               desc=study.name, dynamic_ncols=True, smoothing=0)
+    estimate = {spec.label: trial_seconds(spec) for spec in specs}
+    left = sum(estimate[spec.label] for spec in pending)
+    if progress:
+        parallel = min(workers, len(pending))
+        on_workers = "" if client is not None else (
+            f", about {left / 60 / parallel:.0f} min on {parallel} worker(s)")
+        print(f"{len(pending)} trial(s) to run: about {left / 60:.0f} CPU-minutes (estimated "
+              f"from docs/results/speed.md){on_workers}", file=sys.stderr)
+    bar = tqdm(total=sum(estimate.values()), initial=sum(estimate.values()) - left,
+               disable=not progress, desc=study.name, dynamic_ncols=True, smoothing=0,
+               bar_format="{desc}: {percentage:3.0f}%|{bar}| {postfix} "
+                          "[{elapsed}<{remaining}]")
+    bar.set_postfix_str(f"{result.done}/{result.total} trials")
     start = time.perf_counter()
 
     def finished(label: str, summary: dict | None, error: BaseException | None):
@@ -302,8 +305,9 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
                 comp = " ".join(f"{k} {v:.3f}" for k, v in summary["competence"].items())
                 bar.write(f"done {label} ({summary['explore_seconds']:.0f} s): cells {cells}; "
                           f"median error {comp}")
-        bar.update()
-        bar.set_postfix_str(f"{len(result.failures)} failed" if result.failures else "")
+        bar.update(estimate[label])
+        failed = f", {len(result.failures)} failed" if result.failures else ""
+        bar.set_postfix_str(f"{result.done + len(result.failures)}/{result.total} trials{failed}")
 
     try:
         with _terminate_interrupts():
