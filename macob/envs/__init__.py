@@ -10,6 +10,8 @@ BACKENDS = {
     "reference": "macob.envs.reference:ReferenceEnv",
     "mujoco": "macob.envs.mujoco:MujocoEnv",
     "mujoco-3d": "macob.envs.mujoco:Mujoco3DEnv",
+    "mujoco-contact": "macob.envs.contact:ContactEnv",
+    "mujoco-3d-contact": "macob.envs.contact:Contact3DEnv",
 }
 
 

@@ -1,0 +1,234 @@
+"""The contact-physics worlds ("mujoco-contact", "mujoco-3d-contact"): pushing, the magnet,
+hook-and-loop sticking, energy, stability on extreme commands, determinism and shapes."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from macob import make_env
+from macob.envs import contact as contact_env
+from macob.envs.contact import Contact3DEnv, ContactEnv
+from macob.envs.mujoco import SimulationError
+from macob.envs.probe import moved, tool_commands
+
+ITEMS = ("stick1", "stick2", "magnetic1", "magnetic2", "magnetic3", "hookloop1", "hookloop2",
+         "hookloop3")  # the columns of `moved`
+REST = np.r_[np.zeros(3), 1.0]   # arm at rest, gripper open
+
+
+def extreme_commands(n_motor: int, seed: int = 0) -> np.ndarray:
+    """637 commands (n_motor >= 12): all +1, all -1, the two alternating sign patterns, each
+    axis at +1 and -1 alone, random corners of the cube (133 - 2 n_motor) and 500 uniform
+    ones."""
+    ones = np.ones(n_motor)
+    alternating = np.where(np.arange(n_motor) % 2 == 0, 1.0, -1.0)
+    rng = np.random.default_rng(seed)
+    return np.vstack([ones, -ones, alternating, -alternating, np.eye(n_motor), -np.eye(n_motor),
+                      rng.choice([-1.0, 1.0], (133 - 2 * n_motor, n_motor)),
+                      rng.uniform(-1, 1, (500, n_motor))])
+
+
+@pytest.fixture(scope="module")
+def env():
+    return make_env("mujoco-contact", seed=0)
+
+
+@pytest.fixture(scope="module")
+def tools():
+    """Tool-using commands (found through the reference env) and their contact outcomes."""
+    _, motor = tool_commands(0, 60, 0)
+    env = make_env("mujoco-contact", seed=0)
+    return motor, moved(env, env.execute_many(motor))
+
+
+def slide_axes(env, name: str) -> np.ndarray:
+    """(2, 2): world displacement -> the values of a body's x and y slides (its own frame)."""
+    axes = np.array([env.data.joint(f"{name}_{c}").xaxis[:2] for c in "xy"]).T
+    return np.linalg.inv(axes)
+
+
+def place_stick(env, name: str, end, yaw: float = 0.0, velocity=(0.0, 0.0)):
+    """Move a free stick (slides, yaw hinge) so that its end is at `end` (2,), turned by yaw
+    from its rest angle, sliding at `velocity` (2,, m/s)."""
+    d = env.data
+    d.joint(f"{name}_yaw").qpos = yaw
+    mujoco.mj_kinematics(env.model, d)
+    shift = slide_axes(env, name) @ (np.asarray(end) - d.site(f"{name}_end").xpos[:2])
+    speed = slide_axes(env, name) @ np.asarray(velocity)
+    for k, c in enumerate("xy"):
+        d.joint(f"{name}_{c}").qpos += shift[k]
+        d.joint(f"{name}_{c}").qvel = speed[k]
+    mujoco.mj_kinematics(env.model, d)
+
+
+def position(env, body: str) -> np.ndarray:
+    return env.data.body(body).xpos[:2].copy()
+
+
+def test_names_shapes_and_layout(env):
+    assert isinstance(env, ContactEnv) and env.name == "mujoco-contact"
+    assert (env.motor_dim, env.sensory_dim) == (12, 93)
+    assert env.layout == make_env("mujoco").layout
+    s = env.execute_many(np.zeros((2, 12)))
+    assert s.shape == (2, 93) and np.isfinite(s).all()
+    assert env.config()["env"] == "mujoco-contact" and env.config()["magnet_range"] == 0.15
+    with pytest.raises(ValueError, match="2-D"):
+        ContactEnv(scene="tool_arm_3d")
+
+
+def test_3d_names_shapes_and_layout():
+    env = make_env("mujoco-3d-contact", seed=0)
+    assert isinstance(env, Contact3DEnv)
+    assert (env.motor_dim, env.sensory_dim) == (15, 138)
+    assert env.layout == make_env("mujoco-3d").layout
+    motor = np.random.default_rng(0).uniform(-1, 1, (20, 15))
+    s = env.execute_many(motor)
+    np.testing.assert_array_equal(s, make_env("mujoco-3d-contact", seed=0).execute_many(motor))
+    assert np.isfinite(s).all()
+
+
+@pytest.mark.parametrize("name", ["mujoco-contact", "mujoco-3d-contact"])
+def test_extreme_commands_do_not_blow_up(name):
+    env = make_env(name, seed=0)
+    motor = extreme_commands(env.motor_dim)
+    assert motor.shape == (637, env.motor_dim)
+    s = env.execute_many(motor)
+    assert np.isfinite(s).all() and (np.abs(s) <= env.layout.bound).all()
+
+
+def test_same_seed_same_output_and_batch_equals_loop(tools):
+    motor = np.vstack([tools[0][:15], np.random.default_rng(3).uniform(-1, 1, (10, 12))])
+    a = make_env("mujoco-contact", seed=4, noise=0.1)
+    b = make_env("mujoco-contact", seed=4, noise=0.1)
+    batch = a.execute_many(motor)
+    np.testing.assert_array_equal(batch, np.array([b.execute(m) for m in motor]))
+    c = make_env("mujoco-contact", seed=4, noise=0.1)
+    for m, s in zip(motor[:6], batch[:6], strict=True):
+        np.testing.assert_array_equal(c.trajectory(m).sensory, s)
+
+
+def test_tools_move_objects_through_physics(tools):
+    motor, events = tools
+    stick1, stick2 = events[:, 0], events[:, 1]
+    magnetic, hookloop = events[:, 2:5].any(axis=1), events[:, 5:8].any(axis=1)
+    assert (stick1 & magnetic).sum() >= 3 and (stick2 & hookloop).sum() >= 3
+    # pushing: a magnetic object moved by the hook-and-loop stick alone (no magnet nearby, and
+    # no constraint joins a magnetic object to anything)
+    assert (stick2 & ~stick1 & magnetic).sum() >= 2
+
+
+def test_no_attachment_can_hold_a_magnetic_object(env):
+    m = env.model
+    for name in ("magnetic1", "magnetic2", "magnetic3"):
+        body = m.body(name).id
+        assert not ((m.eq_obj1id == body) | (m.eq_obj2id == body)).any()
+
+
+def test_stick_pushes_an_object(env):
+    """The hook-and-loop stick, thrown at magnetic1, pushes it: it moves, nothing sticks."""
+    env.reset_physics()
+    # the end below magnetic1, the stick pointing up and moving up
+    place_stick(env, "stick2", (-0.3, 1.02), yaw=np.pi / 4, velocity=(0.0, 3.0))
+    start = position(env, "magnetic1")
+    for _ in range(20):
+        env.control_step(REST)
+    assert position(env, "magnetic1")[1] > start[1] + 0.02
+    assert not env.rules.stuck.any() and not env.data.eq_active.any()
+
+
+def test_magnet_pulls_a_magnetic_object_to_the_stick_end(env):
+    env.reset_physics()
+    place_stick(env, "stick1", (-0.3, 1.0))   # 0.1 below magnetic1, within magnet_range
+    for _ in range(30):
+        env.control_step(REST)
+    end = env.data.site("stick1_end").xpos[:2]
+    gap = np.linalg.norm(position(env, "magnetic1") - end)
+    assert 0.06 < gap < 0.067   # touching the tip: box half-size 0.04 + tip radius 0.025
+    assert position(env, "magnetic1")[1] < 1.09 and env.rules.pulling   # (the stick moved too)
+
+
+def test_hookloop_object_ignores_the_magnet(env):
+    env.reset_physics()
+    place_stick(env, "stick1", (0.3, 1.0))   # 0.1 below hookloop1
+    for _ in range(30):
+        env.control_step(REST)
+    np.testing.assert_array_equal(position(env, "hookloop1"), [0.3, 1.1])
+    assert not env.rules.pulling
+
+
+def test_hookloop_object_sticks_on_contact(env):
+    env.reset_physics()
+    place_stick(env, "stick2", (0.3, 1.02), yaw=np.pi / 4, velocity=(0.0, 2.0))
+    for _ in range(20):
+        env.control_step(REST)
+    assert env.rules.stuck.tolist() == [True, False, False]
+    place_stick(env, "stick2", env.data.site("stick2_end").xpos[:2], yaw=np.pi / 4,
+                velocity=(0.0, -5.0))   # pull the stick back: the object follows
+    gap = env.data.site("stick2_end").xpos[:2] - position(env, "hookloop1")
+    for _ in range(20):
+        env.control_step(REST)
+    assert position(env, "hookloop1")[1] < 1.06
+    np.testing.assert_allclose(env.data.site("stick2_end").xpos[:2] - position(env, "hookloop1"),
+                               gap, atol=2e-3)
+
+
+def kinetic_energy(env) -> float:
+    m, d = env.model, env.data
+    mv = np.empty(m.nv)
+    mujoco.mj_mulM(m, d, mv, d.qvel)
+    return 0.5 * float(d.qvel @ mv)
+
+
+def test_energy_does_not_grow_without_actuation(env):
+    """Sticks and objects thrown at each other and at the statics: the kinetic energy never
+    exceeds its start (no magnet in range, the arm held still)."""
+    env.reset_physics()
+    rng = np.random.default_rng(0)
+    place_stick(env, "stick2", (0.0, 1.3), yaw=np.pi / 4)
+    d = env.data
+    items = [f"{n}_{c}" for n in ITEMS[1:] for c in "xy"]
+    for joint in items:
+        d.joint(joint).qvel = rng.uniform(-3, 3)
+    mujoco.mj_forward(env.model, d)
+    start = kinetic_energy(env)
+    energies = []
+    for _ in range(50):
+        env.control_step(REST)
+        energies.append(kinetic_energy(env))
+    assert max(energies) <= start * (1 + 1e-9)
+    assert energies[-1] < 0.05 * start
+    assert env.data.ncon or env.rules.stuck.any() or max(energies) < start
+
+
+def test_blow_up_raises(env, monkeypatch):
+    real_step = mujoco.mj_step
+
+    def exploding_step(model, data, nstep=1):
+        real_step(model, data, nstep)
+        data.qvel[-1] = np.nan
+
+    _, motor = tool_commands(0, 3, 0)
+    monkeypatch.setattr(contact_env.mujoco, "mj_step", exploding_step)
+    with pytest.raises(SimulationError, match="blew up.*Motor command"):
+        env.execute(motor[0])
+    monkeypatch.undo()
+    assert np.isfinite(env.execute(motor[0])).all()
+
+
+def test_3d_magnet_pulls_an_object_along_the_table():
+    env = make_env("mujoco-3d-contact", seed=0)
+    env.reset_physics()
+    d = env.data
+    mujoco.mj_kinematics(env.model, d)
+    axes = np.array([d.joint(f"stick1_{c}").xaxis for c in "xyz"]).T
+    target = d.body("magnetic1").xpos + np.array([0.1, 0.0, 0.0])
+    shift = np.linalg.solve(axes, target - d.site("stick1_end").xpos)
+    for k, c in enumerate("xyz"):
+        d.joint(f"stick1_{c}").qpos += shift[k]
+    mujoco.mj_kinematics(env.model, d)
+    for _ in range(30):
+        env.control_step(np.r_[np.zeros(4), 1.0])
+    gap = d.site("stick1_end").xpos - d.body("magnetic1").xpos
+    assert np.linalg.norm(gap) < 0.06   # touching: box half-size 0.04 + tip radius 0.015
+    assert d.body("magnetic1").xpos[0] > -1.14
+    np.testing.assert_allclose(d.body("hookloop1").xpos, [1.15, 0.0, 0.0], atol=1e-5)
