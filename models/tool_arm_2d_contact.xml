@@ -11,10 +11,11 @@
       with the sticks (grasping is the weld rule, below). Objects at rest lie beyond the hand's
       reach (the nearest box corner is 1.09 m from the base, the finger tips reach 1.07 m), so
       only a tool can bring an object within the hand's reach.
-  Motion on the table (the z = 0 plane, no gravity): sticks and objects slide through their slide
-  joints with viscous damping 0.25 N s / m (a 5 g body's speed decays with time constant 0.02 s,
-  so a hard hit does not send it off the table) and dry friction (frictionloss) 0.01 N, which
-  stops it; the sticks' yaw hinges 0.01 N m s / rad and 0.001 N m. Contacts between items:
+  Motion on the table (the z = 0 plane, no gravity): the table's friction is viscous, the damping
+  of the sticks' and objects' slide joints, 0.25 N s / m: a 5 g body's speed decays with time
+  constant 0.02 s (a body hit at 1 m/s stops within 2 cm, one hit at 50 m/s within 1 m); the
+  sticks' yaw hinges 0.01 N m s / rad. No dry friction (`frictionloss`): its constraint rows,
+  one per dof at every step, made a movement 40 % slower. Contacts between items:
   friction 0.3 (condim 3), solref (0.005 s, 1) (stiff enough that a magnet-held object sinks
   ~1 mm into the tip), MuJoCo's default solimp.
   Grasping: as in models/tool_arm_2d.xml, a weld of link3 and the stick when the gripper closes
@@ -93,17 +94,16 @@
         <geom type="capsule" size="0.012" mass="0.005" contype="1" conaffinity="9"
               friction="0.3" solref="0.005 1"/>
         <default class="stick_slide">
-          <joint type="slide" armature="0.001" damping="0.25" frictionloss="0.01"/>
+          <joint type="slide" armature="0.001" damping="0.25"/>
         </default>
         <default class="stick_yaw">
-          <joint type="hinge" axis="0 0 1" armature="0.001" damping="0.01"
-                 frictionloss="0.001"/>
+          <joint type="hinge" axis="0 0 1" armature="0.001" damping="0.01"/>
         </default>
       </default>
       <default class="object">
         <geom type="box" size="0.04 0.04 0.01" mass="0.005" contype="2" conaffinity="15"
               friction="0.3" solref="0.005 1"/>
-        <joint type="slide" armature="0.001" damping="0.25" frictionloss="0.01"/>
+        <joint type="slide" armature="0.001" damping="0.25"/>
         <default class="magnetic">
           <geom rgba="0.12 0.35 0.85 1"/>
         </default>

@@ -72,6 +72,8 @@ class ContactRules:
         if not (self.range > 0 and self.force >= 0):
             raise ValueError(f"magnet_range must be > 0 and magnet_force >= 0, got "
                              f"{self.range} and {self.force}")
+        self.range2 = self.range ** 2
+        self._zero = np.zeros(3)
         magnet, hook = scene.stick_of_kind("magnetic"), scene.stick_of_kind("hookloop")
         self.magnet = mujoco.mj_name2id(model, obj.mjOBJ_BODY, magnet.name)
         self.magnet_end = mujoco.mj_name2id(model, obj.mjOBJ_SITE, f"{magnet.name}_end")
@@ -115,12 +117,15 @@ class ContactRules:
             self.pulling = False
         end = d.site_xpos[self.magnet_end]
         gap = end - d.xpos[self.magnetic]
-        distance = np.sqrt((gap * gap).sum(axis=1))
-        for k in np.flatnonzero((distance < self.range) & (distance > 0.0)):
-            force = self.force * (1.0 - distance[k] / self.range) * gap[k] / distance[k]
+        distance2 = (gap * gap).sum(axis=1)
+        if not (distance2 < self.range2).any():
+            return
+        for k in np.flatnonzero((distance2 < self.range2) & (distance2 > 0.0)):
+            distance = np.sqrt(distance2[k])
+            force = self.force * (1.0 - distance / self.range) * gap[k] / distance
             body = int(self.magnetic[k])
-            mujoco.mj_applyFT(m, d, force, np.zeros(3), d.xpos[body], body, d.qfrc_applied)
-            mujoco.mj_applyFT(m, d, -force, np.zeros(3), end, self.magnet, d.qfrc_applied)
+            mujoco.mj_applyFT(m, d, force, self._zero, d.xpos[body], body, d.qfrc_applied)
+            mujoco.mj_applyFT(m, d, -force, self._zero, end, self.magnet, d.qfrc_applied)
             self.pulling = True
 
     def stick(self) -> bool:
