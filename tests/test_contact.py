@@ -1,6 +1,8 @@
 """The contact-physics worlds ("mujoco-contact", "mujoco-3d-contact"): pushing, the magnet,
 hook-and-loop sticking, energy, stability on extreme commands, determinism and shapes."""
 
+import pickle
+
 import mujoco
 import numpy as np
 import pytest
@@ -232,3 +234,11 @@ def test_3d_magnet_pulls_an_object_along_the_table():
     assert np.linalg.norm(gap) < 0.06   # touching: box half-size 0.04 + tip radius 0.015
     assert d.body("magnetic1").xpos[0] > -1.14
     np.testing.assert_allclose(d.body("hookloop1").xpos, [1.15, 0.0, 0.0], atol=1e-5)
+
+
+def test_pickle_round_trip(tools):
+    """Worker processes get pickled envs: the copy's rules act on the copy's model and data."""
+    env = make_env("mujoco-contact", seed=2)
+    copy = pickle.loads(pickle.dumps(env))
+    assert copy.rules.data is copy.data and copy.world.data is copy.data
+    np.testing.assert_array_equal(copy.execute_many(tools[0][:10]), env.execute_many(tools[0][:10]))

@@ -17,7 +17,9 @@ BACKENDS = {
 
 def make_env(name: str = "reference", **kwargs) -> Environment:
     """Build an environment by name: "reference" (kinematic, exact, the 2-D scene), "mujoco"
-    (physics, the 2-D scene by default) or "mujoco-3d" (physics, the 3-D scene `tool_arm_3d`).
+    (physics, the 2-D scene by default), "mujoco-3d" (physics, the 3-D scene `tool_arm_3d`), or
+    "mujoco-contact" / "mujoco-3d-contact" (contact physics: tools push, a magnet pulls,
+    hook-and-loop sticks on contact; `macob.envs.contact`).
 
     Keyword arguments go to the backend: noise (stick-angle std, units of pi), seed, dmp
     ("A", "B" or "G"), scene (a shipped scene name, an MJCF path or a `Scene`:
