@@ -17,6 +17,10 @@
   sticks 5 g capsules on 3 slides and a ball joint; both slide with contact friction 0.5 on the
   table top (z = -0.02) and stop; what falls off the table lands on the floor (z = -0.8). Contacts
   solref (0.005 s, 1), MuJoCo's default solimp. The arm's stiff servos hold it against gravity.
+  Sleeping (MuJoCo >= 3.4, `<flag sleep="enable"/>`): the sticks and objects start asleep
+  (`sleep="init"`), so the bodies resting on the table cost nothing until a contact, a weld or
+  the magnet's force wakes them (without it their ~30 table contacts made a tool-using movement
+  4-5 times slower); the arm, actuated, never sleeps.
   Magnets and hook-and-loop (macob/envs/contact.py) as in models/tool_arm_2d_contact.xml:
   `magnet_range` 0.15 m and `magnet_force` 0.5 N (10 times an object's weight, so a held
   magnetic stick lifts a magnetic object off the table); a hook-and-loop object that touches
@@ -25,7 +29,9 @@
 -->
 <mujoco model="tool_arm_3d_contact">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.002" gravity="0 0 -9.81" integrator="discrete"/>
+  <option timestep="0.002" gravity="0 0 -9.81" integrator="discrete">
+    <flag sleep="enable"/>
+  </option>
   <size memory="4M"/>
 
   <visual>
@@ -158,7 +164,7 @@
       </body>
     </body>
 
-    <body name="stick1" childclass="stick" pos="-0.35 0 -0.005" euler="0 0 2.0943951023931953">
+    <body name="stick1" childclass="stick" sleep="init" pos="-0.35 0 -0.005" euler="0 0 2.0943951023931953">
       <joint name="stick1_x" class="stick_slide" axis="1 0 0"/>
       <joint name="stick1_y" class="stick_slide" axis="0 1 0"/>
       <joint name="stick1_z" class="stick_slide" axis="0 0 1"/>
@@ -168,7 +174,7 @@
       <site name="stick1_handle" pos="0 0 0"/>
       <site name="stick1_end" pos="0.5 0 0"/>
     </body>
-    <body name="stick2" childclass="stick" pos="0.35 0 -0.005" euler="0 0 1.0471975511965976">
+    <body name="stick2" childclass="stick" sleep="init" pos="0.35 0 -0.005" euler="0 0 1.0471975511965976">
       <joint name="stick2_x" class="stick_slide" axis="1 0 0"/>
       <joint name="stick2_y" class="stick_slide" axis="0 1 0"/>
       <joint name="stick2_z" class="stick_slide" axis="0 0 1"/>
@@ -179,27 +185,27 @@
       <site name="stick2_end" pos="0.5 0 0"/>
     </body>
 
-    <body name="magnetic1" childclass="magnetic" pos="-1.15 0 0">
+    <body name="magnetic1" childclass="magnetic" sleep="init" pos="-1.15 0 0">
       <freejoint name="magnetic1_free"/>
       <geom name="magnetic1"/>
     </body>
-    <body name="magnetic2" childclass="magnetic" pos="-1.25 0.6 0">
+    <body name="magnetic2" childclass="magnetic" sleep="init" pos="-1.25 0.6 0">
       <freejoint name="magnetic2_free"/>
       <geom name="magnetic2"/>
     </body>
-    <body name="magnetic3" childclass="magnetic" pos="-1.25 -0.6 0">
+    <body name="magnetic3" childclass="magnetic" sleep="init" pos="-1.25 -0.6 0">
       <freejoint name="magnetic3_free"/>
       <geom name="magnetic3"/>
     </body>
-    <body name="hookloop1" childclass="hookloop" pos="1.15 0 0">
+    <body name="hookloop1" childclass="hookloop" sleep="init" pos="1.15 0 0">
       <freejoint name="hookloop1_free"/>
       <geom name="hookloop1"/>
     </body>
-    <body name="hookloop2" childclass="hookloop" pos="1.25 0.6 0">
+    <body name="hookloop2" childclass="hookloop" sleep="init" pos="1.25 0.6 0">
       <freejoint name="hookloop2_free"/>
       <geom name="hookloop2"/>
     </body>
-    <body name="hookloop3" childclass="hookloop" pos="1.25 -0.6 0">
+    <body name="hookloop3" childclass="hookloop" sleep="init" pos="1.25 -0.6 0">
       <freejoint name="hookloop3_free"/>
       <geom name="hookloop3"/>
     </body>
