@@ -17,7 +17,7 @@
   sticks 5 g capsules on 3 slides and a ball joint; both slide with contact friction 0.5 on the
   table top (z = -0.02) and stop; what falls off the table lands on the floor (z = -0.8). Contacts
   solref (0.005 s, 1), MuJoCo's default solimp. The arm's stiff servos hold it against gravity.
-  Sleeping (MuJoCo >= 3.4, `<flag sleep="enable"/>`): the sticks and objects start asleep
+  Sleeping (MuJoCo's island sleeping, `<flag sleep="enable"/>`): the sticks and objects start asleep
   (`sleep="init"`), so the bodies resting on the table cost nothing until a contact, a weld or
   the magnet's force wakes them (without it their ~30 table contacts made a tool-using movement
   4-5 times slower); the arm, actuated, never sleeps.

@@ -16,6 +16,25 @@ from macob.envs.probe import moved, tool_commands
 ITEMS = ("stick1", "stick2", "magnetic1", "magnetic2", "magnetic3", "hookloop1", "hookloop2",
          "hookloop3")  # the columns of `moved`
 REST = np.r_[np.zeros(3), 1.0]   # arm at rest, gripper open
+# 3-D commands that grasp a stick (found by random babbling through mujoco-3d-contact)
+GRASPS_3D = np.array([
+    [0.018992, 0.021778, 0.506060, -0.704156, 0.639253, 0.366574, 0.574194, -0.616767,
+     0.604728, -0.617352, -0.836895, 0.710454, 0.722567, 0.753074, -0.056181],
+    [0.423289, 0.744072, -0.456435, 0.329937, 0.852289, -0.910542, 0.641649, -0.526154,
+     0.602226, 0.284839, 0.603089, -0.198010, -0.099568, 0.848595, -0.857533],
+    [-0.736467, -0.256446, -0.137866, 0.906000, 0.368608, 0.421918, 0.999582, -0.546443,
+     0.207053, -0.784677, -0.675007, 0.392256, 0.651967, 0.271595, 0.159566],
+    [0.733239, -0.490814, -0.250490, -0.045303, -0.904564, -0.961539, 0.138198, 0.000474,
+     0.258927, 0.756831, -0.723339, 0.791962, -0.580786, 0.845358, -0.682798],
+    [-0.637413, 0.314856, -0.119871, -0.350990, -0.794358, 0.975389, 0.186774, -0.113406,
+     0.173737, -0.093370, 0.578536, 0.732253, -0.395749, 0.861257, -0.409536],
+    [0.990000, 0.336395, -0.324755, -0.742554, -0.367158, 0.873765, 0.135706, -0.350945,
+     0.664218, -0.160698, 0.393512, 0.986399, 0.330215, 0.459290, -0.432589],
+    [-0.576324, -0.738501, -0.447595, -0.358202, 0.418465, 0.822783, -0.507777, 0.136192,
+     0.452443, -0.494062, -0.023714, 0.790639, 0.493764, -0.243530, -0.102298],
+    [-0.996169, 0.902527, 0.828197, 0.275840, 0.939555, -0.892720, -0.501531, -0.802019,
+     0.468284, 0.791890, 0.912055, 0.241331, -0.179371, -0.759867, -0.612975],
+])
 
 
 def extreme_commands(n_motor: int, seed: int = 0) -> np.ndarray:
@@ -242,3 +261,26 @@ def test_pickle_round_trip(tools):
     copy = pickle.loads(pickle.dumps(env))
     assert copy.rules.data is copy.data and copy.world.data is copy.data
     np.testing.assert_array_equal(copy.execute_many(tools[0][:10]), env.execute_many(tools[0][:10]))
+
+
+def without_animals(layout, s: np.ndarray) -> np.ndarray:
+    keep = np.ones(layout.dim, dtype=bool)
+    for name in ("cat", "dog"):
+        keep[layout.slice(name)] = False
+    return s[:, keep]
+
+
+@pytest.mark.parametrize("name", ["mujoco-contact", "mujoco-3d-contact"])
+def test_a_movement_does_not_depend_on_the_ones_before(name, tools):
+    """The same commands in reverse order give the same outcomes (the animals aside: they
+    walk from the random stream): no warm start or sleep state leaks between movements."""
+    env = make_env(name, seed=0)
+    if env.motor_dim == 12:
+        motor = np.vstack([tools[0][:20], np.random.default_rng(5).uniform(-1, 1, (10, 12))])
+    else:
+        motor = np.vstack([GRASPS_3D, np.random.default_rng(5).uniform(-1, 1, (10, 15))])
+    forward = env.execute_many(motor)
+    backward = make_env(name, seed=0).execute_many(motor[::-1])[::-1]
+    assert moved(env, forward).any()
+    np.testing.assert_array_equal(without_animals(env.layout, forward),
+                                  without_animals(env.layout, backward))
