@@ -2,12 +2,14 @@
 hook-and-loop sticking, energy, stability on extreme commands, determinism and shapes."""
 
 import pickle
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
 from macob import make_env
+from macob.conditions import load_study
 from macob.envs import contact as contact_env
 from macob.envs.contact import Contact3DEnv, ContactEnv
 from macob.envs.mujoco import SimulationError
@@ -284,3 +286,10 @@ def test_a_movement_does_not_depend_on_the_ones_before(name, tools):
     assert moved(env, forward).any()
     np.testing.assert_array_equal(without_animals(env.layout, forward),
                                   without_animals(env.layout, backward))
+
+
+def test_the_contact_study_file():
+    study = load_study(Path(__file__).parents[1] / "experiments" / "contact.toml")
+    assert len(study.conditions) == 7 and len(study.trials()) == 21
+    assert {(c.env, c.iterations, c.trials, c.noise) for c in study.conditions} == {
+        ("mujoco-contact", 20000, 3, 0.0)}
