@@ -34,6 +34,7 @@ from macob.envs.mujoco import MujocoEnv, SimulationError
 from macob.envs.render import VIDEO_SUFFIXES, Offscreen, write_video
 from macob.scene import Scene, load_scene
 
+BOND_TIMESTEPS = 2.0   # solref time constant of a hook-and-loop bond, in physics timesteps
 REST_ATOL = 1e-5   # joint displacement (m or rad) below which an item reports its rest position
 
 
@@ -99,6 +100,9 @@ class ContactRules:
                              for g in range(model.body_geomadr[b],
                                             model.body_geomadr[b] + model.body_geomnum[b])}
         self._eq_data = model.eq_data[self.loop_eq].copy()
+        # a hook-and-loop bond joins two light free bodies (5 g, armature 1e-3): near-rigid
+        # (the grasp welds' h / 40) it blows up when the pair is struck; 2 h is stable
+        model.eq_solref[self.loop_eq] = (BOND_TIMESTEPS * model.opt.timestep, 1.0)
         self.reset()
 
     def reset(self):
