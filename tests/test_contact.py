@@ -4,6 +4,7 @@ hook-and-loop sticking, energy, stability on extreme commands, determinism and s
 import pickle
 from pathlib import Path
 
+import imageio.v2 as imageio
 import mujoco
 import numpy as np
 import pytest
@@ -293,3 +294,19 @@ def test_the_contact_study_file():
     assert len(study.conditions) == 7 and len(study.trials()) == 21
     assert {(c.env, c.iterations, c.trials, c.noise) for c in study.conditions} == {
         ("mujoco-contact", 20000, 3, 0.0)}
+
+
+def test_frames_show_the_simulated_state(tools, tmp_path):
+    """Frames of the simulated state: 50 per movement; the PNG is the same movement's last."""
+    render = pytest.importorskip("macob.envs.render")
+    try:
+        render.gl_backend()
+    except render.RenderError:
+        pytest.skip("no headless OpenGL")
+    motor, events = tools
+    m = motor[np.flatnonzero(events[:, 2])[0]]   # a command that moves magnetic1
+    frames = make_env("mujoco-contact", seed=3).render_frames(m, size=(64, 64))
+    assert frames.shape == (50, 64, 64, 3) and frames.dtype == np.uint8
+    assert not np.array_equal(frames[0], frames[-1])
+    path = make_env("mujoco-contact", seed=3).render_png(m, tmp_path / "last.png", size=(64, 64))
+    np.testing.assert_array_equal(imageio.imread(path), frames[-1])

@@ -26,6 +26,10 @@ arm-only model exactly as in "mujoco". A blow-up raises `SimulationError`.
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
+import imageio.v2 as imageio
 import mujoco
 import numpy as np
 
@@ -329,6 +333,20 @@ class ContactEnv(MujocoEnv):
         if str(path).lower().endswith(VIDEO_SUFFIXES):
             return write_video(self.render_frames(m, size, camera), path, fps)
         raise ValueError(f"video path must end in {' or '.join(VIDEO_SUFFIXES)}, got {path!r}")
+
+    def render_png(self, m, path, step: int = -1, size=(480, 480), camera=None) -> Path:
+        """Write a PNG of one movement's simulated state at control step `step` (default the
+        last), atomically."""
+        path = Path(path)
+        if path.suffix.lower() != ".png":
+            raise ValueError(f"snapshot path must end in .png, got {path.name!r}")
+        if not -N_STEPS <= step < N_STEPS:
+            raise ValueError(f"step must be in [-{N_STEPS}, {N_STEPS - 1}], got {step}")
+        frame = self.render_frames(m, size, camera)[step]
+        tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.png")
+        imageio.imwrite(tmp, frame, format="PNG")
+        os.replace(tmp, path)
+        return path
 
 
 class Contact3DEnv(ContactEnv):
