@@ -43,12 +43,13 @@ def test_iros2016_is_the_papers_study():
     assert len(study.trials()) == 1400
 
 
-def test_quick_has_the_same_conditions_on_mujoco():
+def test_quick_has_the_same_conditions_on_the_reference_world():
     quick = load_study(EXPERIMENTS / "quick.toml")
     paper = load_study(EXPERIMENTS / "iros2016.toml")
     assert [(c.arch, c.noise) for c in quick.conditions] == [
         (c.arch, c.noise) for c in paper.conditions]
-    assert {c.env for c in quick.conditions} == {"mujoco"}
+    assert {c.env for c in quick.conditions} == {"reference"}
+    assert {(c.trials, c.iterations) for c in quick.conditions} == {(3, 10_000)}
     assert quick.evaluation.models == ("NN", "LWLR")
 
 
