@@ -11,6 +11,8 @@ import pytest
 
 from macob import make_env
 from macob.conditions import load_study
+from macob.dmp import N_STEPS
+from macob.envs import BACKENDS
 from macob.envs import contact as contact_env
 from macob.envs.contact import Contact3DEnv, ContactEnv
 from macob.envs.mujoco import SimulationError
@@ -91,6 +93,8 @@ def position(env, body: str) -> np.ndarray:
 
 def test_names_shapes_and_layout(env):
     assert isinstance(env, ContactEnv) and env.name == "mujoco-contact"
+    assert BACKENDS["mujoco-contact"] is ContactEnv
+    assert BACKENDS["mujoco-3d-contact"] is Contact3DEnv
     assert (env.motor_dim, env.sensory_dim) == (12, 93)
     assert env.layout == make_env("mujoco").layout
     s = env.execute_many(np.zeros((2, 12)))
@@ -287,6 +291,29 @@ def test_a_movement_does_not_depend_on_the_ones_before(name, tools):
     assert moved(env, forward).any()
     np.testing.assert_array_equal(without_animals(env.layout, forward),
                                   without_animals(env.layout, backward))
+
+
+@pytest.mark.parametrize("name", ["mujoco-contact", "mujoco-3d-contact"])
+def test_the_arm_only_prefix_is_the_contact_model(name):
+    """Movements that grasp nothing end on the arm-only model (fingers simulated there too);
+    the whole contact model moves the arm and the fingers the same, to rounding."""
+    env = make_env(name, seed=0)
+    assert env.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_ISLAND == 0
+    assert len(env.world.fingers) == len(env._arm.fingers) == 2   # (simulated fingers)
+    keep = [True] * N_STEPS
+    fast = 0
+    for m in np.random.default_rng(2).uniform(-1, 1, (20, env.motor_dim)):
+        targets = env.targets(m[None])[0]
+        before = env.fast_movements
+        hand, moved_items, _, joints = env._run(targets, record=True)
+        if env.fast_movements == before:
+            continue
+        fast += 1
+        full_hand, full_moved, _, full_joints = env._run_contact(targets, keep)
+        assert moved_items == full_moved == {}
+        np.testing.assert_allclose(hand, full_hand, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(joints, full_joints, rtol=0, atol=1e-12)
+    assert fast >= 15
 
 
 def test_the_contact_study_file():

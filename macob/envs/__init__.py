@@ -2,16 +2,17 @@
 
 from __future__ import annotations
 
-import importlib
-
 from macob.envs.base import Environment, Trajectory
+from macob.envs.contact import Contact3DEnv, ContactEnv
+from macob.envs.mujoco import Mujoco3DEnv, MujocoEnv
+from macob.envs.reference import ReferenceEnv
 
-BACKENDS = {
-    "reference": "macob.envs.reference:ReferenceEnv",
-    "mujoco": "macob.envs.mujoco:MujocoEnv",
-    "mujoco-3d": "macob.envs.mujoco:Mujoco3DEnv",
-    "mujoco-contact": "macob.envs.contact:ContactEnv",
-    "mujoco-3d-contact": "macob.envs.contact:Contact3DEnv",
+BACKENDS: dict[str, type[Environment]] = {
+    "reference": ReferenceEnv,
+    "mujoco": MujocoEnv,
+    "mujoco-3d": Mujoco3DEnv,
+    "mujoco-contact": ContactEnv,
+    "mujoco-3d-contact": Contact3DEnv,
 }
 
 
@@ -29,8 +30,7 @@ def make_env(name: str = "reference", **kwargs) -> Environment:
     if name not in BACKENDS:
         raise ValueError(f"unknown environment {name!r}; valid environments: "
                          f"{', '.join(BACKENDS)}")
-    module, cls = BACKENDS[name].split(":")
-    return getattr(importlib.import_module(module), cls)(**kwargs)
+    return BACKENDS[name](**kwargs)
 
 
 __all__ = ["BACKENDS", "Environment", "Trajectory", "make_env"]

@@ -20,8 +20,14 @@ An item reports its scene rest position until its joints have moved by more than
 from the reset state (the 3-D bodies resting on the table move by less), then its simulated
 position. When no stick can be grasped nothing but the arm moves (the objects lie beyond the
 hand's reach, no magnetic object is within range of the magnetic stick's rest end, nothing
-touches at rest: checked when the environment is built), so those movements run on the
-arm-only model exactly as in "mujoco". A blow-up raises `SimulationError`.
+touches at rest: checked when the environment is built), so a movement starts on the arm-only
+model as in "mujoco" (`MujocoEnv._run`); one whose simulated hand closes the gripper near a
+stick's rest handle is run again from its start on the whole contact model (`_run_tools`), so
+every outcome is that model's simulation of the whole movement (to rounding: the arm moves the
+same in both models until it grasps). The models come from `compile_contact_models`: unlike the
+rule-based worlds' they simulate the fingers (joints, servos, masses: the finger boxes collide
+with objects) and keep MuJoCo's islands on (the 3-D scene's resting sticks and objects sleep
+until something wakes them). A blow-up raises `SimulationError`.
 """
 
 from __future__ import annotations
@@ -35,6 +41,7 @@ import numpy as np
 
 from macob.dmp import N_STEPS
 from macob.envs.mujoco import MujocoEnv, SimulationError
+from macob.envs.physics import compile_contact_models
 from macob.envs.render import VIDEO_SUFFIXES, Offscreen, write_video
 from macob.scene import Scene, load_scene
 
@@ -231,6 +238,9 @@ class ContactEnv(MujocoEnv):
                 out = max(out, np.linalg.norm(d.geom_xpos[g] - hand) + m.geom_rbound[g])
         return out
 
+    def _compile_models(self, scene: Scene) -> tuple[mujoco.MjModel, mujoco.MjModel]:
+        return compile_contact_models(scene, self.physics)
+
     def config(self) -> dict:
         return super().config() | {"magnet_range": self.rules.range,
                                    "magnet_force": self.rules.force}
@@ -258,16 +268,22 @@ class ContactEnv(MujocoEnv):
         world.apply_rules()
         self.rules.stick()
 
-    def _run_full(self, targets: np.ndarray, walk: np.ndarray, record: bool = False,
-                  log: list | None = None):
-        """Full-model movement with contacts, the magnet and the grasp rule: hand (n, dim),
-        {moved item: (n, dim)}, {stick: handle (n, dim)}, joints (n, n_joints) at the sample
-        steps (every step with `record`); `log` collects (qpos, mocap_pos) per step."""
+    def _run_tools(self, targets: np.ndarray, keep: list, hand, joints, start, j, state):
+        """A movement that grasps a stick: run again from its start on the contact model (the
+        arm-only prefix only found the grasp)."""
+        return self._run_contact(targets, keep)
+
+    def _run_contact(self, targets: np.ndarray, keep: list, walk: np.ndarray | None = None,
+                     log: list | None = None):
+        """Whole movement on the contact model with contacts, the magnet and the grasp rule:
+        hand (n, dim), {moved item: (n, dim)}, {stick: handle (n, dim)}, joints (n, n_joints)
+        at the control steps marked in `keep` (N_STEPS bools); `walk` (N_STEPS, n_animals,
+        dim) places the animals (they collide with nothing: only frames show them), `log`
+        collects (qpos, mocap_pos) per step."""
         world, d = self.world, self.data
         self.reset_physics()
         dim = self._dim
-        steps = np.arange(N_STEPS) if record else self._steps
-        n = len(steps)
+        n = sum(keep)
         hand = np.empty((n, dim))
         joints = np.empty((n, len(self.scene.arm.joints)))
         tracks = {name: np.empty((n, dim)) for name, *_ in self._items}
@@ -276,11 +292,12 @@ class ContactEnv(MujocoEnv):
         ends = self._end_site
         j = 0
         for t in range(N_STEPS):
-            d.mocap_pos[world.animals, :dim] = walk[t]
+            if walk is not None:
+                d.mocap_pos[world.animals, :dim] = walk[t]
             self.control_step(targets[t])
             if log is not None:
                 log.append((d.qpos.copy(), d.mocap_pos.copy()))
-            if not (record or self._sample_step[t]):
+            if not keep[t]:
                 continue
             world.kinematics()
             hand[j] = d.site_xpos[world.hand, :dim]
@@ -313,7 +330,7 @@ class ContactEnv(MujocoEnv):
         targets = self.targets(m[None])[0]
         log: list = []
         try:
-            self._run_full(targets, self._walk(), record=True, log=log)
+            self._run_contact(targets, [True] * N_STEPS, self._walk(), log)
         except SimulationError as error:
             raise SimulationError(f"{error} Motor command: {m.tolist()}") from None
         data = mujoco.MjData(self.model)

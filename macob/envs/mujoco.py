@@ -91,7 +91,7 @@ class MujocoEnv(RenderMixin, Environment):
         super().__init__(scene, noise=noise, seed=seed, dmp=dmp)
         self.physics = PhysicsSettings(timestep=timestep, substeps=substeps, servo_kp=servo_kp,
                                        servo_kv=servo_kv, solref=solref, solimp=solimp)
-        self.model, self.arm_model = compile_models(scene, self.physics)
+        self.model, self.arm_model = self._compile_models(scene)
         self.tool_model = compile_tool_model(scene, self.physics)
         self.data = mujoco.MjData(self.model)
         self.world = ToolWorld(scene, self.model, self.data, noise=self.noise, rng=self.rng)
@@ -124,6 +124,11 @@ class MujocoEnv(RenderMixin, Environment):
         self._rest_handles = {s.name: s.handle for s in scene.sticks}
         self.fast_movements = 0   # movements run on the arm-only model (for the benchmark)
 
+    def _compile_models(self, scene: Scene) -> tuple[mujoco.MjModel, mujoco.MjModel]:
+        """The whole scene's simulated model and its arm-only copy (`compile_models`; the
+        contact worlds override it)."""
+        return compile_models(scene, self.physics)
+
     @staticmethod
     def _arm_scene(scene: Scene) -> Scene:
         """The scene without tools, animals and statics (for the arm-only model)."""
@@ -153,9 +158,11 @@ class MujocoEnv(RenderMixin, Environment):
         world = self._arm
         m, d = world.model, world.data
         world.rewind()
-        ctrl = np.zeros((N_STEPS, m.nu))   # (the fingers are frozen: the servos only)
+        ctrl = np.zeros((N_STEPS, m.nu))
         ctrl[:, world.servo] = np.pi * targets[:, :-1]
         is_open = targets[:, -1] >= 0.0
+        ctrl[:, world.fingers] = np.where(is_open[:, None], world.finger_open,
+                                          world.finger_closed)   # (none if frozen)
         closing = np.zeros(N_STEPS, dtype=bool)
         closing[1:] = is_open[:-1] & ~is_open[1:]
         closing = closing.tolist()
@@ -199,18 +206,27 @@ class MujocoEnv(RenderMixin, Environment):
         """One movement: the hand (n, dim), {moved item: track (n, dim)}, the stick handles
         {name: (n, dim)} (None: all at rest) and the joints (n, n_joints), at the samples (or
         every step with `record`). It runs on the arm-only model until the simulated hand
-        closes the gripper near a stick's handle, then on the tool model with the rules."""
+        closes the gripper near a stick's handle, then on with `_run_tools`."""
         keep = np.ones(N_STEPS, dtype=bool) if record else self._sample_step
         keep = keep.tolist()
-        n, dim = sum(keep), self._dim
-        hand = np.empty((n, dim))
+        n = sum(keep)
+        hand = np.empty((n, self._dim))
         joints = np.empty((n, len(self.scene.arm.joints)))
-        start, j = 0, 0
+        start, j, state = 0, 0, None
         if self._arm_first:
             start, j, state = self._run_arm(targets, keep, hand, joints)
             if start == N_STEPS:
                 self.fast_movements += 1
                 return hand, {}, None, joints / np.pi
+        return self._run_tools(targets, keep, hand, joints, start, j, state)
+
+    def _run_tools(self, targets: np.ndarray, keep: list, hand: np.ndarray,
+                   joints: np.ndarray, start: int, j: int, state):
+        """The rest of a movement that may grasp, from control step `start` on, on the tool
+        model with the rules (the arm handed over in `state` from `_run_arm`, which wrote rows
+        [0, j) of `hand` and `joints`): returns what `_run` does. The hook the contact worlds
+        override."""
+        n, dim = len(hand), self._dim
         world = self._tools
         world.rng, world.noise = self.rng, self.noise   # (a trial may swap env.rng)
         world.reset()

@@ -6,6 +6,9 @@ it), the arm's joints are unlimited (their servo targets are within [-pi, pi]), 
 integrator, timestep, servo gains and equality solref / solimp are this module's settings.
 `compile_models` gives the whole scene's model and its arm-only copy, `compile_tool_model` the
 model of a movement that grasps (the arm, the sticks and the objects a stick can catch).
+`compile_contact_models` gives the contact worlds' pair (`macob.envs.contact`): there the
+fingers are simulated as the scene has them (their boxes collide with objects) and MuJoCo's
+islands stay on (the 3-D contact scene puts its resting bodies to sleep, which needs them).
 
 Physics defaults (measured on the 2-core CPU machines with MuJoCo 4.0.1; figures in
 `benchmarks/bench_mujoco.py` and docs/results/speed.md):
@@ -140,7 +143,6 @@ def apply_physics(model: mujoco.MjModel, joints: tuple[str, ...], physics: Physi
                            f"this is {mujoco.__version__}: pip install -U mujoco")
     model.opt.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE
     model.opt.timestep = physics.timestep
-    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ISLAND)   # (one island: the arm)
     servo, _ = arm_actuators(model, joints)
     dofs = [model.jnt_dofadr[name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in joints]
     kp, kv = physics.gains(model.dof_armature[dofs].copy())
@@ -152,14 +154,23 @@ def apply_physics(model: mujoco.MjModel, joints: tuple[str, ...], physics: Physi
         model.eq_solimp[:] = physics.solimp
 
 
-def _edited(scene: Scene, keep) -> mujoco.MjModel:
+def _one_island(model: mujoco.MjModel):
+    """Islands off (the rule-based models' constraints all bind to the arm: one island), and
+    with them sleeping (MuJoCo sleeps islands; a scene may enable it)."""
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
+    model.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+
+
+def _edited(scene: Scene, keep, freeze_fingers: bool = True) -> mujoco.MjModel:
     """The scene's model as simulated: the fingers frozen (no joint, no actuator, no mass; they
-    show the gripper open) and the arm's joints unlimited (the servo targets are within
-    [-pi, pi]). With `keep` (a set of body names), the bodies not in it and the fingers are
-    removed, with the equalities that refer to removed bodies and the world body's scenery."""
+    show the gripper open) unless `freeze_fingers` is False, and the arm's joints unlimited (the
+    servo targets are within [-pi, pi]). With `keep` (a set of body names), the bodies not in
+    it and the frozen fingers are removed, with the equalities that refer to removed bodies and
+    the world body's scenery."""
     spec = mujoco.MjSpec.from_file(str(scene.path))
     model = spec.compile()
     _, fingers = arm_actuators(model, scene.arm.joints)
+    fingers = fingers if freeze_fingers else fingers[:0]
     finger_joints = {int(model.actuator_trnid[a, 0]) for a in fingers}
     finger_bodies = {model.body(model.jnt_bodyid[j]).name for j in finger_joints}
     finger_joints = {model.joint(j).name for j in finger_joints}
@@ -198,7 +209,20 @@ def compile_models(scene: Scene, physics: PhysicsSettings):
     arm = _edited(scene, _arm_bodies(full, scene))
     for model in (full, arm):
         apply_physics(model, scene.arm.joints, physics)
+        _one_island(model)
     arm.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)   # (it has none)
+    return full, arm
+
+
+def compile_contact_models(scene: Scene, physics: PhysicsSettings):
+    """A contact scene's simulated model and its arm-only copy: as `compile_models`, but the
+    fingers keep their joints, actuators and masses (the finger boxes collide with objects;
+    the arm-only copy keeps the fingers and their joint limits), and islands stay on (a scene
+    with `<flag sleep="enable"/>` needs them)."""
+    full = _edited(scene, None, freeze_fingers=False)
+    arm = _edited(scene, _arm_bodies(full, scene), freeze_fingers=False)
+    for model in (full, arm):
+        apply_physics(model, scene.arm.joints, physics)
     return full, arm
 
 
@@ -209,4 +233,5 @@ def compile_tool_model(scene: Scene, physics: PhysicsSettings) -> mujoco.MjModel
     movable = {s.name for s in scene.sticks} | {o.name for o in scene.objects if o.tolerance > 0}
     model = _edited(scene, _arm_bodies(full, scene) | movable)
     apply_physics(model, scene.arm.joints, physics)
+    _one_island(model)
     return model
