@@ -288,8 +288,7 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
               f"from docs/results/speed.md){on_workers}", file=sys.stderr)
     bar = tqdm(total=sum(estimate.values()), initial=sum(estimate.values()) - left,
                disable=not progress, desc=study.name, dynamic_ncols=True, smoothing=0,
-               bar_format="{desc}: {percentage:3.0f}%|{bar}| {postfix} "
-                          "[{elapsed}<{remaining}]")
+               bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}{postfix}]")
     bar.set_postfix_str(f"{result.done}/{result.total} trials")
     start = time.perf_counter()
 
