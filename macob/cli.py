@@ -13,8 +13,14 @@ import numpy as np
 
 from macob import version
 from macob.atomic import read_json
-from macob.envs import BACKENDS
-from macob.explore.trial import TrialInterrupted
+from macob.envs import BACKENDS, make_env
+from macob.evaluate.competence import evaluate_trial
+from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
+from macob.evaluate.report import main_summary, write_report
+from macob.explore.architectures import ARCHITECTURES
+from macob.explore.store import TrialStore
+from macob.explore.trial import DEFAULT_CHECKPOINT_EVERY, TrialInterrupted, explore
+from macob.sweep import SweepInterrupted, sweep
 
 
 class CommandError(Exception):
@@ -48,10 +54,6 @@ def _add_env_options(parser: argparse.ArgumentParser):
 
 
 def cmd_explore(args) -> int:
-    from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
-    from macob.explore.store import TrialStore
-    from macob.explore.trial import explore
-
     store = TrialStore(args.out)
     before = store.state()["iterations"] if store.exists() else 0
     trial = explore(arch=args.arch, env=args.env, iterations=args.iterations, seed=args.seed,
@@ -122,8 +124,6 @@ def _load_motor_file(path: Path) -> np.ndarray:
 
 
 def cmd_render(args) -> int:
-    from macob.envs import make_env
-
     env = make_env(args.env, noise=args.noise, seed=args.seed, dmp=args.dmp)
     if not hasattr(env, "render_video"):
         raise CommandError(f"the {args.env!r} environment cannot render; use --env mujoco")
@@ -141,8 +141,6 @@ def cmd_render(args) -> int:
 
 
 def cmd_evaluate(args) -> int:
-    from macob.evaluate.competence import evaluate_trial
-
     models = [m.strip() for m in args.models.split(",") if m.strip()]
     if not models:
         raise CommandError(f"--models must name at least one of NN, LWLR, got {args.models!r}")
@@ -158,8 +156,6 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from macob.sweep import SweepInterrupted, sweep
-
     if args.workers is not None and args.workers < 1:
         raise CommandError(f"--workers must be >= 1, got {args.workers}")
     workers = args.workers or os.cpu_count() or 1
@@ -202,17 +198,12 @@ def _security(args):
 
 
 def cmd_report(args) -> int:
-    from macob.evaluate.report import main_summary, write_report
-
     write_report(args.dir, video=not args.no_video)
     print(main_summary(args.dir))
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from macob.explore.architectures import ARCHITECTURES
-    from macob.explore.trial import DEFAULT_CHECKPOINT_EVERY
-
     parser = _Parser(
         prog="macob", description="Curiosity-driven tool-use discovery (IROS 2016) in MuJoCo.",
         formatter_class=HelpFormatter)

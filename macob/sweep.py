@@ -34,18 +34,20 @@ import sys
 import threading
 import time
 import uuid
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
-from macob.atomic import read_json, write_json, write_text
-from macob.conditions import Condition, Evaluation, Study, TrialSpec, load_study
+from macob.atomic import read_json, write_json
+from macob.conditions import Study, TrialSpec, load_study
 from macob.estimate import trial_seconds
+from macob.evaluate.competence import evaluate_trial, load_competence, stored_settings
+from macob.evaluate.summary import exploration_summary
 from macob.explore.lock import trial_lock
 from macob.explore.store import DamagedTrialError, TrialStore
+from macob.explore.trial import explore
 from macob.pool import run_pool
+from macob.sweep_record import SWEEP_FILE, is_evaluated, write_sweep_record
 
-SWEEP_FILE = "sweep.json"
-CONDITIONS_COPY = "conditions.toml"
 TRIAL_RECORD = "sweep.json"
 # Rough cost of one iteration (ms), only to start the longest trials first.
 POOL_RETRIES = 2  # fresh workers a trial gets when its local worker dies
@@ -86,10 +88,6 @@ def _trial_lock(path: Path):
 
 def run_trial(spec: TrialSpec, out: str) -> dict:
     """Run (or resume) one trial of a sweep, then evaluate it; idempotent. Returns a summary."""
-    from macob.evaluate.competence import evaluate_trial, stored_settings
-    from macob.explore.store import TrialStore
-    from macob.explore.trial import explore
-
     path = Path(out) / spec.path
     path.parent.mkdir(parents=True, exist_ok=True)
     c, e = spec.condition, spec.evaluation
@@ -123,9 +121,6 @@ def trial_summary(spec: TrialSpec, out: str | Path, run: dict | None = None) -> 
 
     run: this run's record; by default the trial's last recorded run (zeros when there is none).
     """
-    from macob.evaluate.competence import load_competence
-    from macob.evaluate.report import exploration_summary
-
     path = Path(out) / spec.path
     if run is None:
         record_path = path / TRIAL_RECORD
@@ -144,21 +139,10 @@ def trial_summary(spec: TrialSpec, out: str | Path, run: dict | None = None) -> 
 def is_done(out: Path, spec: TrialSpec) -> bool:
     """Explored to the end, every chunk intact (checksums), and evaluated with the study's
     settings. A damaged trial is not done: running it recomputes the damaged part."""
-    from macob.evaluate.competence import SUMMARY_FILE, evaluation_settings
-
-    path = out / spec.path
-    state, config = path / "state.json", path / "config.json"
-    if not (state.is_file() and config.is_file() and (path / SUMMARY_FILE).is_file()):
-        return False
-    config = read_json(config)
-    if read_json(state)["iterations"] < max(config["iterations"], spec.condition.iterations):
-        return False
-    e = spec.evaluation
-    wanted = evaluation_settings(config, e.goals, e.models, e.checkpoints)
-    if read_json(path / SUMMARY_FILE).get("settings") != wanted:
+    if not is_evaluated(out, spec):
         return False
     try:
-        TrialStore(path).verify()
+        TrialStore(out / spec.path).verify()
     except DamagedTrialError:
         return False
     return True
@@ -206,41 +190,6 @@ def check_existing(out: Path, specs: list[TrialSpec]):
         more = f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""
         raise ValueError(f"{out} holds trials of another study: {bad[0]}{more}; "
                          "use another --out directory")
-
-
-def write_sweep_record(out: Path, study: Study):
-    """sweep.json (the study and every trial's seed) and a copy of the conditions file."""
-    out.mkdir(parents=True, exist_ok=True)
-    if study.source is not None:
-        write_text(out / CONDITIONS_COPY, Path(study.source).read_text())
-    history = read_json(out / SWEEP_FILE).get("runs", []) if (out / SWEEP_FILE).is_file() else []
-    write_json(out / SWEEP_FILE, {"runs": history,
-        "study": study.name, "description": study.description, "seed": study.seed,
-        "source": None if study.source is None else str(study.source),
-        "evaluation": asdict(study.evaluation),
-        "conditions": [asdict(c) for c in study.conditions],
-        "trials": [{"condition": t.condition.name, "index": t.index, "seed": t.seed,
-                    "path": str(t.path)} for t in study.trials()]})
-
-
-def read_sweep(out: str | Path) -> tuple[Study, list[TrialSpec]]:
-    """The study a sweep directory was run with (from its sweep.json) and its trials."""
-    out = Path(out)
-    file = out / SWEEP_FILE
-    if not file.is_file():
-        raise FileNotFoundError(f"{out} is not a sweep directory (no {SWEEP_FILE}); "
-                                "run `macob sweep FILE --out DIR` first")
-    data = read_json(file)
-    if (out / "config.json").is_file() or not isinstance(data, dict) or "conditions" not in data:
-        raise ValueError(f"{out} is not a sweep directory ({file} is not a sweep's record; a "
-                         "trial directory?); give the directory of `macob sweep FILE --out DIR`")
-    evaluation = Evaluation(**{k: tuple(v) if isinstance(v, list) else v
-                               for k, v in data["evaluation"].items()})
-    conditions = tuple(Condition(**c) for c in data["conditions"])
-    study = Study(name=data["study"], conditions=conditions, evaluation=evaluation,
-                  description=data.get("description", ""), seed=data.get("seed", 0),
-                  source=None if data.get("source") is None else Path(data["source"]))
-    return study, study.trials()
 
 
 # ---------------------------------------------------------------------------------------------

@@ -20,7 +20,8 @@ from macob import explore, load_trial
 from macob.atomic import PAUSE_ENV, PAUSE_SECONDS_ENV
 from macob.cli import main
 from macob.explore.store import TrialStore
-from macob.sweep import _trial_lock, is_done, read_sweep, sweep
+from macob.sweep import _trial_lock, is_done, sweep
+from macob.sweep_record import read_sweep
 
 REPO = Path(__file__).resolve().parents[1]
 ARRAYS = ("motor", "sensory", "module_index", "goals", "interests")

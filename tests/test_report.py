@@ -19,7 +19,8 @@ from macob.evaluate import paper, report
 from macob.evaluate.competence import load_competence
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
 from macob.explore.store import TrialStore, load_trial
-from macob.sweep import read_sweep, sweep
+from macob.sweep import sweep
+from macob.sweep_record import read_sweep
 
 STUDY = """
 [study]

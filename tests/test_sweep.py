@@ -15,7 +15,8 @@ from macob.envs.reference import ReferenceEnv
 from macob.evaluate.competence import load_competence
 from macob.explore.store import load_trial
 from macob.explore.trial import TrialInterrupted, explore
-from macob.sweep import read_sweep, sweep
+from macob.sweep import sweep
+from macob.sweep_record import read_sweep
 
 STUDY = """
 [study]

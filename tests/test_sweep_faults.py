@@ -18,7 +18,8 @@ import pytest
 from macob.evaluate.competence import load_competence
 from macob.explore.store import TrialStore, load_trial
 from macob.pool import WorkerDied, run_pool
-from macob.sweep import read_sweep, sweep
+from macob.sweep import sweep
+from macob.sweep_record import read_sweep
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").is_file(),
                                 reason="processes are looked up in /proc")

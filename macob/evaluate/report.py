@@ -35,59 +35,20 @@ from macob.atomic import read_json, write_json, write_text
 from macob.conditions import Condition, Study, TrialSpec
 from macob.evaluate import paper
 from macob.evaluate.claims import central_claim_rows, paper_claim_rows, summarise
-from macob.evaluate.competence import SUMMARY_FILE, load_competence
-from macob.evaluate.exploration import TABLE_SPACES, exploration_curve
+from macob.evaluate.competence import load_competence
+from macob.evaluate.exploration import TABLE_SPACES
 from macob.evaluate.stats import format_p, table_i_numbers
+from macob.evaluate.summary import exploration_summary, read_arrays
+from macob.explore.store import TrialStore
+from macob.layout import layout_of
+from macob.scene import load_scene
+from macob.sweep_record import SWEEP_FILE, is_evaluated, read_sweep
 
-EXPLORATION_FILE = "exploration.json"
-CURVE_POINTS = 101
 VIDEO = "tool_use.mp4"
 
 
 # ---------------------------------------------------------------------------------------------
 # Per-trial summaries
-
-def read_arrays(path: Path, keys: tuple[str, ...]) -> dict[str, np.ndarray]:
-    """Some of a trial's committed arrays (e.g. only "sensory"), verified and concatenated over
-    its chunks (DamagedTrialError names a damaged chunk)."""
-    from macob.explore.store import TrialStore
-
-    arrays = TrialStore(path).load(keys)
-    return arrays or {key: np.empty((0,)) for key in keys}
-
-
-def curve_points(iterations: int) -> np.ndarray:
-    """Iteration counts (1-based) at which exploration curves are kept: CURVE_POINTS, even."""
-    return np.unique(np.linspace(1, iterations, CURVE_POINTS).round().astype(int))
-
-
-def exploration_summary(path: str | Path) -> dict:
-    """Cells reached in the Table I spaces, final and along the trial; cached in the trial dir.
-
-    Returns {"iterations": n, "cells": {space: int}, "x": [...], "curves": {space: [...]}}.
-    """
-    from macob.explore.store import TrialStore
-    from macob.layout import layout_of
-    from macob.scene import load_scene
-
-    path = Path(path)
-    n = TrialStore(path).state()["iterations"]
-    cache = path / EXPLORATION_FILE
-    if cache.is_file():
-        cached = read_json(cache)
-        if cached.get("iterations") == n and cached.get("spaces") == list(TABLE_SPACES):
-            return cached
-    config = read_json(path / "config.json")
-    layout = layout_of(load_scene(config["env"]["scene"]))
-    sensory = read_arrays(path, ("sensory",))["sensory"]
-    x = curve_points(n) if n else np.array([], dtype=int)
-    curves = {s: exploration_curve(layout.project(sensory, s)) for s in TABLE_SPACES}
-    summary = {"iterations": n, "spaces": list(TABLE_SPACES),
-               "cells": {s: int(c[-1]) if len(c) else 0 for s, c in curves.items()},
-               "x": x.tolist(), "curves": {s: c[x - 1].tolist() for s, c in curves.items()}}
-    write_json(cache, summary)
-    return summary
-
 
 @dataclass
 class TrialResult:
@@ -139,29 +100,16 @@ def _seconds(path: Path) -> tuple[float | None, float | None]:
 
 def collect(out: str | Path) -> tuple[Study, list[ConditionResult]]:
     """The sweep's study and, per condition, its finished and evaluated trials."""
-    from macob.evaluate.competence import evaluation_settings
-    from macob.explore.store import TrialStore
-    from macob.sweep import read_sweep
-
     out = Path(out)
     study, specs = read_sweep(out)
     results = {c.name: ConditionResult(c, c.trials) for c in study.conditions}
-    e = study.evaluation
     for spec in specs:
         path = out / spec.path
         result = results[spec.condition.name]
-        config_file, state_file = path / "config.json", path / "state.json"
-        if not (config_file.is_file() and state_file.is_file()):
+        if not is_evaluated(out, spec):
             result.unfinished.append(spec.label)
             continue
-        config = read_json(config_file)
-        summary_file = path / SUMMARY_FILE
-        wanted = evaluation_settings(config, e.goals, e.models, e.checkpoints)
-        if (read_json(state_file)["iterations"] < config["iterations"]
-                or not summary_file.is_file()
-                or read_json(summary_file).get("settings") != wanted):
-            result.unfinished.append(spec.label)
-            continue
+        config = read_json(path / "config.json")
         TrialStore(path).verify()  # a damaged chunk: DamagedTrialError, one line naming it
         explored = exploration_summary(path)
         competence = load_competence(path)
@@ -280,9 +228,6 @@ def _pick(conditions: list[ConditionResult], archs, prefer_noise: float = 0.0):
 
 
 def _trial_scene(trial: TrialResult):
-    from macob.layout import layout_of
-    from macob.scene import load_scene
-
     scene = load_scene(read_json(trial.path / "config.json")["env"]["scene"])
     return scene, layout_of(scene)
 
@@ -688,7 +633,7 @@ def write_report(out: str | Path, video: bool = True) -> Path:
         if name:
             md += [f"![{key}]({name})", "", captions[key], ""]
     md += ["## Video", "", video_line, ""]
-    md += _runtime_lines(conditions, read_json(out / "sweep.json").get("runs", []))
+    md += _runtime_lines(conditions, read_json(out / SWEEP_FILE).get("runs", []))
     md += ["## Files", "", ", ".join(f"[{name}]({name})" for name in files), ""]
     report = out / "report.md"
     write_text(report, "\n".join(md))
