@@ -25,25 +25,33 @@ ARCH_MS = {
 # ms added to a movement by the backend, on top of the reference environment's
 ENV_MS = {"reference": 0.0, "mujoco": 0.7, "mujoco-3d": 0.9, "mujoco-contact": 2.5,
           "mujoco-3d-contact": 3.0}
-# ms of one inverse of an exploitation model (an evaluated goal), and of executing it
+# ms of one inverse of an exploitation model (an evaluated goal), and of executing its command
+# in the reference environment
 MODEL_MS = {"NN": 0.1, "LWLR": 3.0}
+EXECUTE_MS = 0.05
 SPACES = 2
+
+
+def _line(arch: str) -> tuple[float, float]:
+    """The cost per iteration as intercept (ms, at 0 points) and slope (ms per point)."""
+    at_10k, at_100k = ARCH_MS[arch]
+    slope = (at_100k - at_10k) / 90_000
+    return at_10k - slope * 10_000, slope
 
 
 def per_iteration_ms(arch: str, points: float) -> float:
     """The cost of one iteration (ms) of `arch` with `points` points in its database."""
-    at_10k, at_100k = ARCH_MS[arch]
-    return max(0.0, at_10k + (at_100k - at_10k) * (points - 10_000) / 90_000)
+    intercept, slope = _line(arch)
+    return max(0.0, intercept + slope * points)
 
 
 def trial_seconds(spec: TrialSpec) -> float:
-    """Estimated CPU seconds of one trial: its exploration, then its competence evaluation."""
+    """Estimated CPU seconds of one trial: its exploration (the integral of the cost per
+    iteration over its database sizes), then its competence evaluation."""
     c, e = spec.condition, spec.evaluation
-    n = c.iterations
-    at_10k, at_100k = ARCH_MS.get(c.arch, ARCH_MS["M-LWLR-AMB"])
-    slope = (at_100k - at_10k) / 90_000
-    env = ENV_MS.get(c.env, max(ENV_MS.values()))
-    explore_ms = n * (at_10k - slope * 10_000 + env) + slope * n * n / 2
+    n, env = c.iterations, ENV_MS[c.env]
+    intercept, slope = _line(c.arch)
+    explore_ms = n * (intercept + env) + slope * n * n / 2
     goals = e.goals * len(e.checkpoints) * SPACES
-    evaluate_ms = goals * sum(MODEL_MS.get(m, MODEL_MS["LWLR"]) + 0.05 + env for m in e.models)
+    evaluate_ms = goals * sum(MODEL_MS[m] + EXECUTE_MS + env for m in e.models)
     return (max(explore_ms, 0.0) + evaluate_ms) / 1000
