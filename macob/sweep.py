@@ -49,7 +49,6 @@ from macob.pool import run_pool
 from macob.sweep_record import SWEEP_FILE, is_evaluated, write_sweep_record
 
 TRIAL_RECORD = "sweep.json"
-# Rough cost of one iteration (ms), only to start the longest trials first.
 POOL_RETRIES = 2  # fresh workers a trial gets when its local worker dies
 
 
@@ -148,6 +147,13 @@ def is_done(out: Path, spec: TrialSpec) -> bool:
     return True
 
 
+def run_order(spec: TrialSpec) -> tuple[int, float]:
+    """Trials run round by round (every condition's trial 0, then every trial 1, ...), so a sweep
+    stopped part-way holds the same number of trials of every condition; within a round the
+    longest start first."""
+    return spec.index, -trial_seconds(spec)
+
+
 def check_out(out: Path):
     """Refuse, before writing anything, an `out` that is a file, a trial directory or read-only."""
     existing = next(p for p in (out, *out.parents) if p.exists())
@@ -218,7 +224,7 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
     check_out(out)
     specs = study.trials()
     check_existing(out, specs)
-    pending = sorted((s for s in specs if not is_done(out, s)), key=trial_seconds, reverse=True)
+    pending = sorted((s for s in specs if not is_done(out, s)), key=run_order)
     client = _connect(scheduler, security) if scheduler is not None and pending else None
     write_sweep_record(out, study)
     result = SweepResult(out=out, total=len(specs), skipped=len(specs) - len(pending))

@@ -212,3 +212,12 @@ def test_ctrl_c_stops_a_pool_sweep_quickly_and_it_resumes(tmp_path):
     saved = {p.parent.name: json.loads(p.read_text())["iterations"]
              for p in out.glob("*/*/*/state.json")}
     assert saved and all(0 < n < 2000 for n in saved.values())
+
+
+def test_trials_run_round_by_round_longest_first_within_a_round(conditions):
+    order = [spec.label for spec in sorted(load_study(conditions).trials(),
+                                           key=sweep_module.run_order)]
+    assert [label.rsplit("/", 1)[1] for label in order] == ["trial-000"] * 4 + ["trial-001"] * 4
+    assert [label.split("/")[0] for label in order[:4]] == ["M-NN-AMB"] * 2 + ["RmB"] * 2
+    assert order[4:] == [
+        label.replace("trial-000", "trial-001") for label in order[:4]]
