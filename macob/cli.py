@@ -16,10 +16,10 @@ from macob.atomic import read_json
 from macob.envs import BACKENDS, make_env
 from macob.evaluate.competence import evaluate_trial
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
-from macob.evaluate.report import main_summary, write_report
 from macob.explore.architectures import ARCHITECTURES
 from macob.explore.store import TrialStore
 from macob.explore.trial import DEFAULT_CHECKPOINT_EVERY, TrialInterrupted, explore
+from macob.report import main_summary, write_report
 from macob.sweep import SweepInterrupted, sweep
 
 
@@ -191,7 +191,7 @@ def _security(args):
     for option, file in files.items():
         if file and not Path(file).is_file():
             raise CommandError(f"{option}: file not found: {file}")
-    from distributed.security import Security
+    from distributed.security import Security  # lazy: Dask only for a TLS scheduler
 
     return Security(tls_ca_file=args.tls_ca_file, tls_client_cert=args.tls_cert,
                     tls_client_key=args.tls_key, require_encryption=True)

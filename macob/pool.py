@@ -25,6 +25,8 @@ from collections import Counter, deque
 from dataclasses import dataclass
 from multiprocessing import connection, get_context
 
+from threadpoolctl import threadpool_limits
+
 PARENT_POLL_SECONDS = 0.5  # how often a worker checks that its parent is alive
 GRACE_SECONDS = 60.0  # how long an interrupted worker may take to return before it is killed
 
@@ -58,12 +60,7 @@ def _worker(conn, parent: int, func):
     os.setpgid(0, 0)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # idle workers ignore Ctrl-C
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover - threadpoolctl comes with scikit-learn
-        pass
-    else:
-        threadpool_limits(1)  # one BLAS thread per worker
+    threadpool_limits(1)  # one BLAS thread per worker
     while True:
         try:
             item = conn.recv()

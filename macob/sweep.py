@@ -27,6 +27,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import json
+import logging
 import os
 import platform
 import signal
@@ -36,6 +37,8 @@ import time
 import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from tqdm import tqdm
 
 from macob.atomic import read_json, write_json
 from macob.conditions import Study, TrialSpec, load_study
@@ -231,8 +234,6 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
     if not pending:
         return result
 
-    from tqdm import tqdm
-
     estimate = {spec.label: trial_seconds(spec) for spec in specs}
     left = sum(estimate[spec.label] for spec in pending)
     if progress:
@@ -331,7 +332,7 @@ def _connect(scheduler, security=None):
 
     The connection timeout is Dask's distributed.comm.timeouts.connect (30 s by default).
     """
-    import dask
+    import dask  # lazy, as distributed: only for a Dask cluster
     from distributed import Client
 
     address = getattr(scheduler, "scheduler_address", scheduler)
@@ -363,8 +364,6 @@ def _scheduler_file_address(file: Path) -> str:
 def _quiet_dask_logs():
     """Silence distributed's own error logs (tracebacks of a lost scheduler) while a sweep runs:
     the sweep reports every trial's outcome in one line itself."""
-    import logging
-
     names = ["distributed", *(n for n in logging.root.manager.loggerDict
                               if n.startswith("distributed."))]
     levels = {name: logging.getLogger(name).level for name in names}
@@ -383,7 +382,7 @@ def _run_dask(pending, out, client, retries, finished):
     A trial whose future the cluster cancelled or lost (the scheduler died, say) but that is
     finished on disk is reported as done: a worker completed it.
     """
-    from distributed import as_completed
+    from distributed import as_completed  # lazy: only for a Dask cluster
 
     token = uuid.uuid4().hex[:8]
     futures = {}

@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from macob import report
 from macob.cli import main
 from macob.envs.probe import moved
 from macob.envs.reference import ReferenceEnv
-from macob.evaluate import paper, report
+from macob.evaluate import paper
 from macob.evaluate.competence import load_competence
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
 from macob.explore.store import TrialStore, load_trial
@@ -199,7 +200,7 @@ def test_the_video_shows_the_first_movements_that_moved_each_tool(moved_trial, t
                                                                     monkeypatch):
     conditions, motor, sensory = moved_trial
     RenderingEnv.rendered = []
-    monkeypatch.setattr("macob.envs.make_env", lambda name, **kw: RenderingEnv(noise=0.0))
+    monkeypatch.setattr("macob.report.video.make_env", lambda name, **kw: RenderingEnv(noise=0.0))
     line = report.render_tool_use(conditions, tmp_path / "tool_use.mp4")
     assert line.startswith("[tool_use.mp4](tool_use.mp4): ")
     env = ReferenceEnv()
@@ -230,11 +231,11 @@ def test_without_rendering_the_report_says_so_in_one_line(moved_trial, tmp_path,
     def unavailable(name, **kwargs):
         raise RuntimeError("no OpenGL context")
 
-    monkeypatch.setattr("macob.envs.make_env", unavailable)
+    monkeypatch.setattr("macob.report.video.make_env", unavailable)
     line = report.render_tool_use(conditions, tmp_path / "tool_use.mp4")
     assert line == ("Video not rendered: the reference environment is unavailable "
                     "(no OpenGL context).")
-    monkeypatch.setattr("macob.envs.make_env", lambda name, **kw: NoRenderEnv())
+    monkeypatch.setattr("macob.report.video.make_env", lambda name, **kw: NoRenderEnv())
     line = report.render_tool_use(conditions, tmp_path / "tool_use.mp4")
     assert line == "Video not rendered: the reference environment cannot render."
     assert not (tmp_path / "tool_use.mp4").exists()

@@ -10,9 +10,10 @@ import matplotlib
 import numpy as np
 import pytest
 
+from macob import report
 from macob.envs import make_env, render
 from macob.envs.probe import tool_commands
-from macob.evaluate import montage, report
+from macob.report import montage
 from macob.sweep import sweep
 
 matplotlib.use("Agg")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from macob.envs import make_env
 from macob.envs.base import Environment
 
 
@@ -38,8 +39,6 @@ def tool_commands(n_random: int, n_tool: int, seed: int, dmp: str = "G"):
     The tool commands move something: up to a third of them an object (through a stick), the
     rest a stick only; found among 200 * n_tool random commands executed by the reference env.
     """
-    from macob.envs import make_env
-
     rng = np.random.default_rng(seed)
     ref = make_env("reference", dmp=dmp, seed=seed)
     pool = rng.uniform(-1, 1, (200 * n_tool, ref.motor_dim))

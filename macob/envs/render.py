@@ -23,6 +23,7 @@ import ctypes.util
 import os
 from pathlib import Path
 
+import imageio.v2 as imageio
 import numpy as np
 
 INSTALL_HINT = ("install the EGL libraries (Debian / Ubuntu: apt-get install libegl1 "
@@ -69,6 +70,8 @@ from macob.envs.world import ToolWorld  # noqa: E402
 
 
 def _context_class():
+    """The GLContext of the OpenGL backend, imported lazily: only that backend's libraries may be
+    installed."""
     backend = gl_backend()
     try:
         if backend == "egl":
@@ -219,8 +222,6 @@ def _atomic(path, write) -> Path:
 
 def write_video(frames: np.ndarray, path, fps: float = 25) -> Path:
     """Write frames (T, height, width, 3) uint8 as an .mp4 (libx264, yuv420p) or .gif."""
-    import imageio.v2 as imageio
-
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in VIDEO_SUFFIXES:
@@ -266,8 +267,6 @@ def render_video(env, m, path, fps: float = 25, size=(480, 480),
 def render_png(env, m, path, step: int = -1, size=(480, 480),
                camera: str | None = None) -> Path:
     """Write a PNG snapshot of one movement at control step `step` (default: the last)."""
-    import imageio.v2 as imageio
-
     path = Path(path)
     if path.suffix.lower() != ".png":
         raise ValueError(f"snapshot path must end in .png, got {path.name!r}")

@@ -21,13 +21,6 @@ EXPLORATION_FILE = "exploration.json"
 CURVE_POINTS = 101
 
 
-def read_arrays(path: Path, keys: tuple[str, ...]) -> dict[str, np.ndarray]:
-    """Some of a trial's committed arrays (e.g. only "sensory"), verified and concatenated over
-    its chunks (DamagedTrialError names a damaged chunk)."""
-    arrays = TrialStore(path).load(keys)
-    return arrays or {key: np.empty((0,)) for key in keys}
-
-
 def curve_points(iterations: int) -> np.ndarray:
     """Iteration counts (1-based) at which exploration curves are kept: CURVE_POINTS, even."""
     return np.unique(np.linspace(1, iterations, CURVE_POINTS).round().astype(int))
@@ -39,15 +32,17 @@ def exploration_summary(path: str | Path) -> dict:
     Returns {"iterations": n, "cells": {space: int}, "x": [...], "curves": {space: [...]}}.
     """
     path = Path(path)
-    n = TrialStore(path).state()["iterations"]
+    store = TrialStore(path)
+    n = store.state()["iterations"]
     cache = path / EXPLORATION_FILE
     if cache.is_file():
         cached = read_json(cache)
         if cached.get("iterations") == n and cached.get("spaces") == list(TABLE_SPACES):
             return cached
-    config = read_json(path / "config.json")
+    config = store.config()
     layout = layout_of(load_scene(config["env"]["scene"]))
-    sensory = read_arrays(path, ("sensory",))["sensory"]
+    stored = store.load(("sensory",))  # {} before the first chunk
+    sensory = stored.get("sensory", np.empty((0, config["sensory_dim"])))
     x = curve_points(n) if n else np.array([], dtype=int)
     curves = {s: exploration_curve(layout.project(sensory, s)) for s in TABLE_SPACES}
     summary = {"iterations": n, "spaces": list(TABLE_SPACES),

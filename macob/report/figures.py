@@ -1,0 +1,270 @@
+"""The report's figures (matplotlib, written as PNG).
+
+    fig3_end_positions.png    end positions of magnetic1 and hookloop1 over one trial per arch
+    fig4_interests.png        interest of every module vs iterations in an AMB trial
+    exploration.png           cells vs iterations per architecture, quartile bands
+    competence.png            median competence error vs iterations
+
+Each `plot_*` returns a Figure (None when there is nothing to draw); each `figure_*` writes it
+and returns its file name (None when there is no figure). Positions are in arm lengths.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from macob.evaluate.exploration import TABLE_SPACES
+from macob.explore.store import TrialStore
+from macob.layout import layout_of
+from macob.report.results import ConditionResult, TrialResult
+from macob.report.tables import noise_title
+from macob.scene import load_scene
+
+
+def _plt():
+    """pyplot on the Agg backend, imported lazily: a backend is chosen only when a figure is
+    drawn, and the CLI starts without it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+FAMILY_COLOURS = {"hand": "Reds", "stick": "Purples", "magnetic": "Blues", "hookloop": "Greens",
+                  "animal": "Oranges", "static": "Greys"}   # one matplotlib colour map per kind
+OBJECT_COLOURS = {"magnetic": "tab:blue", "hookloop": "tab:green"}
+ARCH_STYLES = {   # flat architectures dashed, modular solid; RMB light, AMB dark
+    "RmB": {"color": "0.45", "ls": ":"},
+    "F-NN-RGB": {"color": "#e69f00", "ls": "--"},
+    "F-LWLR-RGB": {"color": "#a0522d", "ls": "--"},
+    "M-NN-RMB": {"color": "#74a9e0", "ls": "-"},
+    "M-NN-AMB": {"color": "#1f4e9c", "ls": "-"},
+    "M-LWLR-RMB": {"color": "#7fc97f", "ls": "-"},
+    "M-LWLR-AMB": {"color": "#1b7a34", "ls": "-"},
+}
+UNITS = "arm lengths"   # positions: the arm is 1.0 long
+
+
+def _pick(conditions: list[ConditionResult], archs, prefer_noise: float = 0.0):
+    """The first trial of the first condition with one of `archs`, noise-free first."""
+    for arch in archs:
+        candidates = [r for r in conditions if r.condition.arch == arch and r.trials]
+        candidates.sort(key=lambda r: (r.condition.noise != prefer_noise,))
+        if candidates:
+            return candidates[0], candidates[0].trials[0]
+    return None, None
+
+
+def _trial_scene(trial: TrialResult):
+    scene = load_scene(TrialStore(trial.path).config()["env"]["scene"])
+    return scene, layout_of(scene)
+
+
+def plot_end_positions(conditions):
+    """Fig. 3 as a matplotlib Figure (None without trials): one panel per architecture."""
+    archs = list(dict.fromkeys(r.condition.arch for r in conditions if r.trials))
+    if not archs:
+        return None
+    plt = _plt()
+    cols = min(4, len(archs))
+    rows = -(-len(archs) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.4 * cols, 3.5 * rows + 0.6), squeeze=False)
+    for ax in axes.ravel()[len(archs):]:
+        ax.axis("off")
+    for ax, arch in zip(axes.ravel(), archs, strict=False):
+        result, trial = _pick(conditions, [arch])
+        scene, layout = _trial_scene(trial)
+        sensory = TrialStore(trial.path).load(("sensory",))["sensory"]
+        reach = plt.Circle(scene.arm.base[:2], sum(scene.arm.lengths), fill=False, ls="--", lw=0.8,
+                           color="0.6", label="the hand's reach")
+        ax.add_patch(reach)
+        ax.plot(*scene.arm.base[:2], "k+", ms=8, mew=1.5, label="arm base")
+        for i, stick in enumerate(scene.sticks):
+            ends = np.array([stick.handle, stick.end])
+            ax.plot(ends[:, 0], ends[:, 1], color="0.55", lw=2.5, solid_capstyle="round",
+                    label="sticks at rest" if i == 0 else None)
+        moved = []
+        for space in TABLE_SPACES:
+            item = next(i for i in scene.items if i.name == space)
+            colour = OBJECT_COLOURS.get(item.kind, "tab:red")
+            xy = sensory[:, layout.final_position(space)]
+            still = np.all(np.abs(xy - item.position) < 1e-6, axis=1)
+            ax.scatter(xy[~still, 0], xy[~still, 1], s=10, alpha=0.6, color=colour, lw=0,
+                       label=f"{space}: end position after a movement")
+            ax.scatter(*item.position[:2], s=90, marker="s", facecolor="none",
+                       edgecolor=colour, lw=1.6, zorder=3,
+                       label=f"{space} at rest (not moved: {still.sum()} movements)")
+            moved.append(f"{space} {int((~still).sum())}")
+        noise = "" if result.condition.noise == 0 else f", {noise_title(result.condition.noise)}"
+        ax.set(xlim=(-1.6, 1.6), ylim=(-1.6, 1.6), aspect="equal", xlabel=f"x ({UNITS})",
+               ylabel=f"y ({UNITS})", title=f"{arch}{noise}, trial {trial.spec.index}")
+        ax.text(0.02, 0.02, "times moved: " + ", ".join(moved), transform=ax.transAxes,
+                fontsize=6.5, color="0.3")
+        ax.tick_params(labelsize=7)
+        ax.title.set_fontsize(9)
+        ax.xaxis.label.set_fontsize(8)
+        ax.yaxis.label.set_fontsize(8)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    labels = [label.split(" (not moved")[0] + (" (where it stays when not moved)"
+                                                if label.endswith("movements)") else "")
+              for label in labels]
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7.5, markerscale=1.5,
+               frameon=False)
+    fig.suptitle(f"Fig. 3: end positions of {' and '.join(TABLE_SPACES)} at every iteration of "
+                 f"one trial per architecture ({UNITS})", fontsize=10)
+    fig.tight_layout(rect=(0, 0.5 / (3.5 * rows + 0.6), 1, 1))
+    return fig
+
+
+def figure_end_positions(conditions, path: Path) -> str | None:
+    """Fig. 3: final positions of magnetic1 and hookloop1 at every iteration of one trial."""
+    return _save(plot_end_positions(conditions), path)
+
+
+def module_colours(scene, names) -> dict[str, tuple]:
+    """One colour per module: a shade of its kind's colour family (FAMILY_COLOURS)."""
+    plt = _plt()
+    families: dict[str, list[str]] = {}
+    for name in names:
+        families.setdefault(scene.family(name), []).append(name)
+    colours = {}
+    for family, members in families.items():
+        cmap = plt.get_cmap(FAMILY_COLOURS[family])
+        shades = np.linspace(0.9, 0.6, len(members)) if len(members) > 1 else [0.75]
+        colours.update({name: cmap(shade) for name, shade in zip(members, shades, strict=True)})
+    return colours
+
+
+def plot_interests(conditions):
+    """Fig. 4 as a matplotlib Figure (None without an AMB trial): every module's interest."""
+    result, trial = _pick(conditions, ["M-NN-AMB", "M-LWLR-AMB"])
+    if trial is None:
+        return None
+    store = TrialStore(trial.path)
+    interests = store.load(("interest",))["interest"]
+    names = store.config()["modules"]
+    scene, _ = _trial_scene(trial)
+    colours = module_colours(scene, names)
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(9, 4.2))
+    step = max(1, len(interests) // 2000)
+    x = np.arange(1, len(interests) + 1)[::step]
+    for i, name in enumerate(names):
+        label = scene.label(name)
+        if label != name:
+            label = f"{label} ({name})"
+        if interests[:, i].max() > 0:
+            ax.plot(x, interests[::step, i], lw=1.4, label=label, color=colours[name])
+        else:
+            ax.plot(x, interests[::step, i], lw=0.8, ls="--", color=colours[name],
+                    label=f"{label} (always 0)")
+    noise = noise_title(result.condition.noise)
+    ax.set(xlabel="iterations", ylabel="interest (learning progress)",
+           title=f"Fig. 4: interest of each module, {result.condition.arch}, {noise}, "
+                 f"trial {trial.spec.index}")
+    ax.title.set_fontsize(10)
+    ax.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+def figure_interests(conditions, path: Path) -> str | None:
+    """Fig. 4: interest of every module along the iterations of an AMB trial."""
+    return _save(plot_interests(conditions), path)
+
+
+def _by_noise(conditions):
+    noises = sorted({r.condition.noise for r in conditions if r.trials})
+    return noises, {n: [r for r in conditions if r.condition.noise == n and r.trials]
+                    for n in noises}
+
+
+def _arch_legend(fig, axes):
+    """One legend for the figure, right of the panels: each architecture once."""
+    found = {}
+    for ax in np.ravel(axes):
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            found.setdefault(label, handle)
+    order = [a for a in ARCH_STYLES if a in found] + [a for a in found if a not in ARCH_STYLES]
+    fig.legend([found[a] for a in order], order, loc="center left", bbox_to_anchor=(0.995, 0.5),
+               fontsize=8, frameon=False)
+
+
+def plot_exploration(conditions):
+    """Cells reached vs iterations, one panel per noise level (shared y-axis); a Figure."""
+    noises, by_noise = _by_noise(conditions)
+    if not noises:
+        return None
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(noises), figsize=(5.2 * len(noises), 4), squeeze=False,
+                             sharey=True)
+    for ax, noise in zip(axes[0], noises, strict=True):
+        for result in by_noise[noise]:
+            x = result.trials[0].curve_x
+            curves = np.array([t.curves[s] for t in result.trials for s in TABLE_SPACES])
+            q1, median, q3 = np.percentile(curves, [25, 50, 75], axis=0)
+            _band(ax, x, median, q1, q3, result.condition.arch, alpha=0.15, lw=1.6,
+                  **ARCH_STYLES.get(result.condition.arch, {}))
+        ax.set(xlabel="iterations", title=f"Exploration, {noise_title(noise)}")
+        ax.title.set_fontsize(11)
+    axes[0, 0].set_ylabel(f"cells reached ({', '.join(TABLE_SPACES)})")
+    fig.tight_layout()
+    _arch_legend(fig, axes)
+    return fig
+
+
+def figure_exploration(conditions, path: Path) -> str | None:
+    return _save(plot_exploration(conditions), path)
+
+
+def _save(fig, path: Path) -> str | None:
+    """Write a figure as PNG, free it, and return its file name (for the report's links)."""
+    if fig is None:
+        return None
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    _plt().close(fig)
+    return path.name
+
+
+def _band(ax, x, median, q1, q3, label: str, alpha: float, **line_style):
+    """A median line with its Q1-Q3 band in the line's colour."""
+    (line,) = ax.plot(x, median, label=label, **line_style)
+    ax.fill_between(x, q1, q3, color=line.get_color(), alpha=alpha, lw=0)
+
+
+def plot_competence(curve_rows, conditions, models):
+    """Median competence error vs iterations: a row per model, a column per noise level, one
+    y-axis for all panels; a Figure."""
+    noises, by_noise = _by_noise(conditions)
+    if not noises or not curve_rows:
+        return None
+    plt = _plt()
+    fig, axes = plt.subplots(len(models), len(noises),
+                             figsize=(5.2 * len(noises), 3.6 * len(models)), squeeze=False,
+                             sharex=True, sharey=True)
+    for i, model in enumerate(models):
+        for j, noise in enumerate(noises):
+            ax = axes[i, j]
+            for result in by_noise[noise]:
+                rows = [r for r in curve_rows if r["condition"] == result.condition.name
+                        and r["model"] == model]
+                _band(ax, [r["iterations"] for r in rows], [r["median"] for r in rows],
+                      [r["trial_median_q1"] for r in rows], [r["trial_median_q3"] for r in rows],
+                      result.condition.arch, alpha=0.12, marker="o", ms=3,
+                      **ARCH_STYLES.get(result.condition.arch, {}))
+            ax.set_title(f"{model} exploitation, {noise_title(noise)}", fontsize=11)
+            if i == len(models) - 1:
+                ax.set_xlabel("iterations")
+            if j == 0:
+                ax.set_ylabel(f"median error ({UNITS})")
+    fig.tight_layout()
+    _arch_legend(fig, axes)
+    return fig
+
+
+def figure_competence(curve_rows, conditions, models, path: Path) -> str | None:
+    return _save(plot_competence(curve_rows, conditions, models), path)

@@ -1,0 +1,200 @@
+"""The prose of report.md, one function per section, each a list of lines.
+
+`report_markdown(...)` joins them in the report's order: the study, Table I, Table II, the
+statistics, the figures, the video, the run time and the files.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from macob.conditions import Study
+from macob.evaluate import paper
+from macob.evaluate.claims import summarise
+from macob.evaluate.stats import format_p
+from macob.report.results import ConditionResult
+from macob.report.tables import fmt, md_table, noise_label
+
+CAPTIONS = {
+    "fig3": "Fig. 3: end positions of magnetic1 (blue) and hookloop1 (green) at every "
+            "iteration of one trial per architecture (the noise-free condition's first "
+            "trial), in arm lengths; the squares are their rest positions, where they stay "
+            "when a movement does not move them.",
+    "fig4": "Fig. 4: interest of each module along the iterations of an AMB trial, one "
+            "colour family per kind of module.",
+    "exploration": "Cells reached vs iterations (median and Q1-Q3 band over the trials and "
+                   "the two spaces) per architecture.",
+    "competence": "Median competence error vs iterations (pooled), with the Q1-Q3 band of "
+                  "the per-trial medians.",
+}
+
+
+def study_lines(study: Study, conditions: list[ConditionResult]) -> list[str]:
+    """The title, the description and what produced the report; how many trials it holds."""
+    envs = sorted({c.env for c in study.conditions})
+    dmps = sorted({c.dmp for c in study.conditions})
+    trials = sorted({c.trials for c in study.conditions})
+    iterations = sorted({c.iterations for c in study.conditions})
+    done = sum(len(r.trials) for r in conditions)
+    planned = sum(r.planned for r in conditions)
+    e = study.evaluation
+
+    def join(values):
+        return ", ".join(str(v) for v in values)
+
+    versions = next((t.versions for r in conditions for t in r.trials), {})
+    software = ", ".join(f"{k} {versions[k]}" for k in ("macob", "python", "numpy", "scipy",
+                                                          "mujoco") if k in versions)
+    lines = [f"# macob report: {study.name}", ""]
+    if study.description:
+        lines += [study.description, ""]
+    lines += [
+        f"Produced by the **{join(envs)}** environment, DMP variant **{join(dmps)}**, "
+        f"**{join(trials)}** trials per condition of **{join(iterations)}** iterations, "
+        f"{len(study.conditions)} conditions; competence on the first {e.goals} of the "
+        f"{paper.PAPER_GOALS} shared goals ({', '.join(e.models)} exploitation, noise-free, "
+        f"checkpoints at {', '.join(f'{f:.0%}' for f in e.checkpoints)} of the iterations).",
+        "",
+        f"Trials finished and evaluated: **{done} of {planned}**."
+        + (f" Software of the trials: {software}." if software else "")]
+    if done < planned:
+        missing = [label for r in conditions for label in r.unfinished]
+        lines.append(f"Missing (not yet finished or evaluated): {', '.join(missing[:10])}"
+                     f"{' ...' if len(missing) > 10 else ''}. Run the same `macob sweep` "
+                     "command to complete them, then this report again.")
+    if trials != [paper.PAPER_TRIALS] or iterations != [paper.PAPER_ITERATIONS]:
+        lines.append("")
+        lines.append(f"The paper's values are for {paper.PAPER_TRIALS} trials of "
+                     f"{paper.PAPER_ITERATIONS:,} iterations; with fewer iterations expect fewer "
+                     "cells and larger errors.")
+    return lines + [""]
+
+
+def table_i_lines(t1: list[dict]) -> list[str]:
+    """Table I (`tables.table_i_rows`) beside the paper's values."""
+    return ["## Table I: exploration of the spaces of interest", "",
+            "Cells reached in magnetic1 and hookloop1 ([-2, 2]^d grid over their d-D spaces: 6-D "
+            "in the 2-D scene, 9-D in the 3-D one; 10 bins per dimension), "
+            "pooled over the two spaces and the trials; min, Q1, median, Q3, max truncated to "
+            "integers. *paper*: Forestier & Oudeyer 2016, Table I.", "",
+            md_table(
+                ["architecture", "noise", "trials", "min", "Q1", "median", "Q3", "max",
+                 "paper min", "paper Q1", "paper median", "paper Q3", "paper max"],
+                [[r["architecture"], noise_label(r["noise"]), r["trials"], r["min"], r["q1"],
+                  r["median"], r["q3"], r["max"], r["paper_min"], r["paper_q1"],
+                  r["paper_median"], r["paper_q3"], r["paper_max"]] for r in t1]),
+            ""]
+
+
+def table_ii_lines(t2: list[dict], models) -> list[str]:
+    """Table II (`tables.table_ii_rows`) beside the paper's values."""
+    header = ["architecture", "noise", "trials"]
+    for m in models:
+        header += [f"{m} exploitation", f"paper {m}"]
+    return ["## Table II: competence", "",
+            "Median competence error (L2 distance between goal and reached final position, in "
+            "the arm's units: the arm is 1.0 long) at the last checkpoint, pooled over the two "
+            "spaces, the goals and the trials; executed in the noise-free environment. "
+            "*paper*: Table II.", "",
+            md_table(header, [
+                [r["architecture"], noise_label(r["noise"]), r["trials"]]
+                + [v for m in models for v in (r[m], r[f"paper_{m}"])] for r in t2]),
+            ""]
+
+
+def claims_lines(study: Study, central: list[dict], tests: list[dict]) -> list[str]:
+    """The statistics section: the central claim, then the paper's comparisons, each with its
+    verdict at this study's n."""
+    short = any(c.iterations < paper.PAPER_ITERATIONS for c in study.conditions)
+    header = ["table", "claim", "noise", "model", "pairs", "weakest pair: p", "smallest p at "
+              "this n", "needed", "reproduces"]
+
+    def table(rows):
+        return md_table(header, [
+            [g.table, g.claim, g.noise, g.model or "–", g.pairs,
+             f"{format_p(g.weakest['p'])} ({g.weakest['lower']} vs {g.weakest['higher']})",
+             format_p(g.weakest["smallest_p"]), f"< {g.weakest['threshold']:g}", g.verdict]
+            for g in summarise(rows)])
+
+    md = ["## Statistics", "",
+          "One-sided Mann-Whitney U tests (`scipy.stats.mannwhitneyu`) on pooled values: Table I "
+          "pools the cells of both spaces of every trial, Table II the errors of every goal of "
+          "both spaces of every trial, each goal counted as an independent value (as the paper "
+          "does; the goals of one trial share its database, so Table II's p-values overstate "
+          "the evidence). Positions and errors are in the arm's units (the arm is 1.0 long). "
+          "*smallest p at this n*: the p-value of completely separated samples of these sizes; "
+          "no data can give less. *reproduces*: **yes** when p is below what is needed; **yes "
+          "at this n** when what is needed is below the smallest p these sizes allow (the "
+          "paper's bounds came from 200 values per condition) and p < 0.05; **no** otherwise. "
+          "Every pair with its U and p: mannwhitney.csv.", "",
+          "### The central claim: modular architectures explore more and reach goals better", "",
+          "Per noise level, the 4 modular architectures pooled against RmB, F-NN-RGB and "
+          "F-LWLR-RGB pooled (p < 0.01), and every modular architecture against RmB and against "
+          "F-NN-RGB (p < 0.05); Table II with NN exploitation.", ""]
+    md.append(table(central) if central else "Not testable with the conditions present.")
+    md += ["", "### The comparisons the paper reports as significant", ""]
+    if not tests:
+        return md + ["None of the paper's comparisons can be made with the conditions present.",
+                     ""]
+    md.append(table(tests))
+    done = sum(r["verdict"] != "no" for r in tests)
+    md += ["", f"{done} of {len(tests)} pairwise comparisons reproduce at this n."]
+    if short:
+        md += ["", "The paper's comparisons are at 100,000 iterations. Those between active and "
+               "random model babbling (AMB > RMB) need that length: the bandit moves to the "
+               "tools only after the hand module's interest has decayed. In the macob repository, "
+               "docs/results/reference20k.md has results at 20,000 and 100,000 iterations, and "
+               "experiments/iros2016-tenth.toml (14 conditions x 10 trials x 100,000 "
+               "iterations) writes its report to docs/results/iros2016-tenth/."]
+    return md + [""]
+
+
+def figure_lines(figures: dict[str, str | None]) -> list[str]:
+    """The figures written ({key: file name or None}), each with its caption (CAPTIONS)."""
+    md = ["", "## Figures", ""]
+    for key, name in figures.items():
+        if name:
+            md += [f"![{key}]({name})", "", CAPTIONS[key], ""]
+    return md
+
+
+def runtime_lines(conditions: list[ConditionResult], history: list[dict]) -> list[str]:
+    """The sweep runs that ran trials (sweep.json's "runs") and the median seconds per trial."""
+    lines = []
+    worked = [run for run in history if run["ran"]]
+    if worked:
+        lines = ["## Run time", "", "Sweep runs that ran trials (wall time):", ""]
+        lines += [f"* {run['finished']}: {run['seconds']:.0f} s on {run['executor']} "
+                  f"({run['host']}), {run['ran']} trials run, {run['skipped']} skipped, "
+                  f"{run['failed']} failed" for run in worked]
+        lines.append("")
+    rows = []
+    for result in conditions:
+        explore = [t.explore_seconds for t in result.trials if t.explore_seconds]
+        evaluate = [t.evaluate_seconds for t in result.trials if t.evaluate_seconds]
+        if explore or evaluate:
+            rows.append([result.condition.name, result.condition.env,
+                         result.condition.iterations,
+                         float(np.median(explore)) if explore else None,
+                         float(np.median(evaluate)) if evaluate else None])
+    if not rows:
+        return lines
+    return (lines or ["## Run time", ""]) + [
+            "Median seconds per trial, for trials explored in one go (resumed trials excluded).",
+            "", md_table(["condition", "env", "iterations", "explore s", "evaluate s"],
+                         [[r[0], r[1], r[2], fmt(r[3], 1), fmt(r[4], 1)] for r in rows]),
+            ""]
+
+
+def report_markdown(study: Study, conditions: list[ConditionResult], models, *, t1, t2,
+                    central, tests, figures, video_line: str, history: list[dict],
+                    files) -> str:
+    """The whole of report.md: the sections above, then the video line and the file links."""
+    md = study_lines(study, conditions)
+    md += table_i_lines(t1) + table_ii_lines(t2, models)
+    md += claims_lines(study, central, tests)
+    md += figure_lines(figures)
+    md += ["## Video", "", video_line, ""]
+    md += runtime_lines(conditions, history)
+    md += ["## Files", "", ", ".join(f"[{name}]({name})" for name in files), ""]
+    return "\n".join(md)

@@ -1,0 +1,131 @@
+"""The report's tables as rows (one dict per row), as CSV and as markdown.
+
+    table_i_rows              cells reached: min, Q1, median, Q3, max per condition, + paper
+    table_ii_rows             median competence error per condition and model, + paper
+    trial_rows                per trial: seed, cells per space, median error per model, seconds
+    exploration_curve_rows    cells vs iterations per condition: median, Q1, Q3
+    competence_curve_rows     median error vs iterations per condition and model
+
+Cells follow spec 5.1 (pooled over the two spaces and the trials, truncated by
+`table_i_numbers`); errors are in arm lengths, Table II's pooled over both spaces and all goals
+of all trials at the last checkpoint.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+
+import numpy as np
+
+from macob.evaluate import paper
+from macob.evaluate.exploration import TABLE_SPACES
+from macob.evaluate.stats import table_i_numbers
+from macob.report.results import ConditionResult
+
+
+def noise_label(noise: float) -> str:
+    """Table I/II's noise column: "No" / "Yes" for the paper's two levels, else the number."""
+    return {False: "No", True: "Yes"}.get(paper.paper_noise(noise), f"{noise:g}")
+
+
+def noise_title(noise: float) -> str:
+    """A panel title's words for a noise level: "no stick noise", "stick noise 0.1"."""
+    return "no stick noise" if noise == 0 else f"stick noise {noise:g}"
+
+
+def table_i_rows(conditions: list[ConditionResult]) -> list[dict]:
+    rows = []
+    for result in conditions:
+        c = result.condition
+        row = {"condition": c.name, "architecture": c.arch, "noise": c.noise,
+               "trials": len(result.trials)}
+        values = result.pooled_cells()
+        ours = table_i_numbers(values) if values.size else (None,) * 5
+        published = paper.table_i(c.arch, c.noise) or (None,) * 5
+        for key, v, p in zip(("min", "q1", "median", "q3", "max"), ours, published,
+                             strict=True):
+            row[key], row[f"paper_{key}"] = v, p
+        rows.append(row)
+    return rows
+
+
+def table_ii_rows(conditions: list[ConditionResult], models) -> list[dict]:
+    rows = []
+    for result in conditions:
+        c = result.condition
+        row = {"condition": c.name, "architecture": c.arch, "noise": c.noise,
+               "trials": len(result.trials)}
+        for model in models:
+            row[model] = (float(np.median(result.pooled_errors(model)))
+                          if result.trials else None)
+            row[f"paper_{model}"] = paper.table_ii(c.arch, c.noise, model)
+        rows.append(row)
+    return rows
+
+
+def trial_rows(conditions: list[ConditionResult], models) -> list[dict]:
+    return [{"condition": r.condition.name, "architecture": r.condition.arch,
+             "noise": r.condition.noise, "index": t.spec.index, "seed": t.spec.seed,
+             **{f"cells_{s}": t.cells[s] for s in TABLE_SPACES},
+             **{f"median_error_{m}": float(np.median(t.final_errors(m))) for m in models},
+             "explore_seconds": t.explore_seconds, "evaluate_seconds": t.evaluate_seconds}
+            for r in conditions for t in r.trials]
+
+
+def exploration_curve_rows(conditions) -> list[dict]:
+    rows = []
+    for result in conditions:
+        if not result.trials:
+            continue
+        x = result.trials[0].curve_x
+        curves = np.array([t.curves[s] for t in result.trials for s in TABLE_SPACES])
+        q1, median, q3 = np.percentile(curves, [25, 50, 75], axis=0)
+        rows += [{"condition": result.condition.name, "iterations": int(i), "q1": a,
+                  "median": b, "q3": c} for i, a, b, c in zip(x, q1, median, q3, strict=True)]
+    return rows
+
+
+def competence_curve_rows(conditions, models) -> list[dict]:
+    rows = []
+    for result in conditions:
+        if not result.trials:
+            continue
+        for model in models:
+            errors = np.stack([t.errors[:, t.models.index(model)] for t in result.trials])
+            per_trial = np.median(errors.reshape(len(errors), errors.shape[1], -1), axis=2)
+            pooled = np.median(errors.transpose(1, 0, 2, 3).reshape(errors.shape[1], -1), axis=1)
+            q1, q3 = np.percentile(per_trial, [25, 75], axis=0)
+            for ci, size in enumerate(result.trials[0].checkpoints):
+                rows.append({"condition": result.condition.name, "model": model,
+                             "iterations": int(size), "median": float(pooled[ci]),
+                             "trial_median_q1": float(q1[ci]),
+                             "trial_median_q3": float(q3[ci])})
+    return rows
+
+
+def to_csv(rows: list[dict]) -> str:
+    """The rows as CSV text (header from the first row's keys; None as an empty cell)."""
+    if not rows:
+        return ""
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
+    writer.writeheader()
+    writer.writerows({k: ("" if v is None else v) for k, v in row.items()} for row in rows)
+    return buffer.getvalue()
+
+
+def fmt(value, digits: int = 3) -> str:
+    """A markdown cell: "–" for None, a float with `digits` decimals, anything else as str."""
+    if value is None:
+        return "–"
+    if isinstance(value, float):
+        return f"{value:.{digits}f}"
+    return str(value)
+
+
+def md_table(header: list[str], rows: list[list]) -> str:
+    """A markdown table; the cells through `fmt`."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(fmt(v) for v in row) + " |" for row in rows]
+    return "\n".join(lines)
