@@ -8,7 +8,7 @@ Python process. An HTML comment just above a block changes how it is tested:
                                                    tested at a small scale; repeatable)
 
 A file with a block that renders (the word "render" in its code) is skipped where headless
-OpenGL is unavailable, as tests/test_render.py decides.
+OpenGL is unavailable, as tests/test_envs_render.py decides.
 """
 
 import os
