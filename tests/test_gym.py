@@ -91,7 +91,7 @@ def test_movement_step_is_execute_with_the_episode_generator():
     space = goal_space(load_scene("tool_arm_2d"), "magnetic1")
     np.testing.assert_array_equal(obs["desired_goal"], space.sample(rng))
     mj = make_env("mujoco", noise=0.1)
-    mj.rng = rng
+    mj.reset_rng(rng)
     for m in (CATCH, np.full(12, 0.3)):
         obs, reward, terminated, truncated, info = env.step(np.asarray(m, dtype=np.float32))
         s = mj.execute(np.asarray(m, dtype=np.float32))

@@ -208,10 +208,10 @@ def test_blow_up_raises(monkeypatch):
 
 
 def test_trial_rng_swap_and_pickle():
-    """A trial replaces env.rng (and pickles envs for worker processes): both are honoured."""
+    """A trial reseeds the env (reset_rng) and pickles it for worker processes: both honoured."""
     env = make_env("mujoco", seed=0, noise=0.1)
     env.render_frames(np.zeros(12), size=(16, 16)) if _can_render() else None
-    env.rng = np.random.default_rng(5)
+    env.reset_rng(5)
     copy = pickle.loads(pickle.dumps(env))
     expected = make_env("mujoco", seed=5, noise=0.1).execute(REGRASP)
     assert np.array_equal(env.execute(REGRASP), expected)

@@ -203,6 +203,20 @@ def test_same_seed_same_output():
     assert not np.array_equal(a[:, 57:69], c[:, 57:69])
 
 
+def test_reset_rng_restarts_the_random_stream():
+    motor, _ = random_grasps(make_env("reference", seed=5))
+    env = make_env("reference", noise=0.1, seed=1)
+    env.execute_many(motor[:3])
+    env.reset_rng(7)
+    expected = make_env("reference", noise=0.1, seed=7).execute_many(motor)
+    np.testing.assert_array_equal(env.execute_many(motor), expected)
+    generator = np.random.default_rng(7)
+    env.reset_rng(generator)   # a Generator is used as is
+    assert env.rng is generator
+    np.testing.assert_array_equal(env.execute_many(motor), expected)
+    with pytest.raises(AttributeError):
+        env.rng = np.random.default_rng(7)   # read-only: reseed with reset_rng
+
 def test_unmoved_items_bit_identical(env):
     motor = np.random.default_rng(4).uniform(-1, 1, (500, 12))
     s = env.execute_many(motor)

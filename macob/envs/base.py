@@ -4,7 +4,8 @@ An environment turns a motor command m (DMP parameters in [-1, 1]) into a sensor
 clip m, roll out the DMP, clip the joint / gripper targets to [-1, 1], run the movement, sample
 every item at the scene's sample steps and clip to the sensory bound. Everything is reset
 before each movement. Randomness (animals, stick-angle noise) comes from `env.rng`, a
-`numpy.random.Generator` owned by the environment.
+`numpy.random.Generator` owned by the environment, seeded at construction (`seed=`) or by
+`env.reset_rng(seed)`.
 """
 
 from __future__ import annotations
@@ -65,12 +66,21 @@ class Environment(ABC):
         self.scene = scene
         self.noise = noise
         self.dmp = check_variant(dmp)
-        self.seed = seed
-        self.rng = np.random.default_rng(seed)
+        self._rng = np.random.default_rng(seed)
         self.layout: SensoryLayout = layout_of(scene)
         self.motor_dim = 3 * (len(scene.arm.joints) + 1)
         self.sensory_dim = self.layout.dim
         self._steps = np.array(scene.sample_steps)
+
+    @property
+    def rng(self) -> np.random.Generator:
+        """The environment's random stream (animals, stick-angle noise); see `reset_rng`."""
+        return self._rng
+
+    def reset_rng(self, seed=None) -> None:
+        """Restart the random stream from `seed`: an int, a `SeedSequence`, None (fresh
+        entropy), or a `Generator` used as is (a trial's, a Gymnasium env's `np_random`)."""
+        self._rng = np.random.default_rng(seed)
 
     def config(self) -> dict:
         """What defines this environment, for trial records (JSON-serialisable)."""

@@ -246,13 +246,11 @@ class ContactEnv(MujocoEnv):
                                    "magnet_force": self.rules.force}
 
     def reset_physics(self):
-        """The full model at rest: no grasp, nothing stuck, no magnet force (the random stream
-        and noise of the world are the environment's)."""
+        """The full model at rest: no grasp, nothing stuck, no magnet force."""
         # mj_resetData first: neither the solver's warm start nor the bodies' sleep state is
         # part of the state `ToolWorld.reset` restores, and a movement must not depend on the
         # ones before it
         mujoco.mj_resetData(self.model, self.data)
-        self.world.rng, self.world.noise = self.rng, self.noise
         self.world.reset()
         self.rules.reset()
 

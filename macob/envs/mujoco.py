@@ -124,6 +124,10 @@ class MujocoEnv(RenderMixin, Environment):
         self._rest_handles = {s.name: s.handle for s in scene.sticks}
         self.fast_movements = 0   # movements run on the arm-only model (for the benchmark)
 
+    def reset_rng(self, seed=None) -> None:
+        super().reset_rng(seed)
+        self.world.rng = self._tools.rng = self.rng   # the worlds draw the stick noise from it
+
     def _compile_models(self, scene: Scene) -> tuple[mujoco.MjModel, mujoco.MjModel]:
         """The whole scene's simulated model and its arm-only copy (`compile_models`; the
         contact worlds override it)."""
@@ -228,7 +232,6 @@ class MujocoEnv(RenderMixin, Environment):
         override."""
         n, dim = len(hand), self._dim
         world = self._tools
-        world.rng, world.noise = self.rng, self.noise   # (a trial may swap env.rng)
         world.reset()
         if start:
             self._hand_over(targets, start, state)

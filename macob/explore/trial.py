@@ -141,7 +141,7 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
     explorer_seed, env_seed = np.random.SeedSequence(seed).spawn(2)
     explorer = Explorer(arch, env.layout, env.motor_dim, np.random.default_rng(explorer_seed),
                         interest_form=interest_form, sigma_ratio=sigma_ratio)
-    env.rng = np.random.default_rng(env_seed)
+    env.reset_rng(env_seed)
     config = trial_config(arch, env, iterations, seed, explorer, interest_form, sigma_ratio,
                           checkpoint_every)
     store = TrialStore(out)

@@ -71,7 +71,7 @@ class ToolArmMovementEnv(GoalEnv):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         goal = self._episode_goal(options)
         super().reset(seed=seed)
-        self.macob_env.rng = self.np_random
+        self.macob_env.reset_rng(self.np_random)
         self.goal = self.goals.sample(self.np_random) if goal is None else goal
         self._outcome = self._rest
         self._movements = 0
