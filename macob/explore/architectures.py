@@ -189,7 +189,7 @@ class Explorer:
         if self.arch.model is not None:
             self.motor.append(proposal.motor)
             for module in self.modules:
-                module.model._record(sensory[module.dims])
+                module.model.record_outcome(sensory[module.dims])
         self._note_changes(sensory[None])
         if proposal.goal is not None and self.arch.model is not None:
             chooser = self.modules[proposal.module]

@@ -113,9 +113,9 @@ class _Model:
         m = _as_rows(m, self.motor_dim, f"{type(self).__name__}.update m", batch=False)
         s = _as_rows(s, self.sensory_dim, f"{type(self).__name__}.update s", batch=False)
         self.motor.claim(len(self), m)
-        self._record(s.copy())
+        self.record_outcome(s.copy())
 
-    def _record(self, s: np.ndarray) -> None:
+    def record_outcome(self, s: np.ndarray) -> None:
         """Store the outcome s of the motor vector already at row len(self) of the memory.
 
         The fast path of an owner that appends each motor vector to the shared memory itself:
