@@ -14,6 +14,7 @@ import os
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -66,30 +67,47 @@ def fsync_dir(path: Path):
         os.close(fd)
 
 
+def write_with(path: Path, write: Callable[[Path], None], tmp_suffix: str = "") -> Path:
+    """Write `path` atomically and durably through `write(tmp)`, which writes the temporary file
+    `.<name>.<random>.tmp<tmp_suffix>` beside it (a writer that picks the format from the file
+    name, such as ffmpeg, gets tmp_suffix=".mp4"). A missing folder is a ValueError naming it.
+    """
+    path = Path(path)
+    if not path.parent.is_dir():
+        raise ValueError(f"output folder does not exist: {path.parent}")
+    fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
+                                suffix=f".tmp{tmp_suffix}")
+    tmp = Path(name)
+    try:
+        os.fchmod(fd, FILE_MODE)
+        os.close(fd)
+        write(tmp)
+        with open(tmp, "rb") as handle:
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    fsync_dir(path.parent)
+    return path
+
+
 def write_bytes(path: Path, payload: bytes, point: str | None = None) -> Path:
     """Write `payload` to `path` atomically and durably.
 
     point: a name for `pause_at`: "<point>-partial" halfway through the temporary file,
         "<point>-written" once the file is durable under its final name.
     """
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        os.fchmod(fd, FILE_MODE)
-        with os.fdopen(fd, "wb") as handle:
+    def write(tmp: Path):
+        with open(tmp, "wb") as handle:
             half = len(payload) // 2
             handle.write(payload[:half])
             if point:
                 handle.flush()
                 pause_at(f"{point}-partial")
             handle.write(payload[half:])
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    fsync_dir(path.parent)
+
+    write_with(path, write)
     if point:
         pause_at(f"{point}-written")
     return path

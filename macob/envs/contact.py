@@ -32,13 +32,13 @@ until something wakes them). A blow-up raises `SimulationError`.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import imageio.v2 as imageio
 import mujoco
 import numpy as np
 
+from macob.atomic import write_with
 from macob.dmp import N_STEPS
 from macob.envs.mujoco import MujocoEnv, SimulationError
 from macob.envs.physics import compile_contact_models
@@ -358,10 +358,7 @@ class ContactEnv(MujocoEnv):
         if not -N_STEPS <= step < N_STEPS:
             raise ValueError(f"step must be in [-{N_STEPS}, {N_STEPS - 1}], got {step}")
         frame = self.render_frames(m, size, camera)[step]
-        tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.png")
-        imageio.imwrite(tmp, frame, format="PNG")
-        os.replace(tmp, path)
-        return path
+        return write_with(path, lambda tmp: imageio.imwrite(tmp, frame, format="PNG"))
 
 
 class Contact3DEnv(ContactEnv):

@@ -14,16 +14,19 @@ libegl1 libgl1-mesa-dri`, or `libosmesa6` for OSMesa). EGL works on CPU-only mac
 Mesa's software rasteriser.
 
 Videos: mp4 (libx264, yuv420p, so even sizes) through imageio's bundled ffmpeg binary, or gif.
-All files are written atomically (temporary file, then `os.replace`).
+All files are written atomically (`macob.atomic.write_with`).
 """
 
 from __future__ import annotations
 
 import ctypes.util
 import os
+import weakref
 from pathlib import Path
 
 import numpy as np
+
+from macob.atomic import write_with
 
 INSTALL_HINT = ("install the EGL libraries (Debian / Ubuntu: apt-get install libegl1 "
                 "libgl1-mesa-dri) or OSMesa (apt-get install libosmesa6, then MUJOCO_GL=osmesa)")
@@ -182,12 +185,16 @@ class Player:
         return np.stack(frames)
 
 
-def _player(env) -> Player:
-    player = getattr(env, "_player", None)
-    if player is None or player.scene is not env.scene:
-        player = Player(env.scene)
-        env._player = player
-    return player
+_players: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()   # env -> its Player
+
+
+def player(env) -> Player:
+    """The `Player` of an environment's scene, built on first use and kept while env lives (GL
+    contexts are not part of the environment: it pickles without them)."""
+    found = _players.get(env)
+    if found is None or found.scene is not env.scene:
+        found = _players[env] = Player(env.scene)
+    return found
 
 
 def render_frames(env, m, size=(480, 480), camera: str | None = None) -> np.ndarray:
@@ -196,25 +203,7 @@ def render_frames(env, m, size=(480, 480), camera: str | None = None) -> np.ndar
     size: (width, height); camera: a camera of the scene's model (default `Scene.camera`).
     Runs `env.trajectory(m)` (same rules and random stream as `execute`) and plays it back.
     """
-    return _player(env).frames(env.trajectory(m), size, camera=camera)
-
-
-def _temporary(path: Path) -> Path:
-    return path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
-
-
-def _atomic(path, write) -> Path:
-    path = Path(path)
-    if not path.parent.is_dir():
-        raise ValueError(f"output folder does not exist: {path.parent}")
-    tmp = _temporary(path)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    return player(env).frames(env.trajectory(m), size, camera=camera)
 
 
 def write_video(frames: np.ndarray, path, fps: float = 25) -> Path:
@@ -249,7 +238,7 @@ def write_video(frames: np.ndarray, path, fps: float = 25) -> Path:
         finally:
             writer.close()
 
-    return _atomic(path, write)
+    return write_with(path, write, tmp_suffix=suffix)
 
 
 def render_video(env, m, path, fps: float = 25, size=(480, 480),
@@ -275,8 +264,8 @@ def render_png(env, m, path, step: int = -1, size=(480, 480),
     steps = len(trajectory.gripper)
     if not -steps <= step < steps:
         raise ValueError(f"step must be in [-{steps}, {steps - 1}], got {step}")
-    frame = _player(env).frames(trajectory, size, steps=[step % steps], camera=camera)[0]
-    return _atomic(path, lambda tmp: imageio.imwrite(tmp, frame, format="PNG"))
+    frame = player(env).frames(trajectory, size, steps=[step % steps], camera=camera)[0]
+    return write_with(path, lambda tmp: imageio.imwrite(tmp, frame, format="PNG"))
 
 
 class RenderMixin:
@@ -297,8 +286,3 @@ class RenderMixin:
                    camera: str | None = None) -> Path:
         """Write a PNG snapshot of one movement at one control step (default the last)."""
         return render_png(self, m, path, step=step, size=size, camera=camera)
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state.pop("_player", None)   # GL contexts do not pickle; rebuilt on the next frame
-        return state
