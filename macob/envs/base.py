@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from macob.arrays import finite_array
 from macob.dmp import DEFAULT_VARIANT, check_variant, rollout_many
 from macob.layout import SensoryLayout, layout_of
 from macob.scene import Scene, scene_name
@@ -92,13 +93,7 @@ class Environment(ABC):
 
         motor: (motor_dim,) or, with batch, (n, motor_dim); NaN / inf and wrong shapes raise.
         """
-        motor = np.asarray(motor, dtype=float)
-        expected = f"(n, {self.motor_dim})" if batch else f"({self.motor_dim},)"
-        if motor.ndim != (2 if batch else 1) or motor.shape[-1] != self.motor_dim:
-            raise ValueError(f"motor command must have shape {expected}, got {motor.shape}")
-        if not np.isfinite(motor).all():
-            bad = np.argwhere(~np.isfinite(motor))[0].tolist()
-            raise ValueError(f"motor command holds a non-finite value at index {bad}")
+        motor = finite_array(motor, self.motor_dim, "motor command", (2,) if batch else (1,))
         return np.clip(motor, -1.0, 1.0)
 
     def targets(self, motor: np.ndarray) -> np.ndarray:

@@ -10,19 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from macob.arrays import finite_array
 from macob.learning.index import GrowingIndex
 
 __all__ = ["MotorMemory"]
-
-
-def _as_rows(x, dim: int, what: str, batch: bool) -> np.ndarray:
-    x = np.asarray(x, dtype=np.float64)
-    shape = f"(n, {dim})" if batch else f"({dim},)"
-    if x.ndim != (2 if batch else 1) or x.shape[-1] != dim:
-        raise ValueError(f"{what}: expected shape {shape}, got {x.shape}")
-    if not np.isfinite(x).all():
-        raise ValueError(f"{what}: values must be finite, got {x!r}")
-    return x
 
 
 class MotorMemory:
@@ -73,7 +64,7 @@ class MotorMemory:
 
     def append(self, m) -> None:
         """Append one motor vector m (dim,)."""
-        self._append(_as_rows(m, self.dim, "MotorMemory.append", batch=False))
+        self._append(finite_array(m, self.dim, "MotorMemory.append: m", (1,)))
 
     def _append(self, m: np.ndarray) -> None:
         if self._n == len(self._data):
@@ -83,7 +74,7 @@ class MotorMemory:
 
     def extend(self, motor) -> None:
         """Append motor vectors (n, dim) in row order."""
-        motor = _as_rows(motor, self.dim, "MotorMemory.extend", batch=True)
+        motor = finite_array(motor, self.dim, "MotorMemory.extend: motor", (2,))
         self._reserve(self._n + len(motor))
         self._data[self._n: self._n + len(motor)] = motor
         self._n += len(motor)
@@ -95,7 +86,7 @@ class MotorMemory:
         beyond the end (a model cannot skip points).
         """
         if position == self._n:
-            self._append(_as_rows(m, self.dim, "MotorMemory.claim", batch=False))
+            self._append(finite_array(m, self.dim, "MotorMemory.claim: m", (1,)))
         elif position < self._n:
             if not (self._data[position] == m).all():
                 raise ValueError(f"MotorMemory: row {position} holds {self._data[position]!r}, "

@@ -39,11 +39,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from macob.arrays import finite_array
 from macob.learning.index import GrowingIndex
 from macob.learning.lbfgs import DRIVERS, MinimizeResult, minimize_budgeted
 from macob.learning.lwlr import lwlr_predict
 from macob.learning.lwlr_objective import FastObjective
-from macob.learning.memory import MotorMemory, _as_rows
+from macob.learning.memory import MotorMemory
 
 __all__ = ["LWLRModel", "MOTOR_HIGH", "MOTOR_LOW", "NNModel", "NotBootstrapped",
            "explore_noise"]
@@ -110,8 +111,8 @@ class _Model:
 
     def update(self, m, s) -> None:
         """Store one observation: m (motor_dim,), s (sensory_dim,)."""
-        m = _as_rows(m, self.motor_dim, f"{type(self).__name__}.update m", batch=False)
-        s = _as_rows(s, self.sensory_dim, f"{type(self).__name__}.update s", batch=False)
+        m = finite_array(m, self.motor_dim, f"{type(self).__name__}.update: m", (1,))
+        s = finite_array(s, self.sensory_dim, f"{type(self).__name__}.update: s", (1,))
         self.motor.claim(len(self), m)
         self.record_outcome(s.copy())
 
@@ -130,9 +131,9 @@ class _Model:
 
         Gives the same state, and bit-identical later results, as n calls to `update`.
         """
-        motor = _as_rows(motor, self.motor_dim, f"{type(self).__name__}.update_many motor", True)
-        sensory = _as_rows(sensory, self.sensory_dim,
-                           f"{type(self).__name__}.update_many sensory", True)
+        what = f"{type(self).__name__}.update_many"
+        motor = finite_array(motor, self.motor_dim, f"{what}: motor", (2,))
+        sensory = finite_array(sensory, self.sensory_dim, f"{what}: sensory", (2,))
         if len(motor) != len(sensory):
             raise ValueError(f"{type(self).__name__}.update_many: {len(motor)} motor vectors "
                              f"but {len(sensory)} outcomes")
@@ -153,21 +154,12 @@ class _Model:
                              f"update every model sharing it before querying")
         return self.motor.index
 
-    def _checked(self, x, dim: int, noun: str, what: str) -> np.ndarray:
-        """x as float64 of shape (dim,) or (q, dim), finite; else a ValueError naming it."""
-        x = np.asarray(x, dtype=np.float64)
-        if x.ndim not in (1, 2) or x.shape[-1] != dim:
-            raise ValueError(f"{type(self).__name__}.{what}: expected {noun} of shape ({dim},) "
-                             f"or (q, {dim}), got {x.shape}")
-        if not np.isfinite(x).all():
-            raise ValueError(f"{type(self).__name__}.{what}: {noun} must be finite, got {x!r}")
-        return x
-
     def _goals(self, s_goal, what: str) -> np.ndarray:
-        return self._checked(s_goal, self.sensory_dim, "a goal", what)
+        return finite_array(s_goal, self.sensory_dim, f"{type(self).__name__}.{what}: a goal")
 
     def _commands(self, m, what: str) -> np.ndarray:
-        return self._checked(m, self.motor_dim, "a motor command", what)
+        return finite_array(m, self.motor_dim,
+                            f"{type(self).__name__}.{what}: a motor command")
 
     def nn_inverse(self, s_goal) -> np.ndarray:
         """The stored motor vector whose outcome is nearest to s_goal (ties: first stored).

@@ -1,0 +1,22 @@
+"""The shape-and-finiteness check of array arguments, shared by environments and models."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def finite_array(x, dim: int, what: str, ndim: tuple[int, ...] = (1, 2)) -> np.ndarray:
+    """x as float64 of shape (dim,) (ndim 1) or (n, dim) (ndim 2), every value finite; not
+    copied when it is one already.
+
+    Anything else is a ValueError naming `what`: "<what> must have shape (dim,) or (n, dim), got
+    <shape>", or "<what> holds a non-finite value at index [i, j]".
+    """
+    x = np.asarray(x, dtype=np.float64)
+    if x.ndim not in ndim or x.shape[-1] != dim:
+        shapes = " or ".join(f"({dim},)" if n == 1 else f"(n, {dim})" for n in ndim)
+        raise ValueError(f"{what} must have shape {shapes}, got {x.shape}")
+    if not np.isfinite(x).all():
+        bad = np.argwhere(~np.isfinite(x))[0].tolist()
+        raise ValueError(f"{what} holds a non-finite value at index {bad}")
+    return x
