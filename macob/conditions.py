@@ -41,7 +41,7 @@ import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path, PurePosixPath
 
-from macob.dmp import VARIANTS
+from macob.dmp import DEFAULT_VARIANT, VARIANTS
 
 MODELS = ("NN", "LWLR")
 MAX_GOALS = 1000
@@ -70,7 +70,7 @@ class Condition:
     arch: str
     noise: float = 0.0
     env: str = "reference"
-    dmp: str = "G"
+    dmp: str = DEFAULT_VARIANT
     trials: int = 10
     iterations: int = 100_000
     checkpoint_every: int = 2000

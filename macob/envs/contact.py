@@ -39,7 +39,7 @@ import mujoco
 import numpy as np
 
 from macob.atomic import write_with
-from macob.dmp import N_STEPS
+from macob.dmp import DEFAULT_VARIANT, N_STEPS
 from macob.envs.mujoco import MujocoEnv, SimulationError
 from macob.envs.physics import compile_contact_models
 from macob.envs.render import VIDEO_SUFFIXES, Offscreen, write_video
@@ -179,7 +179,7 @@ class ContactEnv(MujocoEnv):
     default_scene = "tool_arm_2d_contact"
     space_dims = (2,)
 
-    def __init__(self, noise: float = 0.0, seed=None, dmp: str = "G",
+    def __init__(self, noise: float = 0.0, seed=None, dmp: str = DEFAULT_VARIANT,
                  scene: Scene | str | None = None, **physics):
         scene = self.default_scene if scene is None else scene
         scene = scene if isinstance(scene, Scene) else load_scene(scene)

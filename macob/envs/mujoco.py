@@ -37,7 +37,7 @@ from dataclasses import asdict, replace
 import mujoco
 import numpy as np
 
-from macob.dmp import N_STEPS
+from macob.dmp import DEFAULT_VARIANT, N_STEPS
 from macob.envs.base import Environment, Trajectory
 from macob.envs.physics import (
     DEFAULT_SOLIMP,
@@ -81,7 +81,7 @@ class MujocoEnv(RenderMixin, Environment):
     name = "mujoco"
     default_scene = "tool_arm_2d"
 
-    def __init__(self, noise: float = 0.0, seed=None, dmp: str = "G",
+    def __init__(self, noise: float = 0.0, seed=None, dmp: str = DEFAULT_VARIANT,
                  scene: Scene | str | None = None, *, timestep: float = DEFAULT_TIMESTEP,
                  substeps: int = DEFAULT_SUBSTEPS, servo_kp: float | None = None,
                  servo_kv: float | None = None, solref: tuple[float, float] | None = None,
@@ -338,7 +338,7 @@ class Mujoco3DEnv(MujocoEnv):
     name = "mujoco-3d"
     default_scene = "tool_arm_3d"
 
-    def __init__(self, noise: float = 0.0, seed=None, dmp: str = "G",
+    def __init__(self, noise: float = 0.0, seed=None, dmp: str = DEFAULT_VARIANT,
                  scene: Scene | str | None = None, **physics):
         scene = self.default_scene if scene is None else scene
         scene = scene if isinstance(scene, Scene) else load_scene(scene)

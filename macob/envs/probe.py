@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from macob.dmp import DEFAULT_VARIANT
 from macob.envs.base import Environment
 
 
@@ -32,7 +33,7 @@ def moved(env: Environment, sensory: np.ndarray, names=None, atol: float = 0.0) 
                      .any(axis=1) for n in names], axis=1).reshape(len(sensory), len(names))
 
 
-def tool_commands(n_random: int, n_tool: int, seed: int, dmp: str = "G"):
+def tool_commands(n_random: int, n_tool: int, seed: int, dmp: str = DEFAULT_VARIANT):
     """(random (n_random, 12), tool (<= n_tool, 12)) motor commands for the 2-D scene.
 
     The tool commands move something: up to a third of them an object (through a stick), the

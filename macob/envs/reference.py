@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from macob.dmp import N_STEPS
+from macob.dmp import DEFAULT_VARIANT, N_STEPS
 from macob.envs.base import Environment, Trajectory, wrap
 from macob.envs.render import RenderMixin
 from macob.scene import Scene, load_scene, stick_end
@@ -30,7 +30,7 @@ class ReferenceEnv(RenderMixin, Environment):
     name = "reference"
     space_dims = (2,)   # the paper's planar kinematics
 
-    def __init__(self, noise: float = 0.0, seed=None, dmp: str = "G",
+    def __init__(self, noise: float = 0.0, seed=None, dmp: str = DEFAULT_VARIANT,
                  scene: Scene | str = "tool_arm_2d"):
         scene = load_scene(scene) if isinstance(scene, str) else scene
         super().__init__(scene, noise=noise, seed=seed, dmp=dmp)

@@ -25,6 +25,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
+from macob.dmp import DEFAULT_VARIANT
 from macob.envs import BACKENDS, Environment, make_env
 from macob.explore.architectures import Explorer, architecture
 from macob.explore.lock import trial_lock
@@ -80,7 +81,7 @@ def resolve_env(env, noise: float | None, dmp: str | None) -> Environment:
         return env
     if env not in BACKENDS:
         raise ValueError(f"unknown environment {env!r}; valid environments: {', '.join(BACKENDS)}")
-    return make_env(env, noise=0.0 if noise is None else noise, dmp=dmp or "G")
+    return make_env(env, noise=0.0 if noise is None else noise, dmp=dmp or DEFAULT_VARIANT)
 
 
 def check_writable(out: Path):

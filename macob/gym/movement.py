@@ -24,6 +24,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 
+from macob.dmp import DEFAULT_VARIANT
 from macob.envs import make_env
 from macob.envs.goals import DEFAULT_THRESHOLD, rest_positions
 from macob.gym.goal_env import GoalEnv
@@ -45,7 +46,7 @@ class ToolArmMovementEnv(GoalEnv):
 
     def __init__(self, object: str = "magnetic1", reward_type: str = "sparse",
                  backend: str = "reference", scene: str = "tool_arm_2d", noise: float = 0.0,
-                 dmp: str = "G", max_movements: int = 10,
+                 dmp: str = DEFAULT_VARIANT, max_movements: int = 10,
                  distance_threshold: float = DEFAULT_THRESHOLD, render_mode: str | None = None):
         if backend not in BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; valid backends: {', '.join(BACKENDS)}")
