@@ -42,8 +42,11 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path, PurePosixPath
 
 from macob.dmp import DEFAULT_VARIANT, VARIANTS
+from macob.envs import BACKENDS
+from macob.explore.architectures import ARCHITECTURES
+from macob.learning import MODELS
+from macob.learning.interest import FORMS
 
-MODELS = ("NN", "LWLR")
 MAX_GOALS = 1000
 TRIAL_DIR = "trial-{index:03d}"
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._+-]*(/[A-Za-z0-9][A-Za-z0-9._+-]*)*$")
@@ -130,46 +133,24 @@ def default_name(arch: str, noise: float) -> str:
     return f"{arch}/noise-{noise:g}"
 
 
-# Trial settings: key -> (kind, check, what is expected). [study] sets them for all conditions,
-# a [[condition]] may override them.
 def _positive_int(v):
     return v >= 1
 
 
-def _noise(v):
+def _non_negative(v):
     return math.isfinite(v) and v >= 0
 
 
-def _sigma(v):
-    return math.isfinite(v) and v >= 0
-
-
-def _architectures() -> tuple[str, ...]:
-    from macob.explore.architectures import ARCHITECTURES
-
-    return tuple(ARCHITECTURES)
-
-
-def _backends() -> tuple[str, ...]:
-    from macob.envs import BACKENDS
-
-    return tuple(BACKENDS)
-
-
-def _forms() -> tuple[str, ...]:
-    from macob.learning.interest import FORMS
-
-    return tuple(FORMS)
-
-
+# Trial settings: key -> ("str", the valid choices) or (kind, check, what is expected). [study]
+# sets them for all conditions, a [[condition]] may override them.
 TRIAL_SETTINGS = {
-    "env": ("str", _backends),
-    "dmp": ("str", lambda: VARIANTS),
+    "env": ("str", tuple(BACKENDS)),
+    "dmp": ("str", VARIANTS),
     "trials": ("int", _positive_int, "an integer >= 1"),
     "iterations": ("int", _positive_int, "an integer >= 1"),
     "checkpoint_every": ("int", _positive_int, "an integer >= 1"),
-    "interest_form": ("str", _forms),
-    "sigma_ratio": ("float", _sigma, "a number >= 0"),
+    "interest_form": ("str", tuple(FORMS)),
+    "sigma_ratio": ("float", _non_negative, "a number >= 0"),
 }
 STUDY_KEYS = ("name", "description", "seed", *TRIAL_SETTINGS)
 EVALUATION_KEYS = ("goals", "models", "checkpoints")
@@ -200,7 +181,7 @@ class _Checker:
             self.fail(where, f"must be {expected}, got {_show(value)}")
         return value
 
-    def number(self, value, where: str, check=_noise, expected="a number >= 0") -> float:
+    def number(self, value, where: str, check=_non_negative, expected="a number >= 0") -> float:
         if isinstance(value, bool) or not isinstance(value, int | float) or not check(value):
             self.fail(where, f"must be {expected}, got {_show(value)}")
         return float(value)
@@ -223,7 +204,7 @@ class _Checker:
     def setting(self, key: str, value, where: str):
         kind, check, *expected = TRIAL_SETTINGS[key]
         if kind == "str":
-            return self.choice(value, where, check())
+            return self.choice(value, where, check)
         if kind == "int":
             return self.integer(value, where, check, *expected)
         return self.number(value, where, check, *expected)
@@ -263,7 +244,7 @@ def parse_study(data: dict, source: str = "<conditions>") -> Study:
         archs = c.array(grid["architectures"], "[grid] architectures")
         noises = c.array(grid["noise"], "[grid] noise")
         for arch in archs:
-            c.choice(arch, "[grid] architectures", _architectures())
+            c.choice(arch, "[grid] architectures", ARCHITECTURES)
         noises = [c.number(v, "[grid] noise") for v in noises]
         for arch in archs:
             for noise in noises:
@@ -276,8 +257,8 @@ def parse_study(data: dict, source: str = "<conditions>") -> Study:
         c.keys(table, CONDITION_KEYS, where)
         if "arch" not in table:
             c.fail(f"{where} arch", f"missing; valid architectures: "
-                   f"{', '.join(_architectures())}")
-        arch = c.choice(table["arch"], f"{where} arch", _architectures())
+                   f"{', '.join(ARCHITECTURES)}")
+        arch = c.choice(table["arch"], f"{where} arch", ARCHITECTURES)
         noise = c.number(table.get("noise", 0.0), f"{where} noise")
         cname = table.get("name")
         if cname is not None:

@@ -25,14 +25,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
-from macob.atomic import save_npz, write_json
+from macob.atomic import save_npz, write_json, write_text
+from macob.envs import make_env
+from macob.explore.store import load_trial
+from macob.learning import MODELS, LWLRModel, NNModel, NotBootstrapped
 
 GOALS_SEED = 20160228  # the day the paper's runs started
 N_GOALS = 1000
 GOAL_BOUND = 1.5
 SPACES = ("magnetic1", "hookloop1")
-MODELS = ("NN", "LWLR")
 CHECKPOINTS = (0.0, 0.25, 0.5, 0.75, 1.0)
 LWLR_SETTINGS = {"k": 10, "sigma": 0.1, "maxfun": 200}
 RESULT_FILE = "competence.npz"
@@ -66,8 +69,6 @@ def read_goals_csv(path: str | Path) -> np.ndarray:
 
 def write_goals_file(path: str | Path) -> Path:
     """Write the shared 1,000 goals to `path` (how experiments/competence_goals.csv is made)."""
-    from macob.atomic import write_text
-
     return write_text(Path(path), goals_csv(competence_goals()))
 
 
@@ -103,10 +104,6 @@ class Competence:
         c, m = self.errors.shape[:2]
         return np.median(self.errors.reshape(c, m, -1), axis=2)
 
-    def final(self, model: str) -> np.ndarray:
-        """The pooled errors (S * G,) of a model at the last checkpoint."""
-        return self.errors[-1, self.models.index(model)].ravel()
-
 
 def evaluation_settings(config: dict, n_goals: int, models, checkpoints) -> dict:
     """What defines an evaluation of the trial whose configuration is `config`."""
@@ -120,8 +117,6 @@ def evaluation_settings(config: dict, n_goals: int, models, checkpoints) -> dict
 
 
 def _make_model(name: str, motor_dim: int, dim: int):
-    from macob.learning import LWLRModel, NNModel
-
     if name == "NN":
         return NNModel(motor_dim, dim)
     if name == "LWLR":
@@ -131,8 +126,6 @@ def _make_model(name: str, motor_dim: int, dim: int):
 
 def evaluation_env(config: dict):
     """The noise-free environment of a trial's configuration (same backend, DMP and scene)."""
-    from macob.envs import make_env
-
     env = config["env"]
     options = {} if env["scene"] == "tool_arm_2d" else {"scene": env["scene"]}
     return make_env(env["env"], noise=0.0, dmp=env["dmp"], seed=int(config["seed"]), **options)
@@ -176,12 +169,8 @@ def evaluate_competence(trial, n_goals: int = N_GOALS, models=MODELS,
     shape = (len(sizes), len(models), len(SPACES), len(goals))
     motor = np.empty(shape + (motor_dim,))
     reached = np.empty(shape + (dim,))
-
-    from macob.learning import NotBootstrapped
-
     bar = None
     if progress:
-        from tqdm import tqdm
         bar = tqdm(total=len(sizes) * len(models) * len(SPACES), unit="eval",
                    desc=f"competence {Path(trial.path).name}")
     for mi, name in enumerate(models):
@@ -260,8 +249,6 @@ def evaluate_trial(path: str | Path, n_goals: int = N_GOALS, models=MODELS,
                    progress: bool = False) -> Competence:
     """Evaluate the trial in `path` and store the result there; a stored result with the same
     settings is returned as is (unless force)."""
-    from macob.explore.store import load_trial
-
     trial = load_trial(path)
     wanted = evaluation_settings(trial.config, n_goals, models, checkpoints)
     if not force and stored_settings(path) == wanted:

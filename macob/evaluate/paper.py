@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from macob.learning import MODELS
+
 PAPER_NOISE = 0.1
 PAPER_TRIALS = 100
 PAPER_ITERATIONS = 100_000
@@ -38,8 +40,8 @@ TABLE_I: dict[tuple[str, bool], tuple[int, int, int, int, int]] = {
     ("M-LWLR-AMB", True): (522, 811, 987, 1153, 1752),
 }
 
-# Table II: median competence error (L2, final 2-D position) at 100k iterations, pooled over
-# 2 spaces x 1000 goals x 100 trials: (architecture, noisy) -> (NN, LWLR exploitation).
+# Table II: median competence error (L2, final 2-D position) at 100k iterations, pooled over 2
+# spaces x 1000 goals x 100 trials: (architecture, noisy) -> one per model of MODELS (NN, LWLR).
 TABLE_II: dict[tuple[str, bool], tuple[float, float]] = {
     ("RmB", False): (0.185, 0.711),
     ("RmB", True): (0.307, 0.871),
@@ -56,7 +58,6 @@ TABLE_II: dict[tuple[str, bool], tuple[float, float]] = {
     ("M-LWLR-AMB", False): (0.026, 0.026),
     ("M-LWLR-AMB", True): (0.215, 0.226),
 }
-TABLE_II_MODELS = ("NN", "LWLR")
 
 
 def paper_noise(noise: float) -> bool | None:
@@ -78,8 +79,7 @@ def table_ii(arch: str, noise: float, model: str) -> float | None:
     """The paper's Table II median error of a condition and exploitation model, or None."""
     noisy = paper_noise(noise)
     row = None if noisy is None else TABLE_II.get((arch, noisy))
-    return None if row is None or model not in TABLE_II_MODELS else row[
-        TABLE_II_MODELS.index(model)]
+    return None if row is None or model not in MODELS else row[MODELS.index(model)]
 
 
 @dataclass(frozen=True)
@@ -117,9 +117,9 @@ def _claims() -> tuple[Claim, ...]:
     ]
     for noisy in (False, True):
         claims.append(Claim("II", "every flat architecture has a larger error than every "
-                            "modular one", every_modular_flat, noisy, TABLE_II_MODELS, 1e-100))
+                            "modular one", every_modular_flat, noisy, MODELS, 1e-100))
     claims.append(Claim("II", "every RMB condition has a larger error than every AMB condition",
-                        every_amb_rmb, False, TABLE_II_MODELS, 0.05))
+                        every_amb_rmb, False, MODELS, 0.05))
     return tuple(claims)
 
 

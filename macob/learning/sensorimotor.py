@@ -46,9 +46,10 @@ from macob.learning.lwlr import lwlr_predict
 from macob.learning.lwlr_objective import FastObjective
 from macob.learning.memory import MotorMemory
 
-__all__ = ["LWLRModel", "MOTOR_HIGH", "MOTOR_LOW", "NNModel", "NotBootstrapped",
+__all__ = ["LWLRModel", "MODELS", "MOTOR_HIGH", "MOTOR_LOW", "NNModel", "NotBootstrapped",
            "explore_noise"]
 
+MODELS = ("NN", "LWLR")   # the models by the paper's names: NNModel, LWLRModel
 MOTOR_LOW, MOTOR_HIGH = -1.0, 1.0
 _QUEUE = 64  # outcomes queued before they are indexed in one batch
 
