@@ -44,7 +44,7 @@ from macob.evaluate.competence import evaluate_trial, load_competence, stored_se
 from macob.evaluate.summary import exploration_summary
 from macob.explore.lock import trial_lock
 from macob.explore.store import DamagedTrialError, TrialStore
-from macob.explore.trial import explore
+from macob.explore.trial import config_conflicts, explore
 from macob.pool import run_pool
 from macob.sweep_record import SWEEP_FILE, is_evaluated, write_sweep_record
 
@@ -166,30 +166,23 @@ def check_out(out: Path):
         raise ValueError(f"{existing} is not writable; give another --out directory")
 
 
-def _extends(key: str, found, wanted) -> bool:
-    """A stored trial shorter than the study's is continued (`explore` extends it)."""
-    return key == "iterations" and isinstance(found, int) and found < wanted
-
-
 def check_existing(out: Path, specs: list[TrialSpec]):
     """Refuse, before running anything, trial directories that hold another configuration
-    (a shorter trial of the same configuration is not another one: it is extended)."""
+    (`config_conflicts` on what the study sets; a shorter trial of the same configuration is
+    not another one: it is extended)."""
     bad = []
     for spec in specs:
         config = out / spec.path / "config.json"
         if not config.is_file():
             continue
         have, c = read_json(config), spec.condition
-        wanted = {"arch": c.arch, "iterations": c.iterations, "seed": spec.seed,
-                  "env": c.env, "noise": c.noise, "dmp": c.dmp,
-                  "interest_form": c.interest_form, "sigma_ratio": c.sigma_ratio}
-        found = {"arch": have.get("arch"), "iterations": have.get("iterations"),
-                 "seed": have.get("seed"), "env": have["env"].get("env"),
-                 "noise": have["env"].get("noise"), "dmp": have["env"].get("dmp"),
-                 "interest_form": have.get("interest_form"),
-                 "sigma_ratio": have.get("sigma_ratio")}
-        diff = [f"{k} {found[k]!r} (wanted {wanted[k]!r})" for k in wanted
-                if found[k] != wanted[k] and not _extends(k, found[k], wanted[k])]
+        wanted = {"arch": c.arch, "seed": spec.seed, "interest_form": c.interest_form,
+                  "sigma_ratio": c.sigma_ratio,
+                  "env": {"env": c.env, "noise": c.noise, "dmp": c.dmp}}
+        diff = config_conflicts(have, wanted, partial=True)
+        length = have.get("iterations")
+        if not (isinstance(length, int) and length <= c.iterations):
+            diff.append(f"iterations {length!r} (wanted {c.iterations!r})")
         if diff:
             bad.append(f"{spec.label}: {', '.join(diff)}")
     if bad:

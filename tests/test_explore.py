@@ -11,7 +11,7 @@ import pytest
 
 from macob import ARCHITECTURES, explore, load_trial, make_env
 from macob.explore.architectures import Explorer
-from macob.explore.trial import TrialConfigError, TrialInterrupted
+from macob.explore.trial import TrialConfigError, TrialInterrupted, config_conflicts
 from macob.learning import explore_noise
 
 ARRAYS = ("motor", "sensory", "module_index", "goals", "interests")
@@ -116,6 +116,18 @@ def test_finished_trial_is_left_alone_and_other_config_refused(tmp_path):
         explore(arch="M-NN-AMB", iterations=50, seed=0, out=out)
     assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == stamps
 
+
+def test_config_conflicts_name_each_key_with_both_values():
+    stored = {"arch": "RmB", "seed": 1, "iterations": 500, "versions": {"numpy": "1"},
+              "modules": ["flat"], "env": {"env": "reference", "noise": 0.0, "dmp": "G"}}
+    wanted = {**stored, "seed": 2, "iterations": 900, "versions": {"numpy": "2"},
+              "env": {"env": "reference", "noise": 0.1, "dmp": "G"}}
+    assert config_conflicts(stored, wanted) == ["noise 0.0 (wanted 0.1)", "seed 1 (wanted 2)"]
+    assert config_conflicts(stored, stored) == []
+    # a partial configuration (a sweep's) is compared on its own keys only
+    partial = {"seed": 1, "env": {"env": "mujoco"}}
+    assert config_conflicts(stored, partial, partial=True) == ["env 'reference' (wanted 'mujoco')"]
+    assert "modules ['flat'] (wanted None)" in config_conflicts(stored, partial)
 
 def test_constant_modules_keep_zero_interest(tmp_path):
     trial = explore(arch="M-NN-AMB", iterations=3000, seed=0, out=tmp_path / "t")

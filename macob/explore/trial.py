@@ -103,10 +103,23 @@ def trial_config(arch: str, env: Environment, iterations: int, seed: int, explor
             "versions": versions()}
 
 
-def config_conflicts(stored: dict, wanted: dict) -> list[str]:
-    """The keys whose values differ, ignoring those that do not change results."""
-    keys = (set(stored) | set(wanted)) - set(NEUTRAL_KEYS)
-    return sorted(k for k in keys if stored.get(k) != wanted.get(k))
+def config_conflicts(stored: dict, wanted: dict, partial: bool = False) -> list[str]:
+    """How a stored trial's configuration differs from the `wanted` one in what changes results:
+    one "key stored-value (wanted value)" per differing key, the environment's keys by their own
+    names ("noise 0.0 (wanted 0.1)"). The keys are those of both, or those of `wanted` alone when
+    it is `partial` (what a sweep knows before it builds an environment); NEUTRAL_KEYS never
+    differ."""
+    have, want = _flat(stored), _flat(wanted)
+    keys = (set(want) if partial else set(have) | set(want)) - set(NEUTRAL_KEYS)
+    return [f"{k} {have.get(k)!r} (wanted {want.get(k)!r})" for k in sorted(keys)
+            if have.get(k) != want.get(k)]
+
+
+def _flat(config: dict) -> dict:
+    """A trial configuration with its environment's config (`Environment.config`) inlined."""
+    env = config.get("env")
+    return {k: v for k, v in config.items() if k != "env"} | \
+        (env if isinstance(env, dict) else {"env": env})
 
 
 def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
