@@ -75,7 +75,8 @@ class MujocoEnv(RenderMixin, Environment):
 
     `model` / `data` / `world` are the whole scene's simulated model (what a dm_control episode
     of `macob.envs.control` steps); movements run on `arm_model` or `tool_model`, which move
-    the arm and the tools the same, to rounding.
+    the arm and the tools the same, to rounding. `fast_movements` counts the movements that ran
+    on `arm_model` alone (no grasp), for tests and benchmarks of that path.
     """
 
     name = "mujoco"
@@ -122,7 +123,7 @@ class MujocoEnv(RenderMixin, Environment):
         for name, position in rest.items():
             self._rest[self._index[name]] = np.asarray(position)[:, None]
         self._rest_handles = {s.name: s.handle for s in scene.sticks}
-        self.fast_movements = 0   # movements run on the arm-only model (for the benchmark)
+        self.fast_movements = 0
 
     def reset_rng(self, seed=None) -> None:
         super().reset_rng(seed)

@@ -268,11 +268,6 @@ class ToolWorld:
                 self.held[k] = False
             self._update()
 
-    def hand_pose(self) -> tuple[np.ndarray, np.ndarray]:
-        """Simulated hand position (dim,) and world orientation (4,) of the last link."""
-        d = self.data
-        return d.site_xpos[self.hand, :self.dim].copy(), d.xquat[self.link].copy()
-
     def apply_rules(self) -> bool:
         """The paper's stick and object rules on the simulated state (call it right after the
         physics steps of a control step); True if anything was placed.

@@ -44,9 +44,3 @@ def exploration_curve(points: np.ndarray, low: float = -2.0, high: float = 2.0,
     new[first] = 1
     return np.cumsum(new)
 
-
-def trial_exploration(trial, spaces=TABLE_SPACES, low: float = -2.0, high: float = 2.0,
-                      bins: int = 10) -> dict[str, np.ndarray]:
-    """Per-space curves of cells reached vs iterations for a loaded trial."""
-    return {name: exploration_curve(trial.layout.project(trial.sensory, name), low, high, bins)
-            for name in spaces}
