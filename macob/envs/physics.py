@@ -10,29 +10,15 @@ model of a movement that grasps (the arm, the sticks and the objects a stick can
 fingers are simulated as the scene has them (their boxes collide with objects) and MuJoCo's
 islands stay on (the 3-D contact scene puts its resting bodies to sleep, which needs them).
 
-Physics defaults (measured on the 2-core CPU machines with MuJoCo 4.0.1; figures in
-`benchmarks/bench_mujoco.py` and docs/results/speed.md):
-    integrator `discrete` (MuJoCo >= 4.0): the servo gains (h K, h^2 K) and the constraint rows
-               are implicit in one solve, so a stiff servo and a near-rigid weld agree. Under
-               `implicitfast` the constraint forces are computed in the metric M while the servo
-               damping integrates in M + h D: with a servo fast enough for the DMP's targets
-               (h kv >> armature) a freshly switched weld blows up within one substep.
-    timestep   2 ms.
-    substeps   5 per control step: a control step lasts 10 ms of simulated time (a movement
-               0.5 s; the DMP's own clock would say 2 s). The joints end every control step
-               within ~1e-8 rad of the targets (the DMP's targets jump by up to pi per step).
-    servo_kp   900 * armature / timestep^2 (2.25e8 N m / rad for the scene's armature 1 kg m^2),
-    servo_kv   60 * armature / timestep (3e4 N m s / rad, critical damping of kp): with the
-               implicit gains one substep shrinks the tracking error by 1 / sqrt(1 + 60 + 900)
-               = 1 / 31 (by 1 / 21 with the earlier 400 and 40, whose errors against the
-               reference env were about 7 times larger after 5 substeps).
-    solref     (timestep / 40, 1): the discrete integrator takes any time constant for equality
-               rows (timeconst -> 0 is the rigid limit); h / 40 keeps held sticks and carried
-               objects within ~1e-7 of the rule's pose (h / 10: ~1e-5; 2 h: ~1e-3 and wrong
-               outcomes, the soft weld lagging the hand across the 0.25 attach threshold).
-    solimp     (0.99, 0.999, 0.001, 0.5, 2): near-rigid constraints.
-    islands    off: the constraints all bind to the arm, one island; discovering islands costs
-               more than it saves (results agree to rounding, ~1e-15).
+Physics defaults (why these: docs/design.md):
+    integrator `discrete` (MuJoCo >= 4.0): servo gains and constraint rows implicit in one solve
+    timestep   2 ms of simulated time
+    substeps   5 per control step (a control step lasts 10 ms, a movement 0.5 s)
+    servo_kp   900 * armature / timestep^2 N m / rad (2.25e8 for the scene's armature 1 kg m^2)
+    servo_kv   60 * armature / timestep N m s / rad (3e4: critical damping of kp)
+    solref     (timestep / 40 s, damping ratio 1) for the equality (weld) rows: near-rigid
+    solimp     (0.99, 0.999, 0.001, 0.5, 2)
+    islands    off (the contact models: on)
 A blow-up (a MuJoCo warning, a non-finite state) raises `SimulationError`; it is never returned.
 """
 

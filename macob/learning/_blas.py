@@ -10,11 +10,10 @@ _controller = None
 def one_blas_thread():
     """Context that limits BLAS to one thread for its duration.
 
-    The L-BFGS-B driver makes thousands of tiny BLAS calls; a multi-threaded OpenBLAS wakes its
-    threads for some of them, which on a busy machine costs about 1 ms per call (an inverse then
-    takes 18 ms instead of 3), and a threaded scan of 100k stored points can wait 10 ms for a
-    descheduled thread. The limit is process-wide while it lasts and restored afterwards (about
-    8 us). Without threadpoolctl (installed with scikit-learn) this does nothing.
+    The L-BFGS-B driver makes thousands of tiny BLAS calls and the k-NN scan medium ones; a
+    multi-threaded OpenBLAS wakes its threads for some of them, which on a busy machine costs
+    more than the products (docs/design.md). The limit is process-wide while it lasts and
+    restored afterwards. Without threadpoolctl (installed with scikit-learn) this does nothing.
     """
     global _controller
     if _controller is None:

@@ -205,8 +205,8 @@ class LWLRModel(_Model):
     k: neighbours of the regression (also the minimum number of points); sigma: kernel width;
     maxfun: budget of objective evaluations of one inverse, finite differences included;
     motor: a shared `MotorMemory` (or None). Keyword-only tuning: regression "gram" (default:
-    the same minimum-norm solution through the pseudo-inverse of the k x k Gram matrix, 2.5-3.5x
-    faster and numerically cleaner) or "pinv" (the original's literal formula and order of
+    the same minimum-norm solution through the pseudo-inverse of the k x k Gram matrix, faster
+    and numerically cleaner) or "pinv" (the original's literal formula and order of
     operations, whose rounding noise differs on clustered data; see `macob.learning.lwlr`);
     neighbourhood_size: distinct motor vectors fetched around a point and reused by the inverse
     while the optimiser stays near it (results identical); driver: who runs the L-BFGS-B
