@@ -24,6 +24,7 @@ import os
 import weakref
 from pathlib import Path
 
+import imageio.v2 as imageio
 import numpy as np
 
 from macob.atomic import write_with
@@ -208,8 +209,6 @@ def render_frames(env, m, size=(480, 480), camera: str | None = None) -> np.ndar
 
 def write_video(frames: np.ndarray, path, fps: float = 25) -> Path:
     """Write frames (T, height, width, 3) uint8 as an .mp4 (libx264, yuv420p) or .gif."""
-    import imageio.v2 as imageio
-
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in VIDEO_SUFFIXES:
@@ -255,8 +254,6 @@ def render_video(env, m, path, fps: float = 25, size=(480, 480),
 def render_png(env, m, path, step: int = -1, size=(480, 480),
                camera: str | None = None) -> Path:
     """Write a PNG snapshot of one movement at control step `step` (default: the last)."""
-    import imageio.v2 as imageio
-
     path = Path(path)
     if path.suffix.lower() != ".png":
         raise ValueError(f"snapshot path must end in .png, got {path.name!r}")
