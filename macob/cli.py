@@ -13,6 +13,7 @@ import numpy as np
 
 from macob import version
 from macob.atomic import read_json
+from macob.dmp import DEFAULT_VARIANT
 from macob.envs import BACKENDS, make_env
 from macob.evaluate.competence import evaluate_trial
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
@@ -50,7 +51,7 @@ def _add_env_options(parser: argparse.ArgumentParser):
     parser.add_argument("--noise", type=float, default=0.0,
                         help="stick-angle noise std in units of pi; the paper's noisy "
                              "condition is 0.1")
-    parser.add_argument("--dmp", default="G", help="DMP basis variant: A, B or G")
+    parser.add_argument("--dmp", default=DEFAULT_VARIANT, help="DMP basis variant: A, B or G")
 
 
 def cmd_explore(args) -> int:

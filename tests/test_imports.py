@@ -23,15 +23,6 @@ LAZY = {
     ("macob.envs.render", "mujoco.glfw"): "the OpenGL backend chosen at run time",
     ("macob.report.figures", "matplotlib"): "pyplot's backend (Agg) set only to draw a figure",
     ("macob.report.figures", "matplotlib.pyplot"): "pyplot's backend (Agg) set only to draw",
-    # Temporary, until branch `house` moves them (issue 13, items 5-7):
-    ("macob.conditions", "macob.explore.architectures"): "branch house",
-    ("macob.conditions", "macob.envs"): "branch house",
-    ("macob.conditions", "macob.learning.interest"): "branch house",
-    ("macob.evaluate.competence", "macob.atomic"): "branch house",
-    ("macob.evaluate.competence", "macob.learning"): "branch house",
-    ("macob.evaluate.competence", "macob.envs"): "branch house",
-    ("macob.evaluate.competence", "macob.explore.store"): "branch house",
-    ("macob.evaluate.competence", "tqdm"): "branch house",
     # Temporary, until branch `speed` rewrites macob/learning (issue 13, item 4):
     ("macob.learning._blas", "threadpoolctl"): "branch speed",
     ("macob.learning.index", "scipy.spatial"): "branch speed",

@@ -4,7 +4,8 @@ An environment turns a motor command m (DMP parameters in [-1, 1]) into a sensor
 clip m, roll out the DMP, clip the joint / gripper targets to [-1, 1], run the movement, sample
 every item at the scene's sample steps and clip to the sensory bound. Everything is reset
 before each movement. Randomness (animals, stick-angle noise) comes from `env.rng`, a
-`numpy.random.Generator` owned by the environment.
+`numpy.random.Generator` owned by the environment, seeded at construction (`seed=`) or by
+`env.reset_rng(seed)`.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from macob.arrays import finite_array
 from macob.dmp import DEFAULT_VARIANT, check_variant, rollout_many
 from macob.layout import SensoryLayout, layout_of
 from macob.scene import Scene, scene_name
@@ -65,12 +67,21 @@ class Environment(ABC):
         self.scene = scene
         self.noise = noise
         self.dmp = check_variant(dmp)
-        self.seed = seed
-        self.rng = np.random.default_rng(seed)
+        self._rng = np.random.default_rng(seed)
         self.layout: SensoryLayout = layout_of(scene)
         self.motor_dim = 3 * (len(scene.arm.joints) + 1)
         self.sensory_dim = self.layout.dim
         self._steps = np.array(scene.sample_steps)
+
+    @property
+    def rng(self) -> np.random.Generator:
+        """The environment's random stream (animals, stick-angle noise); see `reset_rng`."""
+        return self._rng
+
+    def reset_rng(self, seed=None) -> None:
+        """Restart the random stream from `seed`: an int, a `SeedSequence`, None (fresh
+        entropy), or a `Generator` used as is (a trial's, a Gymnasium env's `np_random`)."""
+        self._rng = np.random.default_rng(seed)
 
     def config(self) -> dict:
         """What defines this environment, for trial records (JSON-serialisable)."""
@@ -82,13 +93,7 @@ class Environment(ABC):
 
         motor: (motor_dim,) or, with batch, (n, motor_dim); NaN / inf and wrong shapes raise.
         """
-        motor = np.asarray(motor, dtype=float)
-        expected = f"(n, {self.motor_dim})" if batch else f"({self.motor_dim},)"
-        if motor.ndim != (2 if batch else 1) or motor.shape[-1] != self.motor_dim:
-            raise ValueError(f"motor command must have shape {expected}, got {motor.shape}")
-        if not np.isfinite(motor).all():
-            bad = np.argwhere(~np.isfinite(motor))[0].tolist()
-            raise ValueError(f"motor command holds a non-finite value at index {bad}")
+        motor = finite_array(motor, self.motor_dim, "motor command", (2,) if batch else (1,))
         return np.clip(motor, -1.0, 1.0)
 
     def targets(self, motor: np.ndarray) -> np.ndarray:

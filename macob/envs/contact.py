@@ -32,14 +32,14 @@ until something wakes them). A blow-up raises `SimulationError`.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import imageio.v2 as imageio
 import mujoco
 import numpy as np
 
-from macob.dmp import N_STEPS
+from macob.atomic import write_with
+from macob.dmp import DEFAULT_VARIANT, N_STEPS
 from macob.envs.mujoco import MujocoEnv, SimulationError
 from macob.envs.physics import compile_contact_models
 from macob.envs.render import VIDEO_SUFFIXES, Offscreen, write_video
@@ -179,7 +179,7 @@ class ContactEnv(MujocoEnv):
     default_scene = "tool_arm_2d_contact"
     space_dims = (2,)
 
-    def __init__(self, noise: float = 0.0, seed=None, dmp: str = "G",
+    def __init__(self, noise: float = 0.0, seed=None, dmp: str = DEFAULT_VARIANT,
                  scene: Scene | str | None = None, **physics):
         scene = self.default_scene if scene is None else scene
         scene = scene if isinstance(scene, Scene) else load_scene(scene)
@@ -246,13 +246,11 @@ class ContactEnv(MujocoEnv):
                                    "magnet_force": self.rules.force}
 
     def reset_physics(self):
-        """The full model at rest: no grasp, nothing stuck, no magnet force (the random stream
-        and noise of the world are the environment's)."""
+        """The full model at rest: no grasp, nothing stuck, no magnet force."""
         # mj_resetData first: neither the solver's warm start nor the bodies' sleep state is
         # part of the state `ToolWorld.reset` restores, and a movement must not depend on the
         # ones before it
         mujoco.mj_resetData(self.model, self.data)
-        self.world.rng, self.world.noise = self.rng, self.noise
         self.world.reset()
         self.rules.reset()
 
@@ -360,10 +358,7 @@ class ContactEnv(MujocoEnv):
         if not -N_STEPS <= step < N_STEPS:
             raise ValueError(f"step must be in [-{N_STEPS}, {N_STEPS - 1}], got {step}")
         frame = self.render_frames(m, size, camera)[step]
-        tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.png")
-        imageio.imwrite(tmp, frame, format="PNG")
-        os.replace(tmp, path)
-        return path
+        return write_with(path, lambda tmp: imageio.imwrite(tmp, frame, format="PNG"))
 
 
 class Contact3DEnv(ContactEnv):

@@ -37,7 +37,7 @@ from dataclasses import asdict, replace
 import mujoco
 import numpy as np
 
-from macob.dmp import N_STEPS
+from macob.dmp import DEFAULT_VARIANT, N_STEPS
 from macob.envs.base import Environment, Trajectory
 from macob.envs.physics import (
     DEFAULT_SOLIMP,
@@ -75,13 +75,14 @@ class MujocoEnv(RenderMixin, Environment):
 
     `model` / `data` / `world` are the whole scene's simulated model (what a dm_control episode
     of `macob.envs.control` steps); movements run on `arm_model` or `tool_model`, which move
-    the arm and the tools the same, to rounding.
+    the arm and the tools the same, to rounding. `fast_movements` counts the movements that ran
+    on `arm_model` alone (no grasp), for tests and benchmarks of that path.
     """
 
     name = "mujoco"
     default_scene = "tool_arm_2d"
 
-    def __init__(self, noise: float = 0.0, seed=None, dmp: str = "G",
+    def __init__(self, noise: float = 0.0, seed=None, dmp: str = DEFAULT_VARIANT,
                  scene: Scene | str | None = None, *, timestep: float = DEFAULT_TIMESTEP,
                  substeps: int = DEFAULT_SUBSTEPS, servo_kp: float | None = None,
                  servo_kv: float | None = None, solref: tuple[float, float] | None = None,
@@ -122,7 +123,11 @@ class MujocoEnv(RenderMixin, Environment):
         for name, position in rest.items():
             self._rest[self._index[name]] = np.asarray(position)[:, None]
         self._rest_handles = {s.name: s.handle for s in scene.sticks}
-        self.fast_movements = 0   # movements run on the arm-only model (for the benchmark)
+        self.fast_movements = 0
+
+    def reset_rng(self, seed=None) -> None:
+        super().reset_rng(seed)
+        self.world.rng = self._tools.rng = self.rng   # the worlds draw the stick noise from it
 
     def _compile_models(self, scene: Scene) -> tuple[mujoco.MjModel, mujoco.MjModel]:
         """The whole scene's simulated model and its arm-only copy (`compile_models`; the
@@ -228,7 +233,6 @@ class MujocoEnv(RenderMixin, Environment):
         override."""
         n, dim = len(hand), self._dim
         world = self._tools
-        world.rng, world.noise = self.rng, self.noise   # (a trial may swap env.rng)
         world.reset()
         if start:
             self._hand_over(targets, start, state)
@@ -335,7 +339,7 @@ class Mujoco3DEnv(MujocoEnv):
     name = "mujoco-3d"
     default_scene = "tool_arm_3d"
 
-    def __init__(self, noise: float = 0.0, seed=None, dmp: str = "G",
+    def __init__(self, noise: float = 0.0, seed=None, dmp: str = DEFAULT_VARIANT,
                  scene: Scene | str | None = None, **physics):
         scene = self.default_scene if scene is None else scene
         scene = scene if isinstance(scene, Scene) else load_scene(scene)

@@ -39,15 +39,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from macob.arrays import finite_array
 from macob.learning.index import GrowingIndex
 from macob.learning.lbfgs import DRIVERS, MinimizeResult, minimize_budgeted
 from macob.learning.lwlr import lwlr_predict
 from macob.learning.lwlr_objective import FastObjective
-from macob.learning.memory import MotorMemory, _as_rows
+from macob.learning.memory import MotorMemory
 
-__all__ = ["LWLRModel", "MOTOR_HIGH", "MOTOR_LOW", "NNModel", "NotBootstrapped",
+__all__ = ["LWLRModel", "MODELS", "MOTOR_HIGH", "MOTOR_LOW", "NNModel", "NotBootstrapped",
            "explore_noise"]
 
+MODELS = ("NN", "LWLR")   # the models by the paper's names: NNModel, LWLRModel
 MOTOR_LOW, MOTOR_HIGH = -1.0, 1.0
 _QUEUE = 64  # outcomes queued before they are indexed in one batch
 
@@ -110,12 +112,12 @@ class _Model:
 
     def update(self, m, s) -> None:
         """Store one observation: m (motor_dim,), s (sensory_dim,)."""
-        m = _as_rows(m, self.motor_dim, f"{type(self).__name__}.update m", batch=False)
-        s = _as_rows(s, self.sensory_dim, f"{type(self).__name__}.update s", batch=False)
+        m = finite_array(m, self.motor_dim, f"{type(self).__name__}.update: m", (1,))
+        s = finite_array(s, self.sensory_dim, f"{type(self).__name__}.update: s", (1,))
         self.motor.claim(len(self), m)
-        self._record(s.copy())
+        self.record_outcome(s.copy())
 
-    def _record(self, s: np.ndarray) -> None:
+    def record_outcome(self, s: np.ndarray) -> None:
         """Store the outcome s of the motor vector already at row len(self) of the memory.
 
         The fast path of an owner that appends each motor vector to the shared memory itself:
@@ -130,9 +132,9 @@ class _Model:
 
         Gives the same state, and bit-identical later results, as n calls to `update`.
         """
-        motor = _as_rows(motor, self.motor_dim, f"{type(self).__name__}.update_many motor", True)
-        sensory = _as_rows(sensory, self.sensory_dim,
-                           f"{type(self).__name__}.update_many sensory", True)
+        what = f"{type(self).__name__}.update_many"
+        motor = finite_array(motor, self.motor_dim, f"{what}: motor", (2,))
+        sensory = finite_array(sensory, self.sensory_dim, f"{what}: sensory", (2,))
         if len(motor) != len(sensory):
             raise ValueError(f"{type(self).__name__}.update_many: {len(motor)} motor vectors "
                              f"but {len(sensory)} outcomes")
@@ -153,21 +155,12 @@ class _Model:
                              f"update every model sharing it before querying")
         return self.motor.index
 
-    def _checked(self, x, dim: int, noun: str, what: str) -> np.ndarray:
-        """x as float64 of shape (dim,) or (q, dim), finite; else a ValueError naming it."""
-        x = np.asarray(x, dtype=np.float64)
-        if x.ndim not in (1, 2) or x.shape[-1] != dim:
-            raise ValueError(f"{type(self).__name__}.{what}: expected {noun} of shape ({dim},) "
-                             f"or (q, {dim}), got {x.shape}")
-        if not np.isfinite(x).all():
-            raise ValueError(f"{type(self).__name__}.{what}: {noun} must be finite, got {x!r}")
-        return x
-
     def _goals(self, s_goal, what: str) -> np.ndarray:
-        return self._checked(s_goal, self.sensory_dim, "a goal", what)
+        return finite_array(s_goal, self.sensory_dim, f"{type(self).__name__}.{what}: a goal")
 
     def _commands(self, m, what: str) -> np.ndarray:
-        return self._checked(m, self.motor_dim, "a motor command", what)
+        return finite_array(m, self.motor_dim,
+                            f"{type(self).__name__}.{what}: a motor command")
 
     def nn_inverse(self, s_goal) -> np.ndarray:
         """The stored motor vector whose outcome is nearest to s_goal (ties: first stored).
@@ -212,8 +205,8 @@ class LWLRModel(_Model):
     k: neighbours of the regression (also the minimum number of points); sigma: kernel width;
     maxfun: budget of objective evaluations of one inverse, finite differences included;
     motor: a shared `MotorMemory` (or None). Keyword-only tuning: regression "gram" (default:
-    the same minimum-norm solution through the pseudo-inverse of the k x k Gram matrix, 2.5-3.5x
-    faster and numerically cleaner) or "pinv" (the original's literal formula and order of
+    the same minimum-norm solution through the pseudo-inverse of the k x k Gram matrix, faster
+    and numerically cleaner) or "pinv" (the original's literal formula and order of
     operations, whose rounding noise differs on clustered data; see `macob.learning.lwlr`);
     neighbourhood_size: distinct motor vectors fetched around a point and reused by the inverse
     while the optimiser stays near it (results identical); driver: who runs the L-BFGS-B
