@@ -7,23 +7,59 @@ Public API:
     exploration_cells(points, low=-2.0, high=2.0, bins=10)          Table I's measure
     load_scene(path)                                     an MJCF scene's items
     version()                                            the installed version, e.g. "0.1.0"
+
+Each name (and each submodule) is imported on first use (PEP 562 `__getattr__`), so `import
+macob` itself loads neither numpy nor MuJoCo: the `macob` command (`macob.launcher`) does those
+imports where it can answer a Ctrl-C in one line.
 """
 
-from importlib import metadata
-
-from macob.envs import make_env
-from macob.evaluate.exploration import exploration_cells, exploration_curve
-from macob.explore.architectures import ARCHITECTURES
-from macob.explore.store import load_trial
-from macob.explore.trial import explore
-from macob.layout import SensoryLayout
-from macob.scene import load_scene
+from importlib import import_module
 
 __version__ = "0.1.0"   # the one source: pyproject.toml reads it (dynamic version)
+
+_PUBLIC = {  # public name -> the module that defines it
+    "ARCHITECTURES": "macob.explore.architectures",
+    "SensoryLayout": "macob.layout",
+    "exploration_cells": "macob.evaluate.exploration",
+    "exploration_curve": "macob.evaluate.exploration",
+    "explore": "macob.explore.trial",
+    "load_scene": "macob.scene",
+    "load_trial": "macob.explore.store",
+    "make_env": "macob.envs",
+}
+
+# `macob.explore` is the function, and `macob/explore/` a subpackage: the import system binds a
+# subpackage to its parent's attribute when it first loads it. Loaded here (its __init__ is
+# empty) and unbound, `macob.explore` stays the function, also after `import macob.explore.lock`.
+import_module("macob.explore")
+globals().pop("explore", None)
+
+
+def __getattr__(name: str):
+    """A public name or a submodule, imported on first use."""
+    if name in _PUBLIC:
+        value = getattr(import_module(_PUBLIC[name]), name)
+    elif not name.startswith("__"):
+        try:
+            value = import_module(f"{__name__}.{name}")
+        except ModuleNotFoundError as missing:
+            if missing.name != f"{__name__}.{name}":
+                raise
+            raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_PUBLIC})
 
 
 def version() -> str:
     """macob's version: the installed package's metadata, else this source tree's __version__."""
+    from importlib import metadata  # lazy: importing it costs more than the rest of `import macob`
+
     try:
         return metadata.version("macob")
     except metadata.PackageNotFoundError:

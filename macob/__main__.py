@@ -2,6 +2,6 @@
 
 import sys
 
-from macob.cli import main
+from macob.launcher import main
 
 sys.exit(main())

@@ -291,11 +291,11 @@ def _check_seeds(args):
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    parser = build_parser()
-    if not argv:
-        parser.print_usage(sys.stderr)
-        return 2
     try:
+        parser = build_parser()
+        if not argv:
+            parser.print_usage(sys.stderr)
+            return 2
         args = parser.parse_args(argv)
         _check_seeds(args)
         return args.func(args)
