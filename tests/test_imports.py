@@ -15,6 +15,8 @@ PACKAGE = Path(macob.__file__).parent
 
 # Function-local imports allowed: (module, imported module) -> why it is lazy.
 LAZY = {
+    ("macob", "importlib"): "importlib.metadata: only for version(), heavier than import macob",
+    ("macob.launcher", "macob.cli"): "the start-up imports a Ctrl-C may interrupt",
     ("macob.cli", "distributed.security"): "distributed: only for a TLS Dask scheduler",
     ("macob.sweep", "dask"): "distributed: only for a Dask cluster",
     ("macob.sweep", "distributed"): "distributed: only for a Dask cluster",
@@ -32,8 +34,9 @@ LAZY = {
 }
 
 # The downstream end of the data flow (scene -> env -> explorer -> store -> evaluation -> report
-# -> sweep -> cli): a module may import one of these only from a module later in this list.
-DOWNSTREAM = ("macob.report", "macob.sweep", "macob.cli")
+# -> sweep -> cli -> the command's launcher): a module may import one of these only from a module
+# later in this list.
+DOWNSTREAM = ("macob.report", "macob.sweep", "macob.cli", "macob.launcher")
 
 
 def module_name(path: Path) -> str:
