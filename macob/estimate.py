@@ -4,8 +4,10 @@ honest time left from the start.
 The per-iteration costs are those measured on one core in docs/results/speed.md (2026-12-15):
 an architecture's cost per iteration at 10,000 and 100,000 points of its database on the
 reference environment, a movement's extra cost in each physics backend, and the cost of one
-inverse of each exploitation model in the evaluation. Between and beyond the two sizes the cost
-per iteration is taken as linear in the number of points.
+inverse of each exploitation model in the evaluation (none at checkpoint 0, where the model is
+empty). Between and beyond the two sizes the cost per iteration is taken as linear in the number
+of points. Those costs were measured beside other jobs: on free cores they are upper bounds
+(docs/results/quick.md compares the quick study's estimate with its measured time).
 """
 
 from __future__ import annotations
@@ -52,6 +54,9 @@ def trial_seconds(spec: TrialSpec) -> float:
     n, env = c.iterations, ENV_MS[c.env]
     intercept, slope = _line(c.arch)
     explore_ms = n * (intercept + env) + slope * n * n / 2
-    goals = e.goals * len(e.checkpoints) * SPACES
-    evaluate_ms = goals * sum(MODEL_MS[m] + EXECUTE_MS + env for m in e.models)
+    # every checkpoint executes a command per goal; at 0 % the model is empty (random commands)
+    per_checkpoint = e.goals * SPACES * len(e.models)
+    inverted = sum(f > 0 for f in e.checkpoints)
+    evaluate_ms = per_checkpoint * len(e.checkpoints) * (EXECUTE_MS + env) + \
+        e.goals * SPACES * inverted * sum(MODEL_MS[m] for m in e.models)
     return (max(explore_ms, 0.0) + evaluate_ms) / 1000

@@ -116,11 +116,13 @@
     <light name="top_light" pos="0 0.5 4" dir="0 0 -1" directional="true"/>
     <geom name="floor" type="plane" pos="0 0.5 -0.05" size="2.2 2.2 0.1" rgba="0.96 0.96 0.93 1"
           contype="0" conaffinity="0"/>
-    <!-- orthographic, straight down: fovy is the visible height in metres, y in [-0.8, 1.7]
-         (the arm's base at the bottom, as in the paper's Fig. 1): every rest position and where
-         a held stick takes the objects; x in [-1.25, 1.25] in a square frame, [-1.67, 1.67]
-         in a 4:3 one -->
-    <camera name="top" pos="0 0.45 4" xyaxes="1 0 0 0 1 0" projection="orthographic" fovy="2.5"/>
+    <!-- orthographic, straight down: fovy is the visible height in metres, y in [-1.55, 1.65]
+         around the arm's base (its disc at the origin): the hand's reach (radius 1.0), a held
+         stick's (1.5, where it takes the objects) and every rest position; x in [-1.6, 1.6] in
+         a square frame, [-2.13, 2.13] in a 4:3 one -->
+    <camera name="top" pos="0 0.05 4" xyaxes="1 0 0 0 1 0" projection="orthographic" fovy="3.2"/>
+    <geom name="base" type="cylinder" size="0.06 0.005" pos="0 0 -0.02" rgba="0.25 0.25 0.3 1"
+          contype="0" conaffinity="0"/>
 
     <body name="link1" childclass="link" pos="0 0 0">
       <joint name="joint1"/>

@@ -10,9 +10,16 @@ import pytest
 from scipy import stats
 
 from macob.conditions import Condition
-from macob.evaluate.claims import central_claim_rows, paper_claim_rows, summarise, verdict
+from macob.evaluate.claims import (
+    FULL_LENGTH_RESULTS,
+    central_claim_rows,
+    paper_claim_rows,
+    per_trial,
+    summarise,
+    verdict,
+)
 from macob.evaluate.paper import FLAT, MODULAR
-from macob.evaluate.stats import smallest_p
+from macob.evaluate.stats import mann_whitney, smallest_p
 
 
 @pytest.mark.parametrize("n1, n2", [(1, 1), (3, 4), (6, 6), (7, 5)])
@@ -39,14 +46,16 @@ def test_verdicts():
     assert verdict(0.049, 0.05, 1e-8) == "yes" and verdict(0.05, 0.05, 1e-8) == "no"
 
 
-def result(arch: str, noise: float, cells, errors):
-    condition = Condition(name=f"{arch}/{noise}", arch=arch, noise=noise, trials=len(cells) // 2)
-    return SimpleNamespace(condition=condition, trials=[object()],
+def result(arch: str, noise: float, cells, errors, iterations: int = 100_000):
+    """A condition of 3 trials: cells (3 * 2,) and errors (3 * k,), in trial order."""
+    condition = Condition(name=f"{arch}/{noise}", arch=arch, noise=noise, trials=3,
+                          iterations=iterations)
+    return SimpleNamespace(condition=condition, trials=[object()] * 3,
                            pooled_cells=lambda: np.asarray(cells, float),
                            pooled_errors=lambda model: np.asarray(errors, float))
 
 
-def study(better: float):
+def study(better: float, iterations: int = 100_000):
     """Modular conditions `better` times the non-modular ones (cells up, errors down)."""
     rng = np.random.default_rng(0)
     rows = []
@@ -54,8 +63,47 @@ def study(better: float):
         for arch in FLAT + MODULAR:
             gain = better if arch in MODULAR else 1.0
             rows.append(result(arch, noise, rng.uniform(10, 20, 6) * gain,
-                               rng.uniform(0.1, 0.2, 60) / gain))
+                               rng.uniform(0.1, 0.2, 60) / gain, iterations))
     return rows
+
+
+def test_per_trial_values_are_a_trials_mean_cells_or_median_error():
+    pooled = np.array([1.0, 3.0, 10.0, 20.0, 5.0, 5.0])          # 3 trials x 2 spaces
+    assert per_trial(pooled, 3, None).tolist() == [2.0, 15.0, 5.0]
+    errors = np.array([0.1, 0.5, 0.2, 0.9, 0.8, 0.3])            # 2 trials x 3 goals
+    assert per_trial(errors, 2, "NN").tolist() == [0.2, 0.8]
+    with pytest.raises(ValueError):
+        per_trial(pooled, 4, None)                               # 6 values are not 4 trials
+
+
+def test_rows_test_the_trials_as_units_too():
+    conditions = study(better=3.0)
+    rows = central_claim_rows(conditions, models=("NN",))
+    row = next(r for r in rows if r["table"] == "I" and r["higher"] == "M-NN-AMB"
+               and r["lower"] == "RmB" and r["noise"] == "No")
+    by_name = {c.condition.arch: c for c in conditions if c.condition.noise == 0}
+    lower = by_name["RmB"].pooled_cells().reshape(3, 2).mean(axis=1)
+    higher = by_name["M-NN-AMB"].pooled_cells().reshape(3, 2).mean(axis=1)
+    assert row["p_trials"] == pytest.approx(
+        stats.mannwhitneyu(lower, higher, alternative="less").pvalue)
+    assert (row["trials_lower"], row["trials_higher"]) == (3, 3)
+    assert row["smallest_p_trials"] == pytest.approx(1 / comb(6, 3))   # 0.05: 3 trials
+    pooled = next(r for r in rows if r["claim"].startswith("modular pooled"))
+    assert (pooled["trials_lower"], pooled["trials_higher"]) == (9, 12)
+    group = summarise(rows)[0]                  # the pooled claim: 1 pair, fully separated
+    assert pooled["p_trials"] == pytest.approx(pooled["smallest_p_trials"])
+    assert group.trials_p == "7.2e-05 (floor 7.2e-05)"    # normal approximation at 9 and 12
+
+
+def test_a_claim_that_fails_in_a_short_study_points_to_the_full_length():
+    short = summarise(central_claim_rows(study(better=1 / 3, iterations=10_000), ("NN",)))
+    assert {g.at_this_length for g in short} == {
+        f"{v} at 10,000 iterations (at 100,000: {FULL_LENGTH_RESULTS})"
+        for v in ("no", "0 of 4 pairs")}
+    full = summarise(central_claim_rows(study(better=1 / 3), ("NN",)))
+    assert {g.at_this_length for g in full} == {"no", "0 of 4 pairs"}
+    holds = summarise(central_claim_rows(study(better=3.0, iterations=10_000), ("NN",)))
+    assert {g.at_this_length for g in holds} == {"yes"}
 
 
 def test_the_central_claim_holds_when_modular_is_better():
@@ -66,6 +114,7 @@ def test_the_central_claim_holds_when_modular_is_better():
     assert all(r["verdict"] == "yes" for r in rows)
     pooled = next(r for r in rows if r["claim"].startswith("modular pooled"))
     assert (pooled["n_lower"], pooled["n_higher"]) == (18, 24)  # 3 x 6 against 4 x 6 cells
+    assert {r["iterations"] for r in rows} == {100_000}
     assert pooled["threshold"] == 0.01
     groups = summarise(rows)
     assert len(groups) == 2 * 2 * 3 and all(g.verdict == "yes" for g in groups)
@@ -86,3 +135,14 @@ def test_paper_claims_are_judged_against_the_floor_at_this_n():
     table_ii = [r for r in rows if r["table"] == "II" and r["claim"].startswith("every flat")]
     # 60 against 60 errors cannot reach the paper's 1e-100: the direction is what reproduces
     assert table_ii and all(r["verdict"] == "yes at this n" for r in table_ii)
+
+
+def test_the_exact_test_keeps_tied_small_samples_above_their_floor():
+    tied, higher = [1.0, 1.0, 1.0, 1.0], [2.0, 3.0, 4.0, 5.0]     # F-NN-RGB's cells: all 1
+    floor = smallest_p(4, 4, exact_up_to=70)
+    assert floor == pytest.approx(1 / 70)
+    assert mann_whitney(tied, higher).p < floor                    # the normal approximation
+    assert mann_whitney(tied, higher, exact_up_to=70).p == pytest.approx(1 / 70)
+    assert mann_whitney(tied, higher, exact_up_to=69).p == mann_whitney(tied, higher).p
+    half = mann_whitney([1.0, 1.0, 3.0, 4.0], [1.0, 1.0, 3.0, 4.0], exact_up_to=70).p
+    assert 0.5 < half < 0.75                                       # identical samples

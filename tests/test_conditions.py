@@ -49,7 +49,7 @@ def test_quick_has_the_same_conditions_on_the_reference_world():
     assert [(c.arch, c.noise) for c in quick.conditions] == [
         (c.arch, c.noise) for c in paper.conditions]
     assert {c.env for c in quick.conditions} == {"reference"}
-    assert {(c.trials, c.iterations) for c in quick.conditions} == {(3, 10_000)}
+    assert {(c.trials, c.iterations) for c in quick.conditions} == {(4, 10_000)}
     assert quick.evaluation.models == ("NN", "LWLR")
 
 

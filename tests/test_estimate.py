@@ -30,5 +30,19 @@ def test_a_trial_is_the_sum_of_its_iterations():
 def test_physics_and_evaluation_add_to_the_cost():
     base = trial_seconds(spec())
     assert trial_seconds(spec(env="mujoco")) == pytest.approx(base + 100_000 * 0.7 / 1000)
-    assert trial_seconds(spec(goals=1000, models=("NN", "LWLR"))) > base + 1000 * 5 * 2 * 3e-3
+    # 1,000 goals x 4 checkpoints with a model (0 % has none) x 2 spaces x 3 ms of LWLR
+    assert trial_seconds(spec(goals=1000, models=("NN", "LWLR"))) > base + 1000 * 4 * 2 * 3e-3
     assert trial_seconds(spec("F-LWLR-RGB")) > trial_seconds(spec("RmB")) * 50
+
+
+def test_the_empty_model_of_checkpoint_0_costs_no_inverse():
+    def evaluation(checkpoints):
+        return TrialSpec(study="s", condition=Condition(name="c", arch="RmB", iterations=1000),
+                         index=0, seed=0, evaluation=Evaluation(
+                             goals=100, models=("LWLR",), checkpoints=checkpoints))
+    execute = 100 * 2 * 0.05 / 1000                 # 100 goals x 2 spaces, 0.05 ms each
+    inverse = 100 * 2 * 3.0 / 1000                  # one LWLR inverse per goal and space
+    with_zero = trial_seconds(evaluation((0.0, 0.5, 1.0)))
+    assert with_zero - trial_seconds(evaluation((0.5, 1.0))) == pytest.approx(execute)
+    assert trial_seconds(evaluation((0.5, 1.0))) - trial_seconds(evaluation((1.0,))) == \
+        pytest.approx(execute + inverse)

@@ -6,8 +6,12 @@
 
 Every test is a one-sided Mann-Whitney U test (`macob.evaluate.stats.mann_whitney`) on pooled
 values: Table I pools the cells of the two spaces of every trial (n = 2 x trials), Table II the
-errors of every goal of both spaces of every trial (n = 2 x goals x trials), as the paper does;
-the goals of one trial are not independent, so Table II's p-values overstate the evidence.
+errors of every goal of both spaces of every trial (n = 2 x goals x trials), each counted as an
+independent value, as the paper does. The spaces and goals of one trial share its database, so
+these p-values overstate the evidence; each row also carries the same test with the trials as
+the units (`p_trials`: a trial's mean cells over its two spaces, or its median error; n =
+trials; an exact permutation test, ties included, whose floor is 1 / C(2 trials, trials):
+0.05 for 3 trials, 0.014 for 4, 0.004 for 5).
 
 With n values per condition a p-value cannot go below the test's floor (`smallest_p`): the
 paper's bounds (p < 1e-55) came from 200 values per condition, and a study whose floor lies above
@@ -24,7 +28,7 @@ import numpy as np
 
 from macob.conditions import Condition
 from macob.evaluate import paper
-from macob.evaluate.stats import mann_whitney, smallest_p
+from macob.evaluate.stats import format_p, mann_whitney, smallest_p
 
 # The central claim (issue-level demonstration of the paper's finding): thresholds of the
 # pooled test and of each pairwise test.
@@ -34,6 +38,24 @@ PAIRWISE_P = 0.05
 DIRECTION_P = 0.05
 BASELINES = ("RmB", "F-NN-RGB")
 CENTRAL_MODELS = ("NN",)
+# The tests with the trials as units are exact permutation tests (ties included) up to this
+# many orderings of the two samples (C(8, 4) = 70 for 4 trials against 4).
+EXACT_ORDERINGS = 100_000
+# Where the repository keeps the study at the paper's length (experiments/iros2016-tenth.toml).
+FULL_LENGTH_RESULTS = "docs/results/iros2016-tenth/"
+# What the report says under the paper's comparisons when the study is shorter than the paper's.
+LENGTH_NOTE = (
+    "The paper's comparisons are at 100,000 iterations, and three kinds need that length. "
+    "Active against random model babbling (AMB > RMB): the bandit moves to the tools only after "
+    "the hand module's interest has decayed. The modular architectures against F-LWLR-RGB, "
+    "which explores fast early (docs/results/reference20k.md: the modular NN ones pass it "
+    "between 20,000 and 100,000 iterations). With stick noise, M-NN-AMB's competence against "
+    "RmB's: the evaluation re-executes without noise the commands of a database explored with "
+    "noise (as the paper), and with noise M-NN-AMB's bandit stays long on the hand and the "
+    "sticks, so its few object movements are fragile; it is still behind RmB at 40,000 "
+    "iterations (docs/results/quick.md). In the macob repository, "
+    "experiments/iros2016-tenth.toml (14 conditions x 10 trials x 100,000 iterations) writes "
+    f"its report to {FULL_LENGTH_RESULTS}.")
 
 
 def verdict(p: float, threshold: float, floor: float) -> str:
@@ -69,14 +91,35 @@ def _values(model: str | None) -> Callable:
     return lambda result: result.pooled_errors(model)
 
 
-def _row(table: str, claim: str, sample_lower: np.ndarray, sample_higher: np.ndarray,
-         threshold: float, **fields) -> dict:
-    test = mann_whitney(sample_lower, sample_higher)
+def per_trial(pooled: np.ndarray, trials: int, model: str | None) -> np.ndarray:
+    """One value per trial of a pooled sample (trials * k,), in trial order: a trial's mean
+    cells over its spaces (Table I, model None) or its median error (Table II)."""
+    by_trial = np.asarray(pooled, dtype=float).reshape(trials, -1)
+    return by_trial.mean(axis=1) if model is None else np.median(by_trial, axis=1)
+
+
+def _sample(results, model: str | None) -> tuple[np.ndarray, np.ndarray]:
+    """The pooled values and the per-trial values of one or more conditions."""
+    values = _values(model)
+    pooled = [values(r) for r in results]
+    trials = [per_trial(v, len(r.trials), model) for v, r in zip(pooled, results, strict=True)]
+    return np.concatenate(pooled), np.concatenate(trials)
+
+
+def _row(table: str, claim: str, sample_lower: tuple, sample_higher: tuple, threshold: float,
+         **fields) -> dict:
+    """The test that sample_lower < sample_higher, each (pooled values, per-trial values)."""
+    test = mann_whitney(sample_lower[0], sample_higher[0])
     floor = smallest_p(test.n_lower, test.n_higher)
+    by_trial = mann_whitney(sample_lower[1], sample_higher[1], EXACT_ORDERINGS)
     return {"table": table, "claim": claim, **fields, "n_lower": test.n_lower,
             "n_higher": test.n_higher, "U": test.statistic, "p": test.p,
             "smallest_p": floor, "threshold": threshold,
-            "verdict": verdict(test.p, threshold, floor)}
+            "verdict": verdict(test.p, threshold, floor),
+            "trials_lower": by_trial.n_lower, "trials_higher": by_trial.n_higher,
+            "p_trials": by_trial.p,
+            "smallest_p_trials": smallest_p(by_trial.n_lower, by_trial.n_higher,
+                                            EXACT_ORDERINGS)}
 
 
 def paper_claim_rows(conditions, models) -> list[dict]:
@@ -87,15 +130,15 @@ def paper_claim_rows(conditions, models) -> list[dict]:
             for model in claim.models or (None,):
                 if model is not None and model not in models:
                     continue
-                values = _values(model)
                 for lower, higher in claim.pairs:
                     a, b = found.get((lower, claim.noise)), found.get((higher, claim.noise))
                     if a is None or b is None:
                         continue
                     rows.append(_row(
-                        claim.table, claim.text, values(a), values(b), claim.p_below,
-                        noise=_noise(a), model=model or "", lower=a.condition.name,
-                        higher=b.condition.name, setting="/".join(str(v) for v in key)))
+                        claim.table, claim.text, _sample([a], model), _sample([b], model),
+                        claim.p_below, noise=_noise(a), model=model or "",
+                        lower=a.condition.name, higher=b.condition.name,
+                        setting="/".join(str(v) for v in key), iterations=key[2]))
     return rows
 
 
@@ -116,27 +159,25 @@ def central_claim_rows(conditions, models) -> list[dict]:
                 continue
             noise = _noise(modular[0])
             for table, model in tables:
-                values = _values(model)
                 extra = {"noise": noise, "model": model or "",
-                         "setting": "/".join(str(v) for v in key)}
-                worse = ("+".join(r.condition.arch for r in flat),
-                         np.concatenate([values(r) for r in flat]))
-                better = ("+".join(r.condition.arch for r in modular),
-                          np.concatenate([values(r) for r in modular]))
+                         "setting": "/".join(str(v) for v in key), "iterations": key[2]}
+                worse = ("+".join(r.condition.arch for r in flat), _sample(flat, model))
+                better = ("+".join(r.condition.arch for r in modular), _sample(modular, model))
                 rows.append(_oriented_row(table, "modular pooled vs non-modular pooled", worse,
                                           better, POOLED_P, extra))
                 for base in (b for b in BASELINES if b in present):
                     for result in modular:
                         rows.append(_oriented_row(
                             table, f"every modular architecture vs {base}",
-                            (base, values(present[base])),
-                            (result.condition.arch, values(result)), PAIRWISE_P, extra))
+                            (base, _sample([present[base]], model)),
+                            (result.condition.arch, _sample([result], model)), PAIRWISE_P,
+                            extra))
     return rows
 
 
 def _oriented_row(table: str, claim: str, worse: tuple, better: tuple, threshold: float,
                   extra: dict) -> dict:
-    """The test that `better` (name, sample) beats `worse`: Table I counts cells (better is
+    """The test that `better` (name, samples) beats `worse`: Table I counts cells (better is
     higher), Table II errors (better is lower)."""
     (lower, x), (higher, y) = (worse, better) if table == "I" else (better, worse)
     return _row(table, claim, x, y, threshold, lower=lower, higher=higher, **extra)
@@ -157,12 +198,30 @@ class Summary:
     pairs: int
     reproduced: int
     weakest: dict
+    weakest_by_trials: dict
 
     @property
     def verdict(self) -> str:
         if self.reproduced == self.pairs:
             return self.weakest["verdict"]  # "yes at this n" when any pair is only that
         return "no" if self.pairs == 1 else f"{self.reproduced} of {self.pairs} pairs"
+
+    @property
+    def at_this_length(self) -> str:
+        """The verdict, and for a claim that does not reproduce in a study shorter than the
+        paper's, its length and where the full-length results are."""
+        iterations = self.weakest.get("iterations")
+        if self.reproduced == self.pairs or iterations is None or \
+                iterations >= paper.PAPER_ITERATIONS:
+            return self.verdict
+        return (f"{self.verdict} at {iterations:,} iterations (at {paper.PAPER_ITERATIONS:,}: "
+                f"{FULL_LENGTH_RESULTS})")
+
+    @property
+    def trials_p(self) -> str:
+        """The largest p over the pairs with the trials as units, and that test's floor."""
+        row = self.weakest_by_trials
+        return f"{format_p(row['p_trials'])} (floor {format_p(row['smallest_p_trials'])})"
 
 
 def summarise(rows: list[dict]) -> list[Summary]:
@@ -175,5 +234,6 @@ def summarise(rows: list[dict]) -> list[Summary]:
     for (table, claim, noise, model, _), group in groups.items():
         worst = max(group, key=lambda r: (r["verdict"] != "yes", r["p"]))
         summaries.append(Summary(table, claim, noise, model, len(group),
-                                 sum(r["verdict"] != "no" for r in group), worst))
+                                 sum(r["verdict"] != "no" for r in group), worst,
+                                 max(group, key=lambda r: r["p_trials"])))
     return summaries

@@ -34,7 +34,7 @@ import numpy as np
 from macob.atomic import read_json, write_json, write_text
 from macob.conditions import Condition, Study, TrialSpec
 from macob.evaluate import paper
-from macob.evaluate.claims import central_claim_rows, paper_claim_rows, summarise
+from macob.evaluate.claims import LENGTH_NOTE, central_claim_rows, paper_claim_rows, summarise
 from macob.evaluate.competence import load_competence
 from macob.evaluate.exploration import TABLE_SPACES
 from macob.evaluate.stats import format_p, table_i_numbers
@@ -648,21 +648,26 @@ def _claims_lines(study: Study, central: list[dict], tests: list[dict]) -> list[
     verdict at this study's n."""
     short = any(c.iterations < paper.PAPER_ITERATIONS for c in study.conditions)
     header = ["table", "claim", "noise", "model", "pairs", "weakest pair: p", "smallest p at "
-              "this n", "needed", "reproduces"]
+              "this n", "needed", "reproduces", "trials as units: largest p"]
 
     def table(rows):
         return _md_table(header, [
             [g.table, g.claim, g.noise, g.model or "–", g.pairs,
              f"{format_p(g.weakest['p'])} ({g.weakest['lower']} vs {g.weakest['higher']})",
-             format_p(g.weakest["smallest_p"]), f"< {g.weakest['threshold']:g}", g.verdict]
+             format_p(g.weakest["smallest_p"]), f"< {g.weakest['threshold']:g}",
+             g.at_this_length, g.trials_p]
             for g in summarise(rows)])
 
     md = ["## Statistics", "",
           "One-sided Mann-Whitney U tests (`scipy.stats.mannwhitneyu`) on pooled values: Table I "
           "pools the cells of both spaces of every trial, Table II the errors of every goal of "
-          "both spaces of every trial, each goal counted as an independent value (as the paper "
-          "does; the goals of one trial share its database, so Table II's p-values overstate "
-          "the evidence). Positions and errors are in the arm's units (the arm is 1.0 long). "
+          "both spaces of every trial, each space and each goal counted as an independent value "
+          "(as the paper does; the spaces and goals of one trial share its database, so these "
+          "p-values overstate the evidence, Table II's most). *trials as units*: the same test "
+          "on one value per trial (its mean cells over the two spaces, or its median error), "
+          "exact with ties: the largest p over the claim's pairs, and the floor of that test "
+          "(1 / C(2n, n) for n trials each). Positions and errors are in the arm's units (the "
+          "arm is 1.0 long). "
           "*smallest p at this n*: the p-value of completely separated samples of these sizes; "
           "no data can give less. *reproduces*: **yes** when p is below what is needed; **yes "
           "at this n** when what is needed is below the smallest p these sizes allow (the "
@@ -681,12 +686,7 @@ def _claims_lines(study: Study, central: list[dict], tests: list[dict]) -> list[
     done = sum(r["verdict"] != "no" for r in tests)
     md += ["", f"{done} of {len(tests)} pairwise comparisons reproduce at this n."]
     if short:
-        md += ["", "The paper's comparisons are at 100,000 iterations. Those between active and "
-               "random model babbling (AMB > RMB) need that length: the bandit moves to the "
-               "tools only after the hand module's interest has decayed. In the macob repository, "
-               "docs/results/reference20k.md has results at 20,000 and 100,000 iterations, and "
-               "experiments/iros2016-tenth.toml (14 conditions x 10 trials x 100,000 "
-               "iterations) writes its report to docs/results/iros2016-tenth/."]
+        md += ["", LENGTH_NOTE]
     return md + [""]
 
 

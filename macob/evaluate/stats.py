@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from math import comb
 
 import numpy as np
 from scipy import stats
@@ -40,27 +41,32 @@ class Test:
     n_higher: int
 
 
-def mann_whitney(lower, higher) -> Test:
+def mann_whitney(lower, higher, exact_up_to: int = 0) -> Test:
     """One-sided Mann-Whitney U test (scipy) of the hypothesis that `lower` < `higher`.
 
     lower, higher: 1-D samples (pooled values of two conditions). The p-value is scipy's
     `mannwhitneyu(lower, higher, alternative="less")` (exact for small samples without ties,
-    else the normal approximation with continuity correction).
+    else the normal approximation with continuity correction), or, when the two samples have at
+    most `exact_up_to` orderings (C(n1 + n2, n1)), the exact permutation p-value, ties included
+    (the normal approximation can fall below 1 / C(n1 + n2, n1) on tied small samples).
     """
     lower = np.asarray(lower, dtype=float).ravel()
     higher = np.asarray(higher, dtype=float).ravel()
     if lower.size == 0 or higher.size == 0:
         raise ValueError("mann_whitney needs two non-empty samples")
-    result = stats.mannwhitneyu(lower, higher, alternative="less")
+    method = "auto"
+    if comb(lower.size + higher.size, lower.size) <= exact_up_to:
+        method = stats.PermutationMethod(n_resamples=np.inf)
+    result = stats.mannwhitneyu(lower, higher, alternative="less", method=method)
     return Test(float(result.statistic), float(result.pvalue), lower.size, higher.size)
 
 
-def smallest_p(n_lower: int, n_higher: int) -> float:
+def smallest_p(n_lower: int, n_higher: int, exact_up_to: int = 0) -> float:
     """The p-value of `mann_whitney` for two completely separated samples of these sizes (every
     `lower` value below every `higher` one, no ties): no data of these sizes can give less.
-    1 / C(n1 + n2, n1) where scipy's test is exact, its normal approximation where it is not."""
+    1 / C(n1 + n2, n1) where the test is exact, its normal approximation where it is not."""
     lower = np.arange(n_lower, dtype=float)
-    return mann_whitney(lower, n_lower + np.arange(n_higher, dtype=float)).p
+    return mann_whitney(lower, n_lower + np.arange(n_higher, dtype=float), exact_up_to).p
 
 
 def format_p(p: float) -> str:
