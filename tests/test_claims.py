@@ -146,3 +146,4 @@ def test_the_exact_test_keeps_tied_small_samples_above_their_floor():
     assert mann_whitney(tied, higher, exact_up_to=69).p == mann_whitney(tied, higher).p
     half = mann_whitney([1.0, 1.0, 3.0, 4.0], [1.0, 1.0, 3.0, 4.0], exact_up_to=70).p
     assert 0.5 < half < 0.75                                       # identical samples
+    assert mann_whitney([1.0], [2.0], exact_up_to=70).p == pytest.approx(0.5)   # one trial

@@ -47,15 +47,17 @@ def mann_whitney(lower, higher, exact_up_to: int = 0) -> Test:
     lower, higher: 1-D samples (pooled values of two conditions). The p-value is scipy's
     `mannwhitneyu(lower, higher, alternative="less")` (exact for small samples without ties,
     else the normal approximation with continuity correction), or, when the two samples have at
-    most `exact_up_to` orderings (C(n1 + n2, n1)), the exact permutation p-value, ties included
-    (the normal approximation can fall below 1 / C(n1 + n2, n1) on tied small samples).
+    most `exact_up_to` orderings (C(n1 + n2, n1)) and two values each, the exact permutation
+    p-value, ties included (the normal approximation can fall below 1 / C(n1 + n2, n1) on tied
+    small samples).
     """
     lower = np.asarray(lower, dtype=float).ravel()
     higher = np.asarray(higher, dtype=float).ravel()
     if lower.size == 0 or higher.size == 0:
         raise ValueError("mann_whitney needs two non-empty samples")
     method = "auto"
-    if comb(lower.size + higher.size, lower.size) <= exact_up_to:
+    if min(lower.size, higher.size) > 1 and \
+            comb(lower.size + higher.size, lower.size) <= exact_up_to:
         method = stats.PermutationMethod(n_resamples=np.inf)
     result = stats.mannwhitneyu(lower, higher, alternative="less", method=method)
     return Test(float(result.statistic), float(result.pvalue), lower.size, higher.size)
