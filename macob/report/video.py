@@ -11,6 +11,7 @@ from pathlib import Path
 
 from macob.envs import make_env
 from macob.evaluate.exploration import TABLE_SPACES
+from macob.explore.architectures import ARCHITECTURES
 from macob.explore.store import TrialStore
 from macob.report import montage
 from macob.report.tables import noise_title
@@ -21,16 +22,21 @@ VIDEO = "tool_use.mp4"
 def render_tool_use(conditions, path: Path, candidates: int = 20) -> str:
     """Render the tool-use montage (macob.report.montage) to an mp4; one line for the report.
 
-    The trial: noise-free conditions first, the one whose spaces of interest have the most
-    cells reached (both objects moved first). Its first movements that moved each tool and
+    The trial: noise-free conditions first, modular architectures first (the paper's subject),
+    then the one whose spaces of interest have the most cells reached (both objects moved
+    first). Its first movements that moved each tool and
     object are re-executed in its environment without noise and shown if they still move it.
     """
     trials = [(r, t) for r in conditions for t in r.trials]
     if not trials:
         return "No finished trial, so there is no tool-use video."
-    result, trial = min(trials, key=lambda rt: (
-        rt[0].condition.noise != 0, -sum(rt[1].cells[s] > 1 for s in TABLE_SPACES),
-        -sum(rt[1].cells.values())))
+
+    def preference(pair):
+        condition, cells = pair[0].condition, pair[1].cells
+        return (condition.noise != 0, not ARCHITECTURES[condition.arch].modular,
+                -sum(cells[s] > 1 for s in TABLE_SPACES), -sum(cells.values()))
+
+    result, trial = min(trials, key=preference)
     store = TrialStore(trial.path)
     config = store.config()["env"]
     name = config["env"]
