@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from macob.learning import GrowingIndex
-from macob.learning.index import _distances_coord_major, distances_to
+from macob.learning.distance import distances_coord_major, distances_to
 from macob.learning.nearest import fixed_distance, nearest_of
 from macob.learning.rows import add_rows, rehash, table_size
 from macob.learning.scan import VaryingScan, sq_distances32
@@ -120,7 +120,7 @@ def test_fixed_distance_formula_does_not_depend_on_the_batch():
             diff = rng.normal(size=shape + (dim,)) * rng.choice([1e-9, 1.0, 1e3])
             ref = distances_to(diff)
             assert ref.shape == shape
-            np.testing.assert_array_equal(_distances_coord_major(np.moveaxis(diff, -1, 0).copy()),
+            np.testing.assert_array_equal(distances_coord_major(np.moveaxis(diff, -1, 0).copy()),
                                           ref)
             for i in np.ndindex(shape):  # each difference alone gives the same value
                 assert distances_to(diff[i][None])[0] == ref[i]

@@ -7,11 +7,12 @@ Exactness and determinism
 -------------------------
 Results are those of a brute-force search that orders the stored points by
 ``(distance, insertion index)``: ties (exact duplicates, equal distances) go to the lowest
-insertion index. Returned distances are always computed by one fixed formula,
-`distances_to` (coordinate differences squared and summed in coordinate order, then `sqrt`), on
-the stored coordinates, never taken from a tree. A result therefore depends only on the sequence
-of inserted points, not on how the index is organised inside: adding 1 000 points one at a time
-or as one batch gives bit-identical answers, distances included.
+insertion index (`macob.learning.ties`). Returned distances are always computed by one fixed
+formula, `distances_to` (`macob.learning.distance`: coordinate differences squared and summed in
+coordinate order, then `sqrt`), on the stored coordinates, never taken from a tree. A result
+therefore depends only on the sequence of inserted points, not on how the index is organised
+inside: adding 1 000 points one at a time or as one batch gives bit-identical answers, distances
+included.
 
 Structure
 ---------
@@ -19,34 +20,27 @@ Structure
   is stored once with its number of copies and a linked list of its insertion indices (found
   and inserted through a hash table by the kernels of `macob.learning.rows`). The "object at
   rest" outcome that repeats tens of thousands of times costs one row.
-* The uniques live in at most two static trees (`scipy.spatial.cKDTree` by default; a `big` tree
-  over the oldest uniques and a `mid` tree over more recent ones) plus a brute-force buffer of at
-  most `buffer_size` newest uniques. A full buffer is merged into the mid tree; when the mid tree
-  outgrows ``sqrt(2 * buffer_size * len(big))`` everything is merged into the big tree. Inserts
-  cost O(log n) amortised tree building, a query costs two tree searches and a small brute-force
-  pass.
+* The uniques live in at most two static trees (`macob.learning.trees`: scipy's cKDTree by
+  default; a `big` tree over the oldest uniques and a `mid` tree over more recent ones) plus a
+  brute-force buffer of at most `buffer_size` newest uniques. A full buffer is merged into the
+  mid tree; when the mid tree outgrows ``sqrt(2 * buffer_size * len(big))`` everything is merged
+  into the big tree. Inserts cost O(log n) amortised tree building, a query costs two tree
+  searches and a small brute-force pass.
 * A query asks every part for its nearest uniques, recomputes their distances with the fixed
   formula and keeps the k best entries. Each part also yields a lower bound on the distance of
   everything it did not return (the last tree distance shrunk by a relative 1e-12 margin, far
   larger than the rounding difference between the tree's arithmetic and the fixed formula). When
   the k-th best distance is not strictly below every bound (ties at the boundary), the query is
   redone with more candidates, so the answer is exact in all cases.
-* Why scipy's cKDTree rather than scikit-learn's KDTree (the usual choice): the same
-  static k-d tree, but `KDTree.query` validates its input through scikit-learn's array checks on
-  every call (about 50 us for one point, more than the search itself at 100k points in 6-D), its
-  search is 2 times slower at 100k points in 12-D (k = 11: 680 us against 320 us), and `cKDTree`
-  builds 3 times faster. Each cKDTree is moreover built over a copy of its points in leaf order
-  (`_ScipyTree`): 215 us instead of 320 us in that 12-D case. `backend="sklearn"` is kept for
-  comparison; the answers are identical.
 * Above 32 dimensions (the 93-D flat outcome space) a tree prunes almost nothing, and the "auto"
   backend scans all distinct points instead ("scan": `macob.learning.scan.VaryingScan`, a float32
   pass over the coordinates that vary among the stored points with a rigorous rounding bound;
   the candidates are then re-checked with the fixed formula). The plain "brute" backend does the
   same scan by one float64 BLAS product over every coordinate (|p|^2 - 2 p.q + |q|^2).
 
-`Neighbourhood` is a frozen local copy of the index around a centre point that answers queries
-from nearby points with identical results (used by the LWLR inverse, whose finite-difference and
-line-search points are close together).
+`neighbourhood` returns a `macob.learning.neighbourhood.Neighbourhood`, a frozen local copy of
+the index around a centre point that answers queries from nearby points with identical results
+(used by the LWLR inverse, whose finite-difference and line-search points are close together).
 """
 
 from __future__ import annotations
@@ -56,117 +50,23 @@ import math
 import numpy as np
 
 from macob.learning._blas import one_blas_thread
+from macob.learning.distance import REL, distances_to
 from macob.learning.nearest import nearest_of
+from macob.learning.neighbourhood import Neighbourhood
 from macob.learning.rows import add_rows, rehash, table_size
 from macob.learning.scan import VaryingScan
+from macob.learning.ties import select
+from macob.learning.trees import BACKENDS
 
 __all__ = ["GrowingIndex", "Neighbourhood", "distances_to"]
 
-# Relative safety margin between a tree's own distance arithmetic and the fixed formula.
-_REL = 1e-12
-_NO_UID = np.int64(np.iinfo(np.int64).max)
 _NO_CANDIDATES = np.empty(0, dtype=np.int64)
 _INT = np.int32  # stored indices and counts (half the memory of int64; 2**31 points at most)
 # above this dimension a k-d tree prunes little (a uniform goal in the 93-D flat space is far from
-# every stored outcome): the "auto" backend scans by BLAS instead
+# every stored outcome): the "auto" backend scans instead
 _BRUTE_ABOVE_DIM = 32
 _ADD_ROWS = 4096  # rows inserted together (room for as many new uniques is reserved)
 _BRUTE_ROWS = 16  # queries scanned together by the brute backend (memory: rows x n floats)
-
-
-def distances_to(diff: np.ndarray) -> np.ndarray:
-    """Euclidean norms of `diff` over its last axis, by the one fixed formula of this module.
-
-    diff: (..., dim) float64 coordinate differences. Returns (...) float64: the squares are added
-    in coordinate order with element-wise operations only (no reduction whose summation order
-    could depend on the array's shape), then `sqrt` is taken. Identical inputs give bit-identical
-    outputs whatever the batch shape.
-    """
-    sq = diff * diff
-    if sq.shape[-1] == 1:
-        return np.sqrt(sq[..., 0])
-    acc = sq[..., 0] + sq[..., 1]
-    for j in range(2, sq.shape[-1]):
-        acc += sq[..., j]
-    return np.sqrt(acc, out=acc)
-
-
-def _distances_coord_major(diff_t: np.ndarray) -> np.ndarray:
-    """`distances_to` for differences laid out coordinate first, (dim, ...): the same
-    operations in the same order, so the same values.
-
-    For a C-contiguous block with at least 2 values per coordinate, numpy's reduction over the
-    leading axis is exactly the sequential sum (it adds whole coordinate slices in order) and
-    saves dim - 2 calls; a lone value would be summed pairwise, so it takes the loop.
-    """
-    sq = diff_t * diff_t
-    if len(sq) == 1:
-        return np.sqrt(sq[0])
-    if sq[0].size >= 2 and sq.flags.c_contiguous:
-        acc = np.add.reduce(sq, axis=0)
-    else:
-        acc = sq[0] + sq[1]
-        for j in range(2, len(sq)):
-            acc += sq[j]
-    return np.sqrt(acc, out=acc)
-
-
-class _ScipyTree:
-    """Static tree over (size, dim) points: `scipy.spatial.cKDTree` (the default backend).
-
-    The tree is built twice: the second time over a copy of the points laid out in the first
-    tree's leaf order, so that a leaf's points sit next to each other in memory. The structure
-    is the same; a search reads contiguous memory instead of scattered rows, about 1.5 times
-    faster at 100k points in 12-D. `order` maps the copy's rows back to the caller's.
-    """
-
-    __slots__ = ("tree", "order")
-
-    def __init__(self, points: np.ndarray):
-        from scipy.spatial import cKDTree
-
-        options = {"leafsize": 32, "balanced_tree": False, "compact_nodes": False}
-        self.order = cKDTree(points, **options).indices
-        self.tree = cKDTree(points[self.order], **options)
-
-    def query(self, q: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-        d, i = self.tree.query(q, k=k)
-        if k == 1:
-            d, i = d[:, None], i[:, None]
-        return d, self.order[i]
-
-    def nbytes(self) -> int:
-        """The sorted copy, `order`, and the tree's index permutation and nodes (estimated)."""
-        size, dim = self.tree.data.shape
-        return self.tree.data.nbytes + 2 * self.order.nbytes + _node_bytes(size, dim)
-
-
-class _SklearnTree:
-    """Static tree over (size, dim) points: `sklearn.neighbors.KDTree` (for comparison)."""
-
-    __slots__ = ("tree", "size", "dim")
-
-    def __init__(self, points: np.ndarray):
-        from sklearn.neighbors import KDTree
-
-        self.tree = KDTree(points, leaf_size=40)
-        self.size, self.dim = points.shape
-
-    def query(self, q: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-        return self.tree.query(q, k=k)
-
-    def nbytes(self) -> int:
-        """Its copy of the points, index permutation and nodes (estimated)."""
-        return self.size * (8 * self.dim + 8) + _node_bytes(self.size, self.dim)
-
-
-def _node_bytes(size: int, dim: int) -> int:
-    """Estimated node arrays of a k-d tree over `size` points: one node per ~4 points with its
-    bounding box."""
-    return (size // 8 + 1) * 2 * (8 * 4 + 16 * dim)
-
-
-_BACKENDS = {"scipy": _ScipyTree, "sklearn": _SklearnTree}
 
 
 def _grown(a: np.ndarray, need: int, fill=0) -> np.ndarray:
@@ -198,7 +98,7 @@ class GrowingIndex:
     def __init__(self, dim: int, *, buffer_size: int = 256, backend: str = "auto"):
         if int(dim) != dim or dim < 1:
             raise ValueError(f"GrowingIndex: dim must be a positive integer, got {dim!r}")
-        choices = sorted([*_BACKENDS, "brute", "scan", "auto"])
+        choices = sorted([*BACKENDS, "brute", "scan", "auto"])
         if backend not in choices:
             raise ValueError(f"GrowingIndex: backend must be one of {choices}, got {backend!r}")
         if backend == "auto":
@@ -231,7 +131,7 @@ class GrowingIndex:
         self._b = 0  # brute-force buffer: distinct points [_b, _nu)
 
     def _build(self, lo: int, hi: int):
-        return _BACKENDS[self.backend](self._points[lo:hi])
+        return BACKENDS[self.backend](self._points[lo:hi])
 
     def _compact(self) -> None:
         """Merge the buffer into the mid tree, or everything into the big tree."""
@@ -381,7 +281,7 @@ class GrowingIndex:
             else:
                 td, ti = tree.query(q, kq + 1)
                 u = ti + lo
-                np.minimum(bound, td[:, -1] * (1.0 - _REL), out=bound)
+                np.minimum(bound, td[:, -1] * (1.0 - REL), out=bound)
             us.append(u)
             ds.append(distances_to(self._points[u] - q[:, None, :]))
         nb = self._nu - self._b
@@ -422,7 +322,7 @@ class GrowingIndex:
         kth = np.partition(d2, kq, axis=1)[:, kq]
         rows, cols = np.nonzero(d2 <= (kth + 2.0 * err)[:, None])
         u, d = self._padded(q, rows, cols)
-        return u, d, np.sqrt(np.maximum(kth + err, 0.0)) * (1.0 - _REL)
+        return u, d, np.sqrt(np.maximum(kth + err, 0.0)) * (1.0 - REL)
 
     def _varying_candidates(self, q: np.ndarray, kq: int):
         """`_candidates` by the float32 scan over the varying coordinates (the "scan" backend)."""
@@ -448,60 +348,9 @@ class GrowingIndex:
         d[rows, pos] = distances_to(self._points[cols] - q[rows])
         return u, d
 
-    def _select(self, u: np.ndarray, d: np.ndarray, bound: np.ndarray, k: int,
-                uid_sorted: bool = False):
-        """The k best entries among candidates u (r, c) at exact distances d (r, c).
-
-        uid_sorted: every row of u is increasing (then a stable sort by distance suffices).
-        Returns (dist (r, k), idx (r, k), ok (r,)); ok is False where the k-th distance is not
-        strictly below `bound` (then a point outside the candidates could belong to the answer).
-        """
-        r, c = u.shape
-        if k == 1:
-            dmin = d.min(axis=1)
-            umin = np.where(d == dmin[:, None], u, _NO_UID).min(axis=1)
-            return dmin[:, None], self._first[umin][:, None], dmin < bound
-        if uid_sorted:
-            order = np.argsort(d, axis=1, kind="stable")
-            us = u[0][order] if u.strides[0] == 0 else np.take_along_axis(u, order, axis=1)
-        else:
-            order = np.lexsort((u, d))
-            us = np.take_along_axis(u, order, axis=1)
-        dsrt = np.take_along_axis(d, order, axis=1)
-        if c >= k:
-            if self._max_count == 1:
-                return dsrt[:, :k], self._first[us[:, :k]], dsrt[:, k - 1] < bound
-            simple = (self._count[us[:, :k]] == 1).all(axis=1)
-        else:
-            simple = np.zeros(r, dtype=bool)
-        if simple.all():
-            return dsrt[:, :k], self._first[us[:, :k]], dsrt[:, k - 1] < bound
-        dist = np.empty((r, k))
-        idx = np.empty((r, k), dtype=np.int64)
-        if simple.any():
-            dist[simple] = dsrt[simple, :k]
-            idx[simple] = self._first[us[simple, :k]]
-        g = ~simple
-        dist[g], idx[g] = self._expand(us[g], dsrt[g], k)
-        return dist, idx, dist[:, k - 1] < bound
-
-    def _expand(self, us: np.ndarray, ds: np.ndarray, k: int):
-        """Top-k (distance, insertion index) entries, counting every copy of each candidate."""
-        g, c = us.shape
-        cnt = np.minimum(self._count[us], k)
-        ins = np.full((g, c, k), _NO_UID, dtype=np.int64)
-        cur = self._first[us].astype(np.int64)
-        ins[..., 0] = cur
-        for j in range(1, k):
-            valid = cnt > j
-            if not valid.any():
-                break
-            cur = np.where(valid, self._next[np.where(valid, cur, 0)], 0)
-            ins[..., j] = np.where(valid, cur, _NO_UID)
-        dd = np.where(ins != _NO_UID, ds[..., None], np.inf).reshape(g, c * k)
-        ins = ins.reshape(g, c * k)
-        order = np.lexsort((ins, dd))[:, :k]
-        return np.take_along_axis(dd, order, axis=1), np.take_along_axis(ins, order, axis=1)
+    def _select(self, u: np.ndarray, d: np.ndarray, bound: np.ndarray, k: int):
+        """`macob.learning.ties.select` of candidates u (r, c) at exact distances d (r, c)."""
+        return select(u, d, bound, k, self._first, self._count, self._next, self._max_count)
 
     def _nearest(self, q: np.ndarray):
         """`_knn` of one query q (dim,) for k = 1 in fewer numpy calls (the NN inverse and the
@@ -515,7 +364,7 @@ class GrowingIndex:
                 return None
             td, ti = tree.query(q[None], 2)
             candidates.append(ti[0] + lo)
-            bound = min(bound, td[0, 1] * (1.0 - _REL))
+            bound = min(bound, td[0, 1] * (1.0 - REL))
         if len(candidates) != 1:
             candidates = np.concatenate(candidates) if candidates else _NO_CANDIDATES
         else:
@@ -583,84 +432,3 @@ class GrowingIndex:
         u, d, bound = self._candidates(c[None], max(1, min(int(size), self._nu)))
         members = u[0][d[0] < bound[0]]
         return Neighbourhood(self, c, members, float(bound[0]))
-
-
-class Neighbourhood:
-    """Exact k-NN for queries near a centre, from a frozen subset of an index's distinct points.
-
-    `members` are distinct points of `index`; every other distinct point is at distance >= `bound`
-    from `center`. For a query y at distance delta from the centre, every non-member is at least
-    bound - delta away (triangle inequality), so when y's k-th distance among the members is
-    strictly smaller (with a 1e-12 relative margin), the members give exactly the index's answer,
-    bit for bit: same fixed distance formula, same ordering.
-    """
-
-    __slots__ = ("index", "center", "members", "bound", "_points_t", "_n", "_first")
-
-    def __init__(self, index: GrowingIndex, center: np.ndarray, members: np.ndarray, bound: float):
-        self.index = index
-        self.center = center
-        self.members = np.sort(members)
-        self.bound = bound
-        self._points_t = np.ascontiguousarray(index._points[self.members].T)  # (dim, m)
-        self._n = len(index)
-        self._first = index._first[self.members]  # each member's first insertion index
-
-    def __len__(self) -> int:
-        return len(self.members)
-
-    def may_answer(self, y: np.ndarray) -> bool:
-        """False when `query` certainly answers nothing for the point y (dim,): y lies at least
-        `bound` from the centre (a cheap test before a query)."""
-        off = y - self.center
-        return math.sqrt(off.dot(off)) * (1.0 + _REL) < self.bound
-
-    def nearest(self, y: np.ndarray, k: int):
-        """The k nearest stored points of one point y (dim,), with a gap: (distances (k,),
-        insertion indices (k,), gap), every other stored point lying at least `gap` from y, and
-        the k-th distance strictly below it (distances by the fixed formula, as `query`).
-
-        None when the neighbourhood cannot tell (y too far from the centre, a tie at the k-th
-        distance) or the index holds duplicate points: then ask `query` or the index.
-        """
-        index = self.index
-        if len(index) != self._n:
-            raise RuntimeError("Neighbourhood: the index changed since this neighbourhood was "
-                               "built")
-        m = len(self.members)
-        if index._max_count != 1 or not 1 <= k <= m:
-            return None
-        off = y - self.center
-        bound = (self.bound - math.sqrt(off.dot(off)) * (1.0 + _REL)) * (1.0 - _REL)
-        d = _distances_coord_major(y[:, None] - self._points_t)
-        order = np.argsort(d, kind="stable")  # members are by increasing insertion index
-        gap = min(bound, d[order[k]]) if m > k else bound
-        if not d[order[k - 1]] < gap:
-            return None
-        return d[order[:k]], self._first[order[:k]], gap
-
-    def query(self, y: np.ndarray, k: int):
-        """(distances (q, k), insertion indices (q, k), ok (q,)) for queries y (q, dim).
-
-        Rows where ok is False are not answered (garbage): ask the index itself.
-        """
-        index = self.index
-        if len(index) != self._n:
-            raise RuntimeError("Neighbourhood: the index changed since this neighbourhood was "
-                               "built")
-        q = len(y)
-        k = min(int(k), self._n)
-        if len(self.members) == 0 or k == 0:
-            return np.empty((q, k)), np.empty((q, k), dtype=np.int64), np.zeros(q, dtype=bool)
-        off = y - self.center  # any formula will do here: the margin covers its rounding
-        delta = np.sqrt((off * off).sum(axis=1))
-        bound = (self.bound - delta * (1.0 + _REL)) * (1.0 - _REL)
-        y_t = np.ascontiguousarray(y.T)
-        d = _distances_coord_major(y_t[:, :, None] - self._points_t[:, None, :])
-        if k > 1 and index._max_count == 1 and len(self.members) >= k:
-            # distinct points only, members by increasing number: a stable sort is the order
-            order = np.argsort(d, axis=1, kind="stable")[:, :k]
-            dist = d[np.arange(q)[:, None], order]
-            return dist, self._first[order], dist[:, k - 1] < bound
-        u = np.broadcast_to(self.members, d.shape)
-        return index._select(u, d, bound, k, uid_sorted=True)

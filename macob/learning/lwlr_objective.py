@@ -22,7 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from macob.learning.index import GrowingIndex, Neighbourhood, distances_to
+from macob.learning.distance import distances_to
+from macob.learning.index import GrowingIndex, Neighbourhood
 from macob.learning.lwlr import interpolant_near, lwlr_predict
 
 __all__ = ["FastObjective"]
