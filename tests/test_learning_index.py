@@ -7,7 +7,7 @@ import pytest
 
 from macob.learning import GrowingIndex
 from macob.learning.distance import distances_coord_major, distances_to
-from macob.learning.nearest import fixed_distance, nearest_of
+from macob.learning.nearest import distances_between, distances_of, fixed_distance, nearest_of
 from macob.learning.rows import add_rows, rehash, table_size
 from macob.learning.scan import VaryingScan, sq_distances32
 
@@ -388,3 +388,21 @@ def test_nearest_kernel_uses_the_fixed_formula_bit_for_bit():
             assert nearest(points, np.array([40, 41, 17]), 18, 300, q) == (ref[17], 17)
             assert nearest(points, np.array([41, 40]), 42, 300, q) == (ref[40], 40)
             assert nearest(points, np.empty(0, dtype=np.int64), 0, 300, q) == (ref[5], 5)
+
+
+def test_distance_kernels_use_the_fixed_formula_bit_for_bit():
+    rng = np.random.default_rng(36)
+    for dim in (1, 2, 12, 40):
+        points = rng.normal(size=(200, dim)) * rng.choice([1e-7, 1.0, 1e5], size=(200, 1))
+        queries = rng.normal(size=(3, dim))
+        rows = rng.integers(0, 200, (3, 7))
+        for kernel in (distances_of, distances_of.py_func):
+            np.testing.assert_array_equal(kernel(points, rows, queries),
+                                          distances_to(points[rows] - queries[:, None]))
+            shared = np.broadcast_to(rows[0], (3, 7))  # one candidate set for every query
+            np.testing.assert_array_equal(kernel(points, shared, queries),
+                                          distances_to(points[shared] - queries[:, None]))
+        for kernel in (distances_between, distances_between.py_func):
+            np.testing.assert_array_equal(kernel(points, 50, 120, queries),
+                                          distances_to(queries[:, None] - points[50:120]))
+            assert kernel(points, 9, 9, queries).shape == (3, 0)

@@ -16,7 +16,7 @@ from macob.learning import (
     lwlr_objective,
     minimize_budgeted,
 )
-from macob.learning.lwlr import _interpolate, interpolant_near, lwlr_predict, lwlr_weights
+from macob.learning.lwlr import _interpolate, eigh, interpolant_near, lwlr_predict, lwlr_weights
 
 
 def smooth_map(m):
@@ -537,3 +537,20 @@ def test_lwlr_inverse_fast_equals_plain_on_clustered_data(monkeypatch):
             np.testing.assert_array_equal(fast, model.inverse(goal, plain=True))
     assert routes[0.03].count("interpolant") > 0.5 * len(routes[0.03])
     assert routes[0.3].count("gram") > 0.1 * len(routes[0.3])
+
+
+def test_direct_eigh_equals_numpy_eigh_bit_for_bit():
+    """The LAPACK gufunc called directly gives `numpy.linalg.eigh`'s results exactly, on the
+    weighted Gram matrices of LWLR (graded weights, rank-deficient) and single matrices."""
+    rng = np.random.default_rng(14)
+    for r, q, rank in ((10, 13, 10), (10, 13, 4), (13, 1, 13), (3, 5, 2), (1, 2, 1)):
+        x = rng.normal(size=(q, r, rank)) * np.logspace(0, -6, r)[:, None]
+        a = x @ x.transpose(0, 2, 1)
+        for stack in (a, a[0]):
+            direct, public = eigh(stack), np.linalg.eigh(stack)
+            assert direct[0].shape == stack.shape[:-1] and direct[1].shape == stack.shape
+            np.testing.assert_array_equal(direct[0], public[0])
+            np.testing.assert_array_equal(direct[1], public[1])
+            np.testing.assert_array_equal(eigh(stack, direct=False)[0], public[0])
+    with pytest.warns(RuntimeWarning), pytest.raises(np.linalg.LinAlgError):
+        eigh(np.full((3, 3), np.nan))

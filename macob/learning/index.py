@@ -51,7 +51,7 @@ import numpy as np
 
 from macob.learning._blas import one_blas_thread
 from macob.learning.distance import REL, distances_to
-from macob.learning.nearest import nearest_of
+from macob.learning.nearest import distances_between, distances_of, nearest_of
 from macob.learning.neighbourhood import Neighbourhood
 from macob.learning.rows import add_rows, rehash, table_size
 from macob.learning.scan import VaryingScan
@@ -283,10 +283,10 @@ class GrowingIndex:
                 u = ti + lo
                 np.minimum(bound, td[:, -1] * (1.0 - REL), out=bound)
             us.append(u)
-            ds.append(distances_to(self._points[u] - q[:, None, :]))
+            ds.append(distances_of(self._points, u, q))
         nb = self._nu - self._b
         if nb:
-            d = distances_to(q[:, None, :] - self._points[self._b:self._nu][None])
+            d = distances_between(self._points, self._b, self._nu, q)
             if nb <= 2 * (kq + 1):
                 us.append(np.broadcast_to(np.arange(self._b, self._nu), (r, nb)))
                 ds.append(d)

@@ -59,11 +59,33 @@ import math
 
 import numpy as np
 
-__all__ = ["interpolant_near", "lwlr_predict", "lwlr_weights"]
+try:  # numpy's own LAPACK gufunc behind `numpy.linalg.eigh`: a private name, maybe absent
+    from numpy.linalg._umath_linalg import eigh_lo as _EIGH_LO
+except ImportError:  # pragma: no cover
+    _EIGH_LO = None
+
+__all__ = ["eigh", "interpolant_near", "lwlr_predict", "lwlr_weights"]
 
 RCOND = 1e-15
 _MARGIN = 1e3  # the interpolant is used only this far above the cutoff
 _NO_ID = np.int64(np.iinfo(np.int64).max)
+
+
+def eigh(a: np.ndarray, direct: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """`numpy.linalg.eigh(a)` of a float64 stack (..., r, r) of symmetric matrices: (ascending
+    eigenvalues (..., r), eigenvectors (..., r, r)), bit for bit.
+
+    direct: call the LAPACK routine numpy's `eigh` calls (its gufunc `eigh_lo`, the lower
+    triangle) without the wrapper's argument checks and error-state context, the same
+    computation; a result with a NaN eigenvalue (LAPACK did not converge) is recomputed by
+    `numpy.linalg.eigh`, which then raises its LinAlgError. direct=False, or a numpy without
+    that gufunc, calls `numpy.linalg.eigh` itself.
+    """
+    if direct and _EIGH_LO is not None:
+        lam, u = _EIGH_LO(a, signature="d->dd")
+        if not np.isnan(lam).any():
+            return lam, u
+    return tuple(np.linalg.eigh(a))
 
 
 def _raw_weights(dist: np.ndarray, sigma: float, motor_dim: int):
@@ -115,7 +137,7 @@ def _gram_predict(w, motor_nb, sensory_nb, query):
     docstring). Shapes as in `lwlr_predict`, with w (q, k) the final weights."""
     z, wy = _weighted(w, motor_nb, sensory_nb)
     zt = z.transpose(0, 2, 1)
-    lam, u = np.linalg.eigh(z @ zt)  # ascending eigenvalues of the (q, k, k) Gram matrix
+    lam, u = eigh(z @ zt)  # ascending eigenvalues of the (q, k, k) Gram matrix
     inv = np.divide(1.0, lam, out=np.zeros_like(lam), where=lam > RCOND * lam[:, -1:])
     a = ((_augmented(query) @ zt) @ u) * inv[:, None, :]  # (1, m_q) Z^T U diag(1 / lambda)
     return ((a @ u.transpose(0, 2, 1)) @ wy)[:, 0]
@@ -143,7 +165,7 @@ def _interpolant(motor_rows: np.ndarray, sensory_rows: np.ndarray):
     (B (motor_dim + 1, sensory_dim) or None, lambda_min, lambda_max) with lambda the
     eigenvalues of X X^T, X = (1, m); B is None when X X^T is singular."""
     x = _augmented(motor_rows)[:, 0]  # X = (1, m), (r, motor_dim + 1)
-    lam, u = np.linalg.eigh(x @ x.T)
+    lam, u = eigh(x @ x.T)
     if not lam[0] > 0:
         return None, lam[0], lam[-1]
     return x.T @ ((u / lam) @ (u.T @ sensory_rows)), lam[0], lam[-1]

@@ -22,9 +22,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from macob.learning.distance import distances_to
 from macob.learning.index import GrowingIndex, Neighbourhood
 from macob.learning.lwlr import interpolant_near, lwlr_predict
+from macob.learning.nearest import distances_of
 
 __all__ = ["FastObjective"]
 
@@ -84,9 +84,9 @@ class FastObjective:
         `interpolant_near` proved to be the points idx (k,): as `index.query`, each row's
         neighbours by distance, ties by insertion index."""
         idx = np.sort(idx)
-        d = distances_to(x[:, None, :] - self.motor[idx][None])
+        d = distances_of(self.motor, np.broadcast_to(idx, (len(x), len(idx))), x)
         order = np.argsort(d, axis=1, kind="stable")
-        return np.take_along_axis(d, order, axis=1), idx[order]
+        return d[np.arange(len(x))[:, None], order], idx[order]
 
     def _fetch(self, y: np.ndarray) -> Neighbourhood:
         size = self.k + 1 if self.batches in _SMALL else self.neighbourhood_size

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from macob.learning.distance import REL, distances_coord_major
+from macob.learning.nearest import distances_between
 from macob.learning.ties import select
 
 if TYPE_CHECKING:  # the index imports this module
@@ -34,14 +35,15 @@ class Neighbourhood:
     bit for bit: same fixed distance formula, same ordering.
     """
 
-    __slots__ = ("index", "center", "members", "bound", "_points_t", "_n", "_first")
+    __slots__ = ("index", "center", "members", "bound", "_points", "_points_t", "_n", "_first")
 
     def __init__(self, index: GrowingIndex, center: np.ndarray, members: np.ndarray, bound: float):
         self.index = index
         self.center = center
         self.members = np.sort(members)
         self.bound = bound
-        self._points_t = np.ascontiguousarray(index._points[self.members].T)  # (dim, m)
+        self._points = index._points[self.members]  # (m, dim)
+        self._points_t = np.ascontiguousarray(self._points.T)  # (dim, m)
         self._n = len(index)
         self._first = index._first[self.members]  # each member's first insertion index
 
@@ -71,7 +73,7 @@ class Neighbourhood:
             return None
         off = y - self.center
         bound = (self.bound - math.sqrt(off.dot(off)) * (1.0 + REL)) * (1.0 - REL)
-        d = distances_coord_major(y[:, None] - self._points_t)
+        d = distances_between(self._points, 0, m, y[None])[0]
         order = np.argsort(d, kind="stable")  # members are by increasing insertion index
         gap = min(bound, d[order[k]]) if m > k else bound
         if not d[order[k - 1]] < gap:
