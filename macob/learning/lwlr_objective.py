@@ -84,7 +84,7 @@ class FastObjective:
         `interpolant_near` proved to be the points idx (k,): as `index.query`, each row's
         neighbours by distance, ties by insertion index."""
         idx = np.sort(idx)
-        d = distances_of(self.motor, np.broadcast_to(idx, (len(x), len(idx))), x)
+        d = distances_of(self.motor, np.repeat(idx[None], len(x), axis=0), x)
         order = np.argsort(d, axis=1, kind="stable")
         return d[np.arange(len(x))[:, None], order], idx[order]
 
