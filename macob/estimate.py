@@ -3,7 +3,8 @@ honest time left from the start.
 
 The per-iteration costs are those measured on one core in docs/results/speed.md (2026-12-15):
 an architecture's cost per iteration at 10,000 and 100,000 points of its database on the
-reference environment, a movement's extra cost in each physics backend, and the cost of one
+reference environment (the LWLR rows: the earlier figures times the old-against-new ratio
+measured in one run), a movement's extra cost in each physics backend, and the cost of one
 inverse of each exploitation model in the evaluation. Between and beyond the two sizes the cost
 per iteration is taken as linear in the number of points.
 """
@@ -16,11 +17,11 @@ from macob.conditions import TrialSpec
 ARCH_MS = {
     "RmB": (0.07, 0.075),
     "F-NN-RGB": (1.1, 4.2),
-    "F-LWLR-RGB": (5.9, 10.0),
+    "F-LWLR-RGB": (5.6, 9.5),
     "M-NN-RMB": (0.25, 0.34),
     "M-NN-AMB": (0.33, 0.55),
-    "M-LWLR-RMB": (2.2, 2.7),
-    "M-LWLR-AMB": (4.0, 4.4),
+    "M-LWLR-RMB": (1.9, 2.3),
+    "M-LWLR-AMB": (3.4, 3.8),
 }
 # ms added to a movement by the backend, on top of the reference environment's
 ENV_MS = {"reference": 0.0, "mujoco": 0.7, "mujoco-3d": 0.9, "mujoco-contact": 2.5,
