@@ -25,12 +25,10 @@ LAZY = {
     ("macob.envs.render", "mujoco.glfw"): "the OpenGL backend chosen at run time",
     ("macob.report.figures", "matplotlib"): "pyplot's backend (Agg) set only to draw a figure",
     ("macob.report.figures", "matplotlib.pyplot"): "pyplot's backend (Agg) set only to draw",
-    # Temporary, until branch `speed` rewrites macob/learning (issue 13, item 4):
-    ("macob.learning._blas", "threadpoolctl"): "branch speed",
-    ("macob.learning.index", "scipy.spatial"): "branch speed",
-    ("macob.learning.index", "sklearn.neighbors"): "branch speed",
-    ("macob.learning.lbfgs", "scipy.optimize"): "branch speed",
-    ("macob.learning.lbfgs", "scipy.optimize._lbfgsb_py"): "branch speed",
+    ("macob.learning.trees", "sklearn.neighbors"): "scikit-learn: only a comparison backend",
+    ("macob.learning.lbfgs", "scipy.optimize"): "SciPy's private L-BFGS-B: absent selects the "
+                                                 "public path",
+    ("macob.learning.lbfgs", "scipy.optimize._lbfgsb_py"): "SciPy's private L-BFGS-B messages",
 }
 
 # The downstream end of the data flow (scene -> env -> explorer -> store -> evaluation -> report
@@ -47,26 +45,45 @@ def module_name(path: Path) -> str:
 MODULES = {module_name(p): p for p in sorted(PACKAGE.rglob("*.py"))}
 
 
+def _is_type_checking(node) -> bool:
+    return isinstance(node, ast.If) and isinstance(node.test, ast.Name) and \
+        node.test.id == "TYPE_CHECKING"
+
+
+def _import_nodes(node, in_function=False):
+    """(import statement, inside a function?) under `node`; imports only for type checkers
+    (`if TYPE_CHECKING:`) are skipped: they run at no time."""
+    for child in ast.iter_child_nodes(node):
+        if _is_type_checking(child):
+            for other in child.orelse:
+                yield from _import_nodes(ast.Module(body=[other], type_ignores=[]), in_function)
+        elif isinstance(child, (ast.Import, ast.ImportFrom)):
+            yield child, in_function
+        else:
+            yield from _import_nodes(child, in_function or isinstance(
+                child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)))
+
+
 def imports(name: str) -> list[tuple[str, bool]]:
-    """(imported module, at the top of the module?) for every import statement of `name`.
+    """(imported module, at module level?) for every import statement of `name`; module level
+    includes a `try:` around an optional import.
 
     `from a import b` imports the module a.b when it is one, else a.
     """
     tree = ast.parse(MODULES[name].read_text())
-    top = {id(node) for node in tree.body}
     package = name if MODULES[name].name == "__init__.py" else name.rpartition(".")[0]
     found = []
-    for node in ast.walk(tree):
+    for node, in_function in _import_nodes(tree):
         if isinstance(node, ast.Import):
-            found += [(alias.name, id(node) in top) for alias in node.names]
-        elif isinstance(node, ast.ImportFrom):
+            found += [(alias.name, not in_function) for alias in node.names]
+        else:
             base = node.module or ""
             if node.level:
                 anchor = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
                 base = f"{anchor}.{base}" if base else anchor
             for alias in node.names:
                 target = f"{base}.{alias.name}"
-                found.append((target if target in MODULES else base, id(node) in top))
+                found.append((target if target in MODULES else base, not in_function))
     return found
 
 
@@ -106,6 +123,8 @@ def test_the_walk_sees_every_module_and_its_imports():
     assert ("macob.report.montage", True) in imports("macob.report.video")   # from pkg import mod
     assert ("matplotlib.pyplot", False) in imports("macob.report.figures")   # function-local
     assert "macob.sweep_record" in graph()["macob.sweep"]
+    assert "macob.learning.index" not in graph()["macob.learning.neighbourhood"]  # TYPE_CHECKING
+    assert ("numpy.linalg._umath_linalg", True) in imports("macob.learning.lwlr")  # try: at top
 
 
 def test_the_cycle_finder_finds_cycles():

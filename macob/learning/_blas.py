@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import contextlib
+from threadpoolctl import ThreadpoolController
 
-_controller = None
+_controller = None  # made at first use, when the BLAS libraries are loaded
 
 
 def one_blas_thread():
@@ -13,16 +13,9 @@ def one_blas_thread():
     The L-BFGS-B driver makes thousands of tiny BLAS calls and the k-NN scan medium ones; a
     multi-threaded OpenBLAS wakes its threads for some of them, which on a busy machine costs
     more than the products (docs/design.md). The limit is process-wide while it lasts and
-    restored afterwards. Without threadpoolctl (installed with scikit-learn) this does nothing.
+    restored afterwards.
     """
     global _controller
     if _controller is None:
-        try:
-            from threadpoolctl import ThreadpoolController
-        except ImportError:  # pragma: no cover
-            _controller = False
-        else:
-            _controller = ThreadpoolController()
-    if _controller is False:  # pragma: no cover
-        return contextlib.nullcontext()
+        _controller = ThreadpoolController()
     return _controller.limit(limits=1, user_api="blas")
