@@ -156,3 +156,35 @@ def test_cli_report(swept, tmp_path, capsys):
     assert str(swept / "table1.csv") in printed and str(swept / "exploration.png") in printed
     assert main(["report", str(tmp_path / "nothing")]) == 2
     assert "not a sweep directory" in capsys.readouterr().err
+
+
+def test_fidelity_counts_the_medians_within_the_tolerances(swept):
+    t1 = {r["condition"]: r for r in read_csv(swept / "table1.csv")}
+    t2 = {r["condition"]: r for r in read_csv(swept / "table2.csv")}
+    rows = read_csv(swept / "fidelity.csv")
+    assert [r["condition"] for r in rows] == list(t1)
+    for row in rows:
+        cells = float(t1[row["condition"]]["median"]) / float(
+            t1[row["condition"]]["paper_median"])
+        error = float(t2[row["condition"]]["NN"]) / float(t2[row["condition"]]["paper_NN"])
+        assert float(row["cells_ratio"]) == pytest.approx(cells)
+        assert row["cells_within"] == str(0.75 <= cells <= 1.25)
+        assert float(row["nn_error_ratio"]) == pytest.approx(error)
+        assert row["nn_error_within"] == str(1 / 1.5 <= error <= 1.5)
+    within = sum(r["cells_within"] == "True" for r in rows)
+    text = (swept / "report.md").read_text()
+    assert f"(within +-25%: **{within} of {len(rows)}** conditions)" in text
+
+
+def test_fidelity_rows_on_known_values():
+    def one(median, paper_median):
+        return {"condition": "c", "architecture": "a", "noise": 0.0, "trials": 1,
+                "median": median, "paper_median": paper_median}
+
+    t1 = [one(125, 100), one(126, 100), one(None, 100), one(10, None)]
+    t2 = [{"NN": 0.15, "paper_NN": 0.1}, {"NN": 0.066, "paper_NN": 0.1},
+          {"NN": None, "paper_NN": 0.1}, {"NN": 0.1}]
+    rows = report.fidelity_rows(t1, t2)
+    assert [r["cells_within"] for r in rows] == [True, False, None, None]
+    assert [r["nn_error_within"] for r in rows] == [True, False, None, None]
+    assert rows[0]["cells_ratio"] == 1.25 and rows[1]["nn_error_ratio"] == pytest.approx(0.66)

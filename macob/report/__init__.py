@@ -45,6 +45,7 @@ from macob.report.results import ConditionResult, TrialResult, collect
 from macob.report.tables import (
     competence_curve_rows,
     exploration_curve_rows,
+    fidelity_rows,
     noise_label,
     noise_title,
     table_i_rows,
@@ -58,7 +59,8 @@ from macob.report.write import main_summary, write_report
 __all__ = [
     "ARCH_STYLES", "FAMILY_COLOURS", "OBJECT_COLOURS", "UNITS", "VIDEO", "ConditionResult",
     "TrialResult", "collect", "competence_curve_rows", "exploration_curve_rows",
-    "figure_competence", "figure_end_positions", "figure_exploration", "figure_interests",
+    "fidelity_rows", "figure_competence", "figure_end_positions", "figure_exploration",
+    "figure_interests",
     "main_summary", "module_colours", "noise_label", "noise_title", "plot_competence",
     "plot_end_positions", "plot_exploration", "plot_interests", "render_tool_use",
     "table_i_rows", "table_ii_rows", "to_csv", "trial_rows", "write_report",

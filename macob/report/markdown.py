@@ -1,7 +1,8 @@
 """The prose of report.md, one function per section, each a list of lines.
 
-`report_markdown(...)` joins them in the report's order: the study, Table I, Table II, the
-statistics, the figures, the video, the run time and the files.
+`report_markdown(...)` joins them in the report's order: the study, Table I, Table II, how
+close their medians are to the paper's, the statistics, the figures, the video, the run time
+and the files.
 """
 
 from __future__ import annotations
@@ -13,7 +14,13 @@ from macob.evaluate import paper
 from macob.evaluate.claims import LENGTH_NOTE, summarise
 from macob.evaluate.stats import format_p
 from macob.report.results import ConditionResult
-from macob.report.tables import fmt, md_table, noise_label
+from macob.report.tables import (
+    TABLE_I_TOLERANCE,
+    TABLE_II_FACTOR,
+    fmt,
+    md_table,
+    noise_label,
+)
 
 CAPTIONS = {
     "fig3": "Fig. 3: end positions of magnetic1 (blue) and hookloop1 (green) at every "
@@ -149,6 +156,27 @@ def claims_lines(study: Study, central: list[dict], tests: list[dict]) -> list[s
     return md + [""]
 
 
+def fidelity_lines(fidelity: list[dict]) -> list[str]:
+    """How close the medians are to the paper's (`tables.fidelity_rows`), with the counts."""
+    def mark(ratio, within):
+        return "–" if ratio is None else f"{ratio:.2f} ({'yes' if within else 'no'})"
+
+    cells = [r["cells_within"] for r in fidelity if r["cells_within"] is not None]
+    errors = [r["nn_error_within"] for r in fidelity if r["nn_error_within"] is not None]
+    return ["## Against the paper's medians", "",
+            f"macob's median over the paper's: Table I cells (within +-{TABLE_I_TOLERANCE:.0%}: "
+            f"**{sum(cells)} of {len(cells)}** conditions) and Table II NN-exploitation error "
+            f"(within a factor {TABLE_II_FACTOR:g}: **{sum(errors)} of {len(errors)}**). "
+            "The paper's medians are of 100 trials of 100,000 iterations; a shorter or smaller "
+            "study is expected to fall short (fewer cells, larger errors).", "",
+            md_table(["architecture", "noise", "trials", "Table I cells / paper",
+                      "Table II NN error / paper"],
+                     [[r["architecture"], noise_label(r["noise"]), r["trials"],
+                       mark(r["cells_ratio"], r["cells_within"]),
+                       mark(r["nn_error_ratio"], r["nn_error_within"])] for r in fidelity]),
+            ""]
+
+
 def figure_lines(figures: dict[str, str | None]) -> list[str]:
     """The figures written ({key: file name or None}), each with its caption (CAPTIONS)."""
     md = ["", "## Figures", ""]
@@ -187,11 +215,11 @@ def runtime_lines(conditions: list[ConditionResult], history: list[dict]) -> lis
 
 
 def report_markdown(study: Study, conditions: list[ConditionResult], models, *, t1, t2,
-                    central, tests, figures, video_line: str, history: list[dict],
-                    files) -> str:
+                    fidelity, central, tests, figures, video_line: str,
+                    history: list[dict], files) -> str:
     """The whole of report.md: the sections above, then the video line and the file links."""
     md = study_lines(study, conditions)
-    md += table_i_lines(t1) + table_ii_lines(t2, models)
+    md += table_i_lines(t1) + table_ii_lines(t2, models) + fidelity_lines(fidelity)
     md += claims_lines(study, central, tests)
     md += figure_lines(figures)
     md += ["## Video", "", video_line, ""]

@@ -2,6 +2,7 @@
 
     table_i_rows              cells reached: min, Q1, median, Q3, max per condition, + paper
     table_ii_rows             median competence error per condition and model, + paper
+    fidelity_rows             macob's medians over the paper's, within the issue's tolerances?
     trial_rows                per trial: seed, cells per space, median error per model, seconds
     exploration_curve_rows    cells vs iterations per condition: median, Q1, Q3
     competence_curve_rows     median error vs iterations per condition and model
@@ -61,6 +62,33 @@ def table_ii_rows(conditions: list[ConditionResult], models) -> list[dict]:
                           if result.trials else None)
             row[f"paper_{model}"] = paper.table_ii(c.arch, c.noise, model)
         rows.append(row)
+    return rows
+
+
+TABLE_I_TOLERANCE = 0.25   # Table I median within +-25% of the paper's (issue #15's target)
+TABLE_II_FACTOR = 1.5      # Table II NN median within a factor 1.5 of the paper's
+
+
+def fidelity_rows(t1: list[dict], t2: list[dict]) -> list[dict]:
+    """Per condition, macob's medians over the paper's: Table I cells (within +-25%?) and Table
+    II NN-exploitation error (within a factor 1.5?); None where a value is missing.
+
+    t1, t2: rows of `table_i_rows` and `table_ii_rows` (same conditions, same order).
+    """
+    rows = []
+    for one, two in zip(t1, t2, strict=True):
+        cells = (one["median"] / one["paper_median"]
+                 if one["median"] is not None and one["paper_median"] else None)
+        error = (two["NN"] / two["paper_NN"]
+                 if two.get("NN") is not None and two.get("paper_NN") else None)
+        rows.append({
+            "condition": one["condition"], "architecture": one["architecture"],
+            "noise": one["noise"], "trials": one["trials"],
+            "cells_ratio": cells,
+            "cells_within": None if cells is None else abs(cells - 1) <= TABLE_I_TOLERANCE,
+            "nn_error_ratio": error,
+            "nn_error_within": None if error is None else
+            1 / TABLE_II_FACTOR <= error <= TABLE_II_FACTOR})
     return rows
 
 

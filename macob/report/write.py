@@ -19,6 +19,7 @@ from macob.report.results import collect
 from macob.report.tables import (
     competence_curve_rows,
     exploration_curve_rows,
+    fidelity_rows,
     table_i_rows,
     table_ii_rows,
     to_csv,
@@ -36,8 +37,9 @@ def write_report(out: str | Path, video: bool = True) -> Path:
     t1, t2 = table_i_rows(conditions), table_ii_rows(conditions, models)
     central = central_claim_rows(conditions, models)
     tests = paper_claim_rows(conditions, models)
+    fidelity = fidelity_rows(t1, t2)
     c_curves = competence_curve_rows(conditions, models)
-    files = {"table1.csv": t1, "table2.csv": t2,
+    files = {"table1.csv": t1, "table2.csv": t2, "fidelity.csv": fidelity,
              "mannwhitney.csv": [{"source": "central", **r} for r in central]
              + [{"source": "paper", **r} for r in tests],
              "trials.csv": trial_rows(conditions, models),
@@ -58,9 +60,9 @@ def write_report(out: str | Path, video: bool = True) -> Path:
         video_line = "Video not rendered (disabled)."
     report = out / "report.md"
     write_text(report, report_markdown(
-        study, conditions, models, t1=t1, t2=t2, central=central, tests=tests, figures=figures,
-        video_line=video_line, history=read_json(out / SWEEP_FILE).get("runs", []),
-        files=files))
+        study, conditions, models, t1=t1, t2=t2, fidelity=fidelity, central=central,
+        tests=tests, figures=figures, video_line=video_line,
+        history=read_json(out / SWEEP_FILE).get("runs", []), files=files))
     write_json(out / "report.json", {"figures": figures, "video": video_line,
                                      "files": list(files),
                                      "trials": sum(len(r.trials) for r in conditions)})
