@@ -83,11 +83,11 @@
       <default class="link">
         <joint type="hinge" axis="0 0 1" range="-3.141592653589793 3.141592653589793"
                armature="1" damping="0"/>
-        <geom type="capsule" size="0.02" rgba="0.45 0.45 0.5 1" mass="0.1"/>
+        <geom type="capsule" size="0.02" rgba="0.8 0.12 0.1 1" mass="0.1"/>
       </default>
       <default class="finger">
         <joint type="slide" axis="1 0 0" range="0 0.03" armature="0.1"/>
-        <geom type="box" size="0.006 0.03 0.01" rgba="0.25 0.25 0.3 1" mass="0.01"
+        <geom type="box" size="0.006 0.03 0.01" rgba="0.45 0.06 0.05 1" mass="0.01"
               contype="4" conaffinity="0"/>
       </default>
       <default class="stick">
@@ -125,9 +125,11 @@
     <light name="top_light" pos="0 0.5 4" dir="0 0 -1" directional="true"/>
     <geom name="floor" type="plane" pos="0 0.5 -0.05" size="2.2 2.2 0.1" rgba="0.96 0.96 0.93 1"
           contype="0" conaffinity="0"/>
-    <!-- orthographic, straight down: fovy is the visible height in metres; x and y in
-         [-1.6, 1.6] and [-1.55, 1.65] hold every rest position and the reach of a held stick -->
-    <camera name="top" pos="0 0.05 4" xyaxes="1 0 0 0 1 0" projection="orthographic" fovy="3.2"/>
+    <!-- orthographic, straight down: fovy is the visible height in metres, y in [-1.05, 1.75]
+         (the base at the bottom, as in the paper's Fig. 1): the whole arm in any pose (it
+         reaches 1.03 m), every rest position and where a held stick takes the objects; x in
+         [-1.4, 1.4] in a square frame, [-1.87, 1.87] in a 4:3 one -->
+    <camera name="top" pos="0 0.35 4" xyaxes="1 0 0 0 1 0" projection="orthographic" fovy="2.8"/>
 
     <body name="link1" childclass="link" pos="0 0 0">
       <joint name="joint1"/>

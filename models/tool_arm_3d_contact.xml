@@ -86,11 +86,11 @@
       <default class="link">
         <joint type="hinge" axis="0 -1 0" range="-3.141592653589793 3.141592653589793"
                armature="1" damping="0"/>
-        <geom type="capsule" size="0.02" rgba="0.45 0.45 0.5 1" mass="0.1"/>
+        <geom type="capsule" size="0.02" rgba="0.8 0.12 0.1 1" mass="0.1"/>
       </default>
       <default class="finger">
         <joint type="slide" axis="1 0 0" range="0 0.03" armature="0.1"/>
-        <geom type="box" size="0.006 0.012 0.03" rgba="0.25 0.25 0.3 1" mass="0.01"
+        <geom type="box" size="0.006 0.012 0.03" rgba="0.45 0.06 0.05 1" mass="0.01"
               contype="4" conaffinity="0"/>
       </default>
       <default class="stick">
@@ -127,17 +127,17 @@
     <light name="top_light" pos="0 0 4" dir="0.3 0.4 -1" directional="true"
            diffuse="0.55 0.55 0.55" castshadow="false"/>
     <geom name="table" type="box" pos="0 0.1 -0.045" size="1.45 1.1 0.025"
-          rgba="0.93 0.9 0.82 0.55" contype="8" conaffinity="0" friction="0.5"
+          rgba="0.88 0.9 0.93 0.55" contype="8" conaffinity="0" friction="0.5"
           solref="0.005 1"/>
-    <geom name="floor" type="plane" pos="0 0 -0.8" size="8 8 0.1" rgba="0.78 0.78 0.76 1"
+    <geom name="floor" type="plane" pos="0 0 -0.8" size="8 8 0.1" rgba="0.5 0.52 0.55 1"
           contype="8" conaffinity="0" friction="0.5" solref="0.005 1"/>
     <geom name="base" type="cylinder" pos="0 0 -0.01" size="0.07 0.01" rgba="0.3 0.3 0.33 1"
           contype="0" conaffinity="0"/>
-    <!-- perspective, from the front-top (behind and to the right of the arm, looking forward
-         and down at (-0.1, 0.1, 0.25)): the table, the arm and a held stick's reach fit in a
-         square frame -->
-    <camera name="perspective" pos="0.9 -3.5 2.3" fovy="45"
-            xyaxes="0.963518 0.267644 0 -0.128743 0.463474 0.876708"/>
+    <!-- perspective, from the front-top (in front of the arm, a little to the right, looking
+         forward and down at the base): the whole table, the arm and a held stick's reach fill
+         a square frame, with no sky -->
+    <camera name="perspective" pos="0.2 -2.3 3.0" fovy="47"
+            xyaxes="0.996241 0.08663 0 -0.068654 0.789519 0.609875"/>
     <!-- orthographic, straight down: fovy is the visible height in metres -->
     <camera name="top" pos="0 0.1 4" xyaxes="1 0 0 0 1 0" projection="orthographic" fovy="3.3"/>
 

@@ -295,11 +295,11 @@ def test_a_movement_does_not_depend_on_the_ones_before(name, tools):
 
 @pytest.mark.parametrize("name", ["mujoco-contact", "mujoco-3d-contact"])
 def test_the_arm_only_prefix_is_the_contact_model(name):
-    """Movements that grasp nothing end on the arm-only model (fingers simulated there too);
-    the whole contact model moves the arm and the fingers the same, to rounding."""
+    """Movements that grasp nothing end on the arm-only model; the whole contact model moves
+    the arm the same, to rounding."""
     env = make_env(name, seed=0)
     assert env.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_ISLAND == 0
-    assert len(env.world.fingers) == len(env._arm.fingers) == 2   # (simulated fingers)
+    assert len(env.world.fingers) == len(env._arm.fingers) == 0   # (frozen fingers)
     keep = [True] * N_STEPS
     fast = 0
     for m in np.random.default_rng(2).uniform(-1, 1, (20, env.motor_dim)):
@@ -314,6 +314,28 @@ def test_the_arm_only_prefix_is_the_contact_model(name):
         np.testing.assert_allclose(hand, full_hand, rtol=0, atol=1e-12)
         np.testing.assert_allclose(joints, full_joints, rtol=0, atol=1e-12)
     assert fast >= 15
+
+
+@pytest.mark.parametrize("name", ["mujoco-contact", "mujoco-3d-contact"])
+def test_the_finger_boxes_stay_on_the_hand(name, tools):
+    """The hand's colliding boxes keep their place on the last link through violent movements
+    (simulated on slide joints, they were flung up to 1.9 m away, into objects)."""
+    env = make_env(name, seed=0)
+    m, d = env.model, env.data
+    boxes = [g for g in range(m.ngeom) if m.geom_contype[g] == 4]
+    assert [m.geom(g).name for g in boxes] == ["finger_left", "finger_right"]
+    motor = tools[0][:10] if env.motor_dim == 12 else GRASPS_3D
+    motor = np.vstack([motor, np.random.default_rng(7).uniform(-1, 1, (10, env.motor_dim))])
+    gaps = []
+    for command in motor:
+        log: list = []
+        env._run_contact(env.targets(command[None])[0], [True] * N_STEPS, env._walk(), log)
+        for qpos, _ in log:
+            d.qpos[:] = qpos
+            mujoco.mj_kinematics(m, d)
+            gaps.append(np.linalg.norm(d.geom_xpos[boxes] - d.site_xpos[env.world.hand], axis=1))
+    gaps = np.array(gaps)
+    np.testing.assert_allclose(gaps, np.broadcast_to(gaps[0], gaps.shape), rtol=0, atol=1e-9)
 
 
 def test_the_contact_study_file():

@@ -24,10 +24,10 @@ touches at rest: checked when the environment is built), so a movement starts on
 model as in "mujoco" (`MujocoEnv._run`); one whose simulated hand closes the gripper near a
 stick's rest handle is run again from its start on the whole contact model (`_run_tools`), so
 every outcome is that model's simulation of the whole movement (to rounding: the arm moves the
-same in both models until it grasps). The models come from `compile_contact_models`: unlike the
-rule-based worlds' they simulate the fingers (joints, servos, masses: the finger boxes collide
-with objects) and keep MuJoCo's islands on (the 3-D scene's resting sticks and objects sleep
-until something wakes them). A blow-up raises `SimulationError`.
+same in both models until it grasps). The models come from `compile_contact_models`: as in the
+rule-based worlds the fingers are frozen on the last link (their boxes collide with objects), but
+MuJoCo's islands stay on (the 3-D scene's resting sticks and objects sleep until something wakes
+them). A blow-up raises `SimulationError`.
 """
 
 from __future__ import annotations
@@ -221,8 +221,8 @@ class ContactEnv(MujocoEnv):
         self.reset_physics()
 
     def _hand_radius(self) -> float:
-        """How far the colliding geoms of the arm reach beyond the hand site (m), the fingers
-        open (their boxes' farthest corners; other geoms their bounding spheres)."""
+        """How far the colliding geoms of the arm reach beyond the hand site (m): the frozen
+        finger boxes' farthest corners (other geoms their bounding spheres)."""
         m, d = self.model, self.data
         hand = d.site_xpos[self.world.hand]
         out = 0.0

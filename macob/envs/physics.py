@@ -6,8 +6,8 @@ it), the arm's joints are unlimited (their servo targets are within [-pi, pi]), 
 integrator, timestep, servo gains and equality solref / solimp are this module's settings.
 `compile_models` gives the whole scene's model and its arm-only copy, `compile_tool_model` the
 model of a movement that grasps (the arm, the sticks and the objects a stick can catch).
-`compile_contact_models` gives the contact worlds' pair (`macob.envs.contact`): there the
-fingers are simulated as the scene has them (their boxes collide with objects) and MuJoCo's
+`compile_contact_models` gives the contact worlds' pair (`macob.envs.contact`): the same edits
+(the frozen fingers' boxes collide with objects there, as the scene's contype says), but MuJoCo's
 islands stay on (the 3-D contact scene puts its resting bodies to sleep, which needs them).
 
 Physics defaults (measured on the 2-core CPU machines with MuJoCo 4.0.1; figures in
@@ -161,16 +161,15 @@ def _one_island(model: mujoco.MjModel):
     model.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)
 
 
-def _edited(scene: Scene, keep, freeze_fingers: bool = True) -> mujoco.MjModel:
-    """The scene's model as simulated: the fingers frozen (no joint, no actuator, no mass; they
-    show the gripper open) unless `freeze_fingers` is False, and the arm's joints unlimited (the
-    servo targets are within [-pi, pi]). With `keep` (a set of body names), the bodies not in
+def _edited(scene: Scene, keep) -> mujoco.MjModel:
+    """The scene's model as simulated: the fingers frozen (no joint, no actuator, no mass; fixed
+    to the last link where the MJCF puts them) and the arm's joints unlimited (the servo targets
+    are within [-pi, pi]). With `keep` (a set of body names), the bodies not in
     it and the frozen fingers are removed, with the equalities that refer to removed bodies and
     the world body's scenery."""
     spec = mujoco.MjSpec.from_file(str(scene.path))
     model = spec.compile()
     _, fingers = arm_actuators(model, scene.arm.joints)
-    fingers = fingers if freeze_fingers else fingers[:0]
     finger_joints = {int(model.actuator_trnid[a, 0]) for a in fingers}
     finger_bodies = {model.body(model.jnt_bodyid[j]).name for j in finger_joints}
     finger_joints = {model.joint(j).name for j in finger_joints}
@@ -215,12 +214,13 @@ def compile_models(scene: Scene, physics: PhysicsSettings):
 
 
 def compile_contact_models(scene: Scene, physics: PhysicsSettings):
-    """A contact scene's simulated model and its arm-only copy: as `compile_models`, but the
-    fingers keep their joints, actuators and masses (the finger boxes collide with objects;
-    the arm-only copy keeps the fingers and their joint limits), and islands stay on (a scene
-    with `<flag sleep="enable"/>` needs them)."""
-    full = _edited(scene, None, freeze_fingers=False)
-    arm = _edited(scene, _arm_bodies(full, scene), freeze_fingers=False)
+    """A contact scene's simulated model and its arm-only copy: as `compile_models`, but islands
+    stay on (a scene with `<flag sleep="enable"/>` needs them). The fingers are frozen there too:
+    simulated on their slide joints (armature 0.1, limits 0 to 0.03 m), a link turning by up to
+    pi in a control step flung them 0.3 m (median) to 1.9 m from their slots, into objects the
+    hand never reached; frozen, their boxes stay on the last link and collide with objects."""
+    full = _edited(scene, None)
+    arm = _edited(scene, _arm_bodies(full, scene))
     for model in (full, arm):
         apply_physics(model, scene.arm.joints, physics)
     return full, arm
