@@ -31,7 +31,7 @@ CAPTIONS = {
     "push": ("1/3 push: the held hook-and-loop stick (green) hits magnetic1 (blue)",
              "nothing attaches: magnetic1 slides away and stops (contact and friction only)"),
     "magnet": ("2/3 magnet: the held magnetic stick (blue) comes near magnetic1",
-               "the magnet's force pulls magnetic1 onto the stick's end, which carries it"),
+               "the magnet's force pulls magnetic1 (4 cm) onto the stick's end and holds it there"),
     "hookloop": ("3/3 hook-and-loop: the held hook-and-loop stick touches hookloop1 (green)",
                  "hookloop1 sticks to the stick's end where it touched and is carried away"),
 }
@@ -41,6 +41,11 @@ def held(trajectory, stick: str) -> bool:
     """Whether the hand held the stick at some step (its handle at the hand)."""
     gap = trajectory.positions["hand"] - trajectory.handles[stick]
     return bool((np.linalg.norm(gap, axis=1) < 1e-3).any())
+
+
+def still(positions, item: str) -> bool:
+    """Whether an item stayed where it was through the movement."""
+    return bool((positions[item] == positions[item][0]).all())
 
 
 def pick(env, motor) -> dict[str, np.ndarray]:
@@ -53,7 +58,7 @@ def pick(env, motor) -> dict[str, np.ndarray]:
         moved = np.linalg.norm(p["magnetic1"][-1] - p["magnetic1"][0])
         if two and not one and 0.1 < moved and np.abs(p["magnetic1"][-1]).max() < 1.4:
             found.setdefault("push", m)
-        if one and not two and moved > 0.02 and \
+        if one and not two and moved > 0.02 and still(p, "hookloop1") and \
                 np.linalg.norm(p["magnetic1"][-1] - p["stick1"][-1]) < 0.07:
             found.setdefault("magnet", m)
         if two and not one and env.rules.stuck[0]:

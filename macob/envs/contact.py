@@ -43,6 +43,7 @@ from macob.dmp import N_STEPS
 from macob.envs.mujoco import MujocoEnv, SimulationError
 from macob.envs.physics import compile_contact_models
 from macob.envs.render import VIDEO_SUFFIXES, Offscreen, write_video
+from macob.envs.world import ToolWorld
 from macob.scene import Scene, load_scene
 
 BOND_TIMESTEPS = 2.0   # solref time constant of a hook-and-loop bond, in physics timesteps
@@ -240,6 +241,10 @@ class ContactEnv(MujocoEnv):
 
     def _compile_models(self, scene: Scene) -> tuple[mujoco.MjModel, mujoco.MjModel]:
         return compile_contact_models(scene, self.physics)
+
+    def _tool_world(self, scene: Scene) -> ToolWorld:
+        """The whole contact model's world: a movement that grasps runs there (`_run_tools`)."""
+        return self.world
 
     def config(self) -> dict:
         return super().config() | {"magnet_range": self.rules.range,

@@ -92,12 +92,11 @@ class MujocoEnv(RenderMixin, Environment):
         self.physics = PhysicsSettings(timestep=timestep, substeps=substeps, servo_kp=servo_kp,
                                        servo_kv=servo_kv, solref=solref, solimp=solimp)
         self.model, self.arm_model = self._compile_models(scene)
-        self.tool_model = compile_tool_model(scene, self.physics)
         self.data = mujoco.MjData(self.model)
         self.world = ToolWorld(scene, self.model, self.data, noise=self.noise, rng=self.rng)
         mujoco.mj_forward(self.model, self.data)   # the rest state, cameras and lights included
-        self._tools = ToolWorld(self._tool_scene(scene), self.tool_model,
-                                mujoco.MjData(self.tool_model), noise=self.noise, rng=self.rng)
+        self._tools = self._tool_world(scene)
+        self.tool_model = self._tools.model
         self._arm = ToolWorld(self._arm_scene(scene), self.arm_model,
                               mujoco.MjData(self.arm_model))
         self.steps_per_movement = N_STEPS * self.physics.substeps
@@ -128,6 +127,13 @@ class MujocoEnv(RenderMixin, Environment):
         """The whole scene's simulated model and its arm-only copy (`compile_models`; the
         contact worlds override it)."""
         return compile_models(scene, self.physics)
+
+    def _tool_world(self, scene: Scene) -> ToolWorld:
+        """The world a movement that grasps runs on: the tool model (`compile_tool_model`) with
+        its own data (the contact worlds override it: they run those on the whole model)."""
+        model = compile_tool_model(scene, self.physics)
+        return ToolWorld(self._tool_scene(scene), model, mujoco.MjData(model), noise=self.noise,
+                         rng=self.rng)
 
     @staticmethod
     def _arm_scene(scene: Scene) -> Scene:
