@@ -6,10 +6,10 @@
 
   What collides with what (contype / conaffinity bits: 1 sticks, 2 objects, 4 hand, 8 statics):
     - stick <-> stick, stick <-> object, stick <-> static, object <-> object, object <-> static,
-      hand (the two finger boxes) <-> object;
+      hand (the two finger boxes, frozen on the last link by the backend) <-> object;
     - the arm's links, the animals and the floor collide with nothing; the hand does not collide
       with the sticks (grasping is the weld rule, below). Objects at rest lie beyond the hand's
-      reach (the nearest box corner is 1.09 m from the base, the finger tips reach 1.07 m), so
+      reach (the nearest box corner is 1.09 m from the base, the finger boxes reach 1.064 m), so
       only a tool can bring an object within the hand's reach.
   Motion on the table (the z = 0 plane, no gravity): the table's friction is viscous, the damping
   of the sticks' and objects' slide joints, 0.25 N s / m: a 5 g body's speed decays with time
@@ -127,7 +127,7 @@
           contype="0" conaffinity="0"/>
     <!-- orthographic, straight down: fovy is the visible height in metres, y in [-1.05, 1.75]
          (the base at the bottom, as in the paper's Fig. 1): the whole arm in any pose (it
-         reaches 1.03 m), every rest position and where a held stick takes the objects; x in
+         reaches 1.064 m), every rest position and where a held stick takes the objects; x in
          [-1.4, 1.4] in a square frame, [-1.87, 1.87] in a 4:3 one -->
     <camera name="top" pos="0 0.35 4" xyaxes="1 0 0 0 1 0" projection="orthographic" fovy="2.8"/>
 

@@ -3,16 +3,17 @@
   (`make_env("mujoco-3d-contact")`): the same arm, gripper, items and `item_*` texts (so the motor
   space, 15, and the sensory layout, 138, are the original's), the sticks and objects lying on a
   real table. Differences in layout: the reachable objects at (+-1.15, 0, 0) instead of
-  (+-1.1, 0, 0), out of the open fingers' reach (1.078 m from the base), and the sticks' tip
+  (+-1.1, 0, 0), out of the finger boxes' reach (1.064 m from the base), and the sticks' tip
   spheres as thin as the sticks (radius 0.015) so that a stick lies flat on the table
   (its axis at z = -0.005).
 
   What collides with what (contype / conaffinity bits: 1 sticks, 2 objects, 4 hand, 8 table,
   floor and statics): stick <-> stick, stick <-> object, stick <-> table / floor / static,
-  object <-> object, object <-> table / floor / static, hand (the finger boxes) <-> object. The
-  arm's links, the base and the animals collide with nothing (a command may fold the arm through
-  the table, as in the rule-based world); the hand does not collide with the sticks (grasping is
-  the weld rule of models/tool_arm_3d.xml, at the handle's current position).
+  object <-> object, object <-> table / floor / static, hand (the finger boxes, frozen on the
+  last link by the backend) <-> object. The arm's links, the base and the animals collide with
+  nothing (a command may fold the arm through the table, as in the rule-based world); the hand
+  does not collide with the sticks (grasping is the weld rule of models/tool_arm_3d.xml, at the
+  handle's current position).
   Bodies: objects are free bodies (5 g boxes) resting on the table under gravity (9.81 m/s^2),
   sticks 5 g capsules on 3 slides and a ball joint; both slide with contact friction 0.5 on the
   table top (z = -0.02) and stop; what falls off the table lands on the floor (z = -0.8). Contacts
