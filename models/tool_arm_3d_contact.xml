@@ -3,16 +3,17 @@
   (`make_env("mujoco-3d-contact")`): the same arm, gripper, items and `item_*` texts (so the motor
   space, 15, and the sensory layout, 138, are the original's), the sticks and objects lying on a
   real table. Differences in layout: the reachable objects at (+-1.15, 0, 0) instead of
-  (+-1.1, 0, 0), out of the open fingers' reach (1.078 m from the base), and the sticks' tip
+  (+-1.1, 0, 0), out of the finger boxes' reach (1.064 m from the base), and the sticks' tip
   spheres as thin as the sticks (radius 0.015) so that a stick lies flat on the table
   (its axis at z = -0.005).
 
   What collides with what (contype / conaffinity bits: 1 sticks, 2 objects, 4 hand, 8 table,
   floor and statics): stick <-> stick, stick <-> object, stick <-> table / floor / static,
-  object <-> object, object <-> table / floor / static, hand (the finger boxes) <-> object. The
-  arm's links, the base and the animals collide with nothing (a command may fold the arm through
-  the table, as in the rule-based world); the hand does not collide with the sticks (grasping is
-  the weld rule of models/tool_arm_3d.xml, at the handle's current position).
+  object <-> object, object <-> table / floor / static, hand (the finger boxes, frozen on the
+  last link by the backend) <-> object. The arm's links, the base and the animals collide with
+  nothing (a command may fold the arm through the table, as in the rule-based world); the hand
+  does not collide with the sticks (grasping is the weld rule of models/tool_arm_3d.xml, at the
+  handle's current position).
   Bodies: objects are free bodies (5 g boxes) resting on the table under gravity (9.81 m/s^2),
   sticks 5 g capsules on 3 slides and a ball joint; both slide with contact friction 0.5 on the
   table top (z = -0.02) and stop; what falls off the table lands on the floor (z = -0.8). Contacts
@@ -86,11 +87,11 @@
       <default class="link">
         <joint type="hinge" axis="0 -1 0" range="-3.141592653589793 3.141592653589793"
                armature="1" damping="0"/>
-        <geom type="capsule" size="0.02" rgba="0.45 0.45 0.5 1" mass="0.1"/>
+        <geom type="capsule" size="0.02" rgba="0.8 0.12 0.1 1" mass="0.1"/>
       </default>
       <default class="finger">
         <joint type="slide" axis="1 0 0" range="0 0.03" armature="0.1"/>
-        <geom type="box" size="0.006 0.012 0.03" rgba="0.25 0.25 0.3 1" mass="0.01"
+        <geom type="box" size="0.006 0.012 0.03" rgba="0.45 0.06 0.05 1" mass="0.01"
               contype="4" conaffinity="0"/>
       </default>
       <default class="stick">
@@ -127,17 +128,17 @@
     <light name="top_light" pos="0 0 4" dir="0.3 0.4 -1" directional="true"
            diffuse="0.55 0.55 0.55" castshadow="false"/>
     <geom name="table" type="box" pos="0 0.1 -0.045" size="1.45 1.1 0.025"
-          rgba="0.93 0.9 0.82 0.55" contype="8" conaffinity="0" friction="0.5"
+          rgba="0.88 0.9 0.93 0.55" contype="8" conaffinity="0" friction="0.5"
           solref="0.005 1"/>
-    <geom name="floor" type="plane" pos="0 0 -0.8" size="8 8 0.1" rgba="0.78 0.78 0.76 1"
+    <geom name="floor" type="plane" pos="0 0 -0.8" size="8 8 0.1" rgba="0.5 0.52 0.55 1"
           contype="8" conaffinity="0" friction="0.5" solref="0.005 1"/>
     <geom name="base" type="cylinder" pos="0 0 -0.01" size="0.07 0.01" rgba="0.3 0.3 0.33 1"
           contype="0" conaffinity="0"/>
-    <!-- perspective, from the front-top (behind and to the right of the arm, looking forward
-         and down at (-0.1, 0.1, 0.25)): the table, the arm and a held stick's reach fit in a
-         square frame -->
-    <camera name="perspective" pos="0.9 -3.5 2.3" fovy="45"
-            xyaxes="0.963518 0.267644 0 -0.128743 0.463474 0.876708"/>
+    <!-- perspective, from the front-top (in front of the arm, a little to the right, looking
+         forward and down at the base): the whole table, the arm and a held stick's reach fill
+         a square frame, with no sky -->
+    <camera name="perspective" pos="0.2 -2.3 3.0" fovy="47"
+            xyaxes="0.996241 0.08663 0 -0.068654 0.789519 0.609875"/>
     <!-- orthographic, straight down: fovy is the visible height in metres -->
     <camera name="top" pos="0 0.1 4" xyaxes="1 0 0 0 1 0" projection="orthographic" fovy="3.3"/>
 
