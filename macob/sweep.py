@@ -235,7 +235,9 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
             f", about {left / 60 / parallel:.0f} min on {parallel} worker(s)")
         print(f"{len(pending)} trial(s) to run: about {left / 60:.0f} CPU-minutes (estimated "
               f"from docs/results/speed.md){on_workers}", file=sys.stderr)
-    bar = tqdm(total=sum(estimate.values()), initial=sum(estimate.values()) - left,
+    running = {spec.label for spec in pending}
+    bar = tqdm(total=sum(estimate.values()),
+               initial=sum(v for label, v in estimate.items() if label not in running),
                disable=not progress, desc=study.name, dynamic_ncols=True, smoothing=0,
                bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}{postfix}]")
     bar.set_postfix_str(f"{result.done}/{result.total} trials")
@@ -253,7 +255,7 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
                 comp = " ".join(f"{k} {v:.3f}" for k, v in summary["competence"].items())
                 bar.write(f"done {label} ({summary['explore_seconds']:.0f} s): cells {cells}; "
                           f"median error {comp}")
-        bar.update(estimate[label])
+        bar.update(min(estimate[label], bar.total - bar.n))  # sums of floats may overshoot
         failed = f", {len(result.failures)} failed" if result.failures else ""
         bar.set_postfix_str(f"{result.done + len(result.failures)}/{result.total} trials{failed}")
 
