@@ -11,6 +11,7 @@ A file with a block that renders (the word "render" in its code) is skipped wher
 OpenGL is unavailable, as tests/test_envs_render.py decides.
 """
 
+import csv
 import os
 import re
 import subprocess
@@ -117,3 +118,30 @@ def test_python_blocks_run(path, tmp_path):
     assert done.returncode == 0, (
         f"the python blocks of {path.name} fail (blocks at "
         f"{', '.join(b.where for b in runnable)}):\n{done.stderr[-3000:]}")
+
+
+HEADLINE = "## The paper's study at its length"
+
+
+def test_the_readme_headline_is_the_committed_full_length_report():
+    """The README's headline table (Table I / II medians, macob against the paper) has exactly
+    the numbers of docs/results/iros2016-tenth/table1.csv and table2.csv."""
+    text = (ROOT / "README.md").read_text()
+    assert HEADLINE in text
+    section = text.split(HEADLINE, 1)[1].split("\n## ", 1)[0]
+    rows = [line.strip("|").split("|") for line in section.splitlines()
+            if line.startswith("| ") and not line.startswith("| architecture")]
+    table = ROOT / "docs" / "results" / "iros2016-tenth"
+
+    def read(name):
+        with open(table / name) as handle:
+            return list(csv.DictReader(handle))
+
+    expected = []
+    for one, two in zip(read("table1.csv"), read("table2.csv"), strict=True):
+        if int(one["trials"]) == 0:
+            continue
+        expected.append([one["architecture"], "no" if float(one["noise"]) == 0 else "0.1",
+                         one["trials"], one["median"], one["paper_median"],
+                         f"{float(two['NN']):.3f}", f"{float(two['paper_NN']):.3f}"])
+    assert [[cell.strip() for cell in row] for row in rows] == expected

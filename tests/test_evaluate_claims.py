@@ -147,3 +147,14 @@ def test_the_exact_test_keeps_tied_small_samples_above_their_floor():
     half = mann_whitney([1.0, 1.0, 3.0, 4.0], [1.0, 1.0, 3.0, 4.0], exact_up_to=70).p
     assert 0.5 < half < 0.75                                       # identical samples
     assert mann_whitney([1.0], [2.0], exact_up_to=70).p == pytest.approx(0.5)   # one trial
+
+
+def test_too_few_values_are_untestable_not_a_failure():
+    from macob.evaluate.claims import UNTESTABLE, verdict
+
+    assert verdict(1 / 6, 0.05, 1 / 6) == UNTESTABLE       # 2 against 2, completely separated
+    assert verdict(0.9, 0.05, 1 / 6) == UNTESTABLE         # the other way: still too few
+    assert verdict(0.05, 0.05, 0.05) == UNTESTABLE         # 3 trials as units: floor 0.05
+    assert verdict(0.014, 0.05, 0.014) == "yes"
+    assert verdict(0.2, 0.05, 0.014) == "no"
+    assert verdict(0.01, 1e-23, 7.8e-5) == "yes at this n"

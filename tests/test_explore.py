@@ -225,3 +225,18 @@ def test_cli_explore_summary(tmp_path):
     again = run_cli("explore", "--arch", "RmB", "--iterations", "200", "--seed", "0",
                     "--out", str(tmp_path / "t"), "--quiet")
     assert again.returncode == 0 and "200 iterations" in again.stdout
+
+
+def test_versions_name_a_source_tree_macob_by_its_version(monkeypatch):
+    from importlib import metadata
+
+    import macob
+    from macob.explore import trial as trial_module
+
+    def missing(package):
+        raise metadata.PackageNotFoundError(package)
+
+    monkeypatch.setattr(trial_module.metadata, "version", missing)
+    found = trial_module.versions()
+    assert found["macob"] == f"{macob.__version__} (source tree)"
+    assert found["numpy"] == "not installed"

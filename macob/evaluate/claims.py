@@ -58,14 +58,26 @@ LENGTH_NOTE = (
     f"its report to {FULL_LENGTH_RESULTS}.")
 
 
+UNTESTABLE = "untestable at this n"
+
+
 def verdict(p: float, threshold: float, floor: float) -> str:
     """'yes' (p below the threshold), 'yes at this n' (the threshold is below the smallest p
-    these sample sizes allow and p < DIRECTION_P) or 'no'."""
+    these sample sizes allow and p < DIRECTION_P), UNTESTABLE (even completely separated
+    samples of these sizes give p >= DIRECTION_P: too few values, whatever the data) or
+    'no'."""
     if p < threshold:
         return "yes"
     if floor >= threshold and p < DIRECTION_P:
         return "yes at this n"
+    if floor >= DIRECTION_P:
+        return UNTESTABLE
     return "no"
+
+
+def reproduces(row: dict) -> bool:
+    """A row's verdict is 'yes' or 'yes at this n'."""
+    return row["verdict"].startswith("yes")
 
 
 def setting(c: Condition) -> tuple:
@@ -200,19 +212,26 @@ class Summary:
     weakest: dict
     weakest_by_trials: dict
 
+    untestable: int = 0
+
     @property
     def verdict(self) -> str:
         if self.reproduced == self.pairs:
             return self.weakest["verdict"]  # "yes at this n" when any pair is only that
-        return "no" if self.pairs == 1 else f"{self.reproduced} of {self.pairs} pairs"
+        if self.untestable == self.pairs:
+            return UNTESTABLE
+        if self.pairs == 1:
+            return "no"
+        untestable = f", {self.untestable} {UNTESTABLE}" if self.untestable else ""
+        return f"{self.reproduced} of {self.pairs} pairs{untestable}"
 
     @property
     def at_this_length(self) -> str:
         """The verdict, and for a claim that does not reproduce in a study shorter than the
         paper's, its length and where the full-length results are."""
         iterations = self.weakest.get("iterations")
-        if self.reproduced == self.pairs or iterations is None or \
-                iterations >= paper.PAPER_ITERATIONS:
+        if self.reproduced == self.pairs or self.untestable == self.pairs or \
+                iterations is None or iterations >= paper.PAPER_ITERATIONS:
             return self.verdict
         return (f"{self.verdict} at {iterations:,} iterations (at {paper.PAPER_ITERATIONS:,}: "
                 f"{FULL_LENGTH_RESULTS})")
@@ -234,6 +253,7 @@ def summarise(rows: list[dict]) -> list[Summary]:
     for (table, claim, noise, model, _), group in groups.items():
         worst = max(group, key=lambda r: (r["verdict"] != "yes", r["p"]))
         summaries.append(Summary(table, claim, noise, model, len(group),
-                                 sum(r["verdict"] != "no" for r in group), worst,
-                                 max(group, key=lambda r: r["p_trials"])))
+                                 sum(reproduces(r) for r in group), worst,
+                                 max(group, key=lambda r: r["p_trials"]),
+                                 sum(r["verdict"] == UNTESTABLE for r in group)))
     return summaries

@@ -25,6 +25,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
+from macob import __version__
 from macob.dmp import DEFAULT_VARIANT
 from macob.envs import BACKENDS, Environment, make_env
 from macob.explore.architectures import Explorer, architecture
@@ -63,12 +64,15 @@ class TrialInterrupted(KeyboardInterrupt):
 
 
 def versions() -> dict[str, str]:
+    """The versions of Python and of PACKAGES that run a trial; macob run from a source tree
+    without installing it is its `__version__` marked "(source tree)"."""
     found = {"python": platform.python_version()}
     for package in PACKAGES:
         try:
             found[package] = metadata.version(package)
         except metadata.PackageNotFoundError:
-            found[package] = "not installed"
+            found[package] = (f"{__version__} (source tree)" if package == "macob"
+                              else "not installed")
     return found
 
 

@@ -11,7 +11,7 @@ import numpy as np
 
 from macob.conditions import Study
 from macob.evaluate import paper
-from macob.evaluate.claims import LENGTH_NOTE, summarise
+from macob.evaluate.claims import LENGTH_NOTE, UNTESTABLE, reproduces, summarise
 from macob.evaluate.stats import format_p
 from macob.report.results import ConditionResult
 from macob.report.tables import (
@@ -137,7 +137,9 @@ def claims_lines(study: Study, central: list[dict], tests: list[dict]) -> list[s
           "*smallest p at this n*: the p-value of completely separated samples of these sizes; "
           "no data can give less. *reproduces*: **yes** when p is below what is needed; **yes "
           "at this n** when what is needed is below the smallest p these sizes allow (the "
-          "paper's bounds came from 200 values per condition) and p < 0.05; **no** otherwise. "
+          "paper's bounds came from 200 values per condition) and p < 0.05; **untestable at "
+          "this n** when even the smallest p is 0.05 or more (too few values, whatever they "
+          "are); **no** otherwise. "
           "Every pair with its U and p: mannwhitney.csv.", "",
           "### The central claim: modular architectures explore more and reach goals better", "",
           "Per noise level, the 4 modular architectures pooled against RmB, F-NN-RGB and "
@@ -149,8 +151,12 @@ def claims_lines(study: Study, central: list[dict], tests: list[dict]) -> list[s
         return md + ["None of the paper's comparisons can be made with the conditions present.",
                      ""]
     md.append(table(tests))
-    done = sum(r["verdict"] != "no" for r in tests)
-    md += ["", f"{done} of {len(tests)} pairwise comparisons reproduce at this n."]
+    done = sum(reproduces(r) for r in tests)
+    untestable = sum(r["verdict"] == UNTESTABLE for r in tests)
+    md += ["", f"{done} of {len(tests)} pairwise comparisons reproduce at this n"
+           + (f"; {untestable} are {UNTESTABLE} (too few values for p < 0.05 even when every "
+              "value of one condition is above every value of the other)." if untestable
+              else ".")]
     if short:
         md += ["", LENGTH_NOTE]
     return md + [""]
