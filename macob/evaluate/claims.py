@@ -201,7 +201,8 @@ def _noise(result) -> str:
 
 @dataclass(frozen=True)
 class Summary:
-    """One (claim, noise, model) group of rows: how many pairs reproduce, and the weakest."""
+    """One (claim, noise, model) group of rows: how many pairs reproduce, how many are
+    untestable at this n, and the weakest."""
 
     table: str
     claim: str
@@ -211,8 +212,7 @@ class Summary:
     reproduced: int
     weakest: dict
     weakest_by_trials: dict
-
-    untestable: int = 0
+    untestable: int = 0  # pairs whose samples are too small for p < DIRECTION_P
 
     @property
     def verdict(self) -> str:
