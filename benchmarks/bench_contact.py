@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
 
 import numpy as np
+from bench_mujoco import per_call_ms  # this folder is on sys.path when run as a script
 
 from macob import make_env
 from macob.envs.probe import moved, tool_commands, tool_items
@@ -25,21 +25,11 @@ from macob.envs.probe import moved, tool_commands, tool_items
 LIMITS_MS = {"random": 3.0, "tool": 5.0}
 
 
-def cpu_ms(env, motor: np.ndarray) -> np.ndarray:
-    """CPU time (ms) of each `execute` call, (n,)."""
-    times = np.empty(len(motor))
-    for i, m in enumerate(motor):
-        start = time.process_time()
-        env.execute(m)
-        times[i] = time.process_time() - start
-    return times * 1e3
-
-
 def speed(name: str, motor: dict[str, np.ndarray], repeats: int):
     env = make_env(name, seed=0)
     env.execute_many(motor["random"][:20])   # warm up
     for kind, commands in motor.items():
-        runs = [cpu_ms(env, commands) for _ in range(repeats)]
+        runs = [per_call_ms(env, commands) for _ in range(repeats)]
         median = np.median([np.median(r) for r in runs])
         p90 = np.median([np.percentile(r, 90) for r in runs])
         print(f"  {name:18s} {kind:6s} n={len(commands):5d}  median {median:6.3f} ms  "

@@ -123,7 +123,7 @@ def test_the_walk_sees_every_module_and_its_imports():
     assert ("macob.report.montage", True) in imports("macob.report.video")   # from pkg import mod
     assert ("matplotlib.pyplot", False) in imports("macob.report.figures")   # function-local
     assert "macob.sweep_record" in graph()["macob.sweep"]
-    assert "macob.learning.index" not in graph()["macob.learning.neighbourhood"]  # TYPE_CHECKING
+    assert "macob.learning.index" not in graph()["macob.learning.neighbourhood"]  # one way only
     assert ("numpy.linalg._umath_linalg", True) in imports("macob.learning.lwlr")  # try: at top
 
 

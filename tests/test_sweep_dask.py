@@ -74,6 +74,32 @@ def _stop(proc: subprocess.Popen):
             proc.wait(10)
 
 
+def _start_scheduler(scheduler_file: Path, log: Path, procs: list):
+    """A plain scheduler on 127.0.0.1 (its dashboard too) writing `scheduler_file`, appended to
+    `procs` once its address can be read."""
+    procs.append(_start(["scheduler", "--host", "127.0.0.1", "--port", "0",
+                         "--dashboard-address", LOCAL_DASHBOARD,
+                         "--scheduler-file", str(scheduler_file)], log))
+    _wait_for(lambda: _address(scheduler_file), 60, "the scheduler", procs)
+
+
+def _sweep_in_thread(conditions, out, scheduler_file, progress: bool):
+    """Start a sweep on the scheduler in a thread; (the thread, the dict that gets its
+    "result" or the "error" it raised, for the test thread to re-raise)."""
+    outcome = {}
+
+    def run():
+        try:
+            outcome["result"] = sweep(conditions, out, scheduler=str(scheduler_file),
+                                      progress=progress)
+        except BaseException as error:  # noqa: BLE001 - re-raised in the test thread
+            outcome["error"] = error
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    return thread, outcome
+
+
 def _partial_trial_of(out: Path, pid: int, specs) -> str | None:
     """A trial `pid` is working on that has a checkpoint but is not finished."""
     for spec in specs:
@@ -98,11 +124,7 @@ def test_sweep_survives_a_killed_worker(tmp_path):
     scheduler_file = tmp_path / "scheduler.json"
     procs = []
     try:
-        procs.append(_start(["scheduler", "--host", "127.0.0.1", "--port", "0",
-                             "--dashboard-address", LOCAL_DASHBOARD,
-                             "--scheduler-file", str(scheduler_file)],
-                            tmp_path / "scheduler.log"))
-        _wait_for(scheduler_file.is_file, 60, "the scheduler", procs)
+        _start_scheduler(scheduler_file, tmp_path / "scheduler.log", procs)
         workers = [_start(["worker", "--scheduler-file", str(scheduler_file),
                            "--host", "127.0.0.1", "--nworkers", "1", "--nthreads", "1",
                            "--no-nanny", "--dashboard-address", LOCAL_DASHBOARD,
@@ -116,17 +138,7 @@ def test_sweep_survives_a_killed_worker(tmp_path):
         with Client(scheduler_file=str(scheduler_file), timeout="60s") as client:
             client.wait_for_workers(2, timeout=60)
 
-        outcome = {}
-
-        def run():
-            try:
-                outcome["result"] = sweep(conditions, out, scheduler=str(scheduler_file),
-                                          progress=False)
-            except BaseException as error:  # noqa: BLE001 - re-raised in the test thread
-                outcome["error"] = error
-
-        thread = threading.Thread(target=run)
-        thread.start()
+        thread, outcome = _sweep_in_thread(conditions, out, scheduler_file, progress=False)
         victim = workers[0]
         killed = {}
 
@@ -272,26 +284,14 @@ def test_a_lost_scheduler_keeps_the_finished_trials(tmp_path, capfd):
     out = tmp_path / "cluster"
     scheduler_file = tmp_path / "scheduler.json"
     procs = []
-    outcome = {}
     try:
-        procs.append(_start(["scheduler", "--host", "127.0.0.1", "--port", "0",
-                             "--dashboard-address", LOCAL_DASHBOARD,
-                             "--scheduler-file", str(scheduler_file)], tmp_path / "s.log"))
-        _wait_for(lambda: _address(scheduler_file), 60, "the scheduler", procs)
+        _start_scheduler(scheduler_file, tmp_path / "s.log", procs)
         procs.append(_start(["worker", "--scheduler-file", str(scheduler_file), "--host",
                              "127.0.0.1", "--nworkers", "1", "--nthreads", "1", "--no-nanny",
                              "--dashboard-address", LOCAL_DASHBOARD, "--death-timeout", "5",
                              "--local-directory", str(tmp_path / "w")], tmp_path / "w.log"))
 
-        def run():
-            try:
-                outcome["result"] = sweep(conditions, out, scheduler=str(scheduler_file),
-                                          progress=True)
-            except BaseException as error:  # noqa: BLE001 - re-raised in the test thread
-                outcome["error"] = error
-
-        thread = threading.Thread(target=run)
-        thread.start()
+        thread, outcome = _sweep_in_thread(conditions, out, scheduler_file, progress=True)
         _wait_for(lambda: list(out.glob("*/*/*/competence.json")), 120, "a finished trial",
                   procs)
         at_kill = {str(p.parent.relative_to(out)) for p in out.glob("*/*/*/competence.json")}

@@ -11,16 +11,12 @@ next `add`).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from macob.learning.distance import REL, distances_coord_major
 from macob.learning.nearest import distances_between
 from macob.learning.ties import select
-
-if TYPE_CHECKING:  # the index imports this module
-    from macob.learning.index import GrowingIndex
 
 __all__ = ["Neighbourhood"]
 
@@ -37,7 +33,10 @@ class Neighbourhood:
 
     __slots__ = ("index", "center", "members", "bound", "_points", "_points_t", "_n", "_first")
 
-    def __init__(self, index: GrowingIndex, center: np.ndarray, members: np.ndarray, bound: float):
+    def __init__(self, index, center: np.ndarray, members: np.ndarray, bound: float):
+        """index: the `macob.learning.index.GrowingIndex` whose arrays are read (not imported
+        here: the index imports this module); center (dim,); members: distinct-point numbers;
+        bound: the distance from `center` beyond which every non-member lies."""
         self.index = index
         self.center = center
         self.members = np.sort(members)
