@@ -53,6 +53,42 @@ def test_chunks_are_compressed_and_lossless(tmp_path):
     assert len(state["checkpoints"][name]["sha256"]) == 64
 
 
+def test_load_is_the_concatenation_of_the_chunks(clean):
+    store = TrialStore(clean.path)
+    state = store.state()
+    assert len(state["chunks"]) == 3
+    loaded = store.load()
+    for key in loaded:
+        parts = []
+        for name in state["chunks"]:
+            with np.load(clean.path / name) as chunk:
+                parts.append(chunk[key])
+        expected = np.concatenate(parts)
+        assert loaded[key].dtype == expected.dtype
+        np.testing.assert_array_equal(loaded[key], expected)
+
+
+def test_a_chunk_unlike_the_others_is_named(tmp_path):
+    """A chunk whose array has another dtype or row shape than the first chunk's is damage, not
+    silently cast."""
+    rng = np.random.default_rng(1)
+
+    def arrays(n, motor_dtype=np.float64, sensory_dim=93):
+        return {"motor": rng.uniform(-1, 1, (n, 12)).astype(motor_dtype),
+                "sensory": rng.normal(size=(n, sensory_dim)),
+                "module": rng.integers(0, 15, n).astype(np.int16),
+                "goal": rng.normal(size=(n, sensory_dim)), "interest": rng.random((n, 15))}
+
+    for case, second in (("dtype", arrays(5, motor_dtype=np.float32)),
+                         ("shape", arrays(5, sensory_dim=92))):
+        store = TrialStore(tmp_path / case)
+        store.path.mkdir()
+        state = store.write_chunk(0, arrays(10), {"iterations": 0, "chunks": [], "rng": None})
+        store.write_chunk(10, second, state)
+        with pytest.raises(DamagedTrialError, match="chunk_00000010_00000015.npz is damaged"):
+            store.load()
+
+
 def test_old_uncompressed_store_without_checksums_is_read(tmp_path, clean):
     """A store of the previous format: np.savez chunks, a state with no "checkpoints"."""
     out = tmp_path / "old"

@@ -169,12 +169,28 @@ class TrialStore:
         return arrays
 
     def load(self, keys: tuple[str, ...] = ARRAYS) -> dict[str, np.ndarray]:
-        """The committed arrays `keys`, verified and concatenated over the chunks ({} if none)."""
+        """The committed arrays `keys`, verified and concatenated over the chunks ({} if none).
+
+        Each chunk is decoded into its rows of the result, allocated once: the peak memory is
+        the result and one chunk (a 100,000-iteration trial's arrays are about 170 MB)."""
         state = self.state()
-        parts = [self._chunk_arrays(state, i, keys) for i in range(len(state["chunks"]))]
-        if not parts:
+        names = state["chunks"]
+        if not names:
             return {}
-        return {key: np.concatenate([part[key] for part in parts]) for key in keys}
+        rows = sum(b - a for a, b in map(chunk_range, names))
+        result, start = {}, 0
+        for i, name in enumerate(names):
+            a, b = chunk_range(name)
+            part = self._chunk_arrays(state, i, keys)
+            for key, values in part.items():
+                if key not in result:
+                    result[key] = np.empty((rows,) + values.shape[1:], values.dtype)
+                elif (values.dtype, values.shape[1:]) != (result[key].dtype, result[key].shape[1:]):
+                    raise DamagedTrialError(self.path / name, f"{key} is {values.dtype} "
+                                            f"{values.shape}, unlike the chunks before it", a)
+                result[key][start:start + b - a] = values
+            start += b - a
+        return result
 
     def verify(self):
         """Raise DamagedTrialError if a committed chunk is missing or damaged (checksums only;
