@@ -15,6 +15,7 @@ from macob.cli import main
 from macob.evaluate import paper
 from macob.evaluate.competence import load_competence
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
+from macob.evaluate.replica import replica_median
 from macob.explore.store import load_trial
 from macob.sweep import sweep
 from macob.sweep_record import read_sweep
@@ -174,6 +175,15 @@ def test_fidelity_counts_the_medians_within_the_tolerances(swept):
     within = sum(r["cells_within"] == "True" for r in rows)
     text = (swept / "report.md").read_text()
     assert f"(within +-25%: **{within} of {len(rows)}** conditions)" in text
+    for row in rows:  # the exact replica of the paper at this study's number of Table I values
+        t1_row = t1[row["condition"]]
+        five = tuple(int(t1_row[f"paper_{k}"]) for k in ("min", "q1", "median", "q3", "max"))
+        replica = replica_median(five, 2 * int(row["trials"]), 0.25)
+        assert float(row["replica_within"]) == replica.within
+        assert row["in_replica_range"] == str(
+            replica.low <= float(t1_row["median"]) <= replica.high)
+    expected = sum(float(r["replica_within"]) for r in rows)
+    assert f"Such a replica would have **{expected:.1f} of {len(rows)}** medians" in text
 
 
 def test_fidelity_rows_on_known_values():

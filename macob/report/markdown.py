@@ -163,24 +163,46 @@ def claims_lines(study: Study, central: list[dict], tests: list[dict]) -> list[s
 
 
 def fidelity_lines(fidelity: list[dict]) -> list[str]:
-    """How close the medians are to the paper's (`tables.fidelity_rows`), with the counts."""
+    """How close the medians are to the paper's (`tables.fidelity_rows`), with the counts, and
+    what an exact replica of the paper would give with as many values."""
     def mark(ratio, within):
         return "–" if ratio is None else f"{ratio:.2f} ({'yes' if within else 'no'})"
 
+    def replica(r):
+        if r.get("replica_within") is None:
+            return "–"
+        inside = "inside" if r["in_replica_range"] else "**outside**"
+        return (f"{r['replica_within']:.0%}; {r['replica_low']:.0f}-{r['replica_high']:.0f} "
+                f"({inside})")
+
     cells = [r["cells_within"] for r in fidelity if r["cells_within"] is not None]
     errors = [r["nn_error_within"] for r in fidelity if r["nn_error_within"] is not None]
-    return ["## Against the paper's medians", "",
-            f"macob's median over the paper's: Table I cells (within +-{TABLE_I_TOLERANCE:.0%}: "
-            f"**{sum(cells)} of {len(cells)}** conditions) and Table II NN-exploitation error "
-            f"(within a factor {TABLE_II_FACTOR:g}: **{sum(errors)} of {len(errors)}**). "
-            "The paper's medians are of 100 trials of 100,000 iterations; a shorter or smaller "
-            "study is expected to fall short (fewer cells, larger errors).", "",
-            md_table(["architecture", "noise", "trials", "Table I cells / paper",
-                      "Table II NN error / paper"],
-                     [[r["architecture"], noise_label(r["noise"]), r["trials"],
-                       mark(r["cells_ratio"], r["cells_within"]),
-                       mark(r["nn_error_ratio"], r["nn_error_within"])] for r in fidelity]),
-            ""]
+    replicas = [r for r in fidelity if r.get("replica_within") is not None]
+    expected = sum(r["replica_within"] for r in replicas)
+    outside = [f"{r['architecture']} ({noise_label(r['noise'])})" for r in replicas
+               if not r["in_replica_range"]]
+    md = ["## Against the paper's medians", "",
+          f"macob's median over the paper's: Table I cells (within +-{TABLE_I_TOLERANCE:.0%}: "
+          f"**{sum(cells)} of {len(cells)}** conditions) and Table II NN-exploitation error "
+          f"(within a factor {TABLE_II_FACTOR:g}: **{sum(errors)} of {len(errors)}**). "
+          "The paper's medians are of 100 trials of 100,000 iterations; a shorter or smaller "
+          "study is expected to fall short (fewer cells, larger errors).", ""]
+    if replicas:
+        md += [f"*Exact replica*: a study drawing as many Table I values (2 spaces x the trials) "
+               "from the paper's own distribution (its five numbers, log-linear between them: "
+               "`macob.evaluate.replica`) has its median within +-"
+               f"{TABLE_I_TOLERANCE:.0%} of the paper's this often, and 90% of the time "
+               f"between these two values. Such a replica would have **{expected:.1f} of "
+               f"{len(replicas)}** medians within +-{TABLE_I_TOLERANCE:.0%} on average; "
+               + (f"macob's median is outside the replica's 90% range for "
+                  f"{', '.join(outside)}." if outside else
+                  "macob's median is inside the replica's 90% range for every condition."), ""]
+    return md + [md_table(["architecture", "noise", "trials", "Table I cells / paper",
+                           "exact replica: within, 90% range", "Table II NN error / paper"],
+                          [[r["architecture"], noise_label(r["noise"]), r["trials"],
+                            mark(r["cells_ratio"], r["cells_within"]), replica(r),
+                            mark(r["nn_error_ratio"], r["nn_error_within"])] for r in fidelity]),
+                 ""]
 
 
 def figure_lines(figures: dict[str, str | None]) -> list[str]:

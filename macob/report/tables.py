@@ -21,6 +21,7 @@ import numpy as np
 
 from macob.evaluate import paper
 from macob.evaluate.exploration import TABLE_SPACES
+from macob.evaluate.replica import replica_median
 from macob.evaluate.stats import table_i_numbers
 from macob.report.results import ConditionResult
 
@@ -71,7 +72,10 @@ TABLE_II_FACTOR = 1.5      # Table II NN median within a factor 1.5 of the paper
 
 def fidelity_rows(t1: list[dict], t2: list[dict]) -> list[dict]:
     """Per condition, macob's medians over the paper's: Table I cells (within +-25%?) and Table
-    II NN-exploitation error (within a factor 1.5?); None where a value is missing.
+    II NN-exploitation error (within a factor 1.5?); None where a value is missing. For Table I
+    also what an exact replica of the paper would give with as many values
+    (`macob.evaluate.replica`): how often its median is within +-25% (`replica_within`), its
+    median's 90% range (`replica_low`, `replica_high`), and whether macob's median lies in it.
 
     t1, t2: rows of `table_i_rows` and `table_ii_rows` (same conditions, same order).
     """
@@ -79,6 +83,9 @@ def fidelity_rows(t1: list[dict], t2: list[dict]) -> list[dict]:
     for one, two in zip(t1, t2, strict=True):
         cells = (one["median"] / one["paper_median"]
                  if one["median"] is not None and one["paper_median"] else None)
+        five = tuple(one.get(f"paper_{key}") for key in ("min", "q1", "median", "q3", "max"))
+        replica = (replica_median(five, one["trials"] * len(TABLE_SPACES), TABLE_I_TOLERANCE)
+                   if cells is not None and None not in five else None)
         error = (two["NN"] / two["paper_NN"]
                  if two.get("NN") is not None and two.get("paper_NN") else None)
         rows.append({
@@ -86,6 +93,11 @@ def fidelity_rows(t1: list[dict], t2: list[dict]) -> list[dict]:
             "noise": one["noise"], "trials": one["trials"],
             "cells_ratio": cells,
             "cells_within": None if cells is None else abs(cells - 1) <= TABLE_I_TOLERANCE,
+            "replica_within": None if replica is None else replica.within,
+            "replica_low": None if replica is None else replica.low,
+            "replica_high": None if replica is None else replica.high,
+            "in_replica_range": None if replica is None else
+            replica.low <= one["median"] <= replica.high,
             "nn_error_ratio": error,
             "nn_error_within": None if error is None else
             1 / TABLE_II_FACTOR <= error <= TABLE_II_FACTOR})

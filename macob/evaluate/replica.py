@@ -1,0 +1,56 @@
+"""What an exact replica of the paper would show with fewer values: the spread of a Table I median.
+
+The paper gives each Table I condition's distribution of cells by five numbers over its 200
+values (min, Q1, median, Q3, max). `paper_quantile` is the distribution they define under one
+assumption: its quantile function is linear in log(cells) between them (cells >= 1; a repeated
+number, such as F-NN-RGB's min = Q1 = 1, is a point mass holding that quarter). `replica_median`
+draws many studies of n values from it and says how often their median falls within a tolerance
+of the paper's median, and between which values it falls 90% of the time. A miss that an exact
+replica would also make most of the time at this n (a bimodal condition, few values) is then
+told apart from a miss that points at a difference.
+
+The draws use a fixed seed: the same arguments give the same answer (and the same report).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+PROBABILITIES = (0.0, 0.25, 0.5, 0.75, 1.0)  # of the five numbers
+DRAWS = 20_000
+SEED = 0
+
+
+def paper_quantile(five: tuple[float, ...], u: np.ndarray) -> np.ndarray:
+    """The quantile function of the five numbers (min, Q1, median, Q3, max; all >= 1, in order)
+    at u (any shape, in [0, 1]): log-linear between them. Same shape as u."""
+    if len(five) != 5 or min(five) < 1 or list(five) != sorted(five):
+        raise ValueError(f"paper_quantile: five increasing numbers >= 1 expected, got {five!r}")
+    return np.exp(np.interp(u, PROBABILITIES, np.log(np.asarray(five, dtype=float))))
+
+
+@dataclass(frozen=True)
+class ReplicaMedian:
+    """The median of n values drawn from the paper's distribution, over `DRAWS` studies.
+
+    within: the share of studies whose median is within +-tolerance of the paper's median
+    low, high: the 5th and 95th percentiles of the median (cells)
+    """
+
+    within: float
+    low: float
+    high: float
+
+
+def replica_median(five: tuple[float, ...], n: int, tolerance: float) -> ReplicaMedian:
+    """`ReplicaMedian` of n >= 1 values drawn from `paper_quantile(five)`; tolerance relative
+    (0.25: +-25%)."""
+    if int(n) != n or n < 1:
+        raise ValueError(f"replica_median: n must be a positive integer, got {n!r}")
+    rng = np.random.default_rng(SEED)
+    medians = np.median(paper_quantile(five, rng.random((DRAWS, int(n)))), axis=1)
+    within = float(np.mean(np.abs(medians / five[2] - 1.0) <= tolerance))
+    low, high = np.percentile(medians, [5.0, 95.0])
+    return ReplicaMedian(within=within, low=float(low), high=float(high))
