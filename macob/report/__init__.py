@@ -48,6 +48,7 @@ from macob.report.tables import (
     fidelity_rows,
     noise_label,
     noise_title,
+    replay_rows,
     table_i_rows,
     table_ii_rows,
     to_csv,
@@ -62,6 +63,6 @@ __all__ = [
     "fidelity_rows", "figure_competence", "figure_end_positions", "figure_exploration",
     "figure_interests",
     "main_summary", "module_colours", "noise_label", "noise_title", "plot_competence",
-    "plot_end_positions", "plot_exploration", "plot_interests", "render_tool_use",
+    "plot_end_positions", "plot_exploration", "plot_interests", "render_tool_use", "replay_rows",
     "table_i_rows", "table_ii_rows", "to_csv", "trial_rows", "write_report",
 ]

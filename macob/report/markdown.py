@@ -109,6 +109,27 @@ def table_ii_lines(t2: list[dict], models) -> list[str]:
             ""]
 
 
+def replay_lines(rows: list[dict]) -> list[str]:
+    """The noisy conditions' NN errors split into coverage and replay (`tables.replay_rows`)."""
+    if not rows:
+        return []
+    return ["### Table II with noise: coverage and replay (NN exploitation)", "",
+            "For each goal the NN inverse picks the stored command whose stored outcome is "
+            "nearest; the evaluation replays it once without noise (`macob.evaluate.replay`). "
+            "*coverage*: median distance from the goal to that stored outcome (how near "
+            "exploration came); *replay*: median distance from the stored outcome to where the "
+            "noise-free replay lands (what a noisy database loses when replayed without "
+            "noise); the error is at most their sum. Without noise the replay is 0 (up to "
+            "rounding). "
+            "Arm lengths, pooled over the trials, spaces and goals.", "",
+            md_table(["architecture", "noise", "trials", "NN error", "coverage", "replay",
+                      "goals with replay > coverage"],
+                     [[r["architecture"], noise_label(r["noise"]), r["trials"], fmt(r["NN"], 3),
+                       fmt(r["coverage"], 3), fmt(r["replay"], 3),
+                       "–" if r["replay_larger"] is None else f"{r['replay_larger']:.0%}"]
+                      for r in rows]), ""]
+
+
 def claims_lines(study: Study, central: list[dict], tests: list[dict]) -> list[str]:
     """The statistics section: the central claim, then the paper's comparisons, each with its
     verdict at this study's n."""
@@ -244,10 +265,11 @@ def runtime_lines(conditions: list[ConditionResult], history: list[dict]) -> lis
 
 def report_markdown(study: Study, conditions: list[ConditionResult], models, *, t1, t2,
                     fidelity, central, tests, figures, video_line: str,
-                    history: list[dict], files) -> str:
+                    history: list[dict], files, replay=()) -> str:
     """The whole of report.md: the sections above, then the video line and the file links."""
     md = study_lines(study, conditions)
-    md += table_i_lines(t1) + table_ii_lines(t2, models) + fidelity_lines(fidelity)
+    md += table_i_lines(t1) + table_ii_lines(t2, models) + replay_lines(list(replay))
+    md += fidelity_lines(fidelity)
     md += claims_lines(study, central, tests)
     md += figure_lines(figures)
     md += ["## Video", "", video_line, ""]

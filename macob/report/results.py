@@ -16,8 +16,9 @@ from macob.atomic import read_json
 from macob.conditions import Condition, Study, TrialSpec
 from macob.evaluate.competence import load_competence
 from macob.evaluate.exploration import TABLE_SPACES
+from macob.evaluate.replay import NNReplay, nn_replay
 from macob.evaluate.summary import exploration_summary
-from macob.explore.store import TrialStore
+from macob.explore.store import TrialStore, load_trial
 from macob.sweep_record import is_evaluated, read_sweep
 
 
@@ -43,6 +44,7 @@ class TrialResult:
     explore_seconds: float | None
     evaluate_seconds: float | None
     versions: dict = field(default_factory=dict)
+    replay: NNReplay | None = None
 
     def final_errors(self, model: str) -> np.ndarray:
         """The errors of `model` at the last checkpoint, (S * G,)."""
@@ -97,11 +99,13 @@ def collect(out: str | Path) -> tuple[Study, list[ConditionResult]]:
         explored = exploration_summary(path)
         competence = load_competence(path)
         explore_s, evaluate_s = _seconds(path)
+        replay = (nn_replay(load_trial(path), competence)
+                  if spec.condition.noise > 0 and "NN" in competence.models else None)
         result.trials.append(TrialResult(
             spec=spec, path=path, iterations=explored["iterations"], cells=explored["cells"],
             curve_x=np.array(explored["x"]),
             curves={s: np.array(v) for s, v in explored["curves"].items()},
             checkpoints=competence.iterations, errors=competence.errors.astype(np.float32),
             models=competence.models, explore_seconds=explore_s, evaluate_seconds=evaluate_s,
-            versions=config.get("versions", {})))
+            versions=config.get("versions", {}), replay=replay))
     return study, list(results.values())

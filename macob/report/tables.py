@@ -3,6 +3,7 @@
     table_i_rows              cells reached: min, Q1, median, Q3, max per condition, + paper
     table_ii_rows             median competence error per condition and model, + paper
     fidelity_rows             macob's medians over the paper's, within the issue's tolerances?
+    replay_rows               noisy conditions: the NN errors' coverage and noise-free replay
     trial_rows                per trial: seed, cells per space, median error per model, seconds
     exploration_curve_rows    cells vs iterations per condition: median, Q1, Q3
     competence_curve_rows     median error vs iterations per condition and model
@@ -101,6 +102,31 @@ def fidelity_rows(t1: list[dict], t2: list[dict]) -> list[dict]:
             "nn_error_ratio": error,
             "nn_error_within": None if error is None else
             1 / TABLE_II_FACTOR <= error <= TABLE_II_FACTOR})
+    return rows
+
+
+def replay_rows(conditions: list[ConditionResult]) -> list[dict]:
+    """Per condition whose trials carry an `NNReplay` (the noisy ones): the median NN error, the
+    median coverage |goal - stored outcome| and replay |stored outcome - reached| (arm lengths,
+    pooled over trials, spaces and goals), and the share of goals whose replay exceeds their
+    coverage."""
+    rows = []
+    for result in conditions:
+        trials = [t for t in result.trials if t.replay is not None]
+        if not trials:
+            continue
+        coverage = np.concatenate([t.replay.coverage.ravel() for t in trials])
+        replay = np.concatenate([t.replay.replay.ravel() for t in trials])
+        known = ~np.isnan(coverage)
+        c = result.condition
+        rows.append({"condition": c.name, "architecture": c.arch, "noise": c.noise,
+                     "trials": len(trials),
+                     "NN": float(np.median(np.concatenate([t.final_errors("NN")
+                                                           for t in trials]))),
+                     "coverage": float(np.median(coverage[known])) if known.any() else None,
+                     "replay": float(np.median(replay[known])) if known.any() else None,
+                     "replay_larger": float(np.mean(replay[known] > coverage[known]))
+                     if known.any() else None})
     return rows
 
 

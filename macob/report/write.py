@@ -20,6 +20,7 @@ from macob.report.tables import (
     competence_curve_rows,
     exploration_curve_rows,
     fidelity_rows,
+    replay_rows,
     table_i_rows,
     table_ii_rows,
     to_csv,
@@ -38,8 +39,10 @@ def write_report(out: str | Path, video: bool = True) -> Path:
     central = central_claim_rows(conditions, models)
     tests = paper_claim_rows(conditions, models)
     fidelity = fidelity_rows(t1, t2)
+    replay = replay_rows(conditions)
     c_curves = competence_curve_rows(conditions, models)
     files = {"table1.csv": t1, "table2.csv": t2, "fidelity.csv": fidelity,
+             **({"replay.csv": replay} if replay else {}),
              "mannwhitney.csv": [{"source": "central", **r} for r in central]
              + [{"source": "paper", **r} for r in tests],
              "trials.csv": trial_rows(conditions, models),
@@ -62,7 +65,7 @@ def write_report(out: str | Path, video: bool = True) -> Path:
     write_text(report, report_markdown(
         study, conditions, models, t1=t1, t2=t2, fidelity=fidelity, central=central,
         tests=tests, figures=figures, video_line=video_line,
-        history=read_json(out / SWEEP_FILE).get("runs", []), files=files))
+        history=read_json(out / SWEEP_FILE).get("runs", []), files=files, replay=replay))
     write_json(out / "report.json", {"figures": figures, "video": video_line,
                                      "files": list(files),
                                      "trials": sum(len(r.trials) for r in conditions)})
