@@ -1,14 +1,15 @@
 """Estimated CPU time of a trial of a sweep, to start the longest trials first and to show an
 honest time left from the start.
 
-The per-iteration costs are those measured on one core in docs/results/speed.md (2026-12-15):
-an architecture's cost per iteration at 10,000 and 100,000 points of its database on the
-reference environment (the LWLR rows: the earlier figures times the old-against-new ratio
-measured in one run), a movement's extra cost in each physics backend, and the cost of one
-inverse of each exploitation model in the evaluation (none at checkpoint 0, where the model is
-empty). Between and beyond the two sizes the cost per iteration is taken as linear in the number
-of points. Those costs were measured beside other jobs: on free cores they are upper bounds
-(docs/results/quick.md compares the quick study's estimate with its measured time).
+The per-iteration costs are those measured on one core in docs/results/speed.md (2026-12-15,
+one 100,000-iteration trial per architecture, two such trials at a time on the 2 cores and
+nothing else): an architecture's cost per iteration is the least-squares line through the cost
+of its 50 windows of 2,000 iterations, given here at 10,000 and 100,000 points of its database on
+the reference environment (the line's average over the trial is the trial's measured average); a
+movement's extra cost in each physics backend; the cost of one inverse of each exploitation model
+in the evaluation (none at checkpoint 0, where the model is empty). Between and beyond the two
+sizes the cost per iteration is taken as linear in the number of points. A busier machine makes
+every trial slower (docs/results/speed.md: up to 1.5 times at a load of 9-10 on 2 cores).
 """
 
 from __future__ import annotations
@@ -17,13 +18,13 @@ from macob.conditions import TrialSpec
 
 # ms per iteration at 10k and at 100k points, reference environment
 ARCH_MS = {
-    "RmB": (0.07, 0.075),
-    "F-NN-RGB": (1.1, 4.2),
-    "F-LWLR-RGB": (5.6, 9.5),
-    "M-NN-RMB": (0.25, 0.34),
-    "M-NN-AMB": (0.33, 0.55),
-    "M-LWLR-RMB": (1.9, 2.3),
-    "M-LWLR-AMB": (3.4, 3.8),
+    "RmB": (0.075, 0.075),
+    "F-NN-RGB": (0.88, 4.67),
+    "F-LWLR-RGB": (4.44, 10.50),
+    "M-NN-RMB": (0.30, 0.36),
+    "M-NN-AMB": (0.38, 0.56),
+    "M-LWLR-RMB": (1.62, 2.31),
+    "M-LWLR-AMB": (3.44, 3.68),
 }
 # ms added to a movement by the backend, on top of the reference environment's
 ENV_MS = {"reference": 0.0, "mujoco": 0.7, "mujoco-3d": 0.9, "mujoco-contact": 2.5,
