@@ -17,6 +17,7 @@ from macob.evaluate.competence import load_competence
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
 from macob.evaluate.replica import replica_median
 from macob.explore.store import load_trial
+from macob.report.markdown import fidelity_lines
 from macob.sweep import sweep
 from macob.sweep_record import read_sweep
 
@@ -175,15 +176,35 @@ def test_fidelity_counts_the_medians_within_the_tolerances(swept):
     within = sum(r["cells_within"] == "True" for r in rows)
     text = (swept / "report.md").read_text()
     assert f"(within +-25%: **{within} of {len(rows)}** conditions)" in text
-    for row in rows:  # the exact replica of the paper at this study's number of Table I values
-        t1_row = t1[row["condition"]]
-        five = tuple(int(t1_row[f"paper_{k}"]) for k in ("min", "q1", "median", "q3", "max"))
-        replica = replica_median(five, 2 * int(row["trials"]), 0.25)
-        assert float(row["replica_within"]) == replica.within
-        assert row["in_replica_range"] == str(
-            replica.low <= float(t1_row["median"]) <= replica.high)
-    expected = sum(float(r["replica_within"]) for r in rows)
+    # the sweep's trials are shorter than the paper's: no exact replica to compare with
+    assert all(r["replica_within"] == "" for r in rows) and "Exact replica" not in text
+
+
+def test_the_exact_replica_of_full_length_conditions():
+    """At the paper's length each Table I row gets the replica of as many values (2 spaces x the
+    trials) drawn from the paper's distribution, and the report counts what it expects."""
+    t1, t2 = [], []
+    for (arch, noisy), five in sorted(paper.TABLE_I.items()):
+        median = five[2] * (2.0 if arch == "F-NN-RGB" else 1.1)
+        t1.append({"condition": f"{arch}/{noisy}", "architecture": arch,
+                   "noise": 0.1 if noisy else 0.0, "iterations": 100_000, "trials": 3,
+                   "median": median, **{f"paper_{k}": v for k, v in zip(
+                       ("min", "q1", "median", "q3", "max"), five, strict=True)}})
+        t2.append({"NN": 0.1, "paper_NN": 0.1})
+    rows = report.fidelity_rows(t1, t2)
+    for one, row in zip(t1, rows, strict=True):
+        five = tuple(one[f"paper_{k}"] for k in ("min", "q1", "median", "q3", "max"))
+        replica = replica_median(five, 6, 0.25)
+        assert row["replica_within"] == replica.within
+        assert (row["replica_low"], row["replica_high"]) == (replica.low, replica.high)
+        assert row["in_replica_range"] == (replica.low <= one["median"] <= replica.high)
+    text = "\n".join(fidelity_lines(rows))
+    expected = sum(r["replica_within"] for r in rows)
     assert f"Such a replica would have **{expected:.1f} of {len(rows)}** medians" in text
+    # F-NN-RGB at twice the paper's median is still inside the replica's range at 6 values
+    assert all(r["in_replica_range"] for r in rows if r["architecture"] == "F-NN-RGB")
+    one_short = {**t1[0], "iterations": 10_000}
+    assert report.fidelity_rows([one_short], t2[:1])[0]["replica_within"] is None
 
 
 def test_fidelity_rows_on_known_values():

@@ -42,7 +42,7 @@ def table_i_rows(conditions: list[ConditionResult]) -> list[dict]:
     for result in conditions:
         c = result.condition
         row = {"condition": c.name, "architecture": c.arch, "noise": c.noise,
-               "trials": len(result.trials)}
+               "iterations": c.iterations, "trials": len(result.trials)}
         values = result.pooled_cells()
         ours = table_i_numbers(values) if values.size else (None,) * 5
         published = paper.table_i(c.arch, c.noise) or (None,) * 5
@@ -74,9 +74,10 @@ TABLE_II_FACTOR = 1.5      # Table II NN median within a factor 1.5 of the paper
 def fidelity_rows(t1: list[dict], t2: list[dict]) -> list[dict]:
     """Per condition, macob's medians over the paper's: Table I cells (within +-25%?) and Table
     II NN-exploitation error (within a factor 1.5?); None where a value is missing. For Table I
-    also what an exact replica of the paper would give with as many values
-    (`macob.evaluate.replica`): how often its median is within +-25% (`replica_within`), its
-    median's 90% range (`replica_low`, `replica_high`), and whether macob's median lies in it.
+    also, for a condition run at the paper's length (100,000 iterations), what an exact replica
+    of the paper would give with as many values (`macob.evaluate.replica`): how often its
+    median is within +-25% (`replica_within`), its median's 90% range (`replica_low`,
+    `replica_high`), and whether macob's median lies in it.
 
     t1, t2: rows of `table_i_rows` and `table_ii_rows` (same conditions, same order).
     """
@@ -85,8 +86,9 @@ def fidelity_rows(t1: list[dict], t2: list[dict]) -> list[dict]:
         cells = (one["median"] / one["paper_median"]
                  if one["median"] is not None and one["paper_median"] else None)
         five = tuple(one.get(f"paper_{key}") for key in ("min", "q1", "median", "q3", "max"))
+        at_length = one.get("iterations") == paper.PAPER_ITERATIONS
         replica = (replica_median(five, one["trials"] * len(TABLE_SPACES), TABLE_I_TOLERANCE)
-                   if cells is not None and None not in five else None)
+                   if cells is not None and None not in five and at_length else None)
         error = (two["NN"] / two["paper_NN"]
                  if two.get("NN") is not None and two.get("paper_NN") else None)
         rows.append({
