@@ -7,7 +7,9 @@ number, such as F-NN-RGB's min = Q1 = 1, is a point mass holding that quarter). 
 draws many studies of n values from it and says how often their median falls within a tolerance
 of the paper's median, and between which values it falls 90% of the time. A miss that an exact
 replica would also make most of the time at this n (a bimodal condition, few values) is then
-told apart from a miss that points at a difference.
+told apart from a miss that points at a difference. The values are drawn independently; the two
+spaces of one trial share its database and are not, so a real study's median spreads somewhat
+more than the replica's (its 90% range is, if anything, too narrow).
 
 The draws use a fixed seed: the same arguments give the same answer (and the same report).
 """

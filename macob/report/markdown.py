@@ -211,9 +211,10 @@ def fidelity_lines(fidelity: list[dict]) -> list[str]:
     if replicas:
         md += [f"*Exact replica*: a study drawing as many Table I values (2 spaces x the trials) "
                "from the paper's own distribution (its five numbers, log-linear between them: "
-               "`macob.evaluate.replica`) has its median within +-"
-               f"{TABLE_I_TOLERANCE:.0%} of the paper's this often, and 90% of the time "
-               f"between these two values. Such a replica would have **{expected:.1f} of "
+               "`macob.evaluate.replica`; the values drawn independently, where a trial's "
+               "two spaces are not, so a real study spreads somewhat more) has its median "
+               f"within +-{TABLE_I_TOLERANCE:.0%} of the paper's this often, and 90% of the "
+               f"time between these two values. Such a replica would have **{expected:.1f} of "
                f"{len(replicas)}** medians within +-{TABLE_I_TOLERANCE:.0%} on average; "
                + (f"macob's median is outside the replica's 90% range for "
                   f"{', '.join(outside)}." if outside else
