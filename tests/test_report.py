@@ -15,6 +15,7 @@ from macob.cli import main
 from macob.evaluate import paper
 from macob.evaluate.competence import load_competence
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
+from macob.evaluate.replay import nn_replay
 from macob.evaluate.replica import replica_median
 from macob.explore.store import load_trial
 from macob.report.markdown import fidelity_lines
@@ -219,3 +220,24 @@ def test_fidelity_rows_on_known_values():
     assert [r["cells_within"] for r in rows] == [True, False, None, None]
     assert [r["nn_error_within"] for r in rows] == [True, False, None, None]
     assert rows[0]["cells_ratio"] == 1.25 and rows[1]["nn_error_ratio"] == pytest.approx(0.66)
+
+
+def test_replay_table_of_the_noisy_conditions(swept):
+    """replay.csv: one row per noisy condition, its medians recomputed from the trials."""
+    study, specs = read_sweep(swept)
+    rows = {r["condition"]: r for r in read_csv(swept / "replay.csv")}
+    noisy = [c for c in study.conditions if c.noise > 0]
+    assert noisy and list(rows) == [c.name for c in noisy]
+    for condition in noisy:
+        coverage, replay = [], []
+        for spec in (s for s in specs if s.condition == condition):
+            found = nn_replay(load_trial(swept / spec.path), load_competence(swept / spec.path))
+            coverage.append(found.coverage.ravel())
+            replay.append(found.replay.ravel())
+        coverage, replay = np.concatenate(coverage), np.concatenate(replay)
+        known = ~np.isnan(coverage)
+        assert float(rows[condition.name]["coverage"]) == pytest.approx(
+            np.median(coverage[known]), rel=1e-12)
+        assert float(rows[condition.name]["replay"]) == pytest.approx(
+            np.median(replay[known]), rel=1e-12)
+    assert "### Table II with noise: coverage and replay" in (swept / "report.md").read_text()
