@@ -23,7 +23,6 @@ bit-identical trials.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import os
 import resource
@@ -31,6 +30,8 @@ import subprocess
 import sys
 import tempfile
 import time
+
+from trial_hashes import trial_digest  # this folder is on sys.path when run as a script
 
 from macob.explore.architectures import ARCHITECTURES
 
@@ -58,13 +59,10 @@ def child(arch: str, env: str, iterations: int) -> dict:
         trial = explore(arch=arch, env=env, iterations=iterations, seed=0, out=f"{out}/trial",
                         checkpoint_every=STEP)
         wall = time.perf_counter() - wall
-        digest = hashlib.sha256()
-        for array in (trial.motor, trial.sensory, trial.module_index, trial.goals,
-                      trial.interests):
-            digest.update(array.tobytes())
+        digest = trial_digest(trial)
     return {"arch": arch, "env": env, "iterations": iterations, "cpu": cpu, "wall": wall,
             "max_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-            "hash": digest.hexdigest()[:16]}
+            "hash": digest[:16]}
 
 
 def main(argv=None):

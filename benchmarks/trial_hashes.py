@@ -24,18 +24,21 @@ import numpy as np
 from macob.explore.architectures import ARCHITECTURES
 
 
+def trial_digest(trial) -> str:
+    """The SHA-256 (hex) of a loaded trial's motor, sensory, module, goal and interest arrays."""
+    digest = hashlib.sha256()
+    for array in (trial.motor, trial.sensory, trial.module_index, trial.goals, trial.interests):
+        digest.update(np.ascontiguousarray(array).tobytes())
+    return digest.hexdigest()
+
+
 def trial_hash(arch: str, env: str, noise: float, iterations: int) -> str:
-    """The SHA-256 (hex) of one trial's arrays."""
+    """`trial_digest` of one trial run here in a temporary directory."""
     from macob import explore
 
     with tempfile.TemporaryDirectory() as out:
-        trial = explore(arch=arch, env=env, iterations=iterations, seed=0, noise=noise,
-                        out=f"{out}/trial", checkpoint_every=700)
-        digest = hashlib.sha256()
-        for array in (trial.motor, trial.sensory, trial.module_index, trial.goals,
-                      trial.interests):
-            digest.update(np.ascontiguousarray(array).tobytes())
-    return digest.hexdigest()
+        return trial_digest(explore(arch=arch, env=env, iterations=iterations, seed=0,
+                                    noise=noise, out=f"{out}/trial", checkpoint_every=700))
 
 
 def compare(old: dict, new: dict) -> int:

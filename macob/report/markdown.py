@@ -120,8 +120,7 @@ def replay_lines(rows: list[dict]) -> list[str]:
             "exploration came); *replay*: median distance from the stored outcome to where the "
             "noise-free replay lands (what a noisy database loses when replayed without "
             "noise); the error is at most their sum. Without noise the replay is 0 (up to "
-            "rounding). "
-            "Arm lengths, pooled over the trials, spaces and goals.", "",
+            "rounding). Arm lengths, pooled over the trials, spaces and goals.", "",
             md_table(["architecture", "noise", "trials", "NN error", "coverage", "replay",
                       "goals with replay > coverage"],
                      [[r["architecture"], noise_label(r["noise"]), r["trials"], fmt(r["NN"], 3),

@@ -120,15 +120,16 @@ def replay_rows(conditions: list[ConditionResult]) -> list[dict]:
         coverage = np.concatenate([t.replay.coverage.ravel() for t in trials])
         replay = np.concatenate([t.replay.replay.ravel() for t in trials])
         known = ~np.isnan(coverage)
+        coverage, replay = coverage[known], replay[known]
         c = result.condition
-        rows.append({"condition": c.name, "architecture": c.arch, "noise": c.noise,
-                     "trials": len(trials),
-                     "NN": float(np.median(np.concatenate([t.final_errors("NN")
-                                                           for t in trials]))),
-                     "coverage": float(np.median(coverage[known])) if known.any() else None,
-                     "replay": float(np.median(replay[known])) if known.any() else None,
-                     "replay_larger": float(np.mean(replay[known] > coverage[known]))
-                     if known.any() else None})
+        row = {"condition": c.name, "architecture": c.arch, "noise": c.noise,
+               "trials": len(trials),
+               "NN": float(np.median(np.concatenate([t.final_errors("NN") for t in trials]))),
+               "coverage": None, "replay": None, "replay_larger": None}
+        if known.any():
+            row.update(coverage=float(np.median(coverage)), replay=float(np.median(replay)),
+                       replay_larger=float(np.mean(replay > coverage)))
+        rows.append(row)
     return rows
 
 
