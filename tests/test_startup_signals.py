@@ -160,3 +160,29 @@ def test_every_public_name_resolves():
     assert not hasattr(macob, "no_such_name")
     with pytest.raises(ImportError, match="no_such_name"):
         exec("from macob import no_such_name", {})
+
+
+def test_a_signal_where_python_cannot_raise_is_noted_and_prints_nothing():
+    """The failure seen once under load: SIGINT handled inside a weakref callback of the import
+    machinery printed "Exception ignored in ..." and a traceback before the one line."""
+    found = run_fresh("""
+        import contextlib, io, json, os, signal, weakref
+        from macob.explore.stop import StopSignals
+
+        class Thing:
+            pass
+
+        def callback(ref):
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(100_000):  # the handler runs here, inside the callback
+                pass
+
+        stop, printed = StopSignals(), io.StringIO()
+        with contextlib.redirect_stderr(printed), stop, stop.immediate():
+            thing = Thing()
+            ref = weakref.ref(thing, callback)
+            del thing
+            after = "went on"
+        print(json.dumps([stop.signum, printed.getvalue(), after]))
+    """)
+    assert found == [signal.SIGINT, "", "went on"]

@@ -5,12 +5,17 @@ iteration boundary, after committing; outside it (waiting for the lock, replayin
 trial, where nothing is written) the signal raises `Stopped` at once. Handlers are installed
 only in the main thread (elsewhere, e.g. a Dask worker thread, signals never reach the trial),
 and not for a signal the process ignores (a pool worker at rest, a background job).
+
+Python may run the handler where an exception cannot propagate (a weakref callback of the import
+machinery, a finaliser): there `Stopped` is dropped silently instead of printed as "Exception
+ignored in ...", and the noted `signum` stops the caller when the stretch ends.
 """
 
 from __future__ import annotations
 
 import contextlib
 import signal
+import sys
 import threading
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -54,7 +59,15 @@ class StopSignals:
         if self.signum is not None:
             raise Stopped(self.signum)
         self.deferring = False
+        previous_hook = sys.unraisablehook
+
+        def drop_stopped(unraisable):
+            if not isinstance(unraisable.exc_value, Stopped):
+                previous_hook(unraisable)
+
+        sys.unraisablehook = drop_stopped
         try:
             yield
         finally:
+            sys.unraisablehook = previous_hook
             self.deferring = True
