@@ -241,3 +241,20 @@ def test_replay_table_of_the_noisy_conditions(swept):
         assert float(rows[condition.name]["replay"]) == pytest.approx(
             np.median(replay[known]), rel=1e-12)
     assert "### Table II with noise: coverage and replay" in (swept / "report.md").read_text()
+
+
+def test_a_single_checkpoint_gives_table_ii_and_no_competence_curve(tmp_path):
+    conditions = tmp_path / "study.toml"
+    conditions.write_text(STUDY.replace("checkpoints = [0.0, 0.5, 1.0]", "checkpoints = [1.0]")
+                          .replace('"RmB", "F-NN-RGB", "M-NN-RMB", "M-NN-AMB"', '"RmB"')
+                          .replace("trials = 3", "trials = 2"))
+    out = tmp_path / "out"
+    sweep(conditions, out, workers=1, progress=False)
+    (out / "competence.png").write_bytes(b"left by an earlier report")
+    report.write_report(out, video=False)
+    text = (out / "report.md").read_text()
+    assert not (out / "competence.png").exists() and "](competence.png)" not in text
+    assert "No competence curve: the evaluation has a single checkpoint" in text
+    assert (out / "exploration.png").is_file()
+    rows = read_csv(out / "table2.csv")
+    assert len(rows) == 2 and all(float(r["NN"]) > 0 for r in rows)

@@ -53,9 +53,10 @@ LENGTH_NOTE = (
     "RmB's: the evaluation re-executes without noise the commands of a database explored with "
     "noise (as the paper), and with noise M-NN-AMB's bandit stays long on the hand and the "
     "sticks, so its few object movements are fragile; it is still behind RmB at 40,000 "
-    "iterations (docs/results/quick.md). In the macob repository, "
-    "experiments/iros2016-tenth.toml (14 conditions x 10 trials x 100,000 iterations) writes "
-    f"its report to {FULL_LENGTH_RESULTS}.")
+    "iterations (docs/results/quick.md) and ahead at 100,000 (docs/results/table1-controls/: "
+    "10 trials against RmB's 20). In the macob repository, experiments/iros2016-tenth.toml "
+    "(14 conditions x 10 trials x 100,000 iterations) writes its report to "
+    f"{FULL_LENGTH_RESULTS}.")
 
 
 UNTESTABLE = "untestable at this n"

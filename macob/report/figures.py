@@ -116,7 +116,7 @@ def plot_end_positions(conditions):
                frameon=False)
     fig.suptitle(f"Fig. 3: end positions of {' and '.join(TABLE_SPACES)} at every iteration of "
                  f"one trial per architecture ({UNITS})", fontsize=10)
-    fig.tight_layout(rect=(0, 0.5 / (3.5 * rows + 0.6), 1, 1))
+    fig.tight_layout(rect=(0, 0.75 / (3.5 * rows + 0.6), 1, 1))
     return fig
 
 
@@ -222,8 +222,10 @@ def figure_exploration(conditions, path: Path) -> str | None:
 
 
 def _save(fig, path: Path) -> str | None:
-    """Write a figure as PNG, free it, and return its file name (for the report's links)."""
+    """Write a figure as PNG, free it, and return its file name (for the report's links); with
+    no figure, remove the file an earlier report may have left."""
     if fig is None:
+        path.unlink(missing_ok=True)
         return None
     fig.savefig(path, dpi=110, bbox_inches="tight")
     _plt().close(fig)
@@ -238,9 +240,10 @@ def _band(ax, x, median, q1, q3, label: str, alpha: float, **line_style):
 
 def plot_competence(curve_rows, conditions, models):
     """Median competence error vs iterations: a row per model, a column per noise level, one
-    y-axis for all panels; a Figure."""
+    y-axis for all panels; a Figure, or None when there is no curve to draw (no conditions, or
+    a single checkpoint, whose values are Table II)."""
     noises, by_noise = _by_noise(conditions)
-    if not noises or not curve_rows:
+    if not noises or len({r["iterations"] for r in curve_rows}) < 2:
         return None
     plt = _plt()
     fig, axes = plt.subplots(len(models), len(noises),

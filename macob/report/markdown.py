@@ -47,7 +47,7 @@ def study_lines(study: Study, conditions: list[ConditionResult]) -> list[str]:
     e = study.evaluation
 
     def join(values):
-        return ", ".join(str(v) for v in values)
+        return ", ".join(f"{v:,}" if isinstance(v, int) else str(v) for v in values)
 
     versions = next((t.versions for r in conditions for t in r.trials), {})
     software = ", ".join(f"{k} {versions[k]}" for k in ("macob", "python", "numpy", "scipy",
@@ -58,8 +58,10 @@ def study_lines(study: Study, conditions: list[ConditionResult]) -> list[str]:
     lines += [
         f"Produced by the **{join(envs)}** environment, DMP variant **{join(dmps)}**, "
         f"**{join(trials)}** trials per condition of **{join(iterations)}** iterations, "
-        f"{len(study.conditions)} conditions; competence on the first {e.goals} of the "
-        f"{paper.PAPER_GOALS} shared goals ({', '.join(e.models)} exploitation, noise-free, "
+        f"{len(study.conditions)} conditions; competence on "
+        + (f"the {e.goals:,}" if e.goals == paper.PAPER_GOALS else
+           f"the first {e.goals:,} of the {paper.PAPER_GOALS:,}")
+        + f" shared goals ({', '.join(e.models)} exploitation, noise-free, "
         f"checkpoints at {', '.join(f'{f:.0%}' for f in e.checkpoints)} of the iterations).",
         "",
         f"Trials finished and evaluated: **{done} of {planned}**."
@@ -70,10 +72,12 @@ def study_lines(study: Study, conditions: list[ConditionResult]) -> list[str]:
                      f"{' ...' if len(missing) > 10 else ''}. Run the same `macob sweep` "
                      "command to complete them, then this report again.")
     if trials != [paper.PAPER_TRIALS] or iterations != [paper.PAPER_ITERATIONS]:
-        lines.append("")
-        lines.append(f"The paper's values are for {paper.PAPER_TRIALS} trials of "
-                     f"{paper.PAPER_ITERATIONS:,} iterations; with fewer iterations expect fewer "
-                     "cells and larger errors.")
+        shorter = any(n < paper.PAPER_ITERATIONS for n in iterations)
+        lines += ["", f"The paper's values are for {paper.PAPER_TRIALS} trials of "
+                  f"{paper.PAPER_ITERATIONS:,} iterations; "
+                  + ("with fewer iterations expect fewer cells and larger errors." if shorter
+                     else "with fewer trials a median varies more from one study to the next "
+                          "(the exact replica, below, says how much).")]
     return lines + [""]
 
 
@@ -232,6 +236,9 @@ def figure_lines(figures: dict[str, str | None]) -> list[str]:
     for key, name in figures.items():
         if name:
             md += [f"![{key}]({name})", "", CAPTIONS[key], ""]
+    if figures.get("competence") is None:
+        md += ["No competence curve: the evaluation has a single checkpoint, whose values are "
+               "Table II.", ""]
     return md
 
 
