@@ -41,8 +41,10 @@ CENTRAL_MODELS = ("NN",)
 # The tests with the trials as units are exact permutation tests (ties included) up to this
 # many orderings of the two samples (C(8, 4) = 70 for 4 trials against 4).
 EXACT_ORDERINGS = 100_000
-# Where the repository keeps the study at the paper's length (experiments/iros2016-tenth.toml).
-FULL_LENGTH_RESULTS = "docs/results/iros2016-tenth/"
+# Where the repository keeps the studies at the paper's length: the tenth of the paper's study
+# (experiments/iros2016-tenth.toml) and more trials of RmB, M-NN-RMB and M-NN-AMB
+# (experiments/table1-controls.toml).
+FULL_LENGTH_RESULTS = "docs/results/iros2016-tenth/ and docs/results/table1-controls/"
 # What the report says under the paper's comparisons when the study is shorter than the paper's.
 LENGTH_NOTE = (
     "The paper's comparisons are at 100,000 iterations, and three kinds need that length. "
@@ -53,9 +55,9 @@ LENGTH_NOTE = (
     "RmB's: the evaluation re-executes without noise the commands of a database explored with "
     "noise (as the paper), and with noise M-NN-AMB's bandit stays long on the hand and the "
     "sticks, so its few object movements are fragile; it is still behind RmB at 40,000 "
-    "iterations (docs/results/quick.md) and ahead at 100,000 (docs/results/table1-controls/: "
-    "10 trials against RmB's 20). In the macob repository, experiments/iros2016-tenth.toml "
-    "(14 conditions x 10 trials x 100,000 iterations) writes its report to "
+    "iterations (docs/results/quick.md) and ahead at 100,000 (10 trials against RmB's 20). In "
+    "the macob repository, experiments/iros2016-tenth.toml (14 conditions x 10 trials x "
+    "100,000 iterations) and experiments/table1-controls.toml write their reports to "
     f"{FULL_LENGTH_RESULTS}.")
 
 
