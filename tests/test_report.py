@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import shutil
 from pathlib import Path
 
@@ -258,3 +259,20 @@ def test_a_single_checkpoint_gives_table_ii_and_no_competence_curve(tmp_path):
     assert (out / "exploration.png").is_file()
     rows = read_csv(out / "table2.csv")
     assert len(rows) == 2 and all(float(r["NN"]) > 0 for r in rows)
+
+
+def test_many_missing_trials_and_mixed_software_are_named(swept, tmp_path):
+    partial = tmp_path / "partial"
+    shutil.copytree(swept, partial)
+    for path in sorted(partial.glob("*/noise-*/trial-00[12]/competence.json")):
+        path.unlink()  # 16 trials not evaluated
+    config = partial / "RmB" / "noise-0" / "trial-000" / "config.json"
+    data = json.loads(config.read_text())
+    data["versions"] = {**data["versions"], "numpy": "1.26.4"}
+    config.write_text(json.dumps(data))
+    report.write_report(partial, video=False)
+    text = (partial / "report.md").read_text()
+    assert "and 6 more. Run the same `macob sweep` command" in text
+    numpy = json.loads((swept / "RmB" / "noise-0" / "trial-001" / "config.json").read_text())[
+        "versions"]["numpy"]
+    assert f"numpy {' / '.join(sorted({'1.26.4', numpy}))}," in text

@@ -49,9 +49,12 @@ def study_lines(study: Study, conditions: list[ConditionResult]) -> list[str]:
     def join(values):
         return ", ".join(f"{v:,}" if isinstance(v, int) else str(v) for v in values)
 
-    versions = next((t.versions for r in conditions for t in r.trials), {})
-    software = ", ".join(f"{k} {versions[k]}" for k in ("macob", "python", "numpy", "scipy",
-                                                          "mujoco") if k in versions)
+    versions: dict[str, set] = {}
+    for t in (t for r in conditions for t in r.trials):
+        for k, v in t.versions.items():
+            versions.setdefault(k, set()).add(v)
+    software = ", ".join(f"{k} {' / '.join(sorted(versions[k]))}"
+                         for k in ("macob", "python", "numpy", "scipy", "mujoco") if k in versions)
     lines = [f"# macob report: {study.name}", ""]
     if study.description:
         lines += [study.description, ""]
@@ -68,9 +71,10 @@ def study_lines(study: Study, conditions: list[ConditionResult]) -> list[str]:
         + (f" Software of the trials: {software}." if software else "")]
     if done < planned:
         missing = [label for r in conditions for label in r.unfinished]
-        lines.append(f"Missing (not yet finished or evaluated): {', '.join(missing[:10])}"
-                     f"{' ...' if len(missing) > 10 else ''}. Run the same `macob sweep` "
-                     "command to complete them, then this report again.")
+        more = f" and {len(missing) - 10} more" if len(missing) > 10 else ""
+        lines.append(f"Missing (not yet finished or evaluated): {', '.join(missing[:10])}{more}. "
+                     "Run the same `macob sweep` command to complete them, then this report "
+                     "again.")
     if trials != [paper.PAPER_TRIALS] or iterations != [paper.PAPER_ITERATIONS]:
         shorter = any(n < paper.PAPER_ITERATIONS for n in iterations)
         lines += ["", f"The paper's values are for {paper.PAPER_TRIALS} trials of "
@@ -209,8 +213,11 @@ def fidelity_lines(fidelity: list[dict]) -> list[str]:
           f"macob's median over the paper's: Table I cells (within +-{TABLE_I_TOLERANCE:.0%}: "
           f"**{sum(cells)} of {len(cells)}** conditions) and Table II NN-exploitation error "
           f"(within a factor {TABLE_II_FACTOR:g}: **{sum(errors)} of {len(errors)}**). "
-          "The paper's medians are of 100 trials of 100,000 iterations; a shorter or smaller "
-          "study is expected to fall short (fewer cells, larger errors).", ""]
+          f"The paper's medians are of {paper.PAPER_TRIALS} trials of "
+          f"{paper.PAPER_ITERATIONS:,} iterations; "
+          + ("with fewer trials a median differs from the paper's by chance, by how much the "
+             "exact replica says." if replicas and len(replicas) == len(fidelity) else
+             "a shorter study is expected to fall short (fewer cells, larger errors)."), ""]
     if replicas:
         md += [f"*Exact replica*: a study drawing as many Table I values (2 spaces x the trials) "
                "from the paper's own distribution (its five numbers, log-linear between them: "
