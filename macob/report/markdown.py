@@ -76,12 +76,15 @@ def study_lines(study: Study, conditions: list[ConditionResult]) -> list[str]:
                      "Run the same `macob sweep` command to complete them, then this report "
                      "again.")
     if trials != [paper.PAPER_TRIALS] or iterations != [paper.PAPER_ITERATIONS]:
-        shorter = any(n < paper.PAPER_ITERATIONS for n in iterations)
+        if any(n < paper.PAPER_ITERATIONS for n in iterations):
+            expect = "with fewer iterations expect fewer cells and larger errors."
+        elif iterations == [paper.PAPER_ITERATIONS]:
+            expect = ("with fewer trials a median varies more from one study to the next (the "
+                      "exact replica, below, says how much).")
+        else:
+            expect = "with more iterations expect more cells and smaller errors."
         lines += ["", f"The paper's values are for {paper.PAPER_TRIALS} trials of "
-                  f"{paper.PAPER_ITERATIONS:,} iterations; "
-                  + ("with fewer iterations expect fewer cells and larger errors." if shorter
-                     else "with fewer trials a median varies more from one study to the next "
-                          "(the exact replica, below, says how much).")]
+                  f"{paper.PAPER_ITERATIONS:,} iterations; {expect}"]
     return lines + [""]
 
 
