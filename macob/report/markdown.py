@@ -76,16 +76,23 @@ def study_lines(study: Study, conditions: list[ConditionResult]) -> list[str]:
                      "Run the same `macob sweep` command to complete them, then this report "
                      "again.")
     if trials != [paper.PAPER_TRIALS] or iterations != [paper.PAPER_ITERATIONS]:
-        if any(n < paper.PAPER_ITERATIONS for n in iterations):
-            expect = "with fewer iterations expect fewer cells and larger errors."
-        elif iterations == [paper.PAPER_ITERATIONS]:
-            expect = ("with fewer trials a median varies more from one study to the next (the "
-                      "exact replica, below, says how much).")
-        else:
-            expect = "with more iterations expect more cells and smaller errors."
-        lines += ["", f"The paper's values are for {paper.PAPER_TRIALS} trials of "
-                  f"{paper.PAPER_ITERATIONS:,} iterations; {expect}"]
+        lines += ["", paper_scale(shorter=any(n < paper.PAPER_ITERATIONS for n in iterations),
+                                  longer=any(n > paper.PAPER_ITERATIONS for n in iterations))]
     return lines + [""]
+
+
+def paper_scale(shorter: bool, longer: bool = False) -> str:
+    """What the paper's values are of, and what to expect of a study shorter, longer, or as long
+    with fewer trials."""
+    if shorter:
+        expect = "with fewer iterations expect fewer cells and larger errors."
+    elif longer:
+        expect = "with more iterations expect more cells and smaller errors."
+    else:
+        expect = ("with fewer trials a median varies more from one study to the next (the exact "
+                  "replica, below, says how much).")
+    return (f"The paper's values are for {paper.PAPER_TRIALS} trials of "
+            f"{paper.PAPER_ITERATIONS:,} iterations; {expect}")
 
 
 def table_i_lines(t1: list[dict]) -> list[str]:
@@ -216,11 +223,8 @@ def fidelity_lines(fidelity: list[dict]) -> list[str]:
           f"macob's median over the paper's: Table I cells (within +-{TABLE_I_TOLERANCE:.0%}: "
           f"**{sum(cells)} of {len(cells)}** conditions) and Table II NN-exploitation error "
           f"(within a factor {TABLE_II_FACTOR:g}: **{sum(errors)} of {len(errors)}**). "
-          f"The paper's medians are of {paper.PAPER_TRIALS} trials of "
-          f"{paper.PAPER_ITERATIONS:,} iterations; "
-          + ("with fewer trials a median differs from the paper's by chance, by how much the "
-             "exact replica says." if replicas and len(replicas) == len(fidelity) else
-             "a shorter study is expected to fall short (fewer cells, larger errors)."), ""]
+          # the replica covers exactly the conditions at the paper's length
+          + paper_scale(shorter=len(replicas) < len(fidelity)), ""]
     if replicas:
         md += [f"*Exact replica*: a study drawing as many Table I values (2 spaces x the trials) "
                "from the paper's own distribution (its five numbers, log-linear between them: "
