@@ -10,6 +10,7 @@ import pytest
 from scipy import stats
 
 from macob.conditions import Condition
+from macob.evaluate import paper
 from macob.evaluate.claims import (
     FULL_LENGTH_RESULTS,
     central_claim_rows,
@@ -19,6 +20,7 @@ from macob.evaluate.claims import (
     verdict,
 )
 from macob.evaluate.paper import FLAT, MODULAR
+from macob.evaluate.replica import replica_pass_shares
 from macob.evaluate.stats import mann_whitney, smallest_p
 
 
@@ -158,3 +160,33 @@ def test_too_few_values_are_untestable_not_a_failure():
     assert verdict(0.014, 0.05, 0.014) == "yes"
     assert verdict(0.2, 0.05, 0.014) == "no"
     assert verdict(0.01, 1e-23, 7.8e-5) == "yes at this n"
+
+
+def test_table_i_claims_at_the_paper_length_carry_the_exact_replica():
+    """Each Table I row at 100,000 iterations says how often the paper's own distributions,
+    drawn with its sample sizes, pass its pair, and its claim how often every pair passes at
+    once; Table II (only medians in the paper) and shorter studies have none."""
+    rows = paper_claim_rows(study(better=3.0), models=("NN",))
+    flat = [r for r in rows if r["table"] == "I" and r["claim"].startswith("every flat")
+            and r["noise"] == "Yes"]
+    expected = replica_pass_shares(
+        {a: paper.TABLE_I[(a, True)] for a in FLAT + MODULAR}, dict.fromkeys(FLAT + MODULAR, 6),
+        [((r["lower"].split("/")[0],), (r["higher"].split("/")[0],), 0.05) for r in flat])
+    assert tuple(r["replica_passes"] for r in flat) == expected.pairs
+    assert {r["replica_every"] for r in flat} == {expected.every}
+    assert 0 < expected.every < 1
+    # 6 against 6 values cannot reach 1e-23: a replica passes on the direction, p < 0.05
+    amb = next(r for r in rows if r["claim"] == "M-NN-RMB < M-NN-AMB")
+    assert amb["replica_passes"] == replica_pass_shares(
+        {a: paper.TABLE_I[(a, False)] for a in ("M-NN-RMB", "M-NN-AMB")},
+        {"M-NN-RMB": 6, "M-NN-AMB": 6}, [(("M-NN-RMB",), ("M-NN-AMB",), 0.05)]).every
+    assert all(r["replica_passes"] is None for r in rows if r["table"] == "II")
+    pooled = next(r for r in central_claim_rows(study(better=3.0), ("NN",))
+                  if r["claim"].startswith("modular pooled") and r["table"] == "I")
+    assert pooled["replica_every"] == replica_pass_shares(
+        {a: paper.TABLE_I[(a, False)] for a in FLAT + MODULAR},
+        dict.fromkeys(FLAT + MODULAR, 6), [(FLAT, MODULAR, 0.01)]).every
+    groups = summarise(rows)
+    assert {g.replica_every for g in groups if g.table == "II"} == {None}
+    short = paper_claim_rows(study(better=3.0, iterations=10_000), models=("NN",))
+    assert {r["replica_passes"] for r in short} == {None}

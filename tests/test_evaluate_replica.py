@@ -4,9 +4,15 @@ import math
 
 import numpy as np
 import pytest
+from scipy import stats
 
-from macob.evaluate import paper
-from macob.evaluate.replica import PROBABILITIES, paper_quantile, replica_median
+from macob.evaluate import paper, replica
+from macob.evaluate.replica import (
+    PROBABILITIES,
+    paper_quantile,
+    replica_median,
+    replica_pass_shares,
+)
 
 
 @pytest.mark.parametrize("five", sorted(paper.TABLE_I.values()))
@@ -56,3 +62,56 @@ def test_bad_numbers_are_refused(five):
 def test_bad_n_is_refused(n):
     with pytest.raises(ValueError, match="n must be a positive integer"):
         replica_median((1, 2, 3, 4, 5), n, 0.25)
+
+
+def brute_force_passes(fives, sizes, pairs, draws):
+    """replica_pass_shares the slow way: the same draws, one scipy test per replica study."""
+    rng = np.random.default_rng(replica.SEED)
+    cells = {name: np.floor(paper_quantile(fives[name], rng.random((draws, sizes[name]))))
+             for name in sorted(fives)}
+    passed = np.zeros((len(pairs), draws), dtype=bool)
+    for i, (lower, higher, threshold) in enumerate(pairs):
+        for d in range(draws):
+            x = np.concatenate([cells[name][d] for name in lower])
+            y = np.concatenate([cells[name][d] for name in higher])
+            passed[i, d] = stats.mannwhitneyu(x, y, alternative="less",
+                                              method="asymptotic").pvalue < threshold
+    return passed.mean(axis=1), passed.all(axis=0).mean()
+
+
+def test_pass_shares_equal_one_test_per_replica_study(monkeypatch):
+    monkeypatch.setattr(replica, "PASS_DRAWS", 300)
+    fives = {arch: paper.TABLE_I[(arch, True)] for arch in ("F-LWLR-RGB", "M-NN-RMB",
+                                                              "M-NN-AMB", "F-NN-RGB")}
+    sizes = {"F-LWLR-RGB": 20, "M-NN-RMB": 20, "M-NN-AMB": 14, "F-NN-RGB": 6}
+    pairs = [(("F-LWLR-RGB",), ("M-NN-RMB",), 0.05), (("F-LWLR-RGB",), ("M-NN-AMB",), 0.05),
+             (("F-NN-RGB", "F-LWLR-RGB"), ("M-NN-RMB", "M-NN-AMB"), 0.01)]
+    found = replica_pass_shares(fives, sizes, pairs)
+    shares, every = brute_force_passes(fives, sizes, pairs, 300)
+    assert found.pairs == tuple(shares) and found.every == every
+    assert 0 < every < min(found.pairs) < 1   # two uncertain pairs fail in different studies
+    assert replica_pass_shares(fives, sizes, pairs) == found  # a fixed seed: the same answer
+
+
+def test_the_paper_passes_its_claims_with_its_own_numbers_of_values():
+    """With 200 values per condition, as the paper, its own distributions pass every
+    flat-below-modular comparison with noise; with 20 (10 trials), its weakest pair,
+    F-LWLR-RGB (median 387) below M-NN-AMB (517, a wide distribution), often fails."""
+    fives = {arch: paper.TABLE_I[(arch, True)] for arch in ("F-LWLR-RGB", "M-NN-AMB")}
+    pair = [(("F-LWLR-RGB",), ("M-NN-AMB",), 0.05)]
+    assert replica_pass_shares(fives, dict.fromkeys(fives, 200), pair).every == 1.0
+    assert 0.5 < replica_pass_shares(fives, dict.fromkeys(fives, 20), pair).every < 0.85
+
+
+def test_identical_distributions_pass_at_about_the_threshold():
+    five = paper.TABLE_I[("M-NN-RMB", False)]
+    found = replica_pass_shares({"a": five, "b": five}, {"a": 40, "b": 40},
+                                [(("a",), ("b",), 0.05)])
+    assert found.every == pytest.approx(0.05, abs=0.015)
+
+
+def test_bad_sizes_and_no_pairs_are_refused():
+    with pytest.raises(ValueError, match="the size of a must be a positive integer"):
+        replica_pass_shares({"a": (1, 2, 3, 4, 5)}, {"a": 0}, [(("a",), ("a",), 0.05)])
+    with pytest.raises(ValueError, match="no pairs"):
+        replica_pass_shares({"a": (1, 2, 3, 4, 5)}, {"a": 3}, [])

@@ -276,3 +276,32 @@ def test_many_missing_trials_and_mixed_software_are_named(swept, tmp_path):
     numpy = json.loads((swept / "RmB" / "noise-0" / "trial-001" / "config.json").read_text())[
         "versions"]["numpy"]
     assert f"numpy {' / '.join(sorted({'1.26.4', numpy}))}," in text
+
+
+def test_the_statistics_tables_show_the_exact_replica_share_of_table_i_claims():
+    """At the paper's length a Table I claim's row ends with the share of exact replicas that
+    pass every pair; Table II rows and the short study's rows end with a dash."""
+    from types import SimpleNamespace
+
+    from test_evaluate_claims import study
+
+    from macob.evaluate.claims import central_claim_rows, paper_claim_rows, summarise
+    from macob.report.markdown import claims_lines
+
+    conditions = study(better=3.0)
+    central = central_claim_rows(conditions, ("NN",))
+    tests = paper_claim_rows(conditions, ("NN",))
+    text = "\n".join(claims_lines(SimpleNamespace(conditions=[c.condition for c in conditions]),
+                                  central, tests))
+    assert "exact replica: every pair passes |" in text
+    for group in summarise(central + tests):
+        line = next(x for x in text.splitlines()
+                    if x.startswith(f"| {group.table} | {group.claim} | {group.noise} |")
+                    and f"| {group.model or '–'} |" in x)
+        cell = line.rstrip(" |").rsplit("| ", 1)[1]
+        assert cell == ("–" if group.table == "II" else f"{group.replica_every:.0%}")
+
+
+def test_a_short_study_has_no_exact_replica_of_its_comparisons(swept):
+    rows = read_csv(swept / "mannwhitney.csv")
+    assert rows and {(r["replica_passes"], r["replica_every"]) for r in rows} == {("", "")}

@@ -16,7 +16,10 @@ trials; an exact permutation test, ties included, whose floor is 1 / C(2 trials,
 With n values per condition a p-value cannot go below the test's floor (`smallest_p`): the
 paper's bounds (p < 1e-55) came from 200 values per condition, and a study whose floor lies above
 a bound can only reproduce the claim's direction ("yes at this n": p < 0.05 and the bound out of
-reach), never its bound.
+reach), never its bound. For a Table I claim at the paper's length, the rows also say how
+often an exact replica of the paper (its Table I distributions) with the same sample sizes would
+pass (`macob.evaluate.replica.replica_pass_shares`): a claim the paper's own distributions pass
+only half the time at this n can fail by chance.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ import numpy as np
 
 from macob.conditions import Condition
 from macob.evaluate import paper
+from macob.evaluate.replica import replica_pass_shares
 from macob.evaluate.stats import format_p, mann_whitney, smallest_p
 
 # The central claim (issue-level demonstration of the paper's finding): thresholds of the
@@ -145,15 +149,17 @@ def paper_claim_rows(conditions, models) -> list[dict]:
             for model in claim.models or (None,):
                 if model is not None and model not in models:
                     continue
+                group = []
                 for lower, higher in claim.pairs:
                     a, b = found.get((lower, claim.noise)), found.get((higher, claim.noise))
                     if a is None or b is None:
                         continue
-                    rows.append(_row(
+                    group.append((_row(
                         claim.table, claim.text, _sample([a], model), _sample([b], model),
                         claim.p_below, noise=_noise(a), model=model or "",
                         lower=a.condition.name, higher=b.condition.name,
-                        setting="/".join(str(v) for v in key), iterations=key[2]))
+                        setting="/".join(str(v) for v in key), iterations=key[2]), [a], [b]))
+                rows += _with_replica(group)
     return rows
 
 
@@ -176,26 +182,55 @@ def central_claim_rows(conditions, models) -> list[dict]:
             for table, model in tables:
                 extra = {"noise": noise, "model": model or "",
                          "setting": "/".join(str(v) for v in key), "iterations": key[2]}
-                worse = ("+".join(r.condition.arch for r in flat), _sample(flat, model))
-                better = ("+".join(r.condition.arch for r in modular), _sample(modular, model))
-                rows.append(_oriented_row(table, "modular pooled vs non-modular pooled", worse,
-                                          better, POOLED_P, extra))
+                rows += _with_replica([_oriented_row(
+                    table, "modular pooled vs non-modular pooled", flat, modular, POOLED_P,
+                    model, extra)])
                 for base in (b for b in BASELINES if b in present):
-                    for result in modular:
-                        rows.append(_oriented_row(
-                            table, f"every modular architecture vs {base}",
-                            (base, _sample([present[base]], model)),
-                            (result.condition.arch, _sample([result], model)), PAIRWISE_P,
-                            extra))
+                    rows += _with_replica([_oriented_row(
+                        table, f"every modular architecture vs {base}", [present[base]],
+                        [result], PAIRWISE_P, model, extra) for result in modular])
     return rows
 
 
-def _oriented_row(table: str, claim: str, worse: tuple, better: tuple, threshold: float,
-                  extra: dict) -> dict:
-    """The test that `better` (name, samples) beats `worse`: Table I counts cells (better is
-    higher), Table II errors (better is lower)."""
-    (lower, x), (higher, y) = (worse, better) if table == "I" else (better, worse)
-    return _row(table, claim, x, y, threshold, lower=lower, higher=higher, **extra)
+def _oriented_row(table: str, claim: str, worse: list, better: list, threshold: float,
+                  model: str | None, extra: dict) -> tuple[dict, list, list]:
+    """The test that the conditions `better` (pooled) beat `worse`: Table I counts cells (better
+    is higher), Table II errors of `model` (better is lower); (row, lower side, higher side)."""
+    lower, higher = (worse, better) if table == "I" else (better, worse)
+    return (_row(table, claim, _sample(lower, model), _sample(higher, model), threshold,
+                 lower=_archs(lower), higher=_archs(higher), **extra), lower, higher)
+
+
+def _archs(side: list) -> str:
+    """The architectures of pooled conditions, joined by '+'."""
+    return "+".join(r.condition.arch for r in side)
+
+
+def _with_replica(group: list[tuple[dict, list, list]]) -> list[dict]:
+    """The rows of one claim, each given as (row, its lower side's conditions, its higher
+    side's), with what an exact replica of the paper with the same sample sizes would give
+    (`macob.evaluate.replica.replica_pass_shares`): `replica_passes`, the share of replicas
+    passing the row's pair, and `replica_every`, the share passing every pair of the claim.
+    Both are None except for a Table I claim at the paper's length whose conditions the paper's
+    Table I has and whose pairs are testable at this n. A pair passes as its verdict would
+    reproduce: p below the threshold, or below DIRECTION_P where the threshold is out of reach.
+    """
+    rows = [row for row, _, _ in group]
+    sides = [(lower, higher) for _, lower, higher in group]
+    fives = {r.condition.arch: paper.table_i(r.condition.arch, r.condition.noise)
+             for pair in sides for side in pair for r in side}
+    if not rows or None in fives.values() or any(
+            row["table"] != "I" or row["iterations"] != paper.PAPER_ITERATIONS
+            or row["smallest_p"] >= DIRECTION_P for row in rows):
+        return [{**row, "replica_passes": None, "replica_every": None} for row in rows]
+    sizes = {r.condition.arch: len(r.pooled_cells()) for pair in sides for side in pair
+             for r in side}
+    passes = replica_pass_shares(fives, sizes, [
+        (tuple(r.condition.arch for r in lower), tuple(r.condition.arch for r in higher),
+         row["threshold"] if row["smallest_p"] < row["threshold"] else DIRECTION_P)
+        for row, (lower, higher) in zip(rows, sides, strict=True)])
+    return [{**row, "replica_passes": share, "replica_every": passes.every}
+            for row, share in zip(rows, passes.pairs, strict=True)]
 
 
 def _noise(result) -> str:
@@ -238,6 +273,11 @@ class Summary:
             return self.verdict
         return (f"{self.verdict} at {iterations:,} iterations (at {paper.PAPER_ITERATIONS:,}: "
                 f"{FULL_LENGTH_RESULTS})")
+
+    @property
+    def replica_every(self) -> float | None:
+        """The share of exact replicas passing every pair of the claim, or None."""
+        return self.weakest.get("replica_every")
 
     @property
     def trials_p(self) -> str:

@@ -11,6 +11,12 @@ told apart from a miss that points at a difference. The values are drawn indepen
 spaces of one trial share its database and are not, so a real study's median spreads somewhat
 more than the replica's (its 90% range is, if anything, too narrow).
 
+`replica_pass_shares` asks the same of a comparison: how often an exact replica with a study's
+sample sizes passes a one-sided Mann-Whitney test between two conditions (or pooled groups of
+them), per pair and for all pairs of a claim at once (each condition drawn once per replica
+study and shared by its pairs, as in a real study). A claim that an exact replica passes only
+half the time at this n can fail without anything being wrong.
+
 The draws use a fixed seed: the same arguments give the same answer (and the same report).
 """
 
@@ -19,9 +25,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import stats
 
 PROBABILITIES = (0.0, 0.25, 0.5, 0.75, 1.0)  # of the five numbers
 DRAWS = 20_000
+PASS_DRAWS = 5_000  # replica studies per claim in `replica_pass_shares`
 SEED = 0
 
 
@@ -56,3 +64,46 @@ def replica_median(five: tuple[float, ...], n: int, tolerance: float) -> Replica
     within = float(np.mean(np.abs(medians / five[2] - 1.0) <= tolerance))
     low, high = np.percentile(medians, [5.0, 95.0])
     return ReplicaMedian(within=within, low=float(low), high=float(high))
+
+
+@dataclass(frozen=True)
+class ReplicaPasses:
+    """How often exact replica studies pass a claim's tests, over `PASS_DRAWS` studies.
+
+    pairs: per pair (in the order given), the share whose test passes
+    every: the share in which every pair passes at once
+    """
+
+    pairs: tuple[float, ...]
+    every: float
+
+
+def replica_pass_shares(fives: dict[str, tuple[float, ...]], sizes: dict[str, int],
+                        pairs: list[tuple[tuple[str, ...], tuple[str, ...], float]]
+                        ) -> ReplicaPasses:
+    """`ReplicaPasses` of replica studies drawing sizes[name] values of each condition from
+    `paper_quantile(fives[name])`, truncated to whole cells as Table I counts them.
+
+    pairs: (the conditions pooled on the side with the smaller values, those on the side with
+    the larger values, the p-value to pass); a pair passes when the one-sided Mann-Whitney U
+    test (scipy, normal approximation with tie correction and continuity correction) that the
+    first side is smaller gives p below its threshold.
+    """
+    if not pairs:
+        raise ValueError("replica_pass_shares: no pairs to test")
+    for name in sorted(fives):
+        if int(sizes[name]) != sizes[name] or sizes[name] < 1:
+            raise ValueError(f"replica_pass_shares: the size of {name} must be a positive "
+                             f"integer, got {sizes[name]!r}")
+    rng = np.random.default_rng(SEED)
+    cells = {name: np.floor(paper_quantile(fives[name], rng.random((PASS_DRAWS, sizes[name]))))
+             for name in sorted(fives)}
+    passed = []
+    for lower, higher, threshold in pairs:
+        x = np.concatenate([cells[name] for name in lower], axis=1)
+        y = np.concatenate([cells[name] for name in higher], axis=1)
+        p = stats.mannwhitneyu(x, y, alternative="less", axis=1, method="asymptotic").pvalue
+        passed.append(p < threshold)
+    passed = np.asarray(passed)
+    return ReplicaPasses(pairs=tuple(float(v) for v in passed.mean(axis=1)),
+                         every=float(passed.all(axis=0).mean()))

@@ -72,7 +72,8 @@ def plot_end_positions(conditions):
     plt = _plt()
     cols = min(4, len(archs))
     rows = -(-len(archs) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.4 * cols, 3.5 * rows + 0.6), squeeze=False)
+    height = 3.6 * rows + 0.8  # inches: the panels, the legend below, the title above
+    fig, axes = plt.subplots(rows, cols, figsize=(3.4 * cols, height), squeeze=False)
     for ax in axes.ravel()[len(archs):]:
         ax.axis("off")
     for ax, arch in zip(axes.ravel(), archs, strict=False):
@@ -116,7 +117,7 @@ def plot_end_positions(conditions):
                frameon=False)
     fig.suptitle(f"Fig. 3: end positions of {' and '.join(TABLE_SPACES)} at every iteration of "
                  f"one trial per architecture ({UNITS})", fontsize=10)
-    fig.tight_layout(rect=(0, 0.75 / (3.5 * rows + 0.6), 1, 1))
+    fig.tight_layout(rect=(0, 0.75 / height, 1, 1 - 0.15 / height), h_pad=2.5)
     return fig
 
 

@@ -152,14 +152,16 @@ def claims_lines(study: Study, central: list[dict], tests: list[dict]) -> list[s
     verdict at this study's n."""
     short = any(c.iterations < paper.PAPER_ITERATIONS for c in study.conditions)
     header = ["table", "claim", "noise", "model", "pairs", "weakest pair: p", "smallest p at "
-              "this n", "needed", "reproduces", "trials as units: largest p"]
+              "this n", "needed", "reproduces", "trials as units: largest p",
+              "exact replica: every pair passes"]
 
     def table(rows):
         return md_table(header, [
             [g.table, g.claim, g.noise, g.model or "–", g.pairs,
              f"{format_p(g.weakest['p'])} ({g.weakest['lower']} vs {g.weakest['higher']})",
              format_p(g.weakest["smallest_p"]), f"< {g.weakest['threshold']:g}",
-             g.at_this_length, g.trials_p]
+             g.at_this_length, g.trials_p,
+             "–" if g.replica_every is None else f"{g.replica_every:.0%}"]
             for g in summarise(rows)])
 
     md = ["## Statistics", "",
@@ -178,7 +180,13 @@ def claims_lines(study: Study, central: list[dict], tests: list[dict]) -> list[s
           "paper's bounds came from 200 values per condition) and p < 0.05; **untestable at "
           "this n** when even the smallest p is 0.05 or more (too few values, whatever they "
           "are); **no** otherwise. "
-          "Every pair with its U and p: mannwhitney.csv.", "",
+          "*exact replica*: for a Table I claim at the paper's length, the share of replica "
+          "studies, drawing as many values of each condition from the paper's own Table I "
+          "distribution (`macob.evaluate.replica`), that pass every pair of the claim as "
+          "the verdict counts it: below that share of 100%, the paper's own data would miss the "
+          "claim at this n that often (the values drawn independently; a real study's two "
+          "spaces of one trial are not, so it passes somewhat less often). "
+          "Every pair with its U, p and replica share: mannwhitney.csv.", "",
           "### The central claim: modular architectures explore more and reach goals better", "",
           "Per noise level, the 4 modular architectures pooled against RmB, F-NN-RGB and "
           "F-LWLR-RGB pooled (p < 0.01), and every modular architecture against RmB and against "
