@@ -305,3 +305,24 @@ def test_the_statistics_tables_show_the_exact_replica_share_of_table_i_claims():
 def test_a_short_study_has_no_exact_replica_of_its_comparisons(swept):
     rows = read_csv(swept / "mannwhitney.csv")
     assert rows and {(r["replica_passes"], r["replica_every"]) for r in rows} == {("", "")}
+
+
+def test_run_time_names_the_cost_and_the_trials_no_run_recorded(swept):
+    """The trials' recorded seconds add up to the report's worker-hours; a history that misses
+    trials (a sweep killed with SIGKILL records nothing) says how many it accounts for."""
+    from macob.report.markdown import runtime_lines, worker_time
+    from macob.report.results import collect
+
+    _, conditions = collect(swept)
+    records = [json.loads((t.path / "sweep.json").read_text())["runs"]
+               for c in conditions for t in c.trials]
+    seconds = sum(r["explore_seconds"] + r["evaluate_seconds"] for runs in records for r in runs)
+    trials = sum(len(c.trials) for c in conditions)
+    history = [{"finished": "2026-12-15T00:00:00+0000", "seconds": 10.0, "executor": "x",
+                "host": "h", "ran": 5, "skipped": 0, "failed": 0, "total": trials}]
+    text = "\n".join(runtime_lines(conditions, history))
+    assert seconds > 0 and f"The {trials} trials took {worker_time(seconds)} in all" in text
+    assert worker_time(5400) == "1.5 worker-hours" and worker_time(90) == "1.5 worker-minutes"
+    assert f"These runs finished 5 of the {trials} trials" in text
+    history[0]["ran"] = trials
+    assert "These runs finished" not in "\n".join(runtime_lines(conditions, history))

@@ -264,16 +264,35 @@ def figure_lines(figures: dict[str, str | None]) -> list[str]:
     return md
 
 
+def worker_time(seconds: float) -> str:
+    """A total of worker seconds in hours (from one hour) or minutes."""
+    if seconds >= 3600:
+        return f"{seconds / 3600:.1f} worker-hours"
+    return f"{seconds / 60:.1f} worker-minutes"
+
+
 def runtime_lines(conditions: list[ConditionResult], history: list[dict]) -> list[str]:
-    """The sweep runs that ran trials (sweep.json's "runs") and the median seconds per trial."""
+    """The sweep runs that ran trials (sweep.json's "runs"), what the trials cost in all, and
+    the median seconds per trial."""
     lines = []
     worked = [run for run in history if run["ran"]]
+    trials = sum(len(result.trials) for result in conditions)
     if worked:
         lines = ["## Run time", "", "Sweep runs that ran trials (wall time):", ""]
         lines += [f"* {run['finished']}: {run['seconds']:.0f} s on {run['executor']} "
                   f"({run['host']}), {run['ran']} trials run, {run['skipped']} skipped, "
                   f"{run['failed']} failed" for run in worked]
+        recorded = sum(run["ran"] for run in worked)
+        if recorded < trials:
+            lines += ["", f"These runs finished {recorded} of the {trials} trials; the others "
+                      "finished in runs that were killed before they could record themselves "
+                      "(SIGKILL), or in `macob.explore` and `macob.evaluate` calls."]
         lines.append("")
+    seconds = sum(t.seconds for result in conditions for t in result.trials)
+    if seconds:
+        lines = (lines or ["## Run time", ""]) + [
+            f"The {trials} trials took {worker_time(seconds)} in all (every recorded "
+            "run of their exploration and evaluation, each in one process).", ""]
     rows = []
     for result in conditions:
         explore = [t.explore_seconds for t in result.trials if t.explore_seconds]

@@ -44,6 +44,7 @@ class TrialResult:
     explore_seconds: float | None
     evaluate_seconds: float | None
     versions: dict = field(default_factory=dict)
+    seconds: float = 0.0  # every recorded run of its exploration and evaluation, in all
     replay: NNReplay | None = None
 
     def final_errors(self, model: str) -> np.ndarray:
@@ -70,16 +71,19 @@ class ConditionResult:
         return np.concatenate([t.final_errors(model) for t in self.trials])
 
 
-def _seconds(path: Path) -> tuple[float | None, float | None]:
-    """Explore and evaluate time of a trial run in one go (None when resumed or unknown)."""
+def _seconds(path: Path) -> tuple[float | None, float | None, float]:
+    """Explore and evaluate time of a trial run in one go (None when resumed or unknown), and
+    the time of every recorded run of the trial in all (0 when unknown)."""
     record = path / "sweep.json"
     if not record.is_file():
-        return None, None
+        return None, None, 0.0
     runs = read_json(record).get("runs", [])
     explore = [r["explore_seconds"] for r in runs if r["from_iteration"] == 0
                and r["explore_seconds"]]
     evaluate = [r["evaluate_seconds"] for r in runs if r["evaluate_seconds"]]
-    return (explore[-1] if explore else None), (evaluate[-1] if evaluate else None)
+    total = sum((r.get("explore_seconds") or 0.0) + (r.get("evaluate_seconds") or 0.0)
+                for r in runs)
+    return (explore[-1] if explore else None), (evaluate[-1] if evaluate else None), total
 
 
 def collect(out: str | Path) -> tuple[Study, list[ConditionResult]]:
@@ -98,7 +102,7 @@ def collect(out: str | Path) -> tuple[Study, list[ConditionResult]]:
         store.verify()  # a damaged chunk: DamagedTrialError, one line naming it
         explored = exploration_summary(path)
         competence = load_competence(path)
-        explore_s, evaluate_s = _seconds(path)
+        explore_s, evaluate_s, seconds = _seconds(path)
         replay = (nn_replay(load_trial(path), competence)
                   if spec.condition.noise > 0 and "NN" in competence.models else None)
         result.trials.append(TrialResult(
@@ -107,5 +111,5 @@ def collect(out: str | Path) -> tuple[Study, list[ConditionResult]]:
             curves={s: np.array(v) for s, v in explored["curves"].items()},
             checkpoints=competence.iterations, errors=competence.errors.astype(np.float32),
             models=competence.models, explore_seconds=explore_s, evaluate_seconds=evaluate_s,
-            versions=config.get("versions", {}), replay=replay))
+            versions=config.get("versions", {}), replay=replay, seconds=seconds))
     return study, list(results.values())
