@@ -205,8 +205,13 @@ def test_the_exact_replica_of_full_length_conditions():
     assert f"Such a replica would have **{expected:.1f} of {len(rows)}** medians" in text
     # F-NN-RGB at twice the paper's median is still inside the replica's range at 6 values
     assert all(r["in_replica_range"] for r in rows if r["architecture"] == "F-NN-RGB")
+    assert "with fewer trials a median varies more" in text
     one_short = {**t1[0], "iterations": 10_000}
     assert report.fidelity_rows([one_short], t2[:1])[0]["replica_within"] is None
+    for iterations, expect in ((10_000, "with fewer iterations expect fewer cells"),
+                               (200_000, "with more iterations expect more cells")):
+        other = report.fidelity_rows([{**t1[0], "iterations": iterations}], t2[:1])
+        assert expect in "\n".join(fidelity_lines(other))
 
 
 def test_fidelity_rows_on_known_values():

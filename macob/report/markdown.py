@@ -231,8 +231,9 @@ def fidelity_lines(fidelity: list[dict]) -> list[str]:
           f"macob's median over the paper's: Table I cells (within +-{TABLE_I_TOLERANCE:.0%}: "
           f"**{sum(cells)} of {len(cells)}** conditions) and Table II NN-exploitation error "
           f"(within a factor {TABLE_II_FACTOR:g}: **{sum(errors)} of {len(errors)}**). "
-          # the replica covers exactly the conditions at the paper's length
-          + paper_scale(shorter=len(replicas) < len(fidelity)), ""]
+          + paper_scale(shorter=any(r["iterations"] < paper.PAPER_ITERATIONS for r in fidelity),
+                        longer=any(r["iterations"] > paper.PAPER_ITERATIONS for r in fidelity)),
+          ""]
     if replicas:
         md += [f"*Exact replica*: a study drawing as many Table I values (2 spaces x the trials) "
                "from the paper's own distribution (its five numbers, log-linear between them: "

@@ -93,7 +93,7 @@ def fidelity_rows(t1: list[dict], t2: list[dict]) -> list[dict]:
                  if two.get("NN") is not None and two.get("paper_NN") else None)
         rows.append({
             "condition": one["condition"], "architecture": one["architecture"],
-            "noise": one["noise"], "trials": one["trials"],
+            "noise": one["noise"], "trials": one["trials"], "iterations": one.get("iterations"),
             "cells_ratio": cells,
             "cells_within": None if cells is None else abs(cells - 1) <= TABLE_I_TOLERANCE,
             "replica_within": None if replica is None else replica.within,
