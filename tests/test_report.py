@@ -153,6 +153,17 @@ def test_partial_sweeps_are_reported_as_such(swept, tmp_path):
     assert row["trials"] == "2"
 
 
+def test_a_written_analysis_beside_the_report_is_linked_and_kept(swept, tmp_path):
+    study = tmp_path / "analysed"
+    shutil.copytree(swept, study)
+    assert "analysis.md" not in (study / "report.md").read_text()
+    (study / "analysis.md").write_text("# What these trials show\n")
+    report.write_report(study, video=False)
+    text = (study / "report.md").read_text()
+    assert "[analysis.md](analysis.md)" in text.split("## Table I")[0]
+    assert (study / "analysis.md").read_text() == "# What these trials show\n"
+
+
 def test_cli_report(swept, tmp_path, capsys):
     assert main(["report", str(swept), "--no-video"]) == 0
     printed = capsys.readouterr().out

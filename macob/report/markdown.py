@@ -314,9 +314,13 @@ def runtime_lines(conditions: list[ConditionResult], history: list[dict]) -> lis
 
 def report_markdown(study: Study, conditions: list[ConditionResult], models, *, t1, t2,
                     fidelity, central, tests, figures, video_line: str,
-                    history: list[dict], files, replay=()) -> str:
-    """The whole of report.md: the sections above, then the video line and the file links."""
+                    history: list[dict], files, replay=(), analysis: str | None = None) -> str:
+    """The whole of report.md: the sections above, then the video line and the file links.
+    analysis: the name of a written analysis kept beside the report (linked first), or None."""
     md = study_lines(study, conditions)
+    if analysis:
+        md += [f"A written analysis of these results, kept beside this report (not generated): "
+               f"[{analysis}]({analysis}).", ""]
     md += table_i_lines(t1) + table_ii_lines(t2, models) + replay_lines(list(replay))
     md += fidelity_lines(fidelity)
     md += claims_lines(study, central, tests)

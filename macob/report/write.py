@@ -1,5 +1,6 @@
-"""`write_report(dir)`: the report's files, written into a sweep directory; `main_summary(dir)`:
-the CLI's paragraph naming them."""
+"""`write_report(dir)`: the report's files, written into a sweep directory (and a link to its
+hand-written `analysis.md`, if it has one); `main_summary(dir)`: the CLI's paragraph naming
+them."""
 
 from __future__ import annotations
 
@@ -28,6 +29,9 @@ from macob.report.tables import (
 )
 from macob.report.video import VIDEO, render_tool_use
 from macob.sweep_record import SWEEP_FILE
+
+# A researcher's written reading of a study, kept in its directory; the report links it.
+ANALYSIS = "analysis.md"
 
 
 def write_report(out: str | Path, video: bool = True) -> Path:
@@ -65,7 +69,8 @@ def write_report(out: str | Path, video: bool = True) -> Path:
     write_text(report, report_markdown(
         study, conditions, models, t1=t1, t2=t2, fidelity=fidelity, central=central,
         tests=tests, figures=figures, video_line=video_line,
-        history=read_json(out / SWEEP_FILE).get("runs", []), files=files, replay=replay))
+        history=read_json(out / SWEEP_FILE).get("runs", []), files=files, replay=replay,
+        analysis=ANALYSIS if (out / ANALYSIS).is_file() else None))
     write_json(out / "report.json", {"figures": figures, "video": video_line,
                                      "files": list(files),
                                      "trials": sum(len(r.trials) for r in conditions)})
