@@ -21,7 +21,7 @@ from macob.evaluate.claims import (
 )
 from macob.evaluate.paper import FLAT, MODULAR
 from macob.evaluate.replica import replica_pass_shares
-from macob.evaluate.stats import mann_whitney, smallest_p
+from macob.evaluate.stats import mann_whitney, p_at_n, smallest_p
 
 
 @pytest.mark.parametrize("n1, n2", [(1, 1), (3, 4), (6, 6), (7, 5)])
@@ -190,3 +190,48 @@ def test_table_i_claims_at_the_paper_length_carry_the_exact_replica():
     assert {g.replica_every for g in groups if g.table == "II"} == {None}
     short = paper_claim_rows(study(better=3.0, iterations=10_000), models=("NN",))
     assert {r["replica_passes"] for r in short} == {None}
+
+
+def test_a_bound_carried_to_fewer_values_is_the_same_effect():
+    """Twenty values against twenty, each blown up to 10 copies (jittered by less than any gap,
+    so every pair keeps its order): the same probability of superiority at 200 values. scipy's
+    p at 200 carried to 20 by p_at_n is scipy's p at 20 (normal approximation, no ties, no
+    continuity correction)."""
+    rng = np.random.default_rng(3)
+    x, y = rng.normal(size=20), rng.normal(size=20) + 0.8
+    jitter = np.arange(10) * 1e-9
+    big_x, big_y = (x[:, None] + jitter).ravel(), (y[:, None] + jitter).ravel()
+
+    def p(a, b):
+        return stats.mannwhitneyu(a, b, alternative="less", method="asymptotic",
+                                  use_continuity=False).pvalue
+
+    assert p_at_n(p(big_x, big_y), 200, 20, 20) == pytest.approx(p(x, y), rel=1e-9)
+    assert p_at_n(1e-23, 200, 200, 200) == pytest.approx(1e-23, rel=1e-9)
+    assert p_at_n(1e-100, 200_000, 16_000, 16_000) > p_at_n(1e-100, 200_000, 80_000, 80_000)
+    with pytest.raises(ValueError, match="p in \\(0, 1\\)"):
+        p_at_n(0.0, 200, 20, 20)
+
+
+def test_verdicts_against_the_bound_carried_to_this_n():
+    carried = p_at_n(1e-100, 200_000, 16_000, 16_000)                 # about 9e-10
+    assert verdict(1e-15, 1e-100, 0.0, carried) == "yes at this n"      # at least the effect
+    assert verdict(1e-9, 1e-100, 0.0, carried) == "no"                 # a smaller effect
+    assert verdict(1e-101, 1e-100, 0.0, carried) == "yes"
+    carried = p_at_n(1e-23, 200, 20, 20)                              # about 9e-4
+    assert verdict(1e-4, 1e-23, 3.4e-8, carried) == "yes at this n"
+    assert verdict(0.01, 1e-23, 3.4e-8, carried) == "no"               # significant, too weak
+    assert verdict(0.03, 1e-23, 0.02, carried) == "yes at this n"      # out of reach: direction
+    carried = p_at_n(0.05, 200, 20, 20)                               # 0.3: 0.05 still needed
+    assert verdict(0.04, 0.05, 3.4e-8, carried) == "yes"
+    assert verdict(0.1, 0.05, 3.4e-8, carried) == "no"
+
+
+def test_paper_claims_carry_their_bound_to_the_study_and_central_claims_do_not():
+    rows = paper_claim_rows(study(better=3.0), models=("NN",))
+    amb = next(r for r in rows if r["claim"] == "M-NN-RMB < M-NN-AMB")
+    assert amb["threshold_at_n"] == p_at_n(1e-23, 200, 6, 6)
+    flat_ii = next(r for r in rows if r["table"] == "II" and r["claim"].startswith("every flat"))
+    assert flat_ii["threshold_at_n"] == p_at_n(1e-100, 200_000, 60, 60)
+    assert all(r["threshold_at_n"] is None for r in central_claim_rows(study(better=3.0),
+                                                                       ("NN",)))

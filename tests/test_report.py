@@ -6,20 +6,25 @@ import csv
 import json
 import shutil
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 from scipy import stats
+from test_evaluate_claims import study
 
 from macob import report
 from macob.cli import main
 from macob.evaluate import paper
+from macob.evaluate.claims import central_claim_rows, paper_claim_rows, summarise
 from macob.evaluate.competence import load_competence
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
 from macob.evaluate.replay import nn_replay
 from macob.evaluate.replica import replica_median
+from macob.evaluate.stats import format_p
 from macob.explore.store import load_trial
-from macob.report.markdown import fidelity_lines
+from macob.report.markdown import claims_lines, fidelity_lines, runtime_lines, worker_time
+from macob.report.results import collect
 from macob.sweep import sweep
 from macob.sweep_record import read_sweep
 
@@ -297,13 +302,6 @@ def test_many_missing_trials_and_mixed_software_are_named(swept, tmp_path):
 def test_the_statistics_tables_show_the_exact_replica_share_of_table_i_claims():
     """At the paper's length a Table I claim's row ends with the share of exact replicas that
     pass every pair; Table II rows and the short study's rows end with a dash."""
-    from types import SimpleNamespace
-
-    from test_evaluate_claims import study
-
-    from macob.evaluate.claims import central_claim_rows, paper_claim_rows, summarise
-    from macob.report.markdown import claims_lines
-
     conditions = study(better=3.0)
     central = central_claim_rows(conditions, ("NN",))
     tests = paper_claim_rows(conditions, ("NN",))
@@ -316,6 +314,12 @@ def test_the_statistics_tables_show_the_exact_replica_share_of_table_i_claims():
                     and f"| {group.model or '–'} |" in x)
         cell = line.rstrip(" |").rsplit("| ", 1)[1]
         assert cell == ("–" if group.table == "II" else f"{group.replica_every:.0%}")
+        at_n, bound = group.weakest["threshold_at_n"], group.weakest["threshold"]
+        assert f"| < {bound:g}" + ("" if at_n is None or bound >= 0.05 else
+                                   f" (< {format_p(min(at_n, 0.05))} at this n)") + " |" in line
+    assert "| < 1e-23 (< 0.048 at this n) |" in text   # 6 values against 6
+    assert "| < 1e-100 (< 0.050 at this n) |" in text  # 60 against 60: carried above 0.05
+    assert "| < 0.05 |" in text                        # flat < modular: 0.05 at any n
 
 
 def test_a_short_study_has_no_exact_replica_of_its_comparisons(swept):
@@ -326,9 +330,6 @@ def test_a_short_study_has_no_exact_replica_of_its_comparisons(swept):
 def test_run_time_names_the_cost_and_the_trials_no_run_recorded(swept):
     """The trials' recorded seconds add up to the report's worker-hours; a history that misses
     trials (a sweep killed with SIGKILL records nothing) says how many it accounts for."""
-    from macob.report.markdown import runtime_lines, worker_time
-    from macob.report.results import collect
-
     _, conditions = collect(swept)
     records = [json.loads((t.path / "sweep.json").read_text())["runs"]
                for c in conditions for t in c.trials]

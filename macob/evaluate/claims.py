@@ -2,7 +2,7 @@
 
     paper_claim_rows(conditions, models)    one row per (paper claim, pair of conditions, model)
     central_claim_rows(conditions)          modular > non-modular, pooled and pairwise
-    verdict(p, threshold, floor)            does a one-sided test reproduce a claim at this n?
+    verdict(p, threshold, floor, at_n)      does a one-sided test reproduce a claim at this n?
 
 Every test is a one-sided Mann-Whitney U test (`macob.evaluate.stats.mann_whitney`) on pooled
 values: Table I pools the cells of the two spaces of every trial (n = 2 x trials), Table II the
@@ -13,13 +13,16 @@ the units (`p_trials`: a trial's mean cells over its two spaces, or its median e
 trials; an exact permutation test, ties included, whose floor is 1 / C(2 trials, trials):
 0.05 for 3 trials, 0.014 for 4, 0.004 for 5).
 
-With n values per condition a p-value cannot go below the test's floor (`smallest_p`): the
-paper's bounds (p < 1e-55) came from 200 values per condition, and a study whose floor lies above
-a bound can only reproduce the claim's direction ("yes at this n": p < 0.05 and the bound out of
-reach), never its bound. For a Table I claim at the paper's length, the rows also say how
-often an exact replica of the paper (its Table I distributions) with the same sample sizes would
-pass (`macob.evaluate.replica.replica_pass_shares`): a claim the paper's own distributions pass
-only half the time at this n can fail by chance.
+The paper's bounds (p < 1e-55, 1e-100) came from 200 values per condition (Table I) and 200,000
+(Table II). The same effect gives a larger p with fewer values, so each paper claim's bound is
+also carried to this n (`threshold_at_n`, `stats.p_at_n`: the p-value of the weakest effect the
+bound allows, at these sizes), and a row whose p is below that and 0.05 reproduces "at this n":
+its effect is at least the paper's. With n values per condition a p-value cannot go below the
+test's floor (`smallest_p`) either; where even that lies above the carried bound, a row can only
+reproduce the claim's direction ("yes at this n": p < 0.05). For a Table I claim at the paper's
+length, the rows also say how often an exact replica of the paper (its Table I distributions)
+with the same sample sizes would pass (`macob.evaluate.replica.replica_pass_shares`): a claim
+the paper's own distributions pass only half the time at this n can fail by chance.
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ import numpy as np
 from macob.conditions import Condition
 from macob.evaluate import paper
 from macob.evaluate.replica import replica_pass_shares
-from macob.evaluate.stats import format_p, mann_whitney, smallest_p
+from macob.evaluate.stats import format_p, mann_whitney, p_at_n, smallest_p
 
 # The central claim (issue-level demonstration of the paper's finding): thresholds of the
 # pooled test and of each pairwise test.
@@ -68,14 +71,30 @@ LENGTH_NOTE = (
 UNTESTABLE = "untestable at this n"
 
 
-def verdict(p: float, threshold: float, floor: float) -> str:
-    """'yes' (p below the threshold), 'yes at this n' (the threshold is below the smallest p
-    these sample sizes allow and p < DIRECTION_P), UNTESTABLE (even completely separated
-    samples of these sizes give p >= DIRECTION_P: too few values, whatever the data) or
-    'no'."""
+def passing_p(threshold: float, floor: float, threshold_at_n: float | None = None) -> float:
+    """The p-value below which a row reproduces its claim at this n.
+
+    threshold: the claim's bound; threshold_at_n: for a paper claim tested with fewer values
+    than the paper's, the p-value the weakest effect that bound allows gives at this n
+    (`stats.p_at_n`), else None; floor: the smallest p these sample sizes allow. A row
+    reproduces below the threshold; or, showing at least the paper's effect, below
+    threshold_at_n (and DIRECTION_P); or, where even completely separated samples cannot reach
+    that, on the direction alone, below DIRECTION_P."""
+    effective = threshold if threshold_at_n is None else max(threshold, threshold_at_n)
+    if floor >= effective:
+        return DIRECTION_P
+    return max(threshold, min(effective, DIRECTION_P))
+
+
+def verdict(p: float, threshold: float, floor: float,
+            threshold_at_n: float | None = None) -> str:
+    """'yes' (p below the threshold), 'yes at this n' (p below `passing_p`: at least the
+    paper's effect at this n, or the direction where that is out of reach), UNTESTABLE (even
+    completely separated samples of these sizes give p >= DIRECTION_P: too few values,
+    whatever the data) or 'no'."""
     if p < threshold:
         return "yes"
-    if floor >= threshold and p < DIRECTION_P:
+    if p < passing_p(threshold, floor, threshold_at_n):
         return "yes at this n"
     if floor >= DIRECTION_P:
         return UNTESTABLE
@@ -126,15 +145,19 @@ def _sample(results, model: str | None) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _row(table: str, claim: str, sample_lower: tuple, sample_higher: tuple, threshold: float,
-         **fields) -> dict:
-    """The test that sample_lower < sample_higher, each (pooled values, per-trial values)."""
+         paper_values: int | None = None, **fields) -> dict:
+    """The test that sample_lower < sample_higher, each (pooled values, per-trial values);
+    paper_values: for a paper claim, the paper's number of values per condition (its bound is
+    then also carried to this n, `threshold_at_n`)."""
     test = mann_whitney(sample_lower[0], sample_higher[0])
     floor = smallest_p(test.n_lower, test.n_higher)
     by_trial = mann_whitney(sample_lower[1], sample_higher[1], EXACT_ORDERINGS)
+    at_n = (p_at_n(threshold, paper_values, test.n_lower, test.n_higher)
+            if paper_values and min(test.n_lower, test.n_higher) < paper_values else None)
     return {"table": table, "claim": claim, **fields, "n_lower": test.n_lower,
             "n_higher": test.n_higher, "U": test.statistic, "p": test.p,
-            "smallest_p": floor, "threshold": threshold,
-            "verdict": verdict(test.p, threshold, floor),
+            "smallest_p": floor, "threshold": threshold, "threshold_at_n": at_n,
+            "verdict": verdict(test.p, threshold, floor, at_n),
             "trials_lower": by_trial.n_lower, "trials_higher": by_trial.n_higher,
             "p_trials": by_trial.p,
             "smallest_p_trials": smallest_p(by_trial.n_lower, by_trial.n_higher,
@@ -156,7 +179,8 @@ def paper_claim_rows(conditions, models) -> list[dict]:
                         continue
                     group.append((_row(
                         claim.table, claim.text, _sample([a], model), _sample([b], model),
-                        claim.p_below, noise=_noise(a), model=model or "",
+                        claim.p_below, paper.PAPER_VALUES[claim.table], noise=_noise(a),
+                        model=model or "",
                         lower=a.condition.name, higher=b.condition.name,
                         setting="/".join(str(v) for v in key), iterations=key[2]), [a], [b]))
                 rows += _with_replica(group)
@@ -213,7 +237,7 @@ def _with_replica(group: list[tuple[dict, list, list]]) -> list[dict]:
     passing the row's pair, and `replica_every`, the share passing every pair of the claim.
     Both are None except for a Table I claim at the paper's length whose conditions the paper's
     Table I has and whose pairs are testable at this n. A pair passes as its verdict would
-    reproduce: p below the threshold, or below DIRECTION_P where the threshold is out of reach.
+    reproduce (`passing_p`).
     """
     rows = [row for row, _, _ in group]
     sides = [(lower, higher) for _, lower, higher in group]
@@ -227,7 +251,7 @@ def _with_replica(group: list[tuple[dict, list, list]]) -> list[dict]:
              for r in side}
     passes = replica_pass_shares(fives, sizes, [
         (tuple(r.condition.arch for r in lower), tuple(r.condition.arch for r in higher),
-         row["threshold"] if row["smallest_p"] < row["threshold"] else DIRECTION_P)
+         passing_p(row["threshold"], row["smallest_p"], row["threshold_at_n"]))
         for row, (lower, higher) in zip(rows, sides, strict=True)])
     return [{**row, "replica_passes": share, "replica_every": passes.every}
             for row, share in zip(rows, passes.pairs, strict=True)]

@@ -15,6 +15,9 @@ PAPER_NOISE = 0.1
 PAPER_TRIALS = 100
 PAPER_ITERATIONS = 100_000
 PAPER_GOALS = 1000
+# Values per condition behind the paper's tests: Table I pools 2 spaces x 100 trials, Table II
+# 2 spaces x 1,000 goals x 100 trials.
+PAPER_VALUES = {"I": 2 * PAPER_TRIALS, "II": 2 * PAPER_GOALS * PAPER_TRIALS}
 
 FLAT = ("RmB", "F-NN-RGB", "F-LWLR-RGB")
 MODULAR = ("M-NN-RMB", "M-NN-AMB", "M-LWLR-RMB", "M-LWLR-AMB")

@@ -4,10 +4,13 @@
     table_i_numbers(values)     the same truncated with int(), as Table I prints them
     mann_whitney(lower, higher) one-sided Mann-Whitney U p-value that `lower` < `higher`
     smallest_p(n1, n2)          the smallest p-value that test can give with n1 and n2 values
+    p_at_n(p, n, n1, n2)        the p-value that an effect giving p with n values each gives with
+                                n1 and n2 values
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from math import comb
 
@@ -69,6 +72,20 @@ def smallest_p(n_lower: int, n_higher: int, exact_up_to: int = 0) -> float:
     1 / C(n1 + n2, n1) where the test is exact, its normal approximation where it is not."""
     lower = np.arange(n_lower, dtype=float)
     return mann_whitney(lower, n_lower + np.arange(n_higher, dtype=float), exact_up_to).p
+
+
+def p_at_n(p: float, n: int, n_lower: int, n_higher: int) -> float:
+    """The one-sided p-value with n_lower and n_higher values of an effect that gives p with n
+    values on each side: the same probability of superiority U / (n1 n2), in the normal
+    approximation of the Mann-Whitney U test, whose z-score grows as
+    sqrt(n1 n2 / (n1 + n2 + 1)) (no tie or continuity correction). With fewer values than n, a
+    bound such as the paper's p < 1e-100 over 200,000 values becomes the larger p-value that
+    the weakest effect it allows gives at this n."""
+    if not 0 < p < 1 or min(n, n_lower, n_higher) < 1:
+        raise ValueError(f"p_at_n: p in (0, 1) and sizes >= 1 expected, got p={p!r}, n={n!r}, "
+                         f"n1={n_lower!r}, n2={n_higher!r}")
+    scale = math.sqrt((n_lower * n_higher / (n_lower + n_higher + 1)) / (n * n / (2 * n + 1)))
+    return float(stats.norm.sf(stats.norm.isf(p) * scale))
 
 
 def format_p(p: float) -> str:

@@ -11,7 +11,13 @@ import numpy as np
 
 from macob.conditions import Study
 from macob.evaluate import paper
-from macob.evaluate.claims import LENGTH_NOTE, UNTESTABLE, reproduces, summarise
+from macob.evaluate.claims import (
+    DIRECTION_P,
+    LENGTH_NOTE,
+    UNTESTABLE,
+    reproduces,
+    summarise,
+)
 from macob.evaluate.stats import format_p
 from macob.report.results import ConditionResult
 from macob.report.tables import (
@@ -147,6 +153,15 @@ def replay_lines(rows: list[dict]) -> list[str]:
                       for r in rows]), ""]
 
 
+def needed(row: dict) -> str:
+    """A row's bound, and for a bound below DIRECTION_P the p-value needed at this n where the
+    bound is carried to it (at most DIRECTION_P)."""
+    at_n = row.get("threshold_at_n")
+    if at_n is None or row["threshold"] >= DIRECTION_P:
+        return f"< {row['threshold']:g}"
+    return f"< {row['threshold']:g} (< {format_p(min(at_n, DIRECTION_P))} at this n)"
+
+
 def claims_lines(study: Study, central: list[dict], tests: list[dict]) -> list[str]:
     """The statistics section: the central claim, then the paper's comparisons, each with its
     verdict at this study's n."""
@@ -159,7 +174,7 @@ def claims_lines(study: Study, central: list[dict], tests: list[dict]) -> list[s
         return md_table(header, [
             [g.table, g.claim, g.noise, g.model or "–", g.pairs,
              f"{format_p(g.weakest['p'])} ({g.weakest['lower']} vs {g.weakest['higher']})",
-             format_p(g.weakest["smallest_p"]), f"< {g.weakest['threshold']:g}",
+             format_p(g.weakest["smallest_p"]), needed(g.weakest),
              g.at_this_length, g.trials_p,
              "–" if g.replica_every is None else f"{g.replica_every:.0%}"]
             for g in summarise(rows)])
@@ -175,11 +190,16 @@ def claims_lines(study: Study, central: list[dict], tests: list[dict]) -> list[s
           "(1 / C(2n, n) for n trials each). Positions and errors are in the arm's units (the "
           "arm is 1.0 long). "
           "*smallest p at this n*: the p-value of completely separated samples of these sizes; "
-          "no data can give less. *reproduces*: **yes** when p is below what is needed; **yes "
-          "at this n** when what is needed is below the smallest p these sizes allow (the "
-          "paper's bounds came from 200 values per condition) and p < 0.05; **untestable at "
-          "this n** when even the smallest p is 0.05 or more (too few values, whatever they "
-          "are); **no** otherwise. "
+          "no data can give less. *needed*: the claim's bound; for a paper claim tested with "
+          "fewer values than the paper's (200 per condition for Table I, 200,000 for Table "
+          "II), also the bound carried to this n: the p-value that the weakest effect the "
+          "paper's bound allows (the same probability that a value of one condition is below "
+          "one of the other) gives with these sizes (`macob.evaluate.stats.p_at_n`). "
+          "*reproduces*: **yes** when p is below the bound; **yes at this n** when p is below "
+          "the bound carried to this n and 0.05 (an effect at least as large as the paper's), "
+          "or, where even the smallest p these sizes allow is above that, below 0.05 (the "
+          "direction); **untestable at this n** when even the smallest p is 0.05 or more (too "
+          "few values, whatever they are); **no** otherwise. "
           "*exact replica*: for a Table I claim at the paper's length, the share of replica "
           "studies, drawing as many values of each condition from the paper's own Table I "
           "distribution (`macob.evaluate.replica`), that pass every pair of the claim as "
