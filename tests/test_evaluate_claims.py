@@ -15,6 +15,7 @@ from macob.evaluate.claims import (
     FULL_LENGTH_RESULTS,
     central_claim_rows,
     paper_claim_rows,
+    passing_p,
     per_trial,
     summarise,
     verdict,
@@ -215,16 +216,23 @@ def test_a_bound_carried_to_fewer_values_is_the_same_effect():
 
 def test_verdicts_against_the_bound_carried_to_this_n():
     carried = p_at_n(1e-100, 200_000, 16_000, 16_000)                 # about 9e-10
+    assert passing_p(1e-100, 0.0, carried) == carried
     assert verdict(1e-15, 1e-100, 0.0, carried) == "yes at this n"      # at least the effect
     assert verdict(1e-9, 1e-100, 0.0, carried) == "no"                 # a smaller effect
     assert verdict(1e-101, 1e-100, 0.0, carried) == "yes"
-    carried = p_at_n(1e-23, 200, 20, 20)                              # about 9e-4
-    assert verdict(1e-4, 1e-23, 3.4e-8, carried) == "yes at this n"
-    assert verdict(0.01, 1e-23, 3.4e-8, carried) == "no"               # significant, too weak
-    assert verdict(0.03, 1e-23, 0.02, carried) == "yes at this n"      # out of reach: direction
-    carried = p_at_n(0.05, 200, 20, 20)                               # 0.3: 0.05 still needed
+    # 1e-23 over 200 values is out of reach with 20 (floor 3.4e-8): the direction, and the
+    # carried bound (about 9e-4) does not tighten it
+    carried = p_at_n(1e-23, 200, 20, 20)
+    assert passing_p(1e-23, 3.4e-8, carried) == 0.05
+    assert verdict(0.01, 1e-23, 3.4e-8, carried) == "yes at this n"
+    assert verdict(0.06, 1e-23, 3.4e-8, carried) == "no"
+    assert verdict(1e-10, 1e-23, 1e-67) == "no"        # the paper's own n: the bound as it is
+    carried = p_at_n(0.05, 200, 20, 20)                               # 0.3: 0.05 still asked
+    assert passing_p(0.05, 3.4e-8, carried) == 0.05
     assert verdict(0.04, 0.05, 3.4e-8, carried) == "yes"
     assert verdict(0.1, 0.05, 3.4e-8, carried) == "no"
+    carried = p_at_n(1e-100, 200_000, 800, 800)                       # 0.09: at most 0.05
+    assert passing_p(1e-100, 1e-260, carried) == 0.05
 
 
 def test_paper_claims_carry_their_bound_to_the_study_and_central_claims_do_not():

@@ -16,7 +16,7 @@ from test_evaluate_claims import study
 from macob import report
 from macob.cli import main
 from macob.evaluate import paper
-from macob.evaluate.claims import central_claim_rows, paper_claim_rows, summarise
+from macob.evaluate.claims import central_claim_rows, paper_claim_rows, passing_p, summarise
 from macob.evaluate.competence import load_competence
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
 from macob.evaluate.replay import nn_replay
@@ -314,11 +314,12 @@ def test_the_statistics_tables_show_the_exact_replica_share_of_table_i_claims():
                     and f"| {group.model or '–'} |" in x)
         cell = line.rstrip(" |").rsplit("| ", 1)[1]
         assert cell == ("–" if group.table == "II" else f"{group.replica_every:.0%}")
-        at_n, bound = group.weakest["threshold_at_n"], group.weakest["threshold"]
-        assert f"| < {bound:g}" + ("" if at_n is None or bound >= 0.05 else
-                                   f" (< {format_p(min(at_n, 0.05))} at this n)") + " |" in line
-    assert "| < 1e-23 (< 0.048 at this n) |" in text   # 6 values against 6
-    assert "| < 1e-100 (< 0.050 at this n) |" in text  # 60 against 60: carried above 0.05
+        row = group.weakest
+        asked = passing_p(row["threshold"], row["smallest_p"], row["threshold_at_n"])
+        assert f"| < {row['threshold']:g}" + ("" if asked == row["threshold"] else
+                                              f" (< {format_p(asked)} at this n)") + " |" in line
+    assert "| < 1e-23 (< 0.050 at this n) |" in text   # 6 values against 6: the direction
+    assert "| < 1e-100 (< 0.050 at this n) |" in text  # 60 against 60
     assert "| < 0.05 |" in text                        # flat < modular: 0.05 at any n
 
 

@@ -13,16 +13,16 @@ the units (`p_trials`: a trial's mean cells over its two spaces, or its median e
 trials; an exact permutation test, ties included, whose floor is 1 / C(2 trials, trials):
 0.05 for 3 trials, 0.014 for 4, 0.004 for 5).
 
-The paper's bounds (p < 1e-55, 1e-100) came from 200 values per condition (Table I) and 200,000
-(Table II). The same effect gives a larger p with fewer values, so each paper claim's bound is
-also carried to this n (`threshold_at_n`, `stats.p_at_n`: the p-value of the weakest effect the
-bound allows, at these sizes), and a row whose p is below that and 0.05 reproduces "at this n":
-its effect is at least the paper's. With n values per condition a p-value cannot go below the
-test's floor (`smallest_p`) either; where even that lies above the carried bound, a row can only
-reproduce the claim's direction ("yes at this n": p < 0.05). For a Table I claim at the paper's
-length, the rows also say how often an exact replica of the paper (its Table I distributions)
-with the same sample sizes would pass (`macob.evaluate.replica.replica_pass_shares`): a claim
-the paper's own distributions pass only half the time at this n can fail by chance.
+With n values per condition a p-value cannot go below the test's floor (`smallest_p`): the
+paper's bounds (p < 1e-55, 1e-100) came from 200 values per condition (Table I) and 200,000
+(Table II), and a study whose floor lies above a bound can only reproduce the claim's direction
+("yes at this n": p < 0.05). A bound within reach is carried to this n (`threshold_at_n`,
+`stats.p_at_n`: the p-value that the weakest effect the bound allows gives with these sizes, at
+most 0.05): a row below it reproduces "at this n", its effect at least the paper's. For a Table
+I claim at the paper's length, the rows also say how often an exact replica of the paper (its
+Table I distributions) with the same sample sizes would pass
+(`macob.evaluate.replica.replica_pass_shares`): a claim the paper's own distributions pass only
+half the time at this n can fail by chance.
 """
 
 from __future__ import annotations
@@ -74,22 +74,24 @@ UNTESTABLE = "untestable at this n"
 def passing_p(threshold: float, floor: float, threshold_at_n: float | None = None) -> float:
     """The p-value below which a row reproduces its claim at this n.
 
-    threshold: the claim's bound; threshold_at_n: for a paper claim tested with fewer values
-    than the paper's, the p-value the weakest effect that bound allows gives at this n
-    (`stats.p_at_n`), else None; floor: the smallest p these sample sizes allow. A row
-    reproduces below the threshold; or, showing at least the paper's effect, below
-    threshold_at_n (and DIRECTION_P); or, where even completely separated samples cannot reach
-    that, on the direction alone, below DIRECTION_P."""
-    effective = threshold if threshold_at_n is None else max(threshold, threshold_at_n)
-    if floor >= effective:
-        return DIRECTION_P
-    return max(threshold, min(effective, DIRECTION_P))
+    threshold: the claim's bound; floor: the smallest p these sample sizes allow;
+    threshold_at_n: for a paper claim tested with fewer values than the paper's, the p-value
+    that the weakest effect the bound allows gives at this n (`stats.p_at_n`), else None.
+    Where the bound is out of reach (floor >= threshold), the direction: DIRECTION_P. Else the
+    bound, relaxed to threshold_at_n (at most DIRECTION_P) where the paper had more values: an
+    effect at least as large as the paper's bound implies. The carried bound never tightens
+    what is asked (the paper's Table I bounds are beyond what its own Table I distributions give
+    with its 200 values: docs/results/iros2016-tenth/analysis.md)."""
+    asked = DIRECTION_P if floor >= threshold else threshold
+    if threshold_at_n is None:
+        return asked
+    return max(asked, min(threshold_at_n, DIRECTION_P))
 
 
 def verdict(p: float, threshold: float, floor: float,
             threshold_at_n: float | None = None) -> str:
-    """'yes' (p below the threshold), 'yes at this n' (p below `passing_p`: at least the
-    paper's effect at this n, or the direction where that is out of reach), UNTESTABLE (even
+    """'yes' (p below the threshold), 'yes at this n' (p below `passing_p`: the direction where
+    the bound is out of reach, or at least the paper's effect at this n), UNTESTABLE (even
     completely separated samples of these sizes give p >= DIRECTION_P: too few values,
     whatever the data) or 'no'."""
     if p < threshold:

@@ -11,13 +11,7 @@ import numpy as np
 
 from macob.conditions import Study
 from macob.evaluate import paper
-from macob.evaluate.claims import (
-    DIRECTION_P,
-    LENGTH_NOTE,
-    UNTESTABLE,
-    reproduces,
-    summarise,
-)
+from macob.evaluate.claims import LENGTH_NOTE, UNTESTABLE, passing_p, reproduces, summarise
 from macob.evaluate.stats import format_p
 from macob.report.results import ConditionResult
 from macob.report.tables import (
@@ -154,12 +148,11 @@ def replay_lines(rows: list[dict]) -> list[str]:
 
 
 def needed(row: dict) -> str:
-    """A row's bound, and for a bound below DIRECTION_P the p-value needed at this n where the
-    bound is carried to it (at most DIRECTION_P)."""
-    at_n = row.get("threshold_at_n")
-    if at_n is None or row["threshold"] >= DIRECTION_P:
+    """A row's bound, and what this study needs instead where that differs (`passing_p`)."""
+    asked = passing_p(row["threshold"], row["smallest_p"], row.get("threshold_at_n"))
+    if asked == row["threshold"]:
         return f"< {row['threshold']:g}"
-    return f"< {row['threshold']:g} (< {format_p(min(at_n, DIRECTION_P))} at this n)"
+    return f"< {row['threshold']:g} (< {format_p(asked)} at this n)"
 
 
 def claims_lines(study: Study, central: list[dict], tests: list[dict]) -> list[str]:
@@ -190,16 +183,15 @@ def claims_lines(study: Study, central: list[dict], tests: list[dict]) -> list[s
           "(1 / C(2n, n) for n trials each). Positions and errors are in the arm's units (the "
           "arm is 1.0 long). "
           "*smallest p at this n*: the p-value of completely separated samples of these sizes; "
-          "no data can give less. *needed*: the claim's bound; for a paper claim tested with "
-          "fewer values than the paper's (200 per condition for Table I, 200,000 for Table "
-          "II), also the bound carried to this n: the p-value that the weakest effect the "
-          "paper's bound allows (the same probability that a value of one condition is below "
-          "one of the other) gives with these sizes (`macob.evaluate.stats.p_at_n`). "
-          "*reproduces*: **yes** when p is below the bound; **yes at this n** when p is below "
-          "the bound carried to this n and 0.05 (an effect at least as large as the paper's), "
-          "or, where even the smallest p these sizes allow is above that, below 0.05 (the "
-          "direction); **untestable at this n** when even the smallest p is 0.05 or more (too "
-          "few values, whatever they are); **no** otherwise. "
+          "no data can give less. *needed*: the claim's bound, and in brackets what this "
+          "study needs instead where that differs: where even the smallest p is above the "
+          "bound (the paper's bounds came from 200 values per condition for Table I, 200,000 "
+          "for Table II), p < 0.05, the direction; where the bound is within reach but the "
+          "paper had more values, the bound carried to this n, the p-value that the weakest "
+          "effect the bound allows gives with these sizes (`macob.evaluate.stats.p_at_n`, at "
+          "most 0.05). *reproduces*: **yes** when p is below the bound; **yes at this n** when "
+          "it is below what this study needs; **untestable at this n** when even the smallest "
+          "p is 0.05 or more (too few values, whatever they are); **no** otherwise. "
           "*exact replica*: for a Table I claim at the paper's length, the share of replica "
           "studies, drawing as many values of each condition from the paper's own Table I "
           "distribution (`macob.evaluate.replica`), that pass every pair of the claim as "
