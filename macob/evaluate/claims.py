@@ -243,14 +243,13 @@ def _with_replica(group: list[tuple[dict, list, list]]) -> list[dict]:
     """
     rows = [row for row, _, _ in group]
     sides = [(lower, higher) for _, lower, higher in group]
-    fives = {r.condition.arch: paper.table_i(r.condition.arch, r.condition.noise)
-             for pair in sides for side in pair for r in side}
+    present = {r.condition.arch: r for pair in sides for side in pair for r in side}
+    fives = {arch: paper.table_i(arch, r.condition.noise) for arch, r in present.items()}
     if not rows or None in fives.values() or any(
             row["table"] != "I" or row["iterations"] != paper.PAPER_ITERATIONS
             or row["smallest_p"] >= DIRECTION_P for row in rows):
         return [{**row, "replica_passes": None, "replica_every": None} for row in rows]
-    sizes = {r.condition.arch: len(r.pooled_cells()) for pair in sides for side in pair
-             for r in side}
+    sizes = {arch: len(r.pooled_cells()) for arch, r in present.items()}
     passes = replica_pass_shares(fives, sizes, [
         (tuple(r.condition.arch for r in lower), tuple(r.condition.arch for r in higher),
          passing_p(row["threshold"], row["smallest_p"], row["threshold_at_n"]))

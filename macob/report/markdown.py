@@ -76,17 +76,16 @@ def study_lines(study: Study, conditions: list[ConditionResult]) -> list[str]:
                      "Run the same `macob sweep` command to complete them, then this report "
                      "again.")
     if trials != [paper.PAPER_TRIALS] or iterations != [paper.PAPER_ITERATIONS]:
-        lines += ["", paper_scale(shorter=any(n < paper.PAPER_ITERATIONS for n in iterations),
-                                  longer=any(n > paper.PAPER_ITERATIONS for n in iterations))]
+        lines += ["", paper_scale(iterations)]
     return lines + [""]
 
 
-def paper_scale(shorter: bool, longer: bool = False) -> str:
-    """What the paper's values are of, and what to expect of a study shorter, longer, or as long
-    with fewer trials."""
-    if shorter:
+def paper_scale(iterations) -> str:
+    """What the paper's values are of, and what to expect of a study whose conditions have these
+    iteration counts: shorter, longer, or as long with fewer trials."""
+    if any(n < paper.PAPER_ITERATIONS for n in iterations):
         expect = "with fewer iterations expect fewer cells and larger errors."
-    elif longer:
+    elif any(n > paper.PAPER_ITERATIONS for n in iterations):
         expect = "with more iterations expect more cells and smaller errors."
     else:
         expect = ("with fewer trials a median varies more from one study to the next (the exact "
@@ -149,7 +148,7 @@ def replay_lines(rows: list[dict]) -> list[str]:
 
 def needed(row: dict) -> str:
     """A row's bound, and what this study needs instead where that differs (`passing_p`)."""
-    asked = passing_p(row["threshold"], row["smallest_p"], row.get("threshold_at_n"))
+    asked = passing_p(row["threshold"], row["smallest_p"], row["threshold_at_n"])
     if asked == row["threshold"]:
         return f"< {row['threshold']:g}"
     return f"< {row['threshold']:g} (< {format_p(asked)} at this n)"
@@ -243,9 +242,7 @@ def fidelity_lines(fidelity: list[dict]) -> list[str]:
           f"macob's median over the paper's: Table I cells (within +-{TABLE_I_TOLERANCE:.0%}: "
           f"**{sum(cells)} of {len(cells)}** conditions) and Table II NN-exploitation error "
           f"(within a factor {TABLE_II_FACTOR:g}: **{sum(errors)} of {len(errors)}**). "
-          + paper_scale(shorter=any(r["iterations"] < paper.PAPER_ITERATIONS for r in fidelity),
-                        longer=any(r["iterations"] > paper.PAPER_ITERATIONS for r in fidelity)),
-          ""]
+          + paper_scale([r["iterations"] for r in fidelity]), ""]
     if replicas:
         md += [f"*Exact replica*: a study drawing as many Table I values (2 spaces x the trials) "
                "from the paper's own distribution (its five numbers, log-linear between them: "
