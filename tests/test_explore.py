@@ -58,8 +58,10 @@ def test_same_seed_same_trial_different_seeds_differ(tmp_path):
     assert not np.array_equal(a.motor, c.motor)
 
 
-def test_interrupt_and_resume_is_bit_identical(tmp_path, monkeypatch):
-    whole = explore(arch="M-LWLR-AMB", iterations=260, seed=2, out=tmp_path / "whole",
+@pytest.mark.parametrize("arch", ["M-LWLR-AMB", "F-NN-RGB", "M-NN-RMB"])
+def test_interrupt_and_resume_is_bit_identical(arch, tmp_path, monkeypatch):
+    """Also for the architectures whose interest updates wait for the chunk's commit."""
+    whole = explore(arch=arch, iterations=260, seed=2, out=tmp_path / "whole",
                     checkpoint_every=100, noise=0.1)
     env = make_env("reference", noise=0.1)
     calls = {"n": 0}
@@ -73,18 +75,19 @@ def test_interrupt_and_resume_is_bit_identical(tmp_path, monkeypatch):
 
     monkeypatch.setattr(env, "execute", interrupted)
     with pytest.raises(TrialInterrupted, match="150 iterations saved"):
-        explore(arch="M-LWLR-AMB", iterations=260, seed=2, out=tmp_path / "cut", env=env,
+        explore(arch=arch, iterations=260, seed=2, out=tmp_path / "cut", env=env,
                 checkpoint_every=100)
     partial = load_trial(tmp_path / "cut")
     assert partial.iterations == 150 and not partial.finished
-    resumed = explore(arch="M-LWLR-AMB", iterations=260, seed=2, out=tmp_path / "cut",
+    resumed = explore(arch=arch, iterations=260, seed=2, out=tmp_path / "cut",
                       noise=0.1, checkpoint_every=100)
     assert_same(whole, resumed)
 
 
-def test_resume_after_kill_is_bit_identical(tmp_path):
+@pytest.mark.parametrize("arch", ["M-NN-AMB", "F-NN-RGB"])
+def test_resume_after_kill_is_bit_identical(arch, tmp_path):
     """SIGKILL a running `macob explore`, run the same command again: same arrays."""
-    args = [sys.executable, "-m", "macob.cli", "explore", "--arch", "M-NN-AMB",
+    args = [sys.executable, "-m", "macob.cli", "explore", "--arch", arch,
             "--iterations", "6000", "--seed", "3", "--checkpoint-every", "500", "--quiet"]
     killed = tmp_path / "killed"
     process = subprocess.Popen(args + ["--out", str(killed)])
@@ -164,6 +167,37 @@ def test_bootstrap_rule_and_exploration_noise(tmp_path):
         else:
             expected = explore_noise(module.model.inverse(goal), twin, 0.01)
         np.testing.assert_array_equal(proposal.motor, expected)
+
+
+class ImmediateInterest(Explorer):
+    """An explorer that updates every interest at once, as the paper's loop does."""
+
+    reads_interest = True
+
+
+@pytest.mark.parametrize("arch", ["F-NN-RGB", "F-LWLR-RGB", "M-NN-RMB", "M-NN-AMB", "RmB"])
+def test_settled_interests_equal_immediate_updates(arch):
+    """The interests `settle` gives for a chunk (deferred updates done in one batch) are, bit
+    for bit, those read at the start of each iteration of an explorer that updates at once; and
+    the choices are the same (only active model babbling reads them)."""
+    runs = []
+    for kind in (Explorer, ImmediateInterest):
+        env = make_env("reference", seed=0)
+        explorer = kind(arch, env.layout, 12, np.random.default_rng(5))
+        recorded, settled = [], []
+        for t in range(700):
+            recorded.append(explorer.interests())
+            proposal = explorer.propose()
+            explorer.observe(proposal, env.execute(proposal.motor))
+            if t in (0, 249, 250, 699):  # chunks of 1, 249, 1 and 449 iterations
+                settled.append(explorer.settle(t + 1 - sum(map(len, settled))))
+        runs.append((np.array(recorded), np.concatenate(settled), explorer.motor.array.copy()))
+    (_, deferred, motor), (immediate, settled_at_once, motor_at_once) = runs
+    np.testing.assert_array_equal(deferred, immediate)
+    np.testing.assert_array_equal(settled_at_once, immediate)
+    np.testing.assert_array_equal(motor, motor_at_once)
+    if arch != "RmB":
+        assert deferred[-1].max() > 0
 
 
 def test_modular_architectures_move_objects(tmp_path):

@@ -12,6 +12,12 @@ One iteration (spec 4.2): read the interests, choose a module, let it produce a 
 (random during the first 10 iterations and while the module is not bootstrapped, else the
 inverse of a goal drawn uniformly in its box, plus exploration noise), execute, let every
 module learn (m, its projection of s), and update the chooser's interest.
+
+Only active model babbling reads the interests to choose. Every other architecture (the flat
+ones have one module; random model babbling chooses uniformly) defers its interest updates to
+`settle`, which runs them in one batch (`InterestModel.update_many`, bit-identical to one update
+per iteration): the recorded interests are the same, and they leave the iteration's critical
+path.
 """
 
 from __future__ import annotations
@@ -129,6 +135,16 @@ class Explorer:
             spaces = [("flat", slice(0, layout.dim), *layout.bounds())]
         self.modules = [Module(name, dims, low, high, self._model(high.size), interest_form,
                                self._changed) for name, dims, low, high in spaces]
+        self._settled = 0  # iterations whose interests `settle` has returned
+        self._settled_interests = self.interests()  # at the start of iteration _settled
+        self._pending: list[tuple[int, int, np.ndarray, np.ndarray]] = []  # (t, module, goal, s)
+        self._done: list[tuple[int, int, float]] = []  # (t, module, interest after the update)
+
+    @property
+    def reads_interest(self) -> bool:
+        """Whether the module choice reads the interests (active model babbling over several
+        modules); if not, interest updates wait for `settle`."""
+        return self.arch.choice == "prop" and len(self.modules) > 1
 
     def _model(self, sensory_dim: int):
         if self.arch.model == "NN":
@@ -142,7 +158,8 @@ class Explorer:
         return [module.name for module in self.modules]
 
     def interests(self) -> np.ndarray:
-        """Current interest of every module, (n_modules,)."""
+        """Current interest of every module, (n_modules,); for an architecture that does not
+        read them (`reads_interest`), as of the last `settle`."""
         return np.array([module.interest for module in self.modules])
 
     def choose(self, interests: np.ndarray) -> int:
@@ -158,10 +175,9 @@ class Explorer:
     def random_motor(self) -> np.ndarray:
         return self.rng.uniform(-1.0, 1.0, self.motor_dim)
 
-    def propose(self, interests: np.ndarray | None = None) -> Proposal:
-        """Choose a module and produce a motor command (spec 4.2 steps 1-3); `interests`: the
-        current `interests()` when the caller already read them (the trial loop records them)."""
-        index = self.choose(self.interests() if interests is None else interests)
+    def propose(self) -> Proposal:
+        """Choose a module and produce a motor command (spec 4.2 steps 1-3)."""
+        index = self.choose(self.interests())
         module = self.modules[index]
         if self.arch.model is None or self.t < MOTOR_BABBLING_ITERATIONS:
             return Proposal(self.random_motor(), index, None)
@@ -184,7 +200,8 @@ class Explorer:
         self._previous = outcomes[-1].copy()
 
     def observe(self, proposal: Proposal, sensory: np.ndarray):
-        """Every module learns (m, s_i); the chooser updates its interest (steps 5-7)."""
+        """Every module learns (m, s_i); the chooser updates its interest (steps 5-7), at once
+        if the choice reads it, else at the next `settle`."""
         sensory = np.array(sensory, dtype=np.float64)  # the models keep views of this copy
         if self.arch.model is not None:
             self.motor.append(proposal.motor)
@@ -193,8 +210,33 @@ class Explorer:
         self._note_changes(sensory[None])
         if proposal.goal is not None and self.arch.model is not None:
             chooser = self.modules[proposal.module]
-            chooser.interest_model.update(proposal.goal, sensory[chooser.dims])
+            outcome = sensory[chooser.dims]
+            if self.reads_interest:
+                interest = chooser.interest_model.update(proposal.goal, outcome)
+                self._done.append((self.t, proposal.module, interest))
+            else:
+                self._pending.append((self.t, proposal.module, proposal.goal, outcome))
         self.t += 1
+
+    def settle(self, count: int) -> np.ndarray:
+        """(count, n_modules): the interests at the start of each of the next `count` observed
+        iterations (those since the last settle), once the deferred updates of those iterations
+        are done."""
+        first, end = self._settled, self._settled + count
+        due = [update for update in self._pending if update[0] < end]
+        self._pending = self._pending[len(due):]
+        for index, module in enumerate(self.modules):
+            mine = [(t, goal, outcome) for t, m, goal, outcome in due if m == index]
+            if mine:
+                times, goals, outcomes = zip(*mine, strict=True)
+                interests = module.interest_model.update_many(np.array(goals), np.array(outcomes))
+                self._done += [(t, index, i) for t, i in zip(times, interests, strict=True)]
+        rows = np.repeat(self._settled_interests[None], count + 1, axis=0)
+        for t, module, interest in sorted(u for u in self._done if u[0] < end):
+            rows[t + 1 - first:, module] = interest
+        self._done = [u for u in self._done if u[0] >= end]
+        self._settled, self._settled_interests = end, rows[-1]
+        return rows[:-1]
 
     def replay(self, motor: np.ndarray, sensory: np.ndarray, modules: np.ndarray,
                goals: np.ndarray):
@@ -206,8 +248,12 @@ class Explorer:
         if self.arch.model is not None:
             for module in self.modules:
                 module.model.update_many(motor, sensory[:, module.dims])
-            for t in np.flatnonzero(~np.isnan(goals).all(axis=1)):
-                chooser = self.modules[modules[t]]
-                chooser.interest_model.update(goals[t, chooser.dims], sensory[t, chooser.dims])
+            chosen = np.flatnonzero(~np.isnan(goals).all(axis=1))
+            for index, module in enumerate(self.modules):
+                mine = chosen[modules[chosen] == index]
+                if len(mine):
+                    module.interest_model.update_many(goals[mine, module.dims],
+                                                      sensory[mine, module.dims])
         self._note_changes(sensory)
-        self.t = len(motor)
+        self.t = self._settled = len(motor)
+        self._settled_interests = self.interests()

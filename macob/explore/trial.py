@@ -229,7 +229,8 @@ def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, con
 
 def run(explorer: Explorer, env: Environment, store: TrialStore, state: dict, iterations: int,
         checkpoint_every: int, progress: bool, stop: StopSignals):
-    """The exploration loop, from state["iterations"] to `iterations`, with checkpoints.
+    """The exploration loop, from state["iterations"] to `iterations`, with checkpoints; the
+    interests recorded with a chunk are those `Explorer.settle` gives at its commit.
 
     A signal noted by `stop` ends it at the next whole iteration: the iterations done are
     committed with the RNG states after them, then TrialInterrupted is raised.
@@ -250,6 +251,7 @@ def run(explorer: Explorer, env: Environment, store: TrialStore, state: dict, it
 
     def commit(chunk, count, rng):
         nonlocal state
+        chunk["interest"][:count] = explorer.settle(count)
         state = store.write_chunk(state["iterations"], {k: v[:count] for k, v in chunk.items()},
                                   {**state, "rng": rng})
 
@@ -258,14 +260,12 @@ def run(explorer: Explorer, env: Environment, store: TrialStore, state: dict, it
     try:
         while t < iterations and stop.signum is None:
             at_start = rng_states()
-            interests = explorer.interests()
-            proposal = explorer.propose(interests)  # the interests it chooses from, recorded
+            proposal = explorer.propose()
             sensory = env.execute(proposal.motor)
             explorer.observe(proposal, sensory)
             chunk["motor"][filled] = proposal.motor
             chunk["sensory"][filled] = sensory
             chunk["module"][filled] = proposal.module
-            chunk["interest"][filled] = interests
             if proposal.goal is not None:
                 chunk["goal"][filled, explorer.modules[proposal.module].dims] = proposal.goal
             filled += 1
@@ -276,6 +276,7 @@ def run(explorer: Explorer, env: Environment, store: TrialStore, state: dict, it
             if progress and t % 100 == 0:
                 bar.update(t - bar.n)
                 if t % 1000 == 0:
+                    interests = explorer.interests()
                     top = np.argsort(-interests)[:3]
                     bar.set_postfix_str(" ".join(f"{names[i]}={interests[i]:.2e}" for i in top))
         bar.update(t - bar.n)

@@ -7,6 +7,11 @@ earliest) and the outcome s' reached for it give the progress
 with D = Euclidean distance / (the diagonal of the module's box, 3 sqrt(d)). The interest is
 |p| for the running average p <- p + (I - p) * rate, rate 1/1000. The first update of a module
 gives I = 0, and a module whose outcome never changes keeps an interest of exactly 0.
+
+`update` is the definition, one attempt at a time (the nearest previous goal from a growing
+k-NN index); `update_many` is the same sequence of updates in one batch, bit for bit (the nearest
+previous goals of the whole batch by `macob.learning.earlier.nearest_earlier`), for an explorer
+whose module choice does not read the interest until the batch is over.
 """
 
 from __future__ import annotations
@@ -15,7 +20,8 @@ import math
 
 import numpy as np
 
-from macob.learning.index import GrowingIndex
+from macob.learning.earlier import nearest_earlier
+from macob.learning.memory import PointMemory
 
 FORMS = ("code", "paper")
 
@@ -31,8 +37,8 @@ class InterestModel:
         self.rate = float(rate)
         self.form = form
         self.progress = 0.0
-        self._goals = GrowingIndex(len(low))  # every goal, in order (it stores their coordinates)
-        self._outcomes: list[np.ndarray] = []
+        self._goals = PointMemory(len(low))  # every goal, in order
+        self._outcomes = PointMemory(len(low))  # the outcome reached for each
 
     @staticmethod
     def _norm(v: np.ndarray) -> float:
@@ -46,17 +52,35 @@ class InterestModel:
 
     def update(self, goal: np.ndarray, outcome: np.ndarray) -> float:
         """Record one attempt (goal (d,), outcome (d,)); returns the new interest."""
-        if self._outcomes:
-            _, nearest = self._goals.query(goal, 1)
-            j = int(nearest[0])
-            previous = self._outcomes[j]
-            now = self._norm(goal - outcome) / self.dist_max
-            if self.form == "code":
-                progress = abs(self._norm(goal - previous) / self.dist_max - now)
-            else:
-                old_goal = self._goals.points(j)
-                progress = self._norm(old_goal - previous) / self.dist_max - now
-            self.progress += (progress - self.progress) * self.rate
-        self._goals.add(goal)
-        self._outcomes.append(np.array(outcome, dtype=float))
+        if len(self._outcomes):
+            _, nearest = self._goals.index.query(goal, 1)
+            self._learn(goal, outcome, int(nearest[0]))
+        self._goals.append(goal)
+        self._outcomes.append(outcome)
         return self.interest
+
+    def update_many(self, goals: np.ndarray, outcomes: np.ndarray) -> np.ndarray:
+        """`update` for each row of goals (n, d) and outcomes (n, d) in order; returns the
+        interest after each update, (n,)."""
+        start = len(self._goals)
+        self._goals.extend(goals)
+        self._outcomes.extend(outcomes)
+        every_goal = self._goals.array
+        nearest = nearest_earlier(every_goal, start)
+        interests = np.empty(len(nearest))
+        for k, j in enumerate(nearest):
+            if j >= 0:
+                self._learn(every_goal[start + k], self._outcomes.array[start + k], int(j))
+            interests[k] = self.interest
+        return interests
+
+    def _learn(self, goal: np.ndarray, outcome: np.ndarray, nearest: int) -> None:
+        """The running average's step for an attempt whose nearest previous goal is `nearest`."""
+        previous = self._outcomes.array[nearest]
+        now = self._norm(goal - outcome) / self.dist_max
+        if self.form == "code":
+            progress = abs(self._norm(goal - previous) / self.dist_max - now)
+        else:
+            old_goal = self._goals.array[nearest]
+            progress = self._norm(old_goal - previous) / self.dist_max - now
+        self.progress += (progress - self.progress) * self.rate

@@ -1,4 +1,8 @@
-"""The motor side of the sensorimotor databases, shareable between modules (spec 3.2, 4.2).
+"""Growing point arrays with a lazily maintained k-NN index; the shared motor memory.
+
+`PointMemory` is a growing (n, dim) float64 array whose `GrowingIndex` is brought up to date
+only when it is asked for (the interest model's goals: a batch of updates needs the array, a
+single update the index).
 
 In a modular explorer every module appends the same executed motor vector at every iteration
 (spec 4.2 step 5), so the 15 modules' databases hold identical motor arrays. `MotorMemory` holds
@@ -13,23 +17,20 @@ import numpy as np
 from macob.arrays import finite_array
 from macob.learning.index import GrowingIndex
 
-__all__ = ["MotorMemory"]
+__all__ = ["MotorMemory", "PointMemory"]
 
 
-class MotorMemory:
-    """A growing (n, dim) float64 array of motor vectors with a lazily maintained k-NN index.
+class PointMemory:
+    """A growing (n, dim) float64 array of points with a lazily maintained k-NN index.
 
-    dim: motor dimension. Storage grows by doubling; `array` is a read-only view of the n rows.
+    dim: point dimension. Storage grows by doubling; `array` is a read-only view of the n rows.
     `index` is a `GrowingIndex` over the rows, brought up to date when it is accessed (so a
-    memory used only by NN inverses never builds one).
-
-    Models append through `claim(position, m)`: the first model to store its position-th point
-    appends m, the others check that the memory already holds exactly that m there.
+    memory whose index is never asked for never builds one).
     """
 
     def __init__(self, dim: int):
         if int(dim) != dim or dim < 1:
-            raise ValueError(f"MotorMemory: dim must be a positive integer, got {dim!r}")
+            raise ValueError(f"{type(self).__name__}: dim must be a positive integer, got {dim!r}")
         self.dim = int(dim)
         self._data = np.empty((0, self.dim))
         self._n = 0
@@ -62,22 +63,43 @@ class MotorMemory:
             data[: self._n] = self._data[: self._n]
             self._data = data
 
-    def append(self, m) -> None:
-        """Append one motor vector m (dim,)."""
-        self._append(finite_array(m, self.dim, "MotorMemory.append: m", (1,)))
+    def append(self, x) -> None:
+        """Append one point x (dim,)."""
+        self._append(finite_array(x, self.dim, f"{type(self).__name__}.append", (1,)))
 
-    def _append(self, m: np.ndarray) -> None:
+    def _append(self, x: np.ndarray) -> None:
         if self._n == len(self._data):
             self._reserve(self._n + 1)
-        self._data[self._n] = m
+        self._data[self._n] = x
         self._n += 1
 
-    def extend(self, motor) -> None:
-        """Append motor vectors (n, dim) in row order."""
-        motor = finite_array(motor, self.dim, "MotorMemory.extend: motor", (2,))
-        self._reserve(self._n + len(motor))
-        self._data[self._n: self._n + len(motor)] = motor
-        self._n += len(motor)
+    def extend(self, points) -> None:
+        """Append points (n, dim) in row order."""
+        points = finite_array(points, self.dim, f"{type(self).__name__}.extend", (2,))
+        self._reserve(self._n + len(points))
+        self._data[self._n: self._n + len(points)] = points
+        self._n += len(points)
+
+    def nbytes(self) -> int:
+        """Approximate memory held (array capacity and index), in bytes."""
+        return self._data.nbytes + (self._index.nbytes() if self._index is not None else 0)
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_data"] = self._data[: self._n].copy()
+        state["_index"] = None  # rebuilt in one batch on first use
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+
+
+class MotorMemory(PointMemory):
+    """The motor vectors of an explorer's models, held once (a `PointMemory` of dimension dim).
+
+    Models append through `claim(position, m)`: the first model to store its position-th point
+    appends m, the others check that the memory already holds exactly that m there.
+    """
 
     def claim(self, position: int, m: np.ndarray) -> None:
         """Make row `position` hold m (dim,): append it if position == len(self), else check it.
@@ -107,16 +129,3 @@ class MotorMemory:
                              f"the motor vectors given by a model sharing the memory")
         if overlap < len(motor):
             self.extend(motor[overlap:])
-
-    def nbytes(self) -> int:
-        """Approximate memory held (array capacity and index), in bytes."""
-        return self._data.nbytes + (self._index.nbytes() if self._index is not None else 0)
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_data"] = self._data[: self._n].copy()
-        state["_index"] = None  # rebuilt in one batch on first use
-        return state
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
