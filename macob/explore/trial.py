@@ -216,12 +216,12 @@ def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, con
     state = store.state()
     if state["iterations"] >= iterations:
         return trial_of(out, store.config(), done)
-    if state["iterations"]:
-        with stop.immediate():
-            explorer.replay(done["motor"], done["sensory"], done["module"], done["goal"])
-        explorer.rng.bit_generator.state = state["rng"]["explorer"]
-        env.rng.bit_generator.state = state["rng"]["env"]
     with threadpool_limits(limits=1):
+        if state["iterations"]:
+            with stop.immediate():
+                explorer.replay(done["motor"], done["sensory"], done["module"], done["goal"])
+            explorer.rng.bit_generator.state = state["rng"]["explorer"]
+            env.rng.bit_generator.state = state["rng"]["env"]
         run(explorer, env, store, state, iterations, checkpoint_every, progress, stop)
     del explorer  # its models are freed before the trial's arrays are loaded (peak memory)
     return load_trial(out)
