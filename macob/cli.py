@@ -21,6 +21,7 @@ from macob.explore.architectures import ARCHITECTURES
 from macob.explore.store import TrialStore
 from macob.explore.trial import DEFAULT_CHECKPOINT_EVERY, TrialInterrupted, explore
 from macob.report import main_summary, write_report
+from macob.slurm import emit_slurm, run_indexed_trial
 from macob.sweep import SweepInterrupted, sweep
 
 
@@ -157,6 +158,8 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_sweep(args) -> int:
+    if args.trial is not None or args.emit_slurm is not None:
+        return _sweep_array(args)
     if args.workers is not None and args.workers < 1:
         raise CommandError(f"--workers must be >= 1, got {args.workers}")
     workers = args.workers or os.cpu_count() or 1
@@ -174,6 +177,30 @@ def cmd_sweep(args) -> int:
         raise CommandError(f"{len(result.failures)} trial(s) failed, first {label}: {message}; "
                            "run the same command again to retry them")
     print(f"next: macob report {args.out}")
+    return 0
+
+
+def _sweep_array(args) -> int:
+    """`--emit-slurm FILE` (the job array's script) or `--trial INDEX` (one array task)."""
+    given = [o for o, v in (("--trial", args.trial), ("--emit-slurm", args.emit_slurm),
+                            ("--scheduler", args.scheduler), ("--workers", args.workers))
+             if v is not None]
+    if len(given) > 1:
+        raise CommandError(f"{given[0]} and {given[1]} do not go together: --emit-slurm writes "
+                           "a job array whose tasks each run one --trial")
+    if args.emit_slurm is not None:
+        indices = emit_slurm(args.file, args.out, args.emit_slurm)
+        print(f"wrote {args.emit_slurm}: a job array of {len(indices)} task(s), one per "
+              f"unfinished trial; submit it with: sbatch {args.emit_slurm}")
+        return 0
+    spec, summary, ran = run_indexed_trial(args.file, args.out, args.trial)
+    if not ran:
+        print(f"{spec.label} is finished: left alone")
+        return 0
+    cells = " ".join(f"{k} {v}" for k, v in summary["cells"].items())
+    errors = " ".join(f"{k} {v:.3f}" for k, v in summary["competence"].items())
+    print(f"done {spec.label} (trial {args.trial}, seed {spec.seed}, "
+          f"{summary['explore_seconds']:.0f} s): cells {cells}; median error {errors}")
     return 0
 
 
@@ -262,6 +289,12 @@ def build_parser() -> argparse.ArgumentParser:
                          ("--tls-key", "private key")):
         p.add_argument(option, metavar="FILE",
                        help=f"TLS scheduler: this client's {what} (PEM), as for dask worker")
+    p.add_argument("--trial", type=int, metavar="INDEX",
+                   help="run only trial INDEX of the study (0-based, conditions in file order, "
+                        "then trials), then evaluate it: one task of a job array")
+    p.add_argument("--emit-slurm", metavar="FILE",
+                   help="write FILE, an `sbatch --array` script with one task (--trial) per "
+                        "unfinished trial, and exit")
     p.add_argument("--quiet", action="store_true", help="no progress")
     p.set_defaults(func=cmd_sweep)
 

@@ -30,8 +30,9 @@ in_netns() {
 }
 
 write_conf() {
-  local cpus
+  local cpus memory
   cpus=$(nproc)
+  memory=$(awk '/^MemTotal:/ {print int($2 / 1024)}' /proc/meminfo)  # MB
   cat >"$CONF" <<EOF
 # written by scripts/slurm-local.sh: one node, no accounting, no cgroups
 ClusterName=macob-local
@@ -59,7 +60,7 @@ KillWait=10
 MinJobAge=600
 SlurmctldTimeout=30
 SlurmdTimeout=30
-NodeName=localhost NodeAddr=127.0.0.1 CPUs=$cpus State=UNKNOWN
+NodeName=localhost NodeAddr=127.0.0.1 CPUs=$cpus RealMemory=$memory State=UNKNOWN
 PartitionName=debug Nodes=localhost Default=YES MaxTime=INFINITE State=UP
 EOF
 }
