@@ -20,6 +20,7 @@ from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
 from macob.explore.architectures import ARCHITECTURES
 from macob.explore.store import TrialStore
 from macob.explore.trial import DEFAULT_CHECKPOINT_EVERY, TrialInterrupted, explore
+from macob.extras import MissingExtra
 from macob.report import main_summary, write_report
 from macob.slurm import emit_slurm, run_indexed_trial
 from macob.sweep import SweepInterrupted, sweep
@@ -219,7 +220,10 @@ def _security(args):
     for option, file in files.items():
         if file and not Path(file).is_file():
             raise CommandError(f"{option}: file not found: {file}")
-    from distributed.security import Security  # lazy: Dask only for a TLS scheduler
+    try:
+        from distributed.security import Security  # lazy: Dask only for a TLS scheduler
+    except ImportError:
+        raise MissingExtra("cluster", "--scheduler (a Dask cluster)") from None
 
     return Security(tls_ca_file=args.tls_ca_file, tls_client_cert=args.tls_cert,
                     tls_client_key=args.tls_key, require_encryption=True)

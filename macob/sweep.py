@@ -48,6 +48,7 @@ from macob.evaluate.summary import exploration_summary
 from macob.explore.lock import trial_lock
 from macob.explore.store import DamagedTrialError, TrialStore
 from macob.explore.trial import config_conflicts, explore
+from macob.extras import MissingExtra
 from macob.pool import run_pool
 from macob.sweep_record import SWEEP_FILE, is_evaluated, write_sweep_record
 
@@ -327,8 +328,11 @@ def _connect(scheduler, security=None):
 
     The connection timeout is Dask's distributed.comm.timeouts.connect (30 s by default).
     """
-    import dask  # lazy, as distributed: only for a Dask cluster
-    from distributed import Client
+    try:
+        import dask  # lazy, as distributed: only for a Dask cluster (the cluster extra)
+        from distributed import Client
+    except ImportError:
+        raise MissingExtra("cluster", "--scheduler (a Dask cluster)") from None
 
     address = getattr(scheduler, "scheduler_address", scheduler)
     if security is None:
