@@ -6,6 +6,7 @@ Python process. An HTML comment just above a block changes how it is tested:
     <!-- docs-test: skip (why) -->                 not run (e.g. it needs a cluster)
     <!-- docs-test: shorten "OLD" -> "NEW" -->     run with OLD replaced by NEW (a long run
                                                    tested at a small scale; repeatable)
+    <!-- docs-test: slurm; ... -->                 not run here: tests/test_slurm.py runs it
 
 A file with a block that renders (the word "render" in its code) is skipped where headless
 OpenGL is unavailable, as tests/test_envs_render.py decides.
@@ -57,6 +58,8 @@ def blocks(path: Path) -> list[Block]:
             rule = marker.group(1)
             if rule.startswith("skip"):
                 block.skip = rule[4:].strip(" ():") or "marked skip"
+            elif rule.startswith("slurm"):
+                block.skip = "it needs SLURM: tests/test_slurm.py runs it"
             else:
                 pairs = SHORTEN.findall(rule)
                 assert pairs, f"{block.where}: unknown docs-test marker {rule!r}"

@@ -1,10 +1,12 @@
 """Sweeps on a real SLURM (scripts/slurm-local.sh: slurmctld + slurmd + munge in a network
-namespace with only loopback): (a) dask-jobqueue's SLURMCluster, its workers SLURM jobs; (b) a
-plain job array, one trial per task (`--emit-slurm`, `--trial`), then `macob report`; (c) a task
-cancelled mid-trial with `scancel` and resubmitted, bit-identical to an uninterrupted trial.
+namespace with only loopback), by the commands of docs/study.md's cluster section as written
+(shortened as their docs-test markers say, tests/docblocks.py): a plain job array, one trial per
+task (`--emit-slurm`, `--trial`), then `macob report`; dask-jobqueue's SLURMCluster, its workers
+SLURM jobs; Dask workers submitted by hand, plain and with TLS. Each gives the arrays of a local
+run. And a task cancelled mid-trial with `scancel` and resubmitted resumes bit-identically.
 
 Run where SLURM is up (`scripts/slurm-local.sh start`, as root; .ci/run does it); skipped
-elsewhere. Every command that talks to SLURM or to the Dask scheduler runs inside the namespace
+elsewhere. Every command that talks to SLURM or to a Dask scheduler runs inside the namespace
 (`scripts/slurm-local.sh run CMD`).
 """
 
@@ -13,20 +15,21 @@ from __future__ import annotations
 import json
 import os
 import re
+import shlex
 import shutil
 import subprocess
 import sys
-import textwrap
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from docblocks import SHELLS, blocks, short_study, workspace
 
 from macob.conditions import load_study
 from macob.evaluate.competence import load_competence
 from macob.explore.store import TrialStore, load_trial
-from macob.sweep import sweep
+from macob.sweep import run_trial, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 LOCAL = ROOT / "scripts" / "slurm-local.sh"
@@ -111,34 +114,6 @@ def _same_arrays(a_dir: Path, b_dir: Path, specs):
                                       load_competence(b_dir / spec.path).errors)
 
 
-def test_a_job_array_runs_one_trial_per_task_then_the_report(tmp_path):
-    conditions = _study(tmp_path, "array")
-    specs = load_study(conditions).trials()
-    out, script = tmp_path / "array", tmp_path / "array.sh"
-    emitted = _macob("sweep", str(conditions), "--out", str(out), "--emit-slurm", str(script))
-    assert f"a job array of {len(specs)} task(s)" in emitted.stdout
-    assert f"#SBATCH --array=0-{len(specs) - 1}\n" in script.read_text()
-
-    job = _submit(str(script))
-    _wait_gone(job, 240)
-    logs = sorted((out / "slurm-logs").glob(f"{job}_*.out"))
-    assert [p.name for p in logs] == [f"{job}_{i}.out" for i in range(len(specs))]
-    for i, (log, spec) in enumerate(zip(logs, specs, strict=True)):
-        assert f"done {spec.label} (trial {i}, seed {spec.seed}," in log.read_text(), log
-
-    local = tmp_path / "local"
-    sweep(conditions, local, workers=1, progress=False)
-    _same_arrays(out, local, specs)
-    report = _macob("report", str(out), "--no-video")
-    assert "report" in report.stdout and (out / "report.md").is_file()
-    assert f"{len(specs)} of {len(specs)}" in (out / "report.md").read_text()
-    # Every trial finished: the script would have nothing to run.
-    again = subprocess.run([sys.executable, "-m", "macob", "sweep", str(conditions), "--out",
-                            str(out), "--emit-slurm", str(script)], capture_output=True,
-                           text=True, env=ENV, timeout=120)
-    assert again.returncode == 2 and "nothing to submit" in again.stderr
-
-
 def test_a_cancelled_task_resumes_bit_identically(tmp_path):
     conditions = _study(tmp_path, "cancel", trials=1, iterations=3000, every=50,
                         architectures=("M-NN-AMB",))
@@ -167,50 +142,113 @@ def test_a_cancelled_task_resumes_bit_identically(tmp_path):
     _same_arrays(out, local, [spec])
 
 
-CLUSTER = """
-import os
-import sys
-from dask_jobqueue import SLURMCluster
-from macob.sweep import sweep
 
-cluster = SLURMCluster(
-    cores=1, processes=1, memory="1GB", walltime="00:15:00", queue="debug",
-    python=sys.executable,
-    scheduler_options={{"host": "127.0.0.1", "dashboard_address": "127.0.0.1:0"}},
-    worker_extra_args=["--host", "127.0.0.1", "--dashboard-address", "127.0.0.1:0",
-                       "--lifetime", "14m", "--lifetime-stagger", "30s"],
-    job_extra_directives=["--output={logs}/%j.out"],
-)
-cluster.scale(jobs=2)
-result = sweep("{conditions}", "{out}", scheduler=cluster, progress=False)
-print(f"pid {{os.getpid()}}")
-print(f"{{result.done}} of {{result.total}} trials, {{len(result.failures)}} failed")
-cluster.close()
-"""
+# ---------------------------------------------------------------------------------------------
+# docs/study.md's cluster section, block by block
+
+STUDY_MD = ROOT / "docs" / "study.md"
+DOC_BLOCKS = {b.first: b for b in blocks(STUDY_MD, SHELLS + ("python",)) if b.mode == "slurm"}
+# The trials compared with a local run: a flat, a modular and a noisy one of short/iros2016.toml.
+COMPARED = ("RmB/noise-0/trial-000", "F-LWLR-RGB/noise-0/trial-000",
+            "M-NN-AMB/noise-0.1/trial-000")
 
 
-def test_a_sweep_on_a_slurm_cluster_of_dask_workers(tmp_path):
-    pytest.importorskip("dask_jobqueue")
-    conditions = _study(tmp_path, "jobqueue")
-    specs = load_study(conditions).trials()
-    out, logs = tmp_path / "jobqueue", tmp_path / "logs"
-    logs.mkdir()
-    program = tmp_path / "run_study.py"
-    program.write_text(textwrap.dedent(CLUSTER.format(logs=logs, conditions=conditions,
-                                                      out=out)))
-    done = _in_netns(sys.executable, str(program), timeout=400, check=False)
-    assert done.returncode == 0, done.stderr[-3000:]
-    assert f"{len(specs)} of {len(specs)} trials, 0 failed" in done.stdout
-    # Each trial ran in a worker (a SLURM job), not in the process of the sweep, and every
-    # worker listened on 127.0.0.1 only.
-    here = int(re.search(r"^pid (\d+)$", done.stdout, re.MULTILINE).group(1))
+def _doc_block(first: str):
+    """The SLURM block whose first command (shortened) holds `first`."""
+    block = next((b for key, b in DOC_BLOCKS.items() if first in key), None)
+    assert block is not None, f"docs/study.md has no SLURM block beginning with {first!r}"
+    return block
+
+
+@pytest.fixture(scope="module")
+def short_iros2016(tmp_path_factory):
+    """(the shortened study's trials, a directory with the `COMPARED` trials run locally)."""
+    folder = tmp_path_factory.mktemp("local")
+    (folder / "iros2016.toml").write_text(short_study("iros2016"))
+    specs = load_study(folder / "iros2016.toml").trials()
     for spec in specs:
-        runs = json.loads((out / spec.path / "sweep.json").read_text())["runs"]
-        assert len(runs) == 1 and runs[0]["pid"] != here
-    worker_logs = list(logs.glob("*.out"))
-    assert worker_logs
-    for log in worker_logs:
-        assert re.search(r"Start worker at:\s+tcp://127\.0\.0\.1:", log.read_text()), log
-    local = tmp_path / "local"
-    sweep(conditions, local, workers=1, progress=False)
-    _same_arrays(out, local, specs)
+        if spec.label in COMPARED:
+            run_trial(spec, str(folder / "out"))
+    return specs, folder / "out"
+
+
+def _run_doc_block(block, tmp_path: Path, before: str = "", timeout: float = 420):
+    """Run a block (bash, or python as a script) in a fresh workspace inside the namespace;
+    cancel the SLURM jobs it left and end the processes it started in the background."""
+    work = workspace(tmp_path / "cwd")
+    home = tmp_path / "home"
+    home.mkdir()
+    if block.language == "python":
+        (work / "block.py").write_text(block.code)
+        code = f"{shlex.quote(sys.executable)} block.py"
+    else:
+        code = block.code
+    script = "\n".join([
+        "set -euo pipefail",
+        f'macob() {{ {shlex.quote(sys.executable)} -m macob "$@"; }}',
+        "trap 'kill $(jobs -p) 2>/dev/null || true' EXIT", before, code])
+    env = {**ENV, "HOME": str(home), "MPLBACKEND": "Agg",
+           "PATH": os.pathsep.join([str(Path(sys.executable).parent), os.environ["PATH"]])}
+    queued = set(_in_netns("squeue", "-h", "-o", "%A").stdout.split())
+    try:
+        done = subprocess.run([str(LOCAL), "run", "bash", "-c", script], cwd=work, env=env,
+                              capture_output=True, text=True, timeout=timeout)
+    finally:
+        left = set(_in_netns("squeue", "-h", "-o", "%A").stdout.split()) - queued
+        if left:
+            _in_netns("scancel", *sorted(left))
+    assert done.returncode == 0, (f"{block.where}:\n{done.stdout[-2000:]}\n"
+                                  f"{done.stderr[-4000:]}")
+    return work, done
+
+
+def _compare_with_local(out: Path, short_iros2016):
+    specs, local = short_iros2016
+    _same_arrays(out, local, [s for s in specs if s.label in COMPARED])
+
+
+def test_the_documented_job_array(tmp_path, short_iros2016):
+    specs, _ = short_iros2016
+    work, done = _run_doc_block(_doc_block("--out runs/iros2016 --emit-slurm"), tmp_path)
+    out = work / "runs" / "iros2016"
+    assert f"a job array of {len(specs)} task(s)" in done.stdout
+    logs = sorted((out / "slurm-logs").glob("*.out"))
+    assert len(logs) == len(specs)
+    for log in logs:
+        index = int(log.stem.rsplit("_", 1)[1])
+        assert f"done {specs[index].label} (trial {index}, " in log.read_text(), log
+    assert f"{len(specs)} of {len(specs)}" in (out / "report.md").read_text()
+    _compare_with_local(out, short_iros2016)
+
+
+def test_the_documented_dask_jobqueue_script(tmp_path, short_iros2016):
+    pytest.importorskip("dask_jobqueue")
+    specs, _ = short_iros2016
+    work, done = _run_doc_block(_doc_block("from pathlib import Path"), tmp_path)
+    assert f"{len(specs)} of {len(specs)} trials, 0 failed" in done.stdout
+    logs = list((work / "runs" / "iros2016-logs").glob("*.out"))
+    assert len(logs) == 2
+    for log in logs:  # every worker (and its nanny) listened on 127.0.0.1 only
+        text = log.read_text()
+        assert re.search(r"Start worker at:\s+tcp://127\.0\.0\.1:", text), text
+        assert re.search(r"Start Nanny at: 'tcp://127\.0\.0\.1:", text), text
+    _compare_with_local(work / "runs" / "iros2016", short_iros2016)
+
+
+def test_the_documented_workers_by_hand(tmp_path, short_iros2016):
+    specs, _ = short_iros2016
+    work, done = _run_doc_block(_doc_block("dask scheduler --host"), tmp_path)
+    assert f"{len(specs)} of {len(specs)} trials finished" in done.stdout
+    assert (work / "runs" / "iros2016" / "report.md").is_file()
+    _compare_with_local(work / "runs" / "iros2016", short_iros2016)
+
+
+def test_the_documented_tls_cluster(tmp_path, short_iros2016):
+    if shutil.which("openssl") is None:
+        pytest.skip("no openssl to make the certificates")
+    specs, _ = short_iros2016
+    certificates = next(b for b in blocks(STUDY_MD) if b.first.startswith("openssl req -x509"))
+    work, done = _run_doc_block(_doc_block('TLS="--tls-ca-file'), tmp_path,
+                                before=certificates.code)
+    assert f"{len(specs)} of {len(specs)} trials finished" in done.stdout
+    _compare_with_local(work / "runs" / "iros2016", short_iros2016)
