@@ -240,7 +240,18 @@ def test_the_documented_workers_by_hand(tmp_path, short_iros2016):
     work, done = _run_doc_block(_doc_block("dask scheduler --host"), tmp_path)
     assert f"{len(specs)} of {len(specs)} trials finished" in done.stdout
     assert (work / "runs" / "iros2016" / "report.md").is_file()
+    _assert_workers_listened_on_loopback(work, "tcp", 2)
     _compare_with_local(work / "runs" / "iros2016", short_iros2016)
+
+
+def _assert_workers_listened_on_loopback(work: Path, protocol: str, jobs: int):
+    """The logs of the `sbatch --wrap` workers (slurm-JOB.out in the submitting directory):
+    each worker listened on 127.0.0.1 only (the docs' --host, shortened)."""
+    logs = sorted(work.glob("slurm-*.out"))
+    assert len(logs) == jobs
+    for log in logs:
+        text = log.read_text()
+        assert re.search(rf"Start worker at:\s+{protocol}://127\.0\.0\.1:", text), text
 
 
 def test_the_documented_tls_cluster(tmp_path, short_iros2016):
@@ -251,4 +262,5 @@ def test_the_documented_tls_cluster(tmp_path, short_iros2016):
     work, done = _run_doc_block(_doc_block('TLS="--tls-ca-file'), tmp_path,
                                 before=certificates.code)
     assert f"{len(specs)} of {len(specs)} trials finished" in done.stdout
+    _assert_workers_listened_on_loopback(work, "tls", 1)
     _compare_with_local(work / "runs" / "iros2016", short_iros2016)
