@@ -3,7 +3,8 @@ namespace with only loopback), by the commands of docs/study.md's cluster sectio
 (shortened as their docs-test markers say, tests/docblocks.py): a plain job array, one trial per
 task (`--emit-slurm`, `--trial`), then `macob report`; dask-jobqueue's SLURMCluster, its workers
 SLURM jobs; Dask workers submitted by hand, plain and with TLS. Each gives the arrays of a local
-run. And a task cancelled mid-trial with `scancel` and resubmitted resumes bit-identically.
+run (a flat, a modular and a noisy trial compared). And a task cancelled mid-trial with
+`scancel` and resubmitted resumes bit-identically.
 
 Run where SLURM is up (`scripts/slurm-local.sh start`, as root; .ci/run does it); skipped
 elsewhere. Every command that talks to SLURM or to a Dask scheduler runs inside the namespace
@@ -130,6 +131,9 @@ def test_a_cancelled_task_resumes_bit_identically(tmp_path):
     _wait_gone(job, 60)
     cancelled_at = store.state()["iterations"]
     assert 0 < cancelled_at < spec.condition.iterations
+    # SLURM's SIGTERM reached the trial, which committed its whole iterations and said so.
+    log = (out / "slurm-logs" / f"{job}_0.out").read_text()
+    assert f"interrupted by SIGTERM: {cancelled_at} iterations" in log, log
     assert not (out / spec.path / "competence.json").exists()
 
     resubmitted = _submit(str(script))
