@@ -1,33 +1,38 @@
 """The claims a study tests: the paper's significant comparisons and the central claim.
 
-    paper_claim_rows(conditions, models)    one row per (paper claim, pair of conditions, model)
-    central_claim_rows(conditions)          modular > non-modular, pooled and pairwise
-    verdict(p, threshold, floor, at_n)      does a one-sided test reproduce a claim at this n?
+    paper_claim_rows(samples, models)      one row per (paper claim, pair of sides)
+    central_claim_rows(samples, models)    modular > non-modular, pooled and pairwise
+    verdict(p, threshold, floor, at_n)     does a one-sided test reproduce a claim at this n?
 
-Every test is a one-sided Mann-Whitney U test (`macob.evaluate.stats.mann_whitney`) on pooled
-values: Table I pools the cells of the two spaces of every trial (n = 2 x trials), Table II the
-errors of every goal of both spaces of every trial (n = 2 x goals x trials), each counted as an
-independent value, as the paper does. The spaces and goals of one trial share its database, so
-these p-values overstate the evidence; each row also carries the same test with the trials as
-the units (`p_trials`: a trial's mean cells over its two spaces, or its median error; n =
-trials; an exact permutation test, ties included, whose floor is 1 / C(2 trials, trials):
-0.05 for 3 trials, 0.014 for 4, 0.004 for 5).
+samples: `macob.evaluate.samples.ConditionSample`s. The unit is the trial: every row's verdict
+comes from a one-sided Mann-Whitney U test on one value per trial (its mean cells over the two
+Table I spaces, or its median error), exact with ties (`stats.exact_mann_whitney`: the
+permutation distribution enumerated; Monte-Carlo with its standard error beyond
+`stats.EXACT_CELLS`), whose floor is 1 / C(n1 + n2, n1): 0.05 for 3 trials against 3, 5.4e-6
+for 10 against 10, 7.3e-12 for 20 against 20. The paper's own test, on pooled values (Table I:
+the cells of the two spaces of every trial; Table II: the errors of every goal of both spaces
+of every trial, each counted as an independent value), is kept as a secondary column
+(`p_pooled`): the spaces and goals of one trial share its database, and the same goals are
+reused in every trial, so it overstates the evidence, Table II's most. It is absent where the
+per-goal errors are not committed.
 
-With n values per condition a p-value cannot go below the test's floor (`smallest_p`): the
-paper's bounds (p < 1e-55, 1e-100) came from 200 values per condition (Table I) and 200,000
-(Table II), and a study whose floor lies above a bound can only reproduce the claim's direction
-("yes at this n": p < 0.05). A bound within reach is carried to this n (`threshold_at_n`,
-`stats.p_at_n`: the p-value that the weakest effect the bound allows gives with these sizes, at
-most 0.05): a row below it reproduces "at this n", its effect at least the paper's. For a Table
-I claim at the paper's length, the rows also say how often an exact replica of the paper (its
-Table I distributions) with the same sample sizes would pass
+A p-value cannot go below the test's floor (`smallest_p`): the paper's bounds (p < 1e-55,
+1e-100) came from 200 pooled values per condition (Table I) and 200,000 (Table II), and a
+study whose floor lies above a bound can only reproduce the claim's direction ("yes at this n":
+p < 0.05). A bound within reach is carried to this n (`threshold_at_n`, `stats.p_at_n`: the
+p-value that the weakest effect the bound allows gives with these sizes, at most 0.05). For a
+Table I claim at the paper's length, the rows also say how often an exact replica of the paper
+(its Table I distributions) with as many trials would pass
 (`macob.evaluate.replica.replica_pass_shares`): a claim the paper's own distributions pass only
 half the time at this n can fail by chance.
+
+The paper's claims are tested whole: its Table I "every flat architecture below every modular
+one" also across noise levels (F-LWLR-RGB with noise against M-NN-RMB without), its Table II
+claims also across exploitation models (`paper.ACROSS_NOISE`, `paper.ACROSS_MODELS`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,7 +40,7 @@ import numpy as np
 from macob.conditions import Condition
 from macob.evaluate import paper
 from macob.evaluate.replica import replica_pass_shares
-from macob.evaluate.stats import format_p, mann_whitney, p_at_n, smallest_p
+from macob.evaluate.stats import exact_mann_whitney, format_p, mann_whitney, p_at_n, smallest_p
 
 # The central claim (issue-level demonstration of the paper's finding): thresholds of the
 # pooled test and of each pairwise test.
@@ -45,9 +50,6 @@ PAIRWISE_P = 0.05
 DIRECTION_P = 0.05
 BASELINES = ("RmB", "F-NN-RGB")
 CENTRAL_MODELS = ("NN",)
-# The tests with the trials as units are exact permutation tests (ties included) up to this
-# many orderings of the two samples (C(8, 4) = 70 for 4 trials against 4).
-EXACT_ORDERINGS = 100_000
 # Where the repository keeps the studies at the paper's length: the tenth of the paper's study
 # (experiments/iros2016-tenth.toml) and more trials of RmB, M-NN-RMB and M-NN-AMB
 # (experiments/table1-controls.toml).
@@ -113,90 +115,84 @@ def setting(c: Condition) -> tuple:
     return (c.env, c.dmp, c.iterations, c.interest_form, c.sigma_ratio)
 
 
-def _groups(conditions) -> dict[tuple, dict[tuple[str, bool], object]]:
+def _groups(samples) -> dict[tuple, dict[tuple[str, bool], object]]:
     """Conditions with trials, by setting, then by (architecture, the paper's noise flag)."""
     groups: dict[tuple, dict[tuple[str, bool], object]] = {}
-    for result in conditions:
-        noisy = paper.paper_noise(result.condition.noise)
-        if noisy is not None and result.trials:
-            groups.setdefault(setting(result.condition), {})[
-                (result.condition.arch, noisy)] = result
+    for sample in samples:
+        noisy = paper.paper_noise(sample.condition.noise)
+        if noisy is not None and sample.trials:
+            groups.setdefault(setting(sample.condition), {})[
+                (sample.condition.arch, noisy)] = sample
     return groups
 
 
-def _values(model: str | None) -> Callable:
-    """The pooled sample of a condition: its cells (Table I) or its errors of `model`."""
-    if model is None:
-        return lambda result: result.pooled_cells()
-    return lambda result: result.pooled_errors(model)
+def _sample(sides: list[tuple[object, str | None]]) -> tuple[np.ndarray | None, np.ndarray]:
+    """The pooled values (None where not committed) and the per-trial values of one or more
+    (condition sample, model) sides; model None for Table I."""
+    pooled = [sample.pooled(model) for sample, model in sides]
+    trials = np.concatenate([sample.per_trial(model) for sample, model in sides])
+    return (None if any(p is None for p in pooled) else np.concatenate(pooled)), trials
 
 
-def per_trial(pooled: np.ndarray, trials: int, model: str | None) -> np.ndarray:
-    """One value per trial of a pooled sample (trials * k,), in trial order: a trial's mean
-    cells over its spaces (Table I, model None) or its median error (Table II)."""
-    by_trial = np.asarray(pooled, dtype=float).reshape(trials, -1)
-    return by_trial.mean(axis=1) if model is None else np.median(by_trial, axis=1)
-
-
-def _sample(results, model: str | None) -> tuple[np.ndarray, np.ndarray]:
-    """The pooled values and the per-trial values of one or more conditions."""
-    values = _values(model)
-    pooled = [values(r) for r in results]
-    trials = [per_trial(v, len(r.trials), model) for v, r in zip(pooled, results, strict=True)]
-    return np.concatenate(pooled), np.concatenate(trials)
-
-
-def _row(table: str, claim: str, sample_lower: tuple, sample_higher: tuple, threshold: float,
+def _row(table: str, claim: str, smaller: tuple, larger: tuple, threshold: float,
          paper_values: int | None = None, **fields) -> dict:
-    """The test that sample_lower < sample_higher, each (pooled values, per-trial values);
-    paper_values: for a paper claim, the paper's number of values per condition (its bound is
-    then also carried to this n, `threshold_at_n`)."""
-    test = mann_whitney(sample_lower[0], sample_higher[0])
-    floor = smallest_p(test.n_lower, test.n_higher)
-    by_trial = mann_whitney(sample_lower[1], sample_higher[1], EXACT_ORDERINGS)
-    at_n = (p_at_n(threshold, paper_values, test.n_lower, test.n_higher)
-            if paper_values and min(test.n_lower, test.n_higher) < paper_values else None)
-    return {"table": table, "claim": claim, **fields, "n_lower": test.n_lower,
-            "n_higher": test.n_higher, "U": test.statistic, "p": test.p,
-            "smallest_p": floor, "threshold": threshold, "threshold_at_n": at_n,
-            "verdict": verdict(test.p, threshold, floor, at_n),
-            "trials_lower": by_trial.n_lower, "trials_higher": by_trial.n_higher,
-            "p_trials": by_trial.p,
-            "smallest_p_trials": smallest_p(by_trial.n_lower, by_trial.n_higher,
-                                            EXACT_ORDERINGS)}
+    """The test that smaller < larger, each (pooled values or None, per-trial values); the
+    trial test decides the verdict. paper_values: for a paper claim, the paper's number of values
+    per condition (its bound is then also carried to this n, `threshold_at_n`)."""
+    by_trial = exact_mann_whitney(smaller[1], larger[1])
+    floor = smallest_p(by_trial.n_lower, by_trial.n_higher, exact=True)
+    at_n = (p_at_n(threshold, paper_values, by_trial.n_lower, by_trial.n_higher)
+            if paper_values else None)
+    row = {"table": table, "claim": claim, **fields,
+           "trials_lower": by_trial.n_lower, "trials_higher": by_trial.n_higher,
+           "U_trials": by_trial.statistic, "p_trials": by_trial.p,
+           "p_trials_method": by_trial.method, "p_trials_error": by_trial.p_error,
+           "smallest_p_trials": floor, "threshold": threshold, "threshold_at_n": at_n,
+           "verdict": verdict(by_trial.p, threshold, floor, at_n),
+           "n_lower": None, "n_higher": None, "U_pooled": None, "p_pooled": None,
+           "smallest_p_pooled": None}
+    if smaller[0] is not None and larger[0] is not None:
+        pooled = mann_whitney(smaller[0], larger[0])
+        row.update(n_lower=pooled.n_lower, n_higher=pooled.n_higher, U_pooled=pooled.statistic,
+                   p_pooled=pooled.p, smallest_p_pooled=smallest_p(pooled.n_lower,
+                                                                   pooled.n_higher))
+    return row
 
 
-def paper_claim_rows(conditions, models) -> list[dict]:
-    """One row per (paper claim, pair of conditions, model) the study can test (paper.CLAIMS)."""
+def _side_label(sample, model: str | None, claim: paper.Claim) -> str:
+    """A side's name in a row: the condition, with its model where the claim crosses models."""
+    return sample.condition.name + (f" ({model})" if claim.scope == paper.ACROSS_MODELS else "")
+
+
+def paper_claim_rows(samples, models) -> list[dict]:
+    """One row per (paper claim, pair of sides) the study can test (paper.CLAIMS)."""
     rows = []
-    for key, found in _groups(conditions).items():
+    for key, found in _groups(samples).items():
         for claim in paper.CLAIMS:
-            for model in claim.models or (None,):
-                if model is not None and model not in models:
+            group = []
+            for (la, ln, lm), (ha, hn, hm) in claim.pairs:
+                a, b = found.get((la, ln)), found.get((ha, hn))
+                if a is None or b is None or any(m is not None and m not in models
+                                                 for m in (lm, hm)):
                     continue
-                group = []
-                for lower, higher in claim.pairs:
-                    a, b = found.get((lower, claim.noise)), found.get((higher, claim.noise))
-                    if a is None or b is None:
-                        continue
-                    group.append((_row(
-                        claim.table, claim.text, _sample([a], model), _sample([b], model),
-                        claim.p_below, paper.PAPER_VALUES[claim.table], noise=_noise(a),
-                        model=model or "",
-                        lower=a.condition.name, higher=b.condition.name,
-                        setting="/".join(str(v) for v in key), iterations=key[2]), [a], [b]))
-                rows += _with_replica(group)
+                group.append((_row(
+                    claim.table, claim.text, _sample([(a, lm)]), _sample([(b, hm)]),
+                    claim.p_below, paper.PAPER_VALUES[claim.table], scope=claim.scope,
+                    noise=claim.noise, model=claim.model, lower=_side_label(a, lm, claim),
+                    higher=_side_label(b, hm, claim), setting="/".join(str(v) for v in key),
+                    iterations=key[2]), [a], [b]))
+            rows += _with_replica(group)
     return rows
 
 
-def central_claim_rows(conditions, models) -> list[dict]:
+def central_claim_rows(samples, models) -> list[dict]:
     """The paper's central finding, per noise level, on Table I and Table II (NN exploitation):
     the modular architectures pooled explore more and reach goals better than the non-modular
     ones pooled (RmB, F-NN-RGB, F-LWLR-RGB; p < POOLED_P), and every modular architecture does
     better than RmB and than F-NN-RGB (p < PAIRWISE_P)."""
     rows = []
     tables = [("I", None)] + [("II", m) for m in CENTRAL_MODELS if m in models]
-    for key, found in _groups(conditions).items():
+    for key, found in _groups(samples).items():
         for noisy in (False, True):
             present = {arch: found[(arch, noisy)] for arch in (*paper.FLAT, *paper.MODULAR)
                        if (arch, noisy) in found}
@@ -206,7 +202,7 @@ def central_claim_rows(conditions, models) -> list[dict]:
                 continue
             noise = _noise(modular[0])
             for table, model in tables:
-                extra = {"noise": noise, "model": model or "",
+                extra = {"scope": paper.SAME, "noise": noise, "model": model or "",
                          "setting": "/".join(str(v) for v in key), "iterations": key[2]}
                 rows += _with_replica([_oriented_row(
                     table, "modular pooled vs non-modular pooled", flat, modular, POOLED_P,
@@ -223,7 +219,8 @@ def _oriented_row(table: str, claim: str, worse: list, better: list, threshold: 
     """The test that the conditions `better` (pooled) beat `worse`: Table I counts cells (better
     is higher), Table II errors of `model` (better is lower); (row, lower side, higher side)."""
     lower, higher = (worse, better) if table == "I" else (better, worse)
-    return (_row(table, claim, _sample(lower, model), _sample(higher, model), threshold,
+    return (_row(table, claim, _sample([(r, model) for r in lower]),
+                 _sample([(r, model) for r in higher]), threshold,
                  lower=_archs(lower), higher=_archs(higher), **extra), lower, higher)
 
 
@@ -238,22 +235,24 @@ def _with_replica(group: list[tuple[dict, list, list]]) -> list[dict]:
     (`macob.evaluate.replica.replica_pass_shares`): `replica_passes`, the share of replicas
     passing the row's pair, and `replica_every`, the share passing every pair of the claim.
     Both are None except for a Table I claim at the paper's length whose conditions the paper's
-    Table I has and whose pairs are testable at this n. A pair passes as its verdict would
-    reproduce (`passing_p`).
+    Table I has and whose pairs are testable at this n. A replica trial is the mean of two
+    values drawn from the paper's distribution (its two spaces, drawn independently), compared
+    trial against trial; a pair passes as its verdict would reproduce (`passing_p`).
     """
     rows = [row for row, _, _ in group]
     sides = [(lower, higher) for _, lower, higher in group]
-    present = {r.condition.arch: r for pair in sides for side in pair for r in side}
-    fives = {arch: paper.table_i(arch, r.condition.noise) for arch, r in present.items()}
+    present = {r.condition.name: r for pair in sides for side in pair for r in side}
+    fives = {name: paper.table_i(r.condition.arch, r.condition.noise)
+             for name, r in present.items()}
     if not rows or None in fives.values() or any(
             row["table"] != "I" or row["iterations"] != paper.PAPER_ITERATIONS
-            or row["smallest_p"] >= DIRECTION_P for row in rows):
+            or row["smallest_p_trials"] >= DIRECTION_P for row in rows):
         return [{**row, "replica_passes": None, "replica_every": None} for row in rows]
-    sizes = {arch: len(r.pooled_cells()) for arch, r in present.items()}
+    sizes = {name: r.trials for name, r in present.items()}
     passes = replica_pass_shares(fives, sizes, [
-        (tuple(r.condition.arch for r in lower), tuple(r.condition.arch for r in higher),
-         passing_p(row["threshold"], row["smallest_p"], row["threshold_at_n"]))
-        for row, (lower, higher) in zip(rows, sides, strict=True)])
+        (tuple(r.condition.name for r in lower), tuple(r.condition.name for r in higher),
+         passing_p(row["threshold"], row["smallest_p_trials"], row["threshold_at_n"]))
+        for row, (lower, higher) in zip(rows, sides, strict=True)], values_per_trial=2)
     return [{**row, "replica_passes": share, "replica_every": passes.every}
             for row, share in zip(rows, passes.pairs, strict=True)]
 
@@ -264,17 +263,19 @@ def _noise(result) -> str:
 
 @dataclass(frozen=True)
 class Summary:
-    """One (claim, noise, model) group of rows: how many pairs reproduce, how many are
-    untestable at this n, and the weakest."""
+    """One (claim, scope, noise, model) group of rows: how many pairs reproduce, how many are
+    untestable at this n, the weakest pair with the trials as units (which decides) and the
+    weakest pooled one (the paper's test, secondary; None where not committed)."""
 
     table: str
     claim: str
+    scope: str
     noise: str
     model: str
     pairs: int
     reproduced: int
     weakest: dict
-    weakest_by_trials: dict
+    weakest_pooled: dict | None
     untestable: int = 0  # pairs whose samples are too small for p < DIRECTION_P
 
     @property
@@ -306,22 +307,34 @@ class Summary:
 
     @property
     def trials_p(self) -> str:
-        """The largest p over the pairs with the trials as units, and that test's floor."""
-        row = self.weakest_by_trials
-        return f"{format_p(row['p_trials'])} (floor {format_p(row['smallest_p_trials'])})"
+        """The largest p over the pairs with the trials as units, with its standard error
+        where it is Monte-Carlo."""
+        row = self.weakest
+        if row["p_trials_method"] == "monte-carlo":
+            return f"{format_p(row['p_trials'])} +- {row['p_trials_error']:.1g} (Monte-Carlo)"
+        return format_p(row["p_trials"])
+
+    @property
+    def pooled_p(self) -> str:
+        """The largest pooled p over the pairs (the paper's test), or why there is none."""
+        if self.weakest_pooled is None:
+            return "no per-goal errors"
+        return format_p(self.weakest_pooled["p_pooled"])
 
 
 def summarise(rows: list[dict]) -> list[Summary]:
-    """Rows grouped by (table, claim, noise, model, setting), in their order."""
+    """Rows grouped by (table, claim, scope, noise, model, setting), in their order."""
     groups: dict[tuple, list[dict]] = {}
     for row in rows:
-        key = (row["table"], row["claim"], row["noise"], row["model"], row["setting"])
+        key = (row["table"], row["claim"], row["scope"], row["noise"], row["model"],
+               row["setting"])
         groups.setdefault(key, []).append(row)
     summaries = []
-    for (table, claim, noise, model, _), group in groups.items():
-        worst = max(group, key=lambda r: (r["verdict"] != "yes", r["p"]))
-        summaries.append(Summary(table, claim, noise, model, len(group),
+    for (table, claim, scope, noise, model, _), group in groups.items():
+        worst = max(group, key=lambda r: (r["verdict"] != "yes", r["p_trials"]))
+        pooled = [r for r in group if r["p_pooled"] is not None]
+        summaries.append(Summary(table, claim, scope, noise, model, len(group),
                                  sum(reproduces(r) for r in group), worst,
-                                 max(group, key=lambda r: r["p_trials"]),
+                                 max(pooled, key=lambda r: r["p_pooled"]) if pooled else None,
                                  sum(r["verdict"] == UNTESTABLE for r in group)))
     return summaries

@@ -85,44 +85,74 @@ def table_ii(arch: str, noise: float, model: str) -> float | None:
     return None if row is None or model not in MODELS else row[MODELS.index(model)]
 
 
+# One side of a comparison: (architecture, the paper's noise flag, exploitation model or None
+# for Table I).
+Side = tuple[str, bool, "str | None"]
+SAME = "as each noise level and model"      # a claim's pairs within one noise level and model
+ACROSS_NOISE = "across noise levels"
+ACROSS_MODELS = "across exploitation models"
+
+
 @dataclass(frozen=True)
 class Claim:
     """A significant difference the paper reports: `lower` < `higher` (one-sided Mann-Whitney U).
 
     table: "I" (cells reached, larger is better: lower = worse) or "II" (competence error,
         smaller is better: lower = better)
-    pairs: (architecture with the smaller values, architecture with the larger values)
-    noise: the paper's noise condition (False: no noise, True: 0.1)
-    models: the exploitation models it covers (Table II), () for Table I
+    pairs: (side with the smaller values, side with the larger values), each a Side
+    noise: the paper's noise flag of the pairs ("No", "Yes") or ACROSS_NOISE
+    model: the exploitation model of the pairs ("" for Table I, "NN", "LWLR") or ACROSS_MODELS
     p_below: the bound the paper gives
+    scope: SAME, or how the pairs cross what the paper's sentence includes (ACROSS_NOISE: its
+        Table I claim is over all 14 conditions, e.g. F-LWLR-RGB with noise against M-NN-RMB
+        without; ACROSS_MODELS: its Table II claims are over (architecture, model) columns)
     """
 
     table: str
     text: str
-    pairs: tuple[tuple[str, str], ...]
-    noise: bool
-    models: tuple[str, ...]
+    pairs: tuple[tuple[Side, Side], ...]
+    noise: str
+    model: str
     p_below: float
+    scope: str = SAME
+
+
+def _flag(noisy: bool) -> str:
+    return "Yes" if noisy else "No"
 
 
 def _claims() -> tuple[Claim, ...]:
-    every_flat_modular = tuple((f, m) for f in FLAT for m in MODULAR)
-    every_modular_flat = tuple((m, f) for f in FLAT for m in MODULAR)
-    every_amb_rmb = tuple((a, r) for r in RMB for a in AMB)
-    claims = []
-    for noisy in (False, True):
-        claims.append(Claim("I", "every flat architecture reaches fewer cells than every modular "
-                            "one", every_flat_modular, noisy, (), 0.05))
+    flat_text = "every flat architecture reaches fewer cells than every modular one"
+    claims = [Claim("I", flat_text, tuple(((f, noisy, None), (m, noisy, None))
+                                          for f in FLAT for m in MODULAR), _flag(noisy), "", 0.05)
+              for noisy in (False, True)]
+    claims.append(Claim("I", flat_text, tuple(
+        ((f, a, None), (m, not a, None)) for a in (False, True) for f in FLAT for m in MODULAR),
+        ACROSS_NOISE, "", 0.05, ACROSS_NOISE))
     claims += [
-        Claim("I", "M-NN-RMB < M-NN-AMB", (("M-NN-RMB", "M-NN-AMB"),), False, (), 1e-23),
-        Claim("I", "M-LWLR-RMB < M-LWLR-AMB", (("M-LWLR-RMB", "M-LWLR-AMB"),), False, (), 1e-55),
-        Claim("I", "M-LWLR-RMB < M-LWLR-AMB", (("M-LWLR-RMB", "M-LWLR-AMB"),), True, (), 1e-39),
+        Claim("I", "M-NN-RMB < M-NN-AMB", ((("M-NN-RMB", False, None), ("M-NN-AMB", False, None)),),
+              "No", "", 1e-23),
+        Claim("I", "M-LWLR-RMB < M-LWLR-AMB",
+              ((("M-LWLR-RMB", False, None), ("M-LWLR-AMB", False, None)),), "No", "", 1e-55),
+        Claim("I", "M-LWLR-RMB < M-LWLR-AMB",
+              ((("M-LWLR-RMB", True, None), ("M-LWLR-AMB", True, None)),), "Yes", "", 1e-39),
     ]
+    flat_ii = "every flat architecture has a larger error than every modular one"
+    rmb_ii = "every RMB condition has a larger error than every AMB condition"
     for noisy in (False, True):
-        claims.append(Claim("II", "every flat architecture has a larger error than every "
-                            "modular one", every_modular_flat, noisy, MODELS, 1e-100))
-    claims.append(Claim("II", "every RMB condition has a larger error than every AMB condition",
-                        every_amb_rmb, False, MODELS, 0.05))
+        for model in MODELS:
+            claims.append(Claim("II", flat_ii, tuple(((m, noisy, model), (f, noisy, model))
+                                                     for f in FLAT for m in MODULAR),
+                                _flag(noisy), model, 1e-100))
+        claims.append(Claim("II", flat_ii, tuple(
+            ((m, noisy, a), (f, noisy, b)) for a in MODELS for b in MODELS if a != b
+            for f in FLAT for m in MODULAR), _flag(noisy), ACROSS_MODELS, 1e-100, ACROSS_MODELS))
+    for model in MODELS:
+        claims.append(Claim("II", rmb_ii, tuple(((a, False, model), (r, False, model))
+                                                for r in RMB for a in AMB), "No", model, 0.05))
+    claims.append(Claim("II", rmb_ii, tuple(
+        ((a, False, x), (r, False, y)) for x in MODELS for y in MODELS if x != y
+        for r in RMB for a in AMB), "No", ACROSS_MODELS, 0.05, ACROSS_MODELS))
     return tuple(claims)
 
 

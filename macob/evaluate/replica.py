@@ -79,10 +79,12 @@ class ReplicaPasses:
 
 
 def replica_pass_shares(fives: dict[str, tuple[float, ...]], sizes: dict[str, int],
-                        pairs: list[tuple[tuple[str, ...], tuple[str, ...], float]]
-                        ) -> ReplicaPasses:
-    """`ReplicaPasses` of replica studies drawing sizes[name] values of each condition from
-    `paper_quantile(fives[name])`, truncated to whole cells as Table I counts them.
+                        pairs: list[tuple[tuple[str, ...], tuple[str, ...], float]],
+                        values_per_trial: int = 1) -> ReplicaPasses:
+    """`ReplicaPasses` of replica studies drawing sizes[name] trials of each condition, each
+    trial the mean of `values_per_trial` values drawn from `paper_quantile(fives[name])`,
+    truncated to whole cells as Table I counts them (values_per_trial 2: a trial's mean cells
+    over its two spaces, the value the trial-level tests compare).
 
     pairs: (the conditions pooled on the side with the smaller values, those on the side with
     the larger values, the p-value to pass); a pair passes when the one-sided Mann-Whitney U
@@ -96,8 +98,9 @@ def replica_pass_shares(fives: dict[str, tuple[float, ...]], sizes: dict[str, in
             raise ValueError(f"replica_pass_shares: the size of {name} must be a positive "
                              f"integer, got {sizes[name]!r}")
     rng = np.random.default_rng(SEED)
-    cells = {name: np.floor(paper_quantile(fives[name], rng.random((PASS_DRAWS, sizes[name]))))
-             for name in sorted(fives)}
+    cells = {name: np.floor(paper_quantile(
+        fives[name], rng.random((PASS_DRAWS, sizes[name], values_per_trial)))).mean(axis=2)
+        for name in sorted(fives)}
     passed = []
     for lower, higher, threshold in pairs:
         x = np.concatenate([cells[name] for name in lower], axis=1)

@@ -1,8 +1,13 @@
-"""The statistics of the paper's tables (spec 5.1, 5.2, 8).
+"""The statistics of the paper's tables (the paper's section V and Tables I, II).
 
     five_numbers(values)        min, Q1, median, Q3, max (numpy percentiles, linear)
     table_i_numbers(values)     the same truncated with int(), as Table I prints them
     mann_whitney(lower, higher) one-sided Mann-Whitney U p-value that `lower` < `higher`
+                                (scipy: the pooled values of the paper's tests)
+    exact_mann_whitney(lower, higher)
+                                the same test exact, ties included: the permutation
+                                distribution of the rank sum, enumerated by dynamic programming
+                                (Monte-Carlo with its standard error beyond EXACT_CELLS)
     smallest_p(n1, n2)          the smallest p-value that test can give with n1 and n2 values
     p_at_n(p, n, n1, n2)        the p-value that an effect giving p with n values each gives with
                                 n1 and n2 values
@@ -36,42 +41,99 @@ def table_i_numbers(values) -> tuple[int, int, int, int, int]:
 
 @dataclass(frozen=True)
 class Test:
-    """One Mann-Whitney U test that `lower` < `higher`."""
+    """One Mann-Whitney U test that `lower` < `higher`: U of `lower`, the one-sided p-value,
+    the sample sizes, how p was computed ("exact", "monte-carlo" or "normal approximation")
+    and its standard error (0 unless Monte-Carlo)."""
 
     statistic: float
     p: float
     n_lower: int
     n_higher: int
+    method: str = "normal approximation"
+    p_error: float = 0.0
 
 
-def mann_whitney(lower, higher, exact_up_to: int = 0) -> Test:
+def mann_whitney(lower, higher) -> Test:
     """One-sided Mann-Whitney U test (scipy) of the hypothesis that `lower` < `higher`.
 
     lower, higher: 1-D samples (pooled values of two conditions). The p-value is scipy's
-    `mannwhitneyu(lower, higher, alternative="less")` (exact for small samples without ties,
-    else the normal approximation with continuity correction), or, when the two samples have at
-    most `exact_up_to` orderings (C(n1 + n2, n1)) and two values each, the exact permutation
-    p-value, ties included (the normal approximation can fall below 1 / C(n1 + n2, n1) on tied
-    small samples).
-    """
+    `mannwhitneyu(lower, higher, alternative="less")`: exact for small samples without ties,
+    else the normal approximation with tie and continuity corrections (which can fall below
+    1 / C(n1 + n2, n1) on tied or small samples: `exact_mann_whitney` does not)."""
+    lower, higher = _samples(lower, higher)
+    result = stats.mannwhitneyu(lower, higher, alternative="less")
+    method = "exact" if lower.size < 8 and higher.size < 8 and \
+        np.unique(np.concatenate([lower, higher])).size == lower.size + higher.size \
+        else "normal approximation"
+    return Test(float(result.statistic), float(result.pvalue), lower.size, higher.size, method)
+
+
+# `exact_mann_whitney` enumerates while its table (n1 + 1) x (rank sum + 1) times the n1 + n2
+# values it is updated with stays below this many cells (10 trials against 10: about 1e5;
+# 100 against 100: about 1e8); beyond, MONTE_CARLO random orderings.
+EXACT_CELLS = 500_000_000
+MONTE_CARLO = 200_000
+SEED = 0
+
+
+def _samples(lower, higher) -> tuple[np.ndarray, np.ndarray]:
     lower = np.asarray(lower, dtype=float).ravel()
     higher = np.asarray(higher, dtype=float).ravel()
     if lower.size == 0 or higher.size == 0:
         raise ValueError("mann_whitney needs two non-empty samples")
-    method = "auto"
-    if min(lower.size, higher.size) > 1 and \
-            comb(lower.size + higher.size, lower.size) <= exact_up_to:
-        method = stats.PermutationMethod(n_resamples=np.inf)
-    result = stats.mannwhitneyu(lower, higher, alternative="less", method=method)
-    return Test(float(result.statistic), float(result.pvalue), lower.size, higher.size)
+    return lower, higher
 
 
-def smallest_p(n_lower: int, n_higher: int, exact_up_to: int = 0) -> float:
-    """The p-value of `mann_whitney` for two completely separated samples of these sizes (every
-    `lower` value below every `higher` one, no ties): no data of these sizes can give less.
-    1 / C(n1 + n2, n1) where the test is exact, its normal approximation where it is not."""
+def rank_sum_distribution(doubled_ranks: np.ndarray, n: int) -> np.ndarray:
+    """The number of ways n of the values can be chosen with each sum of their doubled ranks:
+    (sum + 1,) float64, index = the sum (doubled midranks are integers, ties included). A 0/1
+    knapsack count over the values; its total is C(len(doubled_ranks), n)."""
+    total = int(np.sort(doubled_ranks)[::-1][:n].sum())
+    ways = np.zeros((n + 1, total + 1))
+    ways[0, 0] = 1.0
+    for r in doubled_ranks:
+        ways[1:, r:] = ways[1:, r:] + ways[:-1, :total + 1 - r]
+    return ways[n]
+
+
+def exact_mann_whitney(lower, higher, exact_cells: int = EXACT_CELLS) -> Test:
+    """One-sided Mann-Whitney U test that `lower` < `higher`, exact with ties: p is the share
+    of the C(n1 + n2, n1) ways of labelling n1 of the pooled values `lower` whose rank sum
+    (midranks) is at most the observed one. Enumerated (`rank_sum_distribution`) while the
+    table has at most `exact_cells` cells x values; else MONTE_CARLO random labellings (fixed
+    seed), p = (1 + hits) / (1 + draws) with its binomial standard error."""
+    lower, higher = _samples(lower, higher)
+    pooled = np.concatenate([lower, higher])
+    doubled = np.rint(2 * stats.rankdata(pooled)).astype(np.int64)
+    n1, n = lower.size, pooled.size
+    observed = int(doubled[:n1].sum())
+    u = observed / 2 - n1 * (n1 + 1) / 2
+    size = (n1 + 1) * (int(np.sort(doubled)[::-1][:n1].sum()) + 1) * n
+    if size <= exact_cells:
+        ways = rank_sum_distribution(doubled, n1)
+        return Test(u, float(min(1.0, ways[:observed + 1].sum() / ways.sum())), n1,
+                    higher.size, "exact")
+    rng = np.random.default_rng(SEED)
+    hits = 0
+    for start in range(0, MONTE_CARLO, 10_000):
+        count = min(10_000, MONTE_CARLO - start)
+        keys = rng.random((count, n))
+        chosen = np.argpartition(keys, n1 - 1, axis=1)[:, :n1]
+        hits += int(np.sum(doubled[chosen].sum(axis=1) <= observed))
+    p = (1 + hits) / (1 + MONTE_CARLO)
+    return Test(u, p, n1, higher.size, "monte-carlo", math.sqrt(p * (1 - p) / MONTE_CARLO))
+
+
+def smallest_p(n_lower: int, n_higher: int, exact: bool = False) -> float:
+    """The p-value of two completely separated samples of these sizes (every `lower` value
+    below every `higher` one, no ties): no data of these sizes can give less. With
+    exact=True, that of `exact_mann_whitney`: 1 / C(n1 + n2, n1) (5.4e-6 for 10 against 10,
+    7.3e-12 for 20 against 20); else that of `mann_whitney` (scipy), the normal approximation
+    beyond small samples (9.1e-5 and 3.4e-8 there)."""
+    if exact:
+        return 1 / comb(n_lower + n_higher, n_lower)
     lower = np.arange(n_lower, dtype=float)
-    return mann_whitney(lower, n_lower + np.arange(n_higher, dtype=float), exact_up_to).p
+    return mann_whitney(lower, n_lower + np.arange(n_higher, dtype=float)).p
 
 
 def p_at_n(p: float, n: int, n_lower: int, n_higher: int) -> float:

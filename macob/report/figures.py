@@ -1,9 +1,9 @@
 """The report's figures (matplotlib, written as PNG).
 
     fig3_end_positions.png    end positions of magnetic1 and hookloop1 over one trial per arch
-    fig4_interests.png        interest of every module vs iterations in an AMB trial
+    fig4_interests.png        interest of every module vs iterations, median over the AMB trials
     exploration.png           cells vs iterations per architecture, quartile bands
-    competence.png            median competence error vs iterations
+    competence.png            median competence error vs iterations (log axis)
 
 Each `plot_*` returns a Figure (None when there is nothing to draw); each `figure_*` writes it
 and returns its file name (None when there is no figure). Positions are in arm lengths.
@@ -23,7 +23,7 @@ from macob.report.tables import noise_title
 from macob.scene import load_scene
 
 
-def _plt():
+def pyplot():
     """pyplot on the Agg backend, imported lazily: a backend is chosen only when a figure is
     drawn, and the CLI starts without it."""
     import matplotlib
@@ -69,7 +69,7 @@ def plot_end_positions(conditions):
     archs = list(dict.fromkeys(r.condition.arch for r in conditions if r.trials))
     if not archs:
         return None
-    plt = _plt()
+    plt = pyplot()
     cols = min(4, len(archs))
     rows = -(-len(archs) // cols)
     height = 3.6 * rows + 0.8  # inches: the panels, the legend below, the title above
@@ -123,12 +123,12 @@ def plot_end_positions(conditions):
 
 def figure_end_positions(conditions, path: Path) -> str | None:
     """Fig. 3: final positions of magnetic1 and hookloop1 at every iteration of one trial."""
-    return _save(plot_end_positions(conditions), path)
+    return save_figure(plot_end_positions(conditions), path)
 
 
 def module_colours(scene, names) -> dict[str, tuple]:
     """One colour per module: a shade of its kind's colour family (FAMILY_COLOURS)."""
-    plt = _plt()
+    plt = pyplot()
     families: dict[str, list[str]] = {}
     for name in names:
         families.setdefault(scene.family(name), []).append(name)
@@ -140,42 +140,57 @@ def module_colours(scene, names) -> dict[str, tuple]:
     return colours
 
 
+INTEREST_POINTS = 500  # iterations kept per trial for Fig. 4
+
+
+def _interest_curves(result) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """The interests of every trial of a condition at INTEREST_POINTS even iterations:
+    (x (P,), interests (trials, P, modules), module names)."""
+    stores = [TrialStore(t.path) for t in result.trials]
+    names = stores[0].config()["modules"]
+    n = min(s.state()["iterations"] for s in stores)
+    x = np.unique(np.linspace(1, n, INTEREST_POINTS).round().astype(int))
+    curves = np.stack([s.load(("interest",))["interest"][x - 1] for s in stores])
+    return x, curves, names
+
+
 def plot_interests(conditions):
-    """Fig. 4 as a matplotlib Figure (None without an AMB trial): every module's interest."""
-    result, trial = _pick(conditions, ["M-NN-AMB", "M-LWLR-AMB"])
-    if trial is None:
+    """Fig. 4 across trials as a matplotlib Figure (None without an AMB trial): per active
+    condition, every module's median interest over the trials with its Q1-Q3 band."""
+    active = [r for r in conditions if r.condition.arch in ("M-NN-AMB", "M-LWLR-AMB")
+              and r.trials]
+    if not active:
         return None
-    store = TrialStore(trial.path)
-    interests = store.load(("interest",))["interest"]
-    names = store.config()["modules"]
-    scene, _ = _trial_scene(trial)
-    colours = module_colours(scene, names)
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(9, 4.2))
-    step = max(1, len(interests) // 2000)
-    x = np.arange(1, len(interests) + 1)[::step]
-    for i, name in enumerate(names):
-        label = scene.label(name)
-        if label != name:
-            label = f"{label} ({name})"
-        if interests[:, i].max() > 0:
-            ax.plot(x, interests[::step, i], lw=1.4, label=label, color=colours[name])
-        else:
-            ax.plot(x, interests[::step, i], lw=0.8, ls="--", color=colours[name],
-                    label=f"{label} (always 0)")
-    noise = noise_title(result.condition.noise)
-    ax.set(xlabel="iterations", ylabel="interest (learning progress)",
-           title=f"Fig. 4: interest of each module, {result.condition.arch}, {noise}, "
-                 f"trial {trial.spec.index}")
-    ax.title.set_fontsize(10)
-    ax.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    plt = pyplot()
+    fig, axes = plt.subplots(len(active), 1, figsize=(9, 3.2 * len(active)), squeeze=False,
+                             sharex=True)
+    for ax, result in zip(axes[:, 0], active, strict=True):
+        x, curves, names = _interest_curves(result)
+        scene, _ = _trial_scene(result.trials[0])
+        colours = module_colours(scene, names)
+        q1, median, q3 = np.percentile(curves, [25, 50, 75], axis=0)
+        for i, name in enumerate(names):
+            label = scene.label(name)
+            label = f"{label} ({name})" if label != name else label
+            if curves[:, :, i].max() > 0:
+                _band(ax, x, median[:, i], q1[:, i], q3[:, i], label, alpha=0.2, lw=1.3,
+                      color=colours[name])
+            else:
+                ax.plot(x, median[:, i], lw=0.8, ls="--", color=colours[name],
+                        label=f"{label} (always 0)")
+        ax.set_ylabel("interest", fontsize=8)
+        ax.set_title(f"{result.condition.arch}, {noise_title(result.condition.noise)}: median "
+                     f"over {len(result.trials)} trials, Q1-Q3 band", fontsize=9)
+    axes[-1, 0].set_xlabel("iterations")
+    axes[0, 0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.suptitle("Fig. 4: interest (learning progress) of each module", fontsize=10)
     fig.tight_layout()
     return fig
 
 
 def figure_interests(conditions, path: Path) -> str | None:
-    """Fig. 4: interest of every module along the iterations of an AMB trial."""
-    return _save(plot_interests(conditions), path)
+    """Fig. 4: interest of every module along the iterations, across the AMB trials."""
+    return save_figure(plot_interests(conditions), path)
 
 
 def _by_noise(conditions):
@@ -200,7 +215,7 @@ def plot_exploration(conditions):
     noises, by_noise = _by_noise(conditions)
     if not noises:
         return None
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(noises), figsize=(5.2 * len(noises), 4), squeeze=False,
                              sharey=True)
     for ax, noise in zip(axes[0], noises, strict=True):
@@ -219,17 +234,17 @@ def plot_exploration(conditions):
 
 
 def figure_exploration(conditions, path: Path) -> str | None:
-    return _save(plot_exploration(conditions), path)
+    return save_figure(plot_exploration(conditions), path)
 
 
-def _save(fig, path: Path) -> str | None:
+def save_figure(fig, path: Path) -> str | None:
     """Write a figure as PNG, free it, and return its file name (for the report's links); with
     no figure, remove the file an earlier report may have left."""
     if fig is None:
         path.unlink(missing_ok=True)
         return None
     fig.savefig(path, dpi=110, bbox_inches="tight")
-    _plt().close(fig)
+    pyplot().close(fig)
     return path.name
 
 
@@ -246,7 +261,7 @@ def plot_competence(curve_rows, conditions, models):
     noises, by_noise = _by_noise(conditions)
     if not noises or len({r["iterations"] for r in curve_rows}) < 2:
         return None
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(len(models), len(noises),
                              figsize=(5.2 * len(noises), 3.6 * len(models)), squeeze=False,
                              sharex=True, sharey=True)
@@ -264,11 +279,12 @@ def plot_competence(curve_rows, conditions, models):
             if i == len(models) - 1:
                 ax.set_xlabel("iterations")
             if j == 0:
-                ax.set_ylabel(f"median error ({UNITS})")
+                ax.set_ylabel(f"median error ({UNITS}, log)")
+            ax.set_yscale("log")
     fig.tight_layout()
     _arch_legend(fig, axes)
     return fig
 
 
 def figure_competence(curve_rows, conditions, models, path: Path) -> str | None:
-    return _save(plot_competence(curve_rows, conditions, models), path)
+    return save_figure(plot_competence(curve_rows, conditions, models), path)

@@ -1,8 +1,8 @@
 """The prose of report.md, one function per section, each a list of lines.
 
-`report_markdown(...)` joins them in the report's order: the study, Table I, Table II, how
-close their medians are to the paper's, the statistics, the figures, the video, the run time
-and the files.
+`report_markdown(...)` joins them in the report's order: the study, what it shows (per
+architecture, the central claim: `macob.report.findings`), Tables I and II, the paper's
+comparisons and medians, the figures, the video, the run time and the files.
 """
 
 from __future__ import annotations
@@ -11,28 +11,35 @@ import numpy as np
 
 from macob.conditions import Study
 from macob.evaluate import paper
-from macob.evaluate.claims import LENGTH_NOTE, UNTESTABLE, passing_p, reproduces, summarise
-from macob.evaluate.stats import format_p
+from macob.report.findings import central_lines, fidelity_lines, paper_lines, picture_lines
 from macob.report.results import ConditionResult
-from macob.report.tables import (
-    TABLE_I_TOLERANCE,
-    TABLE_II_FACTOR,
-    fmt,
-    md_table,
-    noise_label,
-)
+from macob.report.tables import fmt, md_table, noise_label
 
 CAPTIONS = {
     "fig3": "Fig. 3: end positions of magnetic1 (blue) and hookloop1 (green) at every "
             "iteration of one trial per architecture (the noise-free condition's first "
             "trial), in arm lengths; the squares are their rest positions, where they stay "
             "when a movement does not move them.",
-    "fig4": "Fig. 4: interest of each module along the iterations of an AMB trial, one "
-            "colour family per kind of module.",
+    "fig4": "Fig. 4: interest of each module along the iterations, median over every trial "
+            "of each active architecture with its Q1-Q3 band, one colour family per kind of "
+            "module. The paper's story is hand, then sticks (near 10,000 iterations), then "
+            "objects (near 20,000); when the stick modules pass the hand here, and when each "
+            "trial first grasps a stick and moves an object: discoveries.png.",
+    "ratios": "macob's medians over the paper's per condition, with their 95% "
+              "cluster-bootstrap intervals over trials; the grey band is the tolerance "
+              "(Table I +-25%, Table II a factor 1.5).",
+    "trial_values": "Every trial's Table I cells (both spaces; dots) beside the paper's five "
+                    "numbers (box: Q1-Q3 and median, whiskers min-max), and every trial's "
+                    "median NN error beside the paper's median (bar); log axes.",
+    "discoveries": "Per trial, the iteration of the first hand movement, the first stick "
+                   "grasp and the first object moved (the final positions away from rest), "
+                   "and for model babbling when a stick module's interest first exceeds the "
+                   "hand's; dashed: the paper's story (sticks near 10,000, objects near "
+                   "20,000 iterations).",
     "exploration": "Cells reached vs iterations (median and Q1-Q3 band over the trials and "
                    "the two spaces) per architecture.",
-    "competence": "Median competence error vs iterations (pooled), with the Q1-Q3 band of "
-                  "the per-trial medians.",
+    "competence": "Median competence error vs iterations (pooled; log axis), with the Q1-Q3 "
+                  "band of the per-trial medians.",
 }
 
 
@@ -100,30 +107,42 @@ def table_i_lines(t1: list[dict]) -> list[str]:
             "Cells reached in magnetic1 and hookloop1 ([-2, 2]^d grid over their d-D spaces: 6-D "
             "in the 2-D scene, 9-D in the 3-D one; 10 bins per dimension), "
             "pooled over the two spaces and the trials; min, Q1, median, Q3, max truncated to "
-            "integers. *paper*: Forestier & Oudeyer 2016, Table I.", "",
+            "integers; the median's 95% cluster-bootstrap interval over trials. *paper*: "
+            "Forestier & Oudeyer 2016, Table I.", "",
             md_table(
                 ["architecture", "noise", "trials", "min", "Q1", "median", "Q3", "max",
-                 "paper min", "paper Q1", "paper median", "paper Q3", "paper max"],
+                 "median 95%", "paper min", "paper Q1", "paper median", "paper Q3",
+                 "paper max"],
                 [[r["architecture"], noise_label(r["noise"]), r["trials"], r["min"], r["q1"],
-                  r["median"], r["q3"], r["max"], r["paper_min"], r["paper_q1"],
-                  r["paper_median"], r["paper_q3"], r["paper_max"]] for r in t1]),
+                  r["median"], r["q3"], r["max"],
+                  "–" if r["median_ci_low"] is None else
+                  f"{r['median_ci_low']:.0f}-{r['median_ci_high']:.0f}",
+                  r["paper_min"], r["paper_q1"], r["paper_median"], r["paper_q3"],
+                  r["paper_max"]] for r in t1]),
             ""]
 
 
 def table_ii_lines(t2: list[dict], models) -> list[str]:
-    """Table II (`tables.table_ii_rows`) beside the paper's values."""
+    """Table II (`tables.table_ii_rows`, one row per condition and model) beside the paper's
+    values, one column group per model."""
     header = ["architecture", "noise", "trials"]
     for m in models:
-        header += [f"{m} exploitation", f"paper {m}"]
+        header += [f"{m} exploitation", "95%", f"paper {m}"]
+    rows = []
+    for first in (r for r in t2 if r["model"] == models[0]):
+        row = [first["architecture"], noise_label(first["noise"]), first["trials"]]
+        for m in models:
+            r = next(x for x in t2 if x["condition"] == first["condition"] and x["model"] == m)
+            row += [r["median"], "–" if r["median_ci_low"] is None else
+                    f"{r['median_ci_low']:.3f}-{r['median_ci_high']:.3f}", r["paper"]]
+        rows.append(row)
     return ["## Table II: competence", "",
             "Median competence error (L2 distance between goal and reached final position, in "
             "the arm's units: the arm is 1.0 long) at the last checkpoint, pooled over the two "
-            "spaces, the goals and the trials; executed in the noise-free environment. "
+            "spaces, the goals and the trials (from goal_errors.npz); executed in the "
+            "noise-free environment; the median's 95% cluster-bootstrap interval over trials. "
             "*paper*: Table II.", "",
-            md_table(header, [
-                [r["architecture"], noise_label(r["noise"]), r["trials"]]
-                + [v for m in models for v in (r[m], r[f"paper_{m}"])] for r in t2]),
-            ""]
+            md_table(header, rows), ""]
 
 
 def replay_lines(rows: list[dict]) -> list[str]:
@@ -144,122 +163,6 @@ def replay_lines(rows: list[dict]) -> list[str]:
                        fmt(r["coverage"], 3), fmt(r["replay"], 3),
                        "–" if r["replay_larger"] is None else f"{r['replay_larger']:.0%}"]
                       for r in rows]), ""]
-
-
-def needed(row: dict) -> str:
-    """A row's bound, and what this study needs instead where that differs (`passing_p`)."""
-    asked = passing_p(row["threshold"], row["smallest_p"], row["threshold_at_n"])
-    if asked == row["threshold"]:
-        return f"< {row['threshold']:g}"
-    return f"< {row['threshold']:g} (< {format_p(asked)} at this n)"
-
-
-def claims_lines(study: Study, central: list[dict], tests: list[dict]) -> list[str]:
-    """The statistics section: the central claim, then the paper's comparisons, each with its
-    verdict at this study's n."""
-    short = any(c.iterations < paper.PAPER_ITERATIONS for c in study.conditions)
-    header = ["table", "claim", "noise", "model", "pairs", "weakest pair: p", "smallest p at "
-              "this n", "needed", "reproduces", "trials as units: largest p",
-              "exact replica: every pair passes"]
-
-    def table(rows):
-        return md_table(header, [
-            [g.table, g.claim, g.noise, g.model or "–", g.pairs,
-             f"{format_p(g.weakest['p'])} ({g.weakest['lower']} vs {g.weakest['higher']})",
-             format_p(g.weakest["smallest_p"]), needed(g.weakest),
-             g.at_this_length, g.trials_p,
-             "–" if g.replica_every is None else f"{g.replica_every:.0%}"]
-            for g in summarise(rows)])
-
-    md = ["## Statistics", "",
-          "One-sided Mann-Whitney U tests (`scipy.stats.mannwhitneyu`) on pooled values: Table I "
-          "pools the cells of both spaces of every trial, Table II the errors of every goal of "
-          "both spaces of every trial, each space and each goal counted as an independent value "
-          "(as the paper does; the spaces and goals of one trial share its database, so these "
-          "p-values overstate the evidence, Table II's most). *trials as units*: the same test "
-          "on one value per trial (its mean cells over the two spaces, or its median error), "
-          "exact with ties: the largest p over the claim's pairs, and the floor of that test "
-          "(1 / C(2n, n) for n trials each). Positions and errors are in the arm's units (the "
-          "arm is 1.0 long). "
-          "*smallest p at this n*: the p-value of completely separated samples of these sizes; "
-          "no data can give less. *needed*: the claim's bound, and in brackets what this "
-          "study needs instead where that differs: where even the smallest p is above the "
-          "bound (the paper's bounds came from 200 values per condition for Table I, 200,000 "
-          "for Table II), p < 0.05, the direction; where the bound is within reach but the "
-          "paper had more values, the bound carried to this n, the p-value that the weakest "
-          "effect the bound allows gives with these sizes (`macob.evaluate.stats.p_at_n`, at "
-          "most 0.05). *reproduces*: **yes** when p is below the bound; **yes at this n** when "
-          "it is below what this study needs; **untestable at this n** when even the smallest "
-          "p is 0.05 or more (too few values, whatever they are); **no** otherwise. "
-          "*exact replica*: for a Table I claim at the paper's length, the share of replica "
-          "studies, drawing as many values of each condition from the paper's own Table I "
-          "distribution (`macob.evaluate.replica`), that pass every pair of the claim as "
-          "the verdict counts it: below that share of 100%, the paper's own data would miss the "
-          "claim at this n that often (the values drawn independently; a real study's two "
-          "spaces of one trial are not, so it passes somewhat less often). "
-          "Every pair with its U, p and replica share: mannwhitney.csv.", "",
-          "### The central claim: modular architectures explore more and reach goals better", "",
-          "Per noise level, the 4 modular architectures pooled against RmB, F-NN-RGB and "
-          "F-LWLR-RGB pooled (p < 0.01), and every modular architecture against RmB and against "
-          "F-NN-RGB (p < 0.05); Table II with NN exploitation.", ""]
-    md.append(table(central) if central else "Not testable with the conditions present.")
-    md += ["", "### The comparisons the paper reports as significant", ""]
-    if not tests:
-        return md + ["None of the paper's comparisons can be made with the conditions present.",
-                     ""]
-    md.append(table(tests))
-    done = sum(reproduces(r) for r in tests)
-    untestable = sum(r["verdict"] == UNTESTABLE for r in tests)
-    md += ["", f"{done} of {len(tests)} pairwise comparisons reproduce at this n"
-           + (f"; {untestable} are {UNTESTABLE} (too few values for p < 0.05 even when every "
-              "value of one condition is above every value of the other)." if untestable
-              else ".")]
-    if short:
-        md += ["", LENGTH_NOTE]
-    return md + [""]
-
-
-def fidelity_lines(fidelity: list[dict]) -> list[str]:
-    """How close the medians are to the paper's (`tables.fidelity_rows`), with the counts, and
-    what an exact replica of the paper would give with as many values."""
-    def mark(ratio, within):
-        return "–" if ratio is None else f"{ratio:.2f} ({'yes' if within else 'no'})"
-
-    def replica(r):
-        if r.get("replica_within") is None:
-            return "–"
-        inside = "inside" if r["in_replica_range"] else "**outside**"
-        return (f"{r['replica_within']:.0%}; {r['replica_low']:.0f}-{r['replica_high']:.0f} "
-                f"({inside})")
-
-    cells = [r["cells_within"] for r in fidelity if r["cells_within"] is not None]
-    errors = [r["nn_error_within"] for r in fidelity if r["nn_error_within"] is not None]
-    replicas = [r for r in fidelity if r.get("replica_within") is not None]
-    expected = sum(r["replica_within"] for r in replicas)
-    outside = [f"{r['architecture']} ({noise_label(r['noise'])})" for r in replicas
-               if not r["in_replica_range"]]
-    md = ["## Against the paper's medians", "",
-          f"macob's median over the paper's: Table I cells (within +-{TABLE_I_TOLERANCE:.0%}: "
-          f"**{sum(cells)} of {len(cells)}** conditions) and Table II NN-exploitation error "
-          f"(within a factor {TABLE_II_FACTOR:g}: **{sum(errors)} of {len(errors)}**). "
-          + paper_scale([r["iterations"] for r in fidelity]), ""]
-    if replicas:
-        md += [f"*Exact replica*: a study drawing as many Table I values (2 spaces x the trials) "
-               "from the paper's own distribution (its five numbers, log-linear between them: "
-               "`macob.evaluate.replica`; the values drawn independently, where a trial's "
-               "two spaces are not, so a real study spreads somewhat more) has its median "
-               f"within +-{TABLE_I_TOLERANCE:.0%} of the paper's this often, and 90% of the "
-               f"time between these two values. Such a replica would have **{expected:.1f} of "
-               f"{len(replicas)}** medians within +-{TABLE_I_TOLERANCE:.0%} on average; "
-               + (f"macob's median is outside the replica's 90% range for "
-                  f"{', '.join(outside)}." if outside else
-                  "macob's median is inside the replica's 90% range for every condition."), ""]
-    return md + [md_table(["architecture", "noise", "trials", "Table I cells / paper",
-                           "exact replica: within, 90% range", "Table II NN error / paper"],
-                          [[r["architecture"], noise_label(r["noise"]), r["trials"],
-                            mark(r["cells_ratio"], r["cells_within"]), replica(r),
-                            mark(r["nn_error_ratio"], r["nn_error_within"])] for r in fidelity]),
-                 ""]
 
 
 def figure_lines(figures: dict[str, str | None]) -> list[str]:
@@ -324,15 +227,18 @@ def runtime_lines(conditions: list[ConditionResult], history: list[dict]) -> lis
 def report_markdown(study: Study, conditions: list[ConditionResult], models, *, t1, t2,
                     fidelity, central, tests, figures, video_line: str,
                     history: list[dict], files, replay=(), analysis: str | None = None) -> str:
-    """The whole of report.md: the sections above, then the video line and the file links.
+    """The whole of report.md: what the study shows first (the per-architecture picture, the
+    central claim), then Tables I and II, the paper's comparisons and medians, the figures,
+    the video, the run time and the file links.
     analysis: the name of a written analysis kept beside the report (linked first), or None."""
     md = study_lines(study, conditions)
     if analysis:
         md += [f"A written analysis of these results, kept beside this report (not generated): "
                f"[{analysis}]({analysis}).", ""]
+    short = any(c.iterations < paper.PAPER_ITERATIONS for c in study.conditions)
+    md += picture_lines(t1, t2, short) + central_lines(central)
     md += table_i_lines(t1) + table_ii_lines(t2, models) + replay_lines(list(replay))
-    md += fidelity_lines(fidelity)
-    md += claims_lines(study, central, tests)
+    md += paper_lines(study, tests) + fidelity_lines(fidelity)
     md += figure_lines(figures)
     md += ["## Video", "", video_line, ""]
     md += runtime_lines(conditions, history)

@@ -1,16 +1,20 @@
 """The report's tables as rows (one dict per row), as CSV and as markdown.
 
-    table_i_rows              cells reached: min, Q1, median, Q3, max per condition, + paper
-    table_ii_rows             median competence error per condition and model, + paper
-    fidelity_rows             macob's medians over the paper's, within the issue's tolerances?
+    table_i_rows              cells reached: min, Q1, median, Q3, max per condition, + paper,
+                              the median's and the ratio's bootstrap intervals over trials
+    table_ii_rows             median competence error per condition and model, + paper, ratio,
+                              intervals
+    fidelity_rows             macob's medians over the paper's, within the tolerances?
     replay_rows               noisy conditions: the NN errors' coverage and noise-free replay
     trial_rows                per trial: seed, cells per space, median error per model, seconds
     exploration_curve_rows    cells vs iterations per condition: median, Q1, Q3
     competence_curve_rows     median error vs iterations per condition and model
 
-Cells follow spec 5.1 (pooled over the two spaces and the trials, truncated by
-`table_i_numbers`); errors are in arm lengths, Table II's pooled over both spaces and all goals
-of all trials at the last checkpoint.
+Tables I and II and the fidelity rows are computed from `ConditionSample`s (the committed
+trials.csv and goal_errors.npz, `macob.report.committed`); the others from the sweep's trials.
+Cells are pooled over the two spaces and the trials, truncated by `table_i_numbers`; errors are
+in arm lengths, Table II's pooled over both spaces and all goals of all trials at the last
+checkpoint. Intervals: cluster bootstrap over trials, 95% (`macob.evaluate.bootstrap`).
 """
 
 from __future__ import annotations
@@ -21,9 +25,11 @@ import io
 import numpy as np
 
 from macob.evaluate import paper
+from macob.evaluate.bootstrap import median_interval
 from macob.evaluate.exploration import TABLE_SPACES
 from macob.evaluate.replica import replica_median
-from macob.evaluate.stats import table_i_numbers
+from macob.evaluate.samples import ConditionSample
+from macob.evaluate.stats import FIVE, table_i_numbers
 from macob.report.results import ConditionResult
 
 
@@ -37,34 +43,65 @@ def noise_title(noise: float) -> str:
     return "no stick noise" if noise == 0 else f"stick noise {noise:g}"
 
 
-def table_i_rows(conditions: list[ConditionResult]) -> list[dict]:
+def _interval(sample, model: str | None, published: float | None) -> dict:
+    """The cluster-bootstrap 95% interval over trials (`macob.evaluate.bootstrap`) of a
+    condition's pooled median, and of its ratio to the paper's median; None where there are no
+    trials or no pooled values (no per-goal errors committed) or no published value."""
+    by_trial = sample.by_trial(model) if sample.trials else None
+    low, high = median_interval(by_trial) if by_trial is not None else (None, None)
+    ratio = published is not None and low is not None and published > 0
+    return {"median_ci_low": low, "median_ci_high": high,
+            "ratio_ci_low": low / published if ratio else None,
+            "ratio_ci_high": high / published if ratio else None}
+
+
+def table_i_rows(samples: list[ConditionSample]) -> list[dict]:
+    """Per condition: the five numbers of its pooled cells (truncated, as Table I prints them)
+    and the paper's; the untruncated median's cluster-bootstrap interval, and the ratio to the
+    paper's median with its interval."""
     rows = []
-    for result in conditions:
-        c = result.condition
+    for sample in samples:
+        c = sample.condition
         row = {"condition": c.name, "architecture": c.arch, "noise": c.noise,
-               "iterations": c.iterations, "trials": len(result.trials)}
-        values = result.pooled_cells()
+               "iterations": c.iterations, "trials": sample.trials}
+        values = sample.pooled_cells()
         ours = table_i_numbers(values) if values.size else (None,) * 5
         published = paper.table_i(c.arch, c.noise) or (None,) * 5
-        for key, v, p in zip(("min", "q1", "median", "q3", "max"), ours, published,
-                             strict=True):
+        for key, v, p in zip(FIVE, ours, published, strict=True):
             row[key], row[f"paper_{key}"] = v, p
-        rows.append(row)
+        median = float(np.median(values)) if values.size else None
+        row["ratio"] = (median / published[2] if median is not None and published[2]
+                        else None)
+        rows.append({**row, **_interval(sample, None, published[2])})
     return rows
 
 
-def table_ii_rows(conditions: list[ConditionResult], models) -> list[dict]:
+def table_ii_rows(samples: list[ConditionSample], models) -> list[dict]:
+    """One row per (condition, model): the median competence error pooled over its trials,
+    spaces and goals at the last checkpoint, the paper's, their ratio, and the cluster-bootstrap
+    intervals; the median of the per-trial medians (`trial_median`) beside it. Without
+    committed per-goal errors the pooled median and its intervals are None."""
     rows = []
-    for result in conditions:
-        c = result.condition
-        row = {"condition": c.name, "architecture": c.arch, "noise": c.noise,
-               "trials": len(result.trials)}
+    for sample in samples:
+        c = sample.condition
         for model in models:
-            row[model] = (float(np.median(result.pooled_errors(model)))
-                          if result.trials else None)
-            row[f"paper_{model}"] = paper.table_ii(c.arch, c.noise, model)
-        rows.append(row)
+            pooled = sample.pooled_errors(model) if sample.trials else None
+            median = float(np.median(pooled)) if pooled is not None else None
+            published = paper.table_ii(c.arch, c.noise, model)
+            rows.append({
+                "condition": c.name, "architecture": c.arch, "noise": c.noise,
+                "trials": sample.trials, "model": model, "median": median, "paper": published,
+                "ratio": median / published if median is not None and published else None,
+                **_interval(sample, model, published),
+                "trial_median": (float(np.median(sample.per_trial(model))) if sample.trials
+                                 else None)})
     return rows
+
+
+def table_ii_value(t2: list[dict], condition: str, model: str, key: str = "median"):
+    """One value of `table_ii_rows`: `key` of (condition, model), or None."""
+    return next((r[key] for r in t2 if r["condition"] == condition and r["model"] == model),
+                None)
 
 
 TABLE_I_TOLERANCE = 0.25   # Table I median within +-25% of the paper's (issue #15's target)
@@ -73,28 +110,28 @@ TABLE_II_FACTOR = 1.5      # Table II NN median within a factor 1.5 of the paper
 
 def fidelity_rows(t1: list[dict], t2: list[dict]) -> list[dict]:
     """Per condition, macob's medians over the paper's: Table I cells (within +-25%?) and Table
-    II NN-exploitation error (within a factor 1.5?); None where a value is missing. For Table I
-    also, for a condition run at the paper's length (100,000 iterations), what an exact replica
-    of the paper would give with as many values (`macob.evaluate.replica`): how often its
-    median is within +-25% (`replica_within`), its median's 90% range (`replica_low`,
-    `replica_high`), and whether macob's median lies in it.
+    II NN-exploitation error (within a factor 1.5?), each with its cluster-bootstrap interval
+    and whether that interval lies wholly above or below the tolerance; None where a value is
+    missing. For Table I also, for a condition run at the paper's length (100,000 iterations),
+    what an exact replica of the paper would give with as many values
+    (`macob.evaluate.replica`): how often its median is within +-25% (`replica_within`), its
+    median's 90% range (`replica_low`, `replica_high`), and whether macob's median lies in it.
 
     t1, t2: rows of `table_i_rows` and `table_ii_rows` (same conditions, same order).
     """
     rows = []
-    for one, two in zip(t1, t2, strict=True):
-        cells = (one["median"] / one["paper_median"]
-                 if one["median"] is not None and one["paper_median"] else None)
-        five = tuple(one.get(f"paper_{key}") for key in ("min", "q1", "median", "q3", "max"))
+    for one in t1:
+        cells = one["ratio"]
+        five = tuple(one.get(f"paper_{key}") for key in FIVE)
         at_length = one.get("iterations") == paper.PAPER_ITERATIONS
         replica = (replica_median(five, one["trials"] * len(TABLE_SPACES), TABLE_I_TOLERANCE)
                    if cells is not None and None not in five and at_length else None)
-        error = (two["NN"] / two["paper_NN"]
-                 if two.get("NN") is not None and two.get("paper_NN") else None)
+        error = table_ii_value(t2, one["condition"], "NN", "ratio")
         rows.append({
             "condition": one["condition"], "architecture": one["architecture"],
             "noise": one["noise"], "trials": one["trials"], "iterations": one.get("iterations"),
-            "cells_ratio": cells,
+            "cells_ratio": cells, "cells_ratio_ci_low": one["ratio_ci_low"],
+            "cells_ratio_ci_high": one["ratio_ci_high"],
             "cells_within": None if cells is None else abs(cells - 1) <= TABLE_I_TOLERANCE,
             "replica_within": None if replica is None else replica.within,
             "replica_low": None if replica is None else replica.low,
@@ -102,6 +139,9 @@ def fidelity_rows(t1: list[dict], t2: list[dict]) -> list[dict]:
             "in_replica_range": None if replica is None else
             replica.low <= one["median"] <= replica.high,
             "nn_error_ratio": error,
+            "nn_error_ratio_ci_low": table_ii_value(t2, one["condition"], "NN", "ratio_ci_low"),
+            "nn_error_ratio_ci_high": table_ii_value(t2, one["condition"], "NN",
+                                                     "ratio_ci_high"),
             "nn_error_within": None if error is None else
             1 / TABLE_II_FACTOR <= error <= TABLE_II_FACTOR})
     return rows

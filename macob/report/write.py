@@ -9,6 +9,15 @@ from pathlib import Path
 
 from macob.atomic import read_json, write_json, write_text
 from macob.evaluate.claims import central_claim_rows, paper_claim_rows
+from macob.evaluate.discoveries import trial_discoveries
+from macob.report.committed import (
+    GOAL_ERRORS,
+    TRIALS,
+    goal_error_arrays,
+    load_samples,
+    write_goal_errors,
+)
+from macob.report.evidence import figure_discoveries, figure_paper_ratios, figure_trial_values
 from macob.report.figures import (
     figure_competence,
     figure_end_positions,
@@ -21,6 +30,7 @@ from macob.report.tables import (
     competence_curve_rows,
     exploration_curve_rows,
     fidelity_rows,
+    noise_label,
     replay_rows,
     table_i_rows,
     table_ii_rows,
@@ -30,32 +40,58 @@ from macob.report.tables import (
 from macob.report.video import VIDEO, render_tool_use
 from macob.sweep_record import SWEEP_FILE
 
+RATIOS = "paper_ratios.png"
+DISCOVERIES = "discoveries.png"
+
+
+def discoveries(conditions) -> dict[str, list[dict]]:
+    """{condition label: per trial `trial_discoveries`} of a sweep's `ConditionResult`s."""
+    return {f"{r.condition.arch} ({noise_label(r.condition.noise)})":
+            [trial_discoveries(t.path) for t in r.trials] for r in conditions if r.trials}
+
+
 # A researcher's written reading of a study, kept in its directory; the report links it.
 ANALYSIS = "analysis.md"
 
 
+def statistics_files(samples, models) -> tuple[dict[str, list[dict]], dict]:
+    """The tables and tests of condition samples (`macob.report.committed.load_samples`): the
+    files {name: rows} and the parts of report.md that use them."""
+    t1, t2 = table_i_rows(samples), table_ii_rows(samples, models)
+    central = central_claim_rows(samples, models)
+    tests = paper_claim_rows(samples, models)
+    fidelity = fidelity_rows(t1, t2)
+    files = {"table1.csv": t1, "table2.csv": t2, "fidelity.csv": fidelity,
+             "mannwhitney.csv": [{"source": "central", **r} for r in central]
+             + [{"source": "paper", **r} for r in tests]}
+    return files, {"t1": t1, "t2": t2, "fidelity": fidelity, "central": central,
+                   "tests": tests}
+
+
 def write_report(out: str | Path, video: bool = True) -> Path:
-    """Write report.md and its CSV / PNG / MP4 files into the sweep directory `out`."""
+    """Write report.md and its CSV / NPZ / PNG / MP4 files into the sweep directory `out`:
+    first trials.csv and goal_errors.npz, then every table and test from them (what a reader of
+    the committed files can recompute)."""
     out = Path(out)
     study, conditions = collect(out)
     models = study.evaluation.models
-    t1, t2 = table_i_rows(conditions), table_ii_rows(conditions, models)
-    central = central_claim_rows(conditions, models)
-    tests = paper_claim_rows(conditions, models)
-    fidelity = fidelity_rows(t1, t2)
+    write_text(out / TRIALS, to_csv(trial_rows(conditions, models)))
+    write_goal_errors(out / GOAL_ERRORS, goal_error_arrays(conditions, models))
+    samples = load_samples(out, list(study.conditions), models)
+    files, parts = statistics_files(samples, models)
     replay = replay_rows(conditions)
     c_curves = competence_curve_rows(conditions, models)
-    files = {"table1.csv": t1, "table2.csv": t2, "fidelity.csv": fidelity,
-             **({"replay.csv": replay} if replay else {}),
-             "mannwhitney.csv": [{"source": "central", **r} for r in central]
-             + [{"source": "paper", **r} for r in tests],
-             "trials.csv": trial_rows(conditions, models),
-             "exploration_curves.csv": exploration_curve_rows(conditions),
-             "competence_curves.csv": c_curves}
+    files.update({**({"replay.csv": replay} if replay else {}),
+                  "exploration_curves.csv": exploration_curve_rows(conditions),
+                  "competence_curves.csv": c_curves})
     for name, rows in files.items():
         write_text(out / name, to_csv(rows))
+    files = {**files, TRIALS: None, GOAL_ERRORS: None}
 
     figures = {
+        "ratios": figure_paper_ratios(parts["t1"], parts["t2"], models, out / RATIOS),
+        "trial_values": figure_trial_values(samples, out / "trial_values.png"),
+        "discoveries": figure_discoveries(discoveries(conditions), out / DISCOVERIES),
         "fig3": figure_end_positions(conditions, out / "fig3_end_positions.png"),
         "fig4": figure_interests(conditions, out / "fig4_interests.png"),
         "exploration": figure_exploration(conditions, out / "exploration.png"),
@@ -67,8 +103,7 @@ def write_report(out: str | Path, video: bool = True) -> Path:
         video_line = "Video not rendered (disabled)."
     report = out / "report.md"
     write_text(report, report_markdown(
-        study, conditions, models, t1=t1, t2=t2, fidelity=fidelity, central=central,
-        tests=tests, figures=figures, video_line=video_line,
+        study, conditions, models, **parts, figures=figures, video_line=video_line,
         history=read_json(out / SWEEP_FILE).get("runs", []), files=files, replay=replay,
         analysis=ANALYSIS if (out / ANALYSIS).is_file() else None))
     write_json(out / "report.json", {"figures": figures, "video": video_line,
