@@ -21,9 +21,11 @@ from macob.evaluate.competence import load_competence
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
 from macob.evaluate.replay import nn_replay
 from macob.evaluate.replica import replica_median
-from macob.evaluate.stats import format_p
+from macob.evaluate.stats import exact_mann_whitney, format_p
 from macob.explore.store import load_trial
-from macob.report.markdown import claims_lines, fidelity_lines, runtime_lines, worker_time
+from macob.report.committed import GOAL_ERRORS, load_samples, read_goal_errors
+from macob.report.findings import central_lines, fidelity_lines, paper_lines
+from macob.report.markdown import runtime_lines, worker_time
 from macob.report.results import collect
 from macob.sweep import sweep
 from macob.sweep_record import read_sweep
@@ -86,7 +88,7 @@ def test_table_i_is_recomputed_from_the_trial_arrays(swept):
 
 def test_table_ii_is_recomputed_from_the_trial_arrays(swept):
     study, specs = read_sweep(swept)
-    rows = {r["condition"]: r for r in read_csv(swept / "table2.csv")}
+    rows = {(r["condition"], r["model"]): r for r in read_csv(swept / "table2.csv")}
     for condition in study.conditions:
         errors = {"NN": [], "LWLR": []}
         for spec in (s for s in specs if s.condition == condition):
@@ -98,10 +100,69 @@ def test_table_ii_is_recomputed_from_the_trial_arrays(swept):
         for model, values in errors.items():
             pooled = np.concatenate(values)
             assert pooled.size == 3 * 2 * 12
-            assert float(rows[condition.name][model]) == pytest.approx(np.median(pooled),
-                                                                       abs=1e-6)
-            assert float(rows[condition.name][f"paper_{model}"]) == paper.table_ii(
-                condition.arch, condition.noise, model)
+            row = rows[(condition.name, model)]
+            assert float(row["median"]) == pytest.approx(np.median(pooled), abs=1e-6)
+            assert float(row["paper"]) == paper.table_ii(condition.arch, condition.noise, model)
+            assert float(row["median_ci_low"]) <= float(row["median"]) <= float(
+                row["median_ci_high"])
+
+
+def test_goal_errors_npz_reproduces_table2_csv(swept):
+    """The committed per-goal errors give table2.csv: a condition's median is the median of its
+    trials' errors over spaces and goals; its interval the cluster bootstrap over them."""
+    from macob.evaluate.bootstrap import median_interval
+
+    stored = read_goal_errors(swept / GOAL_ERRORS)
+    assert stored["errors"].dtype == np.float32
+    assert stored["errors"].shape == (24, 2, 2, 12)
+    assert stored["models"].tolist() == ["NN", "LWLR"]
+    trials = read_csv(swept / "trials.csv")
+    assert stored["condition"].tolist() == [r["condition"] for r in trials]
+    assert stored["seed"].tolist() == [int(r["seed"]) for r in trials]
+    for row in read_csv(swept / "table2.csv"):
+        mine = stored["condition"] == row["condition"]
+        errors = stored["errors"][mine, stored["models"].tolist().index(row["model"])]
+        assert float(row["median"]) == np.median(errors)
+        low, high = median_interval(errors.reshape(len(errors), -1))
+        assert (float(row["median_ci_low"]), float(row["median_ci_high"])) == (low, high)
+        published = paper.table_ii(row["architecture"], float(row["noise"]), row["model"])
+        assert float(row["ratio_ci_low"]) == pytest.approx(low / published)
+        assert float(row["trial_median"]) == pytest.approx(np.median(
+            [float(t[f"median_error_{row['model']}"]) for t in trials
+             if t["condition"] == row["condition"]]))
+
+
+def test_table1_intervals_are_the_cluster_bootstrap_of_trials_csv(swept):
+    from macob.evaluate.bootstrap import median_interval
+
+    trials = read_csv(swept / "trials.csv")
+    for row in read_csv(swept / "table1.csv"):
+        cells = np.array([[int(t[f"cells_{s}"]) for s in TABLE_SPACES] for t in trials
+                          if t["condition"] == row["condition"]])
+        low, high = median_interval(cells)
+        assert (float(row["median_ci_low"]), float(row["median_ci_high"])) == (low, high)
+        assert float(row["ratio"]) == pytest.approx(np.median(cells) / float(
+            row["paper_median"]))
+
+
+def test_samples_without_goal_errors_keep_the_trial_values(swept, tmp_path):
+    """A study committed before goal_errors.npz: its trials.csv alone gives Table I and the
+    trial-level tests, and no pooled Table II value."""
+    study, _ = read_sweep(swept)
+    shutil.copy(swept / "trials.csv", tmp_path / "trials.csv")
+    samples = load_samples(tmp_path, list(study.conditions), ("NN", "LWLR"))
+    full = load_samples(swept, list(study.conditions), ("NN", "LWLR"))
+    for bare, whole in zip(samples, full, strict=True):
+        assert bare.errors is None and bare.pooled_errors("NN") is None
+        assert np.array_equal(bare.cells, whole.cells)
+        assert np.allclose(bare.per_trial("NN"), np.median(whole.by_trial("NN"), axis=1))
+    rows = report.table_ii_rows(samples, ("NN",))
+    assert {r["median"] for r in rows} == {None}
+    (tmp_path / GOAL_ERRORS).write_bytes((swept / GOAL_ERRORS).read_bytes())
+    (tmp_path / "trials.csv").write_text("".join(
+        (swept / "trials.csv").read_text().splitlines(keepends=True)[:-1]))
+    with pytest.raises(ValueError, match="its trials are not those of"):
+        load_samples(tmp_path, list(study.conditions), ("NN",))
 
 
 def test_mann_whitney_rows_match_scipy(swept):
@@ -118,12 +179,17 @@ def test_mann_whitney_rows_match_scipy(swept):
                         for t in sorted(trials) for s in TABLE_SPACES]
     expected = stats.mannwhitneyu(pooled[row["lower"]], pooled[row["higher"]],
                                   alternative="less").pvalue
-    assert float(row["p"]) == pytest.approx(expected)
-    assert float(row["smallest_p"]) == pytest.approx(1 / 924)  # 6 against 6 values
-    assert row["verdict"] == ("yes at this n" if expected < 0.05 else "no")
-    # Flat < modular: 3 flat-like conditions present (RmB, F-NN-RGB) x 2 modular, per noise.
+    assert float(row["p_pooled"]) == pytest.approx(expected)
+    assert float(row["smallest_p_pooled"]) == pytest.approx(1 / 924)  # 6 against 6 values
+    lower, higher = (np.mean(np.reshape(pooled[k], (3, 2)), axis=1)
+                     for k in (row["lower"], row["higher"]))
+    assert float(row["p_trials"]) == pytest.approx(exact_mann_whitney(lower, higher).p)
+    assert float(row["smallest_p_trials"]) == pytest.approx(1 / 20)   # 3 trials against 3
+    assert row["verdict"] == "untestable at this n"
+    # Flat < modular: 2 flat conditions present (RmB, F-NN-RGB) x 2 modular, per noise level
+    # and across the two (flat without noise against modular with, and the other way).
     flat = [r for r in rows if r["table"] == "I" and r["claim"].startswith("every flat")]
-    assert len(flat) == 2 * 2 * 2
+    assert len(flat) == 2 * 2 * 2 * 2
 
 
 def test_report_names_what_produced_it_and_links_its_figures(swept):
@@ -132,10 +198,14 @@ def test_report_names_what_produced_it_and_links_its_figures(swept):
            "condition of **400** iterations" in text
     assert "Trials finished and evaluated: **24 of 24**." in text
     assert "A tiny study for the report tests" in text
-    line = next(li for li in text.splitlines() if li.startswith("| M-NN-AMB | Yes |"))
+    table_i = text.split("## Table I")[1]
+    line = next(li for li in table_i.splitlines() if li.startswith("| M-NN-AMB | Yes |"))
     assert "| 156 | 431 | 517 | 721 | 1453 |" in line  # the paper's row, adjacent
+    # what the run shows comes first, what needs the paper's length after the tables
+    assert text.index("## Per architecture") < text.index("## The central claim") < \
+        text.index("## Table I") < text.index("## What needs the paper's length")
     for name in ("fig3_end_positions.png", "fig4_interests.png", "exploration.png",
-                 "competence.png"):
+                 "competence.png", "paper_ratios.png", "trial_values.png", "discoveries.png"):
         assert f"]({name})" in text
         assert (swept / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "Video not rendered (disabled)." in text
@@ -165,7 +235,7 @@ def test_a_written_analysis_beside_the_report_is_linked_and_kept(swept, tmp_path
     (study / "analysis.md").write_text("# What these trials show\n")
     report.write_report(study, video=False)
     text = (study / "report.md").read_text()
-    assert "[analysis.md](analysis.md)" in text.split("## Table I")[0]
+    assert "[analysis.md](analysis.md)" in text.split("## Per architecture")[0]
     assert (study / "analysis.md").read_text() == "# What these trials show\n"
 
 
@@ -180,20 +250,19 @@ def test_cli_report(swept, tmp_path, capsys):
 
 def test_fidelity_counts_the_medians_within_the_tolerances(swept):
     t1 = {r["condition"]: r for r in read_csv(swept / "table1.csv")}
-    t2 = {r["condition"]: r for r in read_csv(swept / "table2.csv")}
+    t2 = {r["condition"]: r for r in read_csv(swept / "table2.csv") if r["model"] == "NN"}
     rows = read_csv(swept / "fidelity.csv")
     assert [r["condition"] for r in rows] == list(t1)
     for row in rows:
-        cells = float(t1[row["condition"]]["median"]) / float(
-            t1[row["condition"]]["paper_median"])
-        error = float(t2[row["condition"]]["NN"]) / float(t2[row["condition"]]["paper_NN"])
+        cells = float(t1[row["condition"]]["ratio"])
+        error = float(t2[row["condition"]]["median"]) / float(t2[row["condition"]]["paper"])
         assert float(row["cells_ratio"]) == pytest.approx(cells)
         assert row["cells_within"] == str(0.75 <= cells <= 1.25)
         assert float(row["nn_error_ratio"]) == pytest.approx(error)
         assert row["nn_error_within"] == str(1 / 1.5 <= error <= 1.5)
     within = sum(r["cells_within"] == "True" for r in rows)
     text = (swept / "report.md").read_text()
-    assert f"(within +-25%: **{within} of {len(rows)}** conditions)" in text
+    assert f"(within +-25%: **{within} of {len(rows)}** conditions;" in text
     # the sweep's trials are shorter than the paper's: no exact replica to compare with
     assert all(r["replica_within"] == "" for r in rows) and "Exact replica" not in text
 
@@ -206,9 +275,10 @@ def test_the_exact_replica_of_full_length_conditions():
         median = five[2] * (2.0 if arch == "F-NN-RGB" else 1.1)
         t1.append({"condition": f"{arch}/{noisy}", "architecture": arch,
                    "noise": 0.1 if noisy else 0.0, "iterations": 100_000, "trials": 3,
-                   "median": median, **{f"paper_{k}": v for k, v in zip(
+                   "median": median, "ratio": median / five[2], "ratio_ci_low": None,
+                   "ratio_ci_high": None, **{f"paper_{k}": v for k, v in zip(
                        ("min", "q1", "median", "q3", "max"), five, strict=True)}})
-        t2.append({"NN": 0.1, "paper_NN": 0.1})
+        t2.append(table_ii_row(f"{arch}/{noisy}", 0.1, 0.1))
     rows = report.fidelity_rows(t1, t2)
     for one, row in zip(t1, rows, strict=True):
         five = tuple(one[f"paper_{k}"] for k in ("min", "q1", "median", "q3", "max"))
@@ -218,27 +288,35 @@ def test_the_exact_replica_of_full_length_conditions():
         assert row["in_replica_range"] == (replica.low <= one["median"] <= replica.high)
     text = "\n".join(fidelity_lines(rows))
     expected = sum(r["replica_within"] for r in rows)
-    assert f"Such a replica would have **{expected:.1f} of {len(rows)}** medians" in text
+    assert f"**{expected:.1f} of {len(rows)}** medians" in text
     # F-NN-RGB at twice the paper's median is still inside the replica's range at 6 values
     assert all(r["in_replica_range"] for r in rows if r["architecture"] == "F-NN-RGB")
-    assert "with fewer trials a median varies more" in text
     one_short = {**t1[0], "iterations": 10_000}
     assert report.fidelity_rows([one_short], t2[:1])[0]["replica_within"] is None
-    for iterations, expect in ((10_000, "with fewer iterations expect fewer cells"),
-                               (200_000, "with more iterations expect more cells")):
-        other = report.fidelity_rows([{**t1[0], "iterations": iterations}], t2[:1])
-        assert expect in "\n".join(fidelity_lines(other))
+
+
+def table_ii_row(condition: str, median, published, low=None, high=None) -> dict:
+    """A `table_ii_rows` row of the NN model (intervals on the ratio: low, high)."""
+    ratio = median / published if median is not None and published else None
+    return {"condition": condition, "model": "NN", "median": median, "paper": published,
+            "ratio": ratio, "ratio_ci_low": low, "ratio_ci_high": high}
 
 
 def test_fidelity_rows_on_known_values():
-    def one(median, paper_median):
-        return {"condition": "c", "architecture": "a", "noise": 0.0, "trials": 1,
-                "median": median, "paper_median": paper_median}
+    def one(name, median, paper_median, low=None, high=None):
+        return {"condition": name, "architecture": "a", "noise": 0.0, "trials": 1,
+                "median": median, "paper_median": paper_median,
+                "ratio": median / paper_median if median and paper_median else None,
+                "ratio_ci_low": low, "ratio_ci_high": high}
 
-    t1 = [one(125, 100), one(126, 100), one(None, 100), one(10, None)]
-    t2 = [{"NN": 0.15, "paper_NN": 0.1}, {"NN": 0.066, "paper_NN": 0.1},
-          {"NN": None, "paper_NN": 0.1}, {"NN": 0.1}]
+    t1 = [one("a", 125, 100, 1.3, 1.4), one("b", 126, 100, 1.1, 1.4), one("c", None, 100),
+          one("d", 10, None)]
+    t2 = [table_ii_row("a", 0.15, 0.1, 1.6, 1.7), table_ii_row("b", 0.066, 0.1),
+          table_ii_row("c", None, 0.1), table_ii_row("d", 0.1, None)]
     rows = report.fidelity_rows(t1, t2)
+    text = "\n".join(fidelity_lines(rows))
+    assert "1 of 2 intervals reach the tolerance; wholly outside it: a (No)" in text
+    assert "0 of 1 intervals reach the tolerance; wholly outside it: a (No)" in text
     assert [r["cells_within"] for r in rows] == [True, False, None, None]
     assert [r["nn_error_within"] for r in rows] == [True, False, None, None]
     assert rows[0]["cells_ratio"] == 1.25 and rows[1]["nn_error_ratio"] == pytest.approx(0.66)
@@ -279,7 +357,7 @@ def test_a_single_checkpoint_gives_table_ii_and_no_competence_curve(tmp_path):
     assert "No competence curve: the evaluation has a single checkpoint" in text
     assert (out / "exploration.png").is_file()
     rows = read_csv(out / "table2.csv")
-    assert len(rows) == 2 and all(float(r["NN"]) > 0 for r in rows)
+    assert len(rows) == 2 * 2 and all(float(r["median"]) > 0 for r in rows)
 
 
 def test_many_missing_trials_and_mixed_software_are_named(swept, tmp_path):
@@ -299,27 +377,32 @@ def test_many_missing_trials_and_mixed_software_are_named(swept, tmp_path):
     assert f"numpy {' / '.join(sorted({'1.26.4', numpy}))}," in text
 
 
-def test_the_statistics_tables_show_the_exact_replica_share_of_table_i_claims():
-    """At the paper's length a Table I claim's row ends with the share of exact replicas that
-    pass every pair; Table II rows and the short study's rows end with a dash."""
+def test_the_statistics_tables_lead_with_the_trials_and_show_the_replica_share():
+    """At the paper's length a claim's row leads with the trial-level p and its floor, ends
+    with the share of exact replicas that pass every pair (Table I) or a dash (Table II), and
+    keeps the pooled p between them."""
     conditions = study(better=3.0)
     central = central_claim_rows(conditions, ("NN",))
     tests = paper_claim_rows(conditions, ("NN",))
-    text = "\n".join(claims_lines(SimpleNamespace(conditions=[c.condition for c in conditions]),
-                                  central, tests))
-    assert "exact replica: every pair passes |" in text
+    text = "\n".join(central_lines(central) + paper_lines(
+        SimpleNamespace(conditions=[c.condition for c in conditions]), tests))
+    assert "| weakest pair, trials as units: p | floor | needed | reproduces | pooled values" \
+        in text
+    assert "5.4e-06 for 10 trials against 10" in text
     for group in summarise(central + tests):
+        scope = "–" if group.scope == paper.SAME else group.scope
         line = next(x for x in text.splitlines()
-                    if x.startswith(f"| {group.table} | {group.claim} | {group.noise} |")
-                    and f"| {group.model or '–'} |" in x)
+                    if x.startswith(f"| {group.table} | {group.claim} | {scope} | "
+                                    f"{group.noise} | {group.model or '–'} |"))
         cell = line.rstrip(" |").rsplit("| ", 1)[1]
         assert cell == ("–" if group.table == "II" else f"{group.replica_every:.0%}")
         row = group.weakest
-        asked = passing_p(row["threshold"], row["smallest_p"], row["threshold_at_n"])
+        assert f"| {format_p(row['smallest_p_trials'])} |" in line
+        asked = passing_p(row["threshold"], row["smallest_p_trials"], row["threshold_at_n"])
         assert f"| < {row['threshold']:g}" + ("" if asked == row["threshold"] else
                                               f" (< {format_p(asked)} at this n)") + " |" in line
-    assert "| < 1e-23 (< 0.050 at this n) |" in text   # 6 values against 6: the direction
-    assert "| < 1e-100 (< 0.050 at this n) |" in text  # 60 against 60
+    assert "| < 1e-23 (< 0.050 at this n) |" in text   # 4 trials against 4: the direction
+    assert "| < 1e-100 (< 0.050 at this n) |" in text
     assert "| < 0.05 |" in text                        # flat < modular: 0.05 at any n
 
 

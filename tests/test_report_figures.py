@@ -5,9 +5,13 @@ from __future__ import annotations
 import colorsys
 
 import matplotlib
+import numpy as np
 import pytest
 
 from macob import report
+from macob.explore.store import TrialStore
+from macob.report import evidence, write
+from macob.report.committed import load_samples
 from macob.sweep import sweep
 
 matplotlib.use("Agg")
@@ -83,8 +87,11 @@ def test_fig3_panels_titles_labels_and_legend(conditions, plt):
 def test_fig4_one_colour_family_per_kind_and_every_module_in_the_legend(conditions, plt):
     _, results = conditions
     fig = report.plot_interests(results)
-    (ax,) = fig.axes
-    assert ax.get_title() == "Fig. 4: interest of each module, M-NN-AMB, no stick noise, trial 0"
+    axes = visible_axes(fig)
+    assert [ax.get_title() for ax in axes] == [
+        "M-NN-AMB, no stick noise: median over 2 trials, Q1-Q3 band",
+        "M-NN-AMB, stick noise 0.1: median over 2 trials, Q1-Q3 band"]
+    ax = axes[0]
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert len(labels) == 15 and len(ax.lines) == 15
     names = [label.split(" (always 0)")[0] for label in labels]
@@ -107,6 +114,59 @@ def test_fig4_one_colour_family_per_kind_and_every_module_in_the_legend(conditio
              for b in list(hues.values())[i + 1:]]
     assert min(apart) > 0.03                                          # families apart
     assert len({line.get_color() for line in ax.lines}) == 15
+    # the hand's line is the median over the trials of their stored interests
+    amb = next(r for r in results if r.condition.arch == "M-NN-AMB" and r.condition.noise == 0)
+    stored = np.stack([TrialStore(t.path).load(("interest",))["interest"] for t in amb.trials])
+    x, y = ax.lines[0].get_data()
+    assert np.array_equal(y, np.median(stored[:, np.asarray(x) - 1, 0], axis=0))
+
+
+def test_paper_ratios_forest_has_a_row_per_condition_and_its_interval(conditions, plt):
+    _, results = conditions
+    t1 = [{"condition": r.condition.name, "architecture": r.condition.arch,
+           "noise": r.condition.noise, "ratio": 1.1, "ratio_ci_low": 0.9,
+           "ratio_ci_high": 1.3} for r in results]
+    t2 = [{**row, "model": m, "ratio_ci_low": None if m == "LWLR" else 0.8,
+           "ratio_ci_high": None if m == "LWLR" else 1.2} for row in t1 for m in ("NN", "LWLR")]
+    fig = evidence.plot_paper_ratios(t1, t2, ("NN", "LWLR"))
+    axes = fig.axes
+    assert [ax.get_title() for ax in axes] == ["Table I: cells", "Table II: NN error",
+                                               "Table II: LWLR error"]
+    labels = [t.get_text() for t in axes[0].get_yticklabels()]
+    assert labels == [f"{r.condition.arch} ({'No' if r.condition.noise == 0 else 'Yes'})"
+                      for r in results]
+    intervals = [line.get_xdata() for line in axes[0].lines if len(line.get_xdata()) == 2
+                 and line.get_xdata()[0] != line.get_xdata()[1]]
+    assert len(intervals) == len(results) and all(list(i) == [0.9, 1.3] for i in intervals)
+    assert "hollow: no interval" in fig._suptitle.get_text()      # LWLR has none
+    assert evidence.plot_paper_ratios([], [], ("NN",)) is None
+
+
+def test_trial_values_show_every_trial_beside_the_papers_numbers(conditions, plt, tmp_path):
+    study, results = conditions
+    models = study.evaluation.models
+    (tmp_path / "trials.csv").write_text(report.to_csv(report.trial_rows(results, models)))
+    samples = load_samples(tmp_path, list(study.conditions), models)
+    fig = evidence.plot_trial_values(samples)
+    axes = fig.axes
+    assert len(axes) == 4                       # Table I and II x two noise levels
+    dots = axes[0].collections[0].get_offsets()
+    first = next(s for s in samples if s.condition.noise == 0)
+    assert len(dots) == 2 * first.trials        # both spaces of every trial
+    assert axes[0].get_yscale() == "log" and "paper (box)" in axes[0].get_title()
+
+
+def test_discoveries_one_row_per_condition_and_the_papers_story(conditions, plt):
+    _, results = conditions
+    found = write.discoveries(results)
+    assert list(found) == [f"{r.condition.arch} ({'No' if r.condition.noise == 0 else 'Yes'})"
+                           for r in results]
+    fig = evidence.plot_discoveries(found)
+    (ax,) = visible_axes(fig)
+    assert [t.get_text() for t in ax.get_yticklabels()] == list(found)
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "paper's story: sticks near 10,000" in legend and "first stick grasp" in legend
+    assert ax.get_xscale() == "log"
 
 
 def test_exploration_panels_share_their_y_axis(conditions, plt):
@@ -130,7 +190,8 @@ def test_competence_panels_share_one_y_axis(conditions, plt):
         "NN exploitation, no stick noise", "NN exploitation, stick noise 0.1",
         "LWLR exploitation, no stick noise", "LWLR exploitation, stick noise 0.1"]
     assert all(axes[0].get_shared_y_axes().joined(axes[0], ax) for ax in axes[1:])
-    assert axes[0].get_ylabel() == axes[2].get_ylabel() == "median error (arm lengths)"
+    assert axes[0].get_ylabel() == axes[2].get_ylabel() == "median error (arm lengths, log)"
+    assert {ax.get_yscale() for ax in axes} == {"log"}
     assert [t.get_text() for t in fig.legends[0].get_texts()] == LEGEND
 
 
