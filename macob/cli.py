@@ -20,7 +20,7 @@ from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
 from macob.explore.architectures import ARCHITECTURES
 from macob.explore.store import TrialStore
 from macob.explore.trial import DEFAULT_CHECKPOINT_EVERY, TrialInterrupted, explore
-from macob.report import main_summary, write_report
+from macob.report import main_summary, write_committed_statistics, write_report
 from macob.sweep import SweepInterrupted, sweep
 
 
@@ -199,6 +199,9 @@ def _security(args):
 
 
 def cmd_report(args) -> int:
+    if args.committed:
+        print(f"statistics: {write_committed_statistics(args.dir, args.committed)}")
+        return 0
     write_report(args.dir, video=not args.no_video)
     print(main_summary(args.dir))
     return 0
@@ -268,6 +271,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = commands.add_parser("report", help="tables, statistics, figures of a sweep directory")
     p.add_argument("dir", help="a sweep directory (macob sweep --out DIR)")
     p.add_argument("--no-video", action="store_true", help="skip the tool-use video")
+    p.add_argument("--committed", metavar="CONDITIONS",
+                   help="DIR is a committed report: recompute its statistics from its "
+                        "trials.csv (and goal_errors.npz) with its study's conditions file")
     p.set_defaults(func=cmd_report)
     return parser
 

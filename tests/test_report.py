@@ -141,8 +141,7 @@ def test_table1_intervals_are_the_cluster_bootstrap_of_trials_csv(swept):
                           if t["condition"] == row["condition"]])
         low, high = median_interval(cells)
         assert (float(row["median_ci_low"]), float(row["median_ci_high"])) == (low, high)
-        assert float(row["ratio"]) == pytest.approx(np.median(cells) / float(
-            row["paper_median"]))
+        assert float(row["ratio"]) == int(np.median(cells)) / float(row["paper_median"])
 
 
 def test_samples_without_goal_errors_keep_the_trial_values(swept, tmp_path):

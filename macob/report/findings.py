@@ -46,6 +46,18 @@ UNIT_NOTE = (
     "values pooled, the median taken: `macob.evaluate.bootstrap`).")
 
 
+# Below this many trials a percentile bootstrap interval is too narrow to be trusted (3 trials
+# have 10 distinct resamples): the report says so.
+FEW_TRIALS = 5
+FEW_NOTE = (f"With fewer than {FEW_TRIALS} trials a condition's bootstrap interval is too "
+            "narrow (a resample holds only trials already seen): read it as the spread of its "
+            "trials, not as a 95% interval.")
+
+
+def _name(row: dict) -> str:
+    return f"{row['architecture']} ({noise_label(row['noise'])})"
+
+
 def _interval(low, high, digits: int) -> str:
     return "–" if low is None else f"{low:.{digits}f}-{high:.{digits}f}"
 
@@ -81,6 +93,7 @@ def picture_lines(t1: list[dict], t2: list[dict], short: bool = False) -> list[s
             "over spaces, goals and trials), each with its 95% cluster-bootstrap interval over "
             "trials" + (" (the paper's values are for 100,000 iterations: below)." if short else
                         " and its ratio to the paper's median (with the interval's ratio)."),
+            + (f" {FEW_NOTE}" if any(0 < r["trials"] < FEW_TRIALS for r in t1) else ""),
             "", md_table([header[i] for i in keep], [[row[i] for i in keep] for row in rows]),
             ""]
 
@@ -169,10 +182,16 @@ def paper_lines(study, tests: list[dict]) -> list[str]:
                      ""]
     done = sum(reproduces(r) for r in tests)
     untestable = sum(r["verdict"] == UNTESTABLE for r in tests)
-    md += [f"{done} of {len(tests)} pairwise comparisons reproduce at this n"
-           + (f"; {untestable} are {UNTESTABLE} (too few trials for p < 0.05 even when every "
-              "trial of one condition is above every trial of the other; listed in "
-              "mannwhitney.csv)." if untestable else ".") + " " + _verdict_note(), ""]
+    if untestable == len(tests):
+        counted = (f"None of the {len(tests)} pairwise comparisons can be tested at this n: too "
+                   "few trials for p < 0.05 even when every trial of one condition is above "
+                   "every trial of the other (each pair in mannwhitney.csv).")
+    else:
+        counted = (f"{done} of {len(tests)} pairwise comparisons reproduce at this n"
+                   + (f"; {untestable} are {UNTESTABLE} (too few trials for p < 0.05 even when "
+                      "every trial of one condition is above every trial of the other; listed "
+                      "in mannwhitney.csv)." if untestable else "."))
+    md += [counted + " " + _verdict_note(), ""]
     kept, _ = _testable(tests)
     md.append(claims_table(kept) if kept else
               f"Every comparison is {UNTESTABLE}; at {paper.PAPER_ITERATIONS:,} iterations: "
@@ -200,10 +219,13 @@ def fidelity_lines(fidelity: list[dict]) -> list[str]:
             return "no intervals"
         above = [r for r in known if r[f"{key}_ci_low"] > band[1]]
         below = [r for r in known if r[f"{key}_ci_high"] < band[0]]
-        names = ", ".join(f"{r['architecture']} ({noise_label(r['noise'])})"
-                          for r in above + below)
+        names = ", ".join(_name(r) for r in above + below)
+        over = ", ".join(_name(r) for r in known if r[f"{key}_ci_low"] > 1)
+        under = ", ".join(_name(r) for r in known if r[f"{key}_ci_high"] < 1)
         return (f"{len(known) - len(above) - len(below)} of {len(known)} intervals reach the "
-                f"tolerance" + (f"; wholly outside it: {names}" if names else ""))
+                f"tolerance" + (f"; wholly outside it: {names}" if names else "")
+                + (f"; wholly above the paper's median (ratio 1): {over}" if over else "")
+                + (f"; wholly below it: {under}" if under else ""))
 
     cells = [r["cells_within"] for r in fidelity if r["cells_within"] is not None]
     errors = [r["nn_error_within"] for r in fidelity if r["nn_error_within"] is not None]
@@ -216,9 +238,13 @@ def fidelity_lines(fidelity: list[dict]) -> list[str]:
     md = ["### Against the paper's medians", "",
           f"macob's median over the paper's, with the 95% interval over trials: Table I cells "
           f"(within +-{TABLE_I_TOLERANCE:.0%}: **{sum(cells)} of {len(cells)}** conditions; "
-          f"{placed('cells_ratio', band_i)}) and Table II NN-exploitation error (within a "
-          f"factor {TABLE_II_FACTOR:g}: **{sum(errors)} of {len(errors)}**; "
-          f"{placed('nn_error_ratio', band_ii)}). The forest plot: paper_ratios.png.", ""]
+          f"{placed('cells_ratio', band_i)})" + (
+              f" and Table II NN-exploitation error (within a factor {TABLE_II_FACTOR:g}: "
+              f"**{sum(errors)} of {len(errors)}**; {placed('nn_error_ratio', band_ii)})"
+              if errors else "; no pooled Table II median (no per-goal errors)")
+          + ". The forest plot: paper_ratios.png."
+          + (f" {FEW_NOTE}" if any(0 < r["trials"] < FEW_TRIALS for r in fidelity) else ""),
+          ""]
     if replicas:
         md += [f"*Exact replica*: a study drawing as many Table I values (2 spaces x the trials) "
                "from the paper's own distribution (its five numbers, log-linear between them: "

@@ -165,13 +165,14 @@ def replay_lines(rows: list[dict]) -> list[str]:
                       for r in rows]), ""]
 
 
-def figure_lines(figures: dict[str, str | None]) -> list[str]:
-    """The figures written ({key: file name or None}), each with its caption (CAPTIONS)."""
+def figure_lines(figures: dict[str, str | None], competence: bool = True) -> list[str]:
+    """The figures written ({key: file name or None}), each with its caption (CAPTIONS), and
+    (if `competence`) a line where the competence curve is missing."""
     md = ["", "## Figures", ""]
     for key, name in figures.items():
         if name:
             md += [f"![{key}]({name})", "", CAPTIONS[key], ""]
-    if figures.get("competence") is None:
+    if competence and figures.get("competence") is None:
         md += ["No competence curve: the evaluation has a single checkpoint, whose values are "
                "Table II.", ""]
     return md
@@ -244,3 +245,50 @@ def report_markdown(study: Study, conditions: list[ConditionResult], models, *, 
     md += runtime_lines(conditions, history)
     md += ["## Files", "", ", ".join(f"[{name}]({name})" for name in files), ""]
     return "\n".join(md)
+
+
+def statistics_markdown(study: Study, parts: dict, figures: dict[str, str | None],
+                        goal_errors: bool) -> str:
+    """statistics.md of a committed report (`write.write_committed_statistics`): the
+    per-architecture picture, the central claim, Table I, the paper's comparisons and medians,
+    recomputed from the committed trials.csv (and goal_errors.npz)."""
+    source = "trials.csv and goal_errors.npz" if goal_errors else "trials.csv"
+    md = [f"# macob statistics: {study.name}", "",
+          f"Recomputed from this directory's committed {source} alone (`macob report DIR "
+          f"--committed {study.source}`), with the trial as the unit; they supersede the "
+          "statistics sections of report.md, written before."]
+    if not goal_errors:
+        md += ["", "**Not recomputable**: this study's per-goal competence errors were not "
+               "committed (no goal_errors.npz; its trial directories no longer exist). Its "
+               "Table II medians in table2.csv and report.md, pooled over trials, spaces and "
+               "goals, and every pooled Table II p-value cannot be checked by anyone, and have "
+               "no interval. What trials.csv gives instead: each trial's median error, so the "
+               "Table II tests with the trial as the unit below, and the median of the trial "
+               "medians with its interval (table2's `trial_median`)."]
+    md += [""]
+    t1, t2 = parts["t1"], parts["t2"]
+    md += picture_lines(t1, t2) + central_lines(parts["central"]) + table_i_lines(t1)
+    md += trial_median_lines(t2)
+    md += paper_lines(study, parts["tests"]) + fidelity_lines(parts["fidelity"])
+    return "\n".join(md + figure_lines(figures, competence=False))
+
+
+def trial_median_lines(t2: list[dict]) -> list[str]:
+    """The median of each condition's per-trial median errors, with its interval over trials."""
+    models = list(dict.fromkeys(r["model"] for r in t2))
+    header = ["architecture", "noise", "trials"]
+    for m in models:
+        header += [f"{m}: median of trial medians", "95%", f"paper {m} (pooled)"]
+    rows = []
+    for first in (r for r in t2 if r["model"] == models[0]):
+        row = [first["architecture"], noise_label(first["noise"]), first["trials"]]
+        for m in models:
+            r = next(x for x in t2 if x["condition"] == first["condition"] and x["model"] == m)
+            row += [r["trial_median"], "–" if r["trial_median_ci_low"] is None else
+                    f"{r['trial_median_ci_low']:.3f}-{r['trial_median_ci_high']:.3f}",
+                    r["paper"]]
+        rows.append(row)
+    return ["## Table II from the trials", "",
+            "Per condition, the median over its trials of each trial's median competence error "
+            "(arm lengths, last checkpoint), with its 95% bootstrap interval over trials; the "
+            "paper's value is its pooled median.", "", md_table(header, rows), ""]

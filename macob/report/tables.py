@@ -57,8 +57,8 @@ def _interval(sample, model: str | None, published: float | None) -> dict:
 
 def table_i_rows(samples: list[ConditionSample]) -> list[dict]:
     """Per condition: the five numbers of its pooled cells (truncated, as Table I prints them)
-    and the paper's; the untruncated median's cluster-bootstrap interval, and the ratio to the
-    paper's median with its interval."""
+    and the paper's; the ratio of the median to the paper's; the cluster-bootstrap interval of
+    the (untruncated) median, and that interval over the paper's median."""
     rows = []
     for sample in samples:
         c = sample.condition
@@ -69,9 +69,8 @@ def table_i_rows(samples: list[ConditionSample]) -> list[dict]:
         published = paper.table_i(c.arch, c.noise) or (None,) * 5
         for key, v, p in zip(FIVE, ours, published, strict=True):
             row[key], row[f"paper_{key}"] = v, p
-        median = float(np.median(values)) if values.size else None
-        row["ratio"] = (median / published[2] if median is not None and published[2]
-                        else None)
+        row["ratio"] = (row["median"] / published[2]   # the printed (truncated) median's
+                        if row["median"] is not None and published[2] else None)
         rows.append({**row, **_interval(sample, None, published[2])})
     return rows
 
@@ -79,8 +78,8 @@ def table_i_rows(samples: list[ConditionSample]) -> list[dict]:
 def table_ii_rows(samples: list[ConditionSample], models) -> list[dict]:
     """One row per (condition, model): the median competence error pooled over its trials,
     spaces and goals at the last checkpoint, the paper's, their ratio, and the cluster-bootstrap
-    intervals; the median of the per-trial medians (`trial_median`) beside it. Without
-    committed per-goal errors the pooled median and its intervals are None."""
+    intervals; the median of the per-trial medians (`trial_median`) and its interval beside
+    it. Without committed per-goal errors the pooled median and its intervals are None."""
     rows = []
     for sample in samples:
         c = sample.condition
@@ -93,9 +92,20 @@ def table_ii_rows(samples: list[ConditionSample], models) -> list[dict]:
                 "trials": sample.trials, "model": model, "median": median, "paper": published,
                 "ratio": median / published if median is not None and published else None,
                 **_interval(sample, model, published),
-                "trial_median": (float(np.median(sample.per_trial(model))) if sample.trials
-                                 else None)})
+                **_trial_median(sample, model)})
     return rows
+
+
+def _trial_median(sample, model: str) -> dict:
+    """The median of a condition's per-trial median errors and its bootstrap interval over
+    trials (what trials.csv alone gives), or Nones without trials."""
+    if not sample.trials:
+        return {"trial_median": None, "trial_median_ci_low": None,
+                "trial_median_ci_high": None}
+    values = sample.per_trial(model)
+    low, high = median_interval(values[:, None])
+    return {"trial_median": float(np.median(values)), "trial_median_ci_low": low,
+            "trial_median_ci_high": high}
 
 
 def table_ii_value(t2: list[dict], condition: str, model: str, key: str = "median"):

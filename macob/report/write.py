@@ -1,6 +1,7 @@
 """`write_report(dir)`: the report's files, written into a sweep directory (and a link to its
 hand-written `analysis.md`, if it has one); `main_summary(dir)`: the CLI's paragraph naming
-them."""
+them; `write_committed_statistics(dir, conditions)`: the statistics of a committed report
+recomputed from its committed files alone."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import json
 from pathlib import Path
 
 from macob.atomic import read_json, write_json, write_text
+from macob.conditions import load_study
 from macob.evaluate.claims import central_claim_rows, paper_claim_rows
 from macob.evaluate.discoveries import trial_discoveries
 from macob.report.committed import (
@@ -24,7 +26,7 @@ from macob.report.figures import (
     figure_exploration,
     figure_interests,
 )
-from macob.report.markdown import report_markdown
+from macob.report.markdown import report_markdown, statistics_markdown
 from macob.report.results import collect
 from macob.report.tables import (
     competence_curve_rows,
@@ -121,3 +123,32 @@ def main_summary(out: str | Path) -> str:
             f"tables: {', '.join(str(out / f) for f in info['files'][:3])}\n"
             f"figures: {', '.join(str(out / f) for f in figures)}\n"
             f"video: {info['video']}")
+
+
+STATISTICS = "statistics.md"
+
+
+def write_committed_statistics(directory: str | Path, conditions_file: str | Path) -> Path:
+    """Recompute the statistics of a committed report directory from what it commits (its
+    trials.csv and, if present, goal_errors.npz) with the conditions file of its study, and
+    write table1.csv, mannwhitney.csv, fidelity.csv, paper_ratios.png, trial_values.png and
+    statistics.md beside them. Without goal_errors.npz no pooled Table II value exists: its
+    table2.csv, if any, is left as it is and statistics.md says it cannot be checked."""
+    directory = Path(directory)
+    if not (directory / TRIALS).is_file():
+        raise ValueError(f"{directory}: no {TRIALS}; expected a report directory")
+    study = load_study(conditions_file)
+    models = study.evaluation.models
+    samples = load_samples(directory, list(study.conditions), models)
+    if not any(s.trials for s in samples):
+        raise ValueError(f"{directory / TRIALS}: no trial of a condition of {conditions_file}")
+    files, parts = statistics_files(samples, models)
+    goal_errors = (directory / GOAL_ERRORS).is_file()
+    for name in ("table1.csv", "mannwhitney.csv", "fidelity.csv") + (
+            ("table2.csv",) if goal_errors else ()):
+        write_text(directory / name, to_csv(files[name]))
+    figures = {"ratios": figure_paper_ratios(parts["t1"], parts["t2"], models,
+                                             directory / RATIOS),
+               "trial_values": figure_trial_values(samples, directory / "trial_values.png")}
+    write_text(directory / STATISTICS, statistics_markdown(study, parts, figures, goal_errors))
+    return directory / STATISTICS
