@@ -92,7 +92,7 @@ def picture_lines(t1: list[dict], t2: list[dict], short: bool = False) -> list[s
             "and the trials) and median NN-exploitation error (Table II, arm lengths, pooled "
             "over spaces, goals and trials), each with its 95% cluster-bootstrap interval over "
             "trials" + (" (the paper's values are for 100,000 iterations: below)." if short else
-                        " and its ratio to the paper's median (with the interval's ratio)."),
+                        " and its ratio to the paper's median (with the interval's ratio).")
             + (f" {FEW_NOTE}" if any(0 < r["trials"] < FEW_TRIALS for r in t1) else ""),
             "", md_table([header[i] for i in keep], [[row[i] for i in keep] for row in rows]),
             ""]
