@@ -426,3 +426,42 @@ def test_run_time_names_the_cost_and_the_trials_no_run_recorded(swept):
     assert f"These runs finished 5 of the {trials} trials" in text
     history[0]["ran"] = trials
     assert "These runs finished" not in "\n".join(runtime_lines(conditions, history))
+
+
+COMMITTED = {"iros2016-tenth": "iros2016-tenth.toml", "mujoco100k": "mujoco-100k.toml",
+             "table1-controls": "table1-controls.toml"}
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("name", sorted(COMMITTED))
+def test_committed_statistics_are_what_their_trials_give(name, tmp_path, capsys):
+    """Each committed study's table1.csv, mannwhitney.csv and fidelity.csv are recomputed, to
+    the byte, from its committed trials.csv (and goal_errors.npz where there is one) by
+    `macob report DIR --committed`; its Table I five numbers are those of trials.csv."""
+    committed = ROOT / "docs" / "results" / name
+    copy = tmp_path / name
+    shutil.copytree(committed, copy)
+    conditions = ROOT / "experiments" / COMMITTED[name]
+    assert main(["report", str(copy), "--committed", str(conditions)]) == 0
+    assert f"statistics: {copy / 'statistics.md'}" in capsys.readouterr().out
+    for file in ("table1.csv", "mannwhitney.csv", "fidelity.csv", "statistics.md"):
+        assert (copy / file).read_text() == (committed / file).read_text(), file
+    trials = read_csv(committed / "trials.csv")
+    for row in read_csv(committed / "table1.csv"):
+        cells = [int(t[f"cells_{s}"]) for t in trials if t["condition"] == row["condition"]
+                 for s in TABLE_SPACES]
+        assert [int(row[k]) for k in ("min", "q1", "median", "q3", "max")] == [
+            int(v) for v in np.percentile(cells, [0, 25, 50, 75, 100])]
+    text = (committed / "statistics.md").read_text()
+    if not (committed / GOAL_ERRORS).is_file():
+        assert "**Not recomputable**" in text and "no per-goal errors" in text
+
+
+def test_committed_statistics_refuse_what_is_not_a_report(tmp_path, capsys):
+    conditions = ROOT / "experiments" / "table1-controls.toml"
+    assert main(["report", str(tmp_path), "--committed", str(conditions)]) == 2
+    assert "no trials.csv; expected a report directory" in capsys.readouterr().err
+    shutil.copy(ROOT / "docs" / "results" / "mujoco100k" / "trials.csv", tmp_path)
+    assert main(["report", str(tmp_path), "--committed", str(tmp_path / "none.toml")]) == 2
+    assert "conditions file not found" in capsys.readouterr().err
+    assert not (tmp_path / "table1.csv").exists()

@@ -253,9 +253,12 @@ def statistics_markdown(study: Study, parts: dict, figures: dict[str, str | None
     per-architecture picture, the central claim, Table I, the paper's comparisons and medians,
     recomputed from the committed trials.csv (and goal_errors.npz)."""
     source = "trials.csv and goal_errors.npz" if goal_errors else "trials.csv"
+    where = study.source.parent.name if study.source else ""
+    conditions = f"{where}/{study.source.name}" if where == "experiments" else \
+        getattr(study.source, "name", "CONDITIONS")
     md = [f"# macob statistics: {study.name}", "",
           f"Recomputed from this directory's committed {source} alone (`macob report DIR "
-          f"--committed {study.source}`), with the trial as the unit; they supersede the "
+          f"--committed {conditions}`), with the trial as the unit; they supersede the "
           "statistics sections of report.md, written before."]
     if not goal_errors:
         md += ["", "**Not recomputable**: this study's per-goal competence errors were not "
