@@ -124,8 +124,9 @@ HEADLINE = "## The paper's study at its length"
 
 
 def test_the_readme_headline_is_the_committed_full_length_report():
-    """The README's headline table (Table I / II medians, macob against the paper) has exactly
-    the numbers of docs/results/iros2016-tenth/table1.csv and table2.csv."""
+    """The README's headline table (Table I / II medians, macob against the paper, Table I's
+    intervals) has exactly the numbers of docs/results/iros2016-tenth/table1.csv and
+    table2.csv."""
     text = (ROOT / "README.md").read_text()
     assert HEADLINE in text
     section = text.split(HEADLINE, 1)[1].split("\n## ", 1)[0]
@@ -141,7 +142,11 @@ def test_the_readme_headline_is_the_committed_full_length_report():
     for one, two in zip(read("table1.csv"), read("table2.csv"), strict=True):
         if int(one["trials"]) == 0:
             continue
+        low, high = (float(one[k]) for k in ("median_ci_low", "median_ci_high"))
+        ratio, r_low, r_high = (float(one[k]) for k in ("ratio", "ratio_ci_low",
+                                                          "ratio_ci_high"))
         expected.append([one["architecture"], "no" if float(one["noise"]) == 0 else "0.1",
-                         one["trials"], one["median"], one["paper_median"],
+                         one["trials"], one["median"], f"{low:.0f}-{high:.0f}",
+                         f"{ratio:.2f} ({r_low:.2f}-{r_high:.2f})", one["paper_median"],
                          f"{float(two['NN']):.3f}", f"{float(two['paper_NN']):.3f}"])
     assert [[cell.strip() for cell in row] for row in rows] == expected
