@@ -345,3 +345,18 @@ def test_paper_claims_carry_their_bound_to_the_study_and_central_claims_do_not()
     assert flat_ii["threshold_at_n"] == p_at_n(1e-100, 200_000, 4, 4)
     assert all(r["threshold_at_n"] is None for r in central_claim_rows(study(better=3.0),
                                                                        ("NN",)))
+
+
+def test_the_paired_permutation_test_enumerates_the_sign_flips():
+    from macob.evaluate.stats import paired_permutation
+
+    lower, higher = np.array([1.0, 2.0, 3.0]), np.array([2.0, 4.0, 2.5])   # d = 1, 2, -0.5
+    flips = [np.dot(s, [1.0, 2.0, -0.5]) for s in
+             [(a, b, c) for a in (1, -1) for b in (1, -1) for c in (1, -1)]]
+    test = paired_permutation(lower, higher)
+    assert test.p == np.mean(np.array(flips) >= 2.5) == 2 / 8
+    assert test.statistic == pytest.approx(2.5 / 3)
+    assert paired_permutation(np.zeros(10), np.ones(10)).p == 1 / 1024       # the floor
+    assert paired_permutation(np.ones(4), np.ones(4)).p == 1.0               # no difference
+    with pytest.raises(ValueError, match="same size <= 20"):
+        paired_permutation(np.zeros(3), np.zeros(4))

@@ -9,6 +9,8 @@
                                 distribution of the rank sum, enumerated by dynamic programming
                                 (Monte-Carlo with its standard error beyond EXACT_CELLS)
     smallest_p(n1, n2)          the smallest p-value that test can give with n1 and n2 values
+    paired_permutation(lower, higher)
+                                one-sided exact paired test that `lower` < `higher`, pair by pair
     p_at_n(p, n, n1, n2)        the p-value that an effect giving p with n values each gives with
                                 n1 and n2 values
 """
@@ -134,6 +136,23 @@ def smallest_p(n_lower: int, n_higher: int, exact: bool = False) -> float:
         return 1 / comb(n_lower + n_higher, n_lower)
     lower = np.arange(n_lower, dtype=float)
     return mann_whitney(lower, n_lower + np.arange(n_higher, dtype=float)).p
+
+
+def paired_permutation(lower, higher) -> Test:
+    """One-sided exact paired permutation test that `lower` < `higher`, pair by pair (the same
+    seeds run two ways): p is the share of the 2^n sign flips of the differences higher - lower
+    whose sum is at least the observed one (the observed included: floor 2^-n, 9.8e-4 for 10
+    pairs). statistic: the mean difference. Up to 20 pairs (2^20 flips)."""
+    lower, higher = _samples(lower, higher)
+    if lower.size != higher.size or lower.size > 20:
+        raise ValueError(f"paired_permutation: two samples of the same size <= 20 expected, got "
+                         f"{lower.size} and {higher.size}")
+    d = higher - lower
+    signs = 1 - 2 * ((np.arange(2 ** d.size)[:, None] >> np.arange(d.size)) & 1)
+    sums = signs @ d
+    observed = d.sum()
+    p = float(np.mean(sums >= observed - 1e-9 * max(1.0, np.abs(d).sum())))
+    return Test(float(d.mean()), p, lower.size, higher.size, "exact")
 
 
 def p_at_n(p: float, n: int, n_lower: int, n_higher: int) -> float:
