@@ -64,7 +64,9 @@ LENGTH_NOTE = (
     "RmB's: the evaluation re-executes without noise the commands of a database explored with "
     "noise (as the paper), and with noise M-NN-AMB's bandit stays long on the hand and the "
     "sticks, so its few object movements are fragile; it is still behind RmB at 40,000 "
-    "iterations (docs/results/quick.md) and ahead at 100,000 (10 trials against RmB's 20). In "
+    "iterations (docs/results/quick.md) and ahead at 100,000, with the trial as the unit at p = "
+    "0.041 with 10 trials against RmB's 20 (docs/results/table1-controls/) and p = 0.16 with 10 "
+    "against 10 (docs/results/iros2016-tenth/). In "
     "the macob repository, experiments/iros2016-tenth.toml (14 conditions x 10 trials x "
     "100,000 iterations) and experiments/table1-controls.toml write their reports to "
     f"{FULL_LENGTH_RESULTS}.")
