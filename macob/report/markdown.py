@@ -262,7 +262,7 @@ def statistics_markdown(study: Study, parts: dict, figures: dict[str, str | None
           "statistics sections of report.md, written before."]
     if not goal_errors:
         md += ["", "**Not recomputable**: this study's per-goal competence errors were not "
-               "committed (no goal_errors.npz; its trial directories no longer exist). Its "
+               "committed (no goal_errors.npz, and its trial directories are not kept). Its "
                "Table II medians in table2.csv and report.md, pooled over trials, spaces and "
                "goals, and every pooled Table II p-value cannot be checked by anyone, and have "
                "no interval. What trials.csv gives instead: each trial's median error, so the "
