@@ -49,6 +49,10 @@ def test_the_amb_pairs_table_and_tests_are_the_committed_trials():
     paired = paired_permutation(b, a)            # the paper form below the code's?
     assert f"paired p = {format_p(paired.p)}" in text
     assert f"unpaired p = {format_p(exact_mann_whitney(b, a).p)}" in text
+    medians = {name: np.median([float(side[i]["median_error_NN"]) for i in pairs])
+               for name, side in (("paper", form), ("code", code))}
+    assert "median of the trials' medians: paper {paper:.3f}, code {code:.3f}".format(
+        **medians) in text
     for name, side in (("code", code), ("paper", form)):
         values = np.array([[int(side[i][f"cells_{s}"]) for s in ("magnetic1", "hookloop1")]
                            for i in pairs])
