@@ -26,6 +26,7 @@ from macob.report.tables import TABLE_I_TOLERANCE, TABLE_II_FACTOR, noise_label,
 
 # The paper's story of the active architectures (iterations): sticks near 10k, objects near 20k.
 PAPER_STORY = {"stick": 10_000, "object": 20_000}
+RATIO_TICKS = (0.05, 0.1, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 4.0, 10.0, 40.0)
 EVENT_LABELS = {"hand": "first hand movement", "stick": "first stick grasp",
                 "object": "first object moved", INTEREST: "stick interest passes the hand's"}
 EVENT_MARKERS = {"hand": "o", "stick": "s", "object": "^", INTEREST: "x"}
@@ -51,6 +52,10 @@ def _forest(ax, rows: list[dict], band: tuple[float, float], title: str):
             ax.plot(row["ratio"], yi, "o", mfc="white", mec=colour, ms=5)
     ax.set_yticks(y, [_label(r) for r in rows], fontsize=7.5)
     ax.set_xscale("log")
+    low, high = ax.get_xlim()
+    ticks = [t for t in RATIO_TICKS if low <= t <= high]
+    ax.xaxis.set_minor_formatter(pyplot().NullFormatter())
+    ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
     ax.set_xlabel("macob median / paper median (log)", fontsize=8)
     ax.set_title(title, fontsize=9)
     ax.tick_params(axis="x", labelsize=7)
@@ -67,7 +72,7 @@ def plot_paper_ratios(t1: list[dict], t2: list[dict], models):
     if not panels:
         return None
     plt = pyplot()
-    height = 1.2 + 0.28 * max(len(rows) for _, rows, _ in panels)
+    height = 1.6 + 0.28 * max(len(rows) for _, rows, _ in panels)
     fig, axes = plt.subplots(1, len(panels), figsize=(3.6 * len(panels), height),
                              squeeze=False)
     for ax, (title, rows, band) in zip(axes[0], panels, strict=True):
