@@ -26,7 +26,8 @@ from macob.report.tables import TABLE_I_TOLERANCE, TABLE_II_FACTOR, noise_label,
 
 # The paper's story of the active architectures (iterations): sticks near 10k, objects near 20k.
 PAPER_STORY = {"stick": 10_000, "object": 20_000}
-RATIO_TICKS = (0.05, 0.1, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 4.0, 10.0, 40.0)
+RATIO_TICKS = (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0)           # a narrow ratio axis
+COARSE_TICKS = (0.01, 0.05, 0.1, 0.25, 0.5, 1.0, 2.0, 4.0, 10.0, 40.0)
 EVENT_LABELS = {"hand": "first hand movement", "stick": "first stick grasp",
                 "object": "first object moved", INTEREST: "stick interest passes the hand's"}
 EVENT_MARKERS = {"hand": "o", "stick": "s", "object": "^", INTEREST: "x"}
@@ -53,7 +54,7 @@ def _forest(ax, rows: list[dict], band: tuple[float, float], title: str):
     ax.set_yticks(y, [_label(r) for r in rows], fontsize=7.5)
     ax.set_xscale("log")
     low, high = ax.get_xlim()
-    ticks = [t for t in RATIO_TICKS if low <= t <= high]
+    ticks = [t for t in (RATIO_TICKS if high / low < 4 else COARSE_TICKS) if low <= t <= high]
     ax.xaxis.set_minor_formatter(pyplot().NullFormatter())
     ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
     ax.set_xlabel("macob median / paper median (log)", fontsize=8)
