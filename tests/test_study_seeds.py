@@ -14,7 +14,8 @@ RESULTS = ROOT / "docs" / "results"
 # committed result directory -> its conditions file
 COMMITTED = {"iros2016-tenth": "iros2016-tenth.toml", "mujoco100k": "mujoco-100k.toml",
              "table1-controls": "table1-controls.toml", "tool3d": "tool3d.toml",
-             "contact": "contact.toml", "mujoco-tenth": "mujoco-tenth.toml"}
+             "contact": "contact.toml", "mujoco-tenth": "mujoco-tenth.toml",
+             "causes/amb-paper": "causes-amb-paper.toml"}
 # a study meant as independent evidence -> the studies whose seeds it must not share
 INDEPENDENT = {"mujoco-tenth.toml": ["iros2016-tenth.toml", "mujoco-100k.toml",
                                      "table1-controls.toml", "tool3d.toml", "contact.toml"],
