@@ -18,6 +18,7 @@ from macob.envs import BACKENDS, make_env
 from macob.evaluate.competence import evaluate_trial
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
 from macob.explore.architectures import ARCHITECTURES
+from macob.explore.relink import relink_scene
 from macob.explore.store import TrialStore
 from macob.explore.trial import DEFAULT_CHECKPOINT_EVERY, TrialInterrupted, explore
 from macob.report import main_summary, write_report
@@ -52,15 +53,23 @@ def _add_env_options(parser: argparse.ArgumentParser):
                         help="stick-angle noise std in units of pi; the paper's noisy "
                              "condition is 0.1")
     parser.add_argument("--dmp", default=DEFAULT_VARIANT, help="DMP basis variant: A, B or G")
+    parser.add_argument("--scene", metavar="PATH",
+                        help="an MJCF scene file (docs/scenes.md) or a shipped scene name; "
+                             "default: the environment's own scene")
+
+
+def _env(args, **options):
+    """The environment of --env, --noise, --dmp and --scene."""
+    scene = {} if args.scene is None else {"scene": args.scene}
+    return make_env(args.env, noise=args.noise, dmp=args.dmp, **scene, **options)
 
 
 def cmd_explore(args) -> int:
     store = TrialStore(args.out)
     before = store.state()["iterations"] if store.exists() else 0
-    trial = explore(arch=args.arch, env=args.env, iterations=args.iterations, seed=args.seed,
-                    out=args.out, noise=args.noise, dmp=args.dmp,
-                    checkpoint_every=args.checkpoint_every, interest_form=args.interest_form,
-                    progress=not args.quiet, wait=args.wait)
+    trial = explore(arch=args.arch, env=_env(args), iterations=args.iterations, seed=args.seed,
+                    out=args.out, checkpoint_every=args.checkpoint_every,
+                    interest_form=args.interest_form, progress=not args.quiet, wait=args.wait)
     cells = {name: exploration_cells(trial.layout.project(trial.sensory, name))
              for name in TABLE_SPACES}
     counts = np.bincount(trial.module_index, minlength=len(trial.module_names))
@@ -125,7 +134,7 @@ def _load_motor_file(path: Path) -> np.ndarray:
 
 
 def cmd_render(args) -> int:
-    env = make_env(args.env, noise=args.noise, seed=args.seed, dmp=args.dmp)
+    env = _env(args, seed=args.seed)
     if not hasattr(env, "render_video"):
         raise CommandError(f"the {args.env!r} environment cannot render; use --env mujoco")
     motor = env.check_motor(parse_motor(args, env.motor_dim), batch=False)
@@ -145,6 +154,8 @@ def cmd_evaluate(args) -> int:
     models = [m.strip() for m in args.models.split(",") if m.strip()]
     if not models:
         raise CommandError(f"--models must name at least one of NN, LWLR, got {args.models!r}")
+    if args.scene is not None and relink_scene(args.dir, args.scene):
+        print(f"{args.dir}: its scene file is now {args.scene} (the same SHA-256)")
     competence = evaluate_trial(args.dir, n_goals=args.goals, models=models, force=args.force,
                                 progress=not args.quiet)
     medians = competence.medians()
@@ -247,6 +258,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="how many of the 1,000 shared goals")
     p.add_argument("--models", default="NN,LWLR", help="exploitation models, comma-separated")
     p.add_argument("--force", action="store_true", help="recompute a stored result")
+    p.add_argument("--scene", metavar="PATH",
+                   help="the trial's scene file, when the trial or the file moved (its hash is "
+                        "checked against config.json's)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_evaluate)
 

@@ -3,7 +3,12 @@
     [study]                       settings shared by every condition (defaults shown)
     name = "my-study"             required; names the study in the report
     description = ""
-    env = "reference"             "reference" (exact kinematics) or "mujoco" (physics)
+    env = "reference"             "reference" (exact kinematics), "mujoco" (physics), "mujoco-3d",
+                                  "mujoco-contact" or "mujoco-3d-contact"
+    scene = "my_scene.xml"        an MJCF scene (docs/scenes.md), relative to this file, or a
+                                  shipped scene name; default: the environment's own scene
+    imports = ["my_arch.py"]      modules registering architectures or models (a .py file
+                                  relative to this file, or a module name), imported first
     dmp = "G"                     DMP basis variant: "A", "B" or "G"
     trials = 10                   trials per condition
     iterations = 100000           iterations per trial
@@ -12,7 +17,7 @@
     sigma_ratio = 0.01            exploration noise std / motor range
     seed = 0                      mixed into every trial's seed (change it for fresh seeds)
 
-    [evaluation]                  competence evaluation (spec 5.2)
+    [evaluation]                  competence evaluation
     goals = 1000                  the first N of the 1,000 shared goals
     models = ["NN", "LWLR"]       exploitation models
     checkpoints = [0.0, 0.25, 0.5, 0.75, 1.0]   fractions of a trial's iterations
@@ -22,7 +27,7 @@
     noise = [0.0, 0.1]            stick-angle noise std, units of pi
 
     [[condition]]                 and / or single conditions, each overriding any [study]
-    arch = "M-NN-AMB"             trial setting (env, dmp, trials, iterations, ...)
+    arch = "M-NN-AMB"             trial setting (env, scene, dmp, trials, iterations, ...)
     noise = 0.1
     name = "amb-noisy"            optional; default "<arch>/noise-<noise>", a directory path
 
@@ -44,8 +49,10 @@ from pathlib import Path, PurePosixPath
 from macob.dmp import DEFAULT_VARIANT, VARIANTS
 from macob.envs import BACKENDS
 from macob.explore.architectures import ARCHITECTURES
+from macob.explore.plugins import PluginError, import_plugins
 from macob.learning import MODELS
 from macob.learning.interest import FORMS
+from macob.scene import SceneError, load_scene
 
 MAX_GOALS = 1000
 TRIAL_DIR = "trial-{index:03d}"
@@ -58,7 +65,7 @@ class ConditionsError(ValueError):
 
 @dataclass(frozen=True)
 class Evaluation:
-    """Competence evaluation settings (spec 5.2)."""
+    """Competence evaluation settings."""
 
     goals: int = 1000
     models: tuple[str, ...] = MODELS
@@ -67,7 +74,11 @@ class Evaluation:
 
 @dataclass(frozen=True)
 class Condition:
-    """One exploration condition: an architecture on an environment, run for `trials` trials."""
+    """One exploration condition: an architecture on an environment, run for `trials` trials.
+
+    scene: an MJCF file's absolute path or a shipped scene's name (None: the environment's
+    own); imports: the plugins (`macob.explore.plugins`) its architecture needs.
+    """
 
     name: str
     arch: str
@@ -79,6 +90,11 @@ class Condition:
     checkpoint_every: int = 2000
     interest_form: str = "code"
     sigma_ratio: float = 0.01
+    scene: str | None = None
+    imports: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "imports", tuple(self.imports))  # sweep.json holds lists
 
 
 @dataclass(frozen=True)
@@ -151,8 +167,9 @@ TRIAL_SETTINGS = {
     "checkpoint_every": ("int", _positive_int, "an integer >= 1"),
     "interest_form": ("str", tuple(FORMS)),
     "sigma_ratio": ("float", _non_negative, "a number >= 0"),
+    "scene": ("scene", None),
 }
-STUDY_KEYS = ("name", "description", "seed", *TRIAL_SETTINGS)
+STUDY_KEYS = ("name", "description", "seed", "imports", *TRIAL_SETTINGS)
 EVALUATION_KEYS = ("goals", "models", "checkpoints")
 GRID_KEYS = ("architectures", "noise")
 CONDITION_KEYS = ("arch", "noise", "name", *TRIAL_SETTINGS)
@@ -162,8 +179,9 @@ TOP_KEYS = ("study", "evaluation", "grid", "condition")
 class _Checker:
     """Validation helpers that name the file and the key in every error."""
 
-    def __init__(self, source: str):
+    def __init__(self, source: str, base: Path):
         self.source = source
+        self.base = base
 
     def fail(self, where: str, message: str):
         raise ConditionsError(f"{self.source}: {where}: {message}")
@@ -203,6 +221,8 @@ class _Checker:
 
     def setting(self, key: str, value, where: str):
         kind, check, *expected = TRIAL_SETTINGS[key]
+        if kind == "scene":
+            return self.scene(value, where)
         if kind == "str":
             return self.choice(value, where, check)
         if kind == "int":
@@ -210,13 +230,40 @@ class _Checker:
         return self.number(value, where, check, *expected)
 
 
+    def scene(self, value, where: str) -> str:
+        """A shipped scene's name, or an .xml file relative to `base` (its absolute path)."""
+        value = self.string(value, where)
+        if not value.endswith(".xml"):
+            try:
+                load_scene(value)
+            except SceneError as error:
+                self.fail(where, str(error))
+            return value
+        path = (self.base / value).resolve()
+        if not path.is_file():
+            self.fail(where, f"scene file not found: {path} (a path relative to the "
+                      "conditions file, or a shipped scene name)")
+        return str(path)
+
+    def imports(self, value, where: str) -> tuple[str, ...]:
+        """Plugin modules, .py files made absolute (relative to `base`), imported here."""
+        specs = [self.string(v, where) for v in self.array(value, where)]
+        specs = tuple(str((self.base / v).resolve()) if v.endswith(".py") else v for v in specs)
+        try:
+            import_plugins(specs)
+        except PluginError as error:
+            self.fail(where, str(error))
+        return specs
+
+
 def _show(value) -> str:
     return repr(value) if not isinstance(value, dict) else "a table"
 
 
-def parse_study(data: dict, source: str = "<conditions>") -> Study:
-    """Validate a parsed conditions file (a dict as tomllib returns it) into a Study."""
-    c = _Checker(source)
+def parse_study(data: dict, source: str = "<conditions>", base: Path | None = None) -> Study:
+    """Validate a parsed conditions file (a dict as tomllib returns it) into a Study; relative
+    scene and plugin paths are relative to `base` (default: the working directory)."""
+    c = _Checker(source, Path.cwd() if base is None else Path(base))
     c.keys(data, TOP_KEYS, "top level")
     if "study" not in data:
         c.fail("[study]", "missing table; it needs at least name = \"...\"")
@@ -229,6 +276,7 @@ def parse_study(data: dict, source: str = "<conditions>") -> Study:
         c.fail("[study] name", f"must be letters, digits, '.', '_', '+' or '-', got {name!r}")
     description = c.string(study.get("description", ""), "[study] description")
     seed = c.integer(study.get("seed", 0), "[study] seed", lambda v: v >= 0, "an integer >= 0")
+    imports = c.imports(study["imports"], "[study] imports") if "imports" in study else ()
     defaults = {key: c.setting(key, study[key], f"[study] {key}")
                 for key in TRIAL_SETTINGS if key in study}
 
@@ -279,10 +327,23 @@ def parse_study(data: dict, source: str = "<conditions>") -> Study:
             c.fail(f"{where} name", f"duplicate condition {cname!r} (also in {seen[cname]}); "
                    "give each condition a distinct name = \"...\"")
         seen[cname] = where
-        built.append(Condition(name=cname, arch=arch, noise=noise,
-                               **{**defaults, **overrides}))
+        condition = Condition(name=cname, arch=arch, noise=noise, imports=imports,
+                              **{**defaults, **overrides})
+        _check_scene_dim(c, condition, where)
+        built.append(condition)
     return Study(name=name, conditions=tuple(built), evaluation=evaluation,
                  description=description, seed=seed)
+
+
+def _check_scene_dim(c: _Checker, condition: Condition, where: str):
+    """A condition's scene must be one its environment simulates (planar or spatial)."""
+    if condition.scene is None:
+        return
+    dims = BACKENDS[condition.env].space_dims
+    dim = load_scene(condition.scene).dim
+    if dim not in dims:
+        c.fail(f"{where} scene", f"{condition.scene} is a {dim}-D scene; env "
+               f"{condition.env!r} simulates {' or '.join(f'{d}-D' for d in dims)} scenes")
 
 
 def _evaluation(c: _Checker, table) -> Evaluation:
@@ -315,5 +376,5 @@ def load_study(path: str | Path) -> Study:
                               "UTF-8)") from None
     except tomllib.TOMLDecodeError as error:
         raise ConditionsError(f"{path}: invalid TOML: {error}") from None
-    study = parse_study(data, str(path))
+    study = parse_study(data, str(path), base=path.parent)
     return replace(study, source=path)

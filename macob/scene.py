@@ -18,7 +18,9 @@ optional text `camera` names the model camera videos are rendered from (default 
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
+import os
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -182,6 +184,39 @@ def scene_name(path: Path) -> str:
     path = Path(path).resolve()
     shipped = (models_dir() / path.name).resolve()
     return path.stem if shipped == path else str(path)
+
+
+def scene_sha256(path: str | Path) -> str:
+    """The SHA-256 (hex) of a scene file's bytes (files it includes are not part of it)."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def scene_record(path: Path, trial_dir: Path) -> dict:
+    """How a trial's config.json records its scene: a shipped scene by its name ({"scene":
+    "tool_arm_2d"}); another file by its path relative to the trial directory and its hash
+    ({"scene": "../../my_scene.xml", "scene_sha256": ...}), so that a study moved with its
+    scene still finds it, and one moved without it is still recognised by the hash."""
+    name = scene_name(path)
+    if not name.endswith(".xml"):
+        return {"scene": name}
+    relative = os.path.relpath(Path(path).resolve(), Path(trial_dir).resolve())
+    return {"scene": Path(relative).as_posix(), "scene_sha256": scene_sha256(path)}
+
+
+def resolve_scene(env_config: dict, trial_dir: str | Path) -> str:
+    """The scene a trial ran on (a shipped name or a file path), from its config.json's "env"
+    (`scene_record`). A recorded file that is missing or changed raises SceneError."""
+    scene = env_config["scene"]
+    if "scene_sha256" not in env_config:
+        return scene
+    path = Path(trial_dir) / scene
+    if not path.is_file():
+        raise SceneError(f"the scene of {trial_dir} is not at {scene} (relative to the trial); "
+                         "give its file with --scene (macob evaluate), which checks its hash")
+    if scene_sha256(path) != env_config["scene_sha256"]:
+        raise SceneError(f"{path.resolve()} changed since the trial {trial_dir} ran on it (its "
+                         "SHA-256 differs from config.json's scene_sha256)")
+    return str(path.resolve())
 
 
 def _custom(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> dict[str, int]:

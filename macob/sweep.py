@@ -41,14 +41,17 @@ from pathlib import Path
 from tqdm import tqdm
 
 from macob.atomic import read_json, write_json
-from macob.conditions import Study, TrialSpec, load_study
+from macob.conditions import Condition, Study, TrialSpec, load_study
+from macob.envs import make_env
 from macob.estimate import trial_seconds
 from macob.evaluate.competence import evaluate_trial, load_competence, stored_settings
 from macob.evaluate.summary import exploration_summary
 from macob.explore.lock import trial_lock
+from macob.explore.plugins import import_plugins
 from macob.explore.store import DamagedTrialError, TrialStore
 from macob.explore.trial import config_conflicts, explore
 from macob.pool import run_pool
+from macob.scene import scene_sha256
 from macob.sweep_record import SWEEP_FILE, is_evaluated, write_sweep_record
 
 TRIAL_RECORD = "sweep.json"
@@ -97,7 +100,8 @@ def run_trial(spec: TrialSpec, out: str) -> dict:
         store = TrialStore(path)
         before = store.state()["iterations"] if store.exists() else 0
         start = time.perf_counter()
-        trial = explore(c.arch, c.env, c.iterations, spec.seed, path, noise=c.noise, dmp=c.dmp,
+        import_plugins(c.imports)  # a worker process registers the condition's architecture
+        trial = explore(c.arch, condition_env(c), c.iterations, spec.seed, path,
                         checkpoint_every=c.checkpoint_every, interest_form=c.interest_form,
                         sigma_ratio=c.sigma_ratio)
         explored = time.perf_counter()
@@ -116,6 +120,12 @@ def run_trial(spec: TrialSpec, out: str) -> dict:
             record["runs"].append(run)
             write_json(record_path, record)
         return trial_summary(spec, out, run)
+
+
+def condition_env(c: Condition):
+    """The environment of a condition: its backend, noise, DMP variant and scene."""
+    options = {} if c.scene is None else {"scene": c.scene}
+    return make_env(c.env, noise=c.noise, dmp=c.dmp, **options)
 
 
 def trial_summary(spec: TrialSpec, out: str | Path, run: dict | None = None) -> dict:
@@ -179,9 +189,12 @@ def check_existing(out: Path, specs: list[TrialSpec]):
         if not config.is_file():
             continue
         have, c = read_json(config), spec.condition
+        scene = {} if c.scene is None else (
+            {"scene_sha256": scene_sha256(c.scene)} if c.scene.endswith(".xml")
+            else {"scene": c.scene})
         wanted = {"arch": c.arch, "seed": spec.seed, "interest_form": c.interest_form,
                   "sigma_ratio": c.sigma_ratio,
-                  "env": {"env": c.env, "noise": c.noise, "dmp": c.dmp}}
+                  "env": {"env": c.env, "noise": c.noise, "dmp": c.dmp, **scene}}
         diff = config_conflicts(have, wanted, partial=True)
         length = have.get("iterations")
         if not (isinstance(length, int) and length <= c.iterations):

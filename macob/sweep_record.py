@@ -13,6 +13,7 @@ from pathlib import Path
 from macob.atomic import read_json, write_json, write_text
 from macob.conditions import Condition, Evaluation, Study, TrialSpec
 from macob.evaluate.competence import SUMMARY_FILE, evaluation_settings
+from macob.explore.plugins import import_plugins
 
 SWEEP_FILE = "sweep.json"
 CONDITIONS_COPY = "conditions.toml"
@@ -47,6 +48,7 @@ def read_sweep(out: str | Path) -> tuple[Study, list[TrialSpec]]:
     evaluation = Evaluation(**{k: tuple(v) if isinstance(v, list) else v
                                for k, v in data["evaluation"].items()})
     conditions = tuple(Condition(**c) for c in data["conditions"])
+    import_plugins(dict.fromkeys(spec for c in conditions for spec in c.imports))
     study = Study(name=data["study"], conditions=conditions, evaluation=evaluation,
                   description=data.get("description", ""), seed=data.get("seed", 0),
                   source=None if data.get("source") is None else Path(data["source"]))

@@ -31,6 +31,7 @@ from macob.atomic import save_npz, write_json, write_text
 from macob.envs import make_env
 from macob.explore.store import load_trial
 from macob.learning import MODELS, LWLRModel, NNModel, NotBootstrapped
+from macob.scene import resolve_scene
 
 GOALS_SEED = 20160228  # the day the paper's runs started
 N_GOALS = 1000
@@ -112,7 +113,8 @@ def evaluation_settings(config: dict, n_goals: int, models, checkpoints) -> dict
             "models": list(models), "spaces": list(SPACES),
             "checkpoints": [float(f) for f in checkpoints],
             "trial_iterations": int(config["iterations"]),
-            "env": {"env": env["env"], "noise": 0.0, "dmp": env["dmp"], "scene": env["scene"]},
+            "env": {"env": env["env"], "noise": 0.0, "dmp": env["dmp"],
+                    "scene": env.get("scene_sha256", env["scene"])},  # a file by its hash
             "lwlr": dict(LWLR_SETTINGS)}
 
 
@@ -124,10 +126,11 @@ def _make_model(name: str, motor_dim: int, dim: int):
     raise ValueError(f"unknown exploitation model {name!r}; valid models: {', '.join(MODELS)}")
 
 
-def evaluation_env(config: dict):
+def evaluation_env(config: dict, trial_dir: str | Path):
     """The noise-free environment of a trial's configuration (same backend, DMP and scene)."""
     env = config["env"]
-    options = {} if env["scene"] == "tool_arm_2d" else {"scene": env["scene"]}
+    scene = resolve_scene(env, trial_dir)
+    options = {} if scene == "tool_arm_2d" else {"scene": scene}
     return make_env(env["env"], noise=0.0, dmp=env["dmp"], seed=int(config["seed"]), **options)
 
 
@@ -163,7 +166,7 @@ def evaluate_competence(trial, n_goals: int = N_GOALS, models=MODELS,
         raise ValueError(f"{trial.path}: the trial has {trial.iterations} of its "
                          f"{trial.config['iterations']} iterations; finish it before evaluating "
                          "(run the same explore or sweep command again)")
-    env = evaluation_env(trial.config) if env is None else env
+    env = evaluation_env(trial.config, trial.path) if env is None else env
     motor_dim = trial.motor.shape[1]
     seed = int(trial.config["seed"])
     shape = (len(sizes), len(models), len(SPACES), len(goals))

@@ -15,7 +15,7 @@ from macob.atomic import read_json, write_json
 from macob.evaluate.exploration import TABLE_SPACES, exploration_curve
 from macob.explore.store import TrialStore
 from macob.layout import layout_of
-from macob.scene import load_scene
+from macob.scene import load_scene, resolve_scene
 
 EXPLORATION_FILE = "exploration.json"
 CURVE_POINTS = 101
@@ -40,7 +40,7 @@ def exploration_summary(path: str | Path) -> dict:
         if cached.get("iterations") == n and cached.get("spaces") == list(TABLE_SPACES):
             return cached
     config = store.config()
-    layout = layout_of(load_scene(config["env"]["scene"]))
+    layout = layout_of(load_scene(resolve_scene(config["env"], path)))
     stored = store.load(("sensory",))  # {} before the first chunk
     sensory = stored.get("sensory", np.empty((0, config["sensory_dim"])))
     x = curve_points(n) if n else np.array([], dtype=int)

@@ -1,4 +1,4 @@
-"""The seven exploration architectures of the paper, by their names (spec 4).
+"""The seven exploration architectures of the paper, by their names, and the explorer.
 
     RmB          random motor babbling (one flat module, never uses its model)
     F-NN-RGB     flat random goal babbling in the whole sensory space, NN model
@@ -8,69 +8,58 @@
     M-LWLR-RMB   modular random, LWLR
     M-LWLR-AMB   modular active, LWLR
 
-One iteration (spec 4.2): read the interests, choose a module, let it produce a motor command
+One iteration: read the interests, choose a module, let it produce a motor command
 (random during the first 10 iterations and while the module is not bootstrapped, else the
 inverse of a goal drawn uniformly in its box, plus exploration noise), execute, let every
 module learn (m, its projection of s), and update the chooser's interest.
 
-Only active model babbling reads the interests to choose. Every other architecture (the flat
-ones have one module; random model babbling chooses uniformly) defers its interest updates to
-`settle`, which runs them in one batch (`InterestModel.update_many`, bit-identical to one update
-per iteration): the recorded interests are the same, and they leave the iteration's critical
-path.
+Of the paper's architectures only active model babbling reads the interests to choose. Every
+other one (the flat ones have one module; random model babbling chooses uniformly) defers its
+interest updates to `settle`, which runs them in one batch (`InterestModel.update_many`,
+bit-identical to one update per iteration; `update_many` below for an interest model without
+one): the recorded interests are the same, and they leave the iteration's critical path.
 """
 
 from __future__ import annotations
 
-import difflib
 from dataclasses import dataclass
 
 import numpy as np
 
+from macob.explore.registry import (
+    ARCHITECTURES,
+    CHOOSERS,
+    INTEREST_MODELS,
+    SENSORIMOTOR_MODELS,
+    Architecture,
+    architecture,
+    register_architecture,
+)
 from macob.layout import SensoryLayout
-from macob.learning import LWLRModel, MotorMemory, NNModel, NotBootstrapped, explore_noise
-from macob.learning.interest import InterestModel
+from macob.learning import MotorMemory, NotBootstrapped, explore_noise
 
 MOTOR_BABBLING_ITERATIONS = 10
-EPSILON = 0.1
+
+for _name, _modular, _model, _choice in [
+        ("RmB", False, None, "random"),
+        ("F-NN-RGB", False, "NN", "random"),
+        ("F-LWLR-RGB", False, "LWLR", "random"),
+        ("M-NN-RMB", True, "NN", "random"),
+        ("M-NN-AMB", True, "NN", "prop"),
+        ("M-LWLR-RMB", True, "LWLR", "random"),
+        ("M-LWLR-AMB", True, "LWLR", "prop")]:
+    register_architecture(_name, modular=_modular, model=_model, choice=_choice)
+PAPER_ARCHITECTURES = tuple(ARCHITECTURES)
 
 
-@dataclass(frozen=True)
-class Architecture:
-    """What distinguishes the paper's conditions: modules, model and module choice."""
-
-    name: str
-    modular: bool
-    model: str | None
-    choice: str
-
-
-ARCHITECTURES = {a.name: a for a in [
-    Architecture("RmB", modular=False, model=None, choice="random"),
-    Architecture("F-NN-RGB", modular=False, model="NN", choice="random"),
-    Architecture("F-LWLR-RGB", modular=False, model="LWLR", choice="random"),
-    Architecture("M-NN-RMB", modular=True, model="NN", choice="random"),
-    Architecture("M-NN-AMB", modular=True, model="NN", choice="prop"),
-    Architecture("M-LWLR-RMB", modular=True, model="LWLR", choice="random"),
-    Architecture("M-LWLR-AMB", modular=True, model="LWLR", choice="prop"),
-]}
-
-
-def architecture(name: str) -> Architecture:
-    """The architecture of a paper name, in any letter case ("m-nn-amb" is M-NN-AMB).
-
-    An unknown name raises ValueError naming the closest paper names ("did you mean ...").
-    """
-    folded = {key.casefold(): a for key, a in ARCHITECTURES.items()}
-    found = folded.get(str(name).strip().casefold())
-    if found is not None:
-        return found
-    close = difflib.get_close_matches(str(name).upper(), [k.upper() for k in ARCHITECTURES],
-                                      n=2, cutoff=0.6)
-    hint = (f"did you mean {' or '.join(folded[c.casefold()].name for c in close)}? "
-            if close else "")
-    raise ValueError(f"unknown architecture {name!r}; {hint}valid architectures: "
-                     f"{', '.join(ARCHITECTURES)}")
+def update_many(interest_model, goals: np.ndarray, outcomes: np.ndarray) -> np.ndarray:
+    """An interest model's `update` for each row of goals (n, d) and outcomes (n, d), in order:
+    its own `update_many` where it has one (the same, in one batch); the interests after each
+    update, (n,)."""
+    if hasattr(interest_model, "update_many"):
+        return interest_model.update_many(goals, outcomes)
+    return np.array([interest_model.update(goal, outcome)
+                     for goal, outcome in zip(goals, outcomes, strict=True)])
 
 
 @dataclass(frozen=True)
@@ -90,12 +79,12 @@ class Module:
     """
 
     def __init__(self, name: str, dims: slice, low: np.ndarray, high: np.ndarray,
-                 model, interest_form: str, changed: np.ndarray):
+                 model, interest_model, changed: np.ndarray):
         self.name = name
         self.dims = dims
         self.low, self.high = low, high
         self.model = model
-        self.interest_model = InterestModel(low, high, form=interest_form)
+        self.interest_model = interest_model
         self._changed = changed[dims]
 
     @property
@@ -104,7 +93,7 @@ class Module:
 
     @property
     def bootstrapped(self) -> bool:
-        """Whether two consecutive outcomes of this module ever differed (spec 3.3)."""
+        """Whether two consecutive outcomes of this module ever differed."""
         return bool(self._changed.any())
 
 
@@ -113,8 +102,8 @@ class Explorer:
 
     layout: the environment's sensory layout (modules are its subspaces, or one flat module)
     rng: the trial's numpy Generator, the only source of randomness
-    interest_form: "code" (default, spec 4.3) or "paper" (Eq. 2)
-    sigma_ratio: exploration noise std as a fraction of the motor range (spec 3.7)
+    interest_form: "code" (default, as the original code) or "paper" (Eq. 2)
+    sigma_ratio: exploration noise std as a fraction of the motor range
     """
 
     def __init__(self, arch: str | Architecture, layout: SensoryLayout, motor_dim: int,
@@ -133,8 +122,11 @@ class Explorer:
             spaces = [(name, layout.slice(name), *layout.bounds(name)) for name in layout.names]
         else:
             spaces = [("flat", slice(0, layout.dim), *layout.bounds())]
-        self.modules = [Module(name, dims, low, high, self._model(high.size), interest_form,
-                               self._changed) for name, dims, low, high in spaces]
+        interest = INTEREST_MODELS[self.arch.interest]
+        self.modules = [Module(name, dims, low, high, self._model(high.size),
+                               interest(low, high, form=interest_form), self._changed)
+                        for name, dims, low, high in spaces]
+        self._choose = CHOOSERS[self.arch.choice].function
         self._settled = 0  # iterations whose interests `settle` has returned
         self._settled_interests = self.interests()  # at the start of iteration _settled
         self._pending: list[tuple[int, int, np.ndarray, np.ndarray]] = []  # (t, module, goal, s)
@@ -142,16 +134,16 @@ class Explorer:
 
     @property
     def reads_interest(self) -> bool:
-        """Whether the module choice reads the interests (active model babbling over several
-        modules); if not, interest updates wait for `settle`."""
-        return self.arch.choice == "prop" and len(self.modules) > 1
+        """Whether the module choice reads the interests (`Architecture.reads_interest`, e.g.
+        active model babbling, over several modules); if not, interest updates wait for
+        `settle`."""
+        return self.arch.reads_interest and len(self.modules) > 1
 
     def _model(self, sensory_dim: int):
-        if self.arch.model == "NN":
-            return NNModel(self.motor_dim, sensory_dim, motor=self.motor)
-        if self.arch.model == "LWLR":
-            return LWLRModel(self.motor_dim, sensory_dim, motor=self.motor)
-        return None
+        if self.arch.model is None:
+            return None
+        return SENSORIMOTOR_MODELS[self.arch.model](self.motor_dim, sensory_dim,
+                                                    motor=self.motor)
 
     @property
     def module_names(self) -> list[str]:
@@ -163,20 +155,15 @@ class Explorer:
         return np.array([module.interest for module in self.modules])
 
     def choose(self, interests: np.ndarray) -> int:
-        """Uniform (RMB), or proportional to interest with 10% uniform (AMB, spec 4.2)."""
-        n = len(self.modules)
-        if self.arch.choice == "random" or n == 1:
-            return int(self.rng.integers(n))
-        total = interests.sum()
-        if total == 0 or self.rng.random() < EPSILON:
-            return int(self.rng.integers(n))
-        return int(self.rng.choice(n, p=interests / total))
+        """The architecture's chooser on the interests (n_modules,): uniform (RMB), or
+        proportional to interest with 10% uniform (AMB), or a registered one."""
+        return self._choose(interests, self.rng)
 
     def random_motor(self) -> np.ndarray:
         return self.rng.uniform(-1.0, 1.0, self.motor_dim)
 
     def propose(self) -> Proposal:
-        """Choose a module and produce a motor command (spec 4.2 steps 1-3)."""
+        """Choose a module and produce a motor command (steps 1-3 above)."""
         index = self.choose(self.interests())
         module = self.modules[index]
         if self.arch.model is None or self.t < MOTOR_BABBLING_ITERATIONS:
@@ -229,7 +216,8 @@ class Explorer:
             mine = [(t, goal, outcome) for t, m, goal, outcome in due if m == index]
             if mine:
                 times, goals, outcomes = zip(*mine, strict=True)
-                interests = module.interest_model.update_many(np.array(goals), np.array(outcomes))
+                interests = update_many(module.interest_model, np.array(goals),
+                                        np.array(outcomes))
                 self._done += [(t, index, i) for t, i in zip(times, interests, strict=True)]
         rows = np.repeat(self._settled_interests[None], count + 1, axis=0)
         for t, module, interest in sorted(u for u in self._done if u[0] < end):
@@ -252,8 +240,8 @@ class Explorer:
             for index, module in enumerate(self.modules):
                 mine = chosen[modules[chosen] == index]
                 if len(mine):
-                    module.interest_model.update_many(goals[mine, module.dims],
-                                                      sensory[mine, module.dims])
+                    update_many(module.interest_model, goals[mine, module.dims],
+                                sensory[mine, module.dims])
         self._note_changes(sensory)
         self.t = self._settled = len(motor)
         self._settled_interests = self.interests()

@@ -34,7 +34,7 @@ import numpy as np
 
 from macob.atomic import fsync_dir, json_bytes, npz_bytes, read_json, write_bytes
 from macob.layout import SensoryLayout, layout_of
-from macob.scene import load_scene
+from macob.scene import load_scene, resolve_scene
 
 ARRAYS = ("motor", "sensory", "module", "goal", "interest")
 
@@ -262,7 +262,7 @@ class Trial:
 
     @cached_property
     def layout(self) -> SensoryLayout:
-        return layout_of(load_scene(self.config["env"]["scene"]))
+        return layout_of(load_scene(resolve_scene(self.config["env"], self.path)))
 
 
 def trial_of(path: str | Path, config: dict, arrays: dict[str, np.ndarray]) -> Trial:

@@ -40,6 +40,7 @@ from macob.explore.store import (
     trial_of,
 )
 from macob.learning.interest import FORMS
+from macob.scene import scene_record
 
 DEFAULT_CHECKPOINT_EVERY = 2000
 PACKAGES = ("macob", "numpy", "scipy", "scikit-learn", "mujoco", "dm-control")
@@ -99,8 +100,11 @@ def check_writable(out: Path):
 
 
 def trial_config(arch: str, env: Environment, iterations: int, seed: int, explorer: Explorer,
-                 interest_form: str, sigma_ratio: float, checkpoint_every: int) -> dict:
-    return {"arch": arch, "env": env.config(), "iterations": iterations, "seed": seed,
+                 interest_form: str, sigma_ratio: float, checkpoint_every: int,
+                 out: Path) -> dict:
+    """A trial's config.json; its scene as `scene_record` relative to the trial directory."""
+    env_config = env.config() | scene_record(env.scene.path, out)
+    return {"arch": arch, "env": env_config, "iterations": iterations, "seed": seed,
             "interest_form": interest_form, "sigma_ratio": sigma_ratio,
             "modules": explorer.module_names, "motor_dim": env.motor_dim,
             "sensory_dim": env.sensory_dim, "checkpoint_every": checkpoint_every,
@@ -112,9 +116,11 @@ def config_conflicts(stored: dict, wanted: dict, partial: bool = False) -> list[
     one "key stored-value (wanted value)" per differing key, the environment's keys by their own
     names ("noise 0.0 (wanted 0.1)"). The keys are those of both, or those of `wanted` alone when
     it is `partial` (what a sweep knows before it builds an environment); NEUTRAL_KEYS never
-    differ."""
+    differ, nor the scene's path when both name a scene file by its hash."""
     have, want = _flat(stored), _flat(wanted)
     keys = (set(want) if partial else set(have) | set(want)) - set(NEUTRAL_KEYS)
+    if "scene_sha256" in have and "scene_sha256" in want:
+        keys.discard("scene")
     return [f"{k} {have.get(k)!r} (wanted {want.get(k)!r})" for k in sorted(keys)
             if have.get(k) != want.get(k)]
 
@@ -161,7 +167,7 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
                         interest_form=interest_form, sigma_ratio=sigma_ratio)
     env.reset_rng(env_seed)
     config = trial_config(arch, env, iterations, seed, explorer, interest_form, sigma_ratio,
-                          checkpoint_every)
+                          checkpoint_every, out)
     store = TrialStore(out)
     with StopSignals() as stop:
         try:
@@ -194,8 +200,9 @@ def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, con
             raise TrialConfigError(
                 f"{out} holds {have} iterations, more than the {iterations} asked; ask for "
                 f"--iterations {have} or more (load_trial reads it), or choose another directory")
-        if stored["iterations"] != iterations:
-            store.write_config({**stored, "iterations": iterations})
+        moved = {**stored, "iterations": iterations, "env": stored["env"] | config["env"]}
+        if moved != stored:  # a longer trial, or its scene file found at another path
+            store.write_config(moved)
     elif out.exists() and any(not is_stray_tmp(p) for p in out.iterdir()):
         raise TrialConfigError(f"{out} exists and is not a trial directory; "
                                "choose an empty or new directory")

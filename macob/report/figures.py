@@ -20,7 +20,7 @@ from macob.explore.store import TrialStore
 from macob.layout import layout_of
 from macob.report.results import ConditionResult, TrialResult
 from macob.report.tables import noise_title
-from macob.scene import load_scene
+from macob.scene import load_scene, resolve_scene
 
 
 def _plt():
@@ -60,7 +60,7 @@ def _pick(conditions: list[ConditionResult], archs, prefer_noise: float = 0.0):
 
 
 def _trial_scene(trial: TrialResult):
-    scene = load_scene(TrialStore(trial.path).config()["env"]["scene"])
+    scene = load_scene(resolve_scene(TrialStore(trial.path).config()["env"], trial.path))
     return scene, layout_of(scene)
 
 

@@ -15,6 +15,7 @@ from macob.explore.architectures import ARCHITECTURES
 from macob.explore.store import TrialStore
 from macob.report import montage
 from macob.report.tables import noise_title
+from macob.scene import resolve_scene
 
 VIDEO = "tool_use.mp4"
 
@@ -42,7 +43,9 @@ def render_tool_use(conditions, path: Path, candidates: int = 20) -> str:
     name = config["env"]
     label = f"{result.condition.name} trial {trial.spec.index}"
     try:
-        env = make_env(name, noise=0.0, dmp=config["dmp"], seed=0)
+        scene = resolve_scene(config, trial.path)
+        options = {} if scene == "tool_arm_2d" else {"scene": scene}
+        env = make_env(name, noise=0.0, dmp=config["dmp"], seed=0, **options)
     except Exception as error:  # noqa: BLE001 - the report says why in one line
         return f"Video not rendered: the {name} environment is unavailable ({error})."
     if not hasattr(env, "render_frames"):
