@@ -6,6 +6,8 @@ Public API:
     load_trial(path)                                     a trial's arrays and configuration
     exploration_cells(points, low=-2.0, high=2.0, bins=10)          Table I's measure
     load_scene(path)                                     an MJCF scene's items
+    register_architecture(name, modular=, model=, choice=, interest="progress")   a new one
+    register_sensorimotor_model / register_interest_model / register_chooser (name, ...)
     version()                                            the installed version, e.g. "0.1.0"
 
 Each name (and each submodule) is imported on first use (PEP 562 `__getattr__`), so `import
@@ -26,6 +28,10 @@ _PUBLIC = {  # public name -> the module that defines it
     "load_scene": "macob.scene",
     "load_trial": "macob.explore.store",
     "make_env": "macob.envs",
+    "register_architecture": "macob.explore.registry",
+    "register_chooser": "macob.explore.registry",
+    "register_interest_model": "macob.explore.registry",
+    "register_sensorimotor_model": "macob.explore.registry",
 }
 
 # `macob.explore` is the function, and `macob/explore/` a subpackage: the import system binds a
@@ -67,4 +73,6 @@ def version() -> str:
 
 
 __all__ = ["ARCHITECTURES", "SensoryLayout", "__version__", "exploration_cells",
-           "exploration_curve", "explore", "load_scene", "load_trial", "make_env", "version"]
+           "exploration_curve", "explore", "load_scene", "load_trial", "make_env",
+           "register_architecture", "register_chooser", "register_interest_model",
+           "register_sensorimotor_model", "version"]

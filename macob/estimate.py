@@ -8,13 +8,16 @@ of its 50 windows of 2,000 iterations, given here at 10,000 and 100,000 points o
 the reference environment (the line's average over the trial is the trial's measured average); a
 movement's extra cost in each physics backend; the cost of one inverse of each exploitation model
 in the evaluation (none at checkpoint 0, where the model is empty). Between and beyond the two
-sizes the cost per iteration is taken as linear in the number of points. A busier machine makes
-every trial slower (docs/results/speed.md: up to 1.5 times at a load of 9-10 on 2 cores).
+sizes the cost per iteration is taken as linear in the number of points; an architecture
+registered outside the paper's seven costs what the paper's of the same kind does. A busier
+machine makes every trial slower (docs/results/speed.md: up to 1.5 times at a load of 9-10 on 2
+cores).
 """
 
 from __future__ import annotations
 
 from macob.conditions import TrialSpec
+from macob.explore.registry import architecture
 
 # ms per iteration at 10k and at 100k points, reference environment
 ARCH_MS = {
@@ -36,9 +39,20 @@ EXECUTE_MS = 0.05
 SPACES = 2
 
 
+def measured_like(arch: str) -> str:
+    """The measured architecture whose costs stand for `arch`: itself, or for a registered one
+    (macob.explore.registry) the paper's with the same modules, model and use of interest."""
+    if arch in ARCH_MS:
+        return arch
+    a = architecture(arch)
+    return next(name for name in ARCH_MS
+                if (b := architecture(name)).modular == a.modular and b.model == a.model
+                and b.reads_interest == a.reads_interest)
+
+
 def _line(arch: str) -> tuple[float, float]:
     """The cost per iteration as intercept (ms, at 0 points) and slope (ms per point)."""
-    at_10k, at_100k = ARCH_MS[arch]
+    at_10k, at_100k = ARCH_MS[measured_like(arch)]
     slope = (at_100k - at_10k) / 90_000
     return at_10k - slope * 10_000, slope
 

@@ -103,9 +103,11 @@ def _register(table: dict, name, value, what: str):
     if not isinstance(name, str) or not name.strip() or name != name.strip():
         raise ValueError(f"a {what} name must be a non-empty string without surrounding "
                          f"spaces, got {name!r}")
-    if name in table and table[name] != value:
-        raise ValueError(f"{what} {name!r} is already registered (as {table[name]!r}); "
-                         "choose another name")
+    if name in table:
+        if table[name] != value:
+            raise ValueError(f"{what} {name!r} is already registered (as {table[name]!r}); "
+                             "choose another name")
+        return table[name]
     table[name] = value
     return value
 
