@@ -12,6 +12,7 @@ On disk (`out`):
                                   competence.json (macob.evaluate.competence) and sweep.json
                                   (condition, index, seed, the run times)
     <condition>/trial-<i>.lock    held while a process works on that trial
+    <condition>/trial-<i>.progress   its iteration count while it runs (macob.sweep_progress)
 
 A trial is a pure function of its specification: its seed comes from the condition name and
 index, and `explore` resumes a checkpointed trial bit-identically. So re-running a sweep skips
@@ -52,6 +53,13 @@ from macob.explore.store import DamagedTrialError, TrialStore
 from macob.explore.trial import config_conflicts, explore
 from macob.pool import run_pool
 from macob.scene import scene_sha256
+from macob.sweep_progress import (
+    ProgressWriter,
+    SweepProgress,
+    load_average,
+    progress_file,
+    start_line,
+)
 from macob.sweep_record import SWEEP_FILE, is_evaluated, write_sweep_record
 
 TRIAL_RECORD = "sweep.json"
@@ -101,9 +109,11 @@ def run_trial(spec: TrialSpec, out: str) -> dict:
         before = store.state()["iterations"] if store.exists() else 0
         start = time.perf_counter()
         import_plugins(c.imports)  # a worker process registers the condition's architecture
+        report = ProgressWriter(progress_file(out, spec), c.iterations)
         trial = explore(c.arch, condition_env(c), c.iterations, spec.seed, path,
                         checkpoint_every=c.checkpoint_every, interest_form=c.interest_form,
-                        sigma_ratio=c.sigma_ratio)
+                        sigma_ratio=c.sigma_ratio, progress=report)
+        report.remove()
         explored = time.perf_counter()
         had = stored_settings(path)
         competence = evaluate_trial(path, e.goals, e.models, e.checkpoints)
@@ -242,18 +252,16 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
 
     estimate = {spec.label: trial_seconds(spec) for spec in specs}
     left = sum(estimate[spec.label] for spec in pending)
+    cores = os.cpu_count() or 1
     if progress:
-        parallel = min(workers, len(pending))
-        on_workers = "" if client is not None else (
-            f", about {left / 60 / parallel:.0f} min on {parallel} worker(s)")
-        print(f"{len(pending)} trial(s) to run: about {left / 60:.0f} CPU-minutes (estimated "
-              f"from docs/results/speed.md){on_workers}", file=sys.stderr)
+        local = None if client is not None else min(workers, len(pending))
+        print(start_line(len(pending), left, local, load_average(), cores), file=sys.stderr)
     running = {spec.label for spec in pending}
-    bar = tqdm(total=sum(estimate.values()),
-               initial=sum(v for label, v in estimate.items() if label not in running),
-               disable=not progress, desc=study.name, dynamic_ncols=True, smoothing=0,
+    bar = tqdm(total=sum(estimate.values()), disable=not progress, desc=study.name,
+               dynamic_ncols=True, smoothing=0,
                bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}{postfix}]")
-    bar.set_postfix_str(f"{result.done}/{result.total} trials")
+    shown = SweepProgress(bar, out, specs, estimate, {s.label for s in specs} - running, cores)
+    shown.poll()
     start = time.perf_counter()
 
     def finished(label: str, summary: dict | None, error: BaseException | None):
@@ -268,12 +276,10 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
                 comp = " ".join(f"{k} {v:.3f}" for k, v in summary["competence"].items())
                 bar.write(f"done {label} ({summary['explore_seconds']:.0f} s): cells {cells}; "
                           f"median error {comp}")
-        bar.update(min(estimate[label], bar.total - bar.n))  # sums of floats may overshoot
-        failed = f", {len(result.failures)} failed" if result.failures else ""
-        bar.set_postfix_str(f"{result.done + len(result.failures)}/{result.total} trials{failed}")
+        shown.finished(label, failed=error is not None)
 
     try:
-        with _terminate_interrupts():
+        with _terminate_interrupts(), shown.polling() if progress else contextlib.nullcontext():
             if client is not None:
                 _run_dask(pending, out, client, retries, finished)
             elif workers == 1:

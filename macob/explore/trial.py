@@ -135,7 +135,7 @@ def _flat(config: dict) -> dict:
 def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
             out: str | Path | None = None, noise: float | None = None, dmp: str | None = None,
             checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY, interest_form: str = "code",
-            sigma_ratio: float = 0.01, progress: bool = False, wait: bool = False) -> Trial:
+            sigma_ratio: float = 0.01, progress=False, wait: bool = False) -> Trial:
     """Run (or resume, extend, heal, or just load) one trial and return it.
 
     arch: a paper architecture name ("RmB", "F-NN-RGB", ..., "M-LWLR-AMB")
@@ -146,6 +146,7 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
         iterations than asked or another configuration is refused; damaged chunks are dropped
         with the chunks after them and recomputed
     wait: if another process writes `out`, wait for it (else TrialLocked names it)
+    progress: True for a progress bar, or a function of the iteration count (see `run`)
     """
     arch = architecture(arch).name
     iterations, seed, checkpoint_every = int(iterations), int(seed), int(checkpoint_every)
@@ -185,7 +186,7 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
 
 
 def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, config: dict,
-                    checkpoint_every: int, progress: bool, stop: StopSignals) -> Trial:
+                    checkpoint_every: int, progress, stop: StopSignals) -> Trial:
     """explore() once the trial's lock is held: check, clean, heal, replay, run."""
     out, iterations = store.path, config["iterations"]
     if store.exists():
@@ -235,16 +236,21 @@ def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, con
 
 
 def run(explorer: Explorer, env: Environment, store: TrialStore, state: dict, iterations: int,
-        checkpoint_every: int, progress: bool, stop: StopSignals):
+        checkpoint_every: int, progress, stop: StopSignals):
     """The exploration loop, from state["iterations"] to `iterations`, with checkpoints; the
     interests recorded with a chunk are those `Explorer.settle` gives at its commit.
+
+    progress: True (a progress bar), False, or a function called with the iteration count
+    every 100 iterations and at the end (a sweep's worker reports to its sweep with it).
 
     A signal noted by `stop` ends it at the next whole iteration: the iterations done are
     committed with the RNG states after them, then TrialInterrupted is raised.
     """
     n_modules, dim = len(explorer.modules), env.sensory_dim
     start = state["iterations"]
-    bar = tqdm(total=iterations, initial=start, disable=not progress, unit="it",
+    notify = progress if callable(progress) else None
+    bar = tqdm(total=iterations, initial=start, disable=not progress or notify is not None,
+               unit="it",
                desc=f"{explorer.arch.name} {store.path.name}", mininterval=0.5)
     names = explorer.module_names
 
@@ -280,13 +286,17 @@ def run(explorer: Explorer, env: Environment, store: TrialStore, state: dict, it
             if filled == len(chunk["motor"]):
                 commit(chunk, filled, rng_states())
                 chunk, filled = buffers(min(checkpoint_every, iterations - t)), 0
-            if progress and t % 100 == 0:
+            if notify is not None and t % 100 == 0:
+                notify(t)
+            elif progress and t % 100 == 0:
                 bar.update(t - bar.n)
                 if t % 1000 == 0:
                     interests = explorer.interests()
                     top = np.argsort(-interests)[:3]
                     bar.set_postfix_str(" ".join(f"{names[i]}={interests[i]:.2e}" for i in top))
         bar.update(t - bar.n)
+        if notify is not None:
+            notify(t)
         if stop.signum is not None:
             if filled:
                 commit(chunk, filled, rng_states())
