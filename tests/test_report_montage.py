@@ -9,6 +9,7 @@ import pytest
 from macob.envs import make_env, render
 from macob.envs.probe import tool_commands
 from macob.report import montage
+from macob.report.key import KEY_HEIGHT, key_band
 
 
 @pytest.fixture(scope="module")
@@ -54,13 +55,17 @@ def test_the_montage_has_one_captioned_segment_per_discovery(tool_trial, tmp_pat
         assert ("(also moved: " in second) == bool(also)
     assert "magnetic stick" in " ".join(c[1] for c in written.captions)
     bands = [montage.caption_band(c, 320).astype(float) for c in written.captions]
+    key = key_band(env.scene, render.player(env).world.model, 320).astype(float)
     top = montage.CAPTION_HEIGHT
     with imageio.get_reader(written.path) as reader:
         assert reader.count_frames() == 195
         for k, start in enumerate(written.starts):
             for t in (start, start + 30, start + 64):            # lead, movement, hold
                 frame = reader.get_data(t)
-                assert frame.shape == (top + 240, 320, 3)
+                # the 2-D frame cropped 5 cm below the hand's reach, y from 1.65 to -1.05
+                # (2.7 of the camera's 3.2 m: 203 of 240 rows, made even), the key below
+                assert frame.shape == (top + 204 + KEY_HEIGHT, 320, 3)
+                assert np.abs(frame[-KEY_HEIGHT:].astype(float) - key).mean() < 4
                 distances = [np.abs(frame[:top].astype(float) - band).mean() for band in bands]
                 assert int(np.argmin(distances)) == k and distances[k] < 4, distances
         moving = [reader.get_data(t)[top:] for t in (5, 54)]

@@ -153,6 +153,8 @@ class Player:
 
     def __init__(self, scene):
         model = mujoco.MjModel.from_xml_path(str(scene.path))
+        if scene.dim == 3:
+            emphasise_arm(model, scene)
         self.scene = scene
         self.world = ToolWorld(scene, model, mujoco.MjData(model))
         self._renderers: dict[tuple[int, int], Offscreen] = {}
@@ -186,6 +188,43 @@ class Player:
             self.pose(trajectory, t)
             frames.append(renderer.render(self.world.data))
         return np.stack(frames)
+
+
+ARM_RADIUS_3D = 0.035   # m: the links' radius in 3-D frames (the simulated one is 0.02)
+TABLE_ALPHA_3D = 0.3    # the table's opacity in 3-D frames (an arm below it stays visible)
+
+
+def emphasise_arm(model: mujoco.MjModel, scene) -> None:
+    """Make the arm stand out in a spatial scene's frames, seen from the oblique camera: its
+    link capsules thicker (ARM_RADIUS_3D) and a geom named "table" more transparent. The model
+    is the renderer's own copy: the simulation is not changed."""
+    for joint in scene.arm.joints:
+        body = model.joint(joint).bodyid[0]
+        for geom in range(model.body_geomadr[body], model.body_geomadr[body]
+                          + model.body_geomnum[body]):
+            if model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_CAPSULE:
+                model.geom_size[geom, 0] = max(model.geom_size[geom, 0], ARM_RADIUS_3D)
+    table = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "table")
+    if table >= 0:
+        model.geom_rgba[table, 3] = min(model.geom_rgba[table, 3], TABLE_ALPHA_3D)
+
+
+def reach_rows(env, size) -> int:
+    """How many rows of a (width, height) frame of the scene's video camera to keep: for an
+    orthographic camera looking straight down (the 2-D scene's "top"), down to 5 cm below the
+    hand's lowest reach (the arm's base minus its length), so that the band no movement of the
+    hand can enter is cropped; for any other camera, all rows."""
+    model = player(env).world.model
+    camera = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, env.scene.camera)
+    height = int(size[1])
+    looks_down = np.allclose(model.cam_quat[camera], [1, 0, 0, 0])
+    if model.cam_projection[camera] != mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC or \
+            not looks_down or env.scene.dim != 2:
+        return height
+    fovy, centre = model.cam_fovy[camera], model.cam_pos[camera, 1]
+    lowest = env.scene.arm.base[1] - sum(env.scene.arm.lengths) - 0.05
+    rows = int(np.ceil((centre + fovy / 2 - lowest) / fovy * height))
+    return min(height, rows + rows % 2)   # even, for mp4
 
 
 _players: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()   # env -> its Player

@@ -4,8 +4,8 @@
 moved each tool and each object (the sticks and objects of the scene; the animals walk by
 themselves), re-executes it in `env` (the trial's environment without noise) and keeps it if it
 still moves that item there. `write_montage(env, segments, path)` renders every movement (50
-frames), holds its first and last frames a moment, draws its caption in a band above the frame,
-and writes one video.
+frames), holds its first and last frames a moment, draws its caption in a band above the frame
+and the colour key (macob.report.key) below it, and writes one video.
 """
 
 from __future__ import annotations
@@ -18,7 +18,8 @@ from matplotlib import font_manager
 from PIL import Image, ImageDraw, ImageFont
 
 from macob.envs.probe import moved, tool_items
-from macob.envs.render import write_video
+from macob.envs.render import player, reach_rows, write_video
+from macob.report.key import key_band
 
 MAX_SEGMENTS = 6
 CAPTION_HEIGHT = 56      # pixels of the caption band above each frame
@@ -105,15 +106,18 @@ def write_montage(env, segments: list[Segment], path, title: str, size=(640, 480
                   fps: float = 25, lead: float = 0.6, hold: float = 1.2) -> Written:
     """Render the segments one after the other into one captioned video (.mp4 or .gif).
 
-    size: (width, height) of the scene's part of a frame (the caption band is added above);
+    size: (width, height) of the scene's part of a frame (the caption band is added above, the
+    colour key below; a 2-D scene's frame is cropped below the hand's reach, `reach_rows`);
     each movement's first frame is shown for `lead` seconds and its last for `hold` seconds.
     """
     if not segments:
         raise ValueError("a montage needs at least one segment, got none")
     width, height = (int(v) for v in size)
+    rows = reach_rows(env, (width, height))
+    key = key_band(env.scene, player(env).world.model, width)
     parts, starts, lengths, captions = [], [], [], []
     for segment in segments:
-        frames = env.render_frames(segment.motor, size=(width, height))
+        frames = env.render_frames(segment.motor, size=(width, height))[:, :rows]
         frames = np.concatenate([np.repeat(frames[:1], round(lead * fps), axis=0), frames,
                                  np.repeat(frames[-1:], round(hold * fps), axis=0)])
         lines = caption(env.scene, segment, title)
@@ -121,6 +125,7 @@ def write_montage(env, segments: list[Segment], path, title: str, size=(640, 480
         starts.append(sum(lengths))
         lengths.append(len(frames))
         captions.append(lines)
-        parts.append(np.concatenate([band, frames], axis=1))
+        keys = np.broadcast_to(key, (len(frames), *key.shape))
+        parts.append(np.concatenate([band, frames, keys], axis=1))
     written = write_video(np.concatenate(parts), path, fps=fps)
     return Written(written, tuple(segments), tuple(starts), tuple(lengths), tuple(captions))
