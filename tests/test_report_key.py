@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from macob.envs import make_env, render
-from macob.report.key import KEY_HEIGHT, key_band, key_entries
+from macob.report.key import BACKGROUND, KEY_HEIGHT, key_band, key_entries
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +34,7 @@ def test_the_key_names_every_family_in_the_model_colours(env2d):
     pixels = {tuple(p) for p in band.reshape(-1, 3)}
     for _, _, colours in entries:
         assert set(colours) <= pixels   # every swatch is drawn
-    assert band[1:, -40:].std() == 0    # and fits in the width (row 0: the separating line)
+    assert (band[1:, -40:] == BACKGROUND).all()  # it fits in the width (row 0: a line)
 
 
 def test_the_2d_frame_is_cropped_below_the_hand_reach_and_3d_frames_are_not(env2d):
