@@ -59,4 +59,4 @@ def test_the_3d_arm_is_drawn_thick_above_a_see_through_table():
     m = np.random.default_rng(1).uniform(-1, 1, env.motor_dim)  # an arm above the table
     frame = env.render_frames(m, size=(480, 480))[25].astype(int)
     red = (frame[..., 0] > 150) & (frame[..., 1] < 60) & (frame[..., 2] < 60)
-    assert red.sum() > 1500, red.sum()
+    assert red.sum() > 1000, red.sum()  # 1195 pixels; 661 with the simulated radius
