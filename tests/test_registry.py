@@ -91,3 +91,8 @@ def test_the_tutorial_architecture_runs_in_a_study_beside_amb(tmp_path):
         assert (trial.interests[-1] > 0).all()  # every module was chosen with a goal
     amb = macob.load_trial(tmp_path / "runs" / "M-NN-AMB/noise-0/trial-000")
     assert not np.array_equal(amb.interests, trial.interests)
+
+
+def test_the_tutorial_shows_the_example_module_as_it_is():
+    code = (ROOT / "examples" / "competence_babbling.py").read_text().split('"""', 2)[2].strip()
+    assert f"```python\n{code}\n```" in (ROOT / "docs" / "architectures.md").read_text()

@@ -1,7 +1,8 @@
 """Every number in a results document's tables comes from the committed CSVs of its run.
 
-    README.md's headline table        docs/results/iros2016-tenth/table1.csv, table2.csv
     docs/results/quick.md's claims    docs/results/quick/mannwhitney.csv (the quick run's report)
+
+(README.md's headline table against docs/results/iros2016-tenth/: tests/test_docs.py.)
 
 A document's table is found by its header; each row is compared, cell by cell, with the value
 the CSV gives, formatted as the document formats it.
@@ -43,32 +44,12 @@ def read_csv(path: Path) -> list[dict]:
         return list(csv.DictReader(file))
 
 
-def noise_word(noise: str) -> str:
-    return "no" if float(noise) == 0 else f"{float(noise):g}"
-
-
 def p_text(p: float) -> str:
     """A p-value as the documents write it: 3 decimals from 0.001, else 1 significant digit
     and an exponent; "< 1e-300" for 0 (below double precision)."""
     if p == 0:
         return "< 1e-300"
     return f"{p:.3f}" if p >= 0.001 else f"{p:.1e}"
-
-
-HEADLINE = ["architecture", "noise", "trials", "Table I cells: macob", "paper",
-            "Table II NN error: macob", "paper"]
-
-
-def test_the_readme_headline_table_is_the_tenth_study_csvs():
-    run = RESULTS / "iros2016-tenth"
-    table1 = {r["condition"]: r for r in read_csv(run / "table1.csv")}
-    table2 = {r["condition"]: r for r in read_csv(run / "table2.csv")}
-    rows = table_with(ROOT / "README.md", HEADLINE)
-    expected = [[r["architecture"], noise_word(r["noise"]), r["trials"],
-                 str(int(float(r["median"]))), str(int(float(r["paper_median"]))),
-                 f"{float(table2[c]['NN']):.3f}", f"{float(table2[c]['paper_NN']):.3f}"]
-                for c, r in table1.items()]
-    assert rows == expected
 
 
 CENTRAL = ["table", "claim", "noise", "weakest pair: p (pooled)", "smallest p possible",
