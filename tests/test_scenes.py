@@ -8,10 +8,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import imageio.v2 as imageio
 import numpy as np
 import pytest
 
 from macob.conditions import ConditionsError, parse_study
+from macob.envs import make_env, render
 from macob.explore.store import load_trial
 from macob.scene import scene_sha256
 
@@ -27,8 +29,6 @@ def macob(*args, cwd=None):
 
 
 def test_the_example_scene_has_one_more_object_than_the_2d_scene():
-    from macob import make_env
-
     base, extra = make_env("reference"), make_env("reference", scene=str(SCENE))
     assert extra.sensory_dim == base.sensory_dim + 6
     assert [n for n in extra.layout.names if n not in base.layout.names] == ["magnetic4"]
@@ -124,3 +124,19 @@ def test_a_condition_overrides_the_study_scene():
                                             "scene": "tool_arm_2d"}]}
     first, second = parse_study(data, "s.toml", base=EXAMPLES).conditions
     assert (first.scene, second.scene) == (str(SCENE), "tool_arm_2d")
+
+
+def test_render_draws_the_scene_given(tmp_path):
+    try:
+        render.render_frames(make_env("mujoco"), np.zeros(12), size=(16, 16))
+    except render.RenderError as error:
+        pytest.skip(f"no headless OpenGL here: {error}")
+    for name, scene in (("plain", []), ("extra", ["--scene", SCENE])):
+        ran = macob("render", "--random", 0, "--size", 160, "--out", tmp_path / f"{name}.png",
+                    *scene)
+        assert ran.returncode == 0, ran.stderr
+    plain, extra = (imageio.imread(tmp_path / f"{n}.png").astype(int) for n in ("plain", "extra"))
+    # magnetic4 at (0, 1.35): the top camera sees y in [-1.55, 1.65], x in [-1.6, 1.6]
+    row, column = int((1.65 - 1.35) / 3.2 * 160), 80
+    assert (plain[row, column] > 200).all()                       # the floor, nearly white
+    assert extra[row, column, 2] > 150 > extra[row, column, 0]    # the magnetic object's blue
