@@ -169,7 +169,7 @@ TRIAL_SETTINGS = {
     "sigma_ratio": ("float", _non_negative, "a number >= 0"),
     "scene": ("scene", None),
 }
-STUDY_KEYS = ("name", "description", "seed", "imports", *TRIAL_SETTINGS)
+STUDY_KEYS = ("name", "description", "seed", *TRIAL_SETTINGS, "imports")
 EVALUATION_KEYS = ("goals", "models", "checkpoints")
 GRID_KEYS = ("architectures", "noise")
 CONDITION_KEYS = ("arch", "noise", "name", *TRIAL_SETTINGS)
