@@ -15,6 +15,7 @@ from macob import version
 from macob.atomic import read_json
 from macob.dmp import DEFAULT_VARIANT
 from macob.envs import BACKENDS, make_env
+from macob.envs.render import write_png, write_video
 from macob.evaluate.competence import evaluate_trial
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
 from macob.explore.architectures import ARCHITECTURES
@@ -22,6 +23,7 @@ from macob.explore.relink import relink_scene
 from macob.explore.store import TrialStore
 from macob.explore.trial import DEFAULT_CHECKPOINT_EVERY, TrialInterrupted, explore
 from macob.report import main_summary, write_report
+from macob.report.key import with_key
 from macob.sweep import SweepInterrupted, sweep
 
 
@@ -140,12 +142,14 @@ def cmd_render(args) -> int:
     motor = env.check_motor(parse_motor(args, env.motor_dim), batch=False)
     out = Path(args.out)
     size = (args.size, args.size)
-    if out.suffix.lower() == ".png":
-        env.render_png(motor, out, step=-1, size=size)
-    elif out.suffix.lower() in (".mp4", ".gif"):
-        env.render_video(motor, out, fps=args.fps, size=size)
-    else:
+    if out.suffix.lower() not in (".png", ".mp4", ".gif"):
         raise CommandError(f"--out must end in .mp4, .gif or .png, got {out.name!r}")
+    frames = env.render_frames(motor, size=size)
+    frames = frames if args.no_key else with_key(env, frames)
+    if out.suffix.lower() == ".png":
+        write_png(frames[-1], out)
+    else:
+        write_video(frames, out, fps=args.fps)
     print(f"wrote {out}")
     return 0
 
@@ -250,6 +254,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output file: .mp4, .gif or .png")
     p.add_argument("--fps", type=int, default=25, help="frames per second of a video")
     p.add_argument("--size", type=int, default=480, help="frame width and height in pixels")
+    p.add_argument("--no-key", action="store_true",
+                   help="no colour key below the frame (what each colour and shape is)")
     p.set_defaults(func=cmd_render)
 
     p = commands.add_parser("evaluate", help="competence of one trial (Table II measure)")

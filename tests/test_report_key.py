@@ -1,5 +1,11 @@
 """The videos' colour key, the 2-D frame's crop below the hand's reach, the 3-D arm's emphasis."""
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import imageio.v2 as imageio
 import mujoco
 import numpy as np
 import pytest
@@ -60,3 +66,23 @@ def test_the_3d_arm_is_drawn_thick_above_a_see_through_table():
     frame = env.render_frames(m, size=(480, 480))[25].astype(int)
     red = (frame[..., 0] > 150) & (frame[..., 1] < 60) & (frame[..., 2] < 60)
     assert red.sum() > 1000, red.sum()  # 1195 pixels; 661 with the simulated radius
+
+
+def test_macob_render_puts_the_key_below_a_3d_frame(tmp_path):
+    env = make_env("mujoco-3d", seed=0)
+    try:
+        model = render.player(env).world.model
+    except render.RenderError as error:
+        pytest.skip(f"no headless OpenGL here: {error}")
+    root = Path(__file__).resolve().parent.parent
+    for name, extra in (("key", []), ("plain", ["--no-key"])):
+        ran = subprocess.run([sys.executable, "-m", "macob", "render", "--env", "mujoco-3d",
+                              "--random", "1", "--size", "240", "--out", str(tmp_path / name)
+                              + ".png", *extra], capture_output=True, text=True, timeout=300,
+                             env={**os.environ, "PYTHONPATH": str(root)})
+        assert ran.returncode == 0, ran.stderr
+    keyed = imageio.imread(tmp_path / "key.png")
+    plain = imageio.imread(tmp_path / "plain.png")
+    assert plain.shape == (240, 240, 3) and keyed.shape == (240 + KEY_HEIGHT, 240, 3)
+    assert np.array_equal(keyed[:240], plain)
+    assert np.array_equal(keyed[240:], key_band(env.scene, model, 240))

@@ -302,8 +302,13 @@ def render_png(env, m, path, step: int = -1, size=(480, 480),
     steps = len(trajectory.gripper)
     if not -steps <= step < steps:
         raise ValueError(f"step must be in [-{steps}, {steps - 1}], got {step}")
-    frame = player(env).frames(trajectory, size, steps=[step % steps], camera=camera)[0]
-    return write_with(path, lambda tmp: imageio.imwrite(tmp, frame, format="PNG"))
+    return write_png(player(env).frames(trajectory, size, steps=[step % steps], camera=camera)[0],
+                     path)
+
+
+def write_png(frame: np.ndarray, path) -> Path:
+    """Write one frame (height, width, 3) uint8 as a PNG, atomically."""
+    return write_with(Path(path), lambda tmp: imageio.imwrite(tmp, frame, format="PNG"))
 
 
 class RenderMixin:

@@ -17,6 +17,7 @@ import numpy as np
 from matplotlib import font_manager
 from PIL import Image, ImageDraw, ImageFont
 
+from macob.envs.render import player
 from macob.scene import KIND_LABELS, KINDS
 
 KEY_HEIGHT = 30     # pixels of the key band
@@ -81,3 +82,10 @@ def key_band(scene, model: mujoco.MjModel, width: int, height: int = KEY_HEIGHT)
         draw.text((x + 1, top - 1), label, fill=(25, 25, 25), font=font)
         x += 4 + font.getlength(label) + 16
     return np.asarray(image)
+
+
+def with_key(env, frames: np.ndarray) -> np.ndarray:
+    """Frames (T, height, width, 3) uint8 of `env`'s scene with its colour key below:
+    (T, height + KEY_HEIGHT, width, 3)."""
+    key = key_band(env.scene, player(env).world.model, frames.shape[2])
+    return np.concatenate([frames, np.broadcast_to(key, (len(frames), *key.shape))], axis=1)

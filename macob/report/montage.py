@@ -18,8 +18,8 @@ from matplotlib import font_manager
 from PIL import Image, ImageDraw, ImageFont
 
 from macob.envs.probe import moved, tool_items
-from macob.envs.render import player, reach_rows, write_video
-from macob.report.key import key_band
+from macob.envs.render import reach_rows, write_video
+from macob.report.key import with_key
 
 MAX_SEGMENTS = 6
 CAPTION_HEIGHT = 56      # pixels of the caption band above each frame
@@ -114,7 +114,6 @@ def write_montage(env, segments: list[Segment], path, title: str, size=(640, 480
         raise ValueError("a montage needs at least one segment, got none")
     width, height = (int(v) for v in size)
     rows = reach_rows(env, (width, height))
-    key = key_band(env.scene, player(env).world.model, width)
     parts, starts, lengths, captions = [], [], [], []
     for segment in segments:
         frames = env.render_frames(segment.motor, size=(width, height))[:, :rows]
@@ -125,7 +124,6 @@ def write_montage(env, segments: list[Segment], path, title: str, size=(640, 480
         starts.append(sum(lengths))
         lengths.append(len(frames))
         captions.append(lines)
-        keys = np.broadcast_to(key, (len(frames), *key.shape))
-        parts.append(np.concatenate([band, frames, keys], axis=1))
+        parts.append(np.concatenate([band, with_key(env, frames)], axis=1))
     written = write_video(np.concatenate(parts), path, fps=fps)
     return Written(written, tuple(segments), tuple(starts), tuple(lengths), tuple(captions))
