@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from macob.envs import make_env, render
-from macob.report.key import BACKGROUND, KEY_HEIGHT, key_band, key_entries
+from macob.report.key import BACKGROUND, LINE_HEIGHT, key_band, key_entries
 
 
 @pytest.fixture(scope="module")
@@ -28,15 +28,15 @@ def test_the_key_names_every_family_in_the_model_colours(env2d):
     model = render.player(env2d).world.model
     entries = key_entries(env2d.scene, model)
     assert [(label, shape) for label, shape, _ in entries] == [
-        ("arm", "bar"), ("magnetic: stick, objects", "square"),
-        ("hook-and-loop: stick, objects", "square"), ("static objects", "square"),
-        ("animals (ovals): cat, dog", "oval")]
+        ("arm", "bar"), ("magnetic", "square"), ("hook-and-loop", "square"),
+        ("static", "square"), ("animals (ovals)", "oval")]
     # models/tool_arm_2d.xml: links 0.8 0.12 0.1, magnetic 0.12 0.35 0.85, hook-and-loop
     # 0.15 0.65 0.2, static 0.05 0.05 0.05, cat 0.95 0.55 0.1, dog 0.6 0.3 0.1 (float32 x 255)
     assert [c for _, _, c in entries] == [[(204, 31, 26)], [(31, 89, 217)], [(38, 166, 51)],
                                           [(13, 13, 13)], [(242, 140, 26), (153, 76, 26)]]
     band = key_band(env2d.scene, model, 640)
-    assert band.shape == (KEY_HEIGHT, 640, 3) and band.dtype == np.uint8
+    assert band.shape == (LINE_HEIGHT + 2, 640, 3) and band.dtype == np.uint8   # one line
+    assert key_band(env2d.scene, model, 320).shape == (2 * LINE_HEIGHT + 2, 320, 3)  # two
     pixels = {tuple(p) for p in band.reshape(-1, 3)}
     for _, _, colours in entries:
         assert set(colours) <= pixels   # every swatch is drawn
@@ -83,6 +83,6 @@ def test_macob_render_puts_the_key_below_a_3d_frame(tmp_path):
         assert ran.returncode == 0, ran.stderr
     keyed = imageio.imread(tmp_path / "key.png")
     plain = imageio.imread(tmp_path / "plain.png")
-    assert plain.shape == (240, 240, 3) and keyed.shape == (240 + KEY_HEIGHT, 240, 3)
-    assert np.array_equal(keyed[:240], plain)
-    assert np.array_equal(keyed[240:], key_band(env.scene, model, 240))
+    key = key_band(env.scene, model, 240)
+    assert plain.shape == (240, 240, 3) and keyed.shape == (240 + len(key), 240, 3)
+    assert np.array_equal(keyed[:240], plain) and np.array_equal(keyed[240:], key)

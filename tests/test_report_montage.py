@@ -9,7 +9,7 @@ import pytest
 from macob.envs import make_env, render
 from macob.envs.probe import tool_commands
 from macob.report import montage
-from macob.report.key import KEY_HEIGHT, key_band
+from macob.report.key import key_band
 
 
 @pytest.fixture(scope="module")
@@ -64,8 +64,8 @@ def test_the_montage_has_one_captioned_segment_per_discovery(tool_trial, tmp_pat
                 frame = reader.get_data(t)
                 # the 2-D frame cropped 5 cm below the hand's reach, y from 1.65 to -1.05
                 # (2.7 of the camera's 3.2 m: 203 of 240 rows, made even), the key below
-                assert frame.shape == (top + 204 + KEY_HEIGHT, 320, 3)
-                assert np.abs(frame[-KEY_HEIGHT:].astype(float) - key).mean() < 4
+                assert frame.shape == (top + 204 + len(key), 320, 3)
+                assert np.abs(frame[-len(key):].astype(float) - key).mean() < 4
                 distances = [np.abs(frame[:top].astype(float) - band).mean() for band in bands]
                 assert int(np.argmin(distances)) == k and distances[k] < 4, distances
         moving = [reader.get_data(t)[top:] for t in (5, 54)]
