@@ -9,6 +9,7 @@ import pytest
 
 import macob
 from macob.conditions import ConditionsError, load_study, parse_study
+from macob.explore.plugins import import_plugin
 from macob.explore.registry import ARCHITECTURES, CHOOSERS, architecture
 from macob.sweep import sweep
 
@@ -96,3 +97,20 @@ def test_the_tutorial_architecture_runs_in_a_study_beside_amb(tmp_path):
 def test_the_tutorial_shows_the_example_module_as_it_is():
     code = (ROOT / "examples" / "competence_babbling.py").read_text().split('"""', 2)[2].strip()
     assert f"```python\n{code}\n```" in (ROOT / "docs" / "architectures.md").read_text()
+
+
+def test_an_interest_model_without_update_many_works_unread_and_across_a_resume(tmp_path):
+    plugin = import_plugin(str(ROOT / "examples" / "competence_babbling.py"))
+    assert not hasattr(plugin.CompetenceInterest, "update_many")
+    macob.register_architecture("M-NN-CRMB", modular=True, model="NN", choice="random",
+                                interest="competence")
+    assert not architecture("M-NN-CRMB").reads_interest   # its updates wait for the commit
+    whole = macob.explore(arch="M-NN-CRMB", iterations=600, seed=3, out=tmp_path / "whole",
+                          checkpoint_every=200)
+    macob.explore(arch="M-NN-CRMB", iterations=300, seed=3, out=tmp_path / "parts",
+                  checkpoint_every=200)
+    parts = macob.explore(arch="M-NN-CRMB", iterations=600, seed=3, out=tmp_path / "parts",
+                          checkpoint_every=200)
+    for name in ("motor", "sensory", "module_index", "interests"):
+        assert np.array_equal(getattr(whole, name), getattr(parts, name)), name
+    assert whole.interests[-1].max() > 0

@@ -9,8 +9,10 @@ choosers, and the architectures that combine them, each by name.
 A sensorimotor model learns (motor, outcome) pairs (`record_outcome(s)` after the shared motor
 memory got m, `update_many(M, S)`) and inverts a goal (`inverse(goal) -> m`, raising
 `NotBootstrapped` without enough data); an interest model has `update(goal, outcome)` and a
-float `interest`. The paper's models and choosers are registered here; its seven architectures
-in `macob.explore.architectures`. A study's TOML reaches a registered name after importing the
+float `interest`, and may have `update_many(goals, outcomes) -> interests (n,)`, the same
+updates in one batch (used where the chooser does not read the interests, and on resume).
+The paper's models and choosers are registered here; its seven architectures in
+`macob.explore.architectures`. A study's TOML reaches a registered name after importing the
 module that registers it (`[study] imports`, `macob.explore.plugins`).
 """
 
