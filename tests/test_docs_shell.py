@@ -31,12 +31,12 @@ NOT_HERE = {
     ("README.md", "python3.11 -m venv .venv && .venv/bin/pip install '.[test]' && .venv/bin/"
                   "python -m pytest -q"):
         "the test suite itself: .ci/run runs exactly this command",
-    ("docs/rl.md", "pip install 'macob[rl]'          # macob + gymnasium (dm_control and dm_env "
-                   "come with macob)"):
-        "an install into the running environment from the package index; .ci/run installs the "
+    ("docs/rl.md", "pip install '.[rl]'               # from a checkout: macob + gymnasium "
+                   "(dm_control and dm_env come with macob)"):
+        "an install into the running environment; .ci/run installs the "
         "extras ('.[test]' holds rl's gymnasium and the cluster extra)",
-    ("docs/study.md", "pip install 'macob[cluster]'"):
-        "an install into the running environment from the package index; .ci/run installs the "
+    ("docs/study.md", "pip install '.[cluster]'          # from a checkout of macob"):
+        "an install into the running environment; .ci/run installs the "
         "cluster extra ('.[test]' holds it)",
 }
 

@@ -40,6 +40,7 @@ from macob.explore.store import (
     trial_of,
 )
 from macob.learning.interest import FORMS
+from macob.scene import scene_record
 
 DEFAULT_CHECKPOINT_EVERY = 2000
 PACKAGES = ("macob", "numpy", "scipy", "scikit-learn", "mujoco", "dm-control")
@@ -99,8 +100,11 @@ def check_writable(out: Path):
 
 
 def trial_config(arch: str, env: Environment, iterations: int, seed: int, explorer: Explorer,
-                 interest_form: str, sigma_ratio: float, checkpoint_every: int) -> dict:
-    return {"arch": arch, "env": env.config(), "iterations": iterations, "seed": seed,
+                 interest_form: str, sigma_ratio: float, checkpoint_every: int,
+                 out: Path) -> dict:
+    """A trial's config.json; its scene as `scene_record` relative to the trial directory."""
+    env_config = env.config() | scene_record(env.scene.path, out)
+    return {"arch": arch, "env": env_config, "iterations": iterations, "seed": seed,
             "interest_form": interest_form, "sigma_ratio": sigma_ratio,
             "modules": explorer.module_names, "motor_dim": env.motor_dim,
             "sensory_dim": env.sensory_dim, "checkpoint_every": checkpoint_every,
@@ -112,9 +116,11 @@ def config_conflicts(stored: dict, wanted: dict, partial: bool = False) -> list[
     one "key stored-value (wanted value)" per differing key, the environment's keys by their own
     names ("noise 0.0 (wanted 0.1)"). The keys are those of both, or those of `wanted` alone when
     it is `partial` (what a sweep knows before it builds an environment); NEUTRAL_KEYS never
-    differ."""
+    differ, nor the scene's path when both name a scene file by its hash."""
     have, want = _flat(stored), _flat(wanted)
     keys = (set(want) if partial else set(have) | set(want)) - set(NEUTRAL_KEYS)
+    if "scene_sha256" in have and "scene_sha256" in want:
+        keys.discard("scene")
     return [f"{k} {have.get(k)!r} (wanted {want.get(k)!r})" for k in sorted(keys)
             if have.get(k) != want.get(k)]
 
@@ -129,7 +135,7 @@ def _flat(config: dict) -> dict:
 def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
             out: str | Path | None = None, noise: float | None = None, dmp: str | None = None,
             checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY, interest_form: str = "code",
-            sigma_ratio: float = 0.01, progress: bool = False, wait: bool = False) -> Trial:
+            sigma_ratio: float = 0.01, progress=False, wait: bool = False) -> Trial:
     """Run (or resume, extend, heal, or just load) one trial and return it.
 
     arch: a paper architecture name ("RmB", "F-NN-RGB", ..., "M-LWLR-AMB")
@@ -140,6 +146,7 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
         iterations than asked or another configuration is refused; damaged chunks are dropped
         with the chunks after them and recomputed
     wait: if another process writes `out`, wait for it (else TrialLocked names it)
+    progress: True for a progress bar, or a function of the iteration count (see `run`)
     """
     arch = architecture(arch).name
     iterations, seed, checkpoint_every = int(iterations), int(seed), int(checkpoint_every)
@@ -161,7 +168,7 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
                         interest_form=interest_form, sigma_ratio=sigma_ratio)
     env.reset_rng(env_seed)
     config = trial_config(arch, env, iterations, seed, explorer, interest_form, sigma_ratio,
-                          checkpoint_every)
+                          checkpoint_every, out)
     store = TrialStore(out)
     with StopSignals() as stop:
         try:
@@ -179,7 +186,7 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
 
 
 def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, config: dict,
-                    checkpoint_every: int, progress: bool, stop: StopSignals) -> Trial:
+                    checkpoint_every: int, progress, stop: StopSignals) -> Trial:
     """explore() once the trial's lock is held: check, clean, heal, replay, run."""
     out, iterations = store.path, config["iterations"]
     if store.exists():
@@ -194,8 +201,9 @@ def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, con
             raise TrialConfigError(
                 f"{out} holds {have} iterations, more than the {iterations} asked; ask for "
                 f"--iterations {have} or more (load_trial reads it), or choose another directory")
-        if stored["iterations"] != iterations:
-            store.write_config({**stored, "iterations": iterations})
+        moved = {**stored, "iterations": iterations, "env": stored["env"] | config["env"]}
+        if moved != stored:  # a longer trial, or its scene file found at another path
+            store.write_config(moved)
     elif out.exists() and any(not is_stray_tmp(p) for p in out.iterdir()):
         raise TrialConfigError(f"{out} exists and is not a trial directory; "
                                "choose an empty or new directory")
@@ -228,16 +236,21 @@ def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, con
 
 
 def run(explorer: Explorer, env: Environment, store: TrialStore, state: dict, iterations: int,
-        checkpoint_every: int, progress: bool, stop: StopSignals):
+        checkpoint_every: int, progress, stop: StopSignals):
     """The exploration loop, from state["iterations"] to `iterations`, with checkpoints; the
     interests recorded with a chunk are those `Explorer.settle` gives at its commit.
+
+    progress: True (a progress bar), False, or a function called with the iteration count
+    every 100 iterations and at the end (a sweep's worker reports to its sweep with it).
 
     A signal noted by `stop` ends it at the next whole iteration: the iterations done are
     committed with the RNG states after them, then TrialInterrupted is raised.
     """
     n_modules, dim = len(explorer.modules), env.sensory_dim
     start = state["iterations"]
-    bar = tqdm(total=iterations, initial=start, disable=not progress, unit="it",
+    notify = progress if callable(progress) else None
+    bar = tqdm(total=iterations, initial=start, disable=not progress or notify is not None,
+               unit="it",
                desc=f"{explorer.arch.name} {store.path.name}", mininterval=0.5)
     names = explorer.module_names
 
@@ -273,13 +286,17 @@ def run(explorer: Explorer, env: Environment, store: TrialStore, state: dict, it
             if filled == len(chunk["motor"]):
                 commit(chunk, filled, rng_states())
                 chunk, filled = buffers(min(checkpoint_every, iterations - t)), 0
-            if progress and t % 100 == 0:
+            if notify is not None and t % 100 == 0:
+                notify(t)
+            elif progress and t % 100 == 0:
                 bar.update(t - bar.n)
                 if t % 1000 == 0:
                     interests = explorer.interests()
                     top = np.argsort(-interests)[:3]
                     bar.set_postfix_str(" ".join(f"{names[i]}={interests[i]:.2e}" for i in top))
         bar.update(t - bar.n)
+        if notify is not None:
+            notify(t)
         if stop.signum is not None:
             if filled:
                 commit(chunk, filled, rng_states())
