@@ -46,6 +46,7 @@ from macob.envs import BACKENDS
 from macob.explore.architectures import ARCHITECTURES
 from macob.learning import MODELS
 from macob.learning.interest import FORMS
+from macob.limits import MAX_ITERATIONS, MAX_NOISE, MAX_SIGMA_RATIO, MAX_STUDY_TRIALS, MAX_TRIALS
 
 MAX_GOALS = 1000
 TRIAL_DIR = "trial-{index:03d}"
@@ -137,20 +138,27 @@ def _positive_int(v):
     return v >= 1
 
 
+def _in(low, high):
+    """A check that a number is in [low, high] (NaN is not; no float conversion of an int)."""
+    return lambda v: low <= v <= high
+
+
 def _non_negative(v):
     return math.isfinite(v) and v >= 0
 
 
+_ITERATIONS = f"an integer in 1..{MAX_ITERATIONS:,}"
+_NOISE = _in(0.0, MAX_NOISE), f"a number in [0, {MAX_NOISE:g}] (stick-angle std, units of pi)"
 # Trial settings: key -> ("str", the valid choices) or (kind, check, what is expected). [study]
 # sets them for all conditions, a [[condition]] may override them.
 TRIAL_SETTINGS = {
     "env": ("str", tuple(BACKENDS)),
     "dmp": ("str", VARIANTS),
-    "trials": ("int", _positive_int, "an integer >= 1"),
-    "iterations": ("int", _positive_int, "an integer >= 1"),
-    "checkpoint_every": ("int", _positive_int, "an integer >= 1"),
+    "trials": ("int", _in(1, MAX_TRIALS), f"an integer in 1..{MAX_TRIALS:,}"),
+    "iterations": ("int", _in(1, MAX_ITERATIONS), _ITERATIONS),
+    "checkpoint_every": ("int", _in(1, MAX_ITERATIONS), _ITERATIONS),
     "interest_form": ("str", tuple(FORMS)),
-    "sigma_ratio": ("float", _non_negative, "a number >= 0"),
+    "sigma_ratio": ("float", _in(0.0, MAX_SIGMA_RATIO), f"a number in [0, {MAX_SIGMA_RATIO:g}]"),
 }
 STUDY_KEYS = ("name", "description", "seed", *TRIAL_SETTINGS)
 EVALUATION_KEYS = ("goals", "models", "checkpoints")
@@ -245,7 +253,7 @@ def parse_study(data: dict, source: str = "<conditions>") -> Study:
         noises = c.array(grid["noise"], "[grid] noise")
         for arch in archs:
             c.choice(arch, "[grid] architectures", ARCHITECTURES)
-        noises = [c.number(v, "[grid] noise") for v in noises]
+        noises = [c.number(v, "[grid] noise", *_NOISE) for v in noises]
         for arch in archs:
             for noise in noises:
                 specs.append((arch, noise, None, {}, "[grid]"))
@@ -259,7 +267,7 @@ def parse_study(data: dict, source: str = "<conditions>") -> Study:
             c.fail(f"{where} arch", f"missing; valid architectures: "
                    f"{', '.join(ARCHITECTURES)}")
         arch = c.choice(table["arch"], f"{where} arch", ARCHITECTURES)
-        noise = c.number(table.get("noise", 0.0), f"{where} noise")
+        noise = c.number(table.get("noise", 0.0), f"{where} noise", *_NOISE)
         cname = table.get("name")
         if cname is not None:
             cname = c.string(cname, f"{where} name")
@@ -281,6 +289,10 @@ def parse_study(data: dict, source: str = "<conditions>") -> Study:
         seen[cname] = where
         built.append(Condition(name=cname, arch=arch, noise=noise,
                                **{**defaults, **overrides}))
+    total = sum(condition.trials for condition in built)
+    if total > MAX_STUDY_TRIALS:
+        c.fail("conditions", f"{total:,} trials in all; a study holds at most "
+               f"{MAX_STUDY_TRIALS:,} (split it into several)")
     return Study(name=name, conditions=tuple(built), evaluation=evaluation,
                  description=description, seed=seed)
 
@@ -306,10 +318,12 @@ def _evaluation(c: _Checker, table) -> Evaluation:
 def load_study(path: str | Path) -> Study:
     """Read and validate a conditions file (TOML)."""
     path = Path(path)
+    if path.is_dir():
+        raise ConditionsError(f"{path} is a directory, not a conditions file (TOML)")
     if not path.is_file():
         raise ConditionsError(f"conditions file not found: {path}")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    try:  # utf-8-sig: a byte-order mark, as some Windows editors write, is not TOML's concern
+        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))
     except UnicodeDecodeError as error:
         raise ConditionsError(f"{path}: not a TOML text file (byte {error.start} is not "
                               "UTF-8)") from None

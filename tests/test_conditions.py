@@ -94,10 +94,29 @@ iterations = 20
     (MINIMAL.replace('"RmB"', '"RMB"'), "[grid] architectures",
      "unknown value 'RMB'; valid choices: RmB, F-NN-RGB, F-LWLR-RGB, M-NN-RMB, M-NN-AMB, "
      "M-LWLR-RMB, M-LWLR-AMB"),
-    (MINIMAL.replace("trials = 2", "trials = 0"), "[study] trials", "an integer >= 1, got 0"),
+    (MINIMAL.replace("trials = 2", "trials = 0"), "[study] trials",
+     "an integer in 1..10,000, got 0"),
     (MINIMAL.replace("trials = 2", 'trials = "2"'), "[study] trials",
-     "an integer >= 1, got '2'"),
-    (MINIMAL.replace("[0.0, 0.1]", "[0.0, -0.1]"), "[grid] noise", "a number >= 0, got -0.1"),
+     "an integer in 1..10,000, got '2'"),
+    (MINIMAL.replace("trials = 2", "trials = 1000000000"), "[study] trials",
+     "an integer in 1..10,000, got 1000000000"),
+    (MINIMAL.replace("trials = 2", "trials = 2.0"), "[study] trials",
+     "an integer in 1..10,000, got 2.0"),
+    (MINIMAL.replace("iterations = 50", "iterations = 12345678901234567890123456"),
+     "[study] iterations", "an integer in 1..10,000,000, got 12345678901234567890123456"),
+    (MINIMAL.replace("iterations = 50", "iterations = 50\ncheckpoint_every = 0"),
+     "[study] checkpoint_every", "an integer in 1..10,000,000, got 0"),
+    (MINIMAL.replace("iterations = 50", "iterations = 50\nsigma_ratio = inf"),
+     "[study] sigma_ratio", "a number in [0, 1], got inf"),
+    (MINIMAL.replace("iterations = 50", "iterations = 50\nsigma_ratio = nan"),
+     "[study] sigma_ratio", "a number in [0, 1], got nan"),
+    (MINIMAL.replace("[0.0, 0.1]", "[0.0, -0.1]"), "[grid] noise",
+     "a number in [0, 10] (stick-angle std, units of pi), got -0.1"),
+    (MINIMAL.replace("[0.0, 0.1]", "[0.0, 1e308]"), "[grid] noise",
+     "a number in [0, 10] (stick-angle std, units of pi), got 1e+308"),
+    (MINIMAL + "".join(f'[[condition]]\narch = "RmB"\nname = "c{i}"\ntrials = 10000\n'
+                       for i in range(10)), "conditions",
+     "100,008 trials in all; a study holds at most 100,000"),
     (MINIMAL.replace('name = "mini"', 'name = "mini"\nenv = "gazebo"'), "[study] env",
      "unknown value 'gazebo'; valid choices: reference, mujoco"),
     (MINIMAL.replace('name = "mini"', 'name = "mini"\ndmp = "C"'), "[study] dmp",
@@ -130,6 +149,8 @@ def test_mistakes_are_one_clear_error(tmp_path, text, where, expected):
 def test_unreadable_files(tmp_path):
     with pytest.raises(ConditionsError, match="conditions file not found"):
         load_study(tmp_path / "missing.toml")
+    with pytest.raises(ConditionsError, match=f"{tmp_path} is a directory, not a conditions"):
+        load_study(tmp_path)
     path = write(tmp_path, "[study\nname = 1")
     with pytest.raises(ConditionsError, match=f"{path}: invalid TOML"):
         load_study(path)
@@ -141,8 +162,15 @@ def test_cli_reports_a_bad_file_in_one_line(tmp_path, capsys):
     path = write(tmp_path, MINIMAL.replace("trials = 2", "trials = -3"))
     assert main(["sweep", str(path), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip()
-    assert err == f"macob: error: {path}: [study] trials: must be an integer >= 1, got -3"
+    assert err == f"macob: error: {path}: [study] trials: must be an integer in 1..10,000, got -3"
     assert not (tmp_path / "out").exists()
+
+
+def test_a_byte_order_mark_is_read(tmp_path):
+    """Windows editors may start a UTF-8 file with a BOM (EF BB BF): the same study."""
+    plain = load_study(write(tmp_path, MINIMAL))
+    (tmp_path / "bom.toml").write_bytes(b"\xef\xbb\xbf" + MINIMAL.encode())
+    assert load_study(tmp_path / "bom.toml").trials() == plain.trials()
 
 
 def test_parse_study_without_a_file():

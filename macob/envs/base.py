@@ -18,6 +18,7 @@ import numpy as np
 from macob.arrays import finite_array
 from macob.dmp import DEFAULT_VARIANT, check_variant, rollout_many
 from macob.layout import SensoryLayout, layout_of
+from macob.limits import MAX_NOISE, check_float
 from macob.scene import Scene, scene_name
 
 
@@ -61,9 +62,7 @@ class Environment(ABC):
                 f"the {self.name!r} environment simulates {' or '.join(map(str, self.space_dims))}"
                 f"-D scenes; {scene.path.name} is {scene.dim}-D (space_dim {scene.dim}): use "
                 f"make_env('mujoco', scene={scene_name(scene.path)!r})")
-        noise = float(noise)
-        if not np.isfinite(noise) or noise < 0:
-            raise ValueError(f"noise must be a finite number >= 0 (units of pi), got {noise!r}")
+        noise = check_float(noise, "noise", 0.0, MAX_NOISE, "stick-angle std, units of pi")
         self.scene = scene
         self.noise = noise
         self.dmp = check_variant(dmp)

@@ -40,6 +40,7 @@ from macob.explore.store import (
     trial_of,
 )
 from macob.learning.interest import FORMS
+from macob.limits import MAX_ITERATIONS, MAX_SIGMA_RATIO, check_float, check_int
 
 DEFAULT_CHECKPOINT_EVERY = 2000
 PACKAGES = ("macob", "numpy", "scipy", "scikit-learn", "mujoco", "dm-control")
@@ -85,7 +86,8 @@ def resolve_env(env, noise: float | None, dmp: str | None) -> Environment:
         return env
     if env not in BACKENDS:
         raise ValueError(f"unknown environment {env!r}; valid environments: {', '.join(BACKENDS)}")
-    return make_env(env, noise=0.0 if noise is None else noise, dmp=dmp or DEFAULT_VARIANT)
+    return make_env(env, noise=0.0 if noise is None else noise,
+                    dmp=DEFAULT_VARIANT if dmp is None else dmp)
 
 
 def check_writable(out: Path):
@@ -142,15 +144,15 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
     wait: if another process writes `out`, wait for it (else TrialLocked names it)
     """
     arch = architecture(arch).name
-    iterations, seed, checkpoint_every = int(iterations), int(seed), int(checkpoint_every)
-    if iterations <= 0:
-        raise ValueError(f"iterations must be > 0, got {iterations}")
-    if checkpoint_every <= 0:
-        raise ValueError(f"checkpoint_every must be > 0, got {checkpoint_every}")
+    iterations = check_int(iterations, "iterations", 1, MAX_ITERATIONS)
+    seed = check_int(seed, "seed", 0)
+    checkpoint_every = check_int(checkpoint_every, "checkpoint_every", 1, MAX_ITERATIONS)
+    sigma_ratio = check_float(sigma_ratio, "sigma_ratio", 0.0, MAX_SIGMA_RATIO,
+                              "exploration noise std / motor range")
     if interest_form not in FORMS:
         raise ValueError(f"unknown interest form {interest_form!r}; valid: {', '.join(FORMS)}")
-    if out is None:
-        raise ValueError("explore() needs an output directory (out=...)")
+    if out is None or str(out) == "":
+        raise ValueError(f"explore() needs an output directory (out=...), got {out!r}")
     out = Path(out)
     env = resolve_env(env, noise, dmp)
     check_writable(out)
