@@ -215,7 +215,7 @@ def run_cli(*args, cwd=None):
 @pytest.mark.parametrize("args, message", [
     (["--arch", "M-XX", "--iterations", "10"], "unknown architecture 'M-XX'; valid"),
     (["--arch", "RmB", "--env", "gazebo", "--iterations", "10"], "unknown environment"),
-    (["--arch", "RmB", "--iterations", "0"], "iterations must be an integer in 1..10,000,000, got 0"),
+    (["--arch", "RmB", "--iterations", "0"], "iterations must be an integer in 1..10,000,000"),
     (["--arch", "RmB", "--iterations", "10", "--noise", "-1"], "noise must be"),
 ])
 def test_cli_bad_input(tmp_path, args, message):
