@@ -10,8 +10,11 @@ def finite_array(x, dim: int, what: str, ndim: tuple[int, ...] = (1, 2)) -> np.n
     copied when it is one already.
 
     Anything else is a ValueError naming `what`: "<what> must have shape (dim,) or (n, dim), got
-    <shape>", or "<what> holds a non-finite value at index [i, j]".
+    <shape>", "<what> holds a non-finite value at index [i, j]", or "<what> must be real
+    numbers" (complex values are refused, not cast to their real part).
     """
+    if np.iscomplexobj(x):
+        raise ValueError(f"{what} must be real numbers, got complex values")
     x = np.asarray(x, dtype=np.float64)
     if x.ndim not in ndim or x.shape[-1] != dim:
         shapes = " or ".join(f"({dim},)" if n == 1 else f"(n, {dim})" for n in ndim)

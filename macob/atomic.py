@@ -139,5 +139,31 @@ def save_npz(path: Path, **arrays) -> Path:
     return write_bytes(path, npz_bytes(**arrays))
 
 
-def read_json(path: Path):
-    return json.loads(Path(path).read_text())
+class DamagedRecordError(ValueError):
+    """A JSON record that is not JSON, or not of the shape its reader expects."""
+
+    def __init__(self, path: Path, reason: str):
+        super().__init__(f"{path} is damaged: {reason}")
+        self.path, self.reason = Path(path), reason
+
+
+def read_json(path: Path, check: Callable[[object], None] | None = None):
+    """The JSON value in `path`, checked by `check(value)` (which raises ValueError saying what
+    is wrong). Anything but JSON of the expected shape is a DamagedRecordError naming the file;
+    a missing file is FileNotFoundError."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as error:
+        raise DamagedRecordError(path, f"not valid JSON (byte {error.start} is not "
+                                       "UTF-8)") from None
+    except json.JSONDecodeError as error:
+        raise DamagedRecordError(path, f"not valid JSON ({error})") from None
+    except RecursionError:
+        raise DamagedRecordError(path, "not valid JSON (nested too deeply)") from None
+    if check is not None:
+        try:
+            check(data)
+        except ValueError as error:
+            raise DamagedRecordError(path, str(error)) from None
+    return data

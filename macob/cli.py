@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import functools
-import json
 import os
 import sys
 from pathlib import Path
@@ -12,7 +11,6 @@ from pathlib import Path
 import numpy as np
 
 from macob import version
-from macob.atomic import read_json
 from macob.dmp import DEFAULT_VARIANT
 from macob.envs import BACKENDS, make_env
 from macob.evaluate.competence import evaluate_trial
@@ -21,6 +19,7 @@ from macob.explore.architectures import ARCHITECTURES
 from macob.explore.store import TrialStore
 from macob.explore.trial import DEFAULT_CHECKPOINT_EVERY, TrialInterrupted, explore
 from macob.extras import MissingExtra
+from macob.limits import MAX_FPS, MAX_RENDER_SIZE, check_int
 from macob.report import main_summary, write_committed_statistics, write_report
 from macob.slurm import emit_slurm, run_indexed_trial
 from macob.sweep import SweepInterrupted, sweep
@@ -47,6 +46,13 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+def _path(text: str) -> str:
+    """A path argument: an empty one would silently mean the current directory."""
+    if not text:
+        raise argparse.ArgumentTypeError("must name a file or directory, got ''")
+    return text
+
+
 def _add_env_options(parser: argparse.ArgumentParser):
     parser.add_argument("--env", default="reference",
                         help=f"environment: {', '.join(BACKENDS)}")
@@ -57,8 +63,7 @@ def _add_env_options(parser: argparse.ArgumentParser):
 
 
 def cmd_explore(args) -> int:
-    store = TrialStore(args.out)
-    before = store.state()["iterations"] if store.exists() else 0
+    before = TrialStore(args.out).committed()
     trial = explore(arch=args.arch, env=args.env, iterations=args.iterations, seed=args.seed,
                     out=args.out, noise=args.noise, dmp=args.dmp,
                     checkpoint_every=args.checkpoint_every, interest_form=args.interest_form,
@@ -121,8 +126,8 @@ def _load_motor_file(path: Path) -> np.ndarray:
     except (ValueError, OSError, EOFError):
         raise CommandError(f"{path} is not a .npy file of numbers (numpy.save); pickled "
                            "objects are not read") from None
-    if not np.issubdtype(motor.dtype, np.number):
-        raise CommandError(f"{path} holds {motor.dtype} values, expected numbers")
+    if not np.issubdtype(motor.dtype, np.number) or np.iscomplexobj(motor):
+        raise CommandError(f"{path} holds {motor.dtype} values, expected real numbers")
     return motor.astype(float)
 
 
@@ -132,7 +137,8 @@ def cmd_render(args) -> int:
         raise CommandError(f"the {args.env!r} environment cannot render; use --env mujoco")
     motor = env.check_motor(parse_motor(args, env.motor_dim), batch=False)
     out = Path(args.out)
-    size = (args.size, args.size)
+    size = (check_int(args.size, "--size", 2, MAX_RENDER_SIZE),) * 2
+    check_int(args.fps, "--fps", 1, MAX_FPS)
     if out.suffix.lower() == ".png":
         env.render_png(motor, out, step=-1, size=size)
     elif out.suffix.lower() in (".mp4", ".gif"):
@@ -254,7 +260,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--iterations", type=int, required=True,
                    help="length of the trial (the paper: 100000)")
     p.add_argument("--seed", type=int, default=0, help="trial seed")
-    p.add_argument("--out", required=True, help="trial directory (resumed if unfinished)")
+    p.add_argument("--out", required=True, type=_path,
+                   help="trial directory (resumed if unfinished)")
     p.add_argument("--checkpoint-every", type=int, default=DEFAULT_CHECKPOINT_EVERY,
                    help="iterations between checkpoints")
     p.add_argument("--interest-form", default="code", choices=["code", "paper"],
@@ -270,13 +277,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--motor", help="comma-separated motor command, or a .npy file")
     p.add_argument("--random", type=int, metavar="SEED", help="a random motor command")
     p.add_argument("--seed", type=int, default=0, help="environment seed (animals, noise)")
-    p.add_argument("--out", required=True, help="output file: .mp4, .gif or .png")
+    p.add_argument("--out", required=True, type=_path, help="output file: .mp4, .gif or .png")
     p.add_argument("--fps", type=int, default=25, help="frames per second of a video")
     p.add_argument("--size", type=int, default=480, help="frame width and height in pixels")
     p.set_defaults(func=cmd_render)
 
     p = commands.add_parser("evaluate", help="competence of one trial (Table II measure)")
-    p.add_argument("dir", help="a finished trial directory; the results are stored in it")
+    p.add_argument("dir", type=_path,
+                   help="a finished trial directory; the results are stored in it")
     p.add_argument("--goals", type=int, default=1000,
                    help="how many of the 1,000 shared goals")
     p.add_argument("--models", default="NN,LWLR", help="exploitation models, comma-separated")
@@ -285,8 +293,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_evaluate)
 
     p = commands.add_parser("sweep", help="run a study: every condition x trial, then evaluate")
-    p.add_argument("file", help="conditions file (TOML), e.g. experiments/quick.toml")
-    p.add_argument("--out", required=True, help="sweep directory (re-run to resume)")
+    p.add_argument("file", type=_path,
+                   help="conditions file (TOML), e.g. experiments/quick.toml")
+    p.add_argument("--out", required=True, type=_path, help="sweep directory (re-run to resume)")
     p.add_argument("--workers", type=int, default=None,
                    help="local worker processes (default: the number of cores)")
     p.add_argument("--scheduler", metavar="ADDRESS",
@@ -306,23 +315,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_sweep)
 
     p = commands.add_parser("report", help="tables, statistics, figures of a sweep directory")
-    p.add_argument("dir", help="a sweep directory (macob sweep --out DIR)")
+    p.add_argument("dir", type=_path, help="a sweep directory (macob sweep --out DIR)")
     p.add_argument("--no-video", action="store_true", help="skip the tool-use video")
     p.add_argument("--committed", metavar="CONDITIONS",
                    help="DIR is a committed report: recompute its statistics from its "
                         "trials.csv (and goal_errors.npz) with its study's conditions file")
     p.set_defaults(func=cmd_report)
     return parser
-
-
-def _json_file(error: json.JSONDecodeError) -> str:
-    """The file a JSONDecodeError was raised for: the `path` of its innermost read_json."""
-    path, frame = "a JSON file", error.__traceback__
-    while frame is not None:
-        if frame.tb_frame.f_code is read_json.__code__:
-            path = str(frame.tb_frame.f_locals.get("path", path))
-        frame = frame.tb_next
-    return path
 
 
 def _check_seeds(args):
@@ -349,10 +348,6 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("macob: interrupted", file=sys.stderr)
         return 130
-    except json.JSONDecodeError as error:
-        print(f"macob: error: {_json_file(error)} is damaged: not valid JSON ({error})",
-              file=sys.stderr)
-        return 2
     except (CommandError, ValueError, OSError, RuntimeError) as error:
         message = str(error).splitlines()[0] if str(error) else type(error).__name__
         print(f"macob: error: {message}", file=sys.stderr)

@@ -41,7 +41,8 @@ def test_chunks_are_compressed_and_lossless(tmp_path):
               "goal": np.where(rng.random((50, 93)) < 0.9, np.nan, rng.normal(size=(50, 93))),
               "interest": rng.random((50, 15)) * 1e-300}
     store = TrialStore(tmp_path)
-    state = store.write_chunk(0, arrays, {"iterations": 0, "chunks": [], "rng": {"x": 1}})
+    rng_states = {"explorer": rng.bit_generator.state, "env": rng.bit_generator.state}
+    state = store.write_chunk(0, arrays, {"iterations": 0, "chunks": [], "rng": rng_states})
     name = state["chunks"][0]
     with np.load(tmp_path / name) as chunk:
         assert chunk.zip.infolist()[0].compress_type != 0  # deflated members
@@ -49,7 +50,7 @@ def test_chunks_are_compressed_and_lossless(tmp_path):
     for key, value in arrays.items():
         assert loaded[key].dtype == value.dtype
         np.testing.assert_array_equal(loaded[key], value)  # NaN positions included
-    assert state["checkpoints"][name]["rng"] == {"x": 1}
+    assert state["checkpoints"][name]["rng"] == rng_states
     assert len(state["checkpoints"][name]["sha256"]) == 64
 
 
@@ -83,7 +84,9 @@ def test_a_chunk_unlike_the_others_is_named(tmp_path):
                          ("shape", arrays(5, sensory_dim=92))):
         store = TrialStore(tmp_path / case)
         store.path.mkdir()
-        state = store.write_chunk(0, arrays(10), {"iterations": 0, "chunks": [], "rng": None})
+        rng_states = {"explorer": rng.bit_generator.state, "env": rng.bit_generator.state}
+        state = store.write_chunk(0, arrays(10), {"iterations": 0, "chunks": [],
+                                                  "rng": rng_states})
         store.write_chunk(10, second, state)
         with pytest.raises(DamagedTrialError, match="chunk_00000010_00000015.npz is damaged"):
             store.load()

@@ -28,6 +28,7 @@ import imageio.v2 as imageio
 import numpy as np
 
 from macob.atomic import write_with
+from macob.limits import MAX_RENDER_SIZE
 
 INSTALL_HINT = ("install the EGL libraries (Debian / Ubuntu: apt-get install libegl1 "
                 "libgl1-mesa-dri) or OSMesa (apt-get install libosmesa6, then MUJOCO_GL=osmesa)")
@@ -100,8 +101,9 @@ class Offscreen:
 
     def __init__(self, model: mujoco.MjModel, size=(480, 480), camera: str = "top"):
         width, height = (int(v) for v in size)
-        if width < 2 or height < 2:
-            raise RenderError(f"frame size must be at least 2 x 2 pixels, got {size!r}")
+        if not (2 <= width <= MAX_RENDER_SIZE and 2 <= height <= MAX_RENDER_SIZE):
+            raise RenderError(f"frame width and height must be 2..{MAX_RENDER_SIZE} pixels, "
+                              f"got {size!r}")
         self.model = model
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, height)

@@ -13,7 +13,9 @@ A commit writes the chunk durably (fsync of the file and the folder), then the s
 it, each atomically: the state only ever names complete chunks, and a chunk the state does not
 name (or a `.tmp` file) is a leftover of an interrupted write, removed on the next run. Reading
 verifies every chunk against its checksum; a damaged or missing chunk raises DamagedTrialError
-naming it and the last intact checkpoint, from which `heal` lets the trial be recomputed.
+naming it and the last intact checkpoint, from which `heal` lets the trial be recomputed. The
+JSON records are checked on every read (macob.explore.records): DamagedRecordError names one
+that is not JSON or not of a trial's shape.
 States written before checksums existed (uncompressed chunks, no "checkpoints") are read as they
 are: the zip CRC of each member still catches damage, and healing such a trial recomputes it
 from iteration 0, since the RNG states of its inner checkpoints were not kept.
@@ -32,7 +34,15 @@ from pathlib import Path
 
 import numpy as np
 
-from macob.atomic import fsync_dir, json_bytes, npz_bytes, read_json, write_bytes
+from macob.atomic import (
+    DamagedRecordError,
+    fsync_dir,
+    json_bytes,
+    npz_bytes,
+    read_json,
+    write_bytes,
+)
+from macob.explore.records import check_config, check_state
 from macob.layout import SensoryLayout, layout_of
 from macob.scene import load_scene
 
@@ -47,6 +57,10 @@ class DamagedTrialError(ValueError):
                          f"iteration {intact}; run `macob explore` (or the sweep) with the same "
                          "options again to recompute the rest")
         self.file, self.reason, self.intact = Path(file), reason, intact
+
+
+class NotATrialError(ValueError):
+    """A directory that holds other files than a trial's."""
 
 
 class StoreWriteError(RuntimeError):
@@ -94,12 +108,22 @@ class TrialStore:
         return self.config_path.is_file()
 
     def config(self) -> dict:
-        return read_json(self.config_path)
+        """config.json, checked (DamagedRecordError names it when it is not a trial's)."""
+        return read_json(self.config_path, check_config)
 
     def state(self) -> dict:
+        """state.json, checked (DamagedRecordError); the empty state when there is none."""
         if not self.state_path.is_file():
             return {"iterations": 0, "chunks": [], "rng": None, "checkpoints": {}}
-        return read_json(self.state_path)
+        return read_json(self.state_path, check_state)
+
+    def committed(self) -> int:
+        """The committed iteration count; 0 when the state is missing or damaged (what
+        `macob explore` starts from then)."""
+        try:
+            return self.state()["iterations"]
+        except DamagedRecordError:
+            return 0
 
     def _write(self, path: Path, payload: bytes, point: str, intact: int):
         """write_bytes, with a failure said in one line (StoreWriteError)."""
@@ -120,6 +144,44 @@ class TrialStore:
 
     def write_config(self, config: dict):
         self._write(self.config_path, json_bytes(config), "config", self.state()["iterations"])
+
+    def restart(self, config: dict | None = None):
+        """Forget every committed iteration (state.json removed) and write `config` if given:
+        the trial starts again from iteration 0; its chunks, no longer named, are strays."""
+        if self.state_path.exists():
+            self.state_path.unlink()
+            fsync_dir(self.path)
+        if config is not None:
+            self.write_config(config)
+
+    def check_is_trial(self):
+        """Refuse (NotATrialError) a directory that holds files but no trial record."""
+        if not (self.exists() or self.state_path.is_file()) and self.path.is_dir() and any(
+                not is_stray_tmp(p) for p in self.path.iterdir()):
+            raise NotATrialError(f"{self.path} exists and is not a trial directory; "
+                                 "choose an empty or new directory")
+
+    def heal_records(self, config: dict) -> str | None:
+        """Heal a damaged state.json, or a damaged or missing config.json beside a state: they
+        cannot say which chunks are the trial's, so the record is rewritten (the config as
+        `config`) and the trial restarts from iteration 0, its chunks left as strays. Returns
+        the line that says so, or None. Only the lock holder may call this."""
+        said = []
+        try:
+            self.state()
+        except DamagedRecordError as damage:
+            self.restart()
+            said.append(f"{damage}; recomputing the trial from iteration 0")
+        try:
+            if self.exists():
+                self.config()
+            elif self.state_path.is_file():
+                raise DamagedRecordError(self.config_path, "missing beside a state.json")
+        except DamagedRecordError as damage:
+            self.restart(config)
+            said.append(f"{damage}; rewritten from the options given, recomputing the trial "
+                        "from iteration 0")
+        return "; ".join(said) or None
 
     def write_chunk(self, start: int, arrays: dict[str, np.ndarray], state: dict) -> dict:
         """Commit iterations [start, start + n): the chunk, durably, then the state naming it.

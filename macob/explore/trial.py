@@ -35,7 +35,6 @@ from macob.explore.store import (
     DamagedTrialError,
     Trial,
     TrialStore,
-    is_stray_tmp,
     load_trial,
     trial_of,
 )
@@ -168,6 +167,7 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
     with StopSignals() as stop:
         try:
             with contextlib.ExitStack() as held:
+                store.check_is_trial()  # before the lock too: a refusal leaves no .lock file
                 with stop.immediate():  # waiting for the lock: a signal stops at once
                     held.enter_context(trial_lock(out, wait=wait))
                 trial = _explore_locked(explorer, env, store, config, checkpoint_every,
@@ -176,14 +176,17 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
                 raise TrialInterrupted(out, trial.iterations, stop.signum)
             return trial
         except Stopped as stopped:
-            done = store.state()["iterations"] if store.exists() else 0
-            raise TrialInterrupted(out, done, stopped.signum) from None
+            raise TrialInterrupted(out, store.committed(), stopped.signum) from None
 
 
 def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, config: dict,
                     checkpoint_every: int, progress: bool, stop: StopSignals) -> Trial:
     """explore() once the trial's lock is held: check, clean, heal, replay, run."""
     out, iterations = store.path, config["iterations"]
+    store.check_is_trial()
+    healed = store.heal_records(config)
+    if healed:
+        print(f"macob: {healed}", file=sys.stderr)
     if store.exists():
         stored = store.config()
         conflicts = config_conflicts(stored, config)
@@ -198,9 +201,6 @@ def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, con
                 f"--iterations {have} or more (load_trial reads it), or choose another directory")
         if stored["iterations"] != iterations:
             store.write_config({**stored, "iterations": iterations})
-    elif out.exists() and any(not is_stray_tmp(p) for p in out.iterdir()):
-        raise TrialConfigError(f"{out} exists and is not a trial directory; "
-                               "choose an empty or new directory")
     else:
         store.create(config)
 
