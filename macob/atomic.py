@@ -147,6 +147,12 @@ class DamagedRecordError(ValueError):
         self.path, self.reason = Path(path), reason
 
 
+def check_object(value) -> None:
+    """A `read_json` check: the record is a JSON object."""
+    if not isinstance(value, dict):
+        raise ValueError(f"expected a JSON object, got {type(value).__name__}")
+
+
 def read_json(path: Path, check: Callable[[object], None] | None = None):
     """The JSON value in `path`, checked by `check(value)` (which raises ValueError saying what
     is wrong). Anything but JSON of the expected shape is a DamagedRecordError naming the file;

@@ -177,8 +177,10 @@ def cmd_sweep(args) -> int:
         print(f"macob: {interrupted}", file=sys.stderr)
         return 130
     ran = len(result.results)
+    meanwhile = (f", {result.meanwhile} finished by another process meanwhile"
+                 if result.meanwhile else "")
     print(f"{result.done} of {result.total} trials finished in {result.out} ({result.skipped} "
-          f"already done, {ran} run now, {result.seconds:.0f} s)")
+          f"already done, {ran} run now{meanwhile}, {result.seconds:.0f} s)")
     if result.failures:
         label, message = next(iter(result.failures.items()))
         raise CommandError(f"{len(result.failures)} trial(s) failed, first {label}: {message}; "

@@ -40,7 +40,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from macob.atomic import read_json, write_json
+from macob.atomic import DamagedRecordError, write_json
 from macob.conditions import Study, TrialSpec, load_study
 from macob.estimate import trial_seconds
 from macob.evaluate.competence import evaluate_trial, load_competence, stored_settings
@@ -50,7 +50,7 @@ from macob.explore.store import DamagedTrialError, TrialStore
 from macob.explore.trial import config_conflicts, explore
 from macob.extras import MissingExtra
 from macob.pool import run_pool
-from macob.sweep_record import SWEEP_FILE, is_evaluated, write_sweep_record
+from macob.sweep_record import append_run, is_evaluated, read_trial_record, write_sweep_record
 
 TRIAL_RECORD = "sweep.json"
 POOL_RETRIES = 2  # fresh workers a trial gets when its local worker dies
@@ -72,12 +72,13 @@ class SweepResult:
     total: int
     skipped: int = 0
     results: list[dict] = field(default_factory=list)
+    meanwhile: int = 0  # trials another process finished while this sweep waited for them
     failures: dict[str, str] = field(default_factory=dict)
     seconds: float = 0.0
 
     @property
     def done(self) -> int:
-        return self.skipped + len(self.results)
+        return self.skipped + len(self.results) + self.meanwhile
 
 
 # ---------------------------------------------------------------------------------------------
@@ -90,13 +91,15 @@ def _trial_lock(path: Path):
 
 
 def run_trial(spec: TrialSpec, out: str) -> dict:
-    """Run (or resume) one trial of a sweep, then evaluate it; idempotent. Returns a summary."""
+    """Run (or resume) one trial of a sweep, then evaluate it; idempotent. Returns a summary,
+    with "meanwhile": True when another process finished the trial while this one waited."""
     path = Path(out) / spec.path
     path.parent.mkdir(parents=True, exist_ok=True)
     c, e = spec.condition, spec.evaluation
     with _trial_lock(path):
-        store = TrialStore(path)
-        before = store.state()["iterations"] if store.exists() else 0
+        if is_done(Path(out), spec):  # by another process (a second sweep) since the plan
+            return {**trial_summary(spec, out), "meanwhile": True}
+        before = TrialStore(path).committed()
         start = time.perf_counter()
         trial = explore(c.arch, c.env, c.iterations, spec.seed, path, noise=c.noise, dmp=c.dmp,
                         checkpoint_every=c.checkpoint_every, interest_form=c.interest_form,
@@ -105,18 +108,32 @@ def run_trial(spec: TrialSpec, out: str) -> dict:
         had = stored_settings(path)
         competence = evaluate_trial(path, e.goals, e.models, e.checkpoints)
         evaluated = time.perf_counter()
-        record_path = path / TRIAL_RECORD
-        record = read_json(record_path) if record_path.is_file() else {
-            "study": spec.study, "condition": c.name, "index": spec.index, "seed": spec.seed,
-            "runs": []}
+        record = _trial_record(path / TRIAL_RECORD)
+        healed = record is None and (path / TRIAL_RECORD).is_file()
+        record = record or {"study": spec.study, "condition": c.name, "index": spec.index,
+                            "seed": spec.seed, "runs": []}
         run = {"host": platform.node(), "pid": os.getpid(), "from_iteration": before,
                "to_iteration": trial.iterations,
                "explore_seconds": explored - start if before < c.iterations else 0.0,
                "evaluate_seconds": evaluated - explored if had != competence.settings else 0.0}
         if run["explore_seconds"] or run["evaluate_seconds"]:
             record["runs"].append(run)
-            write_json(record_path, record)
+        if run["explore_seconds"] or run["evaluate_seconds"] or healed:
+            write_json(path / TRIAL_RECORD, record)
         return trial_summary(spec, out, run)
+
+
+def _trial_record(path: Path) -> dict | None:
+    """A trial's sweep.json, or None when there is none or it is damaged (said in one line:
+    the record of its earlier runs is started again)."""
+    if not path.is_file():
+        return None
+    try:
+        return read_trial_record(path)
+    except DamagedRecordError as damage:
+        print(f"macob: {damage}; started again (the record of its earlier runs is lost)",
+              file=sys.stderr)
+        return None
 
 
 def trial_summary(spec: TrialSpec, out: str | Path, run: dict | None = None) -> dict:
@@ -126,8 +143,7 @@ def trial_summary(spec: TrialSpec, out: str | Path, run: dict | None = None) -> 
     """
     path = Path(out) / spec.path
     if run is None:
-        record_path = path / TRIAL_RECORD
-        runs = read_json(record_path)["runs"] if record_path.is_file() else []
+        runs = (_trial_record(path / TRIAL_RECORD) or {}).get("runs", [])
         run = runs[-1] if runs else {"explore_seconds": 0.0, "evaluate_seconds": 0.0}
     competence = load_competence(path)
     medians = competence.medians()[-1]
@@ -141,12 +157,14 @@ def trial_summary(spec: TrialSpec, out: str | Path, run: dict | None = None) -> 
 
 def is_done(out: Path, spec: TrialSpec) -> bool:
     """Explored to the end, every chunk intact (checksums), and evaluated with the study's
-    settings. A damaged trial is not done: running it recomputes the damaged part."""
-    if not is_evaluated(out, spec):
-        return False
+    settings. A damaged trial (a chunk or a record) is not done: running it heals it."""
     try:
+        if not is_evaluated(out, spec):
+            return False
         TrialStore(out / spec.path).verify()
-    except DamagedTrialError:
+        if (out / spec.path / TRIAL_RECORD).is_file():
+            read_trial_record(out / spec.path / TRIAL_RECORD)
+    except (DamagedTrialError, DamagedRecordError):
         return False
     return True
 
@@ -176,10 +194,11 @@ def check_existing(out: Path, specs: list[TrialSpec]):
     not another one: it is extended)."""
     bad = []
     for spec in specs:
-        config = out / spec.path / "config.json"
-        if not config.is_file():
+        store = TrialStore(out / spec.path)
+        try:
+            have, c = store.config(), spec.condition
+        except (FileNotFoundError, DamagedRecordError):  # a damaged one is healed when run
             continue
-        have, c = read_json(config), spec.condition
         wanted = {"arch": c.arch, "seed": spec.seed, "interest_form": c.interest_form,
                   "sigma_ratio": c.sigma_ratio,
                   "env": {"env": c.env, "noise": c.noise, "dmp": c.dmp}}
@@ -223,7 +242,9 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
     check_existing(out, specs)
     pending = sorted((s for s in specs if not is_done(out, s)), key=run_order)
     client = _connect(scheduler, security) if scheduler is not None and pending else None
-    write_sweep_record(out, study)
+    healed = write_sweep_record(out, study)
+    if healed:
+        print(f"macob: {healed}", file=sys.stderr)
     result = SweepResult(out=out, total=len(specs), skipped=len(specs) - len(pending))
     if not pending:
         return result
@@ -249,6 +270,10 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
             first = str(error).strip().splitlines()[0] if str(error).strip() else ""
             result.failures[label] = f"{type(error).__name__}: {first}"
             bar.write(f"failed {label}: {result.failures[label]}")
+        elif summary.get("meanwhile"):
+            result.meanwhile += 1
+            if progress:
+                bar.write(f"done {label} by another process meanwhile")
         else:
             result.results.append(summary)
             if progress:
@@ -280,14 +305,12 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
 
 def _record_run(out: Path, result: SweepResult, workers: int, scheduler):
     """Append this run (wall time, executor, counts) to the sweep's history in sweep.json."""
-    record = read_json(out / SWEEP_FILE)
     where = (f"dask {getattr(scheduler, 'scheduler_address', scheduler)}" if scheduler
              else f"{workers} local worker(s)")
-    record.setdefault("runs", []).append({
+    append_run(out, {
         "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "seconds": round(result.seconds, 1),
         "executor": where, "host": platform.node(), "ran": len(result.results),
         "skipped": result.skipped, "failed": len(result.failures), "total": result.total})
-    write_json(out / SWEEP_FILE, record)
 
 
 def _run_inline(pending, out, finished):

@@ -7,23 +7,70 @@ trials are finished and evaluated (`is_evaluated`).
 
 from __future__ import annotations
 
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
-from macob.atomic import read_json, write_json, write_text
-from macob.conditions import Condition, Evaluation, Study, TrialSpec
+from macob.atomic import DamagedRecordError, check_object, read_json, write_json, write_text
+from macob.conditions import ConditionsError, Study, TrialSpec, parse_study
 from macob.evaluate.competence import SUMMARY_FILE, evaluation_settings
+from macob.explore.store import TrialStore
 
 SWEEP_FILE = "sweep.json"
 CONDITIONS_COPY = "conditions.toml"
 
 
-def write_sweep_record(out: Path, study: Study):
-    """sweep.json (the study and every trial's seed) and a copy of the conditions file."""
+def _check_runs(record) -> None:
+    """A record with a "runs" list of JSON objects (sweep.json of a sweep or of a trial)."""
+    if not isinstance(record, dict):
+        raise ValueError(f"expected a JSON object, got {type(record).__name__}")
+    runs = record.get("runs", [])
+    if not (isinstance(runs, list) and all(isinstance(run, dict) for run in runs)):
+        raise ValueError("'runs' must be a list of JSON objects")
+
+
+def _check_trial_record(record) -> None:
+    """A trial's sweep.json: its runs, each with its iterations and times."""
+    _check_runs(record)
+    for run in record.get("runs", []):
+        for key in ("from_iteration", "explore_seconds", "evaluate_seconds"):
+            value = run.get(key)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ValueError(f"a run's {key!r} must be a number, got {value!r}")
+
+
+def _check_sweep_record(record) -> None:
+    """A sweep's sweep.json: the study's name, evaluation and conditions, and its runs."""
+    _check_runs(record)
+    if not isinstance(record.get("study"), str):
+        raise ValueError("'study' must be the study's name")
+    if not isinstance(record.get("evaluation"), dict):
+        raise ValueError("'evaluation' must be a JSON object")
+    conditions = record.get("conditions")
+    if not (isinstance(conditions, list) and conditions
+            and all(isinstance(c, dict) for c in conditions)):
+        raise ValueError("'conditions' must be a non-empty list of JSON objects")
+
+
+def read_trial_record(path: Path) -> dict:
+    """A trial's sweep.json (condition, index, seed, runs), checked: DamagedRecordError."""
+    return read_json(path, _check_trial_record)
+
+
+def write_sweep_record(out: Path, study: Study) -> str | None:
+    """sweep.json (the study and every trial's seed) and a copy of the conditions file.
+
+    A damaged sweep.json is rewritten from the study (its history of runs is lost); the line
+    that says so is returned (else None).
+    """
     out.mkdir(parents=True, exist_ok=True)
     if study.source is not None:
         write_text(out / CONDITIONS_COPY, Path(study.source).read_text())
-    history = read_json(out / SWEEP_FILE).get("runs", []) if (out / SWEEP_FILE).is_file() else []
+    history, healed = [], None
+    if (out / SWEEP_FILE).is_file():
+        try:
+            history = read_json(out / SWEEP_FILE, _check_runs).get("runs", [])
+        except DamagedRecordError as damage:
+            healed = f"{damage}; rewritten from the conditions file (its history of runs is lost)"
     write_json(out / SWEEP_FILE, {"runs": history,
         "study": study.name, "description": study.description, "seed": study.seed,
         "source": None if study.source is None else str(study.source),
@@ -31,6 +78,14 @@ def write_sweep_record(out: Path, study: Study):
         "conditions": [asdict(c) for c in study.conditions],
         "trials": [{"condition": t.condition.name, "index": t.index, "seed": t.seed,
                     "path": str(t.path)} for t in study.trials()]})
+    return healed
+
+
+def append_run(out: Path, run: dict):
+    """Append one run of the sweep (wall time, executor, counts) to its sweep.json."""
+    record = read_json(out / SWEEP_FILE, _check_runs)
+    record.setdefault("runs", []).append(run)
+    write_json(out / SWEEP_FILE, record)
 
 
 def read_sweep(out: str | Path) -> tuple[Study, list[TrialSpec]]:
@@ -40,29 +95,32 @@ def read_sweep(out: str | Path) -> tuple[Study, list[TrialSpec]]:
     if not file.is_file():
         raise FileNotFoundError(f"{out} is not a sweep directory (no {SWEEP_FILE}); "
                                 "run `macob sweep FILE --out DIR` first")
-    data = read_json(file)
-    if (out / "config.json").is_file() or not isinstance(data, dict) or "conditions" not in data:
+    if (out / "config.json").is_file():
         raise ValueError(f"{out} is not a sweep directory ({file} is not a sweep's record; a "
                          "trial directory?); give the directory of `macob sweep FILE --out DIR`")
-    evaluation = Evaluation(**{k: tuple(v) if isinstance(v, list) else v
-                               for k, v in data["evaluation"].items()})
-    conditions = tuple(Condition(**c) for c in data["conditions"])
-    study = Study(name=data["study"], conditions=conditions, evaluation=evaluation,
-                  description=data.get("description", ""), seed=data.get("seed", 0),
-                  source=None if data.get("source") is None else Path(data["source"]))
-    return study, study.trials()
+    data = read_json(file, _check_sweep_record)
+    try:
+        study = parse_study({"study": {"name": data["study"], "seed": data.get("seed", 0),
+                                       "description": data.get("description", "")},
+                             "evaluation": data["evaluation"],
+                             "condition": data["conditions"]}, str(file))
+    except ConditionsError as error:
+        raise DamagedRecordError(file, str(error).removeprefix(f"{file}: ")) from None
+    source = data.get("source")
+    return replace(study, source=None if source is None else Path(source)), study.trials()
 
 
 def is_evaluated(out: Path, spec: TrialSpec) -> bool:
     """The trial is explored to the study's length and evaluated with the study's settings
-    (its chunks are not verified here: `TrialStore.verify`)."""
+    (its chunks are not verified here: `TrialStore.verify`). A damaged record of the trial is
+    a DamagedRecordError naming it."""
     path = out / spec.path
-    state, config = path / "state.json", path / "config.json"
-    if not (state.is_file() and config.is_file() and (path / SUMMARY_FILE).is_file()):
+    store = TrialStore(path)
+    if not (store.state_path.is_file() and store.exists() and (path / SUMMARY_FILE).is_file()):
         return False
-    config = read_json(config)
-    if read_json(state)["iterations"] < max(config["iterations"], spec.condition.iterations):
+    config = store.config()
+    if store.state()["iterations"] < max(config["iterations"], spec.condition.iterations):
         return False
     e = spec.evaluation
     wanted = evaluation_settings(config, e.goals, e.models, e.checkpoints)
-    return read_json(path / SUMMARY_FILE).get("settings") == wanted
+    return read_json(path / SUMMARY_FILE, check_object).get("settings") == wanted

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import shutil
 import subprocess
@@ -47,12 +48,18 @@ def made(tmp_path_factory) -> Path:
     (root / "garbage.npy").write_bytes(np.random.default_rng(0).bytes(300))
     (root / "garbage.npz").write_bytes(np.random.default_rng(1).bytes(300))
     np.save(root / "m34.npy", np.zeros((3, 4)))
+    np.save(root / "complex.npy", np.full(12, 0.5 + 0.5j))
+    (root / "adir").mkdir()
+    (root / "adir" / "notes.txt").write_text("not a trial\n")
     np.save(root / "objects.npy", np.array([{}], dtype=object), allow_pickle=True)
     for name, file in (("bad-state", "state.json"), ("bad-config", "config.json"),
                        ("bad-record", "sweep.json"), ("bad-competence", "competence.npz")):
         shutil.copytree(root / "sw", root / name)
         damaged = root / name / (file if file == "sweep.json" else f"{TRIAL}/{file}")
         damaged.write_bytes(damaged.read_bytes()[:9])
+    shutil.copytree(root / "sw", root / "shape-state")
+    state = root / "shape-state" / TRIAL / "state.json"
+    state.write_text(json.dumps({**json.loads(state.read_text()), "iterations": "twenty"}))
     return root
 
 
@@ -74,21 +81,45 @@ CASES = {
     "out is a trial": (["sweep", "tiny.toml", "--out", f"sw/{TRIAL}"], "a single trial"),
     "report a trial": (["report", f"sw/{TRIAL}"], "is not a sweep directory"),
     "report a file": (["report", "afile"], "is not a sweep directory"),
-    "broken state.json (sweep)": (["sweep", "tiny.toml", "--out", "bad-state", "--workers", "1"],
-                                  f"bad-state/{TRIAL}/state.json is damaged: not valid JSON"),
     "broken state.json (evaluate)": (["evaluate", f"bad-state/{TRIAL}", "--goals", "5"],
                                      f"bad-state/{TRIAL}/state.json is damaged"),
     "broken state.json (report)": (["report", "bad-state", "--no-video"],
                                    f"bad-state/{TRIAL}/state.json is damaged"),
-    "broken config.json (sweep)": (["sweep", "tiny.toml", "--out", "bad-config"],
-                                   f"bad-config/{TRIAL}/config.json is damaged"),
     "broken config.json (evaluate)": (["evaluate", f"bad-config/{TRIAL}"],
                                       f"bad-config/{TRIAL}/config.json is damaged"),
-    "broken sweep.json (sweep)": (["sweep", "tiny.toml", "--out", "bad-record"],
-                                  "bad-record/sweep.json is damaged"),
     "broken sweep.json (report)": (["report", "bad-record"], "bad-record/sweep.json is damaged"),
     "garbage competence.npz": (["report", "bad-competence", "--no-video"],
                                f"bad-competence/{TRIAL}/competence.npz is damaged"),
+    "wrong-shaped state.json (evaluate)": (
+        ["evaluate", f"shape-state/{TRIAL}", "--goals", "5"],
+        f"shape-state/{TRIAL}/state.json is damaged: 'iterations' must be an integer >= 0, got "
+        "'twenty'"),
+    "explore 26-digit iterations": (
+        ["explore", "--arch", "RmB", "--iterations", "12345678901234567890123456", "--out",
+         "new"], "iterations must be an integer in 1..10,000,000, got 12,345,678,901,234,567"),
+    "explore noise 1e308": (["explore", "--arch", "RmB", "--iterations", "10", "--noise",
+                             "1e308", "--out", "new"],
+                            "noise must be a number in [0, 10] (stick-angle std, units of pi)"),
+    "explore checkpoint 0": (["explore", "--arch", "RmB", "--iterations", "10",
+                              "--checkpoint-every", "0", "--out", "new"],
+                             "checkpoint_every must be an integer in 1..10,000,000, got 0"),
+    "explore out empty": (["explore", "--arch", "RmB", "--iterations", "10", "--out", ""],
+                          "argument --out: must name a file or directory, got ''"),
+    "sweep out empty": (["sweep", "tiny.toml", "--out", ""],
+                        "argument --out: must name a file or directory, got ''"),
+    "explore dmp empty": (["explore", "--arch", "RmB", "--iterations", "10", "--dmp", "",
+                           "--out", "new"], "unknown DMP variant ''; valid variants: A, B, G"),
+    "explore a non-trial directory": (["explore", "--arch", "RmB", "--iterations", "10",
+                                       "--out", "adir"],
+                                      "adir exists and is not a trial directory"),
+    "conditions file a directory": (["sweep", "adir", "--out", "new"],
+                                    "adir is a directory, not a conditions file"),
+    "render size 100000": (["render", "--random", "0", "--size", "100000", "--out", "x.png"],
+                           "--size must be an integer in 2..4,096, got 100,000"),
+    "render fps 0": (["render", "--random", "0", "--fps", "0", "--out", "x.mp4"],
+                     "--fps must be an integer in 1..240, got 0"),
+    "complex .npy": (["render", "--motor", "complex.npy", "--out", "x.png"],
+                     "complex.npy holds complex128 values, expected real numbers"),
     "models comma": (["evaluate", f"sw/{TRIAL}", "--models", ","],
                      "--models must name at least one of NN, LWLR"),
     "garbage .npy": (["render", "--motor", "garbage.npy", "--out", "x.png"],
@@ -142,10 +173,12 @@ def test_a_bad_input_is_one_line_and_changes_nothing(made, case, monkeypatch, ca
     assert expected in lines[0]
     assert _hashes(made) == before
     assert not (made / "new").exists() and not (made / "x.png").exists()
+    assert not (made / "x.mp4").exists() and not list(made.glob("*.lock"))
 
 
-@pytest.mark.parametrize("case", ["out is a trial", "broken state.json (sweep)", "garbage .npy",
-                                  "unreachable scheduler"])
+@pytest.mark.parametrize("case", ["out is a trial", "broken state.json (evaluate)",
+                                  "garbage .npy", "unreachable scheduler",
+                                  "explore a non-trial directory"])
 def test_the_real_command_line(made, case):
     args, expected = CASES[case]
     before = _hashes(made)

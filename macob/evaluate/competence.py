@@ -27,7 +27,14 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from macob.atomic import save_npz, write_json, write_text
+from macob.atomic import (
+    DamagedRecordError,
+    check_object,
+    read_json,
+    save_npz,
+    write_json,
+    write_text,
+)
 from macob.envs import make_env
 from macob.explore.store import load_trial
 from macob.learning import MODELS, LWLRModel, NNModel, NotBootstrapped
@@ -237,11 +244,15 @@ def load_competence(path: str | Path) -> Competence | None:
 
 
 def stored_settings(path: str | Path) -> dict | None:
-    """The settings of the stored result (read from the small summary), or None."""
+    """The settings of the stored result (read from the small summary), or None (also when
+    the summary is damaged: the result is recomputed)."""
     file = Path(path) / SUMMARY_FILE
     if not file.is_file() or not (Path(path) / RESULT_FILE).is_file():
         return None
-    return json.loads(file.read_text()).get("settings")
+    try:
+        return read_json(file, check_object).get("settings")
+    except DamagedRecordError:
+        return None
 
 
 def evaluate_trial(path: str | Path, n_goals: int = N_GOALS, models=MODELS,

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from macob.atomic import read_json, write_json
+from macob.atomic import DamagedRecordError, check_object, read_json, write_json
 from macob.evaluate.exploration import TABLE_SPACES, exploration_curve
 from macob.explore.store import TrialStore
 from macob.layout import layout_of
@@ -36,7 +36,10 @@ def exploration_summary(path: str | Path) -> dict:
     n = store.state()["iterations"]
     cache = path / EXPLORATION_FILE
     if cache.is_file():
-        cached = read_json(cache)
+        try:
+            cached = read_json(cache, check_object)
+        except DamagedRecordError:  # a cache: recomputed below
+            cached = {}
         if cached.get("iterations") == n and cached.get("spaces") == list(TABLE_SPACES):
             return cached
     config = store.config()

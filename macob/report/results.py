@@ -12,14 +12,13 @@ from pathlib import Path
 
 import numpy as np
 
-from macob.atomic import read_json
 from macob.conditions import Condition, Study, TrialSpec
 from macob.evaluate.competence import load_competence
 from macob.evaluate.exploration import TABLE_SPACES
 from macob.evaluate.replay import NNReplay, nn_replay
 from macob.evaluate.summary import exploration_summary
 from macob.explore.store import TrialStore, load_trial
-from macob.sweep_record import is_evaluated, read_sweep
+from macob.sweep_record import is_evaluated, read_sweep, read_trial_record
 
 
 @dataclass
@@ -77,7 +76,7 @@ def _seconds(path: Path) -> tuple[float | None, float | None, float]:
     record = path / "sweep.json"
     if not record.is_file():
         return None, None, 0.0
-    runs = read_json(record).get("runs", [])
+    runs = read_trial_record(record).get("runs", [])
     explore = [r["explore_seconds"] for r in runs if r["from_iteration"] == 0
                and r["explore_seconds"]]
     evaluate = [r["evaluate_seconds"] for r in runs if r["evaluate_seconds"]]
