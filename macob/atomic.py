@@ -8,6 +8,7 @@ returns the file survives a power cut. Files get the mode the umask allows (0666
 
 from __future__ import annotations
 
+import errno
 import io
 import json
 import os
@@ -67,16 +68,32 @@ def fsync_dir(path: Path):
         os.close(fd)
 
 
+class WriteError(OSError):
+    """A file could not be written (full disk, I/O error): "cannot write <path>: <reason>".
+    errno and strerror are the OSError's; nothing is left under the final name."""
+
+    def __init__(self, path: Path, error: OSError):
+        super().__init__(error.errno, error.strerror, str(path))
+
+    def __str__(self) -> str:
+        full = self.errno in (errno.ENOSPC, errno.EDQUOT)
+        return f"cannot write {self.filename}: {'the disk is full' if full else self.strerror}"
+
+
 def write_with(path: Path, write: Callable[[Path], None], tmp_suffix: str = "") -> Path:
     """Write `path` atomically and durably through `write(tmp)`, which writes the temporary file
     `.<name>.<random>.tmp<tmp_suffix>` beside it (a writer that picks the format from the file
-    name, such as ffmpeg, gets tmp_suffix=".mp4"). A missing folder is a ValueError naming it.
+    name, such as ffmpeg, gets tmp_suffix=".mp4"). A missing folder is a ValueError naming it;
+    an OSError while writing is a WriteError naming `path`.
     """
     path = Path(path)
     if not path.parent.is_dir():
         raise ValueError(f"output folder does not exist: {path.parent}")
-    fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
-                                suffix=f".tmp{tmp_suffix}")
+    try:
+        fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
+                                    suffix=f".tmp{tmp_suffix}")
+    except OSError as error:
+        raise WriteError(path, error) from None
     tmp = Path(name)
     try:
         os.fchmod(fd, FILE_MODE)
@@ -85,6 +102,9 @@ def write_with(path: Path, write: Callable[[Path], None], tmp_suffix: str = "") 
         with open(tmp, "rb") as handle:
             os.fsync(handle.fileno())
         os.replace(tmp, path)
+    except OSError as error:
+        tmp.unlink(missing_ok=True)
+        raise WriteError(path, error) from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

@@ -233,6 +233,8 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
         object's, else Dask's configuration, distributed.comm.tls.*)
     Nothing is written before the study, `out` and the scheduler are checked.
     """
+    if str(out) == "":
+        raise ValueError("the sweep needs an output directory (out=...), got ''")
     study = load_study(study) if not isinstance(study, Study) else study
     out = Path(out).resolve()
     if workers < 1:

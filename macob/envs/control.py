@@ -56,6 +56,7 @@ from dm_control.rl import control
 from dm_control.suite import base
 from dm_env import specs
 
+from macob.arrays import finite_array
 from macob.dmp import N_STEPS
 from macob.envs.goals import DEFAULT_THRESHOLD, GoalSpace, goal_space
 from macob.envs.mujoco import (
@@ -144,11 +145,8 @@ class ToolUse(base.Task):
 
     def before_step(self, action, physics):
         world = self.world(physics)
-        action = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
-        if action.shape != (len(self.scene.arm.joints) + 1,) or not np.isfinite(action).all():
-            raise ValueError(f"action must be {len(self.scene.arm.joints) + 1} finite numbers in "
-                             f"[-1, 1], got {action!r}")
-        world.control(action)
+        dofs = len(self.scene.arm.joints) + 1  # checked before clipping: inf is refused too
+        world.control(np.clip(finite_array(action, dofs, "action", (1,)), -1.0, 1.0))
         if len(world.animals):
             dim = self.scene.dim
             step = self.random.normal(0.0, self.scene.animal_step_std, (len(world.animals), dim))

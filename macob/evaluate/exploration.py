@@ -19,6 +19,10 @@ def cell_codes(points: np.ndarray, low: float = -2.0, high: float = 2.0,
     points = np.asarray(points, dtype=float)
     if points.ndim != 2:
         raise ValueError(f"points must have shape (n, d), got {points.shape}")
+    finite = np.isfinite(points).all(axis=1)
+    if not finite.all():
+        raise ValueError(f"points must be finite: row {int(np.argmin(finite))} holds NaN or inf "
+                         f"({int((~finite).sum())} of {len(points)} rows)")
     if not high > low or bins < 1:
         raise ValueError(f"need high > low and bins >= 1, got low={low}, high={high}, bins={bins}")
     index = np.clip(((points - low) / ((high - low) / bins)).astype(np.int64), 0, bins - 1)
@@ -29,7 +33,8 @@ def cell_codes(points: np.ndarray, low: float = -2.0, high: float = 2.0,
 
 def exploration_cells(points: np.ndarray, low: float = -2.0, high: float = 2.0,
                       bins: int = 10) -> int:
-    """Number of distinct grid cells visited by points (n, d)."""
+    """Number of distinct grid cells visited by points (n, d), finite (NaN rows are refused:
+    they are in no cell)."""
     if len(points) == 0:
         return 0
     return int(np.unique(cell_codes(points, low, high, bins)).size)
