@@ -9,6 +9,10 @@ Interrupting the pool (Ctrl-C, or SIGTERM turned into KeyboardInterrupt by the c
 SIGINT once to every busy worker, waits for them to return, then stops them all. Workers run in
 their own process group, so a Ctrl-C in a terminal reaches only the parent, which forwards it.
 A worker whose parent dies (even by SIGKILL) interrupts itself: `func` sees a KeyboardInterrupt.
+A worker leaves with `os._exit` once its work is over (what `func` wrote it made durable): the
+interpreter's teardown of numpy, numba and MuJoCo would add most of a second. It holds no
+named semaphore (tqdm's default lock is one, and a worker killed with it left a "leaked
+semaphore" warning behind), so nothing is left for the resource tracker to clean up.
 
 `func` and the items must be picklable (a module-level function, a functools.partial of one).
 """
@@ -19,6 +23,7 @@ import contextlib
 import os
 import pickle
 import signal
+import sys
 import threading
 import time
 from collections import Counter, deque
@@ -26,8 +31,9 @@ from dataclasses import dataclass
 from multiprocessing import connection, get_context
 
 from threadpoolctl import threadpool_limits
+from tqdm import tqdm
 
-PARENT_POLL_SECONDS = 0.5  # how often a worker checks that its parent is alive
+PARENT_POLL_SECONDS = 0.1  # how often a worker checks that its parent is alive
 GRACE_SECONDS = 60.0  # how long an interrupted worker may take to return before it is killed
 
 
@@ -56,11 +62,21 @@ def _sendable(error: BaseException) -> BaseException:
 
 
 def _worker(conn, parent: int, func):
-    """Run items from `conn` until it is closed; reply ("done" | "error" | "interrupted", value)."""
+    """Run items from `conn` until it is closed, then leave at once (`os._exit`)."""
     os.setpgid(0, 0)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # idle workers ignore Ctrl-C
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
     threadpool_limits(1)  # one BLAS thread per worker
+    tqdm.set_lock(threading.RLock())  # not a multiprocessing lock: no named semaphore
+    _serve(conn, func)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
+
+
+def _serve(conn, func):
+    """Run items from `conn` until it is closed or the parent is gone; reply ("done" | "error" |
+    "interrupted", value) to each."""
     while True:
         try:
             item = conn.recv()

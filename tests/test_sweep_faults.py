@@ -221,3 +221,95 @@ def test_the_retries_of_a_dying_item_are_bounded():
     assert str(error) == "its worker died 3 times, last killed by SIGKILL"
     assert [line.split(" killed by SIGKILL while running 3; ")[1] for line in lines] == [
         "retrying it in a fresh worker (1 of 2)", "retrying it in a fresh worker (2 of 2)"]
+
+
+KILL_ONCE = """
+import os, signal, sys
+from pathlib import Path
+from macob import explore
+from macob.pool import run_pool
+
+def work(item):
+    trial = explore(arch="M-NN-AMB", iterations=20, seed=item, out=Path(sys.argv[1]) / str(item))
+    marker = Path(sys.argv[1]) / "killed"
+    if item == 1 and not marker.exists():
+        marker.touch()
+        os.kill(os.getpid(), signal.SIGKILL)
+    return trial.iterations
+
+if __name__ == "__main__":
+    done = {}
+    run_pool(work, range(3), 2, lambda item, value, error: done.setdefault(item, value),
+             say=print)
+    print(sorted(done.items()))
+"""
+
+
+def test_a_killed_worker_leaves_no_leaked_semaphore(tmp_path):
+    """A worker killed mid-item held no named semaphore (tqdm's default lock is one): the
+    resource tracker has nothing to clean up and warns of nothing when the pool ends."""
+    (tmp_path / "kill_once.py").write_text(KILL_ONCE)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    done = subprocess.run([sys.executable, str(tmp_path / "kill_once.py"), str(tmp_path)],
+                          capture_output=True, text=True, timeout=300, env=env, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "killed by SIGKILL while running 1; retrying it" in done.stdout
+    assert done.stdout.strip().splitlines()[-1] == "[(0, 20), (1, 20), (2, 20)]"
+    assert "leaked" not in done.stderr and "resource_tracker" not in done.stderr, done.stderr
+
+
+def test_two_sweeps_on_one_out_run_each_trial_once(tmp_path):
+    """Started together, two sweeps wait for each other's trials (one lock per trial) and say
+    so: every trial is run by one of them, and their counts add up to the study."""
+    conditions = _conditions(tmp_path, 400)
+    out = tmp_path / "pool"
+    procs = [_start_sweep(conditions, out) for _ in range(2)]
+    try:
+        outputs = [proc.communicate(timeout=600) for proc in procs]
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    assert [proc.returncode for proc in procs] == [0, 0], outputs
+    counts = []
+    for stdout, stderr in outputs:
+        assert "Traceback" not in stderr, stderr
+        line = re.search(r"4 of 4 trials finished in \S+ \((\d+) already done, (\d+) run now"
+                         r"(?:, (\d+) finished by another process meanwhile)?", stdout)
+        assert line, stdout
+        counts.append([int(v or 0) for v in line.groups()])
+    assert sum(ran for _, ran, _ in counts) == 4, outputs
+    assert all(sum(c) == 4 for c in counts), counts
+    for spec in read_sweep(out)[1]:
+        runs = json.loads((out / spec.path / "sweep.json").read_text())["runs"]
+        assert len(runs) == 1 and runs[0]["from_iteration"] == 0, runs
+
+
+def _seconds_to_leave(conditions: Path, out: Path) -> float:
+    """Start a sweep, SIGKILL it once both workers checkpointed: the seconds until its last
+    worker is gone."""
+    proc = _start_sweep(conditions, out)
+    try:
+        specs = _wait_for(lambda: (out / "sweep.json").is_file() and read_sweep(out)[1], 60,
+                          "the sweep record")
+        _wait_for(lambda: len(_partial(out, specs)) == 2, 120, "both workers to checkpoint")
+        workers = _workers(proc.pid)
+        os.kill(proc.pid, signal.SIGKILL)
+        killed = time.monotonic()
+        _wait_for(lambda: not any(_alive(w) for w in workers), 60, "the workers to leave")
+        return time.monotonic() - killed
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait()
+
+
+@pytest.mark.benchmark
+def test_how_soon_workers_leave_a_killed_sweep(tmp_path):
+    """The time from SIGKILL of `macob sweep` to the exit of its last worker (each worker
+    checkpoints its trial first), printed for docs/reliability.md; not asserted."""
+    conditions = _conditions(tmp_path, 50_000)
+    times = [_seconds_to_leave(conditions, tmp_path / f"pool-{run}") for run in range(5)]
+    print(f"\nworkers gone after SIGKILL of the sweep: {', '.join(f'{t:.2f}' for t in times)} s "
+          f"(median {np.median(times):.2f} s, max {max(times):.2f} s)")
