@@ -312,7 +312,8 @@ def _record_run(out: Path, result: SweepResult, workers: int, scheduler):
     append_run(out, {
         "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "seconds": round(result.seconds, 1),
         "executor": where, "host": platform.node(), "ran": len(result.results),
-        "skipped": result.skipped, "failed": len(result.failures), "total": result.total})
+        "skipped": result.skipped, "meanwhile": result.meanwhile,
+        "failed": len(result.failures), "total": result.total})
 
 
 def _run_inline(pending, out, finished):

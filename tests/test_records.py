@@ -177,6 +177,11 @@ def test_a_damaged_study_heals_each_trial_and_the_rest_goes_on(swept, tmp_path, 
     for spec in specs:
         assert_same(load_trial(out / spec.path), load_trial(clean / spec.path))
         TrialStore(out / spec.path).verify()
+    for label in labels[:3]:  # recomputed from iteration 0, and recorded so
+        runs = json.loads((out / label / "sweep.json").read_text())["runs"]
+        assert len(runs) == 2 and runs[1]["from_iteration"] == 0, runs
+        assert runs[1]["explore_seconds"] > 0, runs
+    assert json.loads(record.read_text())["runs"] == []
     assert {p: _hash(p) for p in (out / labels[3]).glob("chunk_*.npz")} == untouched
     assert read_sweep(out)[1] == specs
     assert main(["report", str(out), "--no-video"]) == 0

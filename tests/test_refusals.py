@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import macob.gym  # noqa: F401  (registers the environments)
-from macob import atomic, explore, exploration_cells, make_env
+from macob import atomic, exploration_cells, explore, make_env
 from macob.cli import main
 from macob.sweep import sweep
 

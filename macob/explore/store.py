@@ -118,10 +118,10 @@ class TrialStore:
         return read_json(self.state_path, check_state)
 
     def committed(self) -> int:
-        """The committed iteration count; 0 when the state is missing or damaged (what
-        `macob explore` starts from then)."""
+        """The committed iteration count; 0 without a config.json or when a record is damaged
+        (`heal_records` restarts such a trial from iteration 0)."""
         try:
-            return self.state()["iterations"]
+            return self.state()["iterations"] if self.exists() and self.config() else 0
         except DamagedRecordError:
             return 0
 
