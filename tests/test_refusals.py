@@ -52,7 +52,8 @@ def test_numpy_integers_are_integers(tmp_path):
 
 
 def test_a_sweep_out_must_be_named(tmp_path, monkeypatch):
-    (tmp_path / "s.toml").write_text('[study]\nname = "s"\n[[condition]]\narch = "RmB"\n')
+    (tmp_path / "s.toml").write_text('[study]\nname = "s"\ntrials = 1\niterations = 10\n'
+                                     '[[condition]]\narch = "RmB"\n')
     monkeypatch.chdir(tmp_path)
     with pytest.raises(ValueError, match="the sweep needs an output directory"):
         sweep(tmp_path / "s.toml", "", progress=False)
