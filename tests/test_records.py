@@ -88,6 +88,11 @@ RECORDS = {
 }
 
 
+# A damaged state whose checkpoints still vouch for chunks is rebuilt from them (the rest: 0).
+SALVAGED = {"state iterations a word": 300, "state iterations too many": 300,
+            "state ../x chunk": 300, "state chunk gap": 300, "state rng missing": 300}
+
+
 def _damage(out: Path, case: str, clean) -> Path:
     file, content, _ = RECORDS[case]
     value = content(clean)
@@ -118,10 +123,27 @@ def test_a_wrong_record_is_named_by_readers_and_healed_by_explore(tmp_path, clea
     healed = explore(iterations=300, out=out, **RUN)
     said = capsys.readouterr().err.strip().splitlines()
     assert len(said) == 1 and said[0].startswith(f"macob: {path} is damaged: "), said
-    assert said[0].endswith("recomputing the trial from iteration 0")
+    start = SALVAGED.get(case, 0)
+    assert said[0].endswith(f"recomputing the trial from iteration {start}"), said
+    assert ("rebuilt from the checkpoints it lists" in said[0]) == bool(start), said
     assert_same(healed, clean)
     assert_same(load_trial(out), clean)
     assert _state(healed) == _state(clean) and _config(healed) == _config(clean)
+
+
+def test_a_wrong_state_resumes_from_its_last_intact_checkpoint(tmp_path, clean, capsys):
+    """A state that parses but is wrong ("twenty" iterations), beside a damaged third chunk:
+    the first two chunks are vouched for by their checksums, the third is recomputed."""
+    out = tmp_path / "t"
+    shutil.copytree(clean.path, out)
+    (out / "state.json").write_text(json.dumps({**_state(clean), "iterations": "twenty"}))
+    third = out / "chunk_00000200_00000300.npz"
+    third.write_bytes(third.read_bytes()[:100])
+    healed = explore(iterations=300, out=out, **RUN)
+    err = capsys.readouterr().err
+    assert "rebuilt from the checkpoints it lists; recomputing the trial from iteration 200" in err
+    assert_same(healed, clean)
+    assert _state(healed) == _state(clean)
 
 
 def test_a_missing_config_beside_a_state_is_healed(tmp_path, clean, capsys):

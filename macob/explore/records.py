@@ -75,7 +75,7 @@ def check_config(config) -> None:
         raise ValueError(f"'modules' must be a non-empty list of names, got {_show(modules)}")
 
 
-def _check_rng(rng, where: str) -> None:
+def check_rng(rng, where: str = "'rng'") -> None:
     """The states of the explorer's and the environment's Generators."""
     _table(rng, where)
     for name in ("explorer", "env"):
@@ -105,7 +105,7 @@ def check_state(state) -> None:
     if end != iterations:
         raise ValueError(f"'iterations' is {iterations} but the chunks end at iteration {end}")
     if iterations:
-        _check_rng(_get(state, "rng"), "'rng'")
+        check_rng(_get(state, "rng"), "'rng'")
     checkpoints = _table(state.get("checkpoints", {}), "'checkpoints'")
     for name, checkpoint in checkpoints.items():
         where = f"'checkpoints' {name}"
@@ -114,4 +114,4 @@ def check_state(state) -> None:
         if digest is not None and not (isinstance(digest, str) and SHA256.fullmatch(digest)):
             raise ValueError(f"{where} 'sha256' must be 64 hex digits, got {_show(digest)}")
         if checkpoint.get("rng") is not None:
-            _check_rng(checkpoint["rng"], f"{where} 'rng'")
+            check_rng(checkpoint["rng"], f"{where} 'rng'")

@@ -26,6 +26,7 @@ from __future__ import annotations
 import errno
 import hashlib
 import io
+import json
 import shutil
 import zipfile
 from dataclasses import dataclass
@@ -42,7 +43,7 @@ from macob.atomic import (
     read_json,
     write_bytes,
 )
-from macob.explore.records import check_config, check_state
+from macob.explore.records import CHUNK_NAME, check_config, check_rng, check_state
 from macob.layout import SensoryLayout, layout_of
 from macob.scene import load_scene
 
@@ -161,17 +162,51 @@ class TrialStore:
             raise NotATrialError(f"{self.path} exists and is not a trial directory; "
                                  "choose an empty or new directory")
 
+    def salvage(self) -> dict | None:
+        """What a damaged state.json that still parses vouches for: the longest run of chunks
+        from iteration 0 that its "checkpoints" name, each file matching its recorded sha256,
+        with the RNG states after it. That state (checked), or None."""
+        try:
+            checkpoints = json.loads(self.state_path.read_text(encoding="utf-8"))["checkpoints"]
+            names = sorted((chunk_range(n), n) for n in checkpoints if CHUNK_NAME.fullmatch(n))
+        except (ValueError, KeyError, TypeError, RecursionError):
+            return None
+        state, end = None, 0
+        for (start, stop), name in names:
+            entry = checkpoints[name]
+            try:
+                check_rng(entry["rng"])
+                payload = (self.path / name).read_bytes()
+            except (ValueError, KeyError, TypeError, OSError):
+                break
+            if start != end or entry.get("sha256") != sha256(payload):
+                break
+            kept = [*(state["chunks"] if state else []), name]
+            state = {"iterations": stop, "chunks": kept, "rng": entry["rng"],
+                     "checkpoints": {n: checkpoints[n] for n in kept}}
+            end = stop
+        return state
+
     def heal_records(self, config: dict) -> str | None:
-        """Heal a damaged state.json, or a damaged or missing config.json beside a state: they
-        cannot say which chunks are the trial's, so the record is rewritten (the config as
-        `config`) and the trial restarts from iteration 0, its chunks left as strays. Returns
-        the line that says so, or None. Only the lock holder may call this."""
+        """Heal a damaged state.json, or a damaged or missing config.json beside a state. A
+        state whose checkpoints still vouch for some chunks (`salvage`) is rebuilt from them;
+        else, and for a config (nothing else says which chunks are the trial's), the record is
+        rewritten (the config as `config`) and the trial restarts from iteration 0, its chunks
+        left as strays. Returns the line that says so, or None. Only the lock holder may call
+        this."""
         said = []
         try:
             self.state()
         except DamagedRecordError as damage:
-            self.restart()
-            said.append(f"{damage}; recomputing the trial from iteration 0")
+            salvaged = self.salvage()
+            if salvaged is None:
+                self.restart()
+            else:
+                self._write(self.state_path, json_bytes(salvaged), "state",
+                            salvaged["iterations"])
+            start = 0 if salvaged is None else salvaged["iterations"]
+            rebuilt = "" if salvaged is None else "rebuilt from the checkpoints it lists; "
+            said.append(f"{damage}; {rebuilt}recomputing the trial from iteration {start}")
         try:
             if self.exists():
                 self.config()
