@@ -68,8 +68,8 @@ RECORDS = {
                          "'chunks' holds '../x', not a chunk file name"),
     "state chunk gap": ("state.json", lambda c: {**_state(c), "chunks": _state(c)["chunks"][1:]},
                         "does not continue the chunks before it"),
-    "state rng missing": ("state.json", lambda c: {**_state(c), "rng": None},
-                          "'rng' must be a JSON object, got None"),
+    "state rng a word": ("state.json", lambda c: {**_state(c), "rng": "pcg"},
+                         "'rng' must be a JSON object, got 'pcg'"),
     "state bad sha256": ("state.json", lambda c: {**_state(c), "checkpoints": {
         "chunk_00000000_00000100.npz": {"sha256": "beef"}}}, "'sha256' must be 64 hex digits"),
     "state truncated": ("state.json", lambda c: json.dumps(_state(c))[:9], "not valid JSON"),
@@ -90,7 +90,7 @@ RECORDS = {
 
 # A damaged state whose checkpoints still vouch for chunks is rebuilt from them (the rest: 0).
 SALVAGED = {"state iterations a word": 300, "state iterations too many": 300,
-            "state ../x chunk": 300, "state chunk gap": 300, "state rng missing": 300}
+            "state ../x chunk": 300, "state chunk gap": 300, "state rng a word": 300}
 
 
 def _damage(out: Path, case: str, clean) -> Path:

@@ -16,8 +16,9 @@ import re
 
 CHUNK_NAME = re.compile(r"chunk_(\d{8,})_(\d{8,})\.npz")
 SHA256 = re.compile(r"[0-9a-f]{64}")
-CONFIG_INTS = {"iterations": 1, "seed": 0, "motor_dim": 1, "sensory_dim": 1,
-               "checkpoint_every": 1}
+CONFIG_INTS = {"iterations": 1, "seed": 0, "motor_dim": 1, "sensory_dim": 1}
+# Keys added to config.json over time: checked when present (older trials lack them).
+OPTIONAL_INTS = {"checkpoint_every": 1}
 
 
 def _show(value) -> str:
@@ -59,13 +60,19 @@ def _string(table: dict, key: str, where: str = "") -> str:
 
 
 def check_config(config) -> None:
-    """config.json: the keys `macob.explore.trial.trial_config` writes, of their types."""
+    """config.json: the keys `macob.explore.trial.trial_config` writes, of their types (those
+    that older trials lack, interest_form, sigma_ratio and checkpoint_every, when present)."""
     _table(config, "the trial configuration")
     _string(config, "arch")
-    _string(config, "interest_form")
-    _number(config, "sigma_ratio")
+    if "interest_form" in config:
+        _string(config, "interest_form")
+    if "sigma_ratio" in config:
+        _number(config, "sigma_ratio")
     for key, low in CONFIG_INTS.items():
         _integer(config, key, low)
+    for key, low in OPTIONAL_INTS.items():
+        if key in config:
+            _integer(config, key, low)
     env = _table(_get(config, "env"), "'env'")
     _string(env, "env", "env ")
     _string(env, "dmp", "env ")
@@ -104,8 +111,8 @@ def check_state(state) -> None:
         end = stop
     if end != iterations:
         raise ValueError(f"'iterations' is {iterations} but the chunks end at iteration {end}")
-    if iterations:
-        check_rng(_get(state, "rng"), "'rng'")
+    if _get(state, "rng") is not None:  # null: not resumable, still readable
+        check_rng(state["rng"], "'rng'")
     checkpoints = _table(state.get("checkpoints", {}), "'checkpoints'")
     for name, checkpoint in checkpoints.items():
         where = f"'checkpoints' {name}"
