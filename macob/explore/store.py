@@ -13,7 +13,9 @@ A commit writes the chunk durably (fsync of the file and the folder), then the s
 it, each atomically: the state only ever names complete chunks, and a chunk the state does not
 name (or a `.tmp` file) is a leftover of an interrupted write, removed on the next run. Reading
 verifies every chunk against its checksum; a damaged or missing chunk raises DamagedTrialError
-naming it and the last intact checkpoint, from which `heal` lets the trial be recomputed.
+naming it and the last intact checkpoint, from which `heal` lets the trial be recomputed. The
+JSON records are checked on every read (macob.explore.records): DamagedRecordError names one
+that is not JSON or not of a trial's shape.
 States written before checksums existed (uncompressed chunks, no "checkpoints") are read as they
 are: the zip CRC of each member still catches damage, and healing such a trial recomputes it
 from iteration 0, since the RNG states of its inner checkpoints were not kept.
@@ -24,6 +26,7 @@ from __future__ import annotations
 import errno
 import hashlib
 import io
+import json
 import shutil
 import zipfile
 from dataclasses import dataclass
@@ -32,7 +35,15 @@ from pathlib import Path
 
 import numpy as np
 
-from macob.atomic import fsync_dir, json_bytes, npz_bytes, read_json, write_bytes
+from macob.atomic import (
+    DamagedRecordError,
+    fsync_dir,
+    json_bytes,
+    npz_bytes,
+    read_json,
+    write_bytes,
+)
+from macob.explore.records import CHUNK_NAME, check_config, check_rng, check_state
 from macob.layout import SensoryLayout, layout_of
 from macob.scene import load_scene, resolve_scene
 
@@ -47,6 +58,10 @@ class DamagedTrialError(ValueError):
                          f"iteration {intact}; run `macob explore` (or the sweep) with the same "
                          "options again to recompute the rest")
         self.file, self.reason, self.intact = Path(file), reason, intact
+
+
+class NotATrialError(ValueError):
+    """A directory that holds other files than a trial's."""
 
 
 class StoreWriteError(RuntimeError):
@@ -94,12 +109,22 @@ class TrialStore:
         return self.config_path.is_file()
 
     def config(self) -> dict:
-        return read_json(self.config_path)
+        """config.json, checked (DamagedRecordError names it when it is not a trial's)."""
+        return read_json(self.config_path, check_config)
 
     def state(self) -> dict:
+        """state.json, checked (DamagedRecordError); the empty state when there is none."""
         if not self.state_path.is_file():
             return {"iterations": 0, "chunks": [], "rng": None, "checkpoints": {}}
-        return read_json(self.state_path)
+        return read_json(self.state_path, check_state)
+
+    def committed(self) -> int:
+        """The committed iteration count; 0 without a config.json or when a record is damaged
+        (`heal_records` restarts such a trial from iteration 0)."""
+        try:
+            return self.state()["iterations"] if self.exists() and self.config() else 0
+        except DamagedRecordError:
+            return 0
 
     def _write(self, path: Path, payload: bytes, point: str, intact: int):
         """write_bytes, with a failure said in one line (StoreWriteError)."""
@@ -120,6 +145,78 @@ class TrialStore:
 
     def write_config(self, config: dict):
         self._write(self.config_path, json_bytes(config), "config", self.state()["iterations"])
+
+    def restart(self, config: dict | None = None):
+        """Forget every committed iteration (state.json removed) and write `config` if given:
+        the trial starts again from iteration 0; its chunks, no longer named, are strays."""
+        if self.state_path.exists():
+            self.state_path.unlink()
+            fsync_dir(self.path)
+        if config is not None:
+            self.write_config(config)
+
+    def check_is_trial(self):
+        """Refuse (NotATrialError) a directory that holds files but no trial record."""
+        if not (self.exists() or self.state_path.is_file()) and self.path.is_dir() and any(
+                not is_stray_tmp(p) for p in self.path.iterdir()):
+            raise NotATrialError(f"{self.path} exists and is not a trial directory; "
+                                 "choose an empty or new directory")
+
+    def salvage(self) -> dict | None:
+        """What a damaged state.json that still parses vouches for: the longest run of chunks
+        from iteration 0 that its "checkpoints" name, each file matching its recorded sha256,
+        with the RNG states after it. That state (checked), or None."""
+        try:
+            checkpoints = json.loads(self.state_path.read_text(encoding="utf-8"))["checkpoints"]
+            names = sorted((chunk_range(n), n) for n in checkpoints if CHUNK_NAME.fullmatch(n))
+        except (ValueError, KeyError, TypeError, RecursionError):
+            return None
+        state, end = None, 0
+        for (start, stop), name in names:
+            entry = checkpoints[name]
+            try:
+                check_rng(entry["rng"])
+                payload = (self.path / name).read_bytes()
+            except (ValueError, KeyError, TypeError, OSError):
+                break
+            if start != end or entry.get("sha256") != sha256(payload):
+                break
+            kept = [*(state["chunks"] if state else []), name]
+            state = {"iterations": stop, "chunks": kept, "rng": entry["rng"],
+                     "checkpoints": {n: checkpoints[n] for n in kept}}
+            end = stop
+        return state
+
+    def heal_records(self, config: dict) -> str | None:
+        """Heal a damaged state.json, or a damaged or missing config.json beside a state. A
+        state whose checkpoints still vouch for some chunks (`salvage`) is rebuilt from them;
+        else, and for a config (nothing else says which chunks are the trial's), the record is
+        rewritten (the config as `config`) and the trial restarts from iteration 0, its chunks
+        left as strays. Returns the line that says so, or None. Only the lock holder may call
+        this."""
+        said = []
+        try:
+            self.state()
+        except DamagedRecordError as damage:
+            salvaged = self.salvage()
+            if salvaged is None:
+                self.restart()
+            else:
+                self._write(self.state_path, json_bytes(salvaged), "state",
+                            salvaged["iterations"])
+            start = 0 if salvaged is None else salvaged["iterations"]
+            rebuilt = "" if salvaged is None else "rebuilt from the checkpoints it lists; "
+            said.append(f"{damage}; {rebuilt}recomputing the trial from iteration {start}")
+        try:
+            if self.exists():
+                self.config()
+            elif self.state_path.is_file():
+                raise DamagedRecordError(self.config_path, "missing beside a state.json")
+        except DamagedRecordError as damage:
+            self.restart(config)
+            said.append(f"{damage}; rewritten from the options given, recomputing the trial "
+                        "from iteration 0")
+        return "; ".join(said) or None
 
     def write_chunk(self, start: int, arrays: dict[str, np.ndarray], state: dict) -> dict:
         """Commit iterations [start, start + n): the chunk, durably, then the state naming it.

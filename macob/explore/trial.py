@@ -35,11 +35,11 @@ from macob.explore.store import (
     DamagedTrialError,
     Trial,
     TrialStore,
-    is_stray_tmp,
     load_trial,
     trial_of,
 )
 from macob.learning.interest import FORMS
+from macob.limits import MAX_ITERATIONS, MAX_SIGMA_RATIO, check_float, check_int
 from macob.scene import scene_record
 
 DEFAULT_CHECKPOINT_EVERY = 2000
@@ -86,7 +86,8 @@ def resolve_env(env, noise: float | None, dmp: str | None) -> Environment:
         return env
     if env not in BACKENDS:
         raise ValueError(f"unknown environment {env!r}; valid environments: {', '.join(BACKENDS)}")
-    return make_env(env, noise=0.0 if noise is None else noise, dmp=dmp or DEFAULT_VARIANT)
+    return make_env(env, noise=0.0 if noise is None else noise,
+                    dmp=DEFAULT_VARIANT if dmp is None else dmp)
 
 
 def check_writable(out: Path):
@@ -149,15 +150,15 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
     progress: True for a progress bar, or a function of the iteration count (see `run`)
     """
     arch = architecture(arch).name
-    iterations, seed, checkpoint_every = int(iterations), int(seed), int(checkpoint_every)
-    if iterations <= 0:
-        raise ValueError(f"iterations must be > 0, got {iterations}")
-    if checkpoint_every <= 0:
-        raise ValueError(f"checkpoint_every must be > 0, got {checkpoint_every}")
+    iterations = check_int(iterations, "iterations", 1, MAX_ITERATIONS)
+    seed = check_int(seed, "seed", 0)
+    checkpoint_every = check_int(checkpoint_every, "checkpoint_every", 1, MAX_ITERATIONS)
+    sigma_ratio = check_float(sigma_ratio, "sigma_ratio", 0.0, MAX_SIGMA_RATIO,
+                              "exploration noise std / motor range")
     if interest_form not in FORMS:
         raise ValueError(f"unknown interest form {interest_form!r}; valid: {', '.join(FORMS)}")
-    if out is None:
-        raise ValueError("explore() needs an output directory (out=...)")
+    if out is None or str(out) == "":
+        raise ValueError(f"explore() needs an output directory (out=...), got {out!r}")
     out = Path(out)
     env = resolve_env(env, noise, dmp)
     check_writable(out)
@@ -173,6 +174,7 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
     with StopSignals() as stop:
         try:
             with contextlib.ExitStack() as held:
+                store.check_is_trial()  # before the lock too: a refusal leaves no .lock file
                 with stop.immediate():  # waiting for the lock: a signal stops at once
                     held.enter_context(trial_lock(out, wait=wait))
                 trial = _explore_locked(explorer, env, store, config, checkpoint_every,
@@ -181,14 +183,17 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
                 raise TrialInterrupted(out, trial.iterations, stop.signum)
             return trial
         except Stopped as stopped:
-            done = store.state()["iterations"] if store.exists() else 0
-            raise TrialInterrupted(out, done, stopped.signum) from None
+            raise TrialInterrupted(out, store.committed(), stopped.signum) from None
 
 
 def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, config: dict,
                     checkpoint_every: int, progress, stop: StopSignals) -> Trial:
     """explore() once the trial's lock is held: check, clean, heal, replay, run."""
     out, iterations = store.path, config["iterations"]
+    store.check_is_trial()
+    healed = store.heal_records(config)
+    if healed:
+        print(f"macob: {healed}", file=sys.stderr)
     if store.exists():
         stored = store.config()
         conflicts = config_conflicts(stored, config)
@@ -204,9 +209,6 @@ def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, con
         moved = {**stored, "iterations": iterations, "env": stored["env"] | config["env"]}
         if moved != stored:  # a longer trial, or its scene file found at another path
             store.write_config(moved)
-    elif out.exists() and any(not is_stray_tmp(p) for p in out.iterdir()):
-        raise TrialConfigError(f"{out} exists and is not a trial directory; "
-                               "choose an empty or new directory")
     else:
         store.create(config)
 
