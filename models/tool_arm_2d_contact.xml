@@ -48,6 +48,8 @@
     <numeric name="sample_steps" data="15 32 49"/>
     <numeric name="sensory_bound" data="1.5"/>
     <numeric name="animal_step_std" data="0.01"/>
+    <numeric name="physics_version" data="2"/>
+    <numeric name="speed_limit" data="10"/>
     <text name="item_hand" data="hand"/>
     <text name="item_stick1" data="stick magnetic"/>
     <text name="item_stick2" data="stick hookloop"/>

@@ -42,7 +42,7 @@
 <mujoco model="tool_arm_3d">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.002" gravity="0 0 0" integrator="discrete">
-    <flag contact="disable"/>
+    <flag refsafe="disable"/>
   </option>
   <size memory="1M"/>
 
@@ -62,6 +62,8 @@
     <numeric name="sample_steps" data="15 32 49"/>
     <numeric name="sensory_bound" data="1.5"/>
     <numeric name="animal_step_std" data="0.01"/>
+    <numeric name="physics_version" data="2"/>
+    <numeric name="speed_limit" data="10"/>
     <text name="camera" data="perspective"/>
     <text name="item_hand" data="hand"/>
     <text name="item_stick1" data="stick magnetic"/>
@@ -90,6 +92,7 @@
 
   <default>
     <equality solref="0.00005 1" solimp="0.99 0.999 0.001 0.5 2"/>
+    <pair condim="1" solref="0.001 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
     <default class="tool_arm">
       <geom contype="0" conaffinity="0" group="0"/>
       <site group="3" size="0.01"/>
@@ -133,8 +136,10 @@
   <worldbody>
     <light name="top_light" pos="0 0 4" dir="0.3 0.4 -1" directional="true"
            diffuse="0.55 0.55 0.55" castshadow="false"/>
-    <geom name="table" type="box" pos="0 0.1 -0.045" size="1.45 1.1 0.025"
+    <geom name="table" type="box" pos="0 0.05 -0.045" size="1.45 1.15 0.025"
           rgba="0.88 0.9 0.93 0.55" contype="0" conaffinity="0"/>
+    <geom name="table_top" type="plane" pos="0 0 -0.02" size="0 0 1" rgba="0 0 0 0"
+          contype="0" conaffinity="0" group="5"/>
     <geom name="floor" type="plane" pos="0 0 -0.8" size="8 8 0.1" rgba="0.5 0.52 0.55 1"
           contype="0" conaffinity="0"/>
     <geom name="base" type="cylinder" pos="0 0 -0.01" size="0.07 0.01" rgba="0.3 0.3 0.33 1"
@@ -150,7 +155,7 @@
     <body name="link1" childclass="link" pos="0 0 0">
       <joint name="yaw" axis="0 0 1"/>
       <joint name="pitch1"/>
-      <geom name="link1" fromto="0 0 0 0 0 0.5"/>
+      <geom name="link1" fromto="0 0 0.02 0 0 0.5"/>
       <body name="link2" pos="0 0 0.5">
         <joint name="pitch2"/>
         <geom name="link2" fromto="0 0 0 0 0 0.3"/>
@@ -253,6 +258,15 @@
        stick's x axis along link3's z axis (a -90 degree turn about y); the backend rewrites the
        quaternion when the stick-angle noise is on. Attach: the object's origin at the stick
        end. -->
+  <!-- The arm on the table: its links and finger boxes against the table's top face -->
+  <contact>
+    <pair geom1="link1" geom2="table_top"/>
+    <pair geom1="link2" geom2="table_top"/>
+    <pair geom1="link3" geom2="table_top"/>
+    <pair geom1="finger_left" geom2="table_top"/>
+    <pair geom1="finger_right" geom2="table_top"/>
+  </contact>
+
   <equality>
     <weld name="grasp_stick1" body1="link3" body2="stick1" anchor="0 0 0"
           relpose="0 0 0.2 0.7071067811865476 0 -0.7071067811865476 0" active="false"/>

@@ -338,6 +338,61 @@ def test_the_finger_boxes_stay_on_the_hand(name, tools):
     np.testing.assert_allclose(gaps, np.broadcast_to(gaps[0], gaps.shape), rtol=0, atol=1e-9)
 
 
+def flung(env, motor: np.ndarray) -> tuple[int, int]:
+    """(commands that moved an object, those that left one at the sensory bound: flung out of
+    the box), contact.md's measure (experiments/contact_moved.py)."""
+    s = env.execute_many(motor)
+    objects = np.concatenate([np.arange(env.layout.dim)[env.layout.slice(o.name)]
+                              for o in env.scene.objects])
+    rest, values = env.execute(np.zeros(env.motor_dim))[objects], s[:, objects]
+    changed = values != rest
+    at_bound = (np.abs(values) >= env.layout.bound) & changed
+    return int(changed.any(axis=1).sum()), int(at_bound.any(axis=1).sum())
+
+
+def test_tools_do_not_fling_objects():
+    """Objects move because a tool pushes, pulls or holds them: of the tool-using commands that
+    move an object, fewer than 2 % leave one at the sensory bound. Without the speed limit (the
+    stiff servo covering a DMP jump of up to pi in one 2 ms physics step) 7 of 44 did."""
+    _, motor = tool_commands(0, 150, 0)
+    env = make_env("mujoco-contact", seed=0)
+    assert env.physics.speed_limit == 10.0
+    moved_objects, thrown = flung(env, motor)
+    assert moved_objects >= 30 and thrown / moved_objects < 0.02, (moved_objects, thrown)
+
+
+@pytest.mark.parametrize("name", ["mujoco-contact", "mujoco-3d-contact"])
+def test_nothing_held_outruns_the_speed_limit(name, tools, monkeypatch):
+    """From the first grasp on, the hand and a held stick's end move at most speed_limit (plus
+    the servo's 20 %) per physics step."""
+    env = make_env(name, seed=0)
+    m, d, world = env.model, env.data, env.world
+    limit = env.physics.speed_limit * env.physics.timestep
+    real_step, steps = mujoco.mj_step, []
+
+    def recording_step(model, data, nstep=1):
+        for _ in range(nstep):
+            real_step(model, data)
+            if model is m and world.grasped.any():
+                mujoco.mj_kinematics(m, d)
+                ends = [d.site_xpos[world.stick_ends[k]].copy() for k in np.flatnonzero(world.held)]
+                steps.append(np.vstack([d.site_xpos[world.hand]] + ends)[:2].copy())
+            else:
+                steps.append(None)
+
+    motor = tools[0][:20] if env.motor_dim == 12 else GRASPS_3D
+    monkeypatch.setattr(contact_env.mujoco, "mj_step", recording_step)
+    fastest = []
+    for command in motor:
+        steps.clear()
+        env._run_contact(env.targets(command[None])[0], [True] * N_STEPS)
+        for a, b in zip(steps, steps[1:], strict=False):
+            if a is not None and b is not None and len(a) == len(b):
+                fastest.append(np.linalg.norm(b - a, axis=1).max())
+    assert len(fastest) > 1000
+    assert max(fastest) <= 1.2 * limit, max(fastest) / limit
+
+
 def test_the_contact_study_file():
     study = load_study(Path(__file__).parents[1] / "experiments" / "contact.toml")
     assert len(study.conditions) == 7 and len(study.trials()) == 21

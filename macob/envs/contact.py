@@ -41,7 +41,7 @@ import numpy as np
 from macob.atomic import write_with
 from macob.dmp import DEFAULT_VARIANT, N_STEPS
 from macob.envs.mujoco import MujocoEnv, SimulationError
-from macob.envs.physics import compile_contact_models
+from macob.envs.physics import compile_contact_models, hand_reach
 from macob.envs.render import VIDEO_SUFFIXES, Offscreen, write_video
 from macob.envs.world import ToolWorld
 from macob.scene import Scene, load_scene
@@ -179,6 +179,7 @@ class ContactEnv(MujocoEnv):
     name = "mujoco-contact"
     default_scene = "tool_arm_2d_contact"
     space_dims = (2,)
+    tools_touch = True
 
     def __init__(self, noise: float = 0.0, seed=None, dmp: str = DEFAULT_VARIANT,
                  scene: Scene | str | None = None, **physics):
@@ -211,7 +212,7 @@ class ContactEnv(MujocoEnv):
             raise ValueError(f"{scene.path.name}: a magnetic object is within magnet_range of "
                              f"the magnetic stick's rest end")
         base = _padded3(scene.arm.base)
-        reach = sum(scene.arm.lengths) + self._hand_radius()
+        reach = sum(scene.arm.lengths) + hand_reach(m, d, self.world.hand)
         for o in scene.objects:
             body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, o.name)
             near = min(_box_distance(m, d, g, base) for g in
@@ -220,24 +221,6 @@ class ContactEnv(MujocoEnv):
                 raise ValueError(f"{scene.path.name}: {o.name} at rest is within the hand's "
                                  f"reach ({near:.3f} <= {reach:.3f} m)")
         self.reset_physics()
-
-    def _hand_radius(self) -> float:
-        """How far the colliding geoms of the arm reach beyond the hand site (m): the frozen
-        finger boxes' farthest corners (other geoms their bounding spheres)."""
-        m, d = self.model, self.data
-        hand = d.site_xpos[self.world.hand]
-        out = 0.0
-        for g in np.flatnonzero(m.geom_contype | m.geom_conaffinity):
-            if m.body_rootid[m.geom_bodyid[g]] != m.body_rootid[self.world.link]:
-                continue
-            if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
-                signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
-                corners = d.geom_xpos[g] + (signs * m.geom_size[g]) @ \
-                    d.geom_xmat[g].reshape(3, 3).T
-                out = max(out, np.linalg.norm(corners - hand, axis=1).max())
-            else:
-                out = max(out, np.linalg.norm(d.geom_xpos[g] - hand) + m.geom_rbound[g])
-        return out
 
     def _compile_models(self, scene: Scene) -> tuple[mujoco.MjModel, mujoco.MjModel]:
         return compile_contact_models(scene, self.physics)
@@ -258,18 +241,35 @@ class ContactEnv(MujocoEnv):
         mujoco.mj_resetData(self.model, self.data)
         self.world.reset()
         self.rules.reset()
+        self._last_target = np.zeros(len(self.scene.arm.joints) + 1)   # (the rest pose)
 
     def control_step(self, target: np.ndarray):
         """One control step on the full model: target (n_joints + 1,) in [-1, 1] (units of pi,
         the gripper last); servo targets and releases, the magnet's forces, the physics
-        substeps, the grasp rule, hook-and-loop sticking."""
-        world = self.world
+        substeps, the grasp rule, hook-and-loop sticking. Under the speed limit (from the
+        start in 3-D, from the first grasp in 2-D) the servo targets ramp from the previous
+        step's over `servo_steps` physics steps, the magnet's forces are set and hook-and-loop
+        contacts read every `substeps` of them."""
+        world, m, d = self.world, self.model, self.data
         world.control(target)
         world.kinematics()
-        self.rules.pull()
-        mujoco.mj_step(self.model, self.data, self.physics.substeps)
+        last, self._last_target = self._last_target, np.asarray(target, dtype=float)
+        held = bool(world.held.any())
+        if not self._limited(world, self._last_target, held):
+            self.rules.pull()
+            mujoco.mj_step(m, d, self.physics.substeps)
+            world.apply_rules()
+            self.rules.stick()
+            return
+        plan = self._servo_plan(np.vstack([last, target]), 1, held)
+        k = self.physics.substeps
+        for first in range(0, plan[2], k):
+            if first:
+                mujoco.mj_kinematics(m, d)
+            self.rules.pull()
+            self._step_limited(world, plan, held, first, min(first + k, plan[2]))
+            self.rules.stick()
         world.apply_rules()
-        self.rules.stick()
 
     def _run_tools(self, targets: np.ndarray, keep: list, hand, joints, start, j, state):
         """A movement that grasps a stick: run again from its start on the contact model (the

@@ -43,14 +43,25 @@ from macob.envs.physics import (
     DEFAULT_SOLIMP,
     DEFAULT_SUBSTEPS,
     DEFAULT_TIMESTEP,
+    LEAD_STEPS,
     PhysicsSettings,
     SimulationError,
+    TableClearance,
+    chain_lengths,
     compile_models,
     compile_tool_model,
+    hand_reach,
+    scene_numeric,
+    servo_steps,
+    step_servo,
 )
 from macob.envs.render import RenderMixin
 from macob.envs.world import ToolWorld
 from macob.scene import Scene, load_scene
+
+# near the table: a point's clearance <= NEAR_TABLE[0] * (how far the step can lower it)
+# + NEAR_TABLE[1] m (the servo's joint path is close to straight, not exactly)
+NEAR_TABLE = (1.25, 0.005)
 
 __all__ = ["Mujoco3DEnv", "MujocoEnv", "PhysicsSettings", "SimulationError",
            "ToolWorld"]
@@ -81,18 +92,24 @@ class MujocoEnv(RenderMixin, Environment):
 
     name = "mujoco"
     default_scene = "tool_arm_2d"
+    tools_touch = False   # (the rule-based worlds: a held stick passes through everything)
 
     def __init__(self, noise: float = 0.0, seed=None, dmp: str = DEFAULT_VARIANT,
                  scene: Scene | str | None = None, *, timestep: float = DEFAULT_TIMESTEP,
                  substeps: int = DEFAULT_SUBSTEPS, servo_kp: float | None = None,
                  servo_kv: float | None = None, solref: tuple[float, float] | None = None,
-                 solimp: tuple[float, ...] = DEFAULT_SOLIMP):
+                 solimp: tuple[float, ...] = DEFAULT_SOLIMP, speed_limit: float | None = None):
         scene = self.default_scene if scene is None else scene
         scene = scene if isinstance(scene, Scene) else load_scene(scene)
         super().__init__(scene, noise=noise, seed=seed, dmp=dmp)
         self.physics = PhysicsSettings(timestep=timestep, substeps=substeps, servo_kp=servo_kp,
-                                       servo_kv=servo_kv, solref=solref, solimp=solimp)
+                                       servo_kv=servo_kv, solref=solref, solimp=solimp,
+                                       speed_limit=speed_limit)
         self.model, self.arm_model = self._compile_models(scene)
+        if speed_limit is None:   # (the scene's, if it declares one)
+            self.physics = replace(self.physics,
+                                   speed_limit=scene_numeric(self.model, "speed_limit"))
+        self.physics_version = scene_numeric(self.model, "physics_version")
         self.data = mujoco.MjData(self.model)
         self.world = ToolWorld(scene, self.model, self.data, noise=self.noise, rng=self.rng)
         mujoco.mj_forward(self.model, self.data)   # the rest state, cameras and lights included
@@ -123,6 +140,15 @@ class MujocoEnv(RenderMixin, Environment):
             self._rest[self._index[name]] = np.asarray(position)[:, None]
         self._rest_handles = {s.name: s.handle for s in scene.sticks}
         self.fast_movements = 0
+        # the speed limit binds where the arm may touch something: near the table (the planes
+        # of its explicit pairs: the 3-D scenes' table top) and, in the contact worlds, from
+        # the first grasp on; per joint, a bound on the distance to the farthest point it moves
+        self._table = {w: TableClearance(w.model, scene.arm.joints)
+                       for w in (self._arm, self._tools, self.world)}
+        chain = chain_lengths(self.model, scene.arm.joints)
+        reach = hand_reach(self.model, self.data, self.world.hand)
+        self._radii = chain + reach
+        self._radii_held = chain + max([s.length for s in scene.sticks] + [reach])
 
     def reset_rng(self, seed=None) -> None:
         super().reset_rng(seed)
@@ -157,7 +183,47 @@ class MujocoEnv(RenderMixin, Environment):
         servo = self.world.servo
         physics["servo_kp"] = self.model.actuator_gainprm[servo, 0].tolist()
         physics["servo_kv"] = (-self.model.actuator_biasprm[servo, 2]).tolist()
-        return super().config() | {"physics": physics}
+        if self.physics.speed_limit is None:
+            del physics["speed_limit"]   # (the rule-based 2-D world's records stay as they were)
+        version = {} if self.physics_version is None else \
+            {"physics_version": int(self.physics_version)}
+        return super().config() | version | {"physics": physics}
+
+    # -- speed-limited control steps --------------------------------------------------------
+    def _limited(self, world: ToolWorld, target: np.ndarray, held: bool) -> bool:
+        """Whether the coming control step of `world` (DMP target (n_joints + 1,), units of pi)
+        runs under the speed limit: in a contact world once a stick has been grasped; near the
+        table when a colliding point of the arm is within NEAR_TABLE of the table top, given
+        how far the move to the target can lower it (positions made current here). A held
+        stick's reach is not the table's concern: the rule-based sticks pass through it."""
+        if self.physics.speed_limit is None:
+            return False
+        if self.tools_touch and world.grasped.any():
+            return True
+        table = self._table[world]
+        if not table.has_table:
+            return False
+        d = world.data
+        mujoco.mj_kinematics(world.model, d)
+        return table.near(d, np.pi * target[:-1] - d.qpos[world.joint_qpos], *NEAR_TABLE)
+
+    def _servo_plan(self, targets: np.ndarray, t: int, held: bool) -> tuple:
+        """(start, goal (n_joints,) rad, physics steps) of control step t under the speed
+        limit: the ramp from the previous step's DMP target (the rest pose's at t = 0) to this
+        one's; `held`: a stick is held (it reaches farther than the hand)."""
+        start = np.pi * targets[t - 1, :-1] if t else np.zeros(targets.shape[1] - 1)
+        goal = np.pi * targets[t, :-1]
+        steps = servo_steps(goal - start, self._radii_held if held else self._radii,
+                            self.physics)
+        return start, goal, int(steps)
+
+    def _step_limited(self, world: ToolWorld, plan: tuple, held: bool, first: int = 0,
+                      last: int | None = None):
+        """Physics steps [first, last) of a speed-limited control step of `world` (`plan` from
+        `_servo_plan`)."""
+        step_servo(world.model, world.data, world.servo, world.joint_qpos, plan,
+                   self._radii_held if held else self._radii,
+                   LEAD_STEPS * self.physics.speed_limit * self.physics.timestep, first, last)
 
     # -- one movement -----------------------------------------------------------------------
     def _run_arm(self, targets: np.ndarray, keep: list, hand: np.ndarray, joints: np.ndarray):
@@ -181,19 +247,22 @@ class MujocoEnv(RenderMixin, Environment):
         step, kinematics = mujoco.mj_step, mujoco.mj_kinematics
         position = d.site_xpos[site, :dim]   # (a view, up to date after kinematics)
         qpos, joint_qpos = d.qpos, world.joint_qpos
+        speed_limit = self.physics.speed_limit is not None
         for t in range(N_STEPS):
             d.ctrl = ctrl[t]
             if closing[t]:
                 state = (qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.time)
+            if speed_limit and self._limited(world, targets[t], held=False):
+                self._step_limited(world, self._servo_plan(targets, t, held=False), held=False)
+            else:
                 step(m, d, k)
+            if closing[t]:
                 kinematics(m, d)
                 if (((position - self._handles) ** 2).sum(axis=1) < self._tol2).any():
                     world.check("a movement")
                     return t, j, state
-            else:
-                step(m, d, k)
-                if keep[t]:
-                    kinematics(m, d)
+            elif keep[t]:
+                kinematics(m, d)
             if keep[t]:
                 hand[j] = position
                 joints[j] = qpos[joint_qpos]
@@ -244,13 +313,18 @@ class MujocoEnv(RenderMixin, Environment):
             self._hand_over(targets, start, state)
         m, d = world.model, world.data
         k = self.physics.substeps
+        speed_limit = self.physics.speed_limit is not None
         ends = {s.name: np.empty((n, dim)) for s in self.scene.sticks}
         handles = {s.name: np.empty((n, dim)) for s in self.scene.sticks}
         objects = {o.name: np.empty((n, dim)) for o in world.objects}
         moved_at = {}   # item -> first recorded row where it has moved
         for t in range(start, N_STEPS):
             world.control(targets[t])
-            mujoco.mj_step(m, d, k)
+            held = bool(world.held.any())
+            if speed_limit and self._limited(world, targets[t], held):
+                self._step_limited(world, self._servo_plan(targets, t, held), held)
+            else:
+                mujoco.mj_step(m, d, k)
             world.apply_rules()
             if keep[t]:
                 world.kinematics()

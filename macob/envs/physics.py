@@ -9,6 +9,19 @@ model of a movement that grasps (the arm, the sticks and the objects a stick can
 `compile_contact_models` gives the contact worlds' pair (`macob.envs.contact`): the same edits
 (the frozen fingers' boxes collide with objects there, as the scene's contype says), but MuJoCo's
 islands stay on (the 3-D contact scene puts its resting bodies to sleep, which needs them).
+A world geom that an explicit `<pair>` makes collide with the arm (the 3-D scenes' table top)
+stays in every model that keeps the arm.
+
+Speed limit (`speed_limit`, m/s; the scenes that declare a `speed_limit` numeric: the contact and
+3-D scenes): a control step whose DMP target is dq (n_joints,) rad away from the joints'
+simulated angles lasts n = max(substeps, ceil(sum_i |dq_i| r_i / (speed_limit * timestep)))
+physics steps, r_i bounding the distance from joint i to the farthest point it moves
+(`servo_steps`), and the servo targets move linearly from those angles to the DMP target over
+the n steps (`step_servo`): no point of the arm (or of a held stick) moves faster than
+speed_limit on the straight joint path, and a free arm still ends each control step at the DMP
+target (to the servo's ramp lag, about kv / kp * joint speed); an arm the table stops starts the
+next step's ramp from where it stopped. Without it the stiff servo covers a jump of up to pi in
+one 2 ms physics step.
 
 Physics defaults (why these: docs/design.md):
     integrator `discrete` (MuJoCo >= 4.0): servo gains and constraint rows implicit in one solve
@@ -38,6 +51,9 @@ SERVO_KV_STEPS = 60.0   # kv = SERVO_KV_STEPS * armature / timestep (critical: 2
 SOLREF_STEPS = 40.0     # solref timeconst = timestep / SOLREF_STEPS
 DEFAULT_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+# the speed-limited servo's target may lead the joints by this many physics steps of motion at
+# the limit: a free arm's lead on a ramp is 1 + kv / (kp h) = 1.07 steps (`step_servo`)
+LEAD_STEPS = 1.15
 WARNINGS = tuple(w for w in mujoco.mjtWarning.__members__ if w != "mjNWARNING")
 
 
@@ -60,6 +76,7 @@ class PhysicsSettings:
     servo_kv: float | None = None
     solref: tuple[float, float] | None = None
     solimp: tuple[float, ...] = DEFAULT_SOLIMP
+    speed_limit: float | None = None
 
     def __post_init__(self):
         if not (np.isfinite(self.timestep) and self.timestep > 0):
@@ -67,7 +84,7 @@ class PhysicsSettings:
                              f"{self.timestep!r}")
         if int(self.substeps) != self.substeps or self.substeps < 1:
             raise ValueError(f"substeps must be an integer >= 1, got {self.substeps!r}")
-        for name in ("servo_kp", "servo_kv"):
+        for name in ("servo_kp", "servo_kv", "speed_limit"):
             value = getattr(self, name)
             if value is not None and not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive number, got {value!r}")
@@ -96,8 +113,135 @@ class PhysicsSettings:
 
     @property
     def control_duration(self) -> float:
-        """Simulated seconds per control step."""
+        """Simulated seconds per control step (without a speed limit)."""
         return self.timestep * self.substeps
+
+
+def servo_steps(jumps: np.ndarray, radii: np.ndarray, physics: PhysicsSettings) -> np.ndarray:
+    """Physics steps of control steps whose servo targets jump by `jumps` (T, n_joints) rad, so
+    that no arm point moves faster than `physics.speed_limit` (m/s) on the straight joint path:
+    (T,) ints >= substeps. radii: (n_joints,) or (T, n_joints), a bound (m) on the distance from
+    each joint's axis to the farthest point it moves."""
+    bound = (np.abs(jumps) * radii).sum(axis=-1)
+    steps = np.ceil(bound / (physics.speed_limit * physics.timestep))
+    return np.maximum(steps, physics.substeps).astype(int)
+
+
+class TableClearance:
+    """How high (m) the arm's colliding points are above the table: the geoms of the arm that
+    explicit `<pair>`s make collide with upward-facing world planes (capsules by their end caps,
+    boxes by their corners), above the highest of those planes. `model.npair == 0`: no table
+    (`has_table` False).
+
+    `radii` (n_points, n_joints) bounds how far (m) each point can move per radian of each arm
+    joint (the chain from the joint's body to the point; 0 for a first joint turning about the
+    vertical, which moves nothing up or down), so that `near(data, jump)` tells whether the
+    joints' moving by `jump` (n_joints,) rad may bring a point to the table.
+    """
+
+    def __init__(self, model: mujoco.MjModel, joints: tuple[str, ...]):
+        planes, arm = [], set()
+        for g1, g2 in zip(model.pair_geom1, model.pair_geom2, strict=True):
+            world, other = (g1, g2) if model.geom_bodyid[g1] == 0 else (g2, g1)
+            if model.geom_type[world] != mujoco.mjtGeom.mjGEOM_PLANE or \
+                    not np.allclose(model.geom_quat[world], [1, 0, 0, 0]):
+                raise ValueError(f"the arm collides with {model.geom(world).name!r}: the arm's "
+                                 f"pairs must be with upward-facing world planes")
+            planes.append(float(model.geom_pos[world, 2]))
+            arm.add(int(other))
+        self.has_table = bool(planes)
+        self.top = max(planes) if planes else -np.inf
+        bodies, local, margin = [], [], []
+        signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+        for g in sorted(arm):
+            turn = np.empty(9)
+            mujoco.mju_quat2Mat(turn, model.geom_quat[g])
+            turn = turn.reshape(3, 3)
+            size = model.geom_size[g]
+            if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE:
+                points, radius = np.outer([-1, 1], turn[:, 2] * size[1]), size[0]
+            elif model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
+                points, radius = (signs * size) @ turn.T, 0.0
+            else:
+                raise ValueError("the arm's geoms paired with the table must be capsules or "
+                                 "boxes")
+            for point in model.geom_pos[g] + points:
+                bodies.append(int(model.geom_bodyid[g]))
+                local.append(point)
+                margin.append(radius)
+        self._bodies = np.array(bodies, dtype=int)
+        self._local = np.array(local).reshape(-1, 3)
+        self._margin = np.array(margin)
+        self.radii = np.zeros((len(bodies), len(joints)))
+        for i, joint in enumerate(joints):
+            j = name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint)
+            top = model.jnt_bodyid[j]
+            if i == 0 and model.body_parentid[top] == 0 and \
+                    abs(model.jnt_axis[j] @ [0.0, 0.0, 1.0]) == 1.0 and \
+                    np.allclose(model.body_quat[top], [1, 0, 0, 0]):
+                continue   # (a turn about the vertical moves nothing up or down)
+            for p, (body, point) in enumerate(zip(self._bodies, self._local, strict=True)):
+                length = float(np.linalg.norm(point))
+                while body != top and body != 0:
+                    length += float(np.linalg.norm(model.body_pos[body]))
+                    body = model.body_parentid[body]
+                if body == top:
+                    self.radii[p, i] = length
+
+    def heights(self, data: mujoco.MjData) -> np.ndarray:
+        """Each point's clearance (n_points,) m, positions current in `data`."""
+        z = data.xpos[self._bodies, 2] + \
+            np.einsum("pk,pk->p", data.xmat[self._bodies, 6:9], self._local)
+        return z - self._margin - self.top
+
+    def __call__(self, data: mujoco.MjData) -> float:
+        """The arm's clearance above the table top (m, negative: below it)."""
+        return float(self.heights(data).min(initial=np.inf))
+
+    def near(self, data: mujoco.MjData, jump: np.ndarray, scale: float, slack: float) -> bool:
+        """Whether a point's clearance is within scale * (how far the joints' moving by `jump`
+        (n_joints,) rad can lower it) + slack (m)."""
+        return bool((self.heights(data) <= scale * (self.radii @ np.abs(jump)) + slack).any())
+
+
+def step_servo(model: mujoco.MjModel, data: mujoco.MjData, servo: np.ndarray,
+               joint_qpos: np.ndarray, plan: tuple, radii: np.ndarray, reach: float,
+               first: int = 0, last: int | None = None):
+    """Physics steps [first, last) (default all) of a speed-limited control step.
+
+    plan: (start, target (n_joints,) rad, steps) from `servo_steps`; step i (0-based) aims at
+    start + (i + 1) / steps * (target - start), plus the ramp's velocity times kv / kp (the
+    position servo's lag on a ramp, fed forward: a free arm follows the ramp and ends it at the
+    target, moving on at the ramp's velocity); the servo's target never leads the joints'
+    simulated angles by more than `reach` (m: LEAD_STEPS * speed_limit * timestep) of arm
+    motion (sum_i |lead_i| radii_i), so an arm the table stops presses with a bounded force
+    and, freed, moves on at about the speed limit.
+    """
+    start, target, steps = plan
+    last = steps if last is None else last
+    jump = target - start
+    aims = start + np.outer(np.arange(first + 1, last + 1) / steps, jump)
+    lag = -model.actuator_biasprm[servo, 2] / model.actuator_gainprm[servo, 0]   # kv / kp, s
+    aims += lag * jump / (steps * model.opt.timestep)
+    joints, controls = _view(joint_qpos), _view(servo)
+    qpos, ctrl, step = data.qpos, data.ctrl, mujoco.mj_step
+    lead = np.empty(len(start))
+    for aim in aims:
+        q = qpos[joints]
+        np.subtract(aim, q, out=lead)
+        ahead = float(np.abs(lead) @ radii)
+        if ahead > reach:
+            lead *= reach / ahead
+        ctrl[controls] = q + lead
+        step(model, data)
+
+
+def _view(index: np.ndarray):
+    """A slice for contiguous indices (a view, cheaper than fancy indexing), else the indices."""
+    index = np.asarray(index)
+    if len(index) and (np.diff(index) == 1).all():
+        return slice(int(index[0]), int(index[-1]) + 1)
+    return index
 
 
 def name2id(model, kind, name: str) -> int:
@@ -105,6 +249,57 @@ def name2id(model, kind, name: str) -> int:
     if i < 0:
         raise ValueError(f"the MuJoCo model has no {kind.name[6:].lower()} named {name!r}")
     return i
+
+
+def scene_numeric(model: mujoco.MjModel, name: str) -> float | None:
+    """The first value of the model's `<numeric name=...>`, None when it has none."""
+    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
+    return None if i < 0 else float(model.numeric_data[model.numeric_adr[i]])
+
+
+def chain_lengths(model: mujoco.MjModel, joints: tuple[str, ...]) -> np.ndarray:
+    """Per arm joint, the length (m) of the chain from its body's origin to the `hand` site, (n,):
+    a bound on the distance from the joint's axis to the hand in any pose."""
+    hand = name2id(model, mujoco.mjtObj.mjOBJ_SITE, "hand")
+    out = []
+    for joint in joints:
+        top = model.jnt_bodyid[name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint)]
+        body, length = model.site_bodyid[hand], float(np.linalg.norm(model.site_pos[hand]))
+        while body != top:
+            length += float(np.linalg.norm(model.body_pos[body]))
+            body = model.body_parentid[body]
+        out.append(length)
+    return np.array(out)
+
+
+def hand_reach(model: mujoco.MjModel, data: mujoco.MjData, hand: int) -> float:
+    """How far (m) the arm's colliding geoms (contype, conaffinity or an explicit pair) reach
+    beyond the hand site, positions current in `data`: the farthest box corner, capsule cap or
+    bounding sphere that lies past the hand along the last segment."""
+    root = model.body_rootid[model.site_bodyid[hand]]
+    paired = {int(g) for g in model.pair_geom1} | {int(g) for g in model.pair_geom2}
+    point = data.site_xpos[hand]
+    along = point - data.xpos[model.site_bodyid[hand]]
+    along /= np.linalg.norm(along)
+    signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+    out = 0.0
+    for g in range(model.ngeom):
+        if model.body_rootid[model.geom_bodyid[g]] != root or not (
+                model.geom_contype[g] or model.geom_conaffinity[g] or g in paired):
+            continue
+        if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
+            points = data.geom_xpos[g] + (signs * model.geom_size[g]) @ \
+                data.geom_xmat[g].reshape(3, 3).T
+            margin = 0.0
+        elif model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            axis = data.geom_xmat[g].reshape(3, 3)[:, 2] * model.geom_size[g, 1]
+            points, margin = data.geom_xpos[g] + np.outer([-1, 1], axis), model.geom_size[g, 0]
+        else:
+            points, margin = data.geom_xpos[g][None], model.geom_rbound[g]
+        past = (points - point) @ along >= 0.0
+        if past.any():
+            out = max(out, float(np.linalg.norm(points[past] - point, axis=1).max() + margin))
+    return out
 
 
 def arm_actuators(model, joints: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
@@ -169,15 +364,23 @@ def _edited(scene: Scene, keep) -> mujoco.MjModel:
         elif joint.name in scene.arm.joints:
             joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
     if keep is not None:
-        keep = (set(keep) - finger_bodies) | {model.body(0).name}
+        paired = {model.body(model.geom_bodyid[g]).name for g in
+                  np.r_[model.pair_geom1, model.pair_geom2].astype(int)}
+        keep = (set(keep) - (finger_bodies - paired)) | {model.body(0).name}
         for equality in list(spec.equalities):
             if equality.name1 not in keep or equality.name2 not in keep:
                 spec.delete(equality)   # (equalities first: they refer to the bodies)
+        paired = {name for pair in spec.pairs for name in (pair.geomname1, pair.geomname2)}
         for geom in list(spec.worldbody.geoms):
-            spec.delete(geom)
+            if geom.name not in paired:
+                spec.delete(geom)
         for body in list(spec.bodies):   # (the top body of each removed subtree)
             if body.name and body.name not in keep and body.parent.name in keep:
                 spec.delete(body)
+        kept = {g.name for g in spec.geoms}
+        for pair in list(spec.pairs):
+            if pair.geomname1 not in kept or pair.geomname2 not in kept:
+                spec.delete(pair)
     return spec.compile()
 
 
@@ -195,7 +398,8 @@ def compile_models(scene: Scene, physics: PhysicsSettings):
     for model in (full, arm):
         apply_physics(model, scene.arm.joints, physics)
         _one_island(model)
-    arm.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)   # (it has none)
+    if not arm.npair:   # (no constraint: no grasp, and no contact of the arm with the scenery)
+        arm.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
     return full, arm
 
 
