@@ -400,6 +400,25 @@ def test_the_contact_study_file():
         ("mujoco-contact", 20000, 3, 0.0)}
 
 
+@pytest.mark.parametrize("file, env, seed", [("tool3d-100k.toml", "mujoco-3d", 3),
+                                             ("contact-100k.toml", "mujoco-contact", 4)])
+def test_the_100k_study_files(file, env, seed):
+    """Issue #27's long studies: 7 architectures x 10 trials x 100,000 iterations, no noise,
+    evaluated like the MuJoCo tenth, with a study seed and trial seeds no other committed study
+    uses."""
+    experiments = Path(__file__).parents[1] / "experiments"
+    study = load_study(experiments / file)
+    assert study.seed == seed and len(study.conditions) == 7 and len(study.trials()) == 70
+    assert {(c.env, c.iterations, c.trials, c.noise, c.dmp) for c in study.conditions} == {
+        (env, 100000, 10, 0.0, "G")}
+    tenth = load_study(experiments / "mujoco-tenth.toml")
+    assert study.evaluation == tenth.evaluation and study.evaluation.goals == 1000
+    others = [load_study(f) for f in experiments.glob("*.toml") if f.name != file]
+    assert seed not in {other.seed for other in others}
+    taken = {t.seed for other in others for t in other.trials()}
+    assert not taken & {t.seed for t in study.trials()}
+
+
 def test_frames_show_the_simulated_state(tools, tmp_path):
     """Frames of the simulated state: 50 per movement; the PNG is the same movement's last."""
     render = pytest.importorskip("macob.envs.render")
