@@ -32,6 +32,12 @@
     - a magnetic object is never held by the hook-and-loop end, a hook-and-loop object never
       pulled by the magnet: each is only pushed by the other stick.
   The object tolerances are 0: no rule catches an object (the physics moves it).
+  Speed limit (`speed_limit`, 10 m/s; physics_version 2, macob/envs/physics.py): from the first
+  grasp of a movement on, each control step's servo targets ramp over as many physics steps as
+  keep every point of the arm and of a held stick under 10 m/s (before it the arm can touch
+  nothing, so it moves as in models/tool_arm_2d.xml). Without it the stiff servo covered a DMP
+  jump of up to pi within one 2 ms physics step, and a held stick flung what it hit out of the
+  box (16.8 % of the tool-using commands that moved an object; docs/results/contact.md).
 -->
 <mujoco model="tool_arm_2d_contact">
   <compiler angle="radian" autolimits="true"/>

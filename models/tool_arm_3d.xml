@@ -10,8 +10,19 @@
   the yaw joint turns the arm's vertical plane about z, and each pitch joint (axis -y in its
   link, so that at yaw 0 the arm is the 2-D arm in the x-z plane, positive angles bending
   towards -x) bends the arm in that plane. Joint targets are in units of pi as in 2-D, so a
-  random command can fold the arm below the table top: contacts are off and, as in the paper,
-  the arm passes through everything.
+  random command can fold the arm towards or below the table top.
+
+  The arm on the table (physics_version 2): the arm's links and finger boxes collide with the
+  table's top face, the invisible plane `table_top` at z = -0.02 (explicit <pair>s, frictionless
+  (condim 1), near-rigid: solref 1 ms, solimp 0.9999, refsafe off so that the time constant is
+  not raised to 2 timesteps). Everything else passes through everything, as in the paper (the
+  sticks, objects, animals and statics collide with nothing; a held stick passes through the
+  table). Where a control step can bring an arm point to the table, the servo targets ramp at
+  the `speed_limit` numeric (10 m/s of the fastest arm point, macob/envs/physics.py), so an
+  impact dips at most one physics step's motion (2 cm) into the top before the contact pushes
+  back; before version 2 the hand went down to 1 m below it. The link1 capsule starts 2 cm
+  above its pivot (the base, on the table) so that its end cap does not touch the top at rest.
+  The top covers the arm's whole reach: the table spans x in [-1.45, 1.45], y in [-1.1, 1.2].
 
   Conventions are the 2-D scene's (models/tool_arm_2d.xml), plus:
     - `space_dim` = 3 in <custom>: every item reports (x, y, z), so each object's sensory
@@ -24,8 +35,7 @@
       -90 degree turn about y) maps the stick's x axis onto link3's z axis, the handle at the
       hand; the backend reads that alignment from the model.
   The table's top face is drawn at z = -0.02 so that the items, centred on their positions at
-  z = 0, lie on it; it is only a picture (contacts are off, and so is gravity), and translucent
-  so that videos show the arm when a command folds it below the top. No shadows: software
+  z = 0, lie on it (there is no gravity), translucent as before version 2. No shadows: software
   OpenGL renders a frame 3 to 7 times slower with them.
 
   Layout, chosen by random babbling through the MuJoCo env (DMP variant G, no noise; 30 000

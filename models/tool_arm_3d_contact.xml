@@ -10,10 +10,13 @@
   What collides with what (contype / conaffinity bits: 1 sticks, 2 objects, 4 hand, 8 table,
   floor and statics): stick <-> stick, stick <-> object, stick <-> table / floor / static,
   object <-> object, object <-> table / floor / static, hand (the finger boxes, frozen on the
-  last link by the backend) <-> object. The arm's links, the base and the animals collide with
-  nothing (a command may fold the arm through the table, as in the rule-based world); the hand
-  does not collide with the sticks (grasping is the weld rule of models/tool_arm_3d.xml, at the
-  handle's current position).
+  last link by the backend) <-> object. The arm's links and finger boxes collide with the
+  table's top face as in models/tool_arm_3d.xml (the plane `table_top`, explicit <pair>s:
+  physics_version 2); the base and the animals collide with nothing; the hand does not collide
+  with the sticks (grasping is the weld rule of models/tool_arm_3d.xml, at the handle's current
+  position). A held stick, welded to the near-rigid arm, can still be driven into the table.
+  Speed limit (`speed_limit`, 10 m/s, macob/envs/physics.py): near the table, and from the first
+  grasp on, the servo targets ramp so that no arm point (nor a held stick's end) moves faster.
   Bodies: objects are free bodies (5 g boxes) resting on the table under gravity (9.81 m/s^2),
   sticks 5 g capsules on 3 slides and a ball joint; both slide with contact friction 0.5 on the
   table top (z = -0.02) and stop; what falls off the table lands on the floor (z = -0.8). Contacts

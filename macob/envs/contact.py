@@ -10,6 +10,9 @@ collides with what). Per control step (one of the 50 DMP samples):
    is pulled towards it with magnet_force * (1 - distance / magnet_range) N (`qfrc_applied`,
    the opposite force on the stick at its end), for the whole control step;
 3. `substeps` physics steps: contacts push sticks and objects, which slide with friction;
+   under the speed limit (from the movement's first grasp on; in 3-D also near the table) the
+   servo targets ramp over `servo_steps` physics steps instead (no arm point, nor a held
+   stick's end, faster than `speed_limit`), steps 2 and 5 repeated every `substeps` of them;
 4. `ToolWorld.apply_rules`: the grasp weld (the gripper closing within tolerance of a stick's
    handle, wherever it is now); no object rule fires (the scenes' object tolerances are 0);
 5. `ContactRules.stick`: a hook-and-loop object touching the hook-and-loop stick's tip geom is

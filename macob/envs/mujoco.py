@@ -12,7 +12,15 @@ Per control step (one of the 50 DMP samples):
    the simulation);
 3. `mj_kinematics`, then the paper's grasp and attach rules on the *simulated* hand
    (`ToolWorld.apply_rules`). Animals random-walk in x and y from `env.rng` (std 0.01 per
-   step; on the table in 3-D); statics are fixed; contacts are off; there is no gravity.
+   step; on the table in 3-D); statics are fixed; there is no gravity; contacts are off but for
+   the 3-D arm's links and finger boxes, which the scene's explicit pairs make collide with the
+   table top.
+
+A scene's `speed_limit` numeric (m/s; the 3-D and contact scenes) limits how fast the arm moves
+where it may touch something (near the table; in the contact worlds, from a movement's first
+grasp on): such a control step ramps the servo targets over as many physics steps as keep every
+arm point under the limit (`macob.envs.physics.servo_steps`, `step_servo`); the other steps run
+as above.
 
 Sensory vectors are read from the simulation (sites and bodies after `mj_kinematics`) at the
 scene's sample steps; an item that has not moved yet reports the scene's exact rest constants,
