@@ -42,6 +42,8 @@
   random commands; the 3-D part of benchmarks/bench_mujoco.py): stick 1 is grasped in 1.27 %
   of the commands, stick 2 in 1.24 %, magnetic 1 moved in 0.18 %, hook-and-loop 1 in 0.19 %
   (the 2-D scene, spec 2.8: 0.6 % per stick, 0.07 to 0.1 % per object); nothing else moves.
+  On the table (physics_version 2; 4,000 random commands): 2.68 %, 2.20 %, 0.60 % and 0.43 %,
+  the hand coming down onto the table and sliding along it to the handles.
     - handles 0.35 from the base, the sticks pointing forward-outward at 60 degrees from the
       x axis (rest ends at (+-0.6, 0.433, 0), 0.74 from the base);
     - reachable objects at (+-1.1, 0, 0): out of the hand's reach (1.0), within the held stick
