@@ -146,10 +146,10 @@ def test_a_tool_use_movement_earns_the_reward():
 
 
 def test_a_spatial_tool_use_movement_earns_the_reward():
-    """The 3-D scene: this command grasps the magnetic stick and catches magnetic1."""
-    motor = [-0.404319, -0.946266, -0.099238, -0.066694, 0.384953, -0.285443, 0.210401,
-             0.593627, 0.363716, -0.092554, -0.562785, -0.752873, 0.744791, -0.865834,
-             -0.359307]
+    """The 3-D scene: this command grasps the magnetic stick and catches magnetic1 (the hand
+    sliding along the table to the handle: tests/test_envs_mujoco_3d.py's MAGNETIC)."""
+    motor = [-0.982547, -0.260821, -0.667383, 0.00531, 0.884796, -0.044833, -0.193006,
+             0.817424, 0.128505, 0.111478, -0.480593, 0.73248, 0.991989, -0.843392, -0.324503]
     mj = make_env("mujoco-3d")
     caught = mj.execute(motor)[mj.layout.final_position("magnetic1")]
     assert np.linalg.norm(caught - [-1.1, 0.0, 0.0]) > 0.05
