@@ -16,6 +16,7 @@ from macob.envs import BACKENDS
 from macob.envs import contact as contact_env
 from macob.envs.contact import Contact3DEnv, ContactEnv
 from macob.envs.mujoco import SimulationError
+from macob.envs.physics import scene_numeric
 from macob.envs.probe import moved, tool_commands
 
 ITEMS = ("stick1", "stick2", "magnetic1", "magnetic2", "magnetic3", "hookloop1", "hookloop2",
@@ -363,11 +364,11 @@ def test_tools_do_not_fling_objects():
 
 @pytest.mark.parametrize("name", ["mujoco-contact", "mujoco-3d-contact"])
 def test_nothing_held_outruns_the_speed_limit(name, tools, monkeypatch):
-    """From the first grasp on, the hand and a held stick's end move at most speed_limit (plus
-    the servo's 20 %) per physics step."""
+    """From the first grasp on, the hand and a held stick's end move at most the scene's
+    speed_limit (10 m/s, plus the servo's 20 %) per physics step."""
     env = make_env(name, seed=0)
     m, d, world = env.model, env.data, env.world
-    limit = env.physics.speed_limit * env.physics.timestep
+    limit = scene_numeric(m, "speed_limit") * env.physics.timestep
     real_step, steps = mujoco.mj_step, []
 
     def recording_step(model, data, nstep=1):
