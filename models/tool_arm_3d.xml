@@ -10,8 +10,19 @@
   the yaw joint turns the arm's vertical plane about z, and each pitch joint (axis -y in its
   link, so that at yaw 0 the arm is the 2-D arm in the x-z plane, positive angles bending
   towards -x) bends the arm in that plane. Joint targets are in units of pi as in 2-D, so a
-  random command can fold the arm below the table top: contacts are off and, as in the paper,
-  the arm passes through everything.
+  random command can fold the arm towards or below the table top.
+
+  The arm on the table (physics_version 2): the arm's links and finger boxes collide with the
+  table's top face, the invisible plane `table_top` at z = -0.02 (explicit <pair>s, frictionless
+  (condim 1), near-rigid: solref 1 ms, solimp 0.9999, refsafe off so that the time constant is
+  not raised to 2 timesteps). Everything else passes through everything, as in the paper (the
+  sticks, objects, animals and statics collide with nothing; a held stick passes through the
+  table). Where a control step can bring an arm point to the table, the servo targets ramp at
+  the `speed_limit` numeric (10 m/s of the fastest arm point, macob/envs/physics.py), so an
+  impact dips at most one physics step's motion (2 cm) into the top before the contact pushes
+  back; before version 2 the hand went down to 1 m below it. The link1 capsule starts 2 cm
+  above its pivot (the base, on the table) so that its end cap does not touch the top at rest.
+  The top covers the arm's whole reach: the table spans x in [-1.45, 1.45], y in [-1.1, 1.2].
 
   Conventions are the 2-D scene's (models/tool_arm_2d.xml), plus:
     - `space_dim` = 3 in <custom>: every item reports (x, y, z), so each object's sensory
@@ -24,14 +35,15 @@
       -90 degree turn about y) maps the stick's x axis onto link3's z axis, the handle at the
       hand; the backend reads that alignment from the model.
   The table's top face is drawn at z = -0.02 so that the items, centred on their positions at
-  z = 0, lie on it; it is only a picture (contacts are off, and so is gravity), and translucent
-  so that videos show the arm when a command folds it below the top. No shadows: software
+  z = 0, lie on it (there is no gravity), translucent as before version 2. No shadows: software
   OpenGL renders a frame 3 to 7 times slower with them.
 
   Layout, chosen by random babbling through the MuJoCo env (DMP variant G, no noise; 30 000
   random commands; the 3-D part of benchmarks/bench_mujoco.py): stick 1 is grasped in 1.27 %
   of the commands, stick 2 in 1.24 %, magnetic 1 moved in 0.18 %, hook-and-loop 1 in 0.19 %
   (the 2-D scene, spec 2.8: 0.6 % per stick, 0.07 to 0.1 % per object); nothing else moves.
+  On the table (physics_version 2; 4,000 random commands): 2.68 %, 2.20 %, 0.60 % and 0.43 %,
+  the hand coming down onto the table and sliding along it to the handles.
     - handles 0.35 from the base, the sticks pointing forward-outward at 60 degrees from the
       x axis (rest ends at (+-0.6, 0.433, 0), 0.74 from the base);
     - reachable objects at (+-1.1, 0, 0): out of the hand's reach (1.0), within the held stick
@@ -42,7 +54,7 @@
 <mujoco model="tool_arm_3d">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.002" gravity="0 0 0" integrator="discrete">
-    <flag contact="disable"/>
+    <flag refsafe="disable"/>
   </option>
   <size memory="1M"/>
 
@@ -62,6 +74,8 @@
     <numeric name="sample_steps" data="15 32 49"/>
     <numeric name="sensory_bound" data="1.5"/>
     <numeric name="animal_step_std" data="0.01"/>
+    <numeric name="physics_version" data="2"/>
+    <numeric name="speed_limit" data="10"/>
     <text name="camera" data="perspective"/>
     <text name="item_hand" data="hand"/>
     <text name="item_stick1" data="stick magnetic"/>
@@ -90,6 +104,7 @@
 
   <default>
     <equality solref="0.00005 1" solimp="0.99 0.999 0.001 0.5 2"/>
+    <pair condim="1" solref="0.001 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
     <default class="tool_arm">
       <geom contype="0" conaffinity="0" group="0"/>
       <site group="3" size="0.01"/>
@@ -133,8 +148,10 @@
   <worldbody>
     <light name="top_light" pos="0 0 4" dir="0.3 0.4 -1" directional="true"
            diffuse="0.55 0.55 0.55" castshadow="false"/>
-    <geom name="table" type="box" pos="0 0.1 -0.045" size="1.45 1.1 0.025"
+    <geom name="table" type="box" pos="0 0.05 -0.045" size="1.45 1.15 0.025"
           rgba="0.88 0.9 0.93 0.55" contype="0" conaffinity="0"/>
+    <geom name="table_top" type="plane" pos="0 0 -0.02" size="0 0 1" rgba="0 0 0 0"
+          contype="0" conaffinity="0" group="5"/>
     <geom name="floor" type="plane" pos="0 0 -0.8" size="8 8 0.1" rgba="0.5 0.52 0.55 1"
           contype="0" conaffinity="0"/>
     <geom name="base" type="cylinder" pos="0 0 -0.01" size="0.07 0.01" rgba="0.3 0.3 0.33 1"
@@ -150,7 +167,7 @@
     <body name="link1" childclass="link" pos="0 0 0">
       <joint name="yaw" axis="0 0 1"/>
       <joint name="pitch1"/>
-      <geom name="link1" fromto="0 0 0 0 0 0.5"/>
+      <geom name="link1" fromto="0 0 0.02 0 0 0.5"/>
       <body name="link2" pos="0 0 0.5">
         <joint name="pitch2"/>
         <geom name="link2" fromto="0 0 0 0 0 0.3"/>
@@ -253,6 +270,15 @@
        stick's x axis along link3's z axis (a -90 degree turn about y); the backend rewrites the
        quaternion when the stick-angle noise is on. Attach: the object's origin at the stick
        end. -->
+  <!-- The arm on the table: its links and finger boxes against the table's top face -->
+  <contact>
+    <pair geom1="link1" geom2="table_top"/>
+    <pair geom1="link2" geom2="table_top"/>
+    <pair geom1="link3" geom2="table_top"/>
+    <pair geom1="finger_left" geom2="table_top"/>
+    <pair geom1="finger_right" geom2="table_top"/>
+  </contact>
+
   <equality>
     <weld name="grasp_stick1" body1="link3" body2="stick1" anchor="0 0 0"
           relpose="0 0 0.2 0.7071067811865476 0 -0.7071067811865476 0" active="false"/>
