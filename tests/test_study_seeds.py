@@ -19,7 +19,13 @@ COMMITTED = {"iros2016-tenth": "iros2016-tenth.toml", "mujoco100k": "mujoco-100k
 # a study meant as independent evidence -> the studies whose seeds it must not share
 INDEPENDENT = {"mujoco-tenth.toml": ["iros2016-tenth.toml", "mujoco-100k.toml",
                                      "table1-controls.toml", "tool3d.toml", "contact.toml"],
-               "table1-controls.toml": ["iros2016-tenth.toml", "mujoco-100k.toml"]}
+               "table1-controls.toml": ["iros2016-tenth.toml", "mujoco-100k.toml"],
+               "tool3d-100k.toml": ["iros2016-tenth.toml", "mujoco-100k.toml",
+                                    "table1-controls.toml", "tool3d.toml", "contact.toml",
+                                    "mujoco-tenth.toml", "contact-100k.toml"],
+               "contact-100k.toml": ["iros2016-tenth.toml", "mujoco-100k.toml",
+                                     "table1-controls.toml", "tool3d.toml", "contact.toml",
+                                     "mujoco-tenth.toml"]}
 
 
 def seeds(toml: str) -> set[int]:
