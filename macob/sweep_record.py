@@ -99,8 +99,11 @@ def read_sweep(out: str | Path) -> tuple[Study, list[TrialSpec]]:
         raise ValueError(f"{out} is not a sweep directory ({file} is not a sweep's record; a "
                          "trial directory?); give the directory of `macob sweep FILE --out DIR`")
     data = read_json(file, _check_sweep_record)
-    conditions = [{k: v for k, v in c.items() if k != "imports"} for c in data["conditions"]]
-    imports = list(dict.fromkeys(i for c in data["conditions"] for i in c.get("imports") or ()))
+    # the scenes and plugins are checked where they are used: a scene as recorded (its path
+    # relative to the trials, macob.scene), the plugins imported at the study level
+    recorded = data["conditions"]
+    conditions = [{k: v for k, v in c.items() if k not in ("imports", "scene")} for c in recorded]
+    imports = list(dict.fromkeys(i for c in recorded for i in c.get("imports") or ()))
     try:
         study = parse_study({"study": {"name": data["study"], "seed": data.get("seed", 0),
                                        "description": data.get("description", ""),
@@ -109,8 +112,11 @@ def read_sweep(out: str | Path) -> tuple[Study, list[TrialSpec]]:
                              "condition": conditions}, str(file))
     except (ConditionsError, TypeError, AttributeError) as error:
         raise DamagedRecordError(file, str(error).removeprefix(f"{file}: ")) from None
+    scenes = tuple(replace(condition, scene=c.get("scene"), imports=tuple(c.get("imports") or ()))
+                   for condition, c in zip(study.conditions, recorded, strict=True))
     source = data.get("source")
-    return replace(study, source=None if source is None else Path(source)), study.trials()
+    study = replace(study, conditions=scenes, source=None if source is None else Path(source))
+    return study, study.trials()
 
 
 def is_evaluated(out: Path, spec: TrialSpec) -> bool:

@@ -40,7 +40,7 @@ def test_a_trials_discoveries_are_read_from_its_database(tmp_path):
     explore("M-NN-AMB", iterations=300, seed=3, out=path, checkpoint_every=300)
     found = trial_discoveries(path)
     trial = load_trial(path)
-    env = evaluation_env(TrialStore(path).config())
+    env = evaluation_env(TrialStore(path).config(), path)
     rest = env.execute(np.zeros(env.motor_dim))
     layout = trial.layout
     sticks = [i for s in ("stick1", "stick2") for i in layout.final_position(s)]

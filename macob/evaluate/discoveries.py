@@ -26,7 +26,7 @@ import numpy as np
 from macob.evaluate.competence import evaluation_env
 from macob.explore.store import TrialStore
 from macob.layout import layout_of
-from macob.scene import load_scene
+from macob.scene import load_scene, resolve_scene
 
 EVENTS = ("hand", "stick", "object")
 INTEREST = "interest"
@@ -66,10 +66,10 @@ def trial_discoveries(path: str | Path) -> dict[str, int | None]:
     architecture with an interest per module (model babbling)."""
     store = TrialStore(path)
     config = store.config()
-    scene = load_scene(config["env"]["scene"])
+    scene = load_scene(resolve_scene(config["env"], path))
     layout = layout_of(scene)
     arrays = store.load(("sensory", "interest"))
-    env = evaluation_env(config)
+    env = evaluation_env(config, path)
     rest = env.execute(np.zeros(env.motor_dim))
     found = first_moves(arrays["sensory"], rest, layout, scene)
     interest = arrays.get("interest")
