@@ -3,7 +3,8 @@ honest time left from the start.
 
 The per-iteration costs are those measured on one core in docs/results/speed.md (2026-12-15,
 one 100,000-iteration trial per architecture, two such trials at a time on the 2 cores and
-nothing else): an architecture's cost per iteration is the least-squares line through the cost
+nothing else; the flat architectures' on 2026-12-24, after their interest left the critical
+path, and the 3-D worlds' movements after their arm met the table): an architecture's cost per iteration is the least-squares line through the cost
 of its 50 windows of 2,000 iterations, given here at 10,000 and 100,000 points of its database on
 the reference environment (the line's average over the trial is the trial's measured average); a
 movement's extra cost in each physics backend; the cost of one inverse of each exploitation model
@@ -22,16 +23,16 @@ from macob.explore.registry import architecture
 # ms per iteration at 10k and at 100k points, reference environment
 ARCH_MS = {
     "RmB": (0.075, 0.075),
-    "F-NN-RGB": (0.88, 4.67),
-    "F-LWLR-RGB": (4.44, 10.50),
+    "F-NN-RGB": (0.52, 2.08),
+    "F-LWLR-RGB": (2.81, 4.53),
     "M-NN-RMB": (0.30, 0.36),
     "M-NN-AMB": (0.38, 0.56),
     "M-LWLR-RMB": (1.62, 2.31),
     "M-LWLR-AMB": (3.44, 3.68),
 }
 # ms added to a movement by the backend, on top of the reference environment's
-ENV_MS = {"reference": 0.0, "mujoco": 0.7, "mujoco-3d": 0.9, "mujoco-contact": 2.5,
-          "mujoco-3d-contact": 3.0}
+ENV_MS = {"reference": 0.0, "mujoco": 0.7, "mujoco-3d": 6.8, "mujoco-contact": 2.5,
+          "mujoco-3d-contact": 7.7}
 # ms of one inverse of an exploitation model (an evaluated goal), and of executing its command
 # in the reference environment
 MODEL_MS = {"NN": 0.1, "LWLR": 3.0}

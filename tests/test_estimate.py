@@ -32,7 +32,9 @@ def test_physics_and_evaluation_add_to_the_cost():
     assert trial_seconds(spec(env="mujoco")) == pytest.approx(base + 100_000 * 0.7 / 1000)
     # 1,000 goals x 4 checkpoints with a model (0 % has none) x 2 spaces x 3 ms of LWLR
     assert trial_seconds(spec(goals=1000, models=("NN", "LWLR"))) > base + 1000 * 4 * 2 * 3e-3
-    assert trial_seconds(spec("F-LWLR-RGB")) > trial_seconds(spec("RmB")) * 50
+    # the flat LWLR architecture is the most expensive, RmB the cheapest
+    costs = {arch: trial_seconds(spec(arch)) for arch in ARCH_MS}
+    assert max(costs, key=costs.get) == "F-LWLR-RGB" and min(costs, key=costs.get) == "RmB"
 
 
 def test_the_empty_model_of_checkpoint_0_costs_no_inverse():
