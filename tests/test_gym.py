@@ -211,8 +211,10 @@ def test_bad_arguments_are_named():
         gym.make("macob/ToolArmMovement3D-v0", backend="reference")
     with pytest.raises(ValueError, match="max_movements"):
         gym.make("macob/ToolArmMovement-v0", max_movements=0)
-    with pytest.raises(ValueError, match="does not render"):
-        macob.gym.ToolArmMovementEnv(render_mode="rgb_array")
+    with pytest.raises(ValueError, match="render_mode must be None or 'rgb_array', got 'human'"):
+        macob.gym.ToolArmMovementEnv(render_mode="human")
+    with pytest.raises(ValueError, match="max_steps must be None or an integer >= 1, got 2.5"):
+        gym.make("macob/ToolArm-v0", max_steps=2.5)
     env = gym.make("macob/ToolArmMovement-v0")
     with pytest.raises(ValueError, match="goal for magnetic1 must be 2 finite numbers"):
         env.reset(options={"goal": [0.0, 0.0, 0.0]})

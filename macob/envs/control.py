@@ -2,14 +2,15 @@
 
 One environment step is one control step of `macob.envs.mujoco` (`substeps` physics steps):
 
-    action       (joints + 1,) in [-1, 1]: the joints' servo targets (units of pi, relative to
-                 the parent link, like the DMP outputs) and the gripper command (>= 0 open,
-                 < 0 closed); 4 numbers in the 2-D scene, 5 in the 3-D one
+    action       (joints + 1,) float32 in [-1, 1]: the joints' servo targets (units of pi,
+                 relative to the parent link, like the DMP outputs) and the gripper command
+                 (>= 0 open, < 0 closed); 4 numbers in the 2-D scene, 5 in the 3-D one
     observation  {item: (dim,) position} for the hand, the stick ends, the objects, the animals
                  and the statics (the sensory layout's names; dim is the scene's space_dim, 2 or
                  3), "gripper" (1,): the gripper state (+1 open, -1 closed, 0 before the first
                  step), "joints" (joints,): the simulated joint angles (units of pi), and in a
-                 goal task "goal" (dim,)
+                 goal task "goal" (dim,); float64, clipped to the scene's sensory bound, with a
+                 bounded spec known before the first reset (`observation_spec`)
     reward       the task's (below)
 
 Tasks (`load(task=...)`):
@@ -117,19 +118,20 @@ class ToolUse(base.Task):
 
     def reseed(self, random):
         """Replace the task's random state (goals, animals, stick noise): a seed, a RandomState,
-        or a numpy Generator used as is (a Gymnasium env's `np_random`)."""
+        or a numpy Generator used as is (a Gymnasium env's `np_random`). Setting `_random`
+        directly (dm_control's convention, shimmy's `reset(seed=...)`) does the same."""
         if not isinstance(random, np.random.RandomState | np.random.Generator):
             random = np.random.RandomState(random)
         self._random = random
-        if self._world is not None:
-            self._world.rng = random
 
     def world(self, physics) -> ToolWorld:
-        """The rules bound to this physics (built on first use)."""
+        """The rules bound to this physics (built on first use), drawing the stick noise from
+        the task's current random state."""
         model = physics.model.ptr
         if self._world is None or self._world.model is not model:
             self._world = ToolWorld(self.scene, model, physics.data.ptr, noise=self.noise,
                                     rng=self.random)
+        self._world.rng = self.random
         return self._world
 
     def initialize_episode(self, physics):
@@ -140,8 +142,24 @@ class ToolUse(base.Task):
 
     def action_spec(self, physics):
         joints = self.scene.arm.joints
-        return specs.BoundedArray(shape=(len(joints) + 1,), dtype=np.float64, minimum=-1.0,
+        return specs.BoundedArray(shape=(len(joints) + 1,), dtype=np.float32, minimum=-1.0,
                                   maximum=1.0, name="\t".join(joints + ("gripper",)))
+
+    def observation_spec(self, physics):
+        """Bounded float64 arrays, known before the first episode: every item's position and
+        the goal (dim,) in [-bound, bound] (the scene's sensory bound), "gripper" (1,) in
+        [-1, 1], "joints" (joints,) in [-bound, bound]."""
+        bound, dim = self.scene.sensory_bound, self.scene.dim
+
+        def box(name: str, n: int, limit: float = bound) -> specs.BoundedArray:
+            return specs.BoundedArray((n,), np.float64, -limit, limit, name=name)
+
+        spec = collections.OrderedDict((name, box(name, dim)) for name in self.scene.order)
+        spec["gripper"] = box("gripper", 1, 1.0)
+        spec["joints"] = box("joints", len(self.scene.arm.joints))
+        if self.goal_space is not None:
+            spec["goal"] = box("goal", dim)
+        return spec
 
     def before_step(self, action, physics):
         world = self.world(physics)
@@ -178,13 +196,16 @@ class ToolUse(base.Task):
         return self._rest[name].copy()
 
     def get_observation(self, physics):
-        world = self.world(physics)
+        """The observation of `observation_spec`, positions and joints clipped to the bound."""
+        world, bound = self.world(physics), self.scene.sensory_bound
         obs = collections.OrderedDict((name, self.position(physics, name))
                                       for name in self.scene.order)
-        obs["gripper"] = np.array([world.gripper])
+        obs["gripper"] = np.array([world.gripper], dtype=np.float64)
         obs["joints"] = physics.data.qpos[world.joint_qpos] / np.pi
         if self.goal_space is not None:
             obs["goal"] = self.goal.copy()
+        for name in obs:
+            np.clip(obs[name], -bound, bound, out=obs[name])
         return obs
 
     def distance(self, physics) -> float:

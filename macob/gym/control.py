@@ -4,11 +4,13 @@ the dm_control task `macob.envs.control.load(task="bring")`.
     action        (joints + 1,) float32 in [-1, 1]: the joints' servo targets (units of pi) and
                   the gripper command (>= 0 open); 4 numbers in 2-D, 5 in 3-D
     observation   "observation": every sensory item's position (dim each, sensory order), the
-                  gripper state and the joint angles (units of pi), clipped to the sensory bound;
+                  gripper state and the joint angles (units of pi), clipped to the sensory bound
+                  (by the task);
                   "achieved_goal": (dim,) the selected object's position now; "desired_goal":
                   (dim,) the episode's goal
-    episode       `max_steps` control steps from the scene's reset (default 50, one movement's
-                  worth; truncated, never terminated)
+    episode       control steps from the scene's reset, never terminated; truncated by the
+                  registered ids' TimeLimit (50 control steps, one movement's worth) or, when
+                  `max_steps` is given, by the env itself
     render        render_mode="rgb_array": (height, width, 3) uint8 of the current state, from
                   the scene's video camera (MuJoCo offscreen rendering, `macob.envs.render`)
 
@@ -21,40 +23,34 @@ from __future__ import annotations
 
 import numpy as np
 from gymnasium import spaces
-from gymnasium.error import ResetNeeded
 
 from macob.envs.control import load
 from macob.envs.goals import DEFAULT_THRESHOLD
 from macob.envs.render import Offscreen
-from macob.gym.goal_env import GoalEnv
+from macob.gym.goal_env import GoalEnv, check_limit
 
 
 class ToolArmEnv(GoalEnv):
     """The tool-use world, one control step per step.
 
     object, reward_type, noise, distance_threshold: as `ToolArmMovementEnv`; scene:
-    "tool_arm_2d" or "tool_arm_3d"; max_steps: episode length (control steps); render_mode:
-    None or "rgb_array"; width, height: frame size (pixels). `dm_env` is the underlying
-    dm_control environment, `task` its `ToolUse` task.
+    "tool_arm_2d" or "tool_arm_3d"; max_steps: the env's own episode length in control steps
+    (None: the TimeLimit's); render_mode: None or "rgb_array"; width, height: frame size
+    (pixels). `dm_env` is the underlying dm_control environment, `task` its `ToolUse` task.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
 
     def __init__(self, object: str = "magnetic1", reward_type: str = "sparse",
-                 scene: str = "tool_arm_2d", noise: float = 0.0, max_steps: int = 50,
+                 scene: str = "tool_arm_2d", noise: float = 0.0, max_steps: int | None = None,
                  distance_threshold: float = DEFAULT_THRESHOLD, render_mode: str | None = None,
                  width: int = 480, height: int = 480):
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        if int(max_steps) != max_steps or max_steps < 1:
-            raise ValueError(f"max_steps must be an integer >= 1, got {max_steps!r}")
+        self._init_render(render_mode, width, height)
+        self.max_steps = check_limit("max_steps", max_steps)
         self.dm_env = load(noise=noise, scene=scene, task="bring", object=object,
                            distance_threshold=distance_threshold, time_limit=float("inf"))
         self.task = self.dm_env.task
         self.scene = scene = self.task.scene
-        self.max_steps = int(max_steps)
-        self.render_mode = render_mode
-        self.size = (int(width), int(height))
         self._renderer: Offscreen | None = None
         joints = len(scene.arm.joints)
         self._init_goals(scene, object, reward_type, distance_threshold,
@@ -75,21 +71,16 @@ class ToolArmEnv(GoalEnv):
         return obs, info
 
     def step(self, action):
-        if self._steps is None or self._steps >= self.max_steps:
-            raise ResetNeeded("call reset() before step(): the episode has not started or is "
-                              f"over ({self.max_steps} control steps)")
+        self._check_running(self._steps, self.max_steps, "control steps")
         timestep = self.dm_env.step(action)
         self._steps += 1
         obs, reward, info = self._step_result(timestep.observation)
-        return obs, reward, False, self._steps >= self.max_steps, info
+        return obs, reward, False, self._over(self._steps, self.max_steps), info
 
     def _step_result(self, observation):
-        bound = self.scene.sensory_bound
         vector = np.concatenate([observation[name] for name in self.scene.order]
                                 + [observation["gripper"], observation["joints"]])
-        np.clip(vector, -bound, bound, out=vector)
-        achieved = np.clip(observation[self.goals.item], -bound, bound)
-        obs, reward, info = self._transition(vector, achieved)
+        obs, reward, info = self._transition(vector, observation[self.goals.item])
         info["steps"] = self._steps
         return obs, reward, info
 

@@ -8,22 +8,46 @@ the goal of an episode, in gymnasium-robotics' convention.
     info          "is_success" (1.0 / 0.0) and "distance" (m)
 
 `compute_reward(achieved_goal, desired_goal, info)` takes (..., dim) arrays (hindsight relabelling
-calls it on batches) and returns (...,) float64; `info` is not used.
+calls it on batches) and returns (...,) float64; `info` is not used. `compute_terminated` and
+`compute_truncated` (gymnasium-robotics' other two) are False of the same shape: an episode never
+terminates, and its length is the TimeLimit's (or the env's own `max_movements` / `max_steps`).
+
+With gymnasium-robotics installed, `GoalEnv` is a `gymnasium_robotics.core.GoalEnv` (importing
+`macob.gym` then imports it: about 1 s, and its own warning about its Adroit ids on stderr);
+without it, a `gymnasium.Env` with the same methods.
 """
 
 from __future__ import annotations
 
+import importlib.util
+
 import gymnasium
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 
 from macob.envs.goals import GoalSpace, goal_space
 from macob.scene import Scene
 
+if importlib.util.find_spec("gymnasium_robotics") is not None:
+    from gymnasium_robotics.core import GoalEnv as _Base
+else:
+    _Base = gymnasium.Env
+
 REWARD_TYPES = ("sparse", "dense")
+RENDER_MODES = (None, "rgb_array")
 
 
-class GoalEnv(gymnasium.Env):
+def check_limit(name: str, limit) -> int | None:
+    """An env's own episode length: None (no limit of its own) or an integer >= 1."""
+    if limit is None:
+        return None
+    if isinstance(limit, bool) or not isinstance(limit, int | np.integer) or limit < 1:
+        raise ValueError(f"{name} must be None or an integer >= 1, got {limit!r}")
+    return int(limit)
+
+
+class GoalEnv(_Base):
     """A goal-conditioned macob environment (subclasses set the action space and the dynamics).
 
     `goals` is the `GoalSpace` of the selected object; `goal` the current episode's (dim,).
@@ -46,11 +70,38 @@ class GoalEnv(gymnasium.Env):
                                               "desired_goal": box(scene.dim)})
         self.goal: np.ndarray | None = None
 
+    def _init_render(self, render_mode: str | None, width: int, height: int):
+        if render_mode not in RENDER_MODES:
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.render_mode = render_mode
+        self.size = (int(width), int(height))
+
+    @staticmethod
+    def _check_running(done: int | None, limit: int | None, unit: str):
+        """ResetNeeded before the first reset, or after the env's own limit."""
+        if done is None or (limit is not None and done >= limit):
+            raise ResetNeeded(f"call reset() before step(): the episode has not started or is "
+                              f"over ({limit} {unit})")
+
+    @staticmethod
+    def _over(done: int, limit: int | None) -> bool:
+        """Whether the env's own limit truncates the episode now."""
+        return limit is not None and done >= limit
+
     def compute_reward(self, achieved_goal, desired_goal, info) -> np.ndarray:
         """Rewards of positions (..., dim) for goals (..., dim) -> (...,) float64."""
         if self.reward_type == "sparse":
             return self.goals.success(achieved_goal, desired_goal).astype(np.float64) - 1.0
         return -self.goals.distance(achieved_goal, desired_goal)
+
+    def compute_terminated(self, achieved_goal, desired_goal, info) -> np.ndarray:
+        """(...,) bool, all False: reaching the goal does not end an episode."""
+        return np.zeros(np.broadcast_shapes(np.shape(achieved_goal)[:-1],
+                                            np.shape(desired_goal)[:-1]), dtype=bool)
+
+    def compute_truncated(self, achieved_goal, desired_goal, info) -> np.ndarray:
+        """(...,) bool, all False: the episode's length is not a function of the goals."""
+        return self.compute_terminated(achieved_goal, desired_goal, info)
 
     def _episode_goal(self, options) -> np.ndarray | None:
         """The goal given by `reset(options={"goal": (dim,)})`, checked, or None."""
@@ -69,4 +120,4 @@ class GoalEnv(gymnasium.Env):
         return obs, float(self.compute_reward(achieved, self.goal, info)), info
 
 
-__all__ = ["GoalEnv", "REWARD_TYPES"]
+__all__ = ["GoalEnv", "REWARD_TYPES", "check_limit"]
