@@ -1,9 +1,11 @@
 """Curiosity-driven modular exploration against goal-conditioned deep RL on one budget of
 movements (`pip install 'macob[baselines]'`; docs/results/rl-baselines/).
 
-    python -m macob.gym.baselines --out DIR [--movements 10000] [--seeds 0 1 2 3 4]
+    python -m macob.gym.baselines --out DIR [--movements 10000] [--rl-movements N]
+                                  [--seeds 0 1 2 3 4] [--goals 200]
 
-Methods, each given `movements` movements of the 2-D world, noise 0:
+Methods, each given `movements` movements of the 2-D world (the RL agents `rl-movements`, by
+default the same; the explorers' checkpoints then give their competence at that budget), noise 0:
 
     RmB, M-NN-AMB, M-LWLR-AMB   one exploration trial per seed (reference env) serves every
                                 target; competence by the NN inverse (RmB, M-NN-AMB) or the LWLR
@@ -213,20 +215,26 @@ def main(argv=None) -> int:
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, required=True, help="results directory")
     parser.add_argument("--movements", type=int, default=10_000, help="budget per run")
+    parser.add_argument("--rl-movements", type=int, default=None,
+                        help="budget of the RL runs (default: --movements)")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     parser.add_argument("--goals", type=int, default=200, help="competence goals (<= 1000)")
     args = parser.parse_args(argv)
-    if args.movements < 4 or not 1 <= args.goals <= 1000 or min(args.seeds) < 0:
-        print(f"error: --movements must be >= 4 (got {args.movements}), --goals in 1..1000 "
-              f"(got {args.goals}), --seeds >= 0 (got {args.seeds})", file=sys.stderr)
+    rl_movements = args.movements if args.rl_movements is None else args.rl_movements
+    if min(args.movements, rl_movements) < 4 or not 1 <= args.goals <= 1000 or \
+            min(args.seeds) < 0:
+        print(f"error: --movements and --rl-movements must be >= 4 (got {args.movements}, "
+              f"{rl_movements}), --goals in 1..1000 (got {args.goals}), --seeds >= 0 (got "
+              f"{args.seeds})", file=sys.stderr)
         return 2
     single_thread()
     for method, target, seed in plan(args.seeds):
         path = run_file(args.out, method, target, seed)
-        if path.is_file() and read_json(path)["movements"] == args.movements:
+        movements = args.movements if method in EXPLORERS else rl_movements
+        if path.is_file() and read_json(path)["movements"] == movements:
             continue
         path.parent.mkdir(parents=True, exist_ok=True)
-        result = run(method, target, seed, args.movements, args.goals)
+        result = run(method, target, seed, movements, args.goals)
         write_json(path, result)
         print(f"{method} {target or 'all'} seed {seed}: {result['cpu_seconds']:.0f} CPU s",
               flush=True)

@@ -13,13 +13,15 @@ calls it on batches) and returns (...,) float64; `info` is not used. `compute_te
 terminates, and its length is the TimeLimit's (or the env's own `max_movements` / `max_steps`).
 
 With gymnasium-robotics installed, `GoalEnv` is a `gymnasium_robotics.core.GoalEnv` (importing
-`macob.gym` then imports it: about 1 s, and its own warning about its Adroit ids on stderr);
-without it, a `gymnasium.Env` with the same methods.
+`macob.gym` then imports it, about 1 s, its release notice on stderr silenced); without it, a
+`gymnasium.Env` with the same methods.
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
+import io
 
 import gymnasium
 import numpy as np
@@ -30,7 +32,8 @@ from macob.envs.goals import GoalSpace, goal_space
 from macob.scene import Scene
 
 if importlib.util.find_spec("gymnasium_robotics") is not None:
-    from gymnasium_robotics.core import GoalEnv as _Base
+    with contextlib.redirect_stderr(io.StringIO()):   # its import prints a release notice
+        from gymnasium_robotics.core import GoalEnv as _Base
 else:
     _Base = gymnasium.Env
 
