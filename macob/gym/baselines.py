@@ -44,9 +44,11 @@ import torch
 from stable_baselines3 import PPO, SAC, HerReplayBuffer
 
 from macob.atomic import read_json, write_json
+from macob.dmp import N_STEPS
 from macob.envs import make_env
 from macob.evaluate.competence import LWLR_SETTINGS, checkpoint_iterations, competence_goals
 from macob.explore.trial import explore
+from macob.gym.control import ToolArmEnv
 from macob.learning import LWLRModel, NNModel, NotBootstrapped
 
 TARGETS = ("hand", "stick1", "magnetic1", "hookloop1")
@@ -149,7 +151,7 @@ def ppo_run(target: str, seed: int, movements: int, goals: np.ndarray,
                 n_steps=settings.n_steps, batch_size=settings.batch_size,
                 n_epochs=settings.n_epochs, gamma=settings.gamma,
                 policy_kwargs={"net_arch": list(settings.net_arch)}, seed=seed, device="cpu")
-    evaluation = gym.make("macob/ToolArm-v0", object=target).unwrapped
+    evaluation = ToolArmEnv(object=target, max_steps=N_STEPS)
 
     def errors():
         out = []
@@ -162,7 +164,7 @@ def ppo_run(target: str, seed: int, movements: int, goals: np.ndarray,
             out.append(info["distance"])
         return np.array(out)
 
-    return _train(model, movements, errors, target, evaluation.max_steps)
+    return _train(model, movements, errors, target, N_STEPS)
 
 
 def _train(model, movements: int, errors, target: str, steps_per_movement: int) -> dict:
