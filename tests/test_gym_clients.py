@@ -156,6 +156,20 @@ def test_movement_env_renders_the_last_movement(backend):
 
 
 @needs_gl
+def test_check_env_passes_the_render_check_of_the_movement_envs():
+    import warnings
+
+    from gymnasium.utils.env_checker import check_env
+
+    for env_id in ("macob/ToolArmMovement-v0", "macob/ToolArmMovementDense-v0"):
+        env = gym.make(env_id, render_mode="rgb_array", width=32, height=32)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            check_env(env.unwrapped)
+        assert [str(w.message) for w in caught] == []
+
+
+@needs_gl
 def test_record_video_and_vec_video_recorder_write_videos(tmp_path):
     pytest.importorskip("moviepy")
     vec_env = pytest.importorskip("stable_baselines3.common.vec_env")
