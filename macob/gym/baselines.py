@@ -2,7 +2,7 @@
 movements (`pip install 'macob[baselines]'`; docs/results/rl-baselines/).
 
     python -m macob.gym.baselines --out DIR [--movements 10000] [--rl-movements N]
-                                  [--seeds 0 1 2 3 4] [--goals 200]
+                                  [--seeds 0 1 2 3 4] [--goals 200] [--methods ...]
 
 Methods, each given `movements` movements of the 2-D world (the RL agents `rl-movements`, by
 default the same; the explorers' checkpoints then give their competence at that budget), noise 0:
@@ -221,6 +221,10 @@ def main(argv=None) -> int:
                         help="budget of the RL runs (default: --movements)")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     parser.add_argument("--goals", type=int, default=200, help="competence goals (<= 1000)")
+    parser.add_argument("--methods", nargs="+", default=[*EXPLORERS, *AGENTS],
+                        choices=[*EXPLORERS, *AGENTS],
+                        help="only these methods' runs (one process per subset runs them side "
+                             "by side)")
     args = parser.parse_args(argv)
     rl_movements = args.movements if args.rl_movements is None else args.rl_movements
     if min(args.movements, rl_movements) < 4 or not 1 <= args.goals <= 1000 or \
@@ -231,6 +235,8 @@ def main(argv=None) -> int:
         return 2
     single_thread()
     for method, target, seed in plan(args.seeds):
+        if method not in args.methods:
+            continue
         path = run_file(args.out, method, target, seed)
         movements = args.movements if method in EXPLORERS else rl_movements
         if path.is_file() and read_json(path)["movements"] == movements:
