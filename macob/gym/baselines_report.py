@@ -130,11 +130,11 @@ def figure(runs: list[dict], path: Path, budget: int) -> Path:
                 ax.fill_between(sizes, errors.min(axis=0), errors.max(axis=0),
                                 color=COLOURS[method], alpha=0.15, lw=0)
         ax.axvline(budget, color="k", lw=0.6, ls=":")
+        ax.legend(fontsize=6, loc="lower left")   # n differs per target: a legend in each
         ax.set_title(target)
         ax.set_xlabel("movements")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("median competence error (m)")
-    axes[0].legend(fontsize=7, loc="lower left")
     fig.suptitle("Competence on the paper's goals (200 of the shared 1,000, [-1.5, 1.5]^2); "
                  "line: median over seeds, band: the seeds' range", fontsize=9)
     fig.tight_layout()
