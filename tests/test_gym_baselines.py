@@ -108,3 +108,14 @@ def test_a_tiny_experiment_runs_every_method_and_resumes(tmp_path):
     assert again.stdout == "" and {f: f.read_bytes() for f in files} == stored
     ppo = json.loads((tmp_path / "runs" / "PPO" / "hand-seed0.json").read_text())
     assert ppo["sizes"][0] == 0 and ppo["sizes"][-1] >= 8 and ppo["cpu_seconds"] > 0
+
+
+def test_committed_results_are_what_the_committed_runs_give():
+    out = baselines.Path(__file__).resolve().parent.parent / "docs" / "results" / "rl-baselines"
+    runs = baselines_report.load_runs(out)
+    table = baselines_report.table(runs, 5000)
+    assert (out / "table.md").read_text() == table
+    assert (out / "table-10000.md").read_text() == baselines_report.table(runs, 10_000)
+    assert (out / "cpu.md").read_text() == baselines_report.cpu_table(runs)
+    readme = (out / "README.md").read_text()
+    assert table in readme and baselines_report.cpu_table(runs) in readme
