@@ -89,10 +89,10 @@ def short_study(name: str) -> str:
 
 
 def workspace(folder: Path) -> Path:
-    """A working directory for the blocks: `experiments` and `scripts` of the checkout (linked),
-    `short/` with every shipped study shortened."""
+    """A working directory for the blocks: `experiments`, `examples` and `scripts` of the
+    checkout (linked), `short/` with every shipped study shortened."""
     folder.mkdir(parents=True, exist_ok=True)
-    for name in ("experiments", "scripts"):
+    for name in ("experiments", "examples", "scripts"):
         (folder / name).symlink_to(ROOT / name)
     (folder / "short").mkdir()
     for study in sorted((ROOT / "experiments").glob("*.toml")):

@@ -35,6 +35,9 @@ NOT_HERE = {
                    "(dm_control and dm_env come with macob)"):
         "an install into the running environment; .ci/run installs the "
         "extras ('.[test]' holds rl's gymnasium and the cluster extra)",
+    ("docs/results/quick/README.md", "cp runs/quick/*.csv docs/results/quick/"):
+        "copies a finished quick run's tables into the checkout; tests/test_results_docs.py "
+        "checks the copy against quick.md",
     ("docs/study.md", "pip install '.[cluster]'          # from a checkout of macob"):
         "an install into the running environment; .ci/run installs the "
         "cluster extra ('.[test]' holds it)",
