@@ -52,8 +52,8 @@ def p_text(p: float) -> str:
     return f"{p:.3f}" if p >= 0.001 else f"{p:.1e}"
 
 
-CENTRAL = ["table", "claim", "noise", "weakest pair: p (pooled)", "smallest p possible",
-           "needed", "holds", "per trial"]
+CENTRAL = ["table", "claim", "noise", "weakest pair, trials as units: p", "floor", "needed",
+           "holds", "pooled values: largest p"]
 CLAIMS = {"modular pooled > non-modular pooled": "modular pooled vs non-modular pooled",
           "every modular > RmB": "every modular architecture vs RmB",
           "every modular > F-NN-RGB": "every modular architecture vs F-NN-RGB",
@@ -69,15 +69,16 @@ def central_row(rows: list[dict], table: str, claim: str, noise: str) -> list[st
              and r["model"] == model and r["claim"] == CLAIMS[claim]
              and (r["noise"] == "No") == (noise == "no")]
     assert pairs, (table, claim, noise)
-    weakest = max(pairs, key=lambda r: float(r["p"]))
-    p = p_text(float(weakest["p"]))
+    weakest = max(pairs, key=lambda r: float(r["p_trials"]))
+    p = p_text(float(weakest["p_trials"]))
     if len(pairs) > 1:  # the modular architecture of the weakest pair: more cells, less error
         p += f" ({weakest['lower'] if '<' in claim else weakest['higher']})"
-    passed = sum(r["verdict"] == "yes" for r in pairs)
-    holds = "yes" if passed == len(pairs) else f"**{passed} of {len(pairs)} pairs**"
+    passed = sum(r["verdict"] != "no" for r in pairs)
+    holds = ("yes" if passed == len(pairs) else "**no**" if len(pairs) == 1
+             else f"**{passed} of {len(pairs)} pairs**")
     needed = f"< {float(weakest['threshold']):g}"
-    return [table, claim, noise, p, p_text(float(weakest["smallest_p"])), needed, holds,
-            p_text(max(float(r["p_trials"]) for r in pairs))]
+    return [table, claim, noise, p, p_text(float(weakest["smallest_p_trials"])), needed, holds,
+            p_text(max(float(r["p_pooled"]) for r in pairs))]
 
 
 def test_the_quick_study_document_is_its_committed_csvs():
