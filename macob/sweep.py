@@ -27,8 +27,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import json
-import logging
 import os
 import platform
 import signal
@@ -43,6 +41,7 @@ from tqdm import tqdm
 
 from macob.atomic import DamagedRecordError, write_json
 from macob.conditions import Condition, Study, TrialSpec, load_study
+from macob.dask_client import connect, quiet_dask_logs
 from macob.envs import make_env
 from macob.estimate import trial_seconds
 from macob.evaluate.competence import evaluate_trial, load_competence, stored_settings
@@ -51,7 +50,6 @@ from macob.explore.lock import trial_lock
 from macob.explore.plugins import import_plugins
 from macob.explore.store import DamagedTrialError, TrialStore
 from macob.explore.trial import config_conflicts, explore
-from macob.extras import MissingExtra
 from macob.pool import run_pool
 from macob.scene import scene_sha256
 from macob.sweep_progress import (
@@ -266,7 +264,7 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
     specs = study.trials()
     check_existing(out, specs)
     pending = sorted((s for s in specs if not is_done(out, s)), key=run_order)
-    client = _connect(scheduler, security) if scheduler is not None and pending else None
+    client = connect(scheduler, security) if scheduler is not None and pending else None
     healed = write_sweep_record(out, study)
     if healed:
         print(f"macob: {healed}", file=sys.stderr)
@@ -368,58 +366,6 @@ def _run_pool(pending, out, workers, finished, say):
              retries=POOL_RETRIES, describe=lambda spec: spec.label, say=say)
 
 
-def _connect(scheduler, security=None):
-    """A distributed.Client for an address, a scheduler file or a cluster object.
-
-    The connection timeout is Dask's distributed.comm.timeouts.connect (30 s by default).
-    """
-    try:
-        import dask  # lazy, as distributed: only for a Dask cluster (the cluster extra)
-        from distributed import Client
-    except ImportError:
-        raise MissingExtra("cluster", "--scheduler (a Dask cluster)") from None
-
-    address = getattr(scheduler, "scheduler_address", scheduler)
-    if security is None:
-        security = getattr(scheduler, "security", None)
-    if isinstance(address, str | Path) and Path(address).is_file():
-        address = _scheduler_file_address(Path(address))
-    timeout = dask.config.get("distributed.comm.timeouts.connect")
-    try:
-        return Client(address, timeout=timeout, security=security)
-    except Exception as error:  # noqa: BLE001 - distributed raises many kinds; one line
-        message = str(error).splitlines()[0] if str(error) else type(error).__name__
-        raise RuntimeError(f"cannot reach the Dask scheduler {address}: {message}") from None
-
-
-def _scheduler_file_address(file: Path) -> str:
-    """The address in a scheduler file (`dask scheduler --scheduler-file`)."""
-    try:
-        address = json.loads(file.read_text())["address"]
-    except (ValueError, KeyError, TypeError):
-        raise RuntimeError(f"{file} is not a Dask scheduler file (JSON with an \"address\", "
-                           "as `dask scheduler --scheduler-file` writes)") from None
-    if not isinstance(address, str):
-        raise RuntimeError(f"{file}: the scheduler address must be a string, got {address!r}")
-    return address
-
-
-@contextlib.contextmanager
-def _quiet_dask_logs():
-    """Silence distributed's own error logs (tracebacks of a lost scheduler) while a sweep runs:
-    the sweep reports every trial's outcome in one line itself."""
-    names = ["distributed", *(n for n in logging.root.manager.loggerDict
-                              if n.startswith("distributed."))]
-    levels = {name: logging.getLogger(name).level for name in names}
-    for name in names:
-        logging.getLogger(name).setLevel(logging.CRITICAL)
-    try:
-        yield
-    finally:
-        for name, level in levels.items():
-            logging.getLogger(name).setLevel(level)
-
-
 def _run_dask(pending, out, client, retries, finished):
     """Run the trials on a connected client (closed at the end).
 
@@ -430,7 +376,7 @@ def _run_dask(pending, out, client, retries, finished):
 
     token = uuid.uuid4().hex[:8]
     futures = {}
-    with _quiet_dask_logs():
+    with quiet_dask_logs():
         try:
             for rank, spec in enumerate(pending):
                 future = client.submit(run_trial, spec, str(out), pure=False, retries=retries,
