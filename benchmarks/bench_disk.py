@@ -16,7 +16,7 @@ import time
 
 import macob
 from macob.atomic import npz_bytes
-from macob.explore.store import TrialStore
+from macob.exploration.store import TrialStore
 
 CHUNK = 2000
 

@@ -33,7 +33,7 @@ import time
 
 from trial_hashes import trial_digest  # this folder is on sys.path when run as a script
 
-from macob.explore.architectures import ARCHITECTURES
+from macob.exploration.architectures import ARCHITECTURES
 
 MARKS = (20_000, 100_000)
 POINTS = (10_000, 50_000, 100_000)
@@ -43,7 +43,7 @@ STEP = 2_000  # checkpoint interval
 def child(arch: str, env: str, iterations: int) -> dict:
     """Run one trial here and return its CPU times at the checkpoints and its peak memory."""
     from macob import explore
-    from macob.explore import store
+    from macob.exploration import store
 
     cpu = {}
     write_chunk = store.TrialStore.write_chunk

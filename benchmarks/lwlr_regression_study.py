@@ -4,7 +4,7 @@ macob's LWLR (`macob.learning.lwlr`) evaluates the regression of spec 3.5 by the
 default; the original system's literal formula is `regression="pinv"`. The two are the same
 function in exact arithmetic, not in float64 (the module's docstring says where they differ).
 This script runs one LWLR architecture with each route on the same seeds, the architecture's
-LWLR models built with the route given (`macob.explore.architectures.LWLRModel` patched for the
+LWLR models built with the route given (`macob.exploration.architectures.LWLRModel` patched for the
 run), and compares Table I's cells of magnetic1 and hookloop1 (two-sided Mann-Whitney U over
 the pooled values).
 
@@ -43,7 +43,7 @@ def model_with(regression: str):
 
 def run(arch: str, regression: str, iterations: int, seed: int, out: Path) -> list[int]:
     """The trial's cells in magnetic1 and hookloop1 (run first if not finished)."""
-    with mock.patch("macob.explore.architectures.LWLRModel", model_with(regression)):
+    with mock.patch("macob.exploration.architectures.LWLRModel", model_with(regression)):
         trial = macob.explore(arch=arch, env="reference", iterations=iterations, seed=seed,
                               out=out / f"{arch}-{regression}-{iterations}-{seed}")
     return [exploration_cells(trial.layout.project(trial.sensory, s)) for s in TABLE_SPACES]

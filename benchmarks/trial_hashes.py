@@ -21,7 +21,7 @@ import tempfile
 
 import numpy as np
 
-from macob.explore.architectures import ARCHITECTURES
+from macob.exploration.architectures import ARCHITECTURES
 
 
 def trial_digest(trial) -> str:

@@ -20,25 +20,19 @@ from importlib import import_module
 __version__ = "0.1.0"   # the one source: pyproject.toml reads it (dynamic version)
 
 _PUBLIC = {  # public name -> the module that defines it
-    "ARCHITECTURES": "macob.explore.architectures",
+    "ARCHITECTURES": "macob.exploration.architectures",
     "SensoryLayout": "macob.layout",
     "exploration_cells": "macob.evaluate.exploration",
     "exploration_curve": "macob.evaluate.exploration",
-    "explore": "macob.explore.trial",
+    "explore": "macob.exploration.trial",
     "load_scene": "macob.scene",
-    "load_trial": "macob.explore.store",
+    "load_trial": "macob.exploration.store",
     "make_env": "macob.envs",
-    "register_architecture": "macob.explore.registry",
-    "register_chooser": "macob.explore.registry",
-    "register_interest_model": "macob.explore.registry",
-    "register_sensorimotor_model": "macob.explore.registry",
+    "register_architecture": "macob.exploration.registry",
+    "register_chooser": "macob.exploration.registry",
+    "register_interest_model": "macob.exploration.registry",
+    "register_sensorimotor_model": "macob.exploration.registry",
 }
-
-# `macob.explore` is the function, and `macob/explore/` a subpackage: the import system binds a
-# subpackage to its parent's attribute when it first loads it. Loaded here (its __init__ is
-# empty) and unbound, `macob.explore` stays the function, also after `import macob.explore.lock`.
-import_module("macob.explore")
-globals().pop("explore", None)
 
 
 def __getattr__(name: str):

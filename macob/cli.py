@@ -16,10 +16,10 @@ from macob.envs import BACKENDS, make_env
 from macob.envs.render import write_png, write_video
 from macob.evaluate.competence import evaluate_trial
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
-from macob.explore.architectures import ARCHITECTURES
-from macob.explore.relink import relink_scene
-from macob.explore.store import TrialStore
-from macob.explore.trial import DEFAULT_CHECKPOINT_EVERY, TrialInterrupted, explore
+from macob.exploration.architectures import ARCHITECTURES
+from macob.exploration.relink import relink_scene
+from macob.exploration.store import TrialStore
+from macob.exploration.trial import DEFAULT_CHECKPOINT_EVERY, TrialInterrupted, explore
 from macob.extras import MissingExtra
 from macob.limits import MAX_FPS, MAX_RENDER_SIZE, check_int
 from macob.report import main_summary, write_committed_statistics, write_report

@@ -48,8 +48,8 @@ from pathlib import Path, PurePosixPath
 
 from macob.dmp import DEFAULT_VARIANT, VARIANTS
 from macob.envs import BACKENDS
-from macob.explore.architectures import ARCHITECTURES
-from macob.explore.plugins import PluginError, import_plugins
+from macob.exploration.architectures import ARCHITECTURES
+from macob.exploration.plugins import PluginError, import_plugins
 from macob.learning import MODELS
 from macob.learning.interest import FORMS
 from macob.limits import MAX_ITERATIONS, MAX_NOISE, MAX_SIGMA_RATIO, MAX_STUDY_TRIALS, MAX_TRIALS
@@ -78,7 +78,7 @@ class Condition:
     """One exploration condition: an architecture on an environment, run for `trials` trials.
 
     scene: an MJCF file's absolute path or a shipped scene's name (None: the environment's
-    own); imports: the plugins (`macob.explore.plugins`) its architecture needs.
+    own); imports: the plugins (`macob.exploration.plugins`) its architecture needs.
     """
 
     name: str

@@ -18,7 +18,7 @@ slower (docs/results/speed.md: up to 1.5 times at a load of 9-10 on 2 cores).
 from __future__ import annotations
 
 from macob.conditions import TrialSpec
-from macob.explore.registry import architecture
+from macob.exploration.registry import architecture
 
 # ms per iteration at 10k and at 100k points, reference environment
 ARCH_MS = {
@@ -42,7 +42,7 @@ SPACES = 2
 
 def measured_like(arch: str) -> str:
     """The measured architecture whose costs stand for `arch`: itself, or for a registered one
-    (macob.explore.registry) the paper's with the same modules, model and use of interest."""
+    (macob.exploration.registry) the paper's with the same modules, model and use of interest."""
     if arch in ARCH_MS:
         return arch
     a = architecture(arch)

@@ -12,7 +12,7 @@ nearly all of the start-up is covered.
 import signal
 import sys
 
-from macob.explore.stop import StopSignals
+from macob.exploration.stop import StopSignals
 
 
 def main() -> int:

@@ -46,10 +46,10 @@ from macob.envs import make_env
 from macob.estimate import trial_seconds
 from macob.evaluate.competence import evaluate_trial, load_competence, stored_settings
 from macob.evaluate.summary import exploration_summary
-from macob.explore.lock import trial_lock
-from macob.explore.plugins import import_plugins
-from macob.explore.store import DamagedTrialError, TrialStore
-from macob.explore.trial import config_conflicts, explore
+from macob.exploration.lock import trial_lock
+from macob.exploration.plugins import import_plugins
+from macob.exploration.store import DamagedTrialError, TrialStore
+from macob.exploration.trial import config_conflicts, explore
 from macob.pool import run_pool
 from macob.scene import scene_sha256
 from macob.sweep_progress import (
@@ -94,7 +94,7 @@ class SweepResult:
 # One trial (runs in a worker)
 
 def _trial_lock(path: Path):
-    """The trial's exclusive lock (macob.explore.lock, shared with `macob explore`); a worker
+    """The trial's exclusive lock (macob.exploration.lock, shared with `macob explore`); a worker
     waits while another process holds it."""
     return trial_lock(path, wait=True)
 

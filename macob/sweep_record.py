@@ -13,7 +13,7 @@ from pathlib import Path
 from macob.atomic import DamagedRecordError, check_object, read_json, write_json, write_text
 from macob.conditions import ConditionsError, Study, TrialSpec, parse_study
 from macob.evaluate.competence import SUMMARY_FILE, evaluation_settings
-from macob.explore.store import TrialStore
+from macob.exploration.store import TrialStore
 
 SWEEP_FILE = "sweep.json"
 CONDITIONS_COPY = "conditions.toml"

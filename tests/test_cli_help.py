@@ -13,7 +13,7 @@ import pytest
 
 import macob
 from macob.cli import build_parser, main
-from macob.explore.architectures import ARCHITECTURES, architecture
+from macob.exploration.architectures import ARCHITECTURES, architecture
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from macob.conditions import ConditionsError, load_study, parse_study, trial_seed
-from macob.explore.architectures import ARCHITECTURES
+from macob.exploration.architectures import ARCHITECTURES
 
 EXPERIMENTS = Path(__file__).parents[1] / "experiments"
 

@@ -11,7 +11,7 @@ from macob import ARCHITECTURES, explore, make_env
 from macob.dmp import rollout_many
 from macob.envs.probe import moved
 from macob.evaluate.exploration import exploration_cells
-from macob.explore.architectures import Explorer
+from macob.exploration.architectures import Explorer
 from macob.layout import layout_of
 
 # found by random babbling (np.random.default_rng(1).uniform(-1, 1, (4000, 15)), rounded to 6

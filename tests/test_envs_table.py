@@ -9,7 +9,7 @@ from test_envs_contact import extreme_commands
 
 from macob import make_env
 from macob.envs import physics
-from macob.explore.trial import config_conflicts
+from macob.exploration.trial import config_conflicts
 
 # the most an arm point moves in one physics step at the speed limit (10 m/s x 2 ms), plus the
 # contact's softness: how far below the table top the arm may dip for a physics step

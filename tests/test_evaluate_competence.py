@@ -19,7 +19,7 @@ from macob.evaluate.competence import (
     load_competence,
     read_goals_csv,
 )
-from macob.explore.store import TrialStore, load_trial
+from macob.exploration.store import TrialStore, load_trial
 
 SHIPPED_GOALS = Path(__file__).parents[1] / "experiments" / "competence_goals.csv"
 

@@ -7,7 +7,7 @@ import numpy as np
 from macob import explore
 from macob.evaluate.competence import evaluation_env
 from macob.evaluate.discoveries import first_moves, interest_crossing, trial_discoveries
-from macob.explore.store import TrialStore, load_trial
+from macob.exploration.store import TrialStore, load_trial
 from macob.layout import layout_of
 from macob.scene import load_scene
 

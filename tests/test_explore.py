@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from macob import ARCHITECTURES, explore, load_trial, make_env
-from macob.explore.architectures import Explorer
-from macob.explore.trial import TrialConfigError, TrialInterrupted, config_conflicts
+from macob.exploration.architectures import Explorer
+from macob.exploration.trial import TrialConfigError, TrialInterrupted, config_conflicts
 from macob.learning import explore_noise
 
 ARRAYS = ("motor", "sensory", "module_index", "goals", "interests")
@@ -265,7 +265,7 @@ def test_versions_name_a_source_tree_macob_by_its_version(monkeypatch):
     from importlib import metadata
 
     import macob
-    from macob.explore import trial as trial_module
+    from macob.exploration import trial as trial_module
 
     def missing(package):
         raise metadata.PackageNotFoundError(package)

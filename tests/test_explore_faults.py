@@ -19,7 +19,7 @@ import pytest
 from macob import explore, load_trial
 from macob.atomic import PAUSE_ENV, PAUSE_SECONDS_ENV
 from macob.cli import main
-from macob.explore.store import TrialStore
+from macob.exploration.store import TrialStore
 from macob.sweep import _trial_lock, is_done, sweep
 from macob.sweep_record import read_sweep
 

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from macob import atomic, explore, load_trial
-from macob.explore.store import DamagedTrialError, StoreWriteError, TrialStore
-from macob.explore.trial import TrialConfigError
+from macob.exploration.store import DamagedTrialError, StoreWriteError, TrialStore
+from macob.exploration.trial import TrialConfigError
 
 ARRAYS = ("motor", "sensory", "module_index", "goals", "interests")
 RUN = {"arch": "M-NN-AMB", "seed": 3, "checkpoint_every": 100}

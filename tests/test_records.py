@@ -14,7 +14,7 @@ import pytest
 from macob import explore, load_trial
 from macob.atomic import DamagedRecordError
 from macob.cli import main
-from macob.explore.store import TrialStore
+from macob.exploration.store import TrialStore
 from macob.sweep import sweep
 from macob.sweep_record import read_sweep
 

@@ -1,4 +1,4 @@
-"""The registries (macob.explore.registry) and the tutorial's out-of-package architecture
+"""The registries (macob.exploration.registry) and the tutorial's out-of-package architecture
 (examples/competence_babbling.py, docs/architectures.md) run through a study."""
 
 import sys
@@ -9,8 +9,8 @@ import pytest
 
 import macob
 from macob.conditions import ConditionsError, load_study, parse_study
-from macob.explore.plugins import import_plugin
-from macob.explore.registry import ARCHITECTURES, CHOOSERS, architecture
+from macob.exploration.plugins import import_plugin
+from macob.exploration.registry import ARCHITECTURES, CHOOSERS, architecture
 from macob.sweep import sweep
 
 ROOT = Path(__file__).resolve().parent.parent

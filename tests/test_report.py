@@ -22,7 +22,7 @@ from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
 from macob.evaluate.replay import nn_replay
 from macob.evaluate.replica import replica_median
 from macob.evaluate.stats import exact_mann_whitney, format_p
-from macob.explore.store import load_trial
+from macob.exploration.store import load_trial
 from macob.report.committed import GOAL_ERRORS, load_samples, read_goal_errors
 from macob.report.findings import central_lines, fidelity_lines, paper_lines
 from macob.report.markdown import runtime_lines, worker_time

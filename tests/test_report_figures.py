@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from macob import report
-from macob.explore.store import TrialStore
+from macob.exploration.store import TrialStore
 from macob.report import evidence, write
 from macob.report.committed import load_samples
 from macob.sweep import sweep

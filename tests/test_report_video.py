@@ -12,7 +12,7 @@ import pytest
 from macob import report
 from macob.envs.probe import moved
 from macob.envs.reference import ReferenceEnv
-from macob.explore.store import TrialStore
+from macob.exploration.store import TrialStore
 
 
 @pytest.fixture

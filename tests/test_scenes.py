@@ -14,7 +14,7 @@ import pytest
 
 from macob.conditions import ConditionsError, parse_study
 from macob.envs import make_env, render
-from macob.explore.store import load_trial
+from macob.exploration.store import load_trial
 from macob.scene import scene_sha256
 
 ROOT = Path(__file__).resolve().parent.parent

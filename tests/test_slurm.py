@@ -29,7 +29,7 @@ from docblocks import SHELLS, blocks, short_study, workspace
 
 from macob.conditions import load_study
 from macob.evaluate.competence import load_competence
-from macob.explore.store import TrialStore, load_trial
+from macob.exploration.store import TrialStore, load_trial
 from macob.sweep import run_trial, sweep
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -13,7 +13,7 @@ import pytest
 
 from macob.conditions import load_study
 from macob.estimate import trial_seconds
-from macob.explore.store import load_trial
+from macob.exploration.store import load_trial
 from macob.slurm import array_ranges, emit_slurm, run_indexed_trial, trial_at, wall_time
 from macob.sweep import sweep
 

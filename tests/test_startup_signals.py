@@ -139,10 +139,10 @@ def test_import_macob_is_light_and_installs_no_signal_handler():
 def test_explore_is_the_function_even_after_its_subpackage_is_imported_first():
     found = run_fresh("""
         import json, sys
-        import macob.explore.lock
+        import macob.exploration.lock
         import macob
         from macob import explore
-        trial = sys.modules["macob.explore.trial"]
+        trial = sys.modules["macob.exploration.trial"]
         print(json.dumps([explore is trial.explore, macob.explore is trial.explore]))
     """)
     assert found == [True, True]
@@ -153,9 +153,9 @@ def test_every_public_name_resolves():
     exec("from macob import *", namespace)
     assert sorted(set(namespace) - {"__builtins__"}) == sorted(macob.__all__)
     assert set(macob.__all__) <= set(dir(macob))
-    assert macob.explore is sys.modules["macob.explore.trial"].explore
+    assert macob.explore is sys.modules["macob.exploration.trial"].explore
     assert macob.make_env is sys.modules["macob.envs"].make_env
-    assert macob.ARCHITECTURES is sys.modules["macob.explore.architectures"].ARCHITECTURES
+    assert macob.ARCHITECTURES is sys.modules["macob.exploration.architectures"].ARCHITECTURES
     assert macob.dmp is sys.modules["macob.dmp"]  # a submodule, as with any package
     assert not hasattr(macob, "no_such_name")
     with pytest.raises(ImportError, match="no_such_name"):
@@ -167,7 +167,7 @@ def test_a_signal_where_python_cannot_raise_is_noted_and_prints_nothing():
     machinery printed "Exception ignored in ..." and a traceback before the one line."""
     found = run_fresh("""
         import contextlib, io, json, os, signal, weakref
-        from macob.explore.stop import StopSignals
+        from macob.exploration.stop import StopSignals
 
         class Thing:
             pass

@@ -13,8 +13,8 @@ from macob.cli import main
 from macob.conditions import load_study
 from macob.envs.reference import ReferenceEnv
 from macob.evaluate.competence import load_competence
-from macob.explore.store import load_trial
-from macob.explore.trial import TrialInterrupted, explore
+from macob.exploration.store import load_trial
+from macob.exploration.trial import TrialInterrupted, explore
 from macob.sweep import sweep
 from macob.sweep_record import read_sweep
 

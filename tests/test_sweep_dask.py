@@ -20,7 +20,7 @@ pytest.importorskip("distributed")
 
 from macob.conditions import load_study  # noqa: E402
 from macob.evaluate.competence import load_competence  # noqa: E402
-from macob.explore.store import TrialStore, load_trial  # noqa: E402
+from macob.exploration.store import TrialStore, load_trial  # noqa: E402
 from macob.sweep import sweep  # noqa: E402
 
 STUDY = """

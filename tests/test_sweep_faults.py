@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from macob.evaluate.competence import load_competence
-from macob.explore.store import TrialStore, load_trial
+from macob.exploration.store import TrialStore, load_trial
 from macob.pool import WorkerDied, run_pool
 from macob.sweep import sweep
 from macob.sweep_record import read_sweep

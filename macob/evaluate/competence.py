@@ -36,7 +36,7 @@ from macob.atomic import (
     write_text,
 )
 from macob.envs import make_env
-from macob.explore.store import load_trial
+from macob.exploration.store import load_trial
 from macob.learning import MODELS, LWLRModel, NNModel, NotBootstrapped
 from macob.scene import resolve_scene
 

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from macob.evaluate.competence import evaluation_env
-from macob.explore.store import TrialStore
+from macob.exploration.store import TrialStore
 from macob.layout import layout_of
 from macob.scene import load_scene, resolve_scene
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from macob.atomic import DamagedRecordError, check_object, read_json, write_json
 from macob.evaluate.exploration import TABLE_SPACES, exploration_curve
-from macob.explore.store import TrialStore
+from macob.exploration.store import TrialStore
 from macob.layout import layout_of
 from macob.scene import load_scene, resolve_scene
 

@@ -47,7 +47,7 @@ from macob.atomic import read_json, write_json
 from macob.dmp import N_STEPS
 from macob.envs import make_env
 from macob.evaluate.competence import LWLR_SETTINGS, checkpoint_iterations, competence_goals
-from macob.explore.trial import explore
+from macob.exploration.trial import explore
 from macob.gym.control import ToolArmEnv
 from macob.learning import LWLRModel, NNModel, NotBootstrapped
 

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from macob.evaluate.exploration import TABLE_SPACES
-from macob.explore.store import TrialStore
+from macob.exploration.store import TrialStore
 from macob.layout import layout_of
 from macob.report.results import ConditionResult, TrialResult
 from macob.report.tables import noise_title

@@ -17,7 +17,7 @@ from macob.evaluate.competence import load_competence
 from macob.evaluate.exploration import TABLE_SPACES
 from macob.evaluate.replay import NNReplay, nn_replay
 from macob.evaluate.summary import exploration_summary
-from macob.explore.store import TrialStore, load_trial
+from macob.exploration.store import TrialStore, load_trial
 from macob.sweep_record import is_evaluated, read_sweep, read_trial_record
 
 

@@ -11,8 +11,8 @@ from pathlib import Path
 
 from macob.envs import make_env
 from macob.evaluate.exploration import TABLE_SPACES
-from macob.explore.architectures import ARCHITECTURES
-from macob.explore.store import TrialStore
+from macob.exploration.architectures import ARCHITECTURES
+from macob.exploration.store import TrialStore
 from macob.report import montage
 from macob.report.tables import noise_title
 from macob.scene import resolve_scene

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from macob.explore.registry import (
+from macob.exploration.registry import (
     ARCHITECTURES,
     CHOOSERS,
     INTEREST_MODELS,

@@ -60,7 +60,7 @@ def _string(table: dict, key: str, where: str = "") -> str:
 
 
 def check_config(config) -> None:
-    """config.json: the keys `macob.explore.trial.trial_config` writes, of their types (those
+    """config.json: the keys `macob.exploration.trial.trial_config` writes, of their types (those
     that older trials lack, interest_form, sigma_ratio and checkpoint_every, when present)."""
     _table(config, "the trial configuration")
     _string(config, "arch")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from macob.explore.store import TrialStore
+from macob.exploration.store import TrialStore
 from macob.scene import SceneError, scene_record
 
 

@@ -12,8 +12,8 @@ memory got m, `update_many(M, S)`) and inverts a goal (`inverse(goal) -> m`, rai
 float `interest`, and may have `update_many(goals, outcomes) -> interests (n,)`, the same
 updates in one batch (used where the chooser does not read the interests, and on resume).
 The paper's models and choosers are registered here; its seven architectures in
-`macob.explore.architectures`. A study's TOML reaches a registered name after importing the
-module that registers it (`[study] imports`, `macob.explore.plugins`).
+`macob.exploration.architectures`. A study's TOML reaches a registered name after importing the
+module that registers it (`[study] imports`, `macob.exploration.plugins`).
 """
 
 from __future__ import annotations

@@ -6,8 +6,8 @@ arrays and the RNG states are committed atomically; running the same trial again
 explorer from the arrays (models, bootstrap flags and interests are replayed exactly) and
 continues bit-identically; a finished trial asked for more iterations continues the same way.
 Ctrl-C or SIGTERM ends the trial at the next whole iteration and commits it before leaving
-(macob.explore.stop); one process at a time writes a trial directory (macob.explore.lock);
-damaged chunks are recomputed (macob.explore.store). A trial uses one core:
+(macob.exploration.stop); one process at a time writes a trial directory (macob.exploration.lock);
+damaged chunks are recomputed (macob.exploration.store). A trial uses one core:
 BLAS threads are limited to one while it runs (many small matrix products thrash otherwise).
 """
 
@@ -28,10 +28,10 @@ from tqdm import tqdm
 from macob import __version__
 from macob.dmp import DEFAULT_VARIANT
 from macob.envs import BACKENDS, Environment, make_env
-from macob.explore.architectures import Explorer, architecture
-from macob.explore.lock import trial_lock
-from macob.explore.stop import Stopped, StopSignals
-from macob.explore.store import (
+from macob.exploration.architectures import Explorer, architecture
+from macob.exploration.lock import trial_lock
+from macob.exploration.stop import Stopped, StopSignals
+from macob.exploration.store import (
     DamagedTrialError,
     Trial,
     TrialStore,

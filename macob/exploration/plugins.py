@@ -1,4 +1,4 @@
-"""Modules that register architectures, models or choosers (`macob.explore.registry`), imported
+"""Modules that register architectures, models or choosers (`macob.exploration.registry`), imported
 by name before a study names what they register.
 
 An import is a module name on the Python path ("my_lab.babbling") or the path of a `.py` file

@@ -14,7 +14,7 @@ it, each atomically: the state only ever names complete chunks, and a chunk the 
 name (or a `.tmp` file) is a leftover of an interrupted write, removed on the next run. Reading
 verifies every chunk against its checksum; a damaged or missing chunk raises DamagedTrialError
 naming it and the last intact checkpoint, from which `heal` lets the trial be recomputed. The
-JSON records are checked on every read (macob.explore.records): DamagedRecordError names one
+JSON records are checked on every read (macob.exploration.records): DamagedRecordError names one
 that is not JSON or not of a trial's shape.
 States written before checksums existed (uncompressed chunks, no "checkpoints") are read as they
 are: the zip CRC of each member still catches damage, and healing such a trial recomputes it
@@ -43,7 +43,7 @@ from macob.atomic import (
     read_json,
     write_bytes,
 )
-from macob.explore.records import CHUNK_NAME, check_config, check_rng, check_state
+from macob.exploration.records import CHUNK_NAME, check_config, check_rng, check_state
 from macob.layout import SensoryLayout, layout_of
 from macob.scene import load_scene, resolve_scene
 
