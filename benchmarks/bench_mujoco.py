@@ -182,7 +182,7 @@ def two_d(args):
     print("\n== speed (one core) ==")
     per_step = env.steps_per_movement
     full_us = raw_step_us(env.model, args.repeats)
-    tool_us = raw_step_us(env.tool_model, args.repeats)
+    tool_us = raw_step_us(env.simulation.tool_model, args.repeats)
     arm_us = raw_step_us(env.arm_model, args.repeats)
     random_speed(env, random, args.repeats)
     grasp_times = per_call_ms(env, grasps[: max(100, args.commands // 5)])
@@ -252,7 +252,7 @@ def three_d(args):
     random_speed(env, random, args.repeats)
     rich = np.vstack([objects, grasps])[:max(100, args.commands // 5)]
     grasp_times = per_call_ms(env, rich)
-    tool_us = raw_step_us(env.tool_model, args.repeats)
+    tool_us = raw_step_us(env.simulation.tool_model, args.repeats)
     arm_us = raw_step_us(env.arm_model, args.repeats)
     print(f"execute, grasp-rich commands ({len(rich)}, {min(len(objects), len(rich))} catching an "
           f"object; tool model + rules from the grasp on): median "

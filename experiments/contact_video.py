@@ -61,7 +61,7 @@ def pick(env, motor) -> dict[str, np.ndarray]:
         if one and not two and moved > 0.02 and still(p, "hookloop1") and \
                 np.linalg.norm(p["magnetic1"][-1] - p["stick1"][-1]) < 0.07:
             found.setdefault("magnet", m)
-        if two and not one and env.rules.stuck[0]:
+        if two and not one and env.simulation.rules.stuck[0]:
             found.setdefault("hookloop", m)
     missing = set(CAPTIONS) - set(found)
     if missing:

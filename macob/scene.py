@@ -79,6 +79,7 @@ class Stick:
         """Rest position of the stick end, (dim,)."""
         if len(self.handle) == 2:
             return stick_end(self.handle, self.angle, self.length)
+        assert self.direction is not None   # (read from the model for every stick)
         return self.handle + self.length * self.direction
 
 
@@ -138,7 +139,7 @@ class Scene:
             return "stick"
         for item in self.items:
             if item.name == name:
-                return item.kind if item.role == "object" else item.role
+                return item.kind if item.role == "object" and item.kind else item.role
         raise SceneError(f"{self.path.name}: no item named {name!r}")
 
     def label(self, name: str) -> str:
@@ -155,7 +156,7 @@ class Scene:
         raise SceneError(f"{self.path.name}: no stick of kind {kind!r}")
 
 
-def stick_end(handle: np.ndarray, angle, length: float) -> np.ndarray:
+def stick_end(handle: np.ndarray, angle: np.ndarray | float, length: float) -> np.ndarray:
     """End position(s) of a stick: handle + length * (cos, sin)(pi * angle); broadcasts."""
     a = np.pi * np.asarray(angle)
     return handle + length * np.stack([np.cos(a), np.sin(a)], axis=-1)
@@ -284,7 +285,7 @@ def load_scene(path: str | Path = "tool_arm_2d") -> Scene:
             direction = data.site(f"{name}_end").xpos[:dim] - handle
             xmat = data.body(name).xmat.reshape(3, 3)
             sticks.append(Stick(
-                name=name, kind=kind, handle=handle,
+                name=name, kind=str(kind), handle=handle,
                 angle=float(np.arctan2(xmat[1, 0], xmat[0, 0]) / np.pi),
                 length=float(np.linalg.norm(model.site(f"{name}_end").pos
                                             - model.site(f"{name}_handle").pos)),
@@ -297,7 +298,8 @@ def load_scene(path: str | Path = "tool_arm_2d") -> Scene:
                               tolerance=tolerance))
     arrays = [arm.base, arm.axes] + [i.position for i in items]
     for array in arrays + [a for s in sticks for a in (s.handle, s.direction, s.quat)]:
-        array.setflags(write=False)
+        if array is not None:
+            array.setflags(write=False)
     camera = _text(model, texts["camera"]) if "camera" in texts else "top"
     if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
         raise SceneError(f"{path.name}: the video camera {camera!r} is not a camera of the model")
@@ -318,7 +320,8 @@ def _read_arm(model: mujoco.MjModel, data: mujoco.MjData, dim: int, file: str) -
         path.append(body)
         body = int(model.body_parentid[body])
     path.reverse()
-    chain, joints = [], []
+    chain: list[int] = []
+    joints: list[int] = []
     for body in path:
         ids = range(model.body_jntadr[body], model.body_jntadr[body] + model.body_jntnum[body])
         if not ids:

@@ -32,7 +32,7 @@
     - a magnetic object is never held by the hook-and-loop end, a hook-and-loop object never
       pulled by the magnet: each is only pushed by the other stick.
   The object tolerances are 0: no rule catches an object (the physics moves it).
-  Speed limit (`speed_limit`, 10 m/s; physics_version 2, macob/envs/physics.py): from the first
+  Speed limit (`speed_limit`, 10 m/s; the world's semantics 2, macob/envs/servo.py): from the first
   grasp of a movement on, each control step's servo targets ramp over as many physics steps as
   keep every point of the arm and of a held stick under 10 m/s (before it the arm can touch
   nothing, so it moves as in models/tool_arm_2d.xml). Without it the stiff servo covered a DMP
@@ -54,7 +54,6 @@
     <numeric name="sample_steps" data="15 32 49"/>
     <numeric name="sensory_bound" data="1.5"/>
     <numeric name="animal_step_std" data="0.01"/>
-    <numeric name="physics_version" data="2"/>
     <numeric name="speed_limit" data="10"/>
     <text name="item_hand" data="hand"/>
     <text name="item_stick1" data="stick magnetic"/>

@@ -12,7 +12,7 @@
   towards -x) bends the arm in that plane. Joint targets are in units of pi as in 2-D, so a
   random command can fold the arm towards or below the table top.
 
-  The arm on the table (physics_version 2): the arm's links and finger boxes collide with the
+  The arm on the table (the 3-D worlds' semantics 2): the arm's links and finger boxes collide with the
   table's top face, the invisible plane `table_top` at z = -0.02 (explicit <pair>s, frictionless
   (condim 1), near-rigid: solref 1 ms, solimp 0.9999, refsafe off so that the time constant is
   not raised to 2 timesteps). Everything else passes through everything, as in the paper (the
@@ -42,7 +42,7 @@
   random commands; the 3-D part of benchmarks/bench_mujoco.py): stick 1 is grasped in 1.27 %
   of the commands, stick 2 in 1.24 %, magnetic 1 moved in 0.18 %, hook-and-loop 1 in 0.19 %
   (the 2-D scene, spec 2.8: 0.6 % per stick, 0.07 to 0.1 % per object); nothing else moves.
-  On the table (physics_version 2; 4,000 random commands): 2.68 %, 2.20 %, 0.60 % and 0.43 %,
+  On the table (semantics 2; 4,000 random commands): 2.68 %, 2.20 %, 0.60 % and 0.43 %,
   the hand coming down onto the table and sliding along it to the handles.
     - handles 0.35 from the base, the sticks pointing forward-outward at 60 degrees from the
       x axis (rest ends at (+-0.6, 0.433, 0), 0.74 from the base);
@@ -74,7 +74,6 @@
     <numeric name="sample_steps" data="15 32 49"/>
     <numeric name="sensory_bound" data="1.5"/>
     <numeric name="animal_step_std" data="0.01"/>
-    <numeric name="physics_version" data="2"/>
     <numeric name="speed_limit" data="10"/>
     <text name="camera" data="perspective"/>
     <text name="item_hand" data="hand"/>

@@ -12,7 +12,7 @@
   object <-> object, object <-> table / floor / static, hand (the finger boxes, frozen on the
   last link by the backend) <-> object. The arm's links and finger boxes collide with the
   table's top face as in models/tool_arm_3d.xml (the plane `table_top`, explicit <pair>s:
-  physics_version 2); the base and the animals collide with nothing; the hand does not collide
+  semantics 2); the base and the animals collide with nothing; the hand does not collide
   with the sticks (grasping is the weld rule of models/tool_arm_3d.xml, at the handle's current
   position). A held stick, welded to the near-rigid arm, can still be driven into the table.
   Speed limit (`speed_limit`, 10 m/s, macob/envs/physics.py): near the table, and from the first
@@ -54,7 +54,6 @@
     <numeric name="sample_steps" data="15 32 49"/>
     <numeric name="sensory_bound" data="1.5"/>
     <numeric name="animal_step_std" data="0.01"/>
-    <numeric name="physics_version" data="2"/>
     <numeric name="speed_limit" data="10"/>
     <text name="camera" data="perspective"/>
     <text name="item_hand" data="hand"/>

@@ -4,7 +4,6 @@ hook-and-loop sticking, energy, stability on extreme commands, determinism and s
 import pickle
 from pathlib import Path
 
-import imageio.v2 as imageio
 import mujoco
 import numpy as np
 import pytest
@@ -12,9 +11,8 @@ import pytest
 from macob import make_env
 from macob.conditions import load_study
 from macob.dmp import N_STEPS
-from macob.envs import BACKENDS
 from macob.envs import contact as contact_env
-from macob.envs.contact import Contact3DEnv, ContactEnv
+from macob.envs.contact import CONTACT_3D, Contact3DEnv, ContactEnv
 from macob.envs.mujoco import SimulationError
 from macob.envs.physics import scene_numeric
 from macob.envs.probe import moved, tool_commands
@@ -92,28 +90,15 @@ def position(env, body: str) -> np.ndarray:
     return env.data.body(body).xpos[:2].copy()
 
 
-def test_names_shapes_and_layout(env):
-    assert isinstance(env, ContactEnv) and env.name == "mujoco-contact"
-    assert BACKENDS["mujoco-contact"] is ContactEnv
-    assert BACKENDS["mujoco-3d-contact"] is Contact3DEnv
-    assert (env.motor_dim, env.sensory_dim) == (12, 93)
+def test_layout_and_record(env):
+    """The contact worlds keep the rule-based worlds' motor space and sensory layout; their
+    record adds the magnet's settings; the world's old class name still builds it."""
     assert env.layout == make_env("mujoco").layout
-    s = env.execute_many(np.zeros((2, 12)))
-    assert s.shape == (2, 93) and np.isfinite(s).all()
-    assert env.config()["env"] == "mujoco-contact" and env.config()["magnet_range"] == 0.15
+    assert make_env("mujoco-3d-contact").layout == make_env("mujoco-3d").layout
+    assert env.config()["magnet_range"] == 0.15 and env.config()["magnet_force"] == 0.5
+    assert ContactEnv(seed=0).config() == env.config() and Contact3DEnv is CONTACT_3D
     with pytest.raises(ValueError, match="2-D"):
         ContactEnv(scene="tool_arm_3d")
-
-
-def test_3d_names_shapes_and_layout():
-    env = make_env("mujoco-3d-contact", seed=0)
-    assert isinstance(env, Contact3DEnv)
-    assert (env.motor_dim, env.sensory_dim) == (15, 138)
-    assert env.layout == make_env("mujoco-3d").layout
-    motor = np.random.default_rng(0).uniform(-1, 1, (20, 15))
-    s = env.execute_many(motor)
-    np.testing.assert_array_equal(s, make_env("mujoco-3d-contact", seed=0).execute_many(motor))
-    assert np.isfinite(s).all()
 
 
 @pytest.mark.parametrize("name", ["mujoco-contact", "mujoco-3d-contact"])
@@ -123,17 +108,6 @@ def test_extreme_commands_do_not_blow_up(name):
     assert motor.shape == (637, env.motor_dim)
     s = env.execute_many(motor)
     assert np.isfinite(s).all() and (np.abs(s) <= env.layout.bound).all()
-
-
-def test_same_seed_same_output_and_batch_equals_loop(tools):
-    motor = np.vstack([tools[0][:15], np.random.default_rng(3).uniform(-1, 1, (10, 12))])
-    a = make_env("mujoco-contact", seed=4, noise=0.1)
-    b = make_env("mujoco-contact", seed=4, noise=0.1)
-    batch = a.execute_many(motor)
-    np.testing.assert_array_equal(batch, np.array([b.execute(m) for m in motor]))
-    c = make_env("mujoco-contact", seed=4, noise=0.1)
-    for m, s in zip(motor[:6], batch[:6], strict=True):
-        np.testing.assert_array_equal(c.trajectory(m).sensory, s)
 
 
 def test_tools_move_objects_through_physics(tools):
@@ -155,47 +129,48 @@ def test_no_attachment_can_hold_a_magnetic_object(env):
 
 def test_stick_pushes_an_object(env):
     """The hook-and-loop stick, thrown at magnetic1, pushes it: it moves, nothing sticks."""
-    env.reset_physics()
+    env.simulation.reset_physics()
     # the end below magnetic1, the stick pointing up and moving up
     place_stick(env, "stick2", (-0.3, 1.02), yaw=np.pi / 4, velocity=(0.0, 3.0))
     start = position(env, "magnetic1")
     for _ in range(20):
-        env.control_step(REST)
+        env.simulation.control_step(REST)
     assert position(env, "magnetic1")[1] > start[1] + 0.02
-    assert not env.rules.stuck.any() and not env.data.eq_active.any()
+    assert not env.simulation.rules.stuck.any() and not env.data.eq_active.any()
 
 
 def test_magnet_pulls_a_magnetic_object_to_the_stick_end(env):
-    env.reset_physics()
+    env.simulation.reset_physics()
     place_stick(env, "stick1", (-0.3, 1.0))   # 0.1 below magnetic1, within magnet_range
     for _ in range(30):
-        env.control_step(REST)
+        env.simulation.control_step(REST)
     end = env.data.site("stick1_end").xpos[:2]
     gap = np.linalg.norm(position(env, "magnetic1") - end)
     assert 0.06 < gap < 0.067   # touching the tip: box half-size 0.04 + tip radius 0.025
-    assert position(env, "magnetic1")[1] < 1.09 and env.rules.pulling   # (the stick moved too)
+    assert position(env, "magnetic1")[1] < 1.09   # (the stick moved too)
+    assert env.simulation.rules.pulling
 
 
 def test_hookloop_object_ignores_the_magnet(env):
-    env.reset_physics()
+    env.simulation.reset_physics()
     place_stick(env, "stick1", (0.3, 1.0))   # 0.1 below hookloop1
     for _ in range(30):
-        env.control_step(REST)
+        env.simulation.control_step(REST)
     np.testing.assert_array_equal(position(env, "hookloop1"), [0.3, 1.1])
-    assert not env.rules.pulling
+    assert not env.simulation.rules.pulling
 
 
 def test_hookloop_object_sticks_on_contact(env):
-    env.reset_physics()
+    env.simulation.reset_physics()
     place_stick(env, "stick2", (0.3, 1.02), yaw=np.pi / 4, velocity=(0.0, 2.0))
     for _ in range(20):
-        env.control_step(REST)
-    assert env.rules.stuck.tolist() == [True, False, False]
+        env.simulation.control_step(REST)
+    assert env.simulation.rules.stuck.tolist() == [True, False, False]
     place_stick(env, "stick2", env.data.site("stick2_end").xpos[:2], yaw=np.pi / 4,
                 velocity=(0.0, -5.0))   # pull the stick back: the object follows
     gap = env.data.site("stick2_end").xpos[:2] - position(env, "hookloop1")
     for _ in range(20):
-        env.control_step(REST)
+        env.simulation.control_step(REST)
     assert position(env, "hookloop1")[1] < 1.06
     np.testing.assert_allclose(env.data.site("stick2_end").xpos[:2] - position(env, "hookloop1"),
                                gap, atol=2e-3)
@@ -211,7 +186,7 @@ def kinetic_energy(env) -> float:
 def test_energy_does_not_grow_without_actuation(env):
     """Sticks and objects thrown at each other and at the statics: the kinetic energy never
     exceeds its start (no magnet in range, the arm held still)."""
-    env.reset_physics()
+    env.simulation.reset_physics()
     rng = np.random.default_rng(0)
     place_stick(env, "stick2", (0.0, 1.3), yaw=np.pi / 4)
     d = env.data
@@ -222,11 +197,11 @@ def test_energy_does_not_grow_without_actuation(env):
     start = kinetic_energy(env)
     energies = []
     for _ in range(50):
-        env.control_step(REST)
+        env.simulation.control_step(REST)
         energies.append(kinetic_energy(env))
     assert max(energies) <= start * (1 + 1e-9)
     assert energies[-1] < 0.05 * start
-    assert env.data.ncon or env.rules.stuck.any() or max(energies) < start
+    assert env.data.ncon or env.simulation.rules.stuck.any() or max(energies) < start
 
 
 def test_blow_up_raises(env, monkeypatch):
@@ -246,7 +221,7 @@ def test_blow_up_raises(env, monkeypatch):
 
 def test_3d_magnet_pulls_an_object_along_the_table():
     env = make_env("mujoco-3d-contact", seed=0)
-    env.reset_physics()
+    env.simulation.reset_physics()
     d = env.data
     mujoco.mj_kinematics(env.model, d)
     axes = np.array([d.joint(f"stick1_{c}").xaxis for c in "xyz"]).T
@@ -256,19 +231,19 @@ def test_3d_magnet_pulls_an_object_along_the_table():
         d.joint(f"stick1_{c}").qpos += shift[k]
     mujoco.mj_kinematics(env.model, d)
     for _ in range(30):
-        env.control_step(np.r_[np.zeros(4), 1.0])
+        env.simulation.control_step(np.r_[np.zeros(4), 1.0])
     gap = d.site("stick1_end").xpos - d.body("magnetic1").xpos
     assert np.linalg.norm(gap) < 0.06   # touching: box half-size 0.04 + tip radius 0.015
     assert d.body("magnetic1").xpos[0] > -1.14
     np.testing.assert_allclose(d.body("hookloop1").xpos, [1.15, 0.0, 0.0], atol=1e-5)
 
 
-def test_pickle_round_trip(tools):
-    """Worker processes get pickled envs: the copy's rules act on the copy's model and data."""
-    env = make_env("mujoco-contact", seed=2)
-    copy = pickle.loads(pickle.dumps(env))
-    assert copy.rules.data is copy.data and copy.world.data is copy.data
-    np.testing.assert_array_equal(copy.execute_many(tools[0][:10]), env.execute_many(tools[0][:10]))
+def test_pickled_rules_act_on_the_copy():
+    """Worker processes get pickled envs: the copy's rules act on the copy's model and data
+    (the same results: the contract test)."""
+    copy = pickle.loads(pickle.dumps(make_env("mujoco-contact", seed=2)))
+    assert copy.simulation.rules.data is copy.data and copy.world.data is copy.data
+    assert copy.simulation.env is copy
 
 
 def without_animals(layout, s: np.ndarray) -> np.ndarray:
@@ -300,7 +275,7 @@ def test_the_arm_only_prefix_is_the_contact_model(name):
     the arm the same, to rounding."""
     env = make_env(name, seed=0)
     assert env.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_ISLAND == 0
-    assert len(env.world.fingers) == len(env._arm.fingers) == 0   # (frozen fingers)
+    assert len(env.world.fingers) == len(env.arm_world.fingers) == 0   # (frozen fingers)
     keep = [True] * N_STEPS
     fast = 0
     for m in np.random.default_rng(2).uniform(-1, 1, (20, env.motor_dim)):
@@ -310,7 +285,7 @@ def test_the_arm_only_prefix_is_the_contact_model(name):
         if env.fast_movements == before:
             continue
         fast += 1
-        full_hand, full_moved, _, full_joints = env._run_contact(targets, keep)
+        full_hand, full_moved, _, full_joints = env.simulation.run_contact(targets, keep)
         assert moved_items == full_moved == {}
         np.testing.assert_allclose(hand, full_hand, rtol=0, atol=1e-12)
         np.testing.assert_allclose(joints, full_joints, rtol=0, atol=1e-12)
@@ -330,7 +305,7 @@ def test_the_finger_boxes_stay_on_the_hand(name, tools):
     gaps = []
     for command in motor:
         log: list = []
-        env._run_contact(env.targets(command[None])[0], [True] * N_STEPS, env._walk(), log)
+        env.simulation.run_contact(env.targets(command[None])[0], [True] * N_STEPS, env.walk(), log)
         for qpos, _ in log:
             d.qpos[:] = qpos
             mujoco.mj_kinematics(m, d)
@@ -386,7 +361,7 @@ def test_nothing_held_outruns_the_speed_limit(name, tools, monkeypatch):
     fastest = []
     for command in motor:
         steps.clear()
-        env._run_contact(env.targets(command[None])[0], [True] * N_STEPS)
+        env.simulation.run_contact(env.targets(command[None])[0], [True] * N_STEPS)
         for a, b in zip(steps, steps[1:], strict=False):
             if a is not None and b is not None and len(a) == len(b):
                 fastest.append(np.linalg.norm(b - a, axis=1).max())
@@ -418,19 +393,3 @@ def test_the_100k_study_files(file, env, seed):
     assert seed not in {other.seed for other in others}
     taken = {t.seed for other in others for t in other.trials()}
     assert not taken & {t.seed for t in study.trials()}
-
-
-def test_frames_show_the_simulated_state(tools, tmp_path):
-    """Frames of the simulated state: 50 per movement; the PNG is the same movement's last."""
-    render = pytest.importorskip("macob.envs.render")
-    try:
-        render.gl_backend()
-    except render.RenderError:
-        pytest.skip("no headless OpenGL")
-    motor, events = tools
-    m = motor[np.flatnonzero(events[:, 2])[0]]   # a command that moves magnetic1
-    frames = make_env("mujoco-contact", seed=3).render_frames(m, size=(64, 64))
-    assert frames.shape == (50, 64, 64, 3) and frames.dtype == np.uint8
-    assert not np.array_equal(frames[0], frames[-1])
-    path = make_env("mujoco-contact", seed=3).render_png(m, tmp_path / "last.png", size=(64, 64))
-    np.testing.assert_array_equal(imageio.imread(path), frames[-1])

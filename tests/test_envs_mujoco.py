@@ -1,7 +1,5 @@
 """The MuJoCo environment against the kinematic reference: events, vectors, rules, errors."""
 
-import pickle
-
 import mujoco
 import numpy as np
 import pytest
@@ -47,22 +45,13 @@ def env():
     return make_env("mujoco", seed=0)
 
 
-def test_make_env_and_interface(env):
-    assert isinstance(env, MujocoEnv)
-    assert env.motor_dim == 12 and env.sensory_dim == 93
+def test_make_env_and_record(env):
+    assert isinstance(env, MujocoEnv) and env.simulation.tools_touch is False
     assert env.layout == make_env("reference").layout
-    s = env.execute(np.full(12, 0.3))
-    assert s.shape == (93,) and np.isfinite(s).all()
-    assert env.execute_many(np.zeros((3, 12))).shape == (3, 93)
     config = env.config()
-    assert config["env"] == "mujoco"
     assert set(config["physics"]) == {"timestep", "substeps", "servo_kp", "servo_kv", "solref",
                                       "solimp"}
     assert config["physics"]["solref"] == [0.002 / 40, 1.0]
-    with pytest.raises(ValueError, match="shape"):
-        env.execute(np.zeros(11))
-    with pytest.raises(ValueError, match="non-finite"):
-        env.execute(np.full(12, np.nan))
 
 
 def test_physics_settings_validated():
@@ -76,6 +65,11 @@ def test_physics_settings_validated():
     assert env.model.opt.timestep == 0.001
     assert env.config()["physics"]["servo_kp"] == [5e7] * 3
     assert env.steps_per_movement == 400
+    same = make_env("mujoco", physics=PhysicsSettings(timestep=0.001, substeps=8,
+                                                      servo_kp=5e7, servo_kv=1.5e4))
+    assert same.config() == env.config()
+    with pytest.raises(ValueError, match="not both"):
+        make_env("mujoco", physics=PhysicsSettings(), timestep=0.001)
 
 
 def test_rest_pose_equals_reference(env):
@@ -146,15 +140,6 @@ def test_unmoved_items_are_bit_identical():
     assert (s[:, statics] == rest[statics]).all()
 
 
-def test_repeatable_and_batch_equals_single_and_trajectory():
-    motor = np.vstack([babble(n_random=6, n_grasps=4, seed=2), [REGRASP]])
-    batch = make_env("mujoco", seed=4, noise=0.1).execute_many(motor)
-    single = make_env("mujoco", seed=4, noise=0.1)
-    traj = make_env("mujoco", seed=4, noise=0.1)
-    assert np.array_equal(batch, np.array([single.execute(m) for m in motor]))
-    assert np.array_equal(batch, np.array([traj.trajectory(m).sensory for m in motor]))
-
-
 def test_animals_random_walk():
     env = make_env("mujoco", seed=0)
     s = env.execute_many(np.zeros((300, 12)))
@@ -207,26 +192,6 @@ def test_blow_up_raises(monkeypatch):
     assert np.isfinite(env.execute(np.full(12, 0.2))).all()   # the next movement is clean
 
 
-def test_trial_rng_swap_and_pickle():
-    """A trial reseeds the env (reset_rng) and pickles it for worker processes: both honoured."""
-    env = make_env("mujoco", seed=0, noise=0.1)
-    env.render_frames(np.zeros(12), size=(16, 16)) if _can_render() else None
-    env.reset_rng(5)
-    copy = pickle.loads(pickle.dumps(env))
-    expected = make_env("mujoco", seed=5, noise=0.1).execute(REGRASP)
-    assert np.array_equal(env.execute(REGRASP), expected)
-    assert np.array_equal(copy.execute(REGRASP), expected)
-
-
-def _can_render():
-    from macob.envs.render import RenderError, gl_backend
-    try:
-        gl_backend()
-    except RenderError:
-        return False
-    return True
-
-
 def test_simulated_models():
     """Frozen massless fingers, unlimited arm joints; the arm-only and tool models hold what
     their movements need."""
@@ -237,14 +202,14 @@ def test_simulated_models():
 
     arm = {"world", "link1", "link2", "link3"}
     assert bodies(env.arm_model) == arm
-    assert bodies(env.tool_model) == arm | {"stick1", "stick2", "magnetic1", "hookloop1"}
-    assert env.tool_model.neq == 4 and env.tool_model.nmocap == 0
+    assert bodies(env.simulation.tool_model) == arm | {"stick1", "stick2", "magnetic1", "hookloop1"}
+    assert env.simulation.tool_model.neq == 4 and env.simulation.tool_model.nmocap == 0
     assert {"finger_left", "cat", "static1", "magnetic2"} <= bodies(env.model)
-    for model in (env.model, env.arm_model, env.tool_model):
+    for model in (env.model, env.arm_model, env.simulation.tool_model):
         assert model.nu == 3 and not model.jnt_limited.any()
         assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_DISCRETE
     assert env.model.body("finger_left").mass[0] == 0.0
-    assert env.model.nv == env.tool_model.nv + 8   # 4 unmovable objects x 2 slides
+    assert env.model.nv == env.simulation.tool_model.nv + 8   # 4 unmovable objects x 2 slides
 
 
 def test_arm_prefix_hands_over_to_the_tool_model(monkeypatch):
@@ -253,7 +218,7 @@ def test_arm_prefix_hands_over_to_the_tool_model(monkeypatch):
     motor = np.vstack([babble(n_random=4, n_grasps=12, seed=3), [REGRASP]])
     env = make_env("mujoco", seed=1, noise=0.1)
     whole = make_env("mujoco", seed=1, noise=0.1)
-    monkeypatch.setattr(whole, "_arm_first", False)
+    monkeypatch.setattr(whole.simulation, "arm_first", False)
     for m in motor:   # every step: a state handed over without its velocities is off by ~1e-14
         a, b = env.trajectory(m), whole.trajectory(m)
         np.testing.assert_allclose(a.joints, b.joints, atol=2e-15, rtol=0)

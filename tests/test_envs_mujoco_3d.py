@@ -1,8 +1,6 @@
 """The MuJoCo backend on the 3-D scene: grasps, attachments, noise, determinism, explorers and
 videos, against an independent kinematic statement of the paper's rules in 3-D."""
 
-import pickle
-
 import imageio.v2 as imageio
 import numpy as np
 import pytest
@@ -98,10 +96,6 @@ def test_make_env_and_dimensions(env):
     motor = np.vstack([MAGNETIC, np.full(15, 0.3)])
     expected = make_env("mujoco-3d", seed=0).execute_many(motor)
     assert np.array_equal(same.execute_many(motor), expected)
-    rebuilt = make_env(config["env"], scene=config["scene"], seed=0)   # as an evaluation does
-    assert rebuilt.layout == env.layout
-    with pytest.raises(ValueError, match=r"shape \(15,\)"):
-        env.execute(np.zeros(12))
 
 
 def test_rest_pose(env):
@@ -178,19 +172,6 @@ def test_fast_path_for_movements_without_grasp():
     env.fast_movements = 0
     env.execute(np.array(MAGNETIC))
     assert env.fast_movements == 0
-
-
-def test_same_seed_same_output_batch_single_trajectory():
-    motor = np.vstack([MAGNETIC, HOOKLOOP, np.random.default_rng(4).uniform(-1, 1, (4, 15))])
-    batch = make_env("mujoco-3d", seed=4, noise=0.1).execute_many(motor)
-    again = make_env("mujoco-3d", seed=4, noise=0.1).execute_many(motor)
-    single = make_env("mujoco-3d", seed=4, noise=0.1)
-    traj = make_env("mujoco-3d", seed=4, noise=0.1)
-    assert np.array_equal(batch, again)
-    assert np.array_equal(batch, np.array([single.execute(m) for m in motor]))
-    assert np.array_equal(batch, np.array([traj.trajectory(m).sensory for m in motor]))
-    copy = pickle.loads(pickle.dumps(make_env("mujoco-3d", seed=4, noise=0.1)))   # (workers)
-    assert np.array_equal(batch, copy.execute_many(motor))
 
 
 def test_stick_noise_turns_about_the_last_pitch_axis():

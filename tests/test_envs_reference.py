@@ -194,37 +194,6 @@ def test_noise_changes_only_stick_and_object_dims():
     assert (a[:, 9:21] != b[:, 9:21]).any(axis=1).mean() > 0.9
 
 
-def test_same_seed_same_output():
-    motor = np.random.default_rng(2).uniform(-1, 1, (200, 12))
-    a = make_env("reference", noise=0.1, seed=7).execute_many(motor)
-    b = make_env("reference", noise=0.1, seed=7).execute_many(motor)
-    np.testing.assert_array_equal(a, b)
-    c = make_env("reference", noise=0.1, seed=8).execute_many(motor)
-    assert not np.array_equal(a[:, 57:69], c[:, 57:69])
-
-
-def test_reset_rng_restarts_the_random_stream():
-    motor, _ = random_grasps(make_env("reference", seed=5))
-    env = make_env("reference", noise=0.1, seed=1)
-    env.execute_many(motor[:3])
-    env.reset_rng(7)
-    expected = make_env("reference", noise=0.1, seed=7).execute_many(motor)
-    np.testing.assert_array_equal(env.execute_many(motor), expected)
-    generator = np.random.default_rng(7)
-    env.reset_rng(generator)   # a Generator is used as is
-    assert env.rng is generator
-    np.testing.assert_array_equal(env.execute_many(motor), expected)
-    with pytest.raises(AttributeError):
-        env.rng = np.random.default_rng(7)   # read-only: reseed with reset_rng
-
-def test_unmoved_items_bit_identical(env):
-    motor = np.random.default_rng(4).uniform(-1, 1, (500, 12))
-    s = env.execute_many(motor)
-    for name in ["magnetic2", "hookloop3", "static1", "static4"]:
-        block = env.layout.project(s, name)
-        assert (block == block[0]).all()
-
-
 def test_animals_random_walk_statistics():
     env = make_env("reference", seed=0)
     s = env.execute_many(np.zeros((20000, 12)))
@@ -245,35 +214,6 @@ def test_batched_and_trajectory_agree(env):
         np.testing.assert_allclose(traj.sensory[keep], s[keep], atol=1e-13, rtol=0)
         assert traj.positions["hand"].shape == (50, 2)
         assert list(traj.positions) == list(env.layout.names)
-
-
-def test_out_of_range_motor_is_clipped(env):
-    m = np.random.default_rng(1).uniform(-3, 3, 12)
-    keep = mask(env.layout, ["cat", "dog"])
-    np.testing.assert_array_equal(env.execute(m)[keep], env.execute(np.clip(m, -1, 1))[keep])
-
-
-@pytest.mark.parametrize("bad, message", [
-    (np.zeros(11), r"shape \(12,\), got \(11,\)"),
-    (np.zeros((2, 12)), r"shape \(12,\), got \(2, 12\)"),
-    (np.r_[np.zeros(11), np.nan], r"non-finite value at index \[11\]"),
-    (np.r_[np.inf, np.zeros(11)], r"non-finite value at index \[0\]"),
-])
-def test_bad_motor(env, bad, message):
-    with pytest.raises(ValueError, match=message):
-        env.execute(bad)
-
-
-def test_bad_batch_and_names():
-    env = make_env("reference")
-    with pytest.raises(ValueError, match=r"\(n, 12\)"):
-        env.execute_many(np.zeros(12))
-    with pytest.raises(ValueError, match="valid environments: reference, mujoco"):
-        make_env("gazebo")
-    with pytest.raises(ValueError, match="valid variants: A, B, G"):
-        make_env("reference", dmp="C")
-    with pytest.raises(ValueError, match="noise must be"):
-        make_env("reference", noise=-0.1)
 
 
 def test_interface_dims(env):

@@ -1,6 +1,5 @@
 """The 3-D arm on its table ("mujoco-3d", "mujoco-3d-contact"): its links and finger boxes collide
-with the table top, so no command takes them through it; the speed limit near the table; what
-the trial records say about the world's physics."""
+with the table top, so no command takes them through it; the speed limit near the table."""
 
 import mujoco
 import numpy as np
@@ -9,7 +8,6 @@ from test_envs_contact import extreme_commands
 
 from macob import make_env
 from macob.envs import physics
-from macob.exploration.trial import config_conflicts
 
 # the most an arm point moves in one physics step at the speed limit (10 m/s x 2 ms), plus the
 # contact's softness: how far below the table top the arm may dip for a physics step
@@ -19,7 +17,7 @@ DIP = 0.025
 def clearances(env, motor: np.ndarray, monkeypatch) -> np.ndarray:
     """The arm's lowest point above the table top (m) after every physics step of `motor`'s
     movements, every model the movements run on."""
-    tables = {id(world.model): table for world, table in env._table.items()}
+    tables = {id(world.model): table for world, table in env.servo.tables.items()}
     real_step, out = mujoco.mj_step, []
 
     def recording_step(model, data, nstep=1):
@@ -37,14 +35,14 @@ def clearances(env, motor: np.ndarray, monkeypatch) -> np.ndarray:
 def test_the_table_top_is_the_arms_collision_plane():
     for name in ("mujoco-3d", "mujoco-3d-contact"):
         env = make_env(name, seed=0)
-        for world, table in env._table.items():
+        for world, table in env.servo.tables.items():
             paired = {world.model.geom(g).name for g in world.model.pair_geom1}
             assert table.has_table and table.top == -0.02 and paired == {"table_top"}
             arm = {world.model.geom(g).name for g in world.model.pair_geom2}
             assert arm == {"link1", "link2", "link3", "finger_left", "finger_right"}
         assert env.model.geom("table").size[2] * 2 == 0.05   # (the table is 5 cm thick)
     flat = make_env("mujoco", seed=0)
-    assert not any(table.has_table for table in flat._table.values())
+    assert not any(table.has_table for table in flat.servo.tables.values())
 
 
 def test_no_command_takes_the_arm_through_the_table(monkeypatch):
@@ -79,7 +77,7 @@ def test_far_from_the_table_the_servo_steps_are_the_dmp_targets():
     traj = env.trajectory(m)
     targets = env.targets(m[None])[0]
     np.testing.assert_allclose(traj.joints, targets[:, :4], atol=1e-6)
-    steps = env._arm.data.time / env.physics.timestep
+    steps = env.arm_world.data.time / env.physics.timestep
     assert round(steps) == 50 * env.physics.substeps   # (no step ran under the limit)
 
 
@@ -100,33 +98,16 @@ def test_a_free_arm_ends_each_ramp_at_its_target():
     joints end the control step at the DMP target to 1e-8 rad (without it they lag by
     kv / kp * joint speed, 6e-4 rad here); a plan faster than the speed limit is held to it."""
     env = make_env("mujoco-3d", seed=0)
-    world = env._arm
+    world = env.arm_world
     goal = np.array([1.0, 0.3, -0.4, 0.2])
     world.rewind()
     for start, target in ((np.zeros(4), goal), (goal, goal / 2)):
-        steps = int(physics.servo_steps(target - start, env._radii, env.physics))
+        steps = int(physics.servo_steps(target - start, env.servo.radii, env.physics))
         physics.step_servo(world.model, world.data, world.servo, world.joint_qpos,
-                           (start, target, steps), env._radii, physics.LEAD_STEPS * 0.02)
+                           (start, target, steps), env.servo.radii, physics.LEAD_STEPS * 0.02)
         np.testing.assert_allclose(world.data.qpos[world.joint_qpos], target, atol=1e-8)
     world.rewind()
     physics.step_servo(world.model, world.data, world.servo, world.joint_qpos,
-                       (np.zeros(4), goal, 20), env._radii, physics.LEAD_STEPS * 0.02)
-    moved = np.abs(world.data.qpos[world.joint_qpos]) @ env._radii   # (the limit needs 84)
+                       (np.zeros(4), goal, 20), env.servo.radii, physics.LEAD_STEPS * 0.02)
+    moved = np.abs(world.data.qpos[world.joint_qpos]) @ env.servo.radii   # (the limit needs 84)
     assert moved <= 20 * physics.LEAD_STEPS * 0.02
-
-
-def test_trial_records_name_the_new_physics():
-    """A 3-D or contact trial recorded before the table and the speed limit conflicts with one
-    asked now (config.json's `physics_version` and `speed_limit`), so no study mixes them; the
-    2-D rule-based world's record is unchanged."""
-    for name in ("mujoco-3d", "mujoco-3d-contact", "mujoco-contact"):
-        config = make_env(name, seed=0).config()
-        assert config["physics_version"] == 2 and config["physics"]["speed_limit"] == 10.0
-        old = {**config, "physics": {k: v for k, v in config["physics"].items()
-                                     if k != "speed_limit"}}
-        del old["physics_version"]
-        wanted = {"arch": "RmB", "env": config}
-        conflicts = config_conflicts({"arch": "RmB", "env": old}, wanted)
-        assert any(c.startswith("physics_version None") for c in conflicts), conflicts
-    config = make_env("mujoco", seed=0).config()
-    assert "physics_version" not in config and "speed_limit" not in config["physics"]

@@ -11,7 +11,10 @@ before each movement. Randomness (animals, stick-angle noise) comes from `env.rn
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -19,10 +22,10 @@ from macob.arrays import finite_array
 from macob.dmp import DEFAULT_VARIANT, check_variant, rollout_many
 from macob.layout import SensoryLayout, layout_of
 from macob.limits import MAX_NOISE, check_float
-from macob.scene import Scene, scene_name
+from macob.scene import Scene, load_scene, scene_name
 
 
-def wrap(angle):
+def wrap(angle: Any) -> np.ndarray:
     """Wrap angle(s) in units of pi to [-1, 1): ((a + 1) mod 2) - 1 (spec 2.2)."""
     return np.mod(angle + 1.0, 2.0) - 1.0
 
@@ -46,23 +49,59 @@ class Trajectory:
     sensory: np.ndarray
 
 
+@dataclass(frozen=True)
+class Backend:
+    """One entry of the backend registry (`macob.envs.BACKENDS`): a world by name.
+
+    name: the registry key, config.json's "env"; scene: the default scene (a shipped scene
+    name); environment: the `Environment` class that builds the world; simulation: the MuJoCo
+    environment's simulation strategy (None for a class that is its own simulator: the
+    reference); semantics: per scene dimension the backend simulates (2, 3), the version of
+    what it computes, config.json's "semantics" (bumped when a change alters results, so that
+    no study mixes trials of two versions). Calling an entry builds its world:
+    `BACKENDS["mujoco-3d"](seed=0)` is `make_env("mujoco-3d", seed=0)`.
+    """
+
+    name: str
+    scene: str
+    environment: Callable[..., Environment]
+    simulation: Any
+    semantics: dict[int, int] = field(hash=False)
+
+    @property
+    def space_dims(self) -> tuple[int, ...]:
+        """The scene dimensions the backend simulates (2: planar, 3: spatial)."""
+        return tuple(self.semantics)
+
+    def __call__(self, **kwargs: Any) -> Environment:
+        return self.environment(backend=self, **kwargs)
+
+    def resolve_scene(self, scene: Scene | str | Path | None) -> Scene:
+        """The scene of a world: None (the backend's default), a shipped scene name, an MJCF
+        path or a `Scene`; one of another dimension than the backend simulates is refused."""
+        scene = self.scene if scene is None else scene
+        scene = scene if isinstance(scene, Scene) else load_scene(scene)
+        if scene.dim not in self.semantics:
+            dims = " or ".join(map(str, self.space_dims))
+            raise ValueError(
+                f"the {self.name!r} environment simulates {dims}-D scenes; {scene.path.name} is "
+                f"{scene.dim}-D (space_dim {scene.dim}): use make_env('mujoco', "
+                f"scene={scene_name(scene.path)!r})")
+        return scene
+
+
 class Environment(ABC):
     """A tool-use world: `execute(m) -> s`, batched `execute_many`, `trajectory`, `layout`.
 
-    `space_dims` lists the scene dimensions a backend simulates (2: planar, 3: spatial); a
-    scene of another dimension is refused with a ValueError.
+    `backend` is the registry entry the world was built from (its name, default scene,
+    simulated dimensions and semantics version); `name` is the backend's name.
     """
 
-    name: str = ""
-    space_dims: tuple[int, ...] = (2, 3)
-
-    def __init__(self, scene: Scene, noise: float = 0.0, seed=None, dmp: str = DEFAULT_VARIANT):
-        if scene.dim not in self.space_dims:
-            raise ValueError(
-                f"the {self.name!r} environment simulates {' or '.join(map(str, self.space_dims))}"
-                f"-D scenes; {scene.path.name} is {scene.dim}-D (space_dim {scene.dim}): use "
-                f"make_env('mujoco', scene={scene_name(scene.path)!r})")
+    def __init__(self, backend: Backend, scene: Scene | str | Path | None = None,
+                 noise: float = 0.0, seed: Any = None, dmp: str = DEFAULT_VARIANT) -> None:
+        scene = backend.resolve_scene(scene)
         noise = check_float(noise, "noise", 0.0, MAX_NOISE, "stick-angle std, units of pi")
+        self.backend = backend
         self.scene = scene
         self.noise = noise
         self.dmp = check_variant(dmp)
@@ -73,21 +112,33 @@ class Environment(ABC):
         self._steps = np.array(scene.sample_steps)
 
     @property
+    def name(self) -> str:
+        """The backend's name (config.json's "env")."""
+        return self.backend.name
+
+    @property
+    def semantics(self) -> int:
+        """The version of what this world computes (the backend's, for the scene's dimension)."""
+        return self.backend.semantics[self.scene.dim]
+
+    @property
     def rng(self) -> np.random.Generator:
         """The environment's random stream (animals, stick-angle noise); see `reset_rng`."""
         return self._rng
 
-    def reset_rng(self, seed=None) -> None:
+    def reset_rng(self, seed: Any = None) -> None:
         """Restart the random stream from `seed`: an int, a `SeedSequence`, None (fresh
         entropy), or a `Generator` used as is (a trial's, a Gymnasium env's `np_random`)."""
         self._rng = np.random.default_rng(seed)
 
-    def config(self) -> dict:
-        """What defines this environment, for trial records (JSON-serialisable)."""
+    def config(self) -> dict[str, Any]:
+        """What defines this environment, for trial records (JSON-serialisable): the backend,
+        noise, DMP variant, scene and semantics version (`macob.envs.upgrade_config` reads
+        the records written before the version)."""
         return {"env": self.name, "noise": self.noise, "dmp": self.dmp,
-                "scene": scene_name(self.scene.path)}
+                "scene": scene_name(self.scene.path), "semantics": self.semantics}
 
-    def check_motor(self, motor, batch: bool) -> np.ndarray:
+    def check_motor(self, motor: Any, batch: bool) -> np.ndarray:
         """Validate motor command(s) and clip them to [-1, 1].
 
         motor: (motor_dim,) or, with batch, (n, motor_dim); NaN / inf and wrong shapes raise.
@@ -100,7 +151,7 @@ class Environment(ABC):
         return np.clip(rollout_many(motor, self.dmp), -1.0, 1.0)
 
     def sample(self, positions: dict[str, np.ndarray], gripper: np.ndarray,
-               out: np.ndarray | None = None, at=None) -> np.ndarray:
+               out: np.ndarray | None = None, at: Any = None) -> np.ndarray:
         """Sensory vectors from per-step tracks: name -> (n, T, c), gripper (n, T) -> (n, dim).
 
         The tracks are sampled at the scene's sample steps, or at `at` (`slice(None)` for
@@ -122,15 +173,15 @@ class Environment(ABC):
                 block[:, c] = gripper[:, at]
         return np.clip(s, -self.layout.bound, self.layout.bound, out=s)
 
-    def execute(self, m) -> np.ndarray:
+    def execute(self, m: Any) -> np.ndarray:
         """One movement: m (motor_dim,) in [-1, 1] (clipped) -> s (sensory_dim,)."""
         return self._execute(self.check_motor(m, batch=False)[None])[0]
 
-    def execute_many(self, motor) -> np.ndarray:
+    def execute_many(self, motor: Any) -> np.ndarray:
         """Independent movements: motor (n, motor_dim) -> s (n, sensory_dim), vectorised."""
         return self._execute(self.check_motor(motor, batch=True))
 
-    def trajectory(self, m) -> Trajectory:
+    def trajectory(self, m: Any) -> Trajectory:
         """The per-step record of one movement (same rules and random stream as `execute`)."""
         return self._trajectory(self.check_motor(m, batch=False))
 

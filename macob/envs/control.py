@@ -44,6 +44,8 @@ An episode lasts 50 steps by default (one movement), or `time_limit` seconds.
 from __future__ import annotations
 
 import collections
+from collections.abc import Callable
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -60,14 +62,9 @@ from dm_env import specs
 from macob.arrays import finite_array
 from macob.dmp import N_STEPS
 from macob.envs.goals import DEFAULT_THRESHOLD, GoalSpace, goal_space
-from macob.envs.mujoco import (
-    DEFAULT_SOLIMP,
-    DEFAULT_SUBSTEPS,
-    DEFAULT_TIMESTEP,
-    PhysicsSettings,
-    ToolWorld,
-    compile_models,
-)
+from macob.envs.models import compile_models
+from macob.envs.physics import PhysicsSettings, physics_settings
+from macob.envs.world import ToolWorld
 from macob.scene import Scene, load_scene
 
 
@@ -96,9 +93,10 @@ class ToolUse(base.Task):
     reward: `reward(physics) -> float` of the play task. `goal` holds the current episode's goal.
     """
 
-    def __init__(self, scene: Scene, noise: float = 0.0, random=None, reward=None,
+    def __init__(self, scene: Scene, noise: float = 0.0, random: Any = None,
+                 reward: Callable[[Any], float] | None = None,
                  goal_space: GoalSpace | None = None, reward_type: str = "dense",
-                 fixed_goal=None):
+                 fixed_goal: Any = None) -> None:
         if reward_type not in ("dense", "sparse"):
             raise ValueError(f"reward_type must be 'dense' or 'sparse', got {reward_type!r}")
         if fixed_goal is not None and goal_space is None:
@@ -111,12 +109,13 @@ class ToolUse(base.Task):
         self.reward = reward
         self.goal_space = goal_space
         self.reward_type = reward_type
-        self.fixed_goal = None if fixed_goal is None else goal_space.check(fixed_goal)
+        self.fixed_goal = None if goal_space is None or fixed_goal is None else \
+            goal_space.check(fixed_goal)
         self.goal: np.ndarray | None = None
         self._rest = {s.name: np.array(s.end) for s in scene.sticks}
         self._rest |= {i.name: np.array(i.position) for i in scene.items}
 
-    def reseed(self, random):
+    def reseed(self, random: Any) -> None:
         """Replace the task's random state (goals, animals, stick noise): a seed, a RandomState,
         or a numpy Generator used as is (a Gymnasium env's `np_random`). Setting `_random`
         directly (dm_control's convention, shimmy's `reset(seed=...)`) does the same."""
@@ -124,7 +123,7 @@ class ToolUse(base.Task):
             random = np.random.RandomState(random)
         self._random = random
 
-    def world(self, physics) -> ToolWorld:
+    def world(self, physics: Physics) -> ToolWorld:
         """The rules bound to this physics (built on first use), drawing the stick noise from
         the task's current random state."""
         model = physics.model.ptr
@@ -134,18 +133,18 @@ class ToolUse(base.Task):
         self._world.rng = self.random
         return self._world
 
-    def initialize_episode(self, physics):
+    def initialize_episode(self, physics: Physics) -> None:
         self.world(physics).reset()
         if self.goal_space is not None:
             self.goal = self.goal_space.sample(self.random) if self.fixed_goal is None \
                 else self.fixed_goal.copy()
 
-    def action_spec(self, physics):
+    def action_spec(self, physics: Physics) -> specs.BoundedArray:
         joints = self.scene.arm.joints
         return specs.BoundedArray(shape=(len(joints) + 1,), dtype=np.float32, minimum=-1.0,
                                   maximum=1.0, name="\t".join(joints + ("gripper",)))
 
-    def observation_spec(self, physics):
+    def observation_spec(self, physics: Physics) -> collections.OrderedDict:
         """Bounded float64 arrays, known before the first episode: every item's position and
         the goal (dim,) in [-bound, bound] (the scene's sensory bound), "gripper" (1,) in
         [-1, 1], "joints" (joints,) in [-bound, bound]."""
@@ -161,7 +160,7 @@ class ToolUse(base.Task):
             spec["goal"] = box("goal", dim)
         return spec
 
-    def before_step(self, action, physics):
+    def before_step(self, action: Any, physics: Physics) -> None:
         world = self.world(physics)
         dofs = len(self.scene.arm.joints) + 1  # checked before clipping: inf is refused too
         world.control(np.clip(finite_array(action, dofs, "action", (1,)), -1.0, 1.0))
@@ -172,13 +171,13 @@ class ToolUse(base.Task):
         if physics.legacy_step:   # mj_step2 would reuse constraints computed before a release
             mujoco.mj_step1(physics.model.ptr, physics.data.ptr)
 
-    def after_step(self, physics):
+    def after_step(self, physics: Physics) -> None:
         world = self.world(physics)
         world.apply_rules()
         world.kinematics()
         world.check("a control step")
 
-    def position(self, physics, name: str) -> np.ndarray:
+    def position(self, physics: Physics, name: str) -> np.ndarray:
         """The current position (dim,) of one sensory item (a copy)."""
         world = self.world(physics)
         d, dim = physics.data.ptr, self.scene.dim
@@ -195,25 +194,27 @@ class ToolUse(base.Task):
                 return d.mocap_pos[world.animals[k], :dim].copy()
         return self._rest[name].copy()
 
-    def get_observation(self, physics):
+    def get_observation(self, physics: Physics) -> collections.OrderedDict:
         """The observation of `observation_spec`, positions and joints clipped to the bound."""
         world, bound = self.world(physics), self.scene.sensory_bound
         obs = collections.OrderedDict((name, self.position(physics, name))
                                       for name in self.scene.order)
         obs["gripper"] = np.array([world.gripper], dtype=np.float64)
         obs["joints"] = physics.data.qpos[world.joint_qpos] / np.pi
-        if self.goal_space is not None:
+        if self.goal is not None:
             obs["goal"] = self.goal.copy()
         for name in obs:
             np.clip(obs[name], -bound, bound, out=obs[name])
         return obs
 
-    def distance(self, physics) -> float:
+    def distance(self, physics: Physics) -> float:
         """Distance (m) of the goal object to the goal (goal tasks)."""
+        if self.goal_space is None:
+            raise ValueError("the play task has no goal: no distance to it")
         return float(self.goal_space.distance(self.position(physics, self.goal_space.item),
                                               self.goal))
 
-    def get_reward(self, physics):
+    def get_reward(self, physics: Physics) -> float:
         if self.goal_space is None:
             return 0.0 if self.reward is None else float(self.reward(physics))
         d, space = self.distance(physics), self.goal_space
@@ -222,20 +223,20 @@ class ToolUse(base.Task):
         return float(np.clip(1.0 - (d - space.threshold) / (2.0 * space.radius), 0.0, 1.0))
 
 
-def load(noise: float = 0.0, seed=None, scene: Scene | str = "tool_arm_2d",
-         time_limit: float | None = None, reward=None, *, task: str = "play",
-         object: str = "magnetic1", goal=None, distance_threshold: float = DEFAULT_THRESHOLD,
-         timestep: float = DEFAULT_TIMESTEP, substeps: int = DEFAULT_SUBSTEPS,
-         servo_kp: float | None = None, servo_kv: float | None = None, solref=None,
-         solimp=DEFAULT_SOLIMP) -> control.Environment:
+def load(noise: float = 0.0, seed: Any = None, scene: Scene | str = "tool_arm_2d",
+         time_limit: float | None = None, reward: Callable[[Any], float] | None = None, *,
+         task: str = "play", object: str = "magnetic1", goal: Any = None,
+         distance_threshold: float = DEFAULT_THRESHOLD, physics: PhysicsSettings | None = None,
+         **physics_keywords: Any) -> control.Environment:
     """A `dm_control.rl.control.Environment` of the tool-use world.
 
     noise: stick-angle std (units of pi); seed: of the task's random state; time_limit: episode
     length in simulated seconds (default: 50 control steps, one movement); task: "play",
     "bring" or "bring_sparse" (see the module docstring); reward: optional `reward(physics) ->
     float` of the play task; object: the item to bring; goal: (dim,) a fixed goal (default:
-    one drawn per episode); distance_threshold: the success distance (m); the physics settings
-    are `MujocoEnv`'s.
+    one drawn per episode); distance_threshold: the success distance (m); physics: a
+    `PhysicsSettings`, or its fields as keywords, as `make_env`'s (the servo targets are
+    stepped as given: the episodes have no speed limit).
     """
     if task not in TASKS:
         raise ValueError(f"unknown task {task!r}; valid tasks: {', '.join(TASKS)}")
@@ -243,8 +244,10 @@ def load(noise: float = 0.0, seed=None, scene: Scene | str = "tool_arm_2d",
         raise ValueError(f"reward= is the play task's; the {task!r} task has its own reward")
     scene = load_scene(scene) if isinstance(scene, str) else scene
     goals = None if task == "play" else goal_space(scene, object, distance_threshold)
-    settings = PhysicsSettings(timestep=timestep, substeps=substeps, servo_kp=servo_kp,
-                               servo_kv=servo_kv, solref=solref, solimp=solimp)
+    settings = physics_settings(physics, **physics_keywords)
+    if settings.speed_limit is not None:
+        raise ValueError(f"the dm_control episodes step the servo targets as given: no "
+                         f"speed_limit (got {settings.speed_limit!r})")
     model, _ = compile_models(scene, settings)
     physics = Physics.from_model(core.MjModel(model))
     tool_use = ToolUse(scene, noise=noise, random=seed, reward=reward, goal_space=goals,

@@ -19,6 +19,7 @@ goal is met without moving the item.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -76,7 +77,7 @@ class GoalSpace:
             low[2] = max(low[2], self.center[2])
         return low, high
 
-    def contains(self, points) -> np.ndarray:
+    def contains(self, points: Any) -> np.ndarray:
         """(..., dim) -> (...,) bool: in the region and farther than the threshold from rest."""
         points = np.asarray(points, dtype=float)
         low, high = self._box()
@@ -84,7 +85,7 @@ class GoalSpace:
             (points >= low).all(axis=-1) & (points <= high).all(axis=-1)
         return inside & (np.linalg.norm(points - self.rest, axis=-1) >= self.threshold)
 
-    def sample(self, rng, n: int | None = None) -> np.ndarray:
+    def sample(self, rng: Any, n: int | None = None) -> np.ndarray:
         """Goals uniform in the region: (dim,), or (n, dim) with n; by rejection from the
         bounding box, one candidate at a time (`rng.uniform`: a Generator or a RandomState)."""
         low, high = self._box()
@@ -96,7 +97,7 @@ class GoalSpace:
             goals.append(goal)
         return goals[0] if n is None else np.array(goals).reshape(n, self.dim)
 
-    def check(self, goal) -> np.ndarray:
+    def check(self, goal: Any) -> np.ndarray:
         """A goal given by the user as (dim,) float64, finite and within the sensory bound (it
         need not be reachable); anything else is a ValueError."""
         goal = np.asarray(goal, dtype=float)
@@ -106,11 +107,11 @@ class GoalSpace:
                              f"[-{self.bound}, {self.bound}], got {goal.tolist()!r}")
         return goal
 
-    def distance(self, achieved, desired) -> np.ndarray:
+    def distance(self, achieved: Any, desired: Any) -> np.ndarray:
         """L2 distance of positions (..., dim) and goals (..., dim), broadcast -> (...,)."""
         return np.linalg.norm(np.asarray(achieved, dtype=float) - desired, axis=-1)
 
-    def success(self, achieved, desired) -> np.ndarray:
+    def success(self, achieved: Any, desired: Any) -> np.ndarray:
         """(...,) bool: the achieved position is strictly within the threshold of the goal."""
         return self.distance(achieved, desired) < self.threshold
 

@@ -4,13 +4,7 @@ The simulated models are the scene's MJCF with three edits: the gripper's finger
 (no joint, actuator or mass: the gripper is the command's binary state, the fingers only show
 it), the arm's joints are unlimited (their servo targets are within [-pi, pi]), and the
 integrator, timestep, servo gains and equality solref / solimp are this module's settings.
-`compile_models` gives the whole scene's model and its arm-only copy, `compile_tool_model` the
-model of a movement that grasps (the arm, the sticks and the objects a stick can catch).
-`compile_contact_models` gives the contact worlds' pair (`macob.envs.contact`): the same edits
-(the frozen fingers' boxes collide with objects there, as the scene's contype says), but MuJoCo's
-islands stay on (the 3-D contact scene puts its resting bodies to sleep, which needs them).
-A world geom that an explicit `<pair>` makes collide with the arm (the 3-D scenes' table top)
-stays in every model that keeps the arm.
+`macob.envs.models` compiles them.
 
 Speed limit (`speed_limit`, m/s; the scenes that declare a `speed_limit` numeric: the contact and
 3-D scenes): a control step whose DMP target is dq (n_joints,) rad away from the joints'
@@ -37,12 +31,11 @@ A blow-up (a MuJoCo warning, a non-finite state) raises `SimulationError`; it is
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from typing import Any
 
 import mujoco
 import numpy as np
-
-from macob.scene import Scene
 
 DEFAULT_TIMESTEP = 0.002
 DEFAULT_SUBSTEPS = 5
@@ -78,7 +71,7 @@ class PhysicsSettings:
     solimp: tuple[float, ...] = DEFAULT_SOLIMP
     speed_limit: float | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not (np.isfinite(self.timestep) and self.timestep > 0):
             raise ValueError(f"timestep must be a positive number of seconds, got "
                              f"{self.timestep!r}")
@@ -117,12 +110,36 @@ class PhysicsSettings:
         return self.timestep * self.substeps
 
 
+PHYSICS_KEYWORDS = tuple(f.name for f in fields(PhysicsSettings))
+
+
+def physics_settings(physics: PhysicsSettings | None = None, **keywords: Any) -> PhysicsSettings:
+    """The physics of a MuJoCo world, made in this one place: `physics` as given, or a
+    `PhysicsSettings` of the keywords (the convenience of `make_env` and
+    `macob.envs.control.load`: timestep, substeps, servo_kp, servo_kv, solref, solimp,
+    speed_limit); both, or an unknown keyword, is a ValueError."""
+    unknown = sorted(set(keywords) - set(PHYSICS_KEYWORDS))
+    if unknown:
+        raise ValueError(f"unknown physics setting {unknown[0]!r}; valid settings: "
+                         f"{', '.join(PHYSICS_KEYWORDS)}")
+    if physics is None:
+        return PhysicsSettings(**keywords)
+    if keywords:
+        raise ValueError(f"give the physics as physics=PhysicsSettings(...) or as keywords, "
+                         f"not both (got physics= and {', '.join(sorted(keywords))})")
+    if not isinstance(physics, PhysicsSettings):
+        raise ValueError(f"physics must be a PhysicsSettings, got {type(physics).__name__}")
+    return physics
+
+
 def servo_steps(jumps: np.ndarray, radii: np.ndarray, physics: PhysicsSettings) -> np.ndarray:
     """Physics steps of control steps whose servo targets jump by `jumps` (T, n_joints) rad, so
     that no arm point moves faster than `physics.speed_limit` (m/s) on the straight joint path:
     (T,) ints >= substeps. radii: (n_joints,) or (T, n_joints), a bound (m) on the distance from
     each joint's axis to the farthest point it moves."""
     bound = (np.abs(jumps) * radii).sum(axis=-1)
+    if physics.speed_limit is None:
+        raise ValueError("servo_steps needs physics settings with a speed_limit")
     steps = np.ceil(bound / (physics.speed_limit * physics.timestep))
     return np.maximum(steps, physics.substeps).astype(int)
 
@@ -154,9 +171,9 @@ class TableClearance:
         bodies, local, margin = [], [], []
         signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
         for g in sorted(arm):
-            turn = np.empty(9)
-            mujoco.mju_quat2Mat(turn, model.geom_quat[g])
-            turn = turn.reshape(3, 3)
+            flat = np.empty(9)
+            mujoco.mju_quat2Mat(flat, model.geom_quat[g])
+            turn = flat.reshape(3, 3)
             size = model.geom_size[g]
             if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE:
                 points, radius = np.outer([-1, 1], turn[:, 2] * size[1]), size[0]
@@ -206,7 +223,7 @@ class TableClearance:
 
 def step_servo(model: mujoco.MjModel, data: mujoco.MjData, servo: np.ndarray,
                joint_qpos: np.ndarray, plan: tuple, radii: np.ndarray, reach: float,
-               first: int = 0, last: int | None = None):
+               first: int = 0, last: int | None = None) -> None:
     """Physics steps [first, last) (default all) of a speed-limited control step.
 
     plan: (start, target (n_joints,) rad, steps) from `servo_steps`; step i (0-based) aims at
@@ -236,7 +253,7 @@ def step_servo(model: mujoco.MjModel, data: mujoco.MjData, servo: np.ndarray,
         step(model, data)
 
 
-def _view(index: np.ndarray):
+def _view(index: np.ndarray) -> slice | np.ndarray:
     """A slice for contiguous indices (a view, cheaper than fancy indexing), else the indices."""
     index = np.asarray(index)
     if len(index) and (np.diff(index) == 1).all():
@@ -244,7 +261,7 @@ def _view(index: np.ndarray):
     return index
 
 
-def name2id(model, kind, name: str) -> int:
+def name2id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
     i = mujoco.mj_name2id(model, kind, name)
     if i < 0:
         raise ValueError(f"the MuJoCo model has no {kind.name[6:].lower()} named {name!r}")
@@ -302,7 +319,8 @@ def hand_reach(model: mujoco.MjModel, data: mujoco.MjData, hand: int) -> float:
     return out
 
 
-def arm_actuators(model, joints: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+def arm_actuators(model: mujoco.MjModel,
+                  joints: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
     """Actuator ids of the arm's servos (in joint order) and of the gripper's fingers."""
     joint_ids = [name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joints]
     servo, fingers = [], []
@@ -314,114 +332,3 @@ def arm_actuators(model, joints: tuple[str, ...]) -> tuple[np.ndarray, np.ndarra
         servo.append(found[0])
     fingers = [a for a in range(model.nu) if a not in servo]
     return np.array(servo), np.array(fingers, dtype=int)
-
-
-def apply_physics(model: mujoco.MjModel, joints: tuple[str, ...], physics: PhysicsSettings):
-    """Write the physics settings into a compiled model (integrator, timestep, servo gains,
-    solref / solimp)."""
-    if not hasattr(mujoco.mjtIntegrator, "mjINT_DISCRETE"):
-        raise RuntimeError(f"the MuJoCo backend needs MuJoCo >= 4.0 (the discrete integrator); "
-                           f"this is {mujoco.__version__}: pip install -U mujoco")
-    model.opt.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE
-    model.opt.timestep = physics.timestep
-    servo, _ = arm_actuators(model, joints)
-    dofs = [model.jnt_dofadr[name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in joints]
-    kp, kv = physics.gains(model.dof_armature[dofs].copy())
-    model.actuator_gainprm[servo, 0] = kp
-    model.actuator_biasprm[servo, 1] = -kp
-    model.actuator_biasprm[servo, 2] = -kv
-    if model.neq:
-        model.eq_solref[:] = physics.solref_resolved
-        model.eq_solimp[:] = physics.solimp
-
-
-def _one_island(model: mujoco.MjModel):
-    """Islands off (the rule-based models' constraints all bind to the arm: one island), and
-    with them sleeping (MuJoCo sleeps islands; a scene may enable it)."""
-    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
-    model.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)
-
-
-def _edited(scene: Scene, keep) -> mujoco.MjModel:
-    """The scene's model as simulated: the fingers frozen (no joint, no actuator, no mass; fixed
-    to the last link where the MJCF puts them) and the arm's joints unlimited (the servo targets
-    are within [-pi, pi]). With `keep` (a set of body names), the bodies not in
-    it and the frozen fingers are removed, with the equalities that refer to removed bodies and
-    the world body's scenery."""
-    spec = mujoco.MjSpec.from_file(str(scene.path))
-    model = spec.compile()
-    _, fingers = arm_actuators(model, scene.arm.joints)
-    finger_joints = {int(model.actuator_trnid[a, 0]) for a in fingers}
-    finger_bodies = {model.body(model.jnt_bodyid[j]).name for j in finger_joints}
-    finger_joints = {model.joint(j).name for j in finger_joints}
-    for actuator in [spec.actuators[a] for a in fingers]:
-        spec.delete(actuator)
-    for joint in list(spec.joints):
-        if joint.name in finger_joints:
-            for geom in joint.parent.geoms:
-                geom.mass = 0.0
-            spec.delete(joint)
-        elif joint.name in scene.arm.joints:
-            joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
-    if keep is not None:
-        paired = {model.body(model.geom_bodyid[g]).name for g in
-                  np.r_[model.pair_geom1, model.pair_geom2].astype(int)}
-        keep = (set(keep) - (finger_bodies - paired)) | {model.body(0).name}
-        for equality in list(spec.equalities):
-            if equality.name1 not in keep or equality.name2 not in keep:
-                spec.delete(equality)   # (equalities first: they refer to the bodies)
-        paired = {name for pair in spec.pairs for name in (pair.geomname1, pair.geomname2)}
-        for geom in list(spec.worldbody.geoms):
-            if geom.name not in paired:
-                spec.delete(geom)
-        for body in list(spec.bodies):   # (the top body of each removed subtree)
-            if body.name and body.name not in keep and body.parent.name in keep:
-                spec.delete(body)
-        kept = {g.name for g in spec.geoms}
-        for pair in list(spec.pairs):
-            if pair.geomname1 not in kept or pair.geomname2 not in kept:
-                spec.delete(pair)
-    return spec.compile()
-
-
-def _arm_bodies(model: mujoco.MjModel, scene: Scene) -> set[str]:
-    root = model.body_rootid[model.jnt_bodyid[name2id(model, mujoco.mjtObj.mjOBJ_JOINT,
-                                                      scene.arm.joints[0])]]
-    return {model.body(b).name for b in range(model.nbody) if model.body_rootid[b] == root}
-
-
-def compile_models(scene: Scene, physics: PhysicsSettings):
-    """The scene's simulated model (every body; see `_edited`) and its arm-only copy (tools,
-    animals, statics and the world body's scenery removed)."""
-    full = _edited(scene, None)
-    arm = _edited(scene, _arm_bodies(full, scene))
-    for model in (full, arm):
-        apply_physics(model, scene.arm.joints, physics)
-        _one_island(model)
-    if not arm.npair:   # (no constraint: no grasp, and no contact of the arm with the scenery)
-        arm.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
-    return full, arm
-
-
-def compile_contact_models(scene: Scene, physics: PhysicsSettings):
-    """A contact scene's simulated model and its arm-only copy: as `compile_models`, but islands
-    stay on (a scene with `<flag sleep="enable"/>` needs them). The fingers are frozen there too:
-    simulated on their slide joints (armature 0.1, limits 0 to 0.03 m), a link turning by up to
-    pi in a control step flung them 0.3 m (median) to 1.9 m from their slots, into objects the
-    hand never reached; frozen, their boxes stay on the last link and collide with objects."""
-    full = _edited(scene, None)
-    arm = _edited(scene, _arm_bodies(full, scene))
-    for model in (full, arm):
-        apply_physics(model, scene.arm.joints, physics)
-    return full, arm
-
-
-def compile_tool_model(scene: Scene, physics: PhysicsSettings) -> mujoco.MjModel:
-    """The scene's simulated model without the bodies no rule can move (objects of tolerance 0,
-    animals, statics) nor the world body's scenery: what a movement that grasps simulates."""
-    full = _edited(scene, None)
-    movable = {s.name for s in scene.sticks} | {o.name for o in scene.objects if o.tolerance > 0}
-    model = _edited(scene, _arm_bodies(full, scene) | movable)
-    apply_physics(model, scene.arm.joints, physics)
-    _one_island(model)
-    return model

@@ -7,6 +7,8 @@ random babbling through the exact reference environment, which is cheap.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 
 from macob.dmp import DEFAULT_VARIANT
@@ -20,7 +22,8 @@ def tool_items(env: Environment) -> tuple[str, ...]:
     return tuple(s.name for s in scene.sticks) + tuple(o.name for o in scene.objects)
 
 
-def moved(env: Environment, sensory: np.ndarray, names=None, atol: float = 0.0) -> np.ndarray:
+def moved(env: Environment, sensory: np.ndarray, names: Iterable[str] | None = None,
+          atol: float = 0.0) -> np.ndarray:
     """Which items moved in each outcome: (n, len(names)) bool.
 
     An item moved where one of its sensory values differs by more than `atol` from its value
@@ -34,7 +37,8 @@ def moved(env: Environment, sensory: np.ndarray, names=None, atol: float = 0.0) 
                      .any(axis=1) for n in names], axis=1).reshape(len(sensory), len(names))
 
 
-def tool_commands(n_random: int, n_tool: int, seed: int, dmp: str = DEFAULT_VARIANT):
+def tool_commands(n_random: int, n_tool: int, seed: int,
+                  dmp: str = DEFAULT_VARIANT) -> tuple[np.ndarray, np.ndarray]:
     """(random (n_random, 12), tool (<= n_tool, 12)) motor commands for the 2-D scene.
 
     The tool commands move something: up to a third of them an object (through a stick), the

@@ -16,28 +16,34 @@ others leave every tool at rest, bit-identically.
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Any
+
 import numpy as np
 
 from macob.dmp import DEFAULT_VARIANT, N_STEPS
-from macob.envs.base import Environment, Trajectory, wrap
+from macob.envs.base import Backend, Environment, Trajectory, wrap
 from macob.envs.render import RenderMixin
-from macob.scene import Scene, load_scene, stick_end
+from macob.scene import Scene, Stick, stick_end
 
 
 class ReferenceEnv(RenderMixin, Environment):
-    """`make_env("reference")`: exact, fast, numpy (renders by replaying its trajectories)."""
+    """`make_env("reference")`: exact, fast, numpy (renders by replaying its trajectories).
 
-    name = "reference"
-    space_dims = (2,)   # the paper's planar kinematics
+    noise: stick-angle std (units of pi); seed: of `env.rng`; dmp: "A", "B" or "G"; scene: a
+    planar scene (default `tool_arm_2d`); backend: the registry entry (`REFERENCE`).
+    """
 
-    def __init__(self, noise: float = 0.0, seed=None, dmp: str = DEFAULT_VARIANT,
-                 scene: Scene | str = "tool_arm_2d"):
-        scene = load_scene(scene) if isinstance(scene, str) else scene
-        super().__init__(scene, noise=noise, seed=seed, dmp=dmp)
+    def __init__(self, noise: float = 0.0, seed: Any = None, dmp: str = DEFAULT_VARIANT,
+                 scene: Scene | str | Path | None = None, *,
+                 backend: Backend | None = None) -> None:
+        super().__init__(REFERENCE if backend is None else backend, scene, noise=noise,
+                         seed=seed, dmp=dmp)
+        scene = self.scene
         arm = scene.arm
         self._lengths = np.array(arm.lengths)
         self._sticks = scene.sticks
-        self._objects = [(o, scene.stick_of_kind(o.kind).name) for o in scene.objects
+        self._objects = [(o, scene.stick_of_kind(str(o.kind)).name) for o in scene.objects
                          if o.tolerance > 0]
         self._animals = np.array([a.position for a in scene.animals])
         rest = {s.name: s.end for s in scene.sticks}
@@ -56,7 +62,8 @@ class ReferenceEnv(RenderMixin, Environment):
         self._rest = self.sample({k: np.broadcast_to(v, (1, N_STEPS, 2)) for k, v in rest.items()},
                                  np.zeros((1, N_STEPS)), out=np.zeros((1, self.sensory_dim)))[0]
 
-    def _hand(self, targets: np.ndarray, with_angle: bool = True):
+    def _hand(self, targets: np.ndarray,
+              with_angle: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
         """Hand position (..., 2) and absolute hand angle (...,) of joint targets (..., dofs)."""
         arm = self.scene.arm
         angles = np.cumsum(targets[..., :-1], axis=-1)
@@ -66,7 +73,7 @@ class ReferenceEnv(RenderMixin, Environment):
         return hand, (wrap(angles[..., -1]) if with_angle else None)
 
     @staticmethod
-    def _gripper(targets: np.ndarray):
+    def _gripper(targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Gripper state (+1 open, -1 closed) and change (prev - new) / 2, (..., T); starts at 0."""
         state = np.where(targets[..., -1] >= 0.0, 1.0, -1.0)
         previous = np.concatenate([np.zeros_like(state[..., :1]), state[..., :-1]], axis=-1)
@@ -87,7 +94,8 @@ class ReferenceEnv(RenderMixin, Environment):
             near |= ((hand - stick.handle) ** 2).sum(axis=-1) < stick.tolerance ** 2
         return np.unique(rows[near])
 
-    def _stick_track(self, stick, hand, hand_angle, change):
+    def _stick_track(self, stick: Stick, hand: np.ndarray, hand_angle: np.ndarray,
+                     change: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Handle (T, 2) and angle (T,) of one stick over a movement, event by event."""
         steps = len(change)
         handle = np.empty((steps, 2))
@@ -95,7 +103,7 @@ class ReferenceEnv(RenderMixin, Environment):
         current_handle, current_angle = stick.handle, stick.angle
         written, held_from = 0, None
         tol2 = stick.tolerance ** 2
-        for t in np.flatnonzero(change != 0.0):
+        for t in np.flatnonzero(change != 0.0).tolist():
             if held_from is not None:
                 self._follow(handle, angle, hand, hand_angle, held_from, t)
                 current_handle, current_angle = handle[t - 1], angle[t - 1]
@@ -111,13 +119,15 @@ class ReferenceEnv(RenderMixin, Environment):
             angle[written:] = current_angle
         return handle, angle
 
-    def _follow(self, handle, angle, hand, hand_angle, start, stop):
+    def _follow(self, handle: np.ndarray, angle: np.ndarray, hand: np.ndarray,
+                hand_angle: np.ndarray, start: int, stop: int) -> None:
         """A held stick over steps [start, stop): at the hand, along the last segment + noise."""
         handle[start:stop] = hand[start:stop]
         noise = self.noise * self.rng.standard_normal(stop - start) if self.noise else 0.0
         angle[start:stop] = wrap(hand_angle[start:stop] + noise)
 
-    def _tools(self, hand, hand_angle, change):
+    def _tools(self, hand: np.ndarray, hand_angle: np.ndarray,
+               change: np.ndarray) -> tuple[dict, dict, dict]:
         """Stick ends, handles and object tracks (T, 2) of one movement."""
         ends, handles = {}, {}
         for stick in self._sticks:
@@ -125,8 +135,8 @@ class ReferenceEnv(RenderMixin, Environment):
             handles[stick.name] = handle
             ends[stick.name] = stick_end(handle, angle, stick.length)
         objects = {}
-        for obj, stick in self._objects:
-            end = ends[stick]
+        for obj, stick_name in self._objects:
+            end = ends[stick_name]
             caught = ((end - obj.position) ** 2).sum(axis=-1) < obj.tolerance ** 2
             if caught.any():
                 track = end.copy()
@@ -156,6 +166,7 @@ class ReferenceEnv(RenderMixin, Environment):
         s = np.tile(self._rest, (n, 1))
         for i in self._grasp_rows(targets, is_open):
             hand, hand_angle = self._hand(targets[i])
+            assert hand_angle is not None
             state, change = self._gripper(targets[i])
             ends, _, objects = self._tools(hand, hand_angle, change)
             self.sample({k: v[None] for k, v in (ends | objects).items()}, state[None],
@@ -169,6 +180,7 @@ class ReferenceEnv(RenderMixin, Environment):
     def _trajectory(self, m: np.ndarray) -> Trajectory:
         targets = self.targets(m[None])[0]
         hand, hand_angle = self._hand(targets)
+        assert hand_angle is not None
         state, change = self._gripper(targets)
         steps = len(state)
         ends, handles, objects = self._tools(hand, hand_angle, change)
@@ -181,3 +193,7 @@ class ReferenceEnv(RenderMixin, Environment):
         sensory = self.sample({k: v[None] for k, v in positions.items()}, state[None])[0]
         return Trajectory(joints=targets[:, :-1], gripper=state, positions=positions,
                           handles=handles, sensory=sensory)
+
+
+REFERENCE = Backend(name="reference", scene="tool_arm_2d", environment=ReferenceEnv,
+                             simulation=None, semantics={2: 1})

@@ -22,12 +22,15 @@ from __future__ import annotations
 import ctypes.util
 import os
 import weakref
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 import imageio.v2 as imageio
 import numpy as np
 
 from macob.atomic import write_with
+from macob.dmp import N_STEPS
 from macob.limits import MAX_RENDER_SIZE
 
 INSTALL_HINT = ("install the EGL libraries (Debian / Ubuntu: apt-get install libegl1 "
@@ -52,7 +55,7 @@ def gl_backend() -> str:
                       f"{INSTALL_HINT}")
 
 
-def _default_backend():
+def _default_backend() -> None:
     """Set MUJOCO_GL / PYOPENGL_PLATFORM for the rest of the process when they are unset and
     there is no display (with one, dm_control's viewer wants its default, GLFW)."""
     if os.environ.get("MUJOCO_GL") or os.environ.get("DISPLAY") or \
@@ -70,10 +73,12 @@ _default_backend()
 
 import mujoco  # noqa: E402  (after MUJOCO_GL is set)
 
+from macob.envs.base import Trajectory  # noqa: E402
 from macob.envs.world import ToolWorld  # noqa: E402
+from macob.scene import Scene  # noqa: E402
 
 
-def _context_class():
+def _context_class() -> Any:
     """The GLContext of the OpenGL backend, imported lazily: only that backend's libraries may be
     installed."""
     backend = gl_backend()
@@ -99,7 +104,8 @@ class Offscreen:
     size: (width, height) in pixels. `render(data) -> (height, width, 3) uint8`.
     """
 
-    def __init__(self, model: mujoco.MjModel, size=(480, 480), camera: str = "top"):
+    def __init__(self, model: mujoco.MjModel, size: Sequence[int] = (480, 480),
+                 camera: str = "top") -> None:
         width, height = (int(v) for v in size)
         if not (2 <= width <= MAX_RENDER_SIZE and 2 <= height <= MAX_RENDER_SIZE):
             raise RenderError(f"frame width and height must be 2..{MAX_RENDER_SIZE} pixels, "
@@ -136,14 +142,14 @@ class Offscreen:
         mujoco.mjr_readPixels(self._pixels, None, self._rect, self._context)
         return np.flipud(self._pixels).copy()
 
-    def close(self):
+    def close(self) -> None:
         if getattr(self, "_gl", None) is not None:
             self._gl.make_current()
             self._context.free()
             self._gl.free()
             self._gl = None
 
-    def __del__(self):
+    def __del__(self) -> None:
         try:
             self.close()
         except Exception:   # interpreter shutdown: nothing left to free
@@ -153,23 +159,23 @@ class Offscreen:
 class Player:
     """Kinematic playback of trajectories on a scene's model (its own MjModel / MjData)."""
 
-    def __init__(self, scene):
+    def __init__(self, scene: Scene) -> None:
         model = mujoco.MjModel.from_xml_path(str(scene.path))
         if scene.dim == 3:
             emphasise_arm(model, scene)
         self.scene = scene
         self.world = ToolWorld(scene, model, mujoco.MjData(model))
-        self._renderers: dict[tuple[int, int], Offscreen] = {}
+        self._renderers: dict[tuple[int, int, str], Offscreen] = {}
 
-    def renderer(self, size, camera: str | None = None) -> Offscreen:
+    def renderer(self, size: Sequence[int], camera: str | None = None) -> Offscreen:
         """The renderer of one frame size and camera (default: the scene's video camera)."""
         camera = self.scene.camera if camera is None else camera
-        key = (*(int(v) for v in size), camera)
+        key = (int(size[0]), int(size[1]), camera)
         if key not in self._renderers:
             self._renderers[key] = Offscreen(self.world.model, key[:2], camera=camera)
         return self._renderers[key]
 
-    def pose(self, trajectory, t: int):
+    def pose(self, trajectory: Trajectory, t: int) -> None:
         """Pose the model at step t of a trajectory."""
         p = trajectory.positions
         sticks = [s.name for s in self.scene.sticks]
@@ -181,7 +187,8 @@ class Player:
             animals={a.name: p[a.name][t] for a in self.scene.animals})
         mujoco.mj_camlight(self.world.model, self.world.data)   # cameras and lights follow
 
-    def frames(self, trajectory, size=(480, 480), steps=None, camera=None) -> np.ndarray:
+    def frames(self, trajectory: Trajectory, size: Sequence[int] = (480, 480),
+               steps: Iterable[int] | None = None, camera: str | None = None) -> np.ndarray:
         """Frames (n, height, width, 3) uint8 of a trajectory's steps (default: all)."""
         steps = range(len(trajectory.gripper)) if steps is None else steps
         renderer = self.renderer(size, camera)
@@ -196,7 +203,7 @@ ARM_RADIUS_3D = 0.035   # m: the links' radius in 3-D frames (the simulated one 
 TABLE_ALPHA_3D = 0.3    # the table's opacity in 3-D frames (an arm below it stays visible)
 
 
-def emphasise_arm(model: mujoco.MjModel, scene) -> None:
+def emphasise_arm(model: mujoco.MjModel, scene: Scene) -> None:
     """Make the arm stand out in a spatial scene's frames, seen from the oblique camera: its
     link capsules thicker (ARM_RADIUS_3D) and a geom named "table" more transparent. The model
     is the renderer's own copy: the simulation is not changed."""
@@ -211,7 +218,7 @@ def emphasise_arm(model: mujoco.MjModel, scene) -> None:
         model.geom_rgba[table, 3] = min(model.geom_rgba[table, 3], TABLE_ALPHA_3D)
 
 
-def reach_rows(env, size) -> int:
+def reach_rows(env: Any, size: Sequence[int]) -> int:
     """How many rows of a (width, height) frame of the scene's video camera to keep: for an
     orthographic camera looking straight down (the 2-D scene's "top"), down to 5 cm below the
     hand's lowest reach (the arm's base minus its length), so that the band no movement of the
@@ -232,7 +239,7 @@ def reach_rows(env, size) -> int:
 _players: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()   # env -> its Player
 
 
-def player(env) -> Player:
+def player(env: Any) -> Player:
     """The `Player` of an environment's scene, built on first use and kept while env lives (GL
     contexts are not part of the environment: it pickles without them)."""
     found = _players.get(env)
@@ -241,33 +248,50 @@ def player(env) -> Player:
     return found
 
 
-def render_frames(env, m, size=(480, 480), camera: str | None = None) -> np.ndarray:
-    """Frames of one movement: m (motor_dim,) -> (T, height, width, 3) uint8, T = 50.
-
-    size: (width, height); camera: a camera of the scene's model (default `Scene.camera`).
-    Runs `env.trajectory(m)` (same rules and random stream as `execute`) and plays it back.
-    """
-    return player(env).frames(env.trajectory(m), size, camera=camera)
+Size = tuple[int, int]
 
 
-def write_video(frames: np.ndarray, path, fps: float = 25) -> Path:
-    """Write frames (T, height, width, 3) uint8 as an .mp4 (libx264, yuv420p) or .gif."""
+def playback(env: Any, m: np.ndarray, size: Size, camera: str | None,
+             steps: Sequence[int] | None) -> np.ndarray:
+    """Frames (n, height, width, 3) uint8 of one clipped command m (motor_dim,) by kinematic
+    playback of `env.trajectory(m)` (same rules and random stream as `execute`) on the scene's
+    model: the frames of the reference env and the rule-based MuJoCo worlds."""
+    return player(env).frames(env.trajectory(m), size, steps=steps, camera=camera)
+
+
+def check_video(path: str | Path, size: Sequence[int]) -> Path:
+    """A video path, refused unless it ends in .mp4 or .gif and, for an mp4 (yuv420p), the
+    (width, height) frame size is even."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in VIDEO_SUFFIXES:
         raise ValueError(f"video path must end in {' or '.join(VIDEO_SUFFIXES)}, got {path.name!r}")
-    if not (np.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps must be a positive number, got {fps!r}")
+    if suffix == ".mp4" and any(int(v) % 2 for v in size):
+        raise ValueError(f"an mp4 (yuv420p) needs an even width and height, got "
+                         f"{tuple(int(v) for v in size)!r}")
+    return path
+
+
+def check_png(path: str | Path) -> Path:
+    """A PNG path, refused unless it ends in .png."""
+    path = Path(path)
+    if path.suffix.lower() != ".png":
+        raise ValueError(f"snapshot path must end in .png, got {path.name!r}")
+    return path
+
+
+def write_video(frames: np.ndarray, path: str | Path, fps: float = 25) -> Path:
+    """Write frames (T, height, width, 3) uint8 as an .mp4 (libx264, yuv420p) or .gif."""
     frames = np.asarray(frames)
     if frames.ndim != 4 or frames.shape[-1] != 3 or frames.dtype != np.uint8:
         raise ValueError(f"frames must be (T, height, width, 3) uint8, got {frames.shape} "
                          f"{frames.dtype}")
-    height, width = frames.shape[1:3]
-    if suffix == ".mp4" and (width % 2 or height % 2):
-        raise ValueError(f"an mp4 (yuv420p) needs an even width and height, got {width} x "
-                         f"{height}")
+    path = check_video(path, frames.shape[2:0:-1])
+    if not (np.isfinite(fps) and fps > 0):
+        raise ValueError(f"fps must be a positive number, got {fps!r}")
+    suffix = path.suffix.lower()
 
-    def write(tmp: Path):
+    def write(tmp: Path) -> None:
         if suffix == ".gif":
             imageio.mimsave(tmp, list(frames), format="GIF", duration=1.0 / fps, loop=0)
             return
@@ -283,51 +307,59 @@ def write_video(frames: np.ndarray, path, fps: float = 25) -> Path:
     return write_with(path, write, tmp_suffix=suffix)
 
 
-def render_video(env, m, path, fps: float = 25, size=(480, 480),
-                 camera: str | None = None) -> Path:
-    """Write a video (.mp4 or .gif) of one movement, one frame per control step (50)."""
-    if Path(path).suffix.lower() not in VIDEO_SUFFIXES:
-        raise ValueError(f"video path must end in {' or '.join(VIDEO_SUFFIXES)}, "
-                         f"got {Path(path).name!r}")
-    if Path(path).suffix.lower() == ".mp4" and any(int(v) % 2 for v in size):
-        raise ValueError(f"an mp4 (yuv420p) needs an even width and height, got {size!r}")
-    return write_video(render_frames(env, m, size, camera), path, fps)
-
-
-def render_png(env, m, path, step: int = -1, size=(480, 480),
-               camera: str | None = None) -> Path:
-    """Write a PNG snapshot of one movement at control step `step` (default: the last)."""
-    path = Path(path)
-    if path.suffix.lower() != ".png":
-        raise ValueError(f"snapshot path must end in .png, got {path.name!r}")
-    trajectory = env.trajectory(m)
-    steps = len(trajectory.gripper)
-    if not -steps <= step < steps:
-        raise ValueError(f"step must be in [-{steps}, {steps - 1}], got {step}")
-    return write_png(player(env).frames(trajectory, size, steps=[step % steps], camera=camera)[0],
-                     path)
-
-
-def write_png(frame: np.ndarray, path) -> Path:
+def write_png(frame: np.ndarray, path: str | Path) -> Path:
     """Write one frame (height, width, 3) uint8 as a PNG, atomically."""
     return write_with(Path(path), lambda tmp: imageio.imwrite(tmp, frame, format="PNG"))
 
 
 class RenderMixin:
-    """`render_frames`, `render_video` and `render_png` for an Environment (needs `scene` and
-    `trajectory`)."""
+    """`render_frames`, `render_video` and `render_png` for an Environment, the requests
+    checked here once; the frames come from `_frames` (kinematic playback of the trajectory,
+    unless the environment overrides it: the contact worlds draw their simulated state)."""
 
-    def render_frames(self, m, size=(480, 480), camera: str | None = None) -> np.ndarray:
+    def render_frames(self, m: Any, size: Size = (480, 480),
+                      camera: str | None = None) -> np.ndarray:
         """Frames of one movement, (50, height, width, 3) uint8; size is (width, height);
-        camera: a model camera (default the scene's video camera)."""
-        return render_frames(self, m, size, camera)
+        camera: a model camera (default the scene's video camera, `Scene.camera`)."""
+        return self._frames(self.check_motor(m, batch=False), size, camera, None)
 
-    def render_video(self, m, path, fps: float = 25, size=(480, 480),
+    def render_video(self, m: Any, path: str | Path, fps: float = 25, size: Size = (480, 480),
                      camera: str | None = None) -> Path:
         """Write an .mp4 (libx264, yuv420p) or .gif of one movement, 50 frames."""
-        return render_video(self, m, path, fps=fps, size=size, camera=camera)
+        path = check_video(path, size)
+        return write_video(self.render_frames(m, size, camera), path, fps)
 
-    def render_png(self, m, path, step: int = -1, size=(480, 480),
+    def render_png(self, m: Any, path: str | Path, step: int = -1, size: Size = (480, 480),
                    camera: str | None = None) -> Path:
         """Write a PNG snapshot of one movement at one control step (default the last)."""
-        return render_png(self, m, path, step=step, size=size, camera=camera)
+        path = check_png(path)
+        if not -N_STEPS <= step < N_STEPS:
+            raise ValueError(f"step must be in [-{N_STEPS}, {N_STEPS - 1}], got {step}")
+        m = self.check_motor(m, batch=False)
+        return write_png(self._frames(m, size, camera, [step % N_STEPS])[0], path)
+
+    def _frames(self, m: np.ndarray, size: Size, camera: str | None,
+                steps: Sequence[int] | None) -> np.ndarray:
+        """Frames (n, height, width, 3) of the control steps `steps` (None: all) of one clipped
+        command m (motor_dim,)."""
+        return playback(self, m, size, camera, steps)
+
+    check_motor: Callable[..., np.ndarray]   # (the Environment's)
+
+
+def render_frames(env: Any, m: Any, size: Size = (480, 480),
+                  camera: str | None = None) -> np.ndarray:
+    """`env.render_frames(m, size, camera)`: frames (50, height, width, 3) uint8 of one movement."""
+    return env.render_frames(m, size, camera)
+
+
+def render_video(env: Any, m: Any, path: str | Path, fps: float = 25, size: Size = (480, 480),
+                 camera: str | None = None) -> Path:
+    """`env.render_video(...)`: write a video (.mp4 or .gif) of one movement, 50 frames."""
+    return env.render_video(m, path, fps=fps, size=size, camera=camera)
+
+
+def render_png(env: Any, m: Any, path: str | Path, step: int = -1, size: Size = (480, 480),
+               camera: str | None = None) -> Path:
+    """`env.render_png(...)`: write a PNG snapshot of one movement at control step `step`."""
+    return env.render_png(m, path, step=step, size=size, camera=camera)

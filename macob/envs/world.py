@@ -19,131 +19,23 @@ is dropped. Positions are the scene's `dim` world coordinates (x, y or x, y, z).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
 
+from macob.envs.bodies import (
+    Body,
+    axis_turn,
+    cross,
+    padded,
+    quat_conjugate,
+    quat_matrix,
+    quat_multiply,
+    turn_between,
+)
 from macob.envs.physics import STATE, WARNINGS, SimulationError, arm_actuators, name2id
 from macob.scene import Scene
-
-
-def _quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    out = np.empty(4)
-    mujoco.mju_mulQuat(out, a, b)
-    return out
-
-
-def _quat_conjugate(q: np.ndarray) -> np.ndarray:
-    return np.array([q[0], -q[1], -q[2], -q[3]])
-
-
-def _quat_matrix(q: np.ndarray) -> np.ndarray:
-    out = np.empty(9)
-    mujoco.mju_quat2Mat(out, q)
-    return out.reshape(3, 3)
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b of two (3,) vectors (cheaper than np.cross on single vectors)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
-
-
-def _axis_turn(axis: np.ndarray, angle: float) -> np.ndarray:
-    """The quaternion of a turn by `angle` (rad) about a unit `axis` (3,)."""
-    out = np.empty(4)
-    mujoco.mju_axisAngle2Quat(out, axis, angle)
-    return out
-
-
-def _turn_between(a: np.ndarray, b: np.ndarray, normal: np.ndarray) -> np.ndarray:
-    """The shortest turn taking unit vector a (3,) onto unit vector b; for b = -a, half a turn
-    about `normal` (a unit vector perpendicular to a)."""
-    axis = _cross(a, b)
-    sine = np.linalg.norm(axis)
-    if sine < 1e-12:
-        return np.array([1.0, 0.0, 0.0, 0.0]) if a @ b > 0 else _axis_turn(normal, np.pi)
-    return _axis_turn(axis / sine, float(np.arctan2(sine, a @ b)))
-
-
-def _padded(vector, dim: int) -> np.ndarray:
-    """A (dim,) world vector as (3,), zero beyond dim."""
-    out = np.zeros(3)
-    out[:dim] = vector
-    return out
-
-
-@dataclass
-class _Body:
-    """A body of the world that moves through one slide per world coordinate (x, y[, z]) and,
-    for a stick, turns through a hinge (2-D: about z) or a ball joint (3-D).
-
-    The slides come first in the body, so their axes do not turn with it; the body hangs from
-    the world body, so its world orientation is its rest orientation times the joint's turn.
-    """
-
-    body: int
-    qpos: np.ndarray       # slide qpos addresses, (dim,)
-    qvel: np.ndarray       # slide dof addresses, (dim,)
-    rest: np.ndarray       # (dim,) rest position of the body origin
-    rest_quat: np.ndarray  # (4,) rest orientation in the world
-    inverse: np.ndarray    # (dim, dim): world displacement -> slide values
-    turn: str | None       # None, "hinge" or "ball"
-    turn_qpos: int = -1
-    turn_qvel: int = -1
-    axis: np.ndarray | None = None   # (3,) world axis of the hinge
-
-    @classmethod
-    def of(cls, model, data, name: str, dim: int) -> _Body:
-        body = name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
-        joints = list(range(model.body_jntadr[body],
-                            model.body_jntadr[body] + model.body_jntnum[body]))
-        kinds = mujoco.mjtJoint
-        slides = [j for j in joints if model.jnt_type[j] == kinds.mjJNT_SLIDE]
-        turns = [j for j in joints if model.jnt_type[j] == kinds.mjJNT_HINGE
-                 or model.jnt_type[j] == kinds.mjJNT_BALL]
-        if (len(slides) != dim or len(turns) > 1 or len(slides) + len(turns) != len(joints)
-                or (turns and turns[0] < max(slides)) or model.body_parentid[body] != 0):
-            names = [model.joint(j).name for j in joints]
-            raise ValueError(f"body {name!r} must hang from the world body and move through "
-                             f"{dim} slide joints, then at most one hinge or ball joint; it has "
-                             f"{len(slides)} slides and the joints {names}")
-        turn = None
-        if turns:
-            turn = "hinge" if model.jnt_type[turns[0]] == kinds.mjJNT_HINGE else "ball"
-        return cls(body=body,
-                   qpos=np.array([model.jnt_qposadr[j] for j in slides]),
-                   qvel=np.array([model.jnt_dofadr[j] for j in slides]),
-                   rest=data.xpos[body, :dim].copy(),
-                   rest_quat=data.xquat[body].copy(),
-                   inverse=np.linalg.inv(data.xaxis[slides, :dim].T),
-                   turn=turn,
-                   turn_qpos=int(model.jnt_qposadr[turns[0]]) if turns else -1,
-                   turn_qvel=int(model.jnt_dofadr[turns[0]]) if turns else -1,
-                   axis=data.xaxis[turns[0]].copy() if turn == "hinge" else None)
-
-    def place(self, data, position, quat=None, velocity=None, omega=None):
-        """Put the body origin at `position` (dim,), oriented as `quat` (4,, world; turning
-        bodies only), moving at `velocity` (dim,) and turning at `omega` (3,, world, rad/s)."""
-        data.qpos[self.qpos] = self.inverse @ (np.asarray(position) - self.rest)
-        data.qvel[self.qvel] = 0.0 if velocity is None else self.inverse @ np.asarray(velocity)
-        omega = np.zeros(3) if omega is None else np.asarray(omega)
-        if self.turn == "hinge":
-            turn = _quat_multiply(quat, _quat_conjugate(self.rest_quat))
-            angle = 2.0 * np.arctan2(turn[1:] @ self.axis, turn[0])
-            data.qpos[self.turn_qpos] = np.mod(angle + np.pi, 2.0 * np.pi) - np.pi
-            data.qvel[self.turn_qvel] = omega @ self.axis
-        elif self.turn == "ball":
-            q, v = self.turn_qpos, self.turn_qvel
-            data.qpos[q:q + 4] = _quat_multiply(_quat_conjugate(self.rest_quat), quat)
-            data.qvel[v:v + 3] = _quat_matrix(quat).T @ omega   # (a ball's is in its frame)
-
-    def stop(self, data):
-        data.qvel[self.qvel] = 0.0
-        if self.turn is not None:
-            v = self.turn_qvel
-            data.qvel[v:v + (1 if self.turn == "hinge" else 3)] = 0.0
 
 
 class ToolWorld:
@@ -157,7 +49,7 @@ class ToolWorld:
     """
 
     def __init__(self, scene: Scene, model: mujoco.MjModel, data: mujoco.MjData,
-                 noise: float = 0.0, rng=None):
+                 noise: float = 0.0, rng: Any = None) -> None:
         self.scene, self.model, self.data = scene, model, data
         self.dim = dim = scene.dim
         self.noise = float(noise)
@@ -177,7 +69,7 @@ class ToolWorld:
         mujoco.mj_kinematics(model, data)
         self.hand = name2id(model, obj.mjOBJ_SITE, "hand")
         self.link = model.site_bodyid[self.hand]
-        self.sticks = [_Body.of(model, data, s.name, dim) for s in scene.sticks]
+        self.sticks = [Body.of(model, data, s.name, dim) for s in scene.sticks]
         self.stick_ends = [name2id(model, obj.mjOBJ_SITE, f"{s.name}_end") for s in scene.sticks]
         self.stick_handles = [name2id(model, obj.mjOBJ_SITE, f"{s.name}_handle")
                               for s in scene.sticks]
@@ -201,8 +93,8 @@ class ToolWorld:
             model.eq_data[eq, 11] = 0.0
         kinds = {s.kind: k for k, s in enumerate(scene.sticks)}
         self.objects = [o for o in scene.objects if o.tolerance > 0]
-        self.object_bodies = [_Body.of(model, data, o.name, dim) for o in self.objects]
-        self.object_stick = np.array([kinds[o.kind] for o in self.objects], dtype=int)
+        self.object_bodies = [Body.of(model, data, o.name, dim) for o in self.objects]
+        self.object_stick = np.array([kinds[str(o.kind)] for o in self.objects], dtype=int)
         self.object_tol2 = np.array([o.tolerance ** 2 for o in self.objects])
         self.attach_eq = np.array([name2id(model, obj.mjOBJ_EQUALITY, f"attach_{o.name}")
                                    for o in self.objects], dtype=int)
@@ -213,7 +105,8 @@ class ToolWorld:
                                  for a in scene.animals], dtype=int)
         if (self.animals < 0).any():
             raise ValueError("animals must be mocap bodies")
-        ends = data.site_xpos[np.array(self.stick_ends, dtype=int)[self.object_stick], :dim]
+        end_sites = np.array(self.stick_ends, dtype=int)[self.object_stick]
+        ends = data.site_xpos[end_sites, :dim]
         rest = np.array([o.rest for o in self.object_bodies]).reshape(-1, dim)
         self._catch_at_rest = ((ends - rest) ** 2).sum(axis=1) < self.object_tol2
         self.fresh = True
@@ -225,7 +118,7 @@ class ToolWorld:
         self.reset()
 
     # -- per movement -----------------------------------------------------------------------
-    def reset(self):
+    def reset(self) -> None:
         """Everything at rest, no grasp, no attachment, gripper state 0, warnings cleared."""
         m, d = self.model, self.data
         mujoco.mj_setState(m, d, self._state, STATE)
@@ -240,13 +133,13 @@ class ToolWorld:
         self.fresh = True
         self._update()
 
-    def rewind(self):
+    def rewind(self) -> None:
         """The physics state back at rest and the warnings cleared, nothing else: the reset of a
         world without tools, stepped without `control` and the rules."""
         mujoco.mj_setState(self.model, self.data, self._state, STATE)
         self.data.warning.number[:] = 0
 
-    def control(self, target: np.ndarray):
+    def control(self, target: np.ndarray) -> None:
         """Servo targets of one control step: target (n_joints + 1,) in [-1, 1] (units of pi).
 
         Updates the gripper state (+1 open for command >= 0, else -1) and its change
@@ -317,7 +210,7 @@ class ToolWorld:
         """Objects that could be caught now: free, and their stick has moved (or is in reach)."""
         return ~self.caught & (self.grasped[self.object_stick] | self._catch_at_rest)
 
-    def _update(self):
+    def _update(self) -> None:
         """The objects to watch, and whether the rules must look at the state at steps without
         a closing gripper."""
         self._watching = np.flatnonzero(self._watch()).tolist()
@@ -329,40 +222,40 @@ class ToolWorld:
         object a stick could catch): then a step without a closing gripper changes nothing."""
         return not self._active
 
-    def kinematics(self):
+    def kinematics(self) -> None:
         """Bring site and body positions up to date (after `apply_rules`)."""
         if not self.fresh:
             mujoco.mj_kinematics(self.model, self.data)
             self.fresh = True
 
-    def _hold(self, k: int):
+    def _hold(self, k: int) -> None:
         """Place stick k as the grasp rule dictates, moving with the hand: its handle at the hand,
         oriented along the last segment (the weld's relpose in the last link's frame), turned
         by noise * pi * N(0, 1) rad about the last arm joint's axis when the noise is on (in 2-D
         that is the paper's angle noise; in 3-D it turns the stick in the arm's plane)."""
         m, d, dim = self.model, self.data, self.dim
         link = d.xquat[self.link].copy()
-        quat = _quat_multiply(link, self.grasp_quat[k])
+        quat = quat_multiply(link, self.grasp_quat[k])
         if self.noise:
             angle = np.pi * self.noise * self.rng.standard_normal()
-            quat = _quat_multiply(_axis_turn(d.xaxis[self.noise_joint], angle), quat)
+            quat = quat_multiply(axis_turn(d.xaxis[self.noise_joint], angle), quat)
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self.hand)
         velocity = self._jacp @ d.qvel
         omega = self._jacr @ d.qvel
-        rotation = _quat_matrix(quat)
+        rotation = quat_matrix(quat)
         hand = d.site_xpos[self.hand]
         origin = hand - rotation @ self.handle_offset[k]
-        origin_velocity = velocity + _cross(omega, origin - hand)
+        origin_velocity = velocity + cross(omega, origin - hand)
         self.sticks[k].place(d, origin[:dim], quat, origin_velocity[:dim], omega)
-        m.eq_data[self.grasp_eq[k], 6:10] = _quat_multiply(_quat_conjugate(link), quat)
+        m.eq_data[self.grasp_eq[k], 6:10] = quat_multiply(quat_conjugate(link), quat)
         carried = np.flatnonzero(self.caught & (self.object_stick == k))
         if carried.size:
             end = origin + rotation @ self.end_offset[k]
-            end_velocity = velocity + _cross(omega, end - hand)
+            end_velocity = velocity + cross(omega, end - hand)
             for j in carried:
                 self.object_bodies[j].place(d, end[:dim], velocity=end_velocity[:dim])
 
-    def _carry(self, j: int):
+    def _carry(self, j: int) -> None:
         """Place object j at the end of its stick, moving with it."""
         m, d = self.model, self.data
         end_site = self.stick_ends[self.object_stick[j]]
@@ -370,7 +263,7 @@ class ToolWorld:
         self.object_bodies[j].place(d, d.site_xpos[end_site, :self.dim].copy(),
                                     velocity=(self._jacp @ d.qvel)[:self.dim])
 
-    def check(self, what: str = "the movement"):
+    def check(self, what: str = "the movement") -> None:
         """Raise `SimulationError` if MuJoCo warned or the state is not finite."""
         d = self.data
         counts = d.warning.number
@@ -383,7 +276,9 @@ class ToolWorld:
                 f"timestep or a softer solref.")
 
     # -- kinematic poses (rendering) --------------------------------------------------------
-    def set_pose(self, joints, gripper: float, handles, ends, objects, animals):
+    def set_pose(self, joints: Any, gripper: float, handles: dict[str, Any],
+                 ends: dict[str, Any], objects: dict[str, Any],
+                 animals: dict[str, Any]) -> None:
         """Pose the model kinematically (no physics): arm joints (n,) units of pi, gripper state,
         stick handles / ends {name: (dim,)}, objects {name: (dim,)}, animals {name: (dim,)}.
 
@@ -393,15 +288,15 @@ class ToolWorld:
         d.qpos[self.joint_qpos] = np.pi * np.asarray(joints)
         d.qpos[self.finger_qpos] = self.finger_open if gripper >= 0 else self.finger_closed
         for k, (stick, body) in enumerate(zip(self.scene.sticks, self.sticks, strict=True)):
-            rest = _quat_matrix(body.rest_quat)
+            rest = quat_matrix(body.rest_quat)
             along = rest @ (self.end_offset[k] - self.handle_offset[k])
             along /= np.linalg.norm(along)
-            direction = _padded(np.asarray(ends[stick.name]) - np.asarray(handles[stick.name]),
+            direction = padded(np.asarray(ends[stick.name]) - np.asarray(handles[stick.name]),
                                 dim)
             direction /= np.linalg.norm(direction)
-            quat = _quat_multiply(_turn_between(along, direction, rest[:, 2]), body.rest_quat)
-            origin = _padded(handles[stick.name], dim) - \
-                _quat_matrix(quat) @ self.handle_offset[k]
+            quat = quat_multiply(turn_between(along, direction, rest[:, 2]), body.rest_quat)
+            origin = padded(handles[stick.name], dim) - \
+                quat_matrix(quat) @ self.handle_offset[k]
             body.place(d, origin[:dim], quat)
         for item, body in zip(self.objects, self.object_bodies, strict=True):
             body.place(d, objects[item.name])

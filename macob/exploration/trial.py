@@ -27,7 +27,7 @@ from tqdm import tqdm
 
 from macob import __version__
 from macob.dmp import DEFAULT_VARIANT
-from macob.envs import BACKENDS, Environment, make_env
+from macob.envs import BACKENDS, Environment, make_env, upgrade_config
 from macob.exploration.architectures import Explorer, architecture
 from macob.exploration.lock import trial_lock
 from macob.exploration.stop import Stopped, StopSignals
@@ -117,13 +117,20 @@ def config_conflicts(stored: dict, wanted: dict, partial: bool = False) -> list[
     one "key stored-value (wanted value)" per differing key, the environment's keys by their own
     names ("noise 0.0 (wanted 0.1)"). The keys are those of both, or those of `wanted` alone when
     it is `partial` (what a sweep knows before it builds an environment); NEUTRAL_KEYS never
-    differ, nor the scene's path when both name a scene file by its hash."""
-    have, want = _flat(stored), _flat(wanted)
+    differ, nor the scene's path when both name a scene file by its hash. The stored
+    environments read as today's code writes them (`upgrade_config`: the semantics version)."""
+    have, want = _flat(_upgraded(stored)), _flat(wanted if partial else _upgraded(wanted))
     keys = (set(want) if partial else set(have) | set(want)) - set(NEUTRAL_KEYS)
     if "scene_sha256" in have and "scene_sha256" in want:
         keys.discard("scene")
     return [f"{k} {have.get(k)!r} (wanted {want.get(k)!r})" for k in sorted(keys)
             if have.get(k) != want.get(k)]
+
+
+def _upgraded(config: dict) -> dict:
+    """A trial configuration with its environment's record as today's code writes it."""
+    env = config.get("env")
+    return config | {"env": upgrade_config(env)} if isinstance(env, dict) else config
 
 
 def _flat(config: dict) -> dict:
@@ -206,8 +213,9 @@ def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, con
             raise TrialConfigError(
                 f"{out} holds {have} iterations, more than the {iterations} asked; ask for "
                 f"--iterations {have} or more (load_trial reads it), or choose another directory")
-        moved = {**stored, "iterations": iterations, "env": stored["env"] | config["env"]}
-        if moved != stored:  # a longer trial, or its scene file found at another path
+        had = upgrade_config(stored["env"])   # (an older record is rewritten only with news)
+        moved = {**stored, "iterations": iterations, "env": had | config["env"]}
+        if moved != {**stored, "env": had}:  # a longer trial, or its scene file found elsewhere
             store.write_config(moved)
     else:
         store.create(config)
