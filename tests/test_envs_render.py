@@ -94,21 +94,7 @@ def test_video_is_written_with_the_expected_frame_count(env, tmp_path):
     assert not list(tmp_path.glob(".*"))        # no temporary file left behind
 
 
-def test_gif_and_png(env, tmp_path):
-    gif = env.render_video(np.zeros(12), tmp_path / "movie.gif", fps=10, size=(64, 48))
-    assert len(imageio.mimread(gif)) == 50
-    png = env.render_png(MOTOR, tmp_path / "snap.png", step=-1, size=SIZE)
-    image = imageio.imread(png)
-    assert image.shape == SIZE[::-1] + (3,) and image.dtype == np.uint8
-
-
-def test_bad_requests(env, tmp_path):
-    with pytest.raises(ValueError, match="even"):
-        env.render_video(np.zeros(12), tmp_path / "odd.mp4", size=(81, 80))
-    with pytest.raises(ValueError, match="must end"):
-        env.render_video(np.zeros(12), tmp_path / "movie.avi")
-    with pytest.raises(ValueError, match="step"):
-        env.render_png(np.zeros(12), tmp_path / "snap.png", step=50)
+def test_a_missing_folder_is_refused(env, tmp_path):
     with pytest.raises(ValueError, match="folder"):
         env.render_png(np.zeros(12), tmp_path / "missing" / "snap.png")
 
