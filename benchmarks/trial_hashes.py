@@ -3,6 +3,8 @@
     python benchmarks/trial_hashes.py --json new.json           # this checkout's trials
     PYTHONPATH=OLD python benchmarks/trial_hashes.py --json old.json   # another checkout's
     python benchmarks/trial_hashes.py --compare old.json new.json
+    python benchmarks/trial_hashes.py --envs mujoco-3d mujoco-contact mujoco-3d-contact \
+        --iterations 300 --json worlds.json   # opt-in: short trials of the 3-D and contact worlds
 
 Every (environment, noise, architecture) is one trial of `--iterations` iterations (seed 0,
 checkpoints every 700 iterations, so a trial also resumes from its own chunks) in a temporary
@@ -21,6 +23,7 @@ import tempfile
 
 import numpy as np
 
+from macob.envs import BACKENDS
 from macob.exploration.architectures import ARCHITECTURES
 
 
@@ -56,7 +59,8 @@ def main(argv=None) -> int:
     parser.add_argument("--json", help="write the hashes to this file")
     parser.add_argument("--compare", nargs=2, metavar=("OLD", "NEW"))
     parser.add_argument("--iterations", type=int, default=1500)
-    parser.add_argument("--envs", nargs="+", default=["reference", "mujoco"])
+    parser.add_argument("--envs", nargs="+", default=["reference", "mujoco"],
+                        choices=list(BACKENDS), help="the worlds (default: reference mujoco)")
     parser.add_argument("--noise", nargs="+", type=float, default=[0.0, 0.1])
     parser.add_argument("--archs", nargs="+", default=list(ARCHITECTURES))
     args = parser.parse_args(argv)

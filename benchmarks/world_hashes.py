@@ -76,7 +76,7 @@ def grasping_targets(name: str, n: int) -> np.ndarray:
     env = make_env(name)
     motor = commands(name, n)
     first = np.flatnonzero(moved(env, env.execute_many(motor)).any(axis=1))[0]
-    return env.targets(motor[first:first + 1])[0]
+    return env.targets(motor[first : first + 1])[0]
 
 
 def control_hashes(n: int) -> dict[str, str]:
@@ -92,16 +92,20 @@ def control_hashes(n: int) -> dict[str, str]:
             observations = [dm.reset().observation]
             observations += [dm.step(a).observation for a in actions]
             out[f"control/{scene}/noise-{noise:g}"] = digest(
-                *[o[k] for o in observations for k in o])
+                *[o[k] for o in observations for k in o]
+            )
             gym = ToolArmEnv(scene=scene, noise=noise, reward_type="dense")
             obs, _ = gym.reset(seed=0)
             record = [obs]
             for a in actions:
                 obs, reward, *_ = gym.step(a.astype(np.float32))
                 record += [obs, np.array(reward)]
-            out[f"gym-control/{scene}/noise-{noise:g}"] = digest(*[
-                r if not isinstance(r, dict) else np.concatenate([r[k] for k in sorted(r)])
-                for r in record])
+            out[f"gym-control/{scene}/noise-{noise:g}"] = digest(
+                *[
+                    r if not isinstance(r, dict) else np.concatenate([r[k] for k in sorted(r)])
+                    for r in record
+                ]
+            )
     return out
 
 

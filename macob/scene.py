@@ -30,7 +30,7 @@ import numpy as np
 
 ROLES = ("hand", "stick", "object", "animal", "static")
 KINDS = ("magnetic", "hookloop")
-KIND_LABELS = {"magnetic": "magnetic", "hookloop": "hook-and-loop"}   # kinds in words
+KIND_LABELS = {"magnetic": "magnetic", "hookloop": "hook-and-loop"}  # kinds in words
 COMPONENTS = ("x", "y", "z")
 SPACE_DIMS = (2, 3)
 
@@ -79,7 +79,7 @@ class Stick:
         """Rest position of the stick end, (dim,)."""
         if len(self.handle) == 2:
             return stick_end(self.handle, self.angle, self.length)
-        assert self.direction is not None   # (read from the model for every stick)
+        assert self.direction is not None  # (read from the model for every stick)
         return self.handle + self.length * self.direction
 
 
@@ -212,11 +212,15 @@ def resolve_scene(env_config: dict, trial_dir: str | Path) -> str:
         return scene
     path = Path(trial_dir) / scene
     if not path.is_file():
-        raise SceneError(f"the scene of {trial_dir} is not at {scene} (relative to the trial); "
-                         "give its file with --scene (macob evaluate), which checks its hash")
+        raise SceneError(
+            f"the scene of {trial_dir} is not at {scene} (relative to the trial); "
+            "give its file with --scene (macob evaluate), which checks its hash"
+        )
     if scene_sha256(path) != env_config["scene_sha256"]:
-        raise SceneError(f"{path.resolve()} changed since the trial {trial_dir} ran on it (its "
-                         "SHA-256 differs from config.json's scene_sha256)")
+        raise SceneError(
+            f"{path.resolve()} changed since the trial {trial_dir} ran on it (its "
+            "SHA-256 differs from config.json's scene_sha256)"
+        )
     return str(path.resolve())
 
 
@@ -226,7 +230,7 @@ def _custom(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> dict[str, 
 
 def _text(model: mujoco.MjModel, i: int) -> str:
     start = model.text_adr[i]
-    raw = bytes(model.text_data[start:start + model.text_size[i]])
+    raw = bytes(model.text_data[start : start + model.text_size[i]])
     return raw.rstrip(b"\x00").decode()
 
 
@@ -249,7 +253,9 @@ def load_scene(path: str | Path = "tool_arm_2d") -> Scene:
         if name not in numerics:
             raise SceneError(f"{path.name}: missing <numeric name={name!r}> in <custom>")
         i = numerics[name]
-        return model.numeric_data[model.numeric_adr[i]:model.numeric_adr[i] + model.numeric_size[i]]
+        return model.numeric_data[
+            model.numeric_adr[i] : model.numeric_adr[i] + model.numeric_size[i]
+        ]
 
     dim = int(numeric("space_dim")[0]) if "space_dim" in numerics else 2
     if dim not in SPACE_DIMS:
@@ -264,7 +270,7 @@ def load_scene(path: str | Path = "tool_arm_2d") -> Scene:
         if not name.startswith("item_"):
             continue
         words = _text(model, i).split()
-        item = name[len("item_"):]
+        item = name[len("item_") :]
         if not words or words[0] not in ROLES:
             raise SceneError(f"{path.name}: {name} has role {words[:1]}; valid roles: {ROLES}")
         if words[0] in ("stick", "object") and (len(words) < 2 or words[1] not in KINDS):
@@ -284,18 +290,33 @@ def load_scene(path: str | Path = "tool_arm_2d") -> Scene:
             handle = data.site(f"{name}_handle").xpos[:dim].copy()
             direction = data.site(f"{name}_end").xpos[:dim] - handle
             xmat = data.body(name).xmat.reshape(3, 3)
-            sticks.append(Stick(
-                name=name, kind=str(kind), handle=handle,
-                angle=float(np.arctan2(xmat[1, 0], xmat[0, 0]) / np.pi),
-                length=float(np.linalg.norm(model.site(f"{name}_end").pos
-                                            - model.site(f"{name}_handle").pos)),
-                tolerance=float(numeric(f"tolerance_{name}")[0]),
-                direction=direction / np.linalg.norm(direction),
-                quat=data.body(name).xquat.copy()))
+            sticks.append(
+                Stick(
+                    name=name,
+                    kind=str(kind),
+                    handle=handle,
+                    angle=float(np.arctan2(xmat[1, 0], xmat[0, 0]) / np.pi),
+                    length=float(
+                        np.linalg.norm(
+                            model.site(f"{name}_end").pos - model.site(f"{name}_handle").pos
+                        )
+                    ),
+                    tolerance=float(numeric(f"tolerance_{name}")[0]),
+                    direction=direction / np.linalg.norm(direction),
+                    quat=data.body(name).xquat.copy(),
+                )
+            )
         else:
             tolerance = float(numeric(f"tolerance_{name}")[0]) if role == "object" else 0.0
-            items.append(Item(name=name, role=role, kind=kind, position=body_position(name),
-                              tolerance=tolerance))
+            items.append(
+                Item(
+                    name=name,
+                    role=role,
+                    kind=kind,
+                    position=body_position(name),
+                    tolerance=tolerance,
+                )
+            )
     arrays = [arm.base, arm.axes] + [i.position for i in items]
     for array in arrays + [a for s in sticks for a in (s.handle, s.direction, s.quat)]:
         if array is not None:
@@ -304,10 +325,18 @@ def load_scene(path: str | Path = "tool_arm_2d") -> Scene:
     if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
         raise SceneError(f"{path.name}: the video camera {camera!r} is not a camera of the model")
     steps = tuple(int(v) for v in numeric("sample_steps"))
-    return Scene(path=path, arm=arm, sticks=tuple(sticks), items=tuple(items), order=tuple(order),
-                 sample_steps=steps, sensory_bound=float(numeric("sensory_bound")[0]),
-                 animal_step_std=float(numeric("animal_step_std")[0]),
-                 components=COMPONENTS[:dim], camera=camera)
+    return Scene(
+        path=path,
+        arm=arm,
+        sticks=tuple(sticks),
+        items=tuple(items),
+        order=tuple(order),
+        sample_steps=steps,
+        sensory_bound=float(numeric("sensory_bound")[0]),
+        animal_step_std=float(numeric("animal_step_std")[0]),
+        components=COMPONENTS[:dim],
+        camera=camera,
+    )
 
 
 def _read_arm(model: mujoco.MjModel, data: mujoco.MjData, dim: int, file: str) -> Arm:
@@ -329,8 +358,9 @@ def _read_arm(model: mujoco.MjModel, data: mujoco.MjData, dim: int, file: str) -
                 raise SceneError(f"{file}: arm body {model.body(body).name!r} has no joint")
             continue
         if any(model.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE for j in ids):
-            raise SceneError(f"{file}: the arm's joints must be hinges "
-                             f"(body {model.body(body).name!r})")
+            raise SceneError(
+                f"{file}: the arm's joints must be hinges (body {model.body(body).name!r})"
+            )
         chain.append(body)
         joints.extend(ids)
     if not chain:
@@ -343,7 +373,10 @@ def _read_arm(model: mujoco.MjModel, data: mujoco.MjData, dim: int, file: str) -
         shift = np.arctan2(first[1], first[0])
     else:
         shift = np.arctan2(first[2], np.hypot(first[0], first[1]))
-    return Arm(base=data.xpos[chain[0], :dim].copy(), lengths=lengths,
-               angle_shift=float(shift / np.pi),
-               joints=tuple(model.joint(j).name for j in joints),
-               axes=data.xaxis[list(joints)].copy())
+    return Arm(
+        base=data.xpos[chain[0], :dim].copy(),
+        lengths=lengths,
+        angle_shift=float(shift / np.pi),
+        joints=tuple(model.joint(j).name for j in joints),
+        axes=data.xaxis[list(joints)].copy(),
+    )

@@ -17,28 +17,158 @@ from macob.envs.mujoco import SimulationError
 from macob.envs.physics import scene_numeric
 from macob.envs.probe import moved, tool_commands
 
-ITEMS = ("stick1", "stick2", "magnetic1", "magnetic2", "magnetic3", "hookloop1", "hookloop2",
-         "hookloop3")  # the columns of `moved`
-REST = np.r_[np.zeros(3), 1.0]   # arm at rest, gripper open
+ITEMS = (
+    "stick1",
+    "stick2",
+    "magnetic1",
+    "magnetic2",
+    "magnetic3",
+    "hookloop1",
+    "hookloop2",
+    "hookloop3",
+)  # the columns of `moved`
+REST = np.r_[np.zeros(3), 1.0]  # arm at rest, gripper open
 # 3-D commands that grasp a stick (found by random babbling through mujoco-3d-contact)
-GRASPS_3D = np.array([
-    [0.018992, 0.021778, 0.506060, -0.704156, 0.639253, 0.366574, 0.574194, -0.616767,
-     0.604728, -0.617352, -0.836895, 0.710454, 0.722567, 0.753074, -0.056181],
-    [0.423289, 0.744072, -0.456435, 0.329937, 0.852289, -0.910542, 0.641649, -0.526154,
-     0.602226, 0.284839, 0.603089, -0.198010, -0.099568, 0.848595, -0.857533],
-    [-0.736467, -0.256446, -0.137866, 0.906000, 0.368608, 0.421918, 0.999582, -0.546443,
-     0.207053, -0.784677, -0.675007, 0.392256, 0.651967, 0.271595, 0.159566],
-    [0.733239, -0.490814, -0.250490, -0.045303, -0.904564, -0.961539, 0.138198, 0.000474,
-     0.258927, 0.756831, -0.723339, 0.791962, -0.580786, 0.845358, -0.682798],
-    [-0.637413, 0.314856, -0.119871, -0.350990, -0.794358, 0.975389, 0.186774, -0.113406,
-     0.173737, -0.093370, 0.578536, 0.732253, -0.395749, 0.861257, -0.409536],
-    [0.990000, 0.336395, -0.324755, -0.742554, -0.367158, 0.873765, 0.135706, -0.350945,
-     0.664218, -0.160698, 0.393512, 0.986399, 0.330215, 0.459290, -0.432589],
-    [-0.576324, -0.738501, -0.447595, -0.358202, 0.418465, 0.822783, -0.507777, 0.136192,
-     0.452443, -0.494062, -0.023714, 0.790639, 0.493764, -0.243530, -0.102298],
-    [-0.996169, 0.902527, 0.828197, 0.275840, 0.939555, -0.892720, -0.501531, -0.802019,
-     0.468284, 0.791890, 0.912055, 0.241331, -0.179371, -0.759867, -0.612975],
-])
+GRASPS_3D = np.array(
+    [
+        [
+            0.018992,
+            0.021778,
+            0.506060,
+            -0.704156,
+            0.639253,
+            0.366574,
+            0.574194,
+            -0.616767,
+            0.604728,
+            -0.617352,
+            -0.836895,
+            0.710454,
+            0.722567,
+            0.753074,
+            -0.056181,
+        ],
+        [
+            0.423289,
+            0.744072,
+            -0.456435,
+            0.329937,
+            0.852289,
+            -0.910542,
+            0.641649,
+            -0.526154,
+            0.602226,
+            0.284839,
+            0.603089,
+            -0.198010,
+            -0.099568,
+            0.848595,
+            -0.857533,
+        ],
+        [
+            -0.736467,
+            -0.256446,
+            -0.137866,
+            0.906000,
+            0.368608,
+            0.421918,
+            0.999582,
+            -0.546443,
+            0.207053,
+            -0.784677,
+            -0.675007,
+            0.392256,
+            0.651967,
+            0.271595,
+            0.159566,
+        ],
+        [
+            0.733239,
+            -0.490814,
+            -0.250490,
+            -0.045303,
+            -0.904564,
+            -0.961539,
+            0.138198,
+            0.000474,
+            0.258927,
+            0.756831,
+            -0.723339,
+            0.791962,
+            -0.580786,
+            0.845358,
+            -0.682798,
+        ],
+        [
+            -0.637413,
+            0.314856,
+            -0.119871,
+            -0.350990,
+            -0.794358,
+            0.975389,
+            0.186774,
+            -0.113406,
+            0.173737,
+            -0.093370,
+            0.578536,
+            0.732253,
+            -0.395749,
+            0.861257,
+            -0.409536,
+        ],
+        [
+            0.990000,
+            0.336395,
+            -0.324755,
+            -0.742554,
+            -0.367158,
+            0.873765,
+            0.135706,
+            -0.350945,
+            0.664218,
+            -0.160698,
+            0.393512,
+            0.986399,
+            0.330215,
+            0.459290,
+            -0.432589,
+        ],
+        [
+            -0.576324,
+            -0.738501,
+            -0.447595,
+            -0.358202,
+            0.418465,
+            0.822783,
+            -0.507777,
+            0.136192,
+            0.452443,
+            -0.494062,
+            -0.023714,
+            0.790639,
+            0.493764,
+            -0.243530,
+            -0.102298,
+        ],
+        [
+            -0.996169,
+            0.902527,
+            0.828197,
+            0.275840,
+            0.939555,
+            -0.892720,
+            -0.501531,
+            -0.802019,
+            0.468284,
+            0.791890,
+            0.912055,
+            0.241331,
+            -0.179371,
+            -0.759867,
+            -0.612975,
+        ],
+    ]
+)
 
 
 def extreme_commands(n_motor: int, seed: int = 0) -> np.ndarray:
@@ -48,9 +178,18 @@ def extreme_commands(n_motor: int, seed: int = 0) -> np.ndarray:
     ones = np.ones(n_motor)
     alternating = np.where(np.arange(n_motor) % 2 == 0, 1.0, -1.0)
     rng = np.random.default_rng(seed)
-    return np.vstack([ones, -ones, alternating, -alternating, np.eye(n_motor), -np.eye(n_motor),
-                      rng.choice([-1.0, 1.0], (133 - 2 * n_motor, n_motor)),
-                      rng.uniform(-1, 1, (500, n_motor))])
+    return np.vstack(
+        [
+            ones,
+            -ones,
+            alternating,
+            -alternating,
+            np.eye(n_motor),
+            -np.eye(n_motor),
+            rng.choice([-1.0, 1.0], (133 - 2 * n_motor, n_motor)),
+            rng.uniform(-1, 1, (500, n_motor)),
+        ]
+    )
 
 
 @pytest.fixture(scope="module")
@@ -141,19 +280,19 @@ def test_stick_pushes_an_object(env):
 
 def test_magnet_pulls_a_magnetic_object_to_the_stick_end(env):
     env.simulation.reset_physics()
-    place_stick(env, "stick1", (-0.3, 1.0))   # 0.1 below magnetic1, within magnet_range
+    place_stick(env, "stick1", (-0.3, 1.0))  # 0.1 below magnetic1, within magnet_range
     for _ in range(30):
         env.simulation.control_step(REST)
     end = env.data.site("stick1_end").xpos[:2]
     gap = np.linalg.norm(position(env, "magnetic1") - end)
-    assert 0.06 < gap < 0.067   # touching the tip: box half-size 0.04 + tip radius 0.025
-    assert position(env, "magnetic1")[1] < 1.09   # (the stick moved too)
+    assert 0.06 < gap < 0.067  # touching the tip: box half-size 0.04 + tip radius 0.025
+    assert position(env, "magnetic1")[1] < 1.09  # (the stick moved too)
     assert env.simulation.rules.pulling
 
 
 def test_hookloop_object_ignores_the_magnet(env):
     env.simulation.reset_physics()
-    place_stick(env, "stick1", (0.3, 1.0))   # 0.1 below hookloop1
+    place_stick(env, "stick1", (0.3, 1.0))  # 0.1 below hookloop1
     for _ in range(30):
         env.simulation.control_step(REST)
     np.testing.assert_array_equal(position(env, "hookloop1"), [0.3, 1.1])
@@ -166,14 +305,16 @@ def test_hookloop_object_sticks_on_contact(env):
     for _ in range(20):
         env.simulation.control_step(REST)
     assert env.simulation.rules.stuck.tolist() == [True, False, False]
-    place_stick(env, "stick2", env.data.site("stick2_end").xpos[:2], yaw=np.pi / 4,
-                velocity=(0.0, -5.0))   # pull the stick back: the object follows
+    place_stick(
+        env, "stick2", env.data.site("stick2_end").xpos[:2], yaw=np.pi / 4, velocity=(0.0, -5.0)
+    )  # pull the stick back: the object follows
     gap = env.data.site("stick2_end").xpos[:2] - position(env, "hookloop1")
     for _ in range(20):
         env.simulation.control_step(REST)
     assert position(env, "hookloop1")[1] < 1.06
-    np.testing.assert_allclose(env.data.site("stick2_end").xpos[:2] - position(env, "hookloop1"),
-                               gap, atol=2e-3)
+    np.testing.assert_allclose(
+        env.data.site("stick2_end").xpos[:2] - position(env, "hookloop1"), gap, atol=2e-3
+    )
 
 
 def kinetic_energy(env) -> float:
@@ -233,7 +374,7 @@ def test_3d_magnet_pulls_an_object_along_the_table():
     for _ in range(30):
         env.simulation.control_step(np.r_[np.zeros(4), 1.0])
     gap = d.site("stick1_end").xpos - d.body("magnetic1").xpos
-    assert np.linalg.norm(gap) < 0.06   # touching: box half-size 0.04 + tip radius 0.015
+    assert np.linalg.norm(gap) < 0.06  # touching: box half-size 0.04 + tip radius 0.015
     assert d.body("magnetic1").xpos[0] > -1.14
     np.testing.assert_allclose(d.body("hookloop1").xpos, [1.15, 0.0, 0.0], atol=1e-5)
 
@@ -265,8 +406,9 @@ def test_a_movement_does_not_depend_on_the_ones_before(name, tools):
     forward = env.execute_many(motor)
     backward = make_env(name, seed=0).execute_many(motor[::-1])[::-1]
     assert moved(env, forward).any()
-    np.testing.assert_array_equal(without_animals(env.layout, forward),
-                                  without_animals(env.layout, backward))
+    np.testing.assert_array_equal(
+        without_animals(env.layout, forward), without_animals(env.layout, backward)
+    )
 
 
 @pytest.mark.parametrize("name", ["mujoco-contact", "mujoco-3d-contact"])
@@ -275,7 +417,7 @@ def test_the_arm_only_prefix_is_the_contact_model(name):
     the arm the same, to rounding."""
     env = make_env(name, seed=0)
     assert env.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_ISLAND == 0
-    assert len(env.world.fingers) == len(env.arm_world.fingers) == 0   # (frozen fingers)
+    assert len(env.world.fingers) == len(env.arm_world.fingers) == 0  # (frozen fingers)
     keep = [True] * N_STEPS
     fast = 0
     for m in np.random.default_rng(2).uniform(-1, 1, (20, env.motor_dim)):
@@ -318,8 +460,9 @@ def flung(env, motor: np.ndarray) -> tuple[int, int]:
     """(commands that moved an object, those that left one at the sensory bound: flung out of
     the box), contact.md's measure (experiments/contact_moved.py)."""
     s = env.execute_many(motor)
-    objects = np.concatenate([np.arange(env.layout.dim)[env.layout.slice(o.name)]
-                              for o in env.scene.objects])
+    objects = np.concatenate(
+        [np.arange(env.layout.dim)[env.layout.slice(o.name)] for o in env.scene.objects]
+    )
     rest, values = env.execute(np.zeros(env.motor_dim))[objects], s[:, objects]
     changed = values != rest
     at_bound = (np.abs(values) >= env.layout.bound) & changed
@@ -373,11 +516,14 @@ def test_the_contact_study_file():
     study = load_study(Path(__file__).parents[1] / "experiments" / "contact.toml")
     assert len(study.conditions) == 7 and len(study.trials()) == 21
     assert {(c.env, c.iterations, c.trials, c.noise) for c in study.conditions} == {
-        ("mujoco-contact", 20000, 3, 0.0)}
+        ("mujoco-contact", 20000, 3, 0.0)
+    }
 
 
-@pytest.mark.parametrize("file, env, seed", [("tool3d-100k.toml", "mujoco-3d", 3),
-                                             ("contact-100k.toml", "mujoco-contact", 4)])
+@pytest.mark.parametrize(
+    "file, env, seed",
+    [("tool3d-100k.toml", "mujoco-3d", 3), ("contact-100k.toml", "mujoco-contact", 4)],
+)
 def test_the_100k_study_files(file, env, seed):
     """Issue #27's long studies: 7 architectures x 10 trials x 100,000 iterations, no noise,
     evaluated like the MuJoCo tenth, with a study seed and trial seeds no other committed study
@@ -386,7 +532,8 @@ def test_the_100k_study_files(file, env, seed):
     study = load_study(experiments / file)
     assert study.seed == seed and len(study.conditions) == 7 and len(study.trials()) == 70
     assert {(c.env, c.iterations, c.trials, c.noise, c.dmp) for c in study.conditions} == {
-        (env, 100000, 10, 0.0, "G")}
+        (env, 100000, 10, 0.0, "G")
+    }
     tenth = load_study(experiments / "mujoco-tenth.toml")
     assert study.evaluation == tenth.evaluation and study.evaluation.goals == 1000
     others = [load_study(f) for f in experiments.glob("*.toml") if f.name != file]

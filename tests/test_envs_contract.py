@@ -58,7 +58,7 @@ def test_shapes_and_bounds(name, motor):
     assert s.shape == (len(motor), env.sensory_dim) and s.dtype == np.float64
     assert np.isfinite(s).all() and (np.abs(s) <= env.layout.bound).all()
     assert env.execute(motor[0]).shape == (env.sensory_dim,)
-    assert moved(env, s).any()   # (the batch uses a tool: the tool path is covered)
+    assert moved(env, s).any()  # (the batch uses a tool: the tool path is covered)
     t = env.trajectory(motor[-1])
     dim = env.scene.dim
     assert t.joints.shape == (50, joints) and t.gripper.shape == (50,)
@@ -75,9 +75,10 @@ def test_same_seed_same_results(name, motor):
     np.testing.assert_array_equal(a, make_env(name, seed=4, noise=0.1).execute_many(motor))
     b = make_env(name, seed=5, noise=0.1).execute_many(motor)
     env = make_env(name)
-    animals = np.concatenate([np.arange(env.sensory_dim)[env.layout.slice(animal.name)]
-                              for animal in env.scene.animals])
-    assert not np.array_equal(a[:, animals], b[:, animals])   # (the animals walk apart)
+    animals = np.concatenate(
+        [np.arange(env.sensory_dim)[env.layout.slice(animal.name)] for animal in env.scene.animals]
+    )
+    assert not np.array_equal(a[:, animals], b[:, animals])  # (the animals walk apart)
 
 
 def test_execute_many_is_a_loop_of_execute(name, motor):
@@ -92,8 +93,7 @@ def test_execute_many_is_a_loop_of_execute(name, motor):
         batch = make_env(name, seed=2, noise=0.1).execute_many(motor)
         single, traj = make_env(name, seed=2, noise=0.1), make_env(name, seed=2, noise=0.1)
         np.testing.assert_array_equal(batch, np.array([single.execute(m) for m in motor]))
-        np.testing.assert_array_equal(batch, np.array([traj.trajectory(m).sensory
-                                                       for m in motor]))
+        np.testing.assert_array_equal(batch, np.array([traj.trajectory(m).sensory for m in motor]))
 
 
 def test_reset_rng_restarts_the_stream(name, motor):
@@ -103,11 +103,11 @@ def test_reset_rng_restarts_the_stream(name, motor):
     expected = make_env(name, seed=7, noise=0.1).execute_many(motor)
     np.testing.assert_array_equal(env.execute_many(motor), expected)
     generator = np.random.default_rng(7)
-    env.reset_rng(generator)   # a Generator is used as is
+    env.reset_rng(generator)  # a Generator is used as is
     assert env.rng is generator
     np.testing.assert_array_equal(env.execute_many(motor), expected)
     with pytest.raises(AttributeError):
-        env.rng = np.random.default_rng(7)   # read-only: reseed with reset_rng
+        env.rng = np.random.default_rng(7)  # read-only: reseed with reset_rng
 
 
 def one_line_value_error(call, match: str) -> None:
@@ -125,13 +125,14 @@ def test_bad_input_is_one_line(name):
     one_line_value_error(lambda: env.execute_many(np.zeros(n)), "shape")
     one_line_value_error(lambda: env.execute_many(np.full((2, n), np.inf)), "non-finite")
     one_line_value_error(lambda: env.trajectory(np.zeros((2, n))), "shape")
-    assert env.rng.bit_generator.state == state   # (refused before anything ran)
+    assert env.rng.bit_generator.state == state  # (refused before anything ran)
     one_line_value_error(lambda: make_env(name, noise=-0.1), "noise")
     one_line_value_error(lambda: make_env(name, dmp="Z"), "Z")
     for dim, scene in ((2, "tool_arm_2d"), (3, "tool_arm_3d")):
         if dim not in BACKENDS[name].space_dims:
-            one_line_value_error(lambda scene=scene: make_env(name, scene=scene),
-                                 f"simulates .* is {dim}-D")
+            one_line_value_error(
+                lambda scene=scene: make_env(name, scene=scene), f"simulates .* is {dim}-D"
+            )
     if BACKENDS[name].environment is MujocoEnv:
         one_line_value_error(lambda: make_env(name, timestep=0.0), "timestep")
         one_line_value_error(lambda: make_env(name, timestep_ms=2), "unknown physics setting")
@@ -142,8 +143,9 @@ def test_unknown_backend_and_clipped_commands(name, motor):
         make_env("gazebo")
     env = make_env(name, seed=0)
     m = np.random.default_rng(1).uniform(-3, 3, env.motor_dim)
-    np.testing.assert_array_equal(make_env(name, seed=0).execute(m),
-                                  make_env(name, seed=0).execute(np.clip(m, -1, 1)))
+    np.testing.assert_array_equal(
+        make_env(name, seed=0).execute(m), make_env(name, seed=0).execute(np.clip(m, -1, 1))
+    )
 
 
 def can_render() -> bool:
@@ -167,8 +169,7 @@ def test_frames_of_a_movement(name, motor, tmp_path):
     env = make_env(name, seed=3)
     state = env.rng.bit_generator.state
     one_line_value_error(lambda: env.render_video(m, tmp_path / "movie.avi"), "must end")
-    one_line_value_error(lambda: env.render_video(m, tmp_path / "odd.mp4", size=(33, 24)),
-                         "even")
+    one_line_value_error(lambda: env.render_video(m, tmp_path / "odd.mp4", size=(33, 24)), "even")
     one_line_value_error(lambda: env.render_png(m, tmp_path / "x.jpg"), ".png")
     one_line_value_error(lambda: env.render_png(m, tmp_path / "x.png", step=50), "step")
     assert env.rng.bit_generator.state == state and not list(tmp_path.glob("*.avi"))
@@ -183,13 +184,14 @@ def test_config_record_round_trip(name):
     config = env.config()
     assert json.loads(json.dumps(config)) == config
     assert upgrade_config(config) == config
-    rebuilt = make_env(config["env"], noise=config["noise"], dmp=config["dmp"],
-                       scene=config["scene"])
+    rebuilt = make_env(
+        config["env"], noise=config["noise"], dmp=config["dmp"], scene=config["scene"]
+    )
     assert rebuilt.config() == config
     assert config_conflicts({"env": config}, {"env": rebuilt.config()}) == []
     old = {k: v for k, v in config.items() if k != "semantics"}
     if config["semantics"] > 1:
-        old["physics_version"] = config["semantics"]   # (how main's code recorded it)
+        old["physics_version"] = config["semantics"]  # (how main's code recorded it)
     assert upgrade_config(old) == config
     assert config_conflicts({"env": old}, {"env": config}) == []
 
@@ -198,7 +200,7 @@ def test_pickled_world_gives_the_same_results(name, motor):
     """Worker processes get pickled environments."""
     env = make_env(name, seed=6, noise=0.1)
     if can_render():
-        env.render_frames(motor[0], size=(16, 16))   # (its GL context is not part of it)
+        env.render_frames(motor[0], size=(16, 16))  # (its GL context is not part of it)
     copy = pickle.loads(pickle.dumps(env))
     assert copy.backend == env.backend
     np.testing.assert_array_equal(copy.execute_many(motor), env.execute_many(motor))

@@ -10,8 +10,20 @@ from macob import make_env
 from macob.envs.control import ToolUse, load
 
 # grasps stick 1, releases it and grasps it again (variant G)
-MOTOR = [0.391272, 0.568385, 0.03312, -0.008692, -0.039015, 0.167355, 0.214293, 0.680982,
-         -0.02723, -0.777544, -0.200845, -0.639103]
+MOTOR = [
+    0.391272,
+    0.568385,
+    0.03312,
+    -0.008692,
+    -0.039015,
+    0.167355,
+    0.214293,
+    0.680982,
+    -0.02723,
+    -0.777544,
+    -0.200845,
+    -0.639103,
+]
 
 
 def test_specs_and_reset():
@@ -48,7 +60,7 @@ def test_short_episode_matches_the_mujoco_env():
         np.testing.assert_allclose(track, expected.positions[name], atol=1e-9)
     np.testing.assert_array_equal([o["gripper"][0] for o in observations], expected.gripper)
     np.testing.assert_allclose([o["joints"] for o in observations], expected.joints, atol=1e-9)
-    assert env.step(targets[0]).step_type == dm_env.StepType.FIRST   # auto reset
+    assert env.step(targets[0]).step_type == dm_env.StepType.FIRST  # auto reset
 
 
 def test_animals_walk_and_rewards():
@@ -99,8 +111,20 @@ def test_spatial_scene_episode_matches_the_mujoco_3d_env():
 # --- goal tasks ------------------------------------------------------------------------------
 
 # catches magnetic1 with stick 1 and leaves it at CAUGHT (variant G, the reference env's value)
-CATCH = [0.363538, -0.027745, -0.519518, -0.603115, -0.226084, -0.637467, 0.872314, -0.9599,
-         0.05893, 0.849147, 0.122423, -0.627551]
+CATCH = [
+    0.363538,
+    -0.027745,
+    -0.519518,
+    -0.603115,
+    -0.226084,
+    -0.637467,
+    0.872314,
+    -0.9599,
+    0.05893,
+    0.849147,
+    0.122423,
+    -0.627551,
+]
 CAUGHT = [-1.04109582, 0.53914184]
 
 

@@ -10,11 +10,31 @@ from macob.envs.mujoco import MujocoEnv, PhysicsSettings, SimulationError
 from macob.envs.probe import moved, tool_commands
 
 ANIMALS = ("cat", "dog")
-TOOLS = ("stick1", "stick2", "magnetic1", "magnetic2", "magnetic3", "hookloop1", "hookloop2",
-         "hookloop3")  # the columns of `moved`
+TOOLS = (
+    "stick1",
+    "stick2",
+    "magnetic1",
+    "magnetic2",
+    "magnetic3",
+    "hookloop1",
+    "hookloop2",
+    "hookloop3",
+)  # the columns of `moved`
 # grasps stick 1 at step 2, releases it at step 26 and grasps it again at step 29 (variant G)
-REGRASP = [0.391272, 0.568385, 0.03312, -0.008692, -0.039015, 0.167355, 0.214293, 0.680982,
-           -0.02723, -0.777544, -0.200845, -0.639103]
+REGRASP = [
+    0.391272,
+    0.568385,
+    0.03312,
+    -0.008692,
+    -0.039015,
+    0.167355,
+    0.214293,
+    0.680982,
+    -0.02723,
+    -0.777544,
+    -0.200845,
+    -0.639103,
+]
 
 
 def keep(layout, drop=ANIMALS):
@@ -49,8 +69,14 @@ def test_make_env_and_record(env):
     assert isinstance(env, MujocoEnv) and env.simulation.tools_touch is False
     assert env.layout == make_env("reference").layout
     config = env.config()
-    assert set(config["physics"]) == {"timestep", "substeps", "servo_kp", "servo_kv", "solref",
-                                      "solimp"}
+    assert set(config["physics"]) == {
+        "timestep",
+        "substeps",
+        "servo_kp",
+        "servo_kv",
+        "solref",
+        "solimp",
+    }
     assert config["physics"]["solref"] == [0.002 / 40, 1.0]
 
 
@@ -65,8 +91,9 @@ def test_physics_settings_validated():
     assert env.model.opt.timestep == 0.001
     assert env.config()["physics"]["servo_kp"] == [5e7] * 3
     assert env.steps_per_movement == 400
-    same = make_env("mujoco", physics=PhysicsSettings(timestep=0.001, substeps=8,
-                                                      servo_kp=5e7, servo_kv=1.5e4))
+    same = make_env(
+        "mujoco", physics=PhysicsSettings(timestep=0.001, substeps=8, servo_kp=5e7, servo_kv=1.5e4)
+    )
     assert same.config() == env.config()
     with pytest.raises(ValueError, match="not both"):
         make_env("mujoco", physics=PhysicsSettings(), timestep=0.001)
@@ -78,14 +105,14 @@ def test_rest_pose_equals_reference(env):
     mask = keep(env.layout)
     np.testing.assert_allclose(s[mask], expected[mask], atol=1e-12, rtol=0)
     tools = keep(env.layout, drop=ANIMALS + ("hand",))
-    assert np.array_equal(s[tools], expected[tools])   # the rest constants, bit for bit
+    assert np.array_equal(s[tools], expected[tools])  # the rest constants, bit for bit
 
 
 def test_golden_cases(golden):
     motor, expected = golden
     env = make_env("mujoco", dmp="B", seed=0)
     s = env.execute_many(motor)
-    assert (moved(env, s) == moved(env, expected, atol=1e-6)).all()   # 6 decimals
+    assert (moved(env, s) == moved(env, expected, atol=1e-6)).all()  # 6 decimals
     errors = np.abs(s - expected)[:, keep(env.layout)].max(axis=1)
     # no worse than the backend's first figures (median 6.8e-8, max 2.1e-7); now ~1e-8, 5e-8
     assert np.median(errors) <= 6.8e-8 and errors.max() <= 2.1e-7, errors
@@ -105,7 +132,7 @@ def test_grasp_release_regrasp_follows_reference():
     ref = make_env("reference", seed=0).trajectory(REGRASP)
     sim = make_env("mujoco", seed=0).trajectory(REGRASP)
     held = np.abs(ref.handles["stick1"] - ref.positions["hand"]).max(axis=1) < 1e-12
-    assert "".join("H" if h else "." for h in held).strip(".").count("...") == 1   # regrasp
+    assert "".join("H" if h else "." for h in held).strip(".").count("...") == 1  # regrasp
     for name in ("hand", "stick1", "stick2", "magnetic1", "hookloop1"):
         np.testing.assert_allclose(sim.positions[name], ref.positions[name], atol=1e-5)
     np.testing.assert_allclose(sim.handles["stick1"], ref.handles["stick1"], atol=1e-5)
@@ -123,8 +150,9 @@ def test_caught_object_follows_the_stick_end(noise):
             moved = (traj.positions[obj] != traj.positions[obj][0]).any(axis=1)
             if moved.any():
                 first = np.argmax(moved)
-                np.testing.assert_allclose(traj.positions[obj][first:],
-                                           traj.positions[stick][first:], atol=1e-6)
+                np.testing.assert_allclose(
+                    traj.positions[obj][first:], traj.positions[stick][first:], atol=1e-6
+                )
 
 
 def test_unmoved_items_are_bit_identical():
@@ -144,7 +172,7 @@ def test_animals_random_walk():
     env = make_env("mujoco", seed=0)
     s = env.execute_many(np.zeros((300, 12)))
     cat = s[:, env.layout.slice("cat")]
-    first = cat[:, [0, 3]] - [-0.1, 1.1]           # x and y after 16 steps of std 0.01
+    first = cat[:, [0, 3]] - [-0.1, 1.1]  # x and y after 16 steps of std 0.01
     np.testing.assert_allclose(first.std(axis=0), 0.04, rtol=0.15)
     assert not np.array_equal(s[0], s[1])
 
@@ -154,14 +182,15 @@ def test_stick_noise():
     clean = make_env("mujoco", seed=0).trajectory(REGRASP)
     noisy = env.trajectory(REGRASP)
     held = np.abs(clean.handles["stick1"] - clean.positions["hand"]).max(axis=1) < 1e-9
-    np.testing.assert_allclose(noisy.handles["stick1"][held], noisy.positions["hand"][held],
-                               atol=1e-6)   # the handle still follows the hand...
+    np.testing.assert_allclose(
+        noisy.handles["stick1"][held], noisy.positions["hand"][held], atol=1e-6
+    )  # the handle still follows the hand...
     length = np.linalg.norm(noisy.positions["stick1"] - noisy.handles["stick1"], axis=1)
     np.testing.assert_allclose(length, 0.5, atol=1e-6)
     angle = np.arctan2(*(noisy.positions["stick1"] - noisy.handles["stick1"])[held].T[::-1])
     clean_angle = np.arctan2(*(clean.positions["stick1"] - clean.handles["stick1"])[held].T[::-1])
     deviation = np.angle(np.exp(1j * (angle - clean_angle))) / np.pi
-    assert 0.05 < deviation.std() < 0.2          # ...at a fresh angle every held step
+    assert 0.05 < deviation.std() < 0.2  # ...at a fresh angle every held step
     assert len(np.unique(deviation.round(9))) == held.sum()
 
 
@@ -189,7 +218,7 @@ def test_blow_up_raises(monkeypatch):
     with pytest.raises(SimulationError, match="blew up.*Motor command"):
         env.trajectory(np.array(REGRASP))
     monkeypatch.undo()
-    assert np.isfinite(env.execute(np.full(12, 0.2))).all()   # the next movement is clean
+    assert np.isfinite(env.execute(np.full(12, 0.2))).all()  # the next movement is clean
 
 
 def test_simulated_models():
@@ -209,7 +238,7 @@ def test_simulated_models():
         assert model.nu == 3 and not model.jnt_limited.any()
         assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_DISCRETE
     assert env.model.body("finger_left").mass[0] == 0.0
-    assert env.model.nv == env.simulation.tool_model.nv + 8   # 4 unmovable objects x 2 slides
+    assert env.model.nv == env.simulation.tool_model.nv + 8  # 4 unmovable objects x 2 slides
 
 
 def test_arm_prefix_hands_over_to_the_tool_model(monkeypatch):
@@ -219,7 +248,7 @@ def test_arm_prefix_hands_over_to_the_tool_model(monkeypatch):
     env = make_env("mujoco", seed=1, noise=0.1)
     whole = make_env("mujoco", seed=1, noise=0.1)
     monkeypatch.setattr(whole.simulation, "arm_first", False)
-    for m in motor:   # every step: a state handed over without its velocities is off by ~1e-14
+    for m in motor:  # every step: a state handed over without its velocities is off by ~1e-14
         a, b = env.trajectory(m), whole.trajectory(m)
         np.testing.assert_allclose(a.joints, b.joints, atol=2e-15, rtol=0)
         for name in ("hand", "stick1", "stick2", "magnetic1", "hookloop1"):

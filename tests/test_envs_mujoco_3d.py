@@ -15,12 +15,50 @@ from macob.layout import layout_of
 # found by random babbling (np.random.default_rng(1).uniform(-1, 1, (4000, 15)), rounded to 6
 # decimals, commands 318 and 1630): each grasps one stick and catches its reachable object; the
 # first slides the hand along the table to the handle, the second never touches the table
-MAGNETIC = [-0.982547, -0.260821, -0.667383, 0.00531, 0.884796, -0.044833, -0.193006, 0.817424,
-            0.128505, 0.111478, -0.480593, 0.73248, 0.991989, -0.843392, -0.324503]
-HOOKLOOP = [-0.958473, -0.805933, 0.238934, 0.940219, 0.371996, 0.946907, -0.910833, -0.176819,
-            0.812735, 0.524237, -0.614187, -0.65942, 0.07806, -0.225364, -0.624514]
-TOOLS = ("stick1", "stick2", "magnetic1", "magnetic2", "magnetic3", "hookloop1", "hookloop2",
-         "hookloop3")
+MAGNETIC = [
+    -0.982547,
+    -0.260821,
+    -0.667383,
+    0.00531,
+    0.884796,
+    -0.044833,
+    -0.193006,
+    0.817424,
+    0.128505,
+    0.111478,
+    -0.480593,
+    0.73248,
+    0.991989,
+    -0.843392,
+    -0.324503,
+]
+HOOKLOOP = [
+    -0.958473,
+    -0.805933,
+    0.238934,
+    0.940219,
+    0.371996,
+    0.946907,
+    -0.910833,
+    -0.176819,
+    0.812735,
+    0.524237,
+    -0.614187,
+    -0.65942,
+    0.07806,
+    -0.225364,
+    -0.624514,
+]
+TOOLS = (
+    "stick1",
+    "stick2",
+    "magnetic1",
+    "magnetic2",
+    "magnetic3",
+    "hookloop1",
+    "hookloop2",
+    "hookloop3",
+)
 ANIMALS = ("cat", "dog")
 
 
@@ -40,8 +78,9 @@ def forward(joints):
     then 3 pitches about -y (the model's documented convention), segments 0.5, 0.3, 0.2."""
     yaw = np.pi * joints[:, :1]
     pitch = np.pi * np.cumsum(joints[:, 1:], axis=1)
-    direction = np.stack([-np.sin(pitch) * np.cos(yaw), -np.sin(pitch) * np.sin(yaw),
-                          np.cos(pitch)], axis=-1)
+    direction = np.stack(
+        [-np.sin(pitch) * np.cos(yaw), -np.sin(pitch) * np.sin(yaw), np.cos(pitch)], axis=-1
+    )
     return (direction * np.array([0.5, 0.3, 0.2])[:, None]).sum(axis=1), direction[:, -1]
 
 
@@ -66,7 +105,7 @@ def kinematic(scene, m):
         handle, end, held = stick.handle, stick.end, False
         track = np.empty((50, 3))
         for t in range(50):
-            near = ((hand[t] - handle) ** 2).sum() < stick.tolerance ** 2
+            near = ((hand[t] - handle) ** 2).sum() < stick.tolerance**2
             if held and change[t] != 0:
                 held = False
             elif held or (change[t] == 1 and near):
@@ -78,9 +117,9 @@ def kinematic(scene, m):
         track = np.tile(item.position, (50, 1))
         if item.tolerance > 0:
             end = tracks[scene.stick_of_kind(item.kind).name]
-            caught = ((end - item.position) ** 2).sum(axis=1) < item.tolerance ** 2
+            caught = ((end - item.position) ** 2).sum(axis=1) < item.tolerance**2
             if caught.any():
-                track[np.argmax(caught):] = end[np.argmax(caught):]
+                track[np.argmax(caught) :] = end[np.argmax(caught) :]
         tracks[item.name] = track
     return tracks
 
@@ -109,8 +148,9 @@ def test_rest_pose(env):
             assert np.array_equal(s[env.layout.slice(item.name)], np.repeat(item.position, 3))
 
 
-@pytest.mark.parametrize("motor, stick, obj", [(MAGNETIC, "stick1", "magnetic1"),
-                                               (HOOKLOOP, "stick2", "hookloop1")])
+@pytest.mark.parametrize(
+    "motor, stick, obj", [(MAGNETIC, "stick1", "magnetic1"), (HOOKLOOP, "stick2", "hookloop1")]
+)
 def test_scripted_command_grasps_the_stick_and_catches_its_object(env, motor, stick, obj):
     traj = env.trajectory(motor)
     hand = traj.positions["hand"]
@@ -126,8 +166,9 @@ def test_scripted_command_grasps_the_stick_and_catches_its_object(env, motor, st
     caught = (traj.positions[obj] != rest).any(axis=1)
     assert caught[-1] and np.abs(traj.positions[obj][-1] - rest).max() > 0.1
     first = np.argmax(caught)
-    np.testing.assert_allclose(traj.positions[obj][first:], traj.positions[stick][first:],
-                               atol=2e-4)   # (an arm pressed on the table strains the connect)
+    np.testing.assert_allclose(
+        traj.positions[obj][first:], traj.positions[stick][first:], atol=2e-4
+    )  # (an arm pressed on the table strains the connect)
     # only this stick and this object moved, bit for bit
     s = env.execute(motor)
     assert list(moved(env, s[None])[0]) == [n in (stick, obj) for n in TOOLS]
@@ -135,7 +176,7 @@ def test_scripted_command_grasps_the_stick_and_catches_its_object(env, motor, st
     # speed-limited steps near it end at their targets to 1e-8 rad)
     expected = kinematic(env.scene, motor)
     agrees = all(np.abs(traj.positions[n] - expected[n]).max() < 1e-4 for n in ("hand", stick, obj))
-    assert agrees == (stick == "stick2")   # (the magnetic command slides along the table)
+    assert agrees == (stick == "stick2")  # (the magnetic command slides along the table)
 
 
 def test_random_babbling_rates_and_agreement(env, babbling):
@@ -148,11 +189,11 @@ def test_random_babbling_rates_and_agreement(env, babbling):
     rates = dict(zip(TOOLS, events.mean(axis=0), strict=True))
     assert 0.01 <= rates["stick1"] <= 0.04 and 0.01 <= rates["stick2"] <= 0.04, rates
     assert 0.003 <= rates["magnetic1"] + rates["hookloop1"] <= 0.02, rates
-    assert not events[:, [3, 4, 6, 7]].any()          # tolerance 0: never moved
+    assert not events[:, [3, 4, 6, 7]].any()  # tolerance 0: never moved
     statics = [n for n in env.layout.names if n.startswith("static")]
     assert not moved(env, s, statics).any()
     clear = np.flatnonzero([clear_of_the_table(m) for m in motor])
-    assert len(clear) >= 50   # (most random commands bring the arm down to the table)
+    assert len(clear) >= 50  # (most random commands bring the arm down to the table)
     steps = list(env.scene.sample_steps)
     for i in clear:
         expected = kinematic(env.scene, motor[i])
@@ -179,19 +220,20 @@ def test_stick_noise_turns_about_the_last_pitch_axis():
     noisy = make_env("mujoco-3d", seed=0, noise=0.1).trajectory(MAGNETIC)
     held = np.abs(clean.handles["stick1"] - clean.positions["hand"]).max(axis=1) < 1e-6
     assert held.sum() >= 8
-    np.testing.assert_allclose(noisy.handles["stick1"][held], noisy.positions["hand"][held],
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        noisy.handles["stick1"][held], noisy.positions["hand"][held], atol=1e-6
+    )
     along = noisy.positions["stick1"] - noisy.handles["stick1"]
     np.testing.assert_allclose(np.linalg.norm(along, axis=1), 0.5, atol=1e-6)
     _, segment = forward(noisy.joints)
     yaw = np.pi * noisy.joints[:, 0]
-    axis = np.stack([np.sin(yaw), -np.cos(yaw), np.zeros_like(yaw)], axis=1)   # pitch axis
+    axis = np.stack([np.sin(yaw), -np.cos(yaw), np.zeros_like(yaw)], axis=1)  # pitch axis
     direction = along[held] / 0.5
-    np.testing.assert_allclose((direction * axis[held]).sum(axis=1), 0, atol=1e-6)   # in plane
+    np.testing.assert_allclose((direction * axis[held]).sum(axis=1), 0, atol=1e-6)  # in plane
     sine = (np.cross(segment[held], direction) * axis[held]).sum(axis=1)
     deviation = np.arctan2(sine, (segment[held] * direction).sum(axis=1)) / np.pi
     assert 0.05 < deviation.std() < 0.2
-    assert len(np.unique(deviation.round(9))) == held.sum()   # fresh at every held step
+    assert len(np.unique(deviation.round(9))) == held.sum()  # fresh at every held step
 
 
 def test_animals_walk_on_the_table():
@@ -199,7 +241,7 @@ def test_animals_walk_on_the_table():
     s = env.execute_many(np.zeros((300, 15)))
     cat = s[:, env.layout.slice("cat")].reshape(-1, 3, 3)
     np.testing.assert_allclose((cat[:, :2, 0] - [-0.25, 0.95]).std(axis=0), 0.04, rtol=0.15)
-    assert (cat[:, 2] == 0.0).all()                     # z stays on the table top
+    assert (cat[:, 2] == 0.0).all()  # z stays on the table top
 
 
 @pytest.mark.parametrize("arch", list(ARCHITECTURES))
@@ -212,8 +254,9 @@ def test_explore_every_architecture(arch, tmp_path):
     explorer = Explorer(arch, layout, 15, np.random.default_rng(0))
     if arch.startswith("M-"):
         assert trial.module_names == list(layout.names)
-        assert [(m.name, m.high.size) for m in explorer.modules] == \
-            [("hand", 12)] + [(n, 9) for n in layout.names[1:]]
+        assert [(m.name, m.high.size) for m in explorer.modules] == [("hand", 12)] + [
+            (n, 9) for n in layout.names[1:]
+        ]
     else:
         assert trial.module_names == ["flat"] and explorer.modules[0].high.size == 138
     for name in ("magnetic1", "hookloop1"):
@@ -243,7 +286,7 @@ def test_render_a_3d_movement(env, tmp_path):
         row = int(size[1] / 2 - focal * local[1] / -local[2])
         return start[row, column]
 
-    env.world.reset()   # (camera poses are in data after kinematics)
+    env.world.reset()  # (camera poses are in data after kinematics)
     for name in ("magnetic2", "magnetic3"):
         r, g, b = colour(env.model.body(name).pos)
         assert b > r + 60 and b > g + 30, (name, r, g, b)

@@ -7,13 +7,21 @@ from macob.envs.probe import moved, tool_commands, tool_items
 
 CONSTANT = ["cat", "dog", "magnetic2", "magnetic3", "hookloop2", "hookloop3"]
 M = np.array([0.5, -0.3, 0.2, 0.1, -0.7, 0.9, 0.0, -0.2, 0.3, -0.4, 0.8, -0.1])
-REST = {"hand": [0, 0, 0, 1, 1, 1, 1, 1, 1],
-        "stick1": [-1.103553] * 3 + [0.603553] * 3, "stick2": [1.103553] * 3 + [0.603553] * 3,
-        "magnetic1": [-0.3] * 3 + [1.1] * 3, "magnetic2": [-0.5] * 3 + [1.5] * 3,
-        "magnetic3": [-0.3] * 3 + [1.5] * 3, "hookloop1": [0.3] * 3 + [1.1] * 3,
-        "hookloop2": [0.3] * 3 + [1.5] * 3, "hookloop3": [0.5] * 3 + [1.5] * 3,
-        "static1": [-0.7] * 3 + [1.1] * 3, "static2": [-0.5] * 3 + [1.1] * 3,
-        "static3": [0.5] * 3 + [1.1] * 3, "static4": [0.7] * 3 + [1.1] * 3}
+REST = {
+    "hand": [0, 0, 0, 1, 1, 1, 1, 1, 1],
+    "stick1": [-1.103553] * 3 + [0.603553] * 3,
+    "stick2": [1.103553] * 3 + [0.603553] * 3,
+    "magnetic1": [-0.3] * 3 + [1.1] * 3,
+    "magnetic2": [-0.5] * 3 + [1.5] * 3,
+    "magnetic3": [-0.3] * 3 + [1.5] * 3,
+    "hookloop1": [0.3] * 3 + [1.1] * 3,
+    "hookloop2": [0.3] * 3 + [1.5] * 3,
+    "hookloop3": [0.5] * 3 + [1.5] * 3,
+    "static1": [-0.7] * 3 + [1.1] * 3,
+    "static2": [-0.5] * 3 + [1.1] * 3,
+    "static3": [0.5] * 3 + [1.1] * 3,
+    "static4": [0.7] * 3 + [1.1] * 3,
+}
 
 
 def mask(layout, names):
@@ -41,8 +49,9 @@ def test_golden_cases(golden):
     motor, expected = golden
     env = make_env("reference", dmp="B")
     keep = mask(env.layout, CONSTANT)
-    np.testing.assert_allclose(env.execute_many(motor)[:, keep], expected[:, keep], atol=1e-9,
-                               rtol=0)
+    np.testing.assert_allclose(
+        env.execute_many(motor)[:, keep], expected[:, keep], atol=1e-9, rtol=0
+    )
     for m, s in zip(motor, expected, strict=True):
         np.testing.assert_allclose(env.execute(m)[keep], s[keep], atol=1e-9, rtol=0)
 
@@ -63,40 +72,79 @@ def test_spec_hand_vectors():
         np.testing.assert_allclose(s[:9], hand, atol=1e-6)
         for name in REST:
             if name != "hand":
-                np.testing.assert_allclose(s[make_env().layout.slice(name)], REST[name],
-                                           atol=1e-6)
+                np.testing.assert_allclose(s[make_env().layout.slice(name)], REST[name], atol=1e-6)
 
 
 def test_spec_magnetic_move_variant_a():
-    m = [0.523076, -0.761429, 0.949626, -0.054701, 0.158783, -0.828944, 0.495456, -0.826074,
-         0.766470, -0.694239, 0.407006, 0.346483]
+    m = [
+        0.523076,
+        -0.761429,
+        0.949626,
+        -0.054701,
+        0.158783,
+        -0.828944,
+        0.495456,
+        -0.826074,
+        0.766470,
+        -0.694239,
+        0.407006,
+        0.346483,
+    ]
     s = make_env("reference", dmp="A").execute(m)
-    np.testing.assert_allclose(s[:9], [0.267459, -0.200243, -0.321725, -0.140663, 0.618402,
-                                       0.467025, 1, -1, 1], atol=2e-6)
+    np.testing.assert_allclose(
+        s[:9], [0.267459, -0.200243, -0.321725, -0.140663, 0.618402, 0.467025, 1, -1, 1], atol=2e-6
+    )
     stick1 = [-1.103553, 0.158511, 0.001884, 0.603553, 0.966677, 0.948817]
     np.testing.assert_allclose(s[9:15], stick1, atol=2e-6)
     # The object stays at the dropped stick's end after the release (gripper open at sample 3).
-    np.testing.assert_allclose(s[21:27], [-0.3, 0.158511, 0.001884, 1.1, 0.966677, 0.948817],
-                               atol=2e-6)
+    np.testing.assert_allclose(
+        s[21:27], [-0.3, 0.158511, 0.001884, 1.1, 0.966677, 0.948817], atol=2e-6
+    )
     np.testing.assert_allclose(s[15:21], REST["stick2"], atol=1e-6)
     np.testing.assert_allclose(s[39:45], REST["hookloop1"], atol=1e-6)
 
 
 def test_spec_hookloop_move_variant_a():
-    m = [-0.783467, -0.573403, -0.416224, 0.911610, 0.217044, -0.740103, 0.938901, 0.288798,
-         0.177666, 0.076655, -0.045351, -0.695373]
+    m = [
+        -0.783467,
+        -0.573403,
+        -0.416224,
+        0.911610,
+        0.217044,
+        -0.740103,
+        0.938901,
+        0.288798,
+        0.177666,
+        0.076655,
+        -0.045351,
+        -0.695373,
+    ]
     s = make_env("reference", dmp="A").execute(m)
-    np.testing.assert_allclose(s[15:21], [1.103553, 0.909967, -0.023849, 0.603553, 0.748349,
-                                          1.341624], atol=2e-6)
+    np.testing.assert_allclose(
+        s[15:21], [1.103553, 0.909967, -0.023849, 0.603553, 0.748349, 1.341624], atol=2e-6
+    )
     np.testing.assert_allclose(s[39:45], [0.3, 0.3, -0.023849, 1.1, 1.1, 1.341624], atol=2e-6)
 
 
 def test_spec_magnetic_move_variant_g(env):
-    m = [0.524802, -0.275876, 0.053444, -0.664534, -0.016778, -0.031980, 0.483954, -0.362437,
-         -0.318826, -0.422209, 0.335514, -0.794189]
+    m = [
+        0.524802,
+        -0.275876,
+        0.053444,
+        -0.664534,
+        -0.016778,
+        -0.031980,
+        0.483954,
+        -0.362437,
+        -0.318826,
+        -0.422209,
+        0.335514,
+        -0.794189,
+    ]
     s = env.execute(m)
-    np.testing.assert_allclose(s[9:15], [-1.103553, -0.149761, 0.631047, 0.603553, -0.624349,
-                                         -0.801472], atol=2e-6)
+    np.testing.assert_allclose(
+        s[9:15], [-1.103553, -0.149761, 0.631047, 0.603553, -0.624349, -0.801472], atol=2e-6
+    )
     np.testing.assert_array_equal(s[[22, 23, 25, 26]], s[[10, 11, 13, 14]])
 
 
@@ -125,8 +173,16 @@ def test_kinds_and_unreachable_objects(env):
     assert moved("magnetic1").any() and moved("hookloop1").any()
     assert not (moved("magnetic1") & ~moved("stick1")).any()
     assert not (moved("hookloop1") & ~moved("stick2")).any()
-    for name in ["magnetic2", "magnetic3", "hookloop2", "hookloop3",
-                 "static1", "static2", "static3", "static4"]:
+    for name in [
+        "magnetic2",
+        "magnetic3",
+        "hookloop2",
+        "hookloop3",
+        "static1",
+        "static2",
+        "static3",
+        "static4",
+    ]:
         assert not moved(name).any(), name
     # An object reached by the magnetic stick alone never moves a hook-and-loop object.
     only_magnetic = moved("stick1") & ~moved("stick2")
@@ -144,7 +200,7 @@ def test_grasp_release_regrasp_rules(env):
     angle[11] = 0.4
     state = np.ones(steps)
     state[5:12] = -1  # closes at 5 (grasp), opens at 12 (release)
-    state[20:] = -1   # closes at 20 near the new handle (regrasp)
+    state[20:] = -1  # closes at 20 near the new handle (regrasp)
     previous = np.r_[0.0, state[:-1]]
     change = (previous - state) / 2
     handle, stick_angle = env._stick_track(stick, hand, angle, change)
@@ -188,8 +244,21 @@ def test_noise_changes_only_stick_and_object_dims():
     noisy = make_env("reference", noise=0.1, seed=5)
     a, b = quiet.execute_many(motor), noisy.execute_many(motor)
     lay = quiet.layout
-    fixed = mask(lay, ["stick1", "stick2", "magnetic1", "magnetic2", "magnetic3",
-                       "hookloop1", "hookloop2", "hookloop3", "cat", "dog"])
+    fixed = mask(
+        lay,
+        [
+            "stick1",
+            "stick2",
+            "magnetic1",
+            "magnetic2",
+            "magnetic3",
+            "hookloop1",
+            "hookloop2",
+            "hookloop3",
+            "cat",
+            "dog",
+        ],
+    )
     np.testing.assert_array_equal(a[:, fixed], b[:, fixed])
     assert (a[:, 9:21] != b[:, 9:21]).any(axis=1).mean() > 0.9
 
@@ -225,8 +294,16 @@ def test_probe_finds_tool_commands_and_what_they_moved():
     random, tool = tool_commands(n_random=5, n_tool=9, seed=3)
     assert random.shape == (5, 12) and tool.shape == (9, 12)
     env = make_env("reference", seed=0)
-    assert tool_items(env) == ("stick1", "stick2", "magnetic1", "magnetic2", "magnetic3",
-                               "hookloop1", "hookloop2", "hookloop3")
+    assert tool_items(env) == (
+        "stick1",
+        "stick2",
+        "magnetic1",
+        "magnetic2",
+        "magnetic3",
+        "hookloop1",
+        "hookloop2",
+        "hookloop3",
+    )
     events = moved(env, env.execute_many(tool))
     assert events.shape == (9, 8) and events.any(axis=1).all()  # every one moves something
     assert events[:, 2:].any(axis=1).sum() == 3  # a third catch an object (through a stick)

@@ -10,10 +10,22 @@ from macob.envs import render
 from macob.envs.render import RenderError
 
 SIZE = (160, 160)
-ARM_RGB = (255, 36, 30)   # the links' red as rendered (rgba 0.8 0.12 0.1 under the scene's light)
+ARM_RGB = (255, 36, 30)  # the links' red as rendered (rgba 0.8 0.12 0.1 under the scene's light)
 # grasps stick 1, releases it and grasps it again (variant G): the arm sweeps the frame
-MOTOR = [0.391272, 0.568385, 0.03312, -0.008692, -0.039015, 0.167355, 0.214293, 0.680982,
-         -0.02723, -0.777544, -0.200845, -0.639103]
+MOTOR = [
+    0.391272,
+    0.568385,
+    0.03312,
+    -0.008692,
+    -0.039015,
+    0.167355,
+    0.214293,
+    0.680982,
+    -0.02723,
+    -0.777544,
+    -0.200845,
+    -0.639103,
+]
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +60,7 @@ def pixel(model, x, y, size=SIZE):
 def test_frames_shape_and_motion(frames):
     assert frames.shape == (50,) + SIZE[::-1] + (3,) and frames.dtype == np.uint8
     changed = [not np.array_equal(a, b) for a, b in zip(frames[:-1], frames[1:], strict=True)]
-    assert sum(changed) >= 40                    # frames differ over time
+    assert sum(changed) >= 40  # frames differ over time
 
 
 def test_the_arm_pixels_move(frames):
@@ -78,7 +90,7 @@ def test_scene_colours(env, frames):
     for name in ("static1", "static4"):
         assert colour(name).max() < 70, name
     floor = start[pixel(model, 1.0, -0.6)]
-    assert floor.min() > 200                     # a light background
+    assert floor.min() > 200  # a light background
     assert np.abs(colour("cat") - colour("dog")).max() > 40
 
 
@@ -91,7 +103,7 @@ def test_video_is_written_with_the_expected_frame_count(env, tmp_path):
         first = reader.get_data(0)
     assert count == 50 and meta["fps"] == 25 and meta["codec"] == "h264"
     assert first.shape == SIZE[::-1] + (3,)
-    assert not list(tmp_path.glob(".*"))        # no temporary file left behind
+    assert not list(tmp_path.glob(".*"))  # no temporary file left behind
 
 
 def test_a_missing_folder_is_refused(env, tmp_path):

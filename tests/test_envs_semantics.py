@@ -19,12 +19,18 @@ def test_every_world_records_its_version():
     worlds at 2 (the table and the speed limit; main's code wrote that as physics_version),
     "mujoco" on the 3-D scene as "mujoco-3d"."""
     versions = {name: make_env(name).config()["semantics"] for name in BACKENDS}
-    assert versions == {"reference": 1, "mujoco": 1, "mujoco-3d": 2, "mujoco-contact": 2,
-                        "mujoco-3d-contact": 2}
+    assert versions == {
+        "reference": 1,
+        "mujoco": 1,
+        "mujoco-3d": 2,
+        "mujoco-contact": 2,
+        "mujoco-3d-contact": 2,
+    }
     spatial = make_env("mujoco", scene="tool_arm_3d").config()
     assert spatial["semantics"] == 2
-    assert {k: v for k, v in spatial.items() if k != "env"} == \
-        {k: v for k, v in make_env("mujoco-3d").config().items() if k != "env"}
+    assert {k: v for k, v in spatial.items() if k != "env"} == {
+        k: v for k, v in make_env("mujoco-3d").config().items() if k != "env"
+    }
     assert all("physics_version" not in make_env(name).config() for name in BACKENDS)
 
 
@@ -37,8 +43,7 @@ def test_records_before_the_table_conflict_with_the_new_physics():
         assert config["semantics"] == 2 and config["physics"]["speed_limit"] == 10.0
         physics = {k: v for k, v in config["physics"].items() if k != "speed_limit"}
         before = {k: v for k, v in config.items() if k != "semantics"} | {"physics": physics}
-        conflicts = config_conflicts({"arch": "RmB", "env": before},
-                                     {"arch": "RmB", "env": config})
+        conflicts = config_conflicts({"arch": "RmB", "env": before}, {"arch": "RmB", "env": config})
         assert "semantics 1 (wanted 2)" in conflicts, conflicts
         main = {k: v for k, v in config.items() if k != "semantics"} | {"physics_version": 2}
         assert config_conflicts({"env": main}, {"env": config}) == []
@@ -47,14 +52,21 @@ def test_records_before_the_table_conflict_with_the_new_physics():
 
 
 def test_upgrade_config():
-    assert upgrade_config({"env": "mujoco", "noise": 0.0}) == \
-        {"env": "mujoco", "noise": 0.0, "semantics": 1}
-    assert upgrade_config({"env": "mujoco-3d", "physics_version": 2}) == \
-        {"env": "mujoco-3d", "semantics": 2}
+    assert upgrade_config({"env": "mujoco", "noise": 0.0}) == {
+        "env": "mujoco",
+        "noise": 0.0,
+        "semantics": 1,
+    }
+    assert upgrade_config({"env": "mujoco-3d", "physics_version": 2}) == {
+        "env": "mujoco-3d",
+        "semantics": 2,
+    }
     record = {"env": "mujoco-3d", "semantics": 3}
-    assert upgrade_config(record) is record   # (today's records as they are)
-    assert upgrade_config({"env": "x", "semantics": 3, "physics_version": 2}) == \
-        {"env": "x", "semantics": 3}
+    assert upgrade_config(record) is record  # (today's records as they are)
+    assert upgrade_config({"env": "x", "semantics": 3, "physics_version": 2}) == {
+        "env": "x",
+        "semantics": 3,
+    }
 
 
 def as_main_wrote_it(path) -> bytes:
@@ -80,20 +92,24 @@ def test_a_directory_written_by_main_loads_evaluates_and_resumes(name, tmp_path)
     written = as_main_wrote_it(out)
     trial = load_trial(out)
     assert trial.motor.shape[0] == 40
-    again = explore(arch="M-NN-RMB", env=name, iterations=40, seed=3, out=out,
-                    checkpoint_every=20)
-    assert again.finished and (out / "config.json").read_bytes() == written   # left alone
+    again = explore(arch="M-NN-RMB", env=name, iterations=40, seed=3, out=out, checkpoint_every=20)
+    assert again.finished and (out / "config.json").read_bytes() == written  # left alone
     competence = evaluate_trial(out, n_goals=3, checkpoints=(1.0,))
     assert np.isfinite(competence.errors).all()
-    longer = explore(arch="M-NN-RMB", env=name, iterations=60, seed=3, out=out,
-                     checkpoint_every=20)
-    fresh = explore(arch="M-NN-RMB", env=name, iterations=60, seed=3, out=tmp_path / "fresh",
-                    checkpoint_every=20)
+    longer = explore(arch="M-NN-RMB", env=name, iterations=60, seed=3, out=out, checkpoint_every=20)
+    fresh = explore(
+        arch="M-NN-RMB",
+        env=name,
+        iterations=60,
+        seed=3,
+        out=tmp_path / "fresh",
+        checkpoint_every=20,
+    )
     for field in ("motor", "sensory", "module_index", "goals", "interests"):
         np.testing.assert_array_equal(getattr(longer, field), getattr(fresh, field))
     env = json.loads((out / "config.json").read_text())["env"]
     assert env["semantics"] == BACKENDS[name].semantics[make_env(name).scene.dim]
-    assert "physics_version" not in env   # (rewritten for the longer trial: today's record)
+    assert "physics_version" not in env  # (rewritten for the longer trial: today's record)
     with pytest.raises(TrialConfigError, match="semantics"):
         old = json.loads((out / "config.json").read_text())
         old["env"]["semantics"] = 7

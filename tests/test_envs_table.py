@@ -40,7 +40,7 @@ def test_the_table_top_is_the_arms_collision_plane():
             assert table.has_table and table.top == -0.02 and paired == {"table_top"}
             arm = {world.model.geom(g).name for g in world.model.pair_geom2}
             assert arm == {"link1", "link2", "link3", "finger_left", "finger_right"}
-        assert env.model.geom("table").size[2] * 2 == 0.05   # (the table is 5 cm thick)
+        assert env.model.geom("table").size[2] * 2 == 0.05  # (the table is 5 cm thick)
     flat = make_env("mujoco", seed=0)
     assert not any(table.has_table for table in flat.servo.tables.values())
 
@@ -53,8 +53,8 @@ def test_no_command_takes_the_arm_through_the_table(monkeypatch):
     motor = np.vstack([extreme_commands(15), np.random.default_rng(8).uniform(-1, 1, (200, 15))])
     low = clearances(env, motor, monkeypatch)
     assert low.min() >= -DIP, low.min()
-    assert (low < -0.005).mean() < 0.05   # (an impact's dip is over within a few steps: 2.4 %)
-    hand = env.execute_many(motor)[:, env.layout.slice("hand")][:, 6:9]   # (hand z, 3 samples)
+    assert (low < -0.005).mean() < 0.05  # (an impact's dip is over within a few steps: 2.4 %)
+    hand = env.execute_many(motor)[:, env.layout.slice("hand")][:, 6:9]  # (hand z, 3 samples)
     assert hand.min() >= -0.02
 
 
@@ -73,12 +73,12 @@ def test_far_from_the_table_the_servo_steps_are_the_dmp_targets():
     limit: the hand ends every control step at the DMP target, as without a table."""
     env = make_env("mujoco-3d", seed=0)
     m = np.zeros(15)
-    m[10:14] = [0.3, 0.05, -0.05, 0.05]   # (goals, units of pi: the arm stays up)
+    m[10:14] = [0.3, 0.05, -0.05, 0.05]  # (goals, units of pi: the arm stays up)
     traj = env.trajectory(m)
     targets = env.targets(m[None])[0]
     np.testing.assert_allclose(traj.joints, targets[:, :4], atol=1e-6)
     steps = env.arm_world.data.time / env.physics.timestep
-    assert round(steps) == 50 * env.physics.substeps   # (no step ran under the limit)
+    assert round(steps) == 50 * env.physics.substeps  # (no step ran under the limit)
 
 
 def test_the_speed_limit_ramps_the_servo_targets():
@@ -87,8 +87,9 @@ def test_the_speed_limit_ramps_the_servo_targets():
     settings = physics.PhysicsSettings(speed_limit=10.0)
     radii = np.array([1.5, 1.0, 0.7])
     jumps = np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [np.pi, -np.pi, 0.0]])
-    np.testing.assert_array_equal(physics.servo_steps(jumps, radii, settings),
-                                  [5, 8, int(np.ceil(2.5 * np.pi / 0.02))])
+    np.testing.assert_array_equal(
+        physics.servo_steps(jumps, radii, settings), [5, 8, int(np.ceil(2.5 * np.pi / 0.02))]
+    )
     with pytest.raises(ValueError, match="speed_limit"):
         physics.PhysicsSettings(speed_limit=0.0)
 
@@ -103,11 +104,25 @@ def test_a_free_arm_ends_each_ramp_at_its_target():
     world.rewind()
     for start, target in ((np.zeros(4), goal), (goal, goal / 2)):
         steps = int(physics.servo_steps(target - start, env.servo.radii, env.physics))
-        physics.step_servo(world.model, world.data, world.servo, world.joint_qpos,
-                           (start, target, steps), env.servo.radii, physics.LEAD_STEPS * 0.02)
+        physics.step_servo(
+            world.model,
+            world.data,
+            world.servo,
+            world.joint_qpos,
+            (start, target, steps),
+            env.servo.radii,
+            physics.LEAD_STEPS * 0.02,
+        )
         np.testing.assert_allclose(world.data.qpos[world.joint_qpos], target, atol=1e-8)
     world.rewind()
-    physics.step_servo(world.model, world.data, world.servo, world.joint_qpos,
-                       (np.zeros(4), goal, 20), env.servo.radii, physics.LEAD_STEPS * 0.02)
-    moved = np.abs(world.data.qpos[world.joint_qpos]) @ env.servo.radii   # (the limit needs 84)
+    physics.step_servo(
+        world.model,
+        world.data,
+        world.servo,
+        world.joint_qpos,
+        (np.zeros(4), goal, 20),
+        env.servo.radii,
+        physics.LEAD_STEPS * 0.02,
+    )
+    moved = np.abs(world.data.qpos[world.joint_qpos]) @ env.servo.radii  # (the limit needs 84)
     assert moved <= 20 * physics.LEAD_STEPS * 0.02

@@ -20,8 +20,9 @@ from macob.envs.contact import CONTACT, CONTACT_3D
 from macob.envs.mujoco import MUJOCO, MUJOCO_3D
 from macob.envs.reference import REFERENCE
 
-BACKENDS: dict[str, Backend] = {b.name: b for b in (REFERENCE, MUJOCO, MUJOCO_3D, CONTACT,
-                                                    CONTACT_3D)}
+BACKENDS: dict[str, Backend] = {
+    b.name: b for b in (REFERENCE, MUJOCO, MUJOCO_3D, CONTACT, CONTACT_3D)
+}
 
 # the semantics version of the trials recorded before config.json's "semantics": the 3-D and
 # contact worlds' records since the table and the speed limit say it as "physics_version"
@@ -40,8 +41,7 @@ def make_env(name: str = "reference", **kwargs: Any) -> Environment:
     physics, `physics=PhysicsSettings(...)` or the settings' fields as keywords.
     """
     if name not in BACKENDS:
-        raise ValueError(f"unknown environment {name!r}; valid environments: "
-                         f"{', '.join(BACKENDS)}")
+        raise ValueError(f"unknown environment {name!r}; valid environments: {', '.join(BACKENDS)}")
     return BACKENDS[name](**kwargs)
 
 

@@ -86,7 +86,8 @@ class Backend:
             raise ValueError(
                 f"the {self.name!r} environment simulates {dims}-D scenes; {scene.path.name} is "
                 f"{scene.dim}-D (space_dim {scene.dim}): use make_env('mujoco', "
-                f"scene={scene_name(scene.path)!r})")
+                f"scene={scene_name(scene.path)!r})"
+            )
         return scene
 
 
@@ -97,8 +98,14 @@ class Environment(ABC):
     simulated dimensions and semantics version); `name` is the backend's name.
     """
 
-    def __init__(self, backend: Backend, scene: Scene | str | Path | None = None,
-                 noise: float = 0.0, seed: Any = None, dmp: str = DEFAULT_VARIANT) -> None:
+    def __init__(
+        self,
+        backend: Backend,
+        scene: Scene | str | Path | None = None,
+        noise: float = 0.0,
+        seed: Any = None,
+        dmp: str = DEFAULT_VARIANT,
+    ) -> None:
         scene = backend.resolve_scene(scene)
         noise = check_float(noise, "noise", 0.0, MAX_NOISE, "stick-angle std, units of pi")
         self.backend = backend
@@ -135,8 +142,13 @@ class Environment(ABC):
         """What defines this environment, for trial records (JSON-serialisable): the backend,
         noise, DMP variant, scene and semantics version (`macob.envs.upgrade_config` reads
         the records written before the version)."""
-        return {"env": self.name, "noise": self.noise, "dmp": self.dmp,
-                "scene": scene_name(self.scene.path), "semantics": self.semantics}
+        return {
+            "env": self.name,
+            "noise": self.noise,
+            "dmp": self.dmp,
+            "scene": scene_name(self.scene.path),
+            "semantics": self.semantics,
+        }
 
     def check_motor(self, motor: Any, batch: bool) -> np.ndarray:
         """Validate motor command(s) and clip them to [-1, 1].
@@ -150,8 +162,13 @@ class Environment(ABC):
         """DMP targets of clipped motor commands (n, motor_dim) -> (n, T, n_dofs) in [-1, 1]."""
         return np.clip(rollout_many(motor, self.dmp), -1.0, 1.0)
 
-    def sample(self, positions: dict[str, np.ndarray], gripper: np.ndarray,
-               out: np.ndarray | None = None, at: Any = None) -> np.ndarray:
+    def sample(
+        self,
+        positions: dict[str, np.ndarray],
+        gripper: np.ndarray,
+        out: np.ndarray | None = None,
+        at: Any = None,
+    ) -> np.ndarray:
         """Sensory vectors from per-step tracks: name -> (n, T, c), gripper (n, T) -> (n, dim).
 
         The tracks are sampled at the scene's sample steps, or at `at` (`slice(None)` for
@@ -166,7 +183,7 @@ class Environment(ABC):
             if sub.name not in positions:
                 continue
             track = positions[sub.name][:, at]
-            block = s[:, sub.start:sub.stop].reshape(n, len(sub.components), sub.n_samples)
+            block = s[:, sub.start : sub.stop].reshape(n, len(sub.components), sub.n_samples)
             c = track.shape[-1]
             block[:, :c] = track.transpose(0, 2, 1)
             if "gripper" in sub.components:

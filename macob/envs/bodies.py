@@ -30,8 +30,9 @@ def quat_matrix(q: np.ndarray) -> np.ndarray:
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a x b of two (3,) vectors (cheaper than np.cross on single vectors)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 def axis_turn(axis: np.ndarray, angle: float) -> np.ndarray:
@@ -68,47 +69,66 @@ class Body:
     """
 
     body: int
-    qpos: np.ndarray       # slide qpos addresses, (dim,)
-    qvel: np.ndarray       # slide dof addresses, (dim,)
-    rest: np.ndarray       # (dim,) rest position of the body origin
+    qpos: np.ndarray  # slide qpos addresses, (dim,)
+    qvel: np.ndarray  # slide dof addresses, (dim,)
+    rest: np.ndarray  # (dim,) rest position of the body origin
     rest_quat: np.ndarray  # (4,) rest orientation in the world
-    inverse: np.ndarray    # (dim, dim): world displacement -> slide values
-    turn: str | None       # None, "hinge" or "ball"
+    inverse: np.ndarray  # (dim, dim): world displacement -> slide values
+    turn: str | None  # None, "hinge" or "ball"
     turn_qpos: int = -1
     turn_qvel: int = -1
-    axis: np.ndarray | None = None   # (3,) world axis of the hinge
+    axis: np.ndarray | None = None  # (3,) world axis of the hinge
 
     @classmethod
     def of(cls, model: mujoco.MjModel, data: mujoco.MjData, name: str, dim: int) -> Body:
         body = name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
-        joints = list(range(model.body_jntadr[body],
-                            model.body_jntadr[body] + model.body_jntnum[body]))
+        joints = list(
+            range(model.body_jntadr[body], model.body_jntadr[body] + model.body_jntnum[body])
+        )
         kinds = mujoco.mjtJoint
         slides = [j for j in joints if model.jnt_type[j] == kinds.mjJNT_SLIDE]
-        turns = [j for j in joints if model.jnt_type[j] == kinds.mjJNT_HINGE
-                 or model.jnt_type[j] == kinds.mjJNT_BALL]
-        if (len(slides) != dim or len(turns) > 1 or len(slides) + len(turns) != len(joints)
-                or (turns and turns[0] < max(slides)) or model.body_parentid[body] != 0):
+        turns = [
+            j
+            for j in joints
+            if model.jnt_type[j] == kinds.mjJNT_HINGE or model.jnt_type[j] == kinds.mjJNT_BALL
+        ]
+        if (
+            len(slides) != dim
+            or len(turns) > 1
+            or len(slides) + len(turns) != len(joints)
+            or (turns and turns[0] < max(slides))
+            or model.body_parentid[body] != 0
+        ):
             names = [model.joint(j).name for j in joints]
-            raise ValueError(f"body {name!r} must hang from the world body and move through "
-                             f"{dim} slide joints, then at most one hinge or ball joint; it has "
-                             f"{len(slides)} slides and the joints {names}")
+            raise ValueError(
+                f"body {name!r} must hang from the world body and move through "
+                f"{dim} slide joints, then at most one hinge or ball joint; it has "
+                f"{len(slides)} slides and the joints {names}"
+            )
         turn = None
         if turns:
             turn = "hinge" if model.jnt_type[turns[0]] == kinds.mjJNT_HINGE else "ball"
-        return cls(body=body,
-                   qpos=np.array([model.jnt_qposadr[j] for j in slides]),
-                   qvel=np.array([model.jnt_dofadr[j] for j in slides]),
-                   rest=data.xpos[body, :dim].copy(),
-                   rest_quat=data.xquat[body].copy(),
-                   inverse=np.linalg.inv(data.xaxis[slides, :dim].T),
-                   turn=turn,
-                   turn_qpos=int(model.jnt_qposadr[turns[0]]) if turns else -1,
-                   turn_qvel=int(model.jnt_dofadr[turns[0]]) if turns else -1,
-                   axis=data.xaxis[turns[0]].copy() if turn == "hinge" else None)
+        return cls(
+            body=body,
+            qpos=np.array([model.jnt_qposadr[j] for j in slides]),
+            qvel=np.array([model.jnt_dofadr[j] for j in slides]),
+            rest=data.xpos[body, :dim].copy(),
+            rest_quat=data.xquat[body].copy(),
+            inverse=np.linalg.inv(data.xaxis[slides, :dim].T),
+            turn=turn,
+            turn_qpos=int(model.jnt_qposadr[turns[0]]) if turns else -1,
+            turn_qvel=int(model.jnt_dofadr[turns[0]]) if turns else -1,
+            axis=data.xaxis[turns[0]].copy() if turn == "hinge" else None,
+        )
 
-    def place(self, data: mujoco.MjData, position: Any, quat: np.ndarray | None = None,
-              velocity: Any = None, omega: Any = None) -> None:
+    def place(
+        self,
+        data: mujoco.MjData,
+        position: Any,
+        quat: np.ndarray | None = None,
+        velocity: Any = None,
+        omega: Any = None,
+    ) -> None:
         """Put the body origin at `position` (dim,), oriented as `quat` (4,, world; turning
         bodies only), moving at `velocity` (dim,) and turning at `omega` (3,, world, rad/s)."""
         data.qpos[self.qpos] = self.inverse @ (np.asarray(position) - self.rest)
@@ -123,11 +143,11 @@ class Body:
         elif self.turn == "ball":
             assert quat is not None, "a turning body is placed with its orientation"
             q, v = self.turn_qpos, self.turn_qvel
-            data.qpos[q:q + 4] = quat_multiply(quat_conjugate(self.rest_quat), quat)
-            data.qvel[v:v + 3] = quat_matrix(quat).T @ omega   # (a ball's is in its frame)
+            data.qpos[q : q + 4] = quat_multiply(quat_conjugate(self.rest_quat), quat)
+            data.qvel[v : v + 3] = quat_matrix(quat).T @ omega  # (a ball's is in its frame)
 
     def stop(self, data: mujoco.MjData) -> None:
         data.qvel[self.qvel] = 0.0
         if self.turn is not None:
             v = self.turn_qvel
-            data.qvel[v:v + (1 if self.turn == "hinge" else 3)] = 0.0
+            data.qvel[v : v + (1 if self.turn == "hinge" else 3)] = 0.0

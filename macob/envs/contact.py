@@ -51,10 +51,10 @@ from macob.envs.prefix import Outcome
 from macob.envs.render import Offscreen
 from macob.scene import Scene
 
-if TYPE_CHECKING:   # (a world's simulation is built by its environment)
+if TYPE_CHECKING:  # (a world's simulation is built by its environment)
     from macob.envs.world import ToolWorld
 
-REST_ATOL = 1e-5   # joint displacement (m or rad) below which an item reports its rest position
+REST_ATOL = 1e-5  # joint displacement (m or rad) below which an item reports its rest position
 
 
 def _body_dofs(model: mujoco.MjModel, body: int) -> tuple[np.ndarray, np.ndarray]:
@@ -79,7 +79,7 @@ class ContactSimulation:
     environment's own world).
     """
 
-    tools_touch = True   # (the speed limit binds from a movement's first grasp on)
+    tools_touch = True  # (the speed limit binds from a movement's first grasp on)
 
     @staticmethod
     def compile(scene: Scene, physics: PhysicsSettings) -> tuple[mujoco.MjModel, mujoco.MjModel]:
@@ -91,13 +91,16 @@ class ContactSimulation:
         scene, m = env.scene, env.model
         self.worlds: tuple[ToolWorld, ...] = ()
         self.rules = ContactRules(scene, m, env.data)
-        bodies = {item: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, item)
-                  for item in [s.name for s in scene.sticks] + [o.name for o in scene.objects]}
+        bodies = {
+            item: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, item)
+            for item in [s.name for s in scene.sticks] + [o.name for o in scene.objects]
+        }
         self._items = [(name, body, *_body_dofs(m, body)) for name, body in bodies.items()]
         self._reset_qpos = env.data.qpos.copy()
         self._end_site = {s.name: env.world.stick_ends[k] for k, s in enumerate(scene.sticks)}
-        self._rest_at = {s.name: s.end for s in scene.sticks} | \
-            {o.name: o.position for o in scene.objects}
+        self._rest_at = {s.name: s.end for s in scene.sticks} | {
+            o.name: o.position for o in scene.objects
+        }
         self._check_quiet_rest()
 
     def _check_quiet_rest(self) -> None:
@@ -106,24 +109,33 @@ class ContactSimulation:
         m, d, scene = env.model, env.data, env.scene
         self.reset_physics()
         mujoco.mj_forward(m, d)
-        fixed = m.body_weldid[m.geom_bodyid] == 0   # geoms of the world (table, statics)
-        pairs = [(m.geom(c.geom[0]).name, m.geom(c.geom[1]).name) for c in d.contact[:d.ncon]
-                 if not fixed[c.geom].any()]
+        fixed = m.body_weldid[m.geom_bodyid] == 0  # geoms of the world (table, statics)
+        pairs = [
+            (m.geom(c.geom[0]).name, m.geom(c.geom[1]).name)
+            for c in d.contact[: d.ncon]
+            if not fixed[c.geom].any()
+        ]
         if pairs:
             raise ValueError(f"{scene.path.name}: movable items touch at rest: {pairs}")
         self.rules.pull()
         if self.rules.pulling:
-            raise ValueError(f"{scene.path.name}: a magnetic object is within magnet_range of "
-                             f"the magnetic stick's rest end")
+            raise ValueError(
+                f"{scene.path.name}: a magnetic object is within magnet_range of "
+                f"the magnetic stick's rest end"
+            )
         base = _padded3(scene.arm.base)
         reach = sum(scene.arm.lengths) + hand_reach(m, d, env.world.hand)
         for o in scene.objects:
             body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, o.name)
-            near = min(_box_distance(m, d, g, base) for g in
-                       range(m.body_geomadr[body], m.body_geomadr[body] + m.body_geomnum[body]))
+            near = min(
+                _box_distance(m, d, g, base)
+                for g in range(m.body_geomadr[body], m.body_geomadr[body] + m.body_geomnum[body])
+            )
             if near <= reach:
-                raise ValueError(f"{scene.path.name}: {o.name} at rest is within the hand's "
-                                 f"reach ({near:.3f} <= {reach:.3f} m)")
+                raise ValueError(
+                    f"{scene.path.name}: {o.name} at rest is within the hand's "
+                    f"reach ({near:.3f} <= {reach:.3f} m)"
+                )
         self.reset_physics()
 
     def config(self) -> dict[str, Any]:
@@ -140,7 +152,7 @@ class ContactSimulation:
         mujoco.mj_resetData(env.model, env.data)
         env.world.reset()
         self.rules.reset()
-        self._last_target = np.zeros(len(env.scene.arm.joints) + 1)   # (the rest pose)
+        self._last_target = np.zeros(len(env.scene.arm.joints) + 1)  # (the rest pose)
 
     def control_step(self, target: np.ndarray) -> None:
         """One control step on the full model: target (n_joints + 1,) in [-1, 1] (units of pi,
@@ -178,8 +190,13 @@ class ContactSimulation:
         prefix = self.env.run_arm(targets, keep)
         return prefix.outcome() if prefix.done else self.run_contact(targets, keep)
 
-    def run_contact(self, targets: np.ndarray, keep: list[bool], walk: np.ndarray | None = None,
-                    log: list | None = None) -> Outcome:
+    def run_contact(
+        self,
+        targets: np.ndarray,
+        keep: list[bool],
+        walk: np.ndarray | None = None,
+        log: list | None = None,
+    ) -> Outcome:
         """Whole movement on the contact model with contacts, the magnet and the grasp rule:
         hand (n, dim), {moved item: (n, dim)}, {stick: handle (n, dim)}, joints (n, n_joints)
         at the control steps marked in `keep` (N_STEPS bools); `walk` (N_STEPS, n_animals,
@@ -209,8 +226,10 @@ class ContactSimulation:
             hand[j] = d.site_xpos[world.hand, :dim]
             joints[j] = d.qpos[world.joint_qpos] / np.pi
             for name, body, qpos, _ in self._items:
-                if name not in moved_at and \
-                        np.abs(d.qpos[qpos] - self._reset_qpos[qpos]).max() > REST_ATOL:
+                if (
+                    name not in moved_at
+                    and np.abs(d.qpos[qpos] - self._reset_qpos[qpos]).max() > REST_ATOL
+                ):
                     moved_at[name] = j
                 if name in ends:
                     tracks[name][j] = d.site_xpos[ends[name], :dim]
@@ -225,11 +244,12 @@ class ContactSimulation:
             tracks[name][:first] = self._rest_at[name]
             moved[name] = tracks[name]
         for name, track in handles.items():
-            track[:moved_at.get(name, n)] = env.rest_handles[name]
+            track[: moved_at.get(name, n)] = env.rest_handles[name]
         return hand, moved, handles, joints
 
-    def frames(self, m: np.ndarray, size: tuple[int, int], camera: str | None,
-               steps: Sequence[int] | None) -> np.ndarray:
+    def frames(
+        self, m: np.ndarray, size: tuple[int, int], camera: str | None, steps: Sequence[int] | None
+    ) -> np.ndarray:
         """Frames (n, height, width, 3) uint8 of one clipped command's simulated state (the
         full model, contacts and all) at the control steps `steps` (None: all)."""
         env = self.env
@@ -240,8 +260,11 @@ class ContactSimulation:
         except SimulationError as error:
             raise SimulationError(f"{error} Motor command: {m.tolist()}") from None
         data = mujoco.MjData(env.model)
-        renderer = Offscreen(env.model, tuple(int(v) for v in size),
-                             camera=env.scene.camera if camera is None else camera)
+        renderer = Offscreen(
+            env.model,
+            tuple(int(v) for v in size),
+            camera=env.scene.camera if camera is None else camera,
+        )
         frames = []
         for t in range(N_STEPS) if steps is None else steps:
             data.qpos[:], data.mocap_pos[:] = log[t]
@@ -262,15 +285,23 @@ def _box_distance(m: mujoco.MjModel, d: mujoco.MjData, geom: int, point: np.ndar
 
 def _padded3(vector: Any) -> np.ndarray:
     out = np.zeros(3)
-    out[:len(vector)] = vector
+    out[: len(vector)] = vector
     return out
 
 
-CONTACT = Backend(name="mujoco-contact", scene="tool_arm_2d_contact",
-                           environment=MujocoEnv, simulation=ContactSimulation,
-                           semantics={2: 2})
-CONTACT_3D = Backend(name="mujoco-3d-contact", scene="tool_arm_3d_contact",
-                              environment=MujocoEnv, simulation=ContactSimulation,
-                              semantics={3: 2})
+CONTACT = Backend(
+    name="mujoco-contact",
+    scene="tool_arm_2d_contact",
+    environment=MujocoEnv,
+    simulation=ContactSimulation,
+    semantics={2: 2},
+)
+CONTACT_3D = Backend(
+    name="mujoco-3d-contact",
+    scene="tool_arm_3d_contact",
+    environment=MujocoEnv,
+    simulation=ContactSimulation,
+    semantics={3: 2},
+)
 # (the names of the worlds' classes before the registry: each builds its world)
 ContactEnv, Contact3DEnv = CONTACT, CONTACT_3D

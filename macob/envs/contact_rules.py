@@ -15,7 +15,7 @@ import numpy as np
 
 from macob.scene import Scene
 
-BOND_TIMESTEPS = 2.0   # solref time constant of a hook-and-loop bond, in physics timesteps
+BOND_TIMESTEPS = 2.0  # solref time constant of a hook-and-loop bond, in physics timesteps
 
 
 def _numeric(model: mujoco.MjModel, name: str) -> float:
@@ -40,34 +40,50 @@ class ContactRules:
         self.range = _numeric(model, "magnet_range")
         self.force = _numeric(model, "magnet_force")
         if not (self.range > 0 and self.force >= 0):
-            raise ValueError(f"magnet_range must be > 0 and magnet_force >= 0, got "
-                             f"{self.range} and {self.force}")
-        self.range2 = self.range ** 2
+            raise ValueError(
+                f"magnet_range must be > 0 and magnet_force >= 0, got {self.range} and {self.force}"
+            )
+        self.range2 = self.range**2
         self._zero = np.zeros(3)
         magnet, hook = scene.stick_of_kind("magnetic"), scene.stick_of_kind("hookloop")
         self.magnet = mujoco.mj_name2id(model, obj.mjOBJ_BODY, magnet.name)
         self.magnet_end = mujoco.mj_name2id(model, obj.mjOBJ_SITE, f"{magnet.name}_end")
-        self.magnetic = np.array([mujoco.mj_name2id(model, obj.mjOBJ_BODY, o.name)
-                                  for o in scene.objects if o.kind == "magnetic"], dtype=int)
+        self.magnetic = np.array(
+            [
+                mujoco.mj_name2id(model, obj.mjOBJ_BODY, o.name)
+                for o in scene.objects
+                if o.kind == "magnetic"
+            ],
+            dtype=int,
+        )
         self.hook = mujoco.mj_name2id(model, obj.mjOBJ_BODY, hook.name)
         self.hook_tip = mujoco.mj_name2id(model, obj.mjOBJ_GEOM, f"{hook.name}_tip")
         if self.hook_tip < 0:
             raise ValueError(f"the contact scene needs a geom named {hook.name}_tip")
         loops = [o for o in scene.objects if o.kind == "hookloop"]
-        self.loop_bodies = np.array([mujoco.mj_name2id(model, obj.mjOBJ_BODY, o.name)
-                                     for o in loops], dtype=int)
-        self.loop_eq = np.array([mujoco.mj_name2id(model, obj.mjOBJ_EQUALITY, f"attach_{o.name}")
-                                 for o in loops], dtype=int)
+        self.loop_bodies = np.array(
+            [mujoco.mj_name2id(model, obj.mjOBJ_BODY, o.name) for o in loops], dtype=int
+        )
+        self.loop_eq = np.array(
+            [mujoco.mj_name2id(model, obj.mjOBJ_EQUALITY, f"attach_{o.name}") for o in loops],
+            dtype=int,
+        )
         if (self.loop_eq < 0).any():
             raise ValueError("every hook-and-loop object needs an `attach_<name>` connect")
         for eq, body in zip(self.loop_eq, self.loop_bodies, strict=True):
-            if model.eq_type[eq] != mujoco.mjtEq.mjEQ_CONNECT or \
-                    (model.eq_obj1id[eq], model.eq_obj2id[eq]) != (self.hook, body):
-                raise ValueError(f"{model.equality(eq).name} must connect the hook-and-loop "
-                                 f"stick (body1) and its object (body2)")
-        self.loop_of_geom = {int(g): k for k, b in enumerate(self.loop_bodies)
-                             for g in range(model.body_geomadr[b],
-                                            model.body_geomadr[b] + model.body_geomnum[b])}
+            if model.eq_type[eq] != mujoco.mjtEq.mjEQ_CONNECT or (
+                model.eq_obj1id[eq],
+                model.eq_obj2id[eq],
+            ) != (self.hook, body):
+                raise ValueError(
+                    f"{model.equality(eq).name} must connect the hook-and-loop "
+                    f"stick (body1) and its object (body2)"
+                )
+        self.loop_of_geom = {
+            int(g): k
+            for k, b in enumerate(self.loop_bodies)
+            for g in range(model.body_geomadr[b], model.body_geomadr[b] + model.body_geomnum[b])
+        }
         self._eq_data = model.eq_data[self.loop_eq].copy()
         # a hook-and-loop bond joins two light free bodies (5 g, armature 1e-3): near-rigid
         # (the grasp welds' h / 40) it blows up when the pair is struck; 2 h is stable

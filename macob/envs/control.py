@@ -79,7 +79,7 @@ class Physics(dm_mujoco.Physics):
 
     def hand(self) -> np.ndarray:
         """The hand position (space_dim,)."""
-        return self.named.data.site_xpos["hand", :self.space_dim()].copy()
+        return self.named.data.site_xpos["hand", : self.space_dim()].copy()
 
 
 TASKS = {"play": None, "bring": "dense", "bring_sparse": "sparse"}
@@ -93,10 +93,16 @@ class ToolUse(base.Task):
     reward: `reward(physics) -> float` of the play task. `goal` holds the current episode's goal.
     """
 
-    def __init__(self, scene: Scene, noise: float = 0.0, random: Any = None,
-                 reward: Callable[[Any], float] | None = None,
-                 goal_space: GoalSpace | None = None, reward_type: str = "dense",
-                 fixed_goal: Any = None) -> None:
+    def __init__(
+        self,
+        scene: Scene,
+        noise: float = 0.0,
+        random: Any = None,
+        reward: Callable[[Any], float] | None = None,
+        goal_space: GoalSpace | None = None,
+        reward_type: str = "dense",
+        fixed_goal: Any = None,
+    ) -> None:
         if reward_type not in ("dense", "sparse"):
             raise ValueError(f"reward_type must be 'dense' or 'sparse', got {reward_type!r}")
         if fixed_goal is not None and goal_space is None:
@@ -109,8 +115,9 @@ class ToolUse(base.Task):
         self.reward = reward
         self.goal_space = goal_space
         self.reward_type = reward_type
-        self.fixed_goal = None if goal_space is None or fixed_goal is None else \
-            goal_space.check(fixed_goal)
+        self.fixed_goal = (
+            None if goal_space is None or fixed_goal is None else goal_space.check(fixed_goal)
+        )
         self.goal: np.ndarray | None = None
         self._rest = {s.name: np.array(s.end) for s in scene.sticks}
         self._rest |= {i.name: np.array(i.position) for i in scene.items}
@@ -128,21 +135,30 @@ class ToolUse(base.Task):
         the task's current random state."""
         model = physics.model.ptr
         if self._world is None or self._world.model is not model:
-            self._world = ToolWorld(self.scene, model, physics.data.ptr, noise=self.noise,
-                                    rng=self.random)
+            self._world = ToolWorld(
+                self.scene, model, physics.data.ptr, noise=self.noise, rng=self.random
+            )
         self._world.rng = self.random
         return self._world
 
     def initialize_episode(self, physics: Physics) -> None:
         self.world(physics).reset()
         if self.goal_space is not None:
-            self.goal = self.goal_space.sample(self.random) if self.fixed_goal is None \
+            self.goal = (
+                self.goal_space.sample(self.random)
+                if self.fixed_goal is None
                 else self.fixed_goal.copy()
+            )
 
     def action_spec(self, physics: Physics) -> specs.BoundedArray:
         joints = self.scene.arm.joints
-        return specs.BoundedArray(shape=(len(joints) + 1,), dtype=np.float32, minimum=-1.0,
-                                  maximum=1.0, name="\t".join(joints + ("gripper",)))
+        return specs.BoundedArray(
+            shape=(len(joints) + 1,),
+            dtype=np.float32,
+            minimum=-1.0,
+            maximum=1.0,
+            name="\t".join(joints + ("gripper",)),
+        )
 
     def observation_spec(self, physics: Physics) -> collections.OrderedDict:
         """Bounded float64 arrays, known before the first episode: every item's position and
@@ -168,7 +184,7 @@ class ToolUse(base.Task):
             dim = self.scene.dim
             step = self.random.normal(0.0, self.scene.animal_step_std, (len(world.animals), dim))
             physics.data.mocap_pos[world.animals, :dim] += step
-        if physics.legacy_step:   # mj_step2 would reuse constraints computed before a release
+        if physics.legacy_step:  # mj_step2 would reuse constraints computed before a release
             mujoco.mj_step1(physics.model.ptr, physics.data.ptr)
 
     def after_step(self, physics: Physics) -> None:
@@ -197,8 +213,9 @@ class ToolUse(base.Task):
     def get_observation(self, physics: Physics) -> collections.OrderedDict:
         """The observation of `observation_spec`, positions and joints clipped to the bound."""
         world, bound = self.world(physics), self.scene.sensory_bound
-        obs = collections.OrderedDict((name, self.position(physics, name))
-                                      for name in self.scene.order)
+        obs = collections.OrderedDict(
+            (name, self.position(physics, name)) for name in self.scene.order
+        )
         obs["gripper"] = np.array([world.gripper], dtype=np.float64)
         obs["joints"] = physics.data.qpos[world.joint_qpos] / np.pi
         if self.goal is not None:
@@ -211,8 +228,9 @@ class ToolUse(base.Task):
         """Distance (m) of the goal object to the goal (goal tasks)."""
         if self.goal_space is None:
             raise ValueError("the play task has no goal: no distance to it")
-        return float(self.goal_space.distance(self.position(physics, self.goal_space.item),
-                                              self.goal))
+        return float(
+            self.goal_space.distance(self.position(physics, self.goal_space.item), self.goal)
+        )
 
     def get_reward(self, physics: Physics) -> float:
         if self.goal_space is None:
@@ -223,11 +241,20 @@ class ToolUse(base.Task):
         return float(np.clip(1.0 - (d - space.threshold) / (2.0 * space.radius), 0.0, 1.0))
 
 
-def load(noise: float = 0.0, seed: Any = None, scene: Scene | str = "tool_arm_2d",
-         time_limit: float | None = None, reward: Callable[[Any], float] | None = None, *,
-         task: str = "play", object: str = "magnetic1", goal: Any = None,
-         distance_threshold: float = DEFAULT_THRESHOLD, physics: PhysicsSettings | None = None,
-         **physics_keywords: Any) -> control.Environment:
+def load(
+    noise: float = 0.0,
+    seed: Any = None,
+    scene: Scene | str = "tool_arm_2d",
+    time_limit: float | None = None,
+    reward: Callable[[Any], float] | None = None,
+    *,
+    task: str = "play",
+    object: str = "magnetic1",
+    goal: Any = None,
+    distance_threshold: float = DEFAULT_THRESHOLD,
+    physics: PhysicsSettings | None = None,
+    **physics_keywords: Any,
+) -> control.Environment:
     """A `dm_control.rl.control.Environment` of the tool-use world.
 
     noise: stick-angle std (units of pi); seed: of the task's random state; time_limit: episode
@@ -246,13 +273,23 @@ def load(noise: float = 0.0, seed: Any = None, scene: Scene | str = "tool_arm_2d
     goals = None if task == "play" else goal_space(scene, object, distance_threshold)
     settings = physics_settings(physics, **physics_keywords)
     if settings.speed_limit is not None:
-        raise ValueError(f"the dm_control episodes step the servo targets as given: no "
-                         f"speed_limit (got {settings.speed_limit!r})")
+        raise ValueError(
+            f"the dm_control episodes step the servo targets as given: no "
+            f"speed_limit (got {settings.speed_limit!r})"
+        )
     model, _ = compile_models(scene, settings)
     physics = Physics.from_model(core.MjModel(model))
-    tool_use = ToolUse(scene, noise=noise, random=seed, reward=reward, goal_space=goals,
-                       reward_type=TASKS[task] or "dense", fixed_goal=goal)
+    tool_use = ToolUse(
+        scene,
+        noise=noise,
+        random=seed,
+        reward=reward,
+        goal_space=goals,
+        reward_type=TASKS[task] or "dense",
+        fixed_goal=goal,
+    )
     if time_limit is None:
         time_limit = N_STEPS * settings.control_duration * (1 - 1e-9)
-    return control.Environment(physics, tool_use, time_limit=time_limit,
-                               n_sub_steps=settings.substeps, legacy_step=False)
+    return control.Environment(
+        physics, tool_use, time_limit=time_limit, n_sub_steps=settings.substeps, legacy_step=False
+    )

@@ -26,7 +26,7 @@ import numpy as np
 
 from macob.scene import Scene
 
-DEFAULT_THRESHOLD = 0.1   # m: success distance (the objects are 0.08 m boxes)
+DEFAULT_THRESHOLD = 0.1  # m: success distance (the objects are 0.08 m boxes)
 
 
 def rest_positions(scene: Scene) -> dict[str, np.ndarray]:
@@ -35,7 +35,7 @@ def rest_positions(scene: Scene) -> dict[str, np.ndarray]:
     model = mujoco.MjModel.from_xml_path(str(scene.path))
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
-    rest = {"hand": data.site("hand").xpos[:scene.dim].copy()}
+    rest = {"hand": data.site("hand").xpos[: scene.dim].copy()}
     rest |= {s.name: np.array(s.end) for s in scene.sticks}
     rest |= {i.name: np.array(i.position) for i in scene.items}
     return {name: rest[name] for name in scene.order}
@@ -81,8 +81,11 @@ class GoalSpace:
         """(..., dim) -> (...,) bool: in the region and farther than the threshold from rest."""
         points = np.asarray(points, dtype=float)
         low, high = self._box()
-        inside = (np.linalg.norm(points - self.center, axis=-1) <= self.radius) & \
-            (points >= low).all(axis=-1) & (points <= high).all(axis=-1)
+        inside = (
+            (np.linalg.norm(points - self.center, axis=-1) <= self.radius)
+            & (points >= low).all(axis=-1)
+            & (points <= high).all(axis=-1)
+        )
         return inside & (np.linalg.norm(points - self.rest, axis=-1) >= self.threshold)
 
     def sample(self, rng: Any, n: int | None = None) -> np.ndarray:
@@ -101,10 +104,15 @@ class GoalSpace:
         """A goal given by the user as (dim,) float64, finite and within the sensory bound (it
         need not be reachable); anything else is a ValueError."""
         goal = np.asarray(goal, dtype=float)
-        if goal.shape != (self.dim,) or not np.isfinite(goal).all() or \
-                np.abs(goal).max() > self.bound:
-            raise ValueError(f"a goal for {self.item} must be {self.dim} finite numbers in "
-                             f"[-{self.bound}, {self.bound}], got {goal.tolist()!r}")
+        if (
+            goal.shape != (self.dim,)
+            or not np.isfinite(goal).all()
+            or np.abs(goal).max() > self.bound
+        ):
+            raise ValueError(
+                f"a goal for {self.item} must be {self.dim} finite numbers in "
+                f"[-{self.bound}, {self.bound}], got {goal.tolist()!r}"
+            )
         return goal
 
     def distance(self, achieved: Any, desired: Any) -> np.ndarray:
@@ -116,8 +124,9 @@ class GoalSpace:
         return self.distance(achieved, desired) < self.threshold
 
 
-def goal_space(scene: Scene, item: str = "magnetic1",
-               threshold: float = DEFAULT_THRESHOLD) -> GoalSpace:
+def goal_space(
+    scene: Scene, item: str = "magnetic1", threshold: float = DEFAULT_THRESHOLD
+) -> GoalSpace:
     """The goals of one movable item of a scene (see the module docstring for the region)."""
     items = goal_items(scene)
     if item not in items:
@@ -125,13 +134,23 @@ def goal_space(scene: Scene, item: str = "magnetic1",
     threshold = float(threshold)
     if not (np.isfinite(threshold) and threshold > 0):
         raise ValueError(f"distance_threshold must be a positive number (m), got {threshold!r}")
-    kind = None if item == "hand" else next(
-        (s.kind for s in scene.sticks if s.name == item),
-        next((o.kind for o in scene.objects if o.name == item), None))
+    kind = (
+        None
+        if item == "hand"
+        else next(
+            (s.kind for s in scene.sticks if s.name == item),
+            next((o.kind for o in scene.objects if o.name == item), None),
+        )
+    )
     radius = sum(scene.arm.lengths)
     if kind is not None:
         radius += scene.stick_of_kind(kind).length
     center = np.array(scene.arm.base, dtype=float)
-    return GoalSpace(item=item, center=center, radius=float(radius),
-                     bound=scene.sensory_bound, rest=rest_positions(scene)[item],
-                     threshold=threshold)
+    return GoalSpace(
+        item=item,
+        center=center,
+        radius=float(radius),
+        bound=scene.sensory_bound,
+        rest=rest_positions(scene)[item],
+        threshold=threshold,
+    )

@@ -24,13 +24,14 @@ from macob.envs.physics import PhysicsSettings, arm_actuators, name2id
 from macob.scene import Scene
 
 
-def apply_physics(model: mujoco.MjModel, joints: tuple[str, ...],
-                  physics: PhysicsSettings) -> None:
+def apply_physics(model: mujoco.MjModel, joints: tuple[str, ...], physics: PhysicsSettings) -> None:
     """Write the physics settings into a compiled model (integrator, timestep, servo gains,
     solref / solimp)."""
     if not hasattr(mujoco.mjtIntegrator, "mjINT_DISCRETE"):
-        raise RuntimeError(f"the MuJoCo backend needs MuJoCo >= 4.0 (the discrete integrator); "
-                           f"this is {mujoco.__version__}: pip install -U mujoco")
+        raise RuntimeError(
+            f"the MuJoCo backend needs MuJoCo >= 4.0 (the discrete integrator); "
+            f"this is {mujoco.__version__}: pip install -U mujoco"
+        )
     model.opt.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE
     model.opt.timestep = physics.timestep
     servo, _ = arm_actuators(model, joints)
@@ -73,17 +74,19 @@ def _edited(scene: Scene, keep: Iterable[str] | None) -> mujoco.MjModel:
         elif joint.name in scene.arm.joints:
             joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
     if keep is not None:
-        paired = {model.body(model.geom_bodyid[g]).name for g in
-                  np.r_[model.pair_geom1, model.pair_geom2].astype(int)}
+        paired = {
+            model.body(model.geom_bodyid[g]).name
+            for g in np.r_[model.pair_geom1, model.pair_geom2].astype(int)
+        }
         keep = (set(keep) - (finger_bodies - paired)) | {model.body(0).name}
         for equality in list(spec.equalities):
             if equality.name1 not in keep or equality.name2 not in keep:
-                spec.delete(equality)   # (equalities first: they refer to the bodies)
+                spec.delete(equality)  # (equalities first: they refer to the bodies)
         paired = {name for pair in spec.pairs for name in (pair.geomname1, pair.geomname2)}
         for geom in list(spec.worldbody.geoms):
             if geom.name not in paired:
                 spec.delete(geom)
-        for body in list(spec.bodies):   # (the top body of each removed subtree)
+        for body in list(spec.bodies):  # (the top body of each removed subtree)
             if body.name and body.name not in keep and body.parent.name in keep:
                 spec.delete(body)
         kept = {g.name for g in spec.geoms}
@@ -94,13 +97,13 @@ def _edited(scene: Scene, keep: Iterable[str] | None) -> mujoco.MjModel:
 
 
 def _arm_bodies(model: mujoco.MjModel, scene: Scene) -> set[str]:
-    root = model.body_rootid[model.jnt_bodyid[name2id(model, mujoco.mjtObj.mjOBJ_JOINT,
-                                                      scene.arm.joints[0])]]
+    root = model.body_rootid[
+        model.jnt_bodyid[name2id(model, mujoco.mjtObj.mjOBJ_JOINT, scene.arm.joints[0])]
+    ]
     return {model.body(b).name for b in range(model.nbody) if model.body_rootid[b] == root}
 
 
-def compile_models(scene: Scene,
-                   physics: PhysicsSettings) -> tuple[mujoco.MjModel, mujoco.MjModel]:
+def compile_models(scene: Scene, physics: PhysicsSettings) -> tuple[mujoco.MjModel, mujoco.MjModel]:
     """The scene's simulated model (every body; see `_edited`) and its arm-only copy (tools,
     animals, statics and the world body's scenery removed)."""
     full = _edited(scene, None)
@@ -108,13 +111,14 @@ def compile_models(scene: Scene,
     for model in (full, arm):
         apply_physics(model, scene.arm.joints, physics)
         _one_island(model)
-    if not arm.npair:   # (no constraint: no grasp, and no contact of the arm with the scenery)
+    if not arm.npair:  # (no constraint: no grasp, and no contact of the arm with the scenery)
         arm.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
     return full, arm
 
 
-def compile_contact_models(scene: Scene,
-                           physics: PhysicsSettings) -> tuple[mujoco.MjModel, mujoco.MjModel]:
+def compile_contact_models(
+    scene: Scene, physics: PhysicsSettings
+) -> tuple[mujoco.MjModel, mujoco.MjModel]:
     """A contact scene's simulated model and its arm-only copy: as `compile_models`, but islands
     stay on (a scene with `<flag sleep="enable"/>` needs them). The fingers are frozen there too:
     simulated on their slide joints (armature 0.1, limits 0 to 0.03 m), a link turning by up to

@@ -49,8 +49,15 @@ from macob.envs.servo import Servo
 from macob.envs.world import ToolWorld
 from macob.scene import Scene
 
-__all__ = ["MUJOCO", "MUJOCO_3D", "Mujoco3DEnv", "MujocoEnv", "PhysicsSettings",
-           "SimulationError", "ToolWorld"]
+__all__ = [
+    "MUJOCO",
+    "MUJOCO_3D",
+    "Mujoco3DEnv",
+    "MujocoEnv",
+    "PhysicsSettings",
+    "SimulationError",
+    "ToolWorld",
+]
 
 
 def _hinge_dofs(model: mujoco.MjModel, joints: tuple[str, ...]) -> np.ndarray:
@@ -78,46 +85,61 @@ class MujocoEnv(RenderMixin, Environment):
     that ran on `arm_model` alone (no grasp), for tests and benchmarks of that path.
     """
 
-    def __init__(self, noise: float = 0.0, seed: Any = None, dmp: str = DEFAULT_VARIANT,
-                 scene: Scene | str | Path | None = None, *, backend: Backend | None = None,
-                 physics: PhysicsSettings | None = None, **keywords: Any) -> None:
-        super().__init__(MUJOCO if backend is None else backend, scene, noise=noise,
-                         seed=seed, dmp=dmp)
+    def __init__(
+        self,
+        noise: float = 0.0,
+        seed: Any = None,
+        dmp: str = DEFAULT_VARIANT,
+        scene: Scene | str | Path | None = None,
+        *,
+        backend: Backend | None = None,
+        physics: PhysicsSettings | None = None,
+        **keywords: Any,
+    ) -> None:
+        super().__init__(
+            MUJOCO if backend is None else backend, scene, noise=noise, seed=seed, dmp=dmp
+        )
         scene = self.scene
         strategy = self.backend.simulation
         self.physics = physics_settings(physics, **keywords)
         self.model, self.arm_model = strategy.compile(scene, self.physics)
-        if self.physics.speed_limit is None:   # (the scene's, if it declares one)
-            self.physics = replace(self.physics,
-                                   speed_limit=scene_numeric(self.model, "speed_limit"))
+        if self.physics.speed_limit is None:  # (the scene's, if it declares one)
+            self.physics = replace(
+                self.physics, speed_limit=scene_numeric(self.model, "speed_limit")
+            )
         self.data = mujoco.MjData(self.model)
         self.world = ToolWorld(scene, self.model, self.data, noise=self.noise, rng=self.rng)
-        mujoco.mj_forward(self.model, self.data)   # the rest state, cameras and lights included
-        self.arm_world = ToolWorld(replace(scene, sticks=(), items=()), self.arm_model,
-                                   mujoco.MjData(self.arm_model))
+        mujoco.mj_forward(self.model, self.data)  # the rest state, cameras and lights included
+        self.arm_world = ToolWorld(
+            replace(scene, sticks=(), items=()), self.arm_model, mujoco.MjData(self.arm_model)
+        )
         self.steps_per_movement = N_STEPS * self.physics.substeps
         self._dim = dim = scene.dim
         self._handles = np.array([s.handle for s in scene.sticks]).reshape(-1, dim)
         self._tol2 = np.array([s.tolerance for s in scene.sticks]) ** 2
         self.arm_dofs = _hinge_dofs(self.arm_model, scene.arm.joints)
         self._animal_start = np.array([a.position for a in scene.animals]).reshape(-1, dim)
-        self._index = {sub.name: np.arange(sub.start, sub.start + dim * sub.n_samples)
-                       .reshape(dim, -1) for sub in self.layout.subspaces}
+        self._index = {
+            sub.name: np.arange(sub.start, sub.start + dim * sub.n_samples).reshape(dim, -1)
+            for sub in self.layout.subspaces
+        }
         hand = self.layout["hand"]
         self._hand_index = self._index["hand"]
         self._gripper_index = np.arange(hand.start + dim * hand.n_samples, hand.stop)
         self._animal_index = np.array([self._index[a.name] for a in scene.animals])
         self._sample_step = np.zeros(N_STEPS, dtype=bool)
         self._sample_step[self._steps] = True
-        self.rest_positions = {s.name: s.end for s in scene.sticks} | \
-            {i.name: i.position for i in scene.items}
+        self.rest_positions = {s.name: s.end for s in scene.sticks} | {
+            i.name: i.position for i in scene.items
+        }
         self._rest = np.zeros(self.sensory_dim)
         for name, position in self.rest_positions.items():
             self._rest[self._index[name]] = np.asarray(position)[:, None]
         self.rest_handles = {s.name: s.handle for s in scene.sticks}
         self.fast_movements = 0
-        self.servo = Servo(scene, self.physics, self.model, self.data, self.world.hand,
-                           strategy.tools_touch)
+        self.servo = Servo(
+            scene, self.physics, self.model, self.data, self.world.hand, strategy.tools_touch
+        )
         self.simulation = strategy(self)
         for world in (self.arm_world, self.world, *self.simulation.worlds):
             self.servo.watch(world)
@@ -125,7 +147,7 @@ class MujocoEnv(RenderMixin, Environment):
     def reset_rng(self, seed: Any = None) -> None:
         super().reset_rng(seed)
         for world in (self.world, *self.simulation.worlds):
-            world.rng = self.rng   # the worlds draw the stick noise from it
+            world.rng = self.rng  # the worlds draw the stick noise from it
 
     def config(self) -> dict[str, Any]:
         physics = asdict(self.physics)
@@ -135,15 +157,16 @@ class MujocoEnv(RenderMixin, Environment):
         physics["servo_kp"] = self.model.actuator_gainprm[servo, 0].tolist()
         physics["servo_kv"] = (-self.model.actuator_biasprm[servo, 2]).tolist()
         if self.physics.speed_limit is None:
-            del physics["speed_limit"]   # (the rule-based 2-D world's records stay as they were)
+            del physics["speed_limit"]  # (the rule-based 2-D world's records stay as they were)
         return super().config() | {"physics": physics} | self.simulation.config()
 
     # -- one movement -----------------------------------------------------------------------
     def prefix(self, keep: list[bool]) -> ArmPrefix:
         """A movement before its first control step: room for the steps marked in `keep`."""
         n = sum(keep)
-        return ArmPrefix(0, 0, None, np.empty((n, self._dim)),
-                         np.empty((n, len(self.scene.arm.joints))))
+        return ArmPrefix(
+            0, 0, None, np.empty((n, self._dim)), np.empty((n, len(self.scene.arm.joints)))
+        )
 
     def run_arm(self, targets: np.ndarray, keep: list[bool]) -> ArmPrefix:
         """Run a movement (targets (N_STEPS, n_joints + 1)) on the arm-only model, recording
@@ -157,14 +180,15 @@ class MujocoEnv(RenderMixin, Environment):
         ctrl = np.zeros((N_STEPS, m.nu))
         ctrl[:, world.servo] = np.pi * targets[:, :-1]
         is_open = targets[:, -1] >= 0.0
-        ctrl[:, world.fingers] = np.where(is_open[:, None], world.finger_open,
-                                          world.finger_closed)   # (none if frozen)
+        ctrl[:, world.fingers] = np.where(
+            is_open[:, None], world.finger_open, world.finger_closed
+        )  # (none if frozen)
         closing = np.zeros(N_STEPS, dtype=bool)
         closing[1:] = is_open[:-1] & ~is_open[1:]
         closing_steps = closing.tolist()
         dim, site, k, j = self._dim, world.hand, self.physics.substeps, 0
         step, kinematics = mujoco.mj_step, mujoco.mj_kinematics
-        position = d.site_xpos[site, :dim]   # (a view, up to date after kinematics)
+        position = d.site_xpos[site, :dim]  # (a view, up to date after kinematics)
         qpos, joint_qpos = d.qpos, world.joint_qpos
         speed_limit = self.physics.speed_limit is not None
         for t in range(N_STEPS):
@@ -200,11 +224,11 @@ class MujocoEnv(RenderMixin, Environment):
     def walk(self) -> np.ndarray:
         """The animals' random walks over one movement, (T, n_animals, dim): steps of
         N(0, std^2) in x and y (on the table in 3-D, where z stays at the start)."""
-        steps = self.rng.normal(0.0, self.scene.animal_step_std,
-                                (N_STEPS, len(self._animal_start), 2))
+        steps = self.rng.normal(
+            0.0, self.scene.animal_step_std, (N_STEPS, len(self._animal_start), 2)
+        )
         if self._dim > 2:
-            steps = np.concatenate([steps, np.zeros(steps.shape[:2] + (self._dim - 2,))],
-                                   axis=-1)
+            steps = np.concatenate([steps, np.zeros(steps.shape[:2] + (self._dim - 2,))], axis=-1)
         return self._animal_start + np.cumsum(steps, axis=0)
 
     def _movement(self, targets: np.ndarray) -> np.ndarray:
@@ -223,7 +247,7 @@ class MujocoEnv(RenderMixin, Environment):
         # random stream included (a batched rollout can differ in the last bit)
         s = np.empty((len(motor), self.sensory_dim))
         for i in range(len(motor)):
-            targets = self.targets(motor[i:i + 1])
+            targets = self.targets(motor[i : i + 1])
             try:
                 s[i] = self._movement(targets[0])
             except SimulationError as error:
@@ -238,25 +262,41 @@ class MujocoEnv(RenderMixin, Environment):
         except SimulationError as error:
             raise SimulationError(f"{error} Motor command: {m.tolist()}") from None
         if handles is None:
-            handles = {name: np.broadcast_to(h, (N_STEPS, self._dim))
-                       for name, h in self.rest_handles.items()}
-        positions = {name: np.broadcast_to(pos, (N_STEPS, self._dim))
-                     for name, pos in self.rest_positions.items()}
+            handles = {
+                name: np.broadcast_to(h, (N_STEPS, self._dim))
+                for name, h in self.rest_handles.items()
+            }
+        positions = {
+            name: np.broadcast_to(pos, (N_STEPS, self._dim))
+            for name, pos in self.rest_positions.items()
+        }
         positions |= moved | {"hand": hand}
         positions |= {a.name: walk[:, k] for k, a in enumerate(self.scene.animals)}
         positions = {name: positions[name] for name in self.layout.names}
         gripper = np.where(targets[:, -1] >= 0.0, 1.0, -1.0)
         sensory = self.sample({k: v[None] for k, v in positions.items()}, gripper[None])[0]
-        return Trajectory(joints=joints, gripper=gripper, positions=positions, handles=handles,
-                          sensory=sensory)
+        return Trajectory(
+            joints=joints, gripper=gripper, positions=positions, handles=handles, sensory=sensory
+        )
 
-    def _frames(self, m: np.ndarray, size: tuple[int, int], camera: str | None,
-                steps: Sequence[int] | None) -> np.ndarray:
+    def _frames(
+        self, m: np.ndarray, size: tuple[int, int], camera: str | None, steps: Sequence[int] | None
+    ) -> np.ndarray:
         return self.simulation.frames(m, size, camera, steps)
 
 
-MUJOCO = Backend(name="mujoco", scene="tool_arm_2d", environment=MujocoEnv,
-                          simulation=RuleSimulation, semantics={2: 1, 3: 2})
-MUJOCO_3D = Backend(name="mujoco-3d", scene="tool_arm_3d", environment=MujocoEnv,
-                             simulation=RuleSimulation, semantics={3: 2})
-Mujoco3DEnv = MUJOCO_3D   # (the name of the world's class before the registry: it builds it)
+MUJOCO = Backend(
+    name="mujoco",
+    scene="tool_arm_2d",
+    environment=MujocoEnv,
+    simulation=RuleSimulation,
+    semantics={2: 1, 3: 2},
+)
+MUJOCO_3D = Backend(
+    name="mujoco-3d",
+    scene="tool_arm_3d",
+    environment=MujocoEnv,
+    simulation=RuleSimulation,
+    semantics={3: 2},
+)
+Mujoco3DEnv = MUJOCO_3D  # (the name of the world's class before the registry: it builds it)

@@ -40,8 +40,8 @@ import numpy as np
 DEFAULT_TIMESTEP = 0.002
 DEFAULT_SUBSTEPS = 5
 SERVO_KP_STEPS = 900.0  # kp = SERVO_KP_STEPS * armature / timestep^2
-SERVO_KV_STEPS = 60.0   # kv = SERVO_KV_STEPS * armature / timestep (critical: 2 sqrt(KP))
-SOLREF_STEPS = 40.0     # solref timeconst = timestep / SOLREF_STEPS
+SERVO_KV_STEPS = 60.0  # kv = SERVO_KV_STEPS * armature / timestep (critical: 2 sqrt(KP))
+SOLREF_STEPS = 40.0  # solref timeconst = timestep / SOLREF_STEPS
 DEFAULT_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 # the speed-limited servo's target may lead the joints by this many physics steps of motion at
@@ -73,16 +73,18 @@ class PhysicsSettings:
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.timestep) and self.timestep > 0):
-            raise ValueError(f"timestep must be a positive number of seconds, got "
-                             f"{self.timestep!r}")
+            raise ValueError(
+                f"timestep must be a positive number of seconds, got {self.timestep!r}"
+            )
         if int(self.substeps) != self.substeps or self.substeps < 1:
             raise ValueError(f"substeps must be an integer >= 1, got {self.substeps!r}")
         for name in ("servo_kp", "servo_kv", "speed_limit"):
             value = getattr(self, name)
             if value is not None and not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive number, got {value!r}")
-        if self.solref is not None and (len(self.solref) != 2 or
-                                        not np.all(np.isfinite(self.solref))):
+        if self.solref is not None and (
+            len(self.solref) != 2 or not np.all(np.isfinite(self.solref))
+        ):
             raise ValueError(f"solref must be (timeconst, dampratio), got {self.solref!r}")
         if len(self.solimp) != 5 or not np.all(np.isfinite(self.solimp)):
             raise ValueError(f"solimp must hold 5 numbers, got {self.solimp!r}")
@@ -94,10 +96,16 @@ class PhysicsSettings:
     def gains(self, armature: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Servo kp and kv per arm joint, (n_joints,) each."""
         h = self.timestep
-        kp = SERVO_KP_STEPS * armature / h ** 2 if self.servo_kp is None else \
-            np.full_like(armature, self.servo_kp)
-        kv = SERVO_KV_STEPS * armature / h if self.servo_kv is None else \
-            np.full_like(armature, self.servo_kv)
+        kp = (
+            SERVO_KP_STEPS * armature / h**2
+            if self.servo_kp is None
+            else np.full_like(armature, self.servo_kp)
+        )
+        kv = (
+            SERVO_KV_STEPS * armature / h
+            if self.servo_kv is None
+            else np.full_like(armature, self.servo_kv)
+        )
         return kp, kv
 
     @property
@@ -120,13 +128,16 @@ def physics_settings(physics: PhysicsSettings | None = None, **keywords: Any) ->
     speed_limit); both, or an unknown keyword, is a ValueError."""
     unknown = sorted(set(keywords) - set(PHYSICS_KEYWORDS))
     if unknown:
-        raise ValueError(f"unknown physics setting {unknown[0]!r}; valid settings: "
-                         f"{', '.join(PHYSICS_KEYWORDS)}")
+        raise ValueError(
+            f"unknown physics setting {unknown[0]!r}; valid settings: {', '.join(PHYSICS_KEYWORDS)}"
+        )
     if physics is None:
         return PhysicsSettings(**keywords)
     if keywords:
-        raise ValueError(f"give the physics as physics=PhysicsSettings(...) or as keywords, "
-                         f"not both (got physics= and {', '.join(sorted(keywords))})")
+        raise ValueError(
+            f"give the physics as physics=PhysicsSettings(...) or as keywords, "
+            f"not both (got physics= and {', '.join(sorted(keywords))})"
+        )
     if not isinstance(physics, PhysicsSettings):
         raise ValueError(f"physics must be a PhysicsSettings, got {type(physics).__name__}")
     return physics
@@ -160,10 +171,13 @@ class TableClearance:
         planes, arm = [], set()
         for g1, g2 in zip(model.pair_geom1, model.pair_geom2, strict=True):
             world, other = (g1, g2) if model.geom_bodyid[g1] == 0 else (g2, g1)
-            if model.geom_type[world] != mujoco.mjtGeom.mjGEOM_PLANE or \
-                    not np.allclose(model.geom_quat[world], [1, 0, 0, 0]):
-                raise ValueError(f"the arm collides with {model.geom(world).name!r}: the arm's "
-                                 f"pairs must be with upward-facing world planes")
+            if model.geom_type[world] != mujoco.mjtGeom.mjGEOM_PLANE or not np.allclose(
+                model.geom_quat[world], [1, 0, 0, 0]
+            ):
+                raise ValueError(
+                    f"the arm collides with {model.geom(world).name!r}: the arm's "
+                    f"pairs must be with upward-facing world planes"
+                )
             planes.append(float(model.geom_pos[world, 2]))
             arm.add(int(other))
         self.has_table = bool(planes)
@@ -180,8 +194,7 @@ class TableClearance:
             elif model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
                 points, radius = (signs * size) @ turn.T, 0.0
             else:
-                raise ValueError("the arm's geoms paired with the table must be capsules or "
-                                 "boxes")
+                raise ValueError("the arm's geoms paired with the table must be capsules or boxes")
             for point in model.geom_pos[g] + points:
                 bodies.append(int(model.geom_bodyid[g]))
                 local.append(point)
@@ -193,10 +206,13 @@ class TableClearance:
         for i, joint in enumerate(joints):
             j = name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint)
             top = model.jnt_bodyid[j]
-            if i == 0 and model.body_parentid[top] == 0 and \
-                    abs(model.jnt_axis[j] @ [0.0, 0.0, 1.0]) == 1.0 and \
-                    np.allclose(model.body_quat[top], [1, 0, 0, 0]):
-                continue   # (a turn about the vertical moves nothing up or down)
+            if (
+                i == 0
+                and model.body_parentid[top] == 0
+                and abs(model.jnt_axis[j] @ [0.0, 0.0, 1.0]) == 1.0
+                and np.allclose(model.body_quat[top], [1, 0, 0, 0])
+            ):
+                continue  # (a turn about the vertical moves nothing up or down)
             for p, (body, point) in enumerate(zip(self._bodies, self._local, strict=True)):
                 length = float(np.linalg.norm(point))
                 while body != top and body != 0:
@@ -207,8 +223,9 @@ class TableClearance:
 
     def heights(self, data: mujoco.MjData) -> np.ndarray:
         """Each point's clearance (n_points,) m, positions current in `data`."""
-        z = data.xpos[self._bodies, 2] + \
-            np.einsum("pk,pk->p", data.xmat[self._bodies, 6:9], self._local)
+        z = data.xpos[self._bodies, 2] + np.einsum(
+            "pk,pk->p", data.xmat[self._bodies, 6:9], self._local
+        )
         return z - self._margin - self.top
 
     def __call__(self, data: mujoco.MjData) -> float:
@@ -221,9 +238,17 @@ class TableClearance:
         return bool((self.heights(data) <= scale * (self.radii @ np.abs(jump)) + slack).any())
 
 
-def step_servo(model: mujoco.MjModel, data: mujoco.MjData, servo: np.ndarray,
-               joint_qpos: np.ndarray, plan: tuple, radii: np.ndarray, reach: float,
-               first: int = 0, last: int | None = None) -> None:
+def step_servo(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    servo: np.ndarray,
+    joint_qpos: np.ndarray,
+    plan: tuple,
+    radii: np.ndarray,
+    reach: float,
+    first: int = 0,
+    last: int | None = None,
+) -> None:
     """Physics steps [first, last) (default all) of a speed-limited control step.
 
     plan: (start, target (n_joints,) rad, steps) from `servo_steps`; step i (0-based) aims at
@@ -238,7 +263,7 @@ def step_servo(model: mujoco.MjModel, data: mujoco.MjData, servo: np.ndarray,
     last = steps if last is None else last
     jump = target - start
     aims = start + np.outer(np.arange(first + 1, last + 1) / steps, jump)
-    lag = -model.actuator_biasprm[servo, 2] / model.actuator_gainprm[servo, 0]   # kv / kp, s
+    lag = -model.actuator_biasprm[servo, 2] / model.actuator_gainprm[servo, 0]  # kv / kp, s
     aims += lag * jump / (steps * model.opt.timestep)
     joints, controls = _view(joint_qpos), _view(servo)
     qpos, ctrl, step = data.qpos, data.ctrl, mujoco.mj_step
@@ -302,11 +327,13 @@ def hand_reach(model: mujoco.MjModel, data: mujoco.MjData, hand: int) -> float:
     out = 0.0
     for g in range(model.ngeom):
         if model.body_rootid[model.geom_bodyid[g]] != root or not (
-                model.geom_contype[g] or model.geom_conaffinity[g] or g in paired):
+            model.geom_contype[g] or model.geom_conaffinity[g] or g in paired
+        ):
             continue
         if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
-            points = data.geom_xpos[g] + (signs * model.geom_size[g]) @ \
-                data.geom_xmat[g].reshape(3, 3).T
+            points = (
+                data.geom_xpos[g] + (signs * model.geom_size[g]) @ data.geom_xmat[g].reshape(3, 3).T
+            )
             margin = 0.0
         elif model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE:
             axis = data.geom_xmat[g].reshape(3, 3)[:, 2] * model.geom_size[g, 1]
@@ -319,14 +346,17 @@ def hand_reach(model: mujoco.MjModel, data: mujoco.MjData, hand: int) -> float:
     return out
 
 
-def arm_actuators(model: mujoco.MjModel,
-                  joints: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+def arm_actuators(model: mujoco.MjModel, joints: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
     """Actuator ids of the arm's servos (in joint order) and of the gripper's fingers."""
     joint_ids = [name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joints]
     servo, fingers = [], []
     for joint in joint_ids:
-        found = [a for a in range(model.nu) if model.actuator_trnid[a, 0] == joint and
-                 model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT]
+        found = [
+            a
+            for a in range(model.nu)
+            if model.actuator_trnid[a, 0] == joint
+            and model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT
+        ]
         if len(found) != 1:
             raise ValueError(f"joint {model.joint(joint).name!r} needs exactly one actuator")
         servo.append(found[0])

@@ -22,8 +22,9 @@ def tool_items(env: Environment) -> tuple[str, ...]:
     return tuple(s.name for s in scene.sticks) + tuple(o.name for o in scene.objects)
 
 
-def moved(env: Environment, sensory: np.ndarray, names: Iterable[str] | None = None,
-          atol: float = 0.0) -> np.ndarray:
+def moved(
+    env: Environment, sensory: np.ndarray, names: Iterable[str] | None = None, atol: float = 0.0
+) -> np.ndarray:
     """Which items moved in each outcome: (n, len(names)) bool.
 
     An item moved where one of its sensory values differs by more than `atol` from its value
@@ -33,12 +34,18 @@ def moved(env: Environment, sensory: np.ndarray, names: Iterable[str] | None = N
     names = tool_items(env) if names is None else tuple(names)
     rest = env.execute(np.zeros(env.motor_dim))
     sensory = np.atleast_2d(sensory)
-    return np.stack([(np.abs(sensory[:, env.layout.slice(n)] - rest[env.layout.slice(n)]) > atol)
-                     .any(axis=1) for n in names], axis=1).reshape(len(sensory), len(names))
+    return np.stack(
+        [
+            (np.abs(sensory[:, env.layout.slice(n)] - rest[env.layout.slice(n)]) > atol).any(axis=1)
+            for n in names
+        ],
+        axis=1,
+    ).reshape(len(sensory), len(names))
 
 
-def tool_commands(n_random: int, n_tool: int, seed: int,
-                  dmp: str = DEFAULT_VARIANT) -> tuple[np.ndarray, np.ndarray]:
+def tool_commands(
+    n_random: int, n_tool: int, seed: int, dmp: str = DEFAULT_VARIANT
+) -> tuple[np.ndarray, np.ndarray]:
     """(random (n_random, 12), tool (<= n_tool, 12)) motor commands for the 2-D scene.
 
     The tool commands move something: up to a third of them an object (through a stick), the
@@ -51,5 +58,5 @@ def tool_commands(n_random: int, n_tool: int, seed: int,
     n_sticks = len(ref.scene.sticks)
     objects = np.flatnonzero(events[:, n_sticks:].any(axis=1))
     sticks = np.setdiff1d(np.flatnonzero(events.any(axis=1)), objects)
-    chosen = np.r_[objects[:n_tool // 3], sticks[:n_tool - min(len(objects), n_tool // 3)]]
+    chosen = np.r_[objects[: n_tool // 3], sticks[: n_tool - min(len(objects), n_tool // 3)]]
     return rng.uniform(-1, 1, (n_random, ref.motor_dim)), pool[chosen]

@@ -34,42 +34,58 @@ class ReferenceEnv(RenderMixin, Environment):
     planar scene (default `tool_arm_2d`); backend: the registry entry (`REFERENCE`).
     """
 
-    def __init__(self, noise: float = 0.0, seed: Any = None, dmp: str = DEFAULT_VARIANT,
-                 scene: Scene | str | Path | None = None, *,
-                 backend: Backend | None = None) -> None:
-        super().__init__(REFERENCE if backend is None else backend, scene, noise=noise,
-                         seed=seed, dmp=dmp)
+    def __init__(
+        self,
+        noise: float = 0.0,
+        seed: Any = None,
+        dmp: str = DEFAULT_VARIANT,
+        scene: Scene | str | Path | None = None,
+        *,
+        backend: Backend | None = None,
+    ) -> None:
+        super().__init__(
+            REFERENCE if backend is None else backend, scene, noise=noise, seed=seed, dmp=dmp
+        )
         scene = self.scene
         arm = scene.arm
         self._lengths = np.array(arm.lengths)
         self._sticks = scene.sticks
-        self._objects = [(o, scene.stick_of_kind(str(o.kind)).name) for o in scene.objects
-                         if o.tolerance > 0]
+        self._objects = [
+            (o, scene.stick_of_kind(str(o.kind)).name) for o in scene.objects if o.tolerance > 0
+        ]
         self._animals = np.array([a.position for a in scene.animals])
         rest = {s.name: s.end for s in scene.sticks}
         rest.update({i.name: i.position for i in scene.items})
         self._rest_positions = rest
         gaps = np.diff(np.r_[-1, self._steps])
         self._sample_std = np.broadcast_to(
-            scene.animal_step_std * np.sqrt(gaps)[:, None, None],
-            (len(gaps),) + self._animals.shape).copy()
+            scene.animal_step_std * np.sqrt(gaps)[:, None, None], (len(gaps),) + self._animals.shape
+        ).copy()
         hand = self.layout["hand"]
         self._hand_index = np.arange(hand.start, hand.start + 2 * hand.n_samples).reshape(2, -1)
         self._gripper_index = np.arange(hand.start + 2 * hand.n_samples, hand.stop)
-        self._animal_index = np.array([np.arange(self.layout[a.name].start,
-                                                 self.layout[a.name].stop).reshape(2, -1)
-                                       for a in scene.animals])
-        self._rest = self.sample({k: np.broadcast_to(v, (1, N_STEPS, 2)) for k, v in rest.items()},
-                                 np.zeros((1, N_STEPS)), out=np.zeros((1, self.sensory_dim)))[0]
+        self._animal_index = np.array(
+            [
+                np.arange(self.layout[a.name].start, self.layout[a.name].stop).reshape(2, -1)
+                for a in scene.animals
+            ]
+        )
+        self._rest = self.sample(
+            {k: np.broadcast_to(v, (1, N_STEPS, 2)) for k, v in rest.items()},
+            np.zeros((1, N_STEPS)),
+            out=np.zeros((1, self.sensory_dim)),
+        )[0]
 
-    def _hand(self, targets: np.ndarray,
-              with_angle: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    def _hand(
+        self, targets: np.ndarray, with_angle: bool = True
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """Hand position (..., 2) and absolute hand angle (...,) of joint targets (..., dofs)."""
         arm = self.scene.arm
         angles = np.cumsum(targets[..., :-1], axis=-1)
         angles += arm.angle_shift
         hand = (np.exp(1j * np.pi * angles) @ self._lengths).view(float).reshape(
-            angles.shape[:-1] + (2,)) + arm.base
+            angles.shape[:-1] + (2,)
+        ) + arm.base
         return hand, (wrap(angles[..., -1]) if with_angle else None)
 
     @staticmethod
@@ -91,18 +107,19 @@ class ReferenceEnv(RenderMixin, Environment):
         hand, _ = self._hand(targets[rows, steps + 1], with_angle=False)
         near = np.zeros(rows.size, dtype=bool)
         for stick in self._sticks:
-            near |= ((hand - stick.handle) ** 2).sum(axis=-1) < stick.tolerance ** 2
+            near |= ((hand - stick.handle) ** 2).sum(axis=-1) < stick.tolerance**2
         return np.unique(rows[near])
 
-    def _stick_track(self, stick: Stick, hand: np.ndarray, hand_angle: np.ndarray,
-                     change: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _stick_track(
+        self, stick: Stick, hand: np.ndarray, hand_angle: np.ndarray, change: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Handle (T, 2) and angle (T,) of one stick over a movement, event by event."""
         steps = len(change)
         handle = np.empty((steps, 2))
         angle = np.empty(steps)
         current_handle, current_angle = stick.handle, stick.angle
         written, held_from = 0, None
-        tol2 = stick.tolerance ** 2
+        tol2 = stick.tolerance**2
         for t in np.flatnonzero(change != 0.0).tolist():
             if held_from is not None:
                 self._follow(handle, angle, hand, hand_angle, held_from, t)
@@ -119,15 +136,23 @@ class ReferenceEnv(RenderMixin, Environment):
             angle[written:] = current_angle
         return handle, angle
 
-    def _follow(self, handle: np.ndarray, angle: np.ndarray, hand: np.ndarray,
-                hand_angle: np.ndarray, start: int, stop: int) -> None:
+    def _follow(
+        self,
+        handle: np.ndarray,
+        angle: np.ndarray,
+        hand: np.ndarray,
+        hand_angle: np.ndarray,
+        start: int,
+        stop: int,
+    ) -> None:
         """A held stick over steps [start, stop): at the hand, along the last segment + noise."""
         handle[start:stop] = hand[start:stop]
         noise = self.noise * self.rng.standard_normal(stop - start) if self.noise else 0.0
         angle[start:stop] = wrap(hand_angle[start:stop] + noise)
 
-    def _tools(self, hand: np.ndarray, hand_angle: np.ndarray,
-               change: np.ndarray) -> tuple[dict, dict, dict]:
+    def _tools(
+        self, hand: np.ndarray, hand_angle: np.ndarray, change: np.ndarray
+    ) -> tuple[dict, dict, dict]:
         """Stick ends, handles and object tracks (T, 2) of one movement."""
         ends, handles = {}, {}
         for stick in self._sticks:
@@ -137,10 +162,10 @@ class ReferenceEnv(RenderMixin, Environment):
         objects = {}
         for obj, stick_name in self._objects:
             end = ends[stick_name]
-            caught = ((end - obj.position) ** 2).sum(axis=-1) < obj.tolerance ** 2
+            caught = ((end - obj.position) ** 2).sum(axis=-1) < obj.tolerance**2
             if caught.any():
                 track = end.copy()
-                track[:np.argmax(caught)] = obj.position
+                track[: np.argmax(caught)] = obj.position
                 objects[obj.name] = track
         return ends, handles, objects
 
@@ -169,8 +194,9 @@ class ReferenceEnv(RenderMixin, Environment):
             assert hand_angle is not None
             state, change = self._gripper(targets[i])
             ends, _, objects = self._tools(hand, hand_angle, change)
-            self.sample({k: v[None] for k, v in (ends | objects).items()}, state[None],
-                        out=s[i:i + 1])
+            self.sample(
+                {k: v[None] for k, v in (ends | objects).items()}, state[None], out=s[i : i + 1]
+            )
         hand, _ = self._hand(targets[:, self._steps], with_angle=False)
         s[:, self._hand_index] = hand.transpose(0, 2, 1)
         s[:, self._gripper_index] = np.where(is_open[:, self._steps], 1.0, -1.0)
@@ -185,15 +211,26 @@ class ReferenceEnv(RenderMixin, Environment):
         steps = len(state)
         ends, handles, objects = self._tools(hand, hand_angle, change)
         walks = self._animal_walks(steps)
-        positions = {name: np.broadcast_to(pos, (steps, 2)) for name, pos in
-                     self._rest_positions.items()}
+        positions = {
+            name: np.broadcast_to(pos, (steps, 2)) for name, pos in self._rest_positions.items()
+        }
         positions |= ends | objects | {"hand": hand}
         positions |= {a.name: walks[:, k] for k, a in enumerate(self.scene.animals)}
         positions = {name: positions[name] for name in self.layout.names}
         sensory = self.sample({k: v[None] for k, v in positions.items()}, state[None])[0]
-        return Trajectory(joints=targets[:, :-1], gripper=state, positions=positions,
-                          handles=handles, sensory=sensory)
+        return Trajectory(
+            joints=targets[:, :-1],
+            gripper=state,
+            positions=positions,
+            handles=handles,
+            sensory=sensory,
+        )
 
 
-REFERENCE = Backend(name="reference", scene="tool_arm_2d", environment=ReferenceEnv,
-                             simulation=None, semantics={2: 1})
+REFERENCE = Backend(
+    name="reference",
+    scene="tool_arm_2d",
+    environment=ReferenceEnv,
+    simulation=None,
+    semantics={2: 1},
+)

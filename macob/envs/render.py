@@ -33,8 +33,10 @@ from macob.atomic import write_with
 from macob.dmp import N_STEPS
 from macob.limits import MAX_RENDER_SIZE
 
-INSTALL_HINT = ("install the EGL libraries (Debian / Ubuntu: apt-get install libegl1 "
-                "libgl1-mesa-dri) or OSMesa (apt-get install libosmesa6, then MUJOCO_GL=osmesa)")
+INSTALL_HINT = (
+    "install the EGL libraries (Debian / Ubuntu: apt-get install libegl1 "
+    "libgl1-mesa-dri) or OSMesa (apt-get install libosmesa6, then MUJOCO_GL=osmesa)"
+)
 VIDEO_SUFFIXES = (".mp4", ".gif")
 
 
@@ -51,15 +53,19 @@ def gl_backend() -> str:
         return "egl"
     if ctypes.util.find_library("OSMesa"):
         return "osmesa"
-    raise RenderError(f"no headless OpenGL library found (neither libEGL nor libOSMesa): "
-                      f"{INSTALL_HINT}")
+    raise RenderError(
+        f"no headless OpenGL library found (neither libEGL nor libOSMesa): {INSTALL_HINT}"
+    )
 
 
 def _default_backend() -> None:
     """Set MUJOCO_GL / PYOPENGL_PLATFORM for the rest of the process when they are unset and
     there is no display (with one, dm_control's viewer wants its default, GLFW)."""
-    if os.environ.get("MUJOCO_GL") or os.environ.get("DISPLAY") or \
-            os.environ.get("WAYLAND_DISPLAY"):
+    if (
+        os.environ.get("MUJOCO_GL")
+        or os.environ.get("DISPLAY")
+        or os.environ.get("WAYLAND_DISPLAY")
+    ):
         return
     try:
         backend = gl_backend()
@@ -90,11 +96,14 @@ def _context_class() -> Any:
         elif backend in ("glfw", "glx", "1", "on", "true", "enable", "enabled"):
             from mujoco.glfw import GLContext
         else:
-            raise RenderError(f"MUJOCO_GL={backend!r} is not a headless backend this module "
-                              f"knows; use egl or osmesa")
+            raise RenderError(
+                f"MUJOCO_GL={backend!r} is not a headless backend this module "
+                f"knows; use egl or osmesa"
+            )
     except ImportError as error:
-        raise RenderError(f"cannot load the {backend} OpenGL backend ({error}); "
-                          f"{INSTALL_HINT}") from error
+        raise RenderError(
+            f"cannot load the {backend} OpenGL backend ({error}); {INSTALL_HINT}"
+        ) from error
     return GLContext
 
 
@@ -104,12 +113,14 @@ class Offscreen:
     size: (width, height) in pixels. `render(data) -> (height, width, 3) uint8`.
     """
 
-    def __init__(self, model: mujoco.MjModel, size: Sequence[int] = (480, 480),
-                 camera: str = "top") -> None:
+    def __init__(
+        self, model: mujoco.MjModel, size: Sequence[int] = (480, 480), camera: str = "top"
+    ) -> None:
         width, height = (int(v) for v in size)
         if not (2 <= width <= MAX_RENDER_SIZE and 2 <= height <= MAX_RENDER_SIZE):
-            raise RenderError(f"frame width and height must be 2..{MAX_RENDER_SIZE} pixels, "
-                              f"got {size!r}")
+            raise RenderError(
+                f"frame width and height must be 2..{MAX_RENDER_SIZE} pixels, got {size!r}"
+            )
         self.model = model
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, height)
@@ -118,9 +129,10 @@ class Offscreen:
             self._gl.make_current()
         except RenderError:
             raise
-        except Exception as error:   # the GL library exists but gives no context
-            raise RenderError(f"cannot create a {gl_backend()} OpenGL context ({error}); "
-                              f"{INSTALL_HINT}") from error
+        except Exception as error:  # the GL library exists but gives no context
+            raise RenderError(
+                f"cannot create a {gl_backend()} OpenGL context ({error}); {INSTALL_HINT}"
+            ) from error
         self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._context)
         self._scene = mujoco.MjvScene(model, maxgeom=max(100, 2 * model.ngeom))
@@ -136,8 +148,15 @@ class Offscreen:
 
     def render(self, data: mujoco.MjData) -> np.ndarray:
         self._gl.make_current()
-        mujoco.mjv_updateScene(self.model, data, self._option, None, self._camera,
-                               mujoco.mjtCatBit.mjCAT_ALL, self._scene)
+        mujoco.mjv_updateScene(
+            self.model,
+            data,
+            self._option,
+            None,
+            self._camera,
+            mujoco.mjtCatBit.mjCAT_ALL,
+            self._scene,
+        )
         mujoco.mjr_render(self._rect, self._scene, self._context)
         mujoco.mjr_readPixels(self._pixels, None, self._rect, self._context)
         return np.flipud(self._pixels).copy()
@@ -152,7 +171,7 @@ class Offscreen:
     def __del__(self) -> None:
         try:
             self.close()
-        except Exception:   # interpreter shutdown: nothing left to free
+        except Exception:  # interpreter shutdown: nothing left to free
             pass
 
 
@@ -180,15 +199,22 @@ class Player:
         p = trajectory.positions
         sticks = [s.name for s in self.scene.sticks]
         self.world.set_pose(
-            joints=trajectory.joints[t], gripper=trajectory.gripper[t],
+            joints=trajectory.joints[t],
+            gripper=trajectory.gripper[t],
             handles={name: trajectory.handles[name][t] for name in sticks},
             ends={name: p[name][t] for name in sticks},
             objects={o.name: p[o.name][t] for o in self.world.objects},
-            animals={a.name: p[a.name][t] for a in self.scene.animals})
-        mujoco.mj_camlight(self.world.model, self.world.data)   # cameras and lights follow
+            animals={a.name: p[a.name][t] for a in self.scene.animals},
+        )
+        mujoco.mj_camlight(self.world.model, self.world.data)  # cameras and lights follow
 
-    def frames(self, trajectory: Trajectory, size: Sequence[int] = (480, 480),
-               steps: Iterable[int] | None = None, camera: str | None = None) -> np.ndarray:
+    def frames(
+        self,
+        trajectory: Trajectory,
+        size: Sequence[int] = (480, 480),
+        steps: Iterable[int] | None = None,
+        camera: str | None = None,
+    ) -> np.ndarray:
         """Frames (n, height, width, 3) uint8 of a trajectory's steps (default: all)."""
         steps = range(len(trajectory.gripper)) if steps is None else steps
         renderer = self.renderer(size, camera)
@@ -199,8 +225,8 @@ class Player:
         return np.stack(frames)
 
 
-ARM_RADIUS_3D = 0.035   # m: the links' radius in 3-D frames (the simulated one is 0.02)
-TABLE_ALPHA_3D = 0.3    # the table's opacity in 3-D frames (an arm below it stays visible)
+ARM_RADIUS_3D = 0.035  # m: the links' radius in 3-D frames (the simulated one is 0.02)
+TABLE_ALPHA_3D = 0.3  # the table's opacity in 3-D frames (an arm below it stays visible)
 
 
 def emphasise_arm(model: mujoco.MjModel, scene: Scene) -> None:
@@ -209,8 +235,9 @@ def emphasise_arm(model: mujoco.MjModel, scene: Scene) -> None:
     is the renderer's own copy: the simulation is not changed."""
     for joint in scene.arm.joints:
         body = model.joint(joint).bodyid[0]
-        for geom in range(model.body_geomadr[body], model.body_geomadr[body]
-                          + model.body_geomnum[body]):
+        for geom in range(
+            model.body_geomadr[body], model.body_geomadr[body] + model.body_geomnum[body]
+        ):
             if model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_CAPSULE:
                 model.geom_size[geom, 0] = max(model.geom_size[geom, 0], ARM_RADIUS_3D)
     table = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "table")
@@ -227,16 +254,19 @@ def reach_rows(env: Any, size: Sequence[int]) -> int:
     camera = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, env.scene.camera)
     height = int(size[1])
     looks_down = np.allclose(model.cam_quat[camera], [1, 0, 0, 0])
-    if model.cam_projection[camera] != mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC or \
-            not looks_down or env.scene.dim != 2:
+    if (
+        model.cam_projection[camera] != mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC
+        or not looks_down
+        or env.scene.dim != 2
+    ):
         return height
     fovy, centre = model.cam_fovy[camera], model.cam_pos[camera, 1]
     lowest = env.scene.arm.base[1] - sum(env.scene.arm.lengths) - 0.05
     rows = int(np.ceil((centre + fovy / 2 - lowest) / fovy * height))
-    return min(height, rows + rows % 2)   # even, for mp4
+    return min(height, rows + rows % 2)  # even, for mp4
 
 
-_players: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()   # env -> its Player
+_players: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # env -> its Player
 
 
 def player(env: Any) -> Player:
@@ -251,8 +281,9 @@ def player(env: Any) -> Player:
 Size = tuple[int, int]
 
 
-def playback(env: Any, m: np.ndarray, size: Size, camera: str | None,
-             steps: Sequence[int] | None) -> np.ndarray:
+def playback(
+    env: Any, m: np.ndarray, size: Size, camera: str | None, steps: Sequence[int] | None
+) -> np.ndarray:
     """Frames (n, height, width, 3) uint8 of one clipped command m (motor_dim,) by kinematic
     playback of `env.trajectory(m)` (same rules and random stream as `execute`) on the scene's
     model: the frames of the reference env and the rule-based MuJoCo worlds."""
@@ -267,8 +298,9 @@ def check_video(path: str | Path, size: Sequence[int]) -> Path:
     if suffix not in VIDEO_SUFFIXES:
         raise ValueError(f"video path must end in {' or '.join(VIDEO_SUFFIXES)}, got {path.name!r}")
     if suffix == ".mp4" and any(int(v) % 2 for v in size):
-        raise ValueError(f"an mp4 (yuv420p) needs an even width and height, got "
-                         f"{tuple(int(v) for v in size)!r}")
+        raise ValueError(
+            f"an mp4 (yuv420p) needs an even width and height, got {tuple(int(v) for v in size)!r}"
+        )
     return path
 
 
@@ -284,8 +316,9 @@ def write_video(frames: np.ndarray, path: str | Path, fps: float = 25) -> Path:
     """Write frames (T, height, width, 3) uint8 as an .mp4 (libx264, yuv420p) or .gif."""
     frames = np.asarray(frames)
     if frames.ndim != 4 or frames.shape[-1] != 3 or frames.dtype != np.uint8:
-        raise ValueError(f"frames must be (T, height, width, 3) uint8, got {frames.shape} "
-                         f"{frames.dtype}")
+        raise ValueError(
+            f"frames must be (T, height, width, 3) uint8, got {frames.shape} {frames.dtype}"
+        )
     path = check_video(path, frames.shape[2:0:-1])
     if not (np.isfinite(fps) and fps > 0):
         raise ValueError(f"fps must be a positive number, got {fps!r}")
@@ -295,9 +328,16 @@ def write_video(frames: np.ndarray, path: str | Path, fps: float = 25) -> Path:
         if suffix == ".gif":
             imageio.mimsave(tmp, list(frames), format="GIF", duration=1.0 / fps, loop=0)
             return
-        writer = imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps, codec="libx264",
-                                    pixelformat="yuv420p", macro_block_size=1,
-                                    ffmpeg_log_level="error")
+        writer = imageio.get_writer(
+            tmp,
+            format="FFMPEG",
+            mode="I",
+            fps=fps,
+            codec="libx264",
+            pixelformat="yuv420p",
+            macro_block_size=1,
+            ffmpeg_log_level="error",
+        )
         try:
             for frame in frames:
                 writer.append_data(frame)
@@ -317,20 +357,33 @@ class RenderMixin:
     checked here once; the frames come from `_frames` (kinematic playback of the trajectory,
     unless the environment overrides it: the contact worlds draw their simulated state)."""
 
-    def render_frames(self, m: Any, size: Size = (480, 480),
-                      camera: str | None = None) -> np.ndarray:
+    def render_frames(
+        self, m: Any, size: Size = (480, 480), camera: str | None = None
+    ) -> np.ndarray:
         """Frames of one movement, (50, height, width, 3) uint8; size is (width, height);
         camera: a model camera (default the scene's video camera, `Scene.camera`)."""
         return self._frames(self.check_motor(m, batch=False), size, camera, None)
 
-    def render_video(self, m: Any, path: str | Path, fps: float = 25, size: Size = (480, 480),
-                     camera: str | None = None) -> Path:
+    def render_video(
+        self,
+        m: Any,
+        path: str | Path,
+        fps: float = 25,
+        size: Size = (480, 480),
+        camera: str | None = None,
+    ) -> Path:
         """Write an .mp4 (libx264, yuv420p) or .gif of one movement, 50 frames."""
         path = check_video(path, size)
         return write_video(self.render_frames(m, size, camera), path, fps)
 
-    def render_png(self, m: Any, path: str | Path, step: int = -1, size: Size = (480, 480),
-                   camera: str | None = None) -> Path:
+    def render_png(
+        self,
+        m: Any,
+        path: str | Path,
+        step: int = -1,
+        size: Size = (480, 480),
+        camera: str | None = None,
+    ) -> Path:
         """Write a PNG snapshot of one movement at one control step (default the last)."""
         path = check_png(path)
         if not -N_STEPS <= step < N_STEPS:
@@ -338,28 +391,42 @@ class RenderMixin:
         m = self.check_motor(m, batch=False)
         return write_png(self._frames(m, size, camera, [step % N_STEPS])[0], path)
 
-    def _frames(self, m: np.ndarray, size: Size, camera: str | None,
-                steps: Sequence[int] | None) -> np.ndarray:
+    def _frames(
+        self, m: np.ndarray, size: Size, camera: str | None, steps: Sequence[int] | None
+    ) -> np.ndarray:
         """Frames (n, height, width, 3) of the control steps `steps` (None: all) of one clipped
         command m (motor_dim,)."""
         return playback(self, m, size, camera, steps)
 
-    check_motor: Callable[..., np.ndarray]   # (the Environment's)
+    check_motor: Callable[..., np.ndarray]  # (the Environment's)
 
 
-def render_frames(env: Any, m: Any, size: Size = (480, 480),
-                  camera: str | None = None) -> np.ndarray:
+def render_frames(
+    env: Any, m: Any, size: Size = (480, 480), camera: str | None = None
+) -> np.ndarray:
     """`env.render_frames(m, size, camera)`: frames (50, height, width, 3) uint8 of one movement."""
     return env.render_frames(m, size, camera)
 
 
-def render_video(env: Any, m: Any, path: str | Path, fps: float = 25, size: Size = (480, 480),
-                 camera: str | None = None) -> Path:
+def render_video(
+    env: Any,
+    m: Any,
+    path: str | Path,
+    fps: float = 25,
+    size: Size = (480, 480),
+    camera: str | None = None,
+) -> Path:
     """`env.render_video(...)`: write a video (.mp4 or .gif) of one movement, 50 frames."""
     return env.render_video(m, path, fps=fps, size=size, camera=camera)
 
 
-def render_png(env: Any, m: Any, path: str | Path, step: int = -1, size: Size = (480, 480),
-               camera: str | None = None) -> Path:
+def render_png(
+    env: Any,
+    m: Any,
+    path: str | Path,
+    step: int = -1,
+    size: Size = (480, 480),
+    camera: str | None = None,
+) -> Path:
     """`env.render_png(...)`: write a PNG snapshot of one movement at control step `step`."""
     return env.render_png(m, path, step=step, size=size, camera=camera)

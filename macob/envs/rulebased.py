@@ -31,14 +31,15 @@ from macob.envs.render import playback
 from macob.envs.world import ToolWorld
 from macob.scene import Scene
 
-if TYPE_CHECKING:   # (the environment builds its simulation: a type, not an import)
+if TYPE_CHECKING:  # (the environment builds its simulation: a type, not an import)
     from macob.envs.mujoco import MujocoEnv
 
 
 def _dofs(model: mujoco.MjModel, joints: tuple[str, ...]) -> np.ndarray:
     """The dof addresses (n,) of named joints."""
-    return model.jnt_dofadr[[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)
-                             for j in joints]].copy()
+    return model.jnt_dofadr[
+        [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joints]
+    ].copy()
 
 
 class RuleSimulation:
@@ -50,7 +51,7 @@ class RuleSimulation:
     stick's reach at rest).
     """
 
-    tools_touch = False   # (a held stick passes through everything: the speed limit ignores it)
+    tools_touch = False  # (a held stick passes through everything: the speed limit ignores it)
 
     @staticmethod
     def compile(scene: Scene, physics: PhysicsSettings) -> tuple[mujoco.MjModel, mujoco.MjModel]:
@@ -62,11 +63,12 @@ class RuleSimulation:
         scene = env.scene
         model = compile_tool_model(scene, env.physics)
         movable = tuple(o for o in scene.objects if o.tolerance > 0)
-        self.tools = ToolWorld(replace(scene, items=movable), model, mujoco.MjData(model),
-                               noise=env.noise, rng=env.rng)
+        self.tools = ToolWorld(
+            replace(scene, items=movable), model, mujoco.MjData(model), noise=env.noise, rng=env.rng
+        )
         self.tool_model = model
         self.worlds = (self.tools,)
-        self.arm_first = self.tools.quiet   # (at rest: no object within a stick's reach)
+        self.arm_first = self.tools.quiet  # (at rest: no object within a stick's reach)
         self._tool_dofs = _dofs(model, scene.arm.joints)
 
     def config(self) -> dict[str, Any]:
@@ -88,7 +90,7 @@ class RuleSimulation:
         state (the tools at rest: nothing has moved them yet)."""
         world, arm = self.tools, self.env.arm_world
         d = world.data
-        world.control(targets[prefix.step - 1])   # (the gripper state before the step)
+        world.control(targets[prefix.step - 1])  # (the gripper state before the step)
         assert prefix.state is not None
         qpos, qvel, warmstart, time = prefix.state
         d.qpos[world.joint_qpos] = qpos[arm.joint_qpos]
@@ -114,7 +116,7 @@ class RuleSimulation:
         ends = {s.name: np.empty((n, dim)) for s in env.scene.sticks}
         handles = {s.name: np.empty((n, dim)) for s in env.scene.sticks}
         objects = {o.name: np.empty((n, dim)) for o in world.objects}
-        moved_at: dict[str, int] = {}   # item -> first recorded row where it has moved
+        moved_at: dict[str, int] = {}  # item -> first recorded row where it has moved
         for t in range(start, N_STEPS):
             world.control(targets[t])
             held = bool(world.held.any())
@@ -141,16 +143,17 @@ class RuleSimulation:
         moved = {}
         for name, track in (ends | objects).items():
             if name in moved_at:
-                track[:moved_at[name]] = env.rest_positions[name]
+                track[: moved_at[name]] = env.rest_positions[name]
                 moved[name] = track
         for name, track in handles.items():
             if name in moved_at:
-                track[:moved_at[name]] = env.rest_handles[name]
+                track[: moved_at[name]] = env.rest_handles[name]
             else:
                 track[:] = env.rest_handles[name]
         return hand, moved, handles, joints / np.pi
 
-    def frames(self, m: np.ndarray, size: tuple[int, int], camera: str | None,
-               steps: Sequence[int] | None) -> np.ndarray:
+    def frames(
+        self, m: np.ndarray, size: tuple[int, int], camera: str | None, steps: Sequence[int] | None
+    ) -> np.ndarray:
         """Frames of one clipped command by kinematic playback of its simulated trajectory."""
         return playback(self.env, m, size, camera, steps)

@@ -29,7 +29,7 @@ from macob.scene import Scene
 # + NEAR_TABLE[1] m (the servo's joint path is close to straight, not exactly)
 NEAR_TABLE = (1.25, 0.005)
 
-Plan = tuple[np.ndarray, np.ndarray, int]   # (start, goal (n_joints,) rad, physics steps)
+Plan = tuple[np.ndarray, np.ndarray, int]  # (start, goal (n_joints,) rad, physics steps)
 
 
 class Servo:
@@ -41,8 +41,15 @@ class Servo:
     its control steps ask `limited`.
     """
 
-    def __init__(self, scene: Scene, physics: PhysicsSettings, model: mujoco.MjModel,
-                 data: mujoco.MjData, hand: int, tools_touch: bool) -> None:
+    def __init__(
+        self,
+        scene: Scene,
+        physics: PhysicsSettings,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        hand: int,
+        tools_touch: bool,
+    ) -> None:
         self.physics = physics
         self.tools_touch = tools_touch
         self._joints = scene.arm.joints
@@ -80,15 +87,23 @@ class Servo:
         one's; `held`: a stick is held (it reaches farther than the hand)."""
         start = np.pi * targets[t - 1, :-1] if t else np.zeros(targets.shape[1] - 1)
         goal = np.pi * targets[t, :-1]
-        steps = servo_steps(goal - start, self.radii_held if held else self.radii,
-                            self.physics)
+        steps = servo_steps(goal - start, self.radii_held if held else self.radii, self.physics)
         return start, goal, int(steps)
 
-    def step(self, world: ToolWorld, plan: Plan, held: bool, first: int = 0,
-             last: int | None = None) -> None:
+    def step(
+        self, world: ToolWorld, plan: Plan, held: bool, first: int = 0, last: int | None = None
+    ) -> None:
         """Physics steps [first, last) of a speed-limited control step of `world` (`plan` from
         `plan`)."""
         assert self.physics.speed_limit is not None
-        step_servo(world.model, world.data, world.servo, world.joint_qpos, plan,
-                   self.radii_held if held else self.radii,
-                   LEAD_STEPS * self.physics.speed_limit * self.physics.timestep, first, last)
+        step_servo(
+            world.model,
+            world.data,
+            world.servo,
+            world.joint_qpos,
+            plan,
+            self.radii_held if held else self.radii,
+            LEAD_STEPS * self.physics.speed_limit * self.physics.timestep,
+            first,
+            last,
+        )

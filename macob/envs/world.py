@@ -48,8 +48,14 @@ class ToolWorld:
     units of pi. Positions are the scene's `dim` world coordinates (x, y[, z]).
     """
 
-    def __init__(self, scene: Scene, model: mujoco.MjModel, data: mujoco.MjData,
-                 noise: float = 0.0, rng: Any = None) -> None:
+    def __init__(
+        self,
+        scene: Scene,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        noise: float = 0.0,
+        rng: Any = None,
+    ) -> None:
         self.scene, self.model, self.data = scene, model, data
         self.dim = dim = scene.dim
         self.noise = float(noise)
@@ -61,9 +67,10 @@ class ToolWorld:
         self.finger_closed = model.actuator_ctrlrange[self.fingers, 0].copy()
         joint_ids = [name2id(model, obj.mjOBJ_JOINT, j) for j in scene.arm.joints]
         self.joint_qpos = np.array([model.jnt_qposadr[j] for j in joint_ids])
-        self.noise_joint = joint_ids[-1]   # stick-angle noise turns about the last joint's axis
-        self.finger_qpos = np.array([model.jnt_qposadr[model.actuator_trnid[a, 0]]
-                                     for a in self.fingers], dtype=int)
+        self.noise_joint = joint_ids[-1]  # stick-angle noise turns about the last joint's axis
+        self.finger_qpos = np.array(
+            [model.jnt_qposadr[model.actuator_trnid[a, 0]] for a in self.fingers], dtype=int
+        )
         data.qpos[self.finger_qpos] = self.finger_open
         data.ctrl[self.fingers] = self.finger_open
         mujoco.mj_kinematics(model, data)
@@ -71,18 +78,24 @@ class ToolWorld:
         self.link = model.site_bodyid[self.hand]
         self.sticks = [Body.of(model, data, s.name, dim) for s in scene.sticks]
         self.stick_ends = [name2id(model, obj.mjOBJ_SITE, f"{s.name}_end") for s in scene.sticks]
-        self.stick_handles = [name2id(model, obj.mjOBJ_SITE, f"{s.name}_handle")
-                              for s in scene.sticks]
+        self.stick_handles = [
+            name2id(model, obj.mjOBJ_SITE, f"{s.name}_handle") for s in scene.sticks
+        ]
         for k, stick in enumerate(scene.sticks):
-            if model.site_bodyid[self.stick_ends[k]] != self.sticks[k].body or \
-                    model.site_bodyid[self.stick_handles[k]] != self.sticks[k].body:
-                raise ValueError(f"the sites {stick.name}_handle and {stick.name}_end must be "
-                                 f"on the body {stick.name!r}")
+            if (
+                model.site_bodyid[self.stick_ends[k]] != self.sticks[k].body
+                or model.site_bodyid[self.stick_handles[k]] != self.sticks[k].body
+            ):
+                raise ValueError(
+                    f"the sites {stick.name}_handle and {stick.name}_end must be "
+                    f"on the body {stick.name!r}"
+                )
         self.handle_offset = [model.site_pos[h].copy() for h in self.stick_handles]
         self.end_offset = [model.site_pos[e].copy() for e in self.stick_ends]
-        self.tol2 = np.array([s.tolerance ** 2 for s in scene.sticks])
-        self.grasp_eq = np.array([name2id(model, obj.mjOBJ_EQUALITY, f"grasp_{s.name}")
-                                  for s in scene.sticks], dtype=int)
+        self.tol2 = np.array([s.tolerance**2 for s in scene.sticks])
+        self.grasp_eq = np.array(
+            [name2id(model, obj.mjOBJ_EQUALITY, f"grasp_{s.name}") for s in scene.sticks], dtype=int
+        )
         # the stick's orientation in the last link's frame when held: the weld's relpose, the
         # model's statement of "along the last segment"
         self.grasp_quat = [model.eq_data[eq, 6:10].copy() for eq in self.grasp_eq]
@@ -95,14 +108,18 @@ class ToolWorld:
         self.objects = [o for o in scene.objects if o.tolerance > 0]
         self.object_bodies = [Body.of(model, data, o.name, dim) for o in self.objects]
         self.object_stick = np.array([kinds[str(o.kind)] for o in self.objects], dtype=int)
-        self.object_tol2 = np.array([o.tolerance ** 2 for o in self.objects])
-        self.attach_eq = np.array([name2id(model, obj.mjOBJ_EQUALITY, f"attach_{o.name}")
-                                   for o in self.objects], dtype=int)
+        self.object_tol2 = np.array([o.tolerance**2 for o in self.objects])
+        self.attach_eq = np.array(
+            [name2id(model, obj.mjOBJ_EQUALITY, f"attach_{o.name}") for o in self.objects],
+            dtype=int,
+        )
         for k, eq in enumerate(self.attach_eq):
             model.eq_data[eq, 0:3] = model.site_pos[self.stick_ends[self.object_stick[k]]]
             model.eq_data[eq, 3:6] = 0.0
-        self.animals = np.array([model.body_mocapid[name2id(model, obj.mjOBJ_BODY, a.name)]
-                                 for a in scene.animals], dtype=int)
+        self.animals = np.array(
+            [model.body_mocapid[name2id(model, obj.mjOBJ_BODY, a.name)] for a in scene.animals],
+            dtype=int,
+        )
         if (self.animals < 0).any():
             raise ValueError("animals must be mocap bodies")
         end_sites = np.array(self.stick_ends, dtype=int)[self.object_stick]
@@ -123,7 +140,7 @@ class ToolWorld:
         m, d = self.model, self.data
         mujoco.mj_setState(m, d, self._state, STATE)
         d.warning.number[:] = 0
-        m.eq_data[self.grasp_eq] = self._eq_data[self.grasp_eq]   # model fields survive resets
+        m.eq_data[self.grasp_eq] = self._eq_data[self.grasp_eq]  # model fields survive resets
         self.held = np.zeros(len(self.sticks), dtype=bool)
         self.grasped = np.zeros(len(self.sticks), dtype=bool)
         self.caught = np.zeros(len(self.objects), dtype=bool)
@@ -192,11 +209,13 @@ class ToolWorld:
         if placed:
             mujoco.mj_kinematics(m, d)
         if grasped:
-            self._update()   # (the objects of a stick grasped now can be caught now)
+            self._update()  # (the objects of a stick grasped now can be caught now)
         caught = False
         for j in self._watching:
-            gap = d.site_xpos[self.stick_ends[self.object_stick[j]], :dim] - \
-                self.object_bodies[j].rest
+            gap = (
+                d.site_xpos[self.stick_ends[self.object_stick[j]], :dim]
+                - self.object_bodies[j].rest
+            )
             if (gap * gap).sum() < self.object_tol2[j]:
                 self._carry(j)
                 d.eq_active[self.attach_eq[j]] = 1
@@ -260,25 +279,33 @@ class ToolWorld:
         m, d = self.model, self.data
         end_site = self.stick_ends[self.object_stick[j]]
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, end_site)
-        self.object_bodies[j].place(d, d.site_xpos[end_site, :self.dim].copy(),
-                                    velocity=(self._jacp @ d.qvel)[:self.dim])
+        self.object_bodies[j].place(
+            d, d.site_xpos[end_site, : self.dim].copy(), velocity=(self._jacp @ d.qvel)[: self.dim]
+        )
 
     def check(self, what: str = "the movement") -> None:
         """Raise `SimulationError` if MuJoCo warned or the state is not finite."""
         d = self.data
         counts = d.warning.number
         if counts.any() or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
-            raised = [WARNINGS[i] for i in np.flatnonzero(counts[:len(WARNINGS)])]
+            raised = [WARNINGS[i] for i in np.flatnonzero(counts[: len(WARNINGS)])]
             raise SimulationError(
                 f"the MuJoCo simulation blew up during {what} (warnings: "
                 f"{', '.join(raised) or 'none'}; non-finite state: "
                 f"{not np.isfinite(d.qpos).all()}); no result is returned. Try a smaller "
-                f"timestep or a softer solref.")
+                f"timestep or a softer solref."
+            )
 
     # -- kinematic poses (rendering) --------------------------------------------------------
-    def set_pose(self, joints: Any, gripper: float, handles: dict[str, Any],
-                 ends: dict[str, Any], objects: dict[str, Any],
-                 animals: dict[str, Any]) -> None:
+    def set_pose(
+        self,
+        joints: Any,
+        gripper: float,
+        handles: dict[str, Any],
+        ends: dict[str, Any],
+        objects: dict[str, Any],
+        animals: dict[str, Any],
+    ) -> None:
         """Pose the model kinematically (no physics): arm joints (n,) units of pi, gripper state,
         stick handles / ends {name: (dim,)}, objects {name: (dim,)}, animals {name: (dim,)}.
 
@@ -291,12 +318,10 @@ class ToolWorld:
             rest = quat_matrix(body.rest_quat)
             along = rest @ (self.end_offset[k] - self.handle_offset[k])
             along /= np.linalg.norm(along)
-            direction = padded(np.asarray(ends[stick.name]) - np.asarray(handles[stick.name]),
-                                dim)
+            direction = padded(np.asarray(ends[stick.name]) - np.asarray(handles[stick.name]), dim)
             direction /= np.linalg.norm(direction)
             quat = quat_multiply(turn_between(along, direction, rest[:, 2]), body.rest_quat)
-            origin = padded(handles[stick.name], dim) - \
-                quat_matrix(quat) @ self.handle_offset[k]
+            origin = padded(handles[stick.name], dim) - quat_matrix(quat) @ self.handle_offset[k]
             body.place(d, origin[:dim], quat)
         for item, body in zip(self.objects, self.object_bodies, strict=True):
             body.place(d, objects[item.name])
