@@ -210,3 +210,18 @@ class TestBringSparseConformance(_Conformance, absltest.TestCase):
 
 class TestPlayConformance(_Conformance, absltest.TestCase):
     task = "play"
+
+
+def test_physics_settings_of_an_episode():
+    """The physics as keywords or as a PhysicsSettings, made in one place (`physics_settings`);
+    the episodes have no speed limit, so one is refused."""
+    from macob.envs.physics import PhysicsSettings
+
+    env = load(seed=0, timestep=0.001, substeps=4)
+    assert env.physics.model.opt.timestep == 0.001 and env.control_timestep() == 0.004
+    same = load(seed=0, physics=PhysicsSettings(timestep=0.001, substeps=4))
+    assert same.control_timestep() == env.control_timestep()
+    with pytest.raises(ValueError, match="no speed_limit"):
+        load(speed_limit=10.0)
+    with pytest.raises(ValueError, match="unknown physics setting 'dt'"):
+        load(dt=0.001)

@@ -4,7 +4,9 @@ A movement is rendered by kinematic playback of its `Trajectory` (the per-step j
 state, stick handles and ends, objects and animals) on the scene's MJCF model, seen by the
 scene's video camera (`Scene.camera`: the 2-D scene's `top`, orthographic and straight down; the
 3-D scene's `perspective`, from the front-top). The same code renders the reference env and the
-MuJoCo env, in 2-D and 3-D: for the MuJoCo env the trajectory is the simulated one.
+MuJoCo env, in 2-D and 3-D: for the MuJoCo env the trajectory is the simulated one (the
+contact worlds draw their simulated state instead, `ContactSimulation.frames`). Requests are
+checked once, in `RenderMixin`, before anything runs.
 
 OpenGL: the backend is `MUJOCO_GL` when the user set it, else EGL when libEGL is installed,
 else OSMesa; on a machine without a display, importing this module sets `MUJOCO_GL` (and
