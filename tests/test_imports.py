@@ -26,10 +26,7 @@ LAZY = {
     ("macob.envs.render", "mujoco.glfw"): "the OpenGL backend chosen at run time",
     ("macob.report.figures", "matplotlib"): "pyplot's backend (Agg) set only to draw a figure",
     ("macob.report.figures", "matplotlib.pyplot"): "pyplot's backend (Agg) set only to draw",
-    ("macob.learning.trees", "sklearn.neighbors"): "scikit-learn: only a comparison backend",
-    ("macob.learning.lbfgs", "scipy.optimize"): "SciPy's private L-BFGS-B: absent selects the "
-                                                 "public path",
-    ("macob.learning.lbfgs", "scipy.optimize._lbfgsb_py"): "SciPy's private L-BFGS-B messages",
+    ("macob.learning.knn.trees", "sklearn.neighbors"): "scikit-learn: only a comparison backend",
 }
 
 # The downstream end of the data flow (scene -> env -> explorer -> store -> evaluation -> report
@@ -119,13 +116,13 @@ def find_cycle(edges: dict[str, set[str]]) -> list[str] | None:
 
 def test_the_walk_sees_every_module_and_its_imports():
     assert {"macob", "macob.cli", "macob.report", "macob.report.write", "macob.envs.render",
-            "macob.learning.index"} <= set(MODULES)
+            "macob.learning.knn.index"} <= set(MODULES)
     assert ("macob.report", True) in imports("macob.cli")         # from package import name
     assert ("macob.report.montage", True) in imports("macob.report.video")   # from pkg import mod
     assert ("matplotlib.pyplot", False) in imports("macob.report.figures")   # function-local
     assert "macob.sweep_record" in graph()["macob.sweep"]
-    assert "macob.learning.index" not in graph()["macob.learning.neighbourhood"]  # one way only
-    assert ("numpy.linalg._umath_linalg", True) in imports("macob.learning.lwlr")  # try: at top
+    assert "macob.learning.knn.index" not in graph()["macob.learning.knn.neighbourhood"]  # one way
+    assert ("numpy.linalg._umath_linalg", True) in imports("macob.learning.internals")  # try: top
 
 
 def test_the_cycle_finder_finds_cycles():

@@ -4,10 +4,10 @@ model's batch of updates equal to one update at a time."""
 import numpy as np
 import pytest
 
-import macob.learning.earlier as earlier
-from macob.learning.earlier import nearest_earlier, nearest_earlier_brute
-from macob.learning.index import GrowingIndex
+import macob.learning.knn.earlier as earlier
 from macob.learning.interest import InterestModel
+from macob.learning.knn.earlier import nearest_earlier, nearest_earlier_brute
+from macob.learning.knn.index import GrowingIndex
 
 
 @pytest.fixture

@@ -1,34 +1,30 @@
-"""GrowingIndex: exact k-NN equal to brute force, deterministic, history-independent."""
+"""GrowingIndex: exact k-NN equal to the brute-force reference, deterministic, history-independent;
+its kernels equal their plain bodies."""
 
 import pickle
 
 import numpy as np
 import pytest
 
-from macob.learning import GrowingIndex
-from macob.learning.distance import distances_coord_major, distances_to
-from macob.learning.nearest import distances_between, distances_of, fixed_distance, nearest_of
-from macob.learning.rows import add_rows, rehash, table_size
-from macob.learning.scan import VaryingScan, sq_distances32
-
-
-def brute_force(points, q, k):
-    """Reference: order all stored points by (distance, insertion index)."""
-    d = distances_to(points - q)
-    order = np.lexsort((np.arange(len(points)), d))[:k]
-    return d[order], order
+from macob.learning.knn import BruteIndex, GrowingIndex
+from macob.learning.knn.distance import distances_coord_major, distances_to
+from macob.learning.knn.nearest import distances_between, distances_of, fixed_distance, nearest_of
+from macob.learning.knn.rows import add_rows, rehash, table_size
+from macob.learning.knn.scan import VaryingScan, sq_distances32
 
 
 def assert_brute(index, points, queries, ks):
+    """`index` answers the queries as the brute-force reference holding `points` (n, dim)."""
+    reference = BruteIndex(index.dim)
+    reference.add_many(points)
     for k in ks:
         dist, idx = index.query(queries, k)
         kk = min(k, len(points))
         assert dist.shape == idx.shape == (len(queries), kk)
         assert dist.dtype == np.float64 and idx.dtype == np.int64
-        for row, q in enumerate(queries):
-            bd, bi = brute_force(points, q, kk)
-            np.testing.assert_array_equal(idx[row], bi)
-            np.testing.assert_array_equal(dist[row], bd)
+        ref_dist, ref_idx = reference.query(queries, k)
+        np.testing.assert_array_equal(idx, ref_idx)
+        np.testing.assert_array_equal(dist, ref_dist)
         d1, i1 = index.query(queries[0], k)  # a single query gives the batch's first row
         np.testing.assert_array_equal(d1, dist[0])
         np.testing.assert_array_equal(i1, idx[0])

@@ -12,11 +12,12 @@ from macob.learning import (
     NNModel,
     NotBootstrapped,
     explore_noise,
+    internals,
     lbfgs,
     lwlr_objective,
     minimize_budgeted,
 )
-from macob.learning.lwlr import _interpolate, eigh, interpolant_near, lwlr_predict, lwlr_weights
+from macob.learning.lwlr import _interpolate, interpolant_near, lwlr_predict, lwlr_weights
 
 
 def smooth_map(m):
@@ -259,7 +260,22 @@ def test_budgeted_minimizer_counts_finite_differences():
     np.testing.assert_array_equal(res.x, [1.0, 1.0])
 
 
-def test_public_driver_without_the_private_routine_keeps_the_budget_and_the_quality(monkeypatch):
+@pytest.fixture
+def private_routine(monkeypatch):
+    """`use(routine)` makes scipy's private L-BFGS-B routine `routine` ((setulb, messages,
+    messages) or None) for the next check; the real one is checked again after the test."""
+
+    def use(routine):
+        monkeypatch.setattr(internals, "_setulb_routine", lambda: routine)
+        internals.setulb_driver.cache_clear()
+
+    yield use
+    monkeypatch.undo()
+    internals.setulb_driver.cache_clear()
+
+
+def test_public_driver_without_the_private_routine_keeps_the_budget_and_the_quality(
+        monkeypatch, private_routine):
     """A scipy whose private `setulb` is missing, or takes another signature: the automatic
     choice runs `scipy.optimize.minimize`, within the budget and as accurate as the fast path."""
     rng = np.random.default_rng(21)
@@ -282,8 +298,7 @@ def test_public_driver_without_the_private_routine_keeps_the_budget_and_the_qual
     monkeypatch.setattr(model, "objective", counting)
     for routine in (None, (lambda *args: (_ for _ in ()).throw(TypeError("18 arguments")),
                            {}, {})):
-        monkeypatch.setattr(lbfgs, "_SETULB", None)
-        monkeypatch.setattr(lbfgs, "_setulb", lambda routine=routine: routine)
+        private_routine(routine)
         assert not lbfgs.private_driver_usable()
         public = []
         for g in goals:
@@ -297,8 +312,7 @@ def test_public_driver_without_the_private_routine_keeps_the_budget_and_the_qual
     def stops(m, x, lower, upper, nbd, f, g, factr, pgtol, wa, iwa, task, *rest):
         task[:] = 4, 0
 
-    monkeypatch.setattr(lbfgs, "_SETULB", None)
-    monkeypatch.setattr(lbfgs, "_setulb", lambda: (stops, {4: "STOP"}, {0: "AT ONCE"}))
+    private_routine((stops, {4: "STOP"}, {0: "AT ONCE"}))
     assert not lbfgs.private_driver_usable()
     with pytest.raises(ValueError, match="private"):
         minimize_budgeted(lambda x: (x * x).sum(axis=1), np.zeros(2), driver="private")
@@ -537,20 +551,3 @@ def test_lwlr_inverse_fast_equals_plain_on_clustered_data(monkeypatch):
             np.testing.assert_array_equal(fast, model.inverse(goal, plain=True))
     assert routes[0.03].count("interpolant") > 0.5 * len(routes[0.03])
     assert routes[0.3].count("gram") > 0.1 * len(routes[0.3])
-
-
-def test_direct_eigh_equals_numpy_eigh_bit_for_bit():
-    """The LAPACK gufunc called directly gives `numpy.linalg.eigh`'s results exactly, on the
-    weighted Gram matrices of LWLR (graded weights, rank-deficient) and single matrices."""
-    rng = np.random.default_rng(14)
-    for r, q, rank in ((10, 13, 10), (10, 13, 4), (13, 1, 13), (3, 5, 2), (1, 2, 1)):
-        x = rng.normal(size=(q, r, rank)) * np.logspace(0, -6, r)[:, None]
-        a = x @ x.transpose(0, 2, 1)
-        for stack in (a, a[0]):
-            direct, public = eigh(stack), np.linalg.eigh(stack)
-            assert direct[0].shape == stack.shape[:-1] and direct[1].shape == stack.shape
-            np.testing.assert_array_equal(direct[0], public[0])
-            np.testing.assert_array_equal(direct[1], public[1])
-            np.testing.assert_array_equal(eigh(stack, direct=False)[0], public[0])
-    with pytest.warns(RuntimeWarning), pytest.raises(np.linalg.LinAlgError):
-        eigh(np.full((3, 3), np.nan))

@@ -10,7 +10,7 @@
     minimize_budgeted(fun_batch, x0, ...)     L-BFGS-B with a budget counting finite differences
 """
 
-from macob.learning.index import GrowingIndex, Neighbourhood
+from macob.learning.knn import GrowingIndex, Neighbourhood
 from macob.learning.lbfgs import MinimizeResult, minimize_budgeted
 from macob.learning.memory import MotorMemory
 from macob.learning.sensorimotor import (

@@ -2,12 +2,23 @@
 
 from __future__ import annotations
 
+import functools
+from contextlib import AbstractContextManager
+from typing import Any
+
 from threadpoolctl import ThreadpoolController
 
-_controller = None  # made at first use, when the BLAS libraries are loaded
+__all__ = ["one_blas_thread"]
 
 
-def one_blas_thread():
+@functools.cache
+def _controller() -> ThreadpoolController:
+    """The process's thread-pool controller, made at first use (when the BLAS libraries are
+    loaded)."""
+    return ThreadpoolController()
+
+
+def one_blas_thread() -> AbstractContextManager[Any]:
     """Context that limits BLAS to one thread for its duration.
 
     The L-BFGS-B driver makes thousands of tiny BLAS calls and the k-NN scan medium ones; a
@@ -15,7 +26,4 @@ def one_blas_thread():
     more than the products (docs/design.md). The limit is process-wide while it lasts and
     restored afterwards.
     """
-    global _controller
-    if _controller is None:
-        _controller = ThreadpoolController()
-    return _controller.limit(limits=1, user_api="blas")
+    return _controller().limit(limits=1, user_api="blas")

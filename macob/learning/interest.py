@@ -10,7 +10,7 @@ gives I = 0, and a module whose outcome never changes keeps an interest of exact
 
 `update` is the definition, one attempt at a time (the nearest previous goal from a growing
 k-NN index); `update_many` is the same sequence of updates in one batch, bit for bit (the nearest
-previous goals of the whole batch by `macob.learning.earlier.nearest_earlier`), for an explorer
+previous goals of the whole batch by `macob.learning.knn.earlier.nearest_earlier`), for an explorer
 whose module choice does not read the interest until the batch is over.
 """
 
@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from macob.learning.earlier import nearest_earlier
+from macob.learning.knn import nearest_earlier
 from macob.learning.memory import PointMemory
 
 FORMS = ("code", "paper")

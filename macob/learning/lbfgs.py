@@ -14,13 +14,14 @@ maxfun = 200 counting those finite-difference evaluations, ftol = gtol = 0 and m
   sees bit-identical values to the plain path. The iterations are run by one of two drivers
   (`driver`):
 
-  - ``"private"``: scipy's own `setulb` step routine (`scipy.optimize._lbfgsb`, the signature of
-    scipy >= 1.15), driven by the loop of `scipy.optimize._minimize_lbfgsb` without its per-call
-    bookkeeping;
+  - ``"private"``: scipy's own `setulb` step routine (the signature of scipy >= 1.15), driven by
+    the loop of scipy's `_minimize_lbfgsb` without its per-call bookkeeping
+    (`macob.learning.internals.setulb_driver`);
   - ``"public"``: `scipy.optimize.minimize(method="L-BFGS-B", jac=...)` with the same budget;
   - ``"auto"`` (default): "private" when that routine exists and, on a small test problem run
-    once per process, gives exactly the public driver's result; "public" otherwise (another
-    scipy whose private routine is missing, has another signature or behaves differently).
+    once per process, evaluates exactly the points of the public driver; "public" otherwise
+    (another scipy whose private routine is missing, has another signature or behaves
+    differently).
 
 * ``fast=False``: the plain path, `scipy.optimize.minimize` with its own finite differences, one
   call per point.
@@ -44,6 +45,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from macob.learning._blas import one_blas_thread
+from macob.learning.internals import setulb_driver
 
 __all__ = ["DRIVERS", "MinimizeResult", "fd_steps", "minimize_budgeted", "private_driver_usable"]
 
@@ -130,92 +132,20 @@ class _Budgeted:
         return f0, (values[1:] - f0) / (xh - x)
 
 
-_SETULB = None  # (setulb, status messages, task messages), False when unusable
-
-
-def _setulb():
-    """scipy's private L-BFGS-B routine and its messages, or None when they cannot be imported
-    (the signature is checked by `private_driver_usable`)."""
-    try:  # private scipy >= 1.15 names: their absence is a normal case
-        from scipy.optimize import _lbfgsb
-        from scipy.optimize._lbfgsb_py import status_messages, task_messages
-    except ImportError:
-        return None
-    setulb = getattr(_lbfgsb, "setulb", None)
-    return None if setulb is None else (setulb, status_messages, task_messages)
-
-
-def _drive_setulb(evaluate, x0, lower, upper, maxcor, routine, maxls=20):
-    """The loop of scipy's `_minimize_lbfgsb` for finite bounds, ftol = gtol = 0 and a callable
-    gradient, without the `ScalarFunction` bookkeeping: (x, message).
-
-    Same calls in the same order: f and the gradient at x0, then at every "FG" request whose
-    point differs from the last evaluated one, on a copy of the point.
-    """
-    setulb, status_messages, task_messages = routine
-    n, m = x0.size, maxcor
-    nbd = np.full(n, 2, dtype=np.int32)  # lower and upper bounds
-    x = np.array(x0, dtype=np.float64)
-    f = np.array(0.0, dtype=np.float64)
-    g = np.zeros(n, dtype=np.float64)
-    wa = np.zeros(2 * m * n + 5 * n + 11 * m * m + 8 * m, dtype=np.float64)
-    iwa = np.zeros(3 * n, dtype=np.int32)
-    task = np.zeros(2, dtype=np.int32)
-    ln_task = np.zeros(2, dtype=np.int32)
-    lsave = np.zeros(4, dtype=np.int32)
-    isave = np.zeros(44, dtype=np.int32)
-    dsave = np.zeros(29, dtype=np.float64)
-    seen = x.copy()  # ScalarFunction evaluates f and the gradient at x0 when it is built
-    cached = evaluate(seen)
-    while True:
-        g = g.astype(np.float64)  # a fresh copy, as scipy's loop hands setulb
-        setulb(m, x, lower, upper, nbd, f, g, 0.0, 0.0, wa, iwa, task, lsave, isave, dsave,
-               maxls, ln_task)
-        if task[0] == 3:
-            if not (x == seen).all():
-                seen = x.copy()
-                cached = evaluate(seen)
-            f, g = cached
-        elif task[0] != 1:
-            break
-    return x, status_messages[task[0]] + ": " + task_messages[task[1]]
-
-
-def _check_problem(x):
-    """A small smooth test objective (q, 3) -> (q,) whose minimum lies on the box's edge."""
-    return ((x - np.array([0.3, -0.7, 1.4])) ** 2 * np.array([1.0, 4.0, 0.5])).sum(axis=1) + \
-        np.sin(3.0 * x[:, 0]) * x[:, 1]
-
-
 def private_driver_usable() -> bool:
-    """Whether scipy's private `setulb` routine exists, takes the signature the private driver
-    uses, and gives exactly the public driver's result on a small test problem (checked once
-    per process)."""
-    global _SETULB
-    if _SETULB is None:
-        routine = _setulb()
-        _SETULB = False
-        if routine is not None:
-            try:
-                runs = [minimize_budgeted(_check_problem, np.array([0.5, 0.5, -0.5]), maxfun=60,
-                                          driver=driver, routine=routine)
-                        for driver in ("private", "public")]
-            except Exception:  # noqa: BLE001 - any failure of a private routine: do not use it
-                runs = None
-            if runs and np.array_equal(runs[0].x, runs[1].x) and runs[0].nfev == runs[1].nfev:
-                _SETULB = routine
-    return _SETULB is not False
+    """Whether scipy's private L-BFGS-B routine passed its check
+    (`macob.learning.internals.setulb_driver`, run once per process)."""
+    return setulb_driver() is not None
 
 
 def minimize_budgeted(fun_batch, x0, *, maxfun: int = 200, lower: float = -1.0,
                       upper: float = 1.0, maxcor: int = 10, eps: float = 1e-8,
-                      fast: bool = True, driver: str = "auto", routine=None) -> MinimizeResult:
+                      fast: bool = True, driver: str = "auto") -> MinimizeResult:
     """Minimise fun_batch over the box [lower, upper]^d from x0 with at most `maxfun` evaluations.
 
     fun_batch: callable (q, d) float64 -> (q,) float64, each row evaluated independently (a row's
     value must not depend on the other rows). x0: (d,) start point (clipped to the box).
-    driver: who runs the fast path's iterations, one of `DRIVERS` (module docstring); routine:
-    the private routine to use (for the check of `private_driver_usable`).
+    driver: who runs the fast path's iterations, one of `DRIVERS` (module docstring).
     """
     if driver not in DRIVERS:
         raise ValueError(f"minimize_budgeted: driver must be one of {DRIVERS}, got {driver!r}")
@@ -223,15 +153,14 @@ def minimize_budgeted(fun_batch, x0, *, maxfun: int = 200, lower: float = -1.0,
     d = x0.size
     lb, ub = np.full(d, float(lower)), np.full(d, float(upper))
     budget = _Budgeted(fun_batch, x0, lb, ub, maxfun, eps)
-    if fast and routine is None and driver != "public" and private_driver_usable():
-        routine = _SETULB
-    if fast and driver == "private" and routine is None:
+    drive = setulb_driver() if fast and driver != "public" else None
+    if fast and driver == "private" and drive is None:
         raise ValueError("minimize_budgeted: scipy's private L-BFGS-B routine is not usable "
                          "with this scipy; use driver='auto' or 'public'")
     with one_blas_thread():
         try:
-            if fast and routine is not None and driver != "public":
-                x, stop = _drive_setulb(budget.evaluate, x0, lb, ub, maxcor, routine)
+            if drive is not None:
+                x, stop = drive(budget.evaluate, x0, lb, ub, maxcor)
             else:
                 x, stop = _public(budget, fun_batch, x0, lb, ub, maxfun, maxcor, eps, fast)
         except _BudgetExhausted:

@@ -59,33 +59,13 @@ import math
 
 import numpy as np
 
-try:  # numpy's own LAPACK gufunc behind `numpy.linalg.eigh`: a private name, maybe absent
-    from numpy.linalg._umath_linalg import eigh_lo as _EIGH_LO
-except ImportError:  # pragma: no cover
-    _EIGH_LO = None
+from macob.learning.internals import eigh
 
-__all__ = ["eigh", "interpolant_near", "lwlr_predict", "lwlr_weights"]
+__all__ = ["interpolant_near", "lwlr_predict", "lwlr_weights"]
 
 RCOND = 1e-15
 _MARGIN = 1e3  # the interpolant is used only this far above the cutoff
 _NO_ID = np.int64(np.iinfo(np.int64).max)
-
-
-def eigh(a: np.ndarray, direct: bool = True) -> tuple[np.ndarray, np.ndarray]:
-    """`numpy.linalg.eigh(a)` of a float64 stack (..., r, r) of symmetric matrices: (ascending
-    eigenvalues (..., r), eigenvectors (..., r, r)), bit for bit.
-
-    direct: call the LAPACK routine numpy's `eigh` calls (its gufunc `eigh_lo`, the lower
-    triangle) without the wrapper's argument checks and error-state context, the same
-    computation; a result with a NaN eigenvalue (LAPACK did not converge) is recomputed by
-    `numpy.linalg.eigh`, which then raises its LinAlgError. direct=False, or a numpy without
-    that gufunc, calls `numpy.linalg.eigh` itself.
-    """
-    if direct and _EIGH_LO is not None:
-        lam, u = _EIGH_LO(a, signature="d->dd")
-        if not np.isnan(lam).any():
-            return lam, u
-    return tuple(np.linalg.eigh(a))
 
 
 def _raw_weights(dist: np.ndarray, sigma: float, motor_dim: int):

@@ -22,9 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from macob.learning.index import GrowingIndex, Neighbourhood
+from macob.learning.knn import GrowingIndex, Neighbourhood, distances_of
 from macob.learning.lwlr import interpolant_near, lwlr_predict
-from macob.learning.nearest import distances_of
 
 __all__ = ["FastObjective"]
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from macob.arrays import finite_array
-from macob.learning.index import GrowingIndex
+from macob.learning.knn import GrowingIndex
 
 __all__ = ["MotorMemory", "PointMemory"]
 
@@ -53,7 +53,7 @@ class PointMemory:
             self._index = GrowingIndex(self.dim)
         done = len(self._index)
         if done < self._n:
-            self._index.add(self._data[done: self._n])
+            self._index.add_many(self._data[done: self._n])
         return self._index
 
     def _reserve(self, need: int) -> None:

@@ -40,7 +40,7 @@ from __future__ import annotations
 import numpy as np
 
 from macob.arrays import finite_array
-from macob.learning.index import GrowingIndex
+from macob.learning.knn import GrowingIndex
 from macob.learning.lbfgs import DRIVERS, MinimizeResult, minimize_budgeted
 from macob.learning.lwlr import lwlr_predict
 from macob.learning.lwlr_objective import FastObjective
@@ -97,7 +97,7 @@ class _Model:
         if self._queue:
             queued = np.array(self._queue)
             self._queue.clear()
-            self._index.add(queued)
+            self._index.add_many(queued)
         return self._index
 
     @property
@@ -141,7 +141,7 @@ class _Model:
         if len(motor) == 0:
             return
         self.motor.claim_many(len(self), motor)
-        self._indexed().add(sensory)  # after the queue, in order
+        self._indexed().add_many(sensory)  # after the queue, in order
 
     def _require(self, what: str) -> None:
         if len(self) < self._needed:

@@ -1,6 +1,6 @@
 """Exact distances to a few stored points, by `GrowingIndex`'s fixed distance formula.
 
-`fixed_distance` is `macob.learning.distance.distances_to` for one difference: the squares added
+`fixed_distance` is `macob.learning.knn.distance.distances_to` for one difference: the squares added
 in coordinate order, then the square root, no fused operations, so the values are bit for bit
 those of the index. The loops below use it in one compiled call (numba, cached on disk) instead
 of a dozen small numpy calls each:

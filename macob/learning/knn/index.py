@@ -7,8 +7,8 @@ Exactness and determinism
 -------------------------
 Results are those of a brute-force search that orders the stored points by
 ``(distance, insertion index)``: ties (exact duplicates, equal distances) go to the lowest
-insertion index (`macob.learning.ties`). Returned distances are always computed by one fixed
-formula, `distances_to` (`macob.learning.distance`: coordinate differences squared and summed in
+insertion index (`macob.learning.knn.ties`). Returned distances are always computed by one fixed
+formula, `distances_to` (`macob.learning.knn.distance`: coordinate differences squared and summed in
 coordinate order, then `sqrt`), on the stored coordinates, never taken from a tree. A result
 therefore depends only on the sequence of inserted points, not on how the index is organised
 inside: adding 1 000 points one at a time or as one batch gives bit-identical answers, distances
@@ -18,9 +18,9 @@ Structure
 ---------
 * Points are deduplicated: each distinct point (a *unique*, numbered in order of first insertion)
   is stored once with its number of copies and a linked list of its insertion indices (found
-  and inserted through a hash table by the kernels of `macob.learning.rows`). The "object at
+  and inserted through a hash table by the kernels of `macob.learning.knn.rows`). The "object at
   rest" outcome that repeats tens of thousands of times costs one row.
-* The uniques live in at most two static trees (`macob.learning.trees`: scipy's cKDTree by
+* The uniques live in at most two static trees (`macob.learning.knn.trees`: scipy's cKDTree by
   default; a `big` tree over the oldest uniques and a `mid` tree over more recent ones) plus a
   brute-force buffer of at most `buffer_size` newest uniques. A full buffer is merged into the
   mid tree; when the mid tree outgrows ``sqrt(2 * buffer_size * len(big))`` everything is merged
@@ -33,14 +33,15 @@ Structure
   the k-th best distance is not strictly below every bound (ties at the boundary), the query is
   redone with more candidates, so the answer is exact in all cases.
 * Above 32 dimensions (the 93-D flat outcome space) a tree prunes almost nothing, and the "auto"
-  backend scans all distinct points instead ("scan": `macob.learning.scan.VaryingScan`, a float32
+  backend scans all distinct points instead ("scan": `macob.learning.knn.scan.VaryingScan`, a float32
   pass over the coordinates that vary among the stored points with a rigorous rounding bound;
   the candidates are then re-checked with the fixed formula). The plain "brute" backend does the
   same scan by one float64 BLAS product over every coordinate (|p|^2 - 2 p.q + |q|^2).
 
-`neighbourhood` returns a `macob.learning.neighbourhood.Neighbourhood`, a frozen local copy of
-the index around a centre point that answers queries from nearby points with identical results
-(used by the LWLR inverse, whose finite-difference and line-search points are close together).
+`snapshot` returns a read-only `IndexSnapshot` of the stored points (`macob.learning.knn.snapshot`),
+and `neighbourhood` a `Neighbourhood` built on one: a frozen local copy of the index around a
+centre point that answers queries from nearby points with identical results (used by the LWLR
+inverse, whose finite-difference and line-search points are close together).
 """
 
 from __future__ import annotations
@@ -48,16 +49,18 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from macob.arrays import finite_array
 from macob.learning._blas import one_blas_thread
-from macob.learning.distance import REL, distances_to
-from macob.learning.nearest import distances_between, distances_of, nearest_of
-from macob.learning.neighbourhood import Neighbourhood
-from macob.learning.rows import add_rows, rehash, table_size
-from macob.learning.scan import VaryingScan
-from macob.learning.ties import select
-from macob.learning.trees import BACKENDS
+from macob.learning.knn.distance import REL, distances_to
+from macob.learning.knn.nearest import distances_between, distances_of, nearest_of
+from macob.learning.knn.neighbourhood import Neighbourhood
+from macob.learning.knn.rows import add_rows, rehash, table_size
+from macob.learning.knn.scan import VaryingScan
+from macob.learning.knn.snapshot import IndexSnapshot
+from macob.learning.knn.ties import select
+from macob.learning.knn.trees import BACKENDS
 
 __all__ = ["GrowingIndex", "Neighbourhood", "distances_to"]
 
@@ -90,7 +93,8 @@ class GrowingIndex:
     coordinates with exact re-check; no trees) or "auto" (default: "scan" above 32 dimensions,
     where trees prune little, else "scipy").
 
-    `add(x)` with x (dim,) or (n, dim); `query(x, k)` -> (distances float64, indices int64) with
+    A `KnnIndex` (`macob.learning.knn.protocol`): `add(x)` with x (dim,) (or (n, dim), as
+    `add_many`), `add_many(x)` with x (n, dim); `query(x, k)` -> (distances float64, indices int64) with
     shapes (k,) for one query (dim,) and (q, k) for a batch (q, dim); k is capped at `len(index)`
     (an empty index answers with empty arrays). Indices are insertion indices (0-based). Ordering
     is by (distance, insertion index); see the module docstring for the exactness guarantee.
@@ -209,9 +213,9 @@ class GrowingIndex:
 
     # ------------------------------------------------------------------ insertion
 
-    def _as_points(self, x, what: str) -> np.ndarray:
+    def _as_points(self, x: ArrayLike, what: str, ndim: tuple[int, ...] = (1, 2)) -> np.ndarray:
         # + 0.0: a fresh contiguous copy, with -0.0 turned into 0.0
-        return finite_array(x, self.dim, f"GrowingIndex.{what}: points") + 0.0
+        return finite_array(x, self.dim, f"GrowingIndex.{what}", ndim) + 0.0
 
     def _reserve(self, n_new: int, nu_new: int) -> None:
         self._uid = _grown(self._uid, n_new)
@@ -224,16 +228,23 @@ class GrowingIndex:
             if self._scanned:
                 self._sqnorm = _grown(self._sqnorm, nu_new)
 
-    def add(self, x) -> None:
-        """Append one point x (dim,) or a batch x (n, dim), in row order."""
-        x = self._as_points(x, "add")
+    def add(self, x: ArrayLike) -> None:
+        """Append one point x (dim,); a batch x (n, dim) is appended as by `add_many`."""
+        x = self._as_points(x, "add: points")
+        self._append(x[None] if x.ndim == 1 else x)
+
+    def add_many(self, x: ArrayLike) -> None:
+        """Append the points x (n, dim), in row order."""
+        self._append(self._as_points(x, "add_many: points", (2,)))
+
+    def _append(self, rows: np.ndarray) -> None:
+        """Append the rows (m, dim) of a fresh C-contiguous float64 array with no -0.0."""
         self._ensure_trees()
-        rows = x[None] if x.ndim == 1 else x
         for start in range(0, len(rows), _ADD_ROWS):  # bounded room reserved for new uniques
             self._insert(rows[start:start + _ADD_ROWS])
 
     def _insert(self, x: np.ndarray) -> None:
-        """Append the rows x (m, dim), C-contiguous, with no -0.0 (`macob.learning.rows`)."""
+        """Append the rows x (m, dim), C-contiguous, with no -0.0 (`macob.learning.knn.rows`)."""
         m, i0, nu0 = len(x), self._n, self._nu
         self._reserve(i0 + m, nu0 + m)
         if len(self._slots) < 2 * (nu0 + m):
@@ -341,7 +352,7 @@ class GrowingIndex:
         return u, d
 
     def _select(self, u: np.ndarray, d: np.ndarray, bound: np.ndarray, k: int):
-        """`macob.learning.ties.select` of candidates u (r, c) at exact distances d (r, c)."""
+        """`macob.learning.knn.ties.select` of candidates u (r, c) at exact distances d (r, c)."""
         return select(u, d, bound, k, self._first, self._count, self._next, self._max_count)
 
     def _nearest(self, q: np.ndarray):
@@ -399,7 +410,7 @@ class GrowingIndex:
         """
         if int(k) != k or k < 1:
             raise ValueError(f"GrowingIndex.query: k must be a positive integer, got {k!r}")
-        q = self._as_points(x, "query")
+        q = self._as_points(x, "query: points")
         single = q.ndim == 1
         q2 = q[None] if single else q
         k = min(int(k), self._n)
@@ -412,15 +423,24 @@ class GrowingIndex:
             idx = idx.astype(np.int64, copy=False)
         return (dist[0], idx[0]) if single else (dist, idx)
 
-    def neighbourhood(self, center, size: int) -> Neighbourhood:
+    def snapshot(self) -> IndexSnapshot:
+        """Read-only views of the stored points and their insertion chains, as they are now
+        (valid until the next `add`)."""
+        nu, n = self._nu, self._n
+        views = [a[:size] for a, size in ((self._points, nu), (self._first, nu),
+                                          (self._count, nu), (self._next, n))]
+        for view in views:
+            view.flags.writeable = False
+        points, first, count, nxt = views
+        return IndexSnapshot(n, points, first, count, nxt, self._max_count)
+
+    def neighbourhood(self, center: ArrayLike, size: int) -> Neighbourhood:
         """A frozen local index around `center` (dim,) holding at least its `size` nearest
         distinct points; valid until the next `add`."""
-        c = self._as_points(center, "neighbourhood")
-        if c.ndim != 1:
-            raise ValueError(f"GrowingIndex.neighbourhood: center must have shape ({self.dim},)")
+        c = self._as_points(center, "neighbourhood: center", (1,))
         if self._nu == 0:
-            return Neighbourhood(self, c, np.empty(0, dtype=np.int64), np.inf)
+            return Neighbourhood(self, self.snapshot(), c, np.empty(0, dtype=np.int64), np.inf)
         self._ensure_trees()
         u, d, bound = self._candidates(c[None], max(1, min(int(size), self._nu)))
         members = u[0][d[0] < bound[0]]
-        return Neighbourhood(self, c, members, float(bound[0]))
+        return Neighbourhood(self, self.snapshot(), c, members, float(bound[0]))

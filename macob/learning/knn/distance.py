@@ -1,4 +1,4 @@
-"""The one fixed distance formula of the exact k-NN machinery (`macob.learning.index`).
+"""The one fixed distance formula of the exact k-NN machinery (`macob.learning.knn.index`).
 
 Every distance an index returns is computed by `distances_to` on the stored float64
 coordinates (never taken from a tree or a float32 scan), so a result depends only on the points,

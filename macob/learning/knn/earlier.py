@@ -2,7 +2,7 @@
 
 For points x_0 .. x_{n-1}, `nearest_earlier(points, start)` gives for each i in start .. n-1 the
 j < i minimising (|x_i - x_j|, j), |.| by `GrowingIndex`'s fixed distance formula
-(`macob.learning.nearest.fixed_distance`): the answer of a `GrowingIndex` holding x_0 .. x_{i-1}
+(`macob.learning.knn.nearest.fixed_distance`): the answer of a `GrowingIndex` holding x_0 .. x_{i-1}
 asked for the nearest (k = 1) of x_i, ties to the earliest insertion, for every i at once
 (-1 for i = 0, which has no earlier point).
 
@@ -23,7 +23,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from macob.learning.nearest import fixed_distance
+from macob.learning.knn.nearest import fixed_distance
 
 __all__ = ["nearest_earlier", "nearest_earlier_brute"]
 

@@ -2,7 +2,7 @@
 
 A tree answers `query(q, k)` -> (tree distances (r, k), row numbers (r, k)) for queries q
 (r, dim), and `nbytes()`. Its distances serve only to choose candidates and bound the others;
-the index recomputes the candidates' distances by its fixed formula (`macob.learning.distance`).
+the index recomputes the candidates' distances by its fixed formula (`macob.learning.knn.distance`).
 
 * `ScipyTree` (backend "scipy", the default below 33 dimensions): `scipy.spatial.cKDTree`,
   built twice, the second time over a copy of the points in the first tree's leaf order, so
