@@ -17,8 +17,10 @@ def small_blocks(monkeypatch):
     monkeypatch.setattr(earlier, "POINT_TILE", 11)
 
 
-@pytest.mark.parametrize("n, dim, start", [(1, 3, 0), (2, 3, 0), (2, 3, 1), (90, 2, 0),
-                                           (120, 93, 0), (150, 93, 60), (80, 6, 79)])
+@pytest.mark.parametrize(
+    "n, dim, start",
+    [(1, 3, 0), (2, 3, 0), (2, 3, 1), (90, 2, 0), (120, 93, 0), (150, 93, 60), (80, 6, 79)],
+)
 def test_equals_brute_force(n, dim, start, small_blocks):
     points = np.random.default_rng(n + dim).uniform(-1.5, 1.5, (n, dim))
     found = nearest_earlier(points, start)
@@ -75,8 +77,12 @@ def test_update_many_equals_update(form, dim):
     one = InterestModel(low, high, form=form)
     each = np.array([one.update(g, s) for g, s in zip(goals, outcomes, strict=True)])
     batch = InterestModel(low, high, form=form)
-    mixed = np.concatenate([batch.update_many(goals[:300], outcomes[:300]),
-                            [batch.update(goals[300], outcomes[300])],
-                            batch.update_many(goals[301:], outcomes[301:])])
+    mixed = np.concatenate(
+        [
+            batch.update_many(goals[:300], outcomes[:300]),
+            [batch.update(goals[300], outcomes[300])],
+            batch.update_many(goals[301:], outcomes[301:]),
+        ]
+    )
     np.testing.assert_array_equal(mixed, each)
     assert batch.progress == one.progress and each[-1] > 0

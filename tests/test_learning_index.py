@@ -40,8 +40,10 @@ def duplicate_heavy(rng, n, dim):
     return pts[rng.permutation(n)]
 
 
-@pytest.mark.parametrize("dim, backend", [(1, "auto"), (2, "auto"), (6, "auto"), (12, "auto"),
-                                          (6, "brute"), (40, "auto")])
+@pytest.mark.parametrize(
+    "dim, backend",
+    [(1, "auto"), (2, "auto"), (6, "auto"), (12, "auto"), (6, "brute"), (40, "auto")],
+)
 def test_random_data_equals_brute_force(dim, backend):
     rng = np.random.default_rng(dim)
     pts = rng.uniform(-1, 1, (3000, dim))
@@ -62,8 +64,14 @@ def test_duplicate_heavy_data_equals_brute_force(dim, backend):
     for p in pts:
         index.add(p)
     assert index.n_unique < 1000
-    queries = np.vstack([np.full((1, dim), 0.3), rng.integers(-2, 3, (10, dim)) * 0.5,
-                         rng.uniform(-1, 1, (10, dim)), np.full((1, dim), 0.3 + 1e-9)])
+    queries = np.vstack(
+        [
+            np.full((1, dim), 0.3),
+            rng.integers(-2, 3, (10, dim)) * 0.5,
+            rng.uniform(-1, 1, (10, dim)),
+            np.full((1, dim), 0.3 + 1e-9),
+        ]
+    )
     assert_brute(index, pts, queries, [1, 3, 10, 60, 1500])
     # the 1000 copies of the rest point come out in insertion order
     _, idx = index.query(np.full(dim, 0.3), 1000)
@@ -116,8 +124,9 @@ def test_fixed_distance_formula_does_not_depend_on_the_batch():
             diff = rng.normal(size=shape + (dim,)) * rng.choice([1e-9, 1.0, 1e3])
             ref = distances_to(diff)
             assert ref.shape == shape
-            np.testing.assert_array_equal(distances_coord_major(np.moveaxis(diff, -1, 0).copy()),
-                                          ref)
+            np.testing.assert_array_equal(
+                distances_coord_major(np.moveaxis(diff, -1, 0).copy()), ref
+            )
             for i in np.ndindex(shape):  # each difference alone gives the same value
                 assert distances_to(diff[i][None])[0] == ref[i]
             seq = sum(diff[..., j] ** 2 for j in range(dim)) if dim > 1 else diff[..., 0] ** 2
@@ -269,8 +278,9 @@ def scan_queries(rng, pts, dim=93):
     moved[:, 2] += 0.25
     grid = pts[rng.integers(0, len(pts), 5)].copy()
     grid[:, 0] = 0.25  # halfway between grid values: many equal distances
-    return np.vstack([rng.uniform(-1.5, 1.5, (8, dim)), pts[rng.integers(0, len(pts), 5)],
-                      moved, grid])
+    return np.vstack(
+        [rng.uniform(-1.5, 1.5, (8, dim)), pts[rng.integers(0, len(pts), 5)], moved, grid]
+    )
 
 
 @pytest.mark.parametrize("backend", ["scan", "brute"])
@@ -294,7 +304,7 @@ def test_scan_one_point_at_a_time_and_after_pickling():
     for i, p in enumerate(pts):
         index.add(p)
         if i % 37 == 0 or i in (249, 250, 251):
-            assert_brute(index, pts[:i + 1], scan_queries(rng, pts[:i + 1])[::3], [1, 3])
+            assert_brute(index, pts[: i + 1], scan_queries(rng, pts[: i + 1])[::3], [1, 3])
     clone = pickle.loads(pickle.dumps(index))
     q = scan_queries(rng, pts)
     for k in (1, 5):
@@ -313,7 +323,7 @@ def test_scan_kernel_equals_its_plain_body_and_respects_its_error_bound():
     for a, b in zip(compiled, plain, strict=True):  # the same candidates; bounds to rounding
         np.testing.assert_allclose(a, b, rtol=1e-6)
     out = np.empty((len(q), len(pts)), dtype=np.float32)
-    sq_distances32(scan.data[:len(pts)], q[:, scan.cols].astype(np.float32), out)
+    sq_distances32(scan.data[: len(pts)], q[:, scan.cols].astype(np.float32), out)
     exact = ((q[:, None, scan.cols] - pts[None, :, scan.cols]) ** 2).sum(axis=2)
     assert np.all(np.abs(out - exact) <= 1e-5 * (exact + 1e-6))
     rows, points, bound = compiled
@@ -341,8 +351,10 @@ def test_row_kernels_equal_their_plain_bodies():
     rng = np.random.default_rng(34)
     pts = duplicate_heavy(rng, 500, 3)
     arrays = {}
-    for name, add, re_hash in (("compiled", add_rows, rehash),
-                               ("plain", add_rows.py_func, rehash.py_func)):
+    for name, add, re_hash in (
+        ("compiled", add_rows, rehash),
+        ("plain", add_rows.py_func, rehash.py_func),
+    ):
         points = np.zeros((500, 3))
         count, first, last = (np.zeros(500, dtype=np.int32) for _ in range(3))
         nxt, uid = np.full(500, -1, dtype=np.int32), np.zeros(500, dtype=np.int32)
@@ -351,8 +363,17 @@ def test_row_kernels_equal_their_plain_bodies():
         slots = np.full(table_size(500), -1, dtype=np.int32)  # grown: rehash, then the rest
         re_hash(points, nu, slots)
         nu, top2 = add(pts[250:], points, nu, slots, count, first, last, nxt, uid, 250)
-        arrays[name] = (nu, max(top, top2), points[:nu], count[:nu], first[:nu], last[:nu], nxt,
-                        uid, slots)
+        arrays[name] = (
+            nu,
+            max(top, top2),
+            points[:nu],
+            count[:nu],
+            first[:nu],
+            last[:nu],
+            nxt,
+            uid,
+            slots,
+        )
     for a, b in zip(arrays["compiled"], arrays["plain"], strict=True):
         np.testing.assert_array_equal(a, b)
     nu, top, points, count, first, last, nxt, uid, _ = arrays["compiled"]
@@ -393,12 +414,15 @@ def test_distance_kernels_use_the_fixed_formula_bit_for_bit():
         queries = rng.normal(size=(3, dim))
         rows = rng.integers(0, 200, (3, 7))
         for kernel in (distances_of, distances_of.py_func):
-            np.testing.assert_array_equal(kernel(points, rows, queries),
-                                          distances_to(points[rows] - queries[:, None]))
+            np.testing.assert_array_equal(
+                kernel(points, rows, queries), distances_to(points[rows] - queries[:, None])
+            )
             shared = np.broadcast_to(rows[0], (3, 7))  # one candidate set for every query
-            np.testing.assert_array_equal(kernel(points, shared, queries),
-                                          distances_to(points[shared] - queries[:, None]))
+            np.testing.assert_array_equal(
+                kernel(points, shared, queries), distances_to(points[shared] - queries[:, None])
+            )
         for kernel in (distances_between, distances_between.py_func):
-            np.testing.assert_array_equal(kernel(points, 50, 120, queries),
-                                          distances_to(queries[:, None] - points[50:120]))
+            np.testing.assert_array_equal(
+                kernel(points, 50, 120, queries), distances_to(queries[:, None] - points[50:120])
+            )
             assert kernel(points, 9, 9, queries).shape == (3, 0)

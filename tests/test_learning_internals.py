@@ -41,17 +41,28 @@ def private_reaches(source: str) -> set[str]:
 
 
 def test_private_numpy_and_scipy_names_are_reached_from_one_module():
-    reaching = {str(p.relative_to(PACKAGE)): private_reaches(p.read_text())
-                for p in sorted(PACKAGE.rglob("*.py"))}
+    reaching = {
+        str(p.relative_to(PACKAGE)): private_reaches(p.read_text())
+        for p in sorted(PACKAGE.rglob("*.py"))
+    }
     reaching = {name: names for name, names in reaching.items() if names}
     assert set(reaching) == {"learning/internals.py"}, reaching
     assert reaching["learning/internals.py"] == {
-        "numpy.linalg._umath_linalg", "scipy.optimize._lbfgsb", "scipy.optimize._lbfgsb_py"}
+        "numpy.linalg._umath_linalg",
+        "scipy.optimize._lbfgsb",
+        "scipy.optimize._lbfgsb_py",
+    }
     # the walk sees the forms it looks for
-    source = ("import numpy as np\nimport scipy.linalg._flapack\nfrom scipy.spatial import "
-              "_ckdtree\nx = np.core._multiarray.y\nfrom numpy.linalg import eigh\n")
-    assert private_reaches(source) == {"scipy.linalg._flapack", "scipy.spatial._ckdtree",
-                                       "numpy.core._multiarray", "numpy.core._multiarray.y"}
+    source = (
+        "import numpy as np\nimport scipy.linalg._flapack\nfrom scipy.spatial import "
+        "_ckdtree\nx = np.core._multiarray.y\nfrom numpy.linalg import eigh\n"
+    )
+    assert private_reaches(source) == {
+        "scipy.linalg._flapack",
+        "scipy.spatial._ckdtree",
+        "numpy.core._multiarray",
+        "numpy.core._multiarray.y",
+    }
 
 
 def test_no_module_of_learning_keeps_a_mutable_global():
@@ -125,6 +136,7 @@ def test_the_private_lbfgsb_driver_evaluates_the_public_points():
     assert internals._agrees_with_public(functools.partial(internals._drive_setulb, routine))
     # the check tells a driver that differs (here: fewer corrections kept)
     for fewer in (1, 3):
+
         def drive(evaluate, x0, lower, upper, maxcor, fewer=fewer):
             return internals._drive_setulb(routine, evaluate, x0, lower, upper, fewer)
 

@@ -49,15 +49,23 @@ def tied_points(rng, n, dim):
     """A third copies of a few points, a third on a coarse grid (many equal distances), a third
     continuous: duplicates, ties and ordinary points mixed."""
     few = rng.uniform(-1, 1, (3, dim))
-    parts = [few[rng.integers(0, 3, n // 3)], rng.integers(-2, 3, (n // 3, dim)) * 0.5,
-             rng.normal(size=(n - 2 * (n // 3), dim))]
+    parts = [
+        few[rng.integers(0, 3, n // 3)],
+        rng.integers(-2, 3, (n // 3, dim)) * 0.5,
+        rng.normal(size=(n - 2 * (n // 3), dim)),
+    ]
     return np.vstack(parts)[rng.permutation(n)]
 
 
 def tied_queries(rng, points, dim):
     """Grid points (equal distances to many stored ones), stored points, random points."""
-    return np.vstack([rng.integers(-2, 3, (6, dim)) * 0.5 + 0.25 * rng.integers(0, 2, (6, dim)),
-                      points[rng.integers(0, len(points), 4)], rng.normal(size=(6, dim))])
+    return np.vstack(
+        [
+            rng.integers(-2, 3, (6, dim)) * 0.5 + 0.25 * rng.integers(0, 2, (6, dim)),
+            points[rng.integers(0, len(points), 4)],
+            rng.normal(size=(6, dim)),
+        ]
+    )
 
 
 def test_both_indexes_implement_the_protocol():
@@ -75,8 +83,7 @@ def test_the_reference_is_the_definition():
     np.testing.assert_array_equal(dist, [1.0, 1.0, 1.0, 5.0])
     dist, idx = reference.query(np.array([[3.0, 4.0], [0.0, 0.0]]), 10)  # k above the count
     np.testing.assert_array_equal(idx, [[0, 1, 4, 2, 3], [1, 2, 4, 0, 3]])
-    np.testing.assert_array_equal(dist[0], [0.0, np.sqrt(18.0), np.sqrt(18.0), np.sqrt(20.0),
-                                            10.0])
+    np.testing.assert_array_equal(dist[0], [0.0, np.sqrt(18.0), np.sqrt(18.0), np.sqrt(20.0), 10.0])
     np.testing.assert_array_equal(reference.points([3, 0]), [[-3.0, -4.0], [3.0, 4.0]])
     assert BruteIndex(2).query(np.zeros((3, 2)), 2)[1].shape == (3, 0)
 
@@ -113,7 +120,7 @@ def test_engine_equals_reference_at_every_growth_step(backend):
     for i, batch in enumerate(np.split(points, np.arange(1, 240))):
         grow_both(engine, reference, [batch])
         ks = [1, 5, 300] if i % 20 == 0 else [1, 5]  # k up to above the count
-        assert_same_answers(engine, reference, tied_queries(rng, points[:i + 1], dim)[::4], ks)
+        assert_same_answers(engine, reference, tied_queries(rng, points[: i + 1], dim)[::4], ks)
 
 
 def test_an_empty_engine_answers_as_the_reference():
@@ -170,8 +177,9 @@ def test_neighbourhood_answers_from_its_snapshot_and_refuses_after_growth():
     found = distinct.neighbourhood(points[3], 40).nearest(points[3] + 1e-9, 5)
     assert found is not None
     d, i, gap = found
-    others = np.delete(distances_to(distinct.points(np.arange(len(distinct))) - points[3] - 1e-9),
-                       i)
+    others = np.delete(
+        distances_to(distinct.points(np.arange(len(distinct))) - points[3] - 1e-9), i
+    )
     assert d[-1] < gap <= others.min()
     engine.add(np.zeros(dim))
     with pytest.raises(RuntimeError, match="changed"):

@@ -34,6 +34,7 @@ def filled(model, motor, sensory):
 
 # ---------------------------------------------------------------- bootstrap (0, 1 and k points)
 
+
 def test_not_bootstrapped_is_a_value_error():
     assert issubclass(NotBootstrapped, ValueError)
 
@@ -69,6 +70,7 @@ def test_lwlr_with_0_1_and_k_points():
 
 # ---------------------------------------------------------------- NN
 
+
 def test_nn_inverse_returns_a_stored_motor_vector_exactly():
     rng = np.random.default_rng(1)
     motor = rng.uniform(-1, 1, (500, 12))
@@ -97,20 +99,27 @@ def test_nn_forward_returns_the_nearest_motor_vectors_outcome():
 
 # ---------------------------------------------------------------- LWLR forward
 
+
 @pytest.mark.parametrize("regression", ["gram", "pinv"])
-@pytest.mark.parametrize("motor_dim, sensory_dim, k, sigma, n", [
-    (3, 2, 10, 0.1, 3000),  # dense data: every neighbour well weighted, k >= motor_dim + 1
-    (12, 6, 20, 10.0, 500),  # wide kernel: equal weights, k >= 13
-    (1, 1, 3, 0.5, 50),
-])
+@pytest.mark.parametrize(
+    "motor_dim, sensory_dim, k, sigma, n",
+    [
+        (3, 2, 10, 0.1, 3000),  # dense data: every neighbour well weighted, k >= motor_dim + 1
+        (12, 6, 20, 10.0, 500),  # wide kernel: equal weights, k >= 13
+        (1, 1, 3, 0.5, 50),
+    ],
+)
 def test_lwlr_forward_is_exact_on_affine_maps(motor_dim, sensory_dim, k, sigma, n, regression):
     rng = np.random.default_rng(motor_dim * 100 + k)
     for _ in range(3):
         a = rng.normal(size=(motor_dim, sensory_dim))
         b = rng.normal(size=sensory_dim)
         motor = rng.uniform(-1, 1, (n, motor_dim))
-        model = filled(LWLRModel(motor_dim, sensory_dim, k=k, sigma=sigma, regression=regression),
-                       motor, motor @ a + b)
+        model = filled(
+            LWLRModel(motor_dim, sensory_dim, k=k, sigma=sigma, regression=regression),
+            motor,
+            motor @ a + b,
+        )
         queries = rng.uniform(-1, 1, (20, motor_dim))
         np.testing.assert_allclose(model.forward(queries), queries @ a + b, rtol=0, atol=1e-9)
         np.testing.assert_allclose(model.forward(queries[0]), queries[0] @ a + b, atol=1e-9)
@@ -122,8 +131,11 @@ def test_lwlr_batch_rows_equal_single_calls_bitwise(regression):
     for ds in (2, 6, 9, 93):
         motor = rng.uniform(-1, 1, (400, 12))
         motor[:200] = motor[0] + rng.normal(0, 0.05, (200, 12))  # dense: more weights non-zero
-        model = filled(LWLRModel(12, ds, regression=regression), motor,
-                       np.tanh(motor @ rng.normal(size=(12, ds))))
+        model = filled(
+            LWLRModel(12, ds, regression=regression),
+            motor,
+            np.tanh(motor @ rng.normal(size=(12, ds))),
+        )
         queries = np.vstack([rng.uniform(-1, 1, (7, 12)), motor[0] + rng.normal(0, 0.05, (6, 12))])
         batch = model.forward(queries)
         for q, row in zip(queries, batch, strict=True):
@@ -137,9 +149,11 @@ def test_gram_and_pinv_regressions_agree_when_well_conditioned():
     sensory_nb = rng.normal(size=(q, k, ds))
     dist = rng.uniform(0.05, 0.2, (q, k))  # weights within a factor e^2 of each other
     query = rng.uniform(-1, 1, (q, dm))
-    np.testing.assert_allclose(lwlr_predict(motor_nb, sensory_nb, dist, query, 0.1, "gram"),
-                               lwlr_predict(motor_nb, sensory_nb, dist, query, 0.1, "pinv"),
-                               atol=1e-8)
+    np.testing.assert_allclose(
+        lwlr_predict(motor_nb, sensory_nb, dist, query, 0.1, "gram"),
+        lwlr_predict(motor_nb, sensory_nb, dist, query, 0.1, "pinv"),
+        atol=1e-8,
+    )
 
 
 def test_lwlr_weights_underflow_and_threshold():
@@ -155,6 +169,7 @@ def test_lwlr_weights_underflow_and_threshold():
 
 
 # ---------------------------------------------------------------- LWLR inverse
+
 
 def test_lwlr_inverse_reaches_a_reachable_goal():
     rng = np.random.default_rng(5)
@@ -177,8 +192,7 @@ def check_fast_equals_plain(cases, seed):
     for dm, ds, n, goals, regression in cases:
         motor = rng.uniform(-1, 1, (n, dm))
         w = rng.normal(size=(dm, ds))
-        model = filled(LWLRModel(dm, ds, regression=regression), motor,
-                       np.tanh(motor @ w * 0.5))
+        model = filled(LWLRModel(dm, ds, regression=regression), motor, np.tanh(motor @ w * 0.5))
         for goal in rng.uniform(-1, 1, (goals, ds)):
             fast = model.inverse(goal)
             fast_info = model.last_inverse
@@ -191,24 +205,39 @@ def check_fast_equals_plain(cases, seed):
 
 def test_lwlr_inverse_fast_path_equals_plain_scipy():
     """The batched finite differences and neighbourhood reuse change nothing, bit for bit."""
-    check_fast_equals_plain([(12, 6, 300, 50, "pinv"), (12, 2, 120, 30, "pinv"),
-                             (3, 2, 200, 50, "pinv"), (12, 6, 300, 40, "gram"),
-                             (3, 2, 200, 40, "gram")], seed=6)
+    check_fast_equals_plain(
+        [
+            (12, 6, 300, 50, "pinv"),
+            (12, 2, 120, 30, "pinv"),
+            (3, 2, 200, 50, "pinv"),
+            (12, 6, 300, 40, "gram"),
+            (3, 2, 200, 40, "gram"),
+        ],
+        seed=6,
+    )
 
 
 @pytest.mark.slow
 def test_lwlr_inverse_fast_path_equals_plain_scipy_many():
-    check_fast_equals_plain([(12, 6, 3000, 200, "pinv"), (12, 9, 1000, 100, "pinv"),
-                             (12, 2, 20000, 100, "pinv"), (2, 2, 500, 100, "pinv"),
-                             (12, 6, 3000, 100, "gram")], seed=60)
+    check_fast_equals_plain(
+        [
+            (12, 6, 3000, 200, "pinv"),
+            (12, 9, 1000, 100, "pinv"),
+            (12, 2, 20000, 100, "pinv"),
+            (2, 2, 500, 100, "pinv"),
+            (12, 6, 3000, 100, "gram"),
+        ],
+        seed=60,
+    )
 
 
 def test_lwlr_inverse_respects_the_evaluation_budget():
     rng = np.random.default_rng(7)
     motor = rng.uniform(-1, 1, (500, 12))
     for maxfun in (1, 5, 12, 13, 14, 26, 50, 200):
-        model = filled(LWLRModel(12, 3, maxfun=maxfun), motor,
-                       np.sin(motor @ rng.normal(size=(12, 3))))
+        model = filled(
+            LWLRModel(12, 3, maxfun=maxfun), motor, np.sin(motor @ rng.normal(size=(12, 3)))
+        )
         evaluated = []
         objective = model.objective
 
@@ -275,12 +304,16 @@ def private_routine(monkeypatch):
 
 
 def test_public_driver_without_the_private_routine_keeps_the_budget_and_the_quality(
-        monkeypatch, private_routine):
+    monkeypatch, private_routine
+):
     """A scipy whose private `setulb` is missing, or takes another signature: the automatic
     choice runs `scipy.optimize.minimize`, within the budget and as accurate as the fast path."""
     rng = np.random.default_rng(21)
-    motor = np.clip(rng.uniform(-1, 1, (40, 12))[rng.integers(0, 40, 3000)]
-                    + rng.normal(0, 0.1, (3000, 12)), -1, 1)
+    motor = np.clip(
+        rng.uniform(-1, 1, (40, 12))[rng.integers(0, 40, 3000)] + rng.normal(0, 0.1, (3000, 12)),
+        -1,
+        1,
+    )
     model = filled(LWLRModel(12, 6), motor, np.tanh(motor @ rng.normal(size=(12, 6)) * 0.4))
     goals = model.sensory[rng.integers(0, len(motor), 12)] + rng.normal(0, 0.05, (12, 6))
 
@@ -296,8 +329,7 @@ def test_public_driver_without_the_private_routine_keeps_the_budget_and_the_qual
         return lambda x: evaluated.append(len(x)) or fun(x)
 
     monkeypatch.setattr(model, "objective", counting)
-    for routine in (None, (lambda *args: (_ for _ in ()).throw(TypeError("18 arguments")),
-                           {}, {})):
+    for routine in (None, (lambda *args: (_ for _ in ()).throw(TypeError("18 arguments")), {}, {})):
         private_routine(routine)
         assert not lbfgs.private_driver_usable()
         public = []
@@ -306,8 +338,10 @@ def test_public_driver_without_the_private_routine_keeps_the_budget_and_the_qual
             public.append(np.linalg.norm(model.forward(model.inverse(g)) - g))
             assert sum(evaluated) == model.last_inverse.nfev <= model.maxfun
         assert np.median(public) <= np.median(fast) * 1.05 + 1e-9
-        assert np.median(public) < 0.5 * np.median([np.linalg.norm(model.forward(
-            model.nn_inverse(g)) - g) for g in goals])  # it did optimise
+        assert np.median(public) < 0.5 * np.median(
+            [np.linalg.norm(model.forward(model.nn_inverse(g)) - g) for g in goals]
+        )  # it did optimise
+
     # a routine that runs but behaves otherwise (here: stops at once) is refused too
     def stops(m, x, lower, upper, nbd, f, g, factr, pgtol, wa, iwa, task, *rest):
         task[:] = 4, 0
@@ -319,6 +353,7 @@ def test_public_driver_without_the_private_routine_keeps_the_budget_and_the_qual
 
 
 # ---------------------------------------------------------------- shared motor memory
+
 
 def test_shared_motor_memory_gives_the_same_results_as_own_copies():
     rng = np.random.default_rng(8)
@@ -387,7 +422,7 @@ def test_queries_between_queued_updates_see_every_stored_point():
     model = NNModel(12, 2)
     for i, (m, s) in enumerate(zip(motor, sensory, strict=True)):
         if i % 150 == 149:
-            model.update_many(motor[i:i + 1], sensory[i:i + 1])
+            model.update_many(motor[i : i + 1], sensory[i : i + 1])
         else:
             model.update(m, s)
         assert len(model) == i + 1
@@ -433,6 +468,7 @@ def test_invalid_model_inputs():
 
 # ---------------------------------------------------------------- exploration noise
 
+
 def test_explore_noise():
     m = np.array([0.0, 0.999, -0.999, 0.5])
     a = explore_noise(m, np.random.default_rng(11))
@@ -461,16 +497,19 @@ def check_near_against_rows(x, m, s, sigma, index=None, k=10):
     for j, row in enumerate(x):
         d, i = index.query(row, k)
         alone = np.empty((1, s.shape[1]))
-        interpolated = _interpolate(lwlr_weights(d[None], sigma, dm), m[i][None], s[i][None],
-                                    row[None], i[None], alone)[0]
+        interpolated = _interpolate(
+            lwlr_weights(d[None], sigma, dm), m[i][None], s[i][None], row[None], i[None], alone
+        )[0]
         assert interpolated if pred is not None else not (gram and interpolated)
         if pred is not None:
             np.testing.assert_array_equal(pred[j], alone[0])
         if j == 0:  # the route lwlr_predict takes
             np.testing.assert_array_equal(
                 lwlr_predict(m[i][None], s[i][None], d[None], row[None], sigma, ids=i[None]),
-                alone if interpolated else
-                lwlr_predict(m[i][None], s[i][None], d[None], row[None], sigma))
+                alone
+                if interpolated
+                else lwlr_predict(m[i][None], s[i][None], d[None], row[None], sigma),
+            )
     return "interpolant" if pred is not None else "gram" if gram else "undecided"
 
 
@@ -502,8 +541,7 @@ def test_interpolant_near_decides_as_every_row_alone():
         xx = np.c_[np.ones(k), m[i0]]
         lam = np.linalg.eigvalsh(xx @ xx.T)
         target = 1e-12 * (lam[-1] / lam[0] if case % 3 else 1.0) * np.exp(rng.uniform(-1, 1))
-        sigma = (np.sqrt((d0[-1] ** 2 - d0[0] ** 2) / -np.log(target)) if 0 < target < 1 else
-                 0.1)
+        sigma = np.sqrt((d0[-1] ** 2 - d0[0] ** 2) / -np.log(target)) if 0 < target < 1 else 0.1
         outcomes.append(check_near_against_rows(x, m, s, sigma, index, k))
     counts = {o: outcomes.count(o) for o in ("interpolant", "gram", "undecided")}
     assert min(counts.values()) >= 30, counts
@@ -542,10 +580,10 @@ def test_lwlr_inverse_fast_equals_plain_on_clustered_data(monkeypatch):
     monkeypatch.setattr(lwlr_objective, "interpolant_near", counting)
     for clusters, width, n in ((6, 0.03, 4000), (40, 0.3, 3000)):
         centres = rng.uniform(-1, 1, (clusters, dm))
-        motor = np.clip(centres[rng.integers(0, clusters, n)] + rng.normal(0, width, (n, dm)),
-                        -1, 1)
-        model = filled(LWLRModel(dm, ds), motor,
-                       np.tanh(motor @ rng.normal(size=(dm, ds)) * 0.5))
+        motor = np.clip(
+            centres[rng.integers(0, clusters, n)] + rng.normal(0, width, (n, dm)), -1, 1
+        )
+        model = filled(LWLRModel(dm, ds), motor, np.tanh(motor @ rng.normal(size=(dm, ds)) * 0.5))
         for goal in model.sensory[rng.integers(0, n, 25)] + rng.normal(0, 0.05, (25, ds)):
             fast = model.inverse(goal)
             np.testing.assert_array_equal(fast, model.inverse(goal, plain=True))

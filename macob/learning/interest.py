@@ -29,8 +29,9 @@ FORMS = ("code", "paper")
 class InterestModel:
     """Running learning progress over one module's goals and outcomes."""
 
-    def __init__(self, low: np.ndarray, high: np.ndarray, rate: float = 1e-3,
-                 form: str = "code"):
+    def __init__(
+        self, low: np.ndarray, high: np.ndarray, rate: float = 1e-3, form: str = "code"
+    ) -> None:
         if form not in FORMS:
             raise ValueError(f"unknown interest form {form!r}; valid forms: {', '.join(FORMS)}")
         self.dist_max = float(np.linalg.norm(np.asarray(high) - np.asarray(low)))

@@ -34,9 +34,7 @@ try:  # private names: their absence (another numpy or scipy) selects the public
     import numpy.linalg._umath_linalg as _numpy_linalg
 except ImportError:  # pragma: no cover
     _numpy_linalg = None
-_scipy_lbfgsb: ModuleType | None
-_scipy_lbfgsb_py: ModuleType | None
-try:
+try:  # (scipy has no type stubs: these are Any to mypy)
     import scipy.optimize._lbfgsb as _scipy_lbfgsb
     import scipy.optimize._lbfgsb_py as _scipy_lbfgsb_py
 except ImportError:  # pragma: no cover
@@ -103,9 +101,15 @@ def _setulb_routine() -> tuple[Callable[..., Any], Any, Any] | None:
     return None if setulb is None or status is None or task is None else (setulb, status, task)
 
 
-def _drive_setulb(routine: tuple[Callable[..., Any], Any, Any], evaluate: Evaluate,
-                  x0: np.ndarray, lower: np.ndarray, upper: np.ndarray, maxcor: int,
-                  maxls: int = 20) -> tuple[np.ndarray, str]:
+def _drive_setulb(
+    routine: tuple[Callable[..., Any], Any, Any],
+    evaluate: Evaluate,
+    x0: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    maxcor: int,
+    maxls: int = 20,
+) -> tuple[np.ndarray, str]:
     """The loop of scipy's `_minimize_lbfgsb` for finite bounds, ftol = gtol = 0 and a callable
     gradient, without the `ScalarFunction` bookkeeping: (x, message).
 
@@ -116,7 +120,7 @@ def _drive_setulb(routine: tuple[Callable[..., Any], Any, Any], evaluate: Evalua
     n, m = x0.size, maxcor
     nbd = np.full(n, 2, dtype=np.int32)  # lower and upper bounds
     x = np.array(x0, dtype=np.float64)
-    f = np.array(0.0, dtype=np.float64)
+    f: Any = np.array(0.0, dtype=np.float64)  # then the objective's float
     g = np.zeros(n, dtype=np.float64)
     wa = np.zeros(2 * m * n + 5 * n + 11 * m * m + 8 * m, dtype=np.float64)
     iwa = np.zeros(3 * n, dtype=np.int32)
@@ -129,8 +133,25 @@ def _drive_setulb(routine: tuple[Callable[..., Any], Any, Any], evaluate: Evalua
     cached = evaluate(seen)
     while True:
         g = g.astype(np.float64)  # a fresh copy, as scipy's loop hands setulb
-        setulb(m, x, lower, upper, nbd, f, g, 0.0, 0.0, wa, iwa, task, lsave, isave, dsave,
-               maxls, ln_task)
+        setulb(
+            m,
+            x,
+            lower,
+            upper,
+            nbd,
+            f,
+            g,
+            0.0,
+            0.0,
+            wa,
+            iwa,
+            task,
+            lsave,
+            isave,
+            dsave,
+            maxls,
+            ln_task,
+        )
         if task[0] == 3:
             if not (x == seen).all():
                 seen = x.copy()
@@ -155,8 +176,9 @@ def _recording(points: list[np.ndarray]) -> Evaluate:
             raise _Enough
         points.append(x.copy())
         f = float(((x - centre) ** 2 * weight).sum() + np.sin(3.0 * x[0]) * x[1])
-        g = 2.0 * (x - centre) * weight + np.array([3.0 * np.cos(3.0 * x[0]) * x[1],
-                                                     np.sin(3.0 * x[0]), 0.0])
+        g = 2.0 * (x - centre) * weight + np.array(
+            [3.0 * np.cos(3.0 * x[0]) * x[1], np.sin(3.0 * x[0]), 0.0]
+        )
         return f, g
 
     return evaluate
@@ -174,14 +196,19 @@ def _agrees_with_public(drive: SetulbDriver) -> bool:
         x_ours = None
     options = {"ftol": 0.0, "gtol": 0.0, "maxcor": 10, "maxfun": 10**6, "maxiter": 10**6}
     try:
-        x_theirs: np.ndarray | None = minimize(_recording(theirs), x0, jac=True,
-                                               method="L-BFGS-B", options=options,
-                                               bounds=list(zip(lower, upper, strict=True))).x
+        x_theirs: np.ndarray | None = minimize(
+            _recording(theirs),
+            x0,
+            jac=True,
+            method="L-BFGS-B",
+            options=options,
+            bounds=list(zip(lower, upper, strict=True)),
+        ).x
     except _Enough:
         x_theirs = None
     if (x_ours is None) != (x_theirs is None) or len(ours) != len(theirs):
         return False
-    ends = x_ours is None or np.array_equal(x_ours, x_theirs)
+    ends = x_ours is None or x_theirs is not None and np.array_equal(x_ours, x_theirs)
     return ends and all(np.array_equal(a, b) for a, b in zip(ours, theirs, strict=True))
 
 

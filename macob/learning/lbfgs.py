@@ -39,9 +39,11 @@ the bounds (iterates stay inside them anyway).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import minimize
 
 from macob.learning._blas import one_blas_thread
@@ -50,6 +52,7 @@ from macob.learning.internals import setulb_driver
 __all__ = ["DRIVERS", "MinimizeResult", "fd_steps", "minimize_budgeted", "private_driver_usable"]
 
 DRIVERS = ("auto", "private", "public")
+Objective = Callable[[np.ndarray], np.ndarray]  # (q, d) float64 -> (q,) float64, row by row
 _EPS_2POINT = float(np.finfo(np.float64).eps) ** 0.5
 
 
@@ -98,7 +101,15 @@ class _Budgeted:
     _BudgetExhausted when the budget has no room left for both (x is then `last`).
     """
 
-    def __init__(self, fun_batch, x0, lower, upper, maxfun: int, eps: float):
+    def __init__(
+        self,
+        fun_batch: Objective,
+        x0: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        maxfun: int,
+        eps: float,
+    ) -> None:
         self.fun_batch, self.maxfun, self.eps = fun_batch, maxfun, eps
         self.lower, self.upper = lower, upper
         self.d = d = x0.size
@@ -108,10 +119,11 @@ class _Budgeted:
         # fd_steps reduces to +-eps when eps exceeds every coordinate's rounding and the box is
         # wide
         lo, hi = float(lower.min()), float(upper.max())
-        self.simple = 0 < 2 * eps <= float((upper - lower).min()) and \
-            eps > 4e-16 * max(abs(lo), abs(hi))
+        self.simple = 0 < 2 * eps <= float((upper - lower).min()) and eps > 4e-16 * max(
+            abs(lo), abs(hi)
+        )
 
-    def evaluate(self, x):
+    def evaluate(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         count, d = self.count, self.d
         if count + 1 > self.maxfun:
             raise _BudgetExhausted
@@ -120,8 +132,11 @@ class _Budgeted:
         if count + 1 + d > self.maxfun:
             raise _BudgetExhausted
         eps = self.eps
-        h = np.where(x + eps > self.upper, -eps, eps) if self.simple else \
-            fd_steps(x, self.lower, self.upper, eps)
+        h = (
+            np.where(x + eps > self.upper, -eps, eps)
+            if self.simple
+            else fd_steps(x, self.lower, self.upper, eps)
+        )
         xh = x + h
         pts = np.empty((d + 1, d))
         pts[:] = x
@@ -138,9 +153,18 @@ def private_driver_usable() -> bool:
     return setulb_driver() is not None
 
 
-def minimize_budgeted(fun_batch, x0, *, maxfun: int = 200, lower: float = -1.0,
-                      upper: float = 1.0, maxcor: int = 10, eps: float = 1e-8,
-                      fast: bool = True, driver: str = "auto") -> MinimizeResult:
+def minimize_budgeted(
+    fun_batch: Objective,
+    x0: ArrayLike,
+    *,
+    maxfun: int = 200,
+    lower: float = -1.0,
+    upper: float = 1.0,
+    maxcor: int = 10,
+    eps: float = 1e-8,
+    fast: bool = True,
+    driver: str = "auto",
+) -> MinimizeResult:
     """Minimise fun_batch over the box [lower, upper]^d from x0 with at most `maxfun` evaluations.
 
     fun_batch: callable (q, d) float64 -> (q,) float64, each row evaluated independently (a row's
@@ -155,8 +179,10 @@ def minimize_budgeted(fun_batch, x0, *, maxfun: int = 200, lower: float = -1.0,
     budget = _Budgeted(fun_batch, x0, lb, ub, maxfun, eps)
     drive = setulb_driver() if fast and driver != "public" else None
     if fast and driver == "private" and drive is None:
-        raise ValueError("minimize_budgeted: scipy's private L-BFGS-B routine is not usable "
-                         "with this scipy; use driver='auto' or 'public'")
+        raise ValueError(
+            "minimize_budgeted: scipy's private L-BFGS-B routine is not usable "
+            "with this scipy; use driver='auto' or 'public'"
+        )
     with one_blas_thread():
         try:
             if drive is not None:
@@ -168,20 +194,36 @@ def minimize_budgeted(fun_batch, x0, *, maxfun: int = 200, lower: float = -1.0,
     return MinimizeResult(np.clip(x, lower, upper), budget.count, budget.requests, stop)
 
 
-def _public(budget: _Budgeted, fun_batch, x0, lb, ub, maxfun, maxcor, eps, fast):
+def _public(
+    budget: _Budgeted,
+    fun_batch: Objective,
+    x0: np.ndarray,
+    lb: np.ndarray,
+    ub: np.ndarray,
+    maxfun: int,
+    maxcor: int,
+    eps: float,
+    fast: bool,
+) -> tuple[np.ndarray, str]:
     """The run through `scipy.optimize.minimize`: with the batched gradient (fast) or scipy's own
     finite differences (plain), the count kept by `budget` either way. Returns (x, message)."""
-    options = {"maxfun": maxfun, "maxiter": maxfun, "ftol": 0.0, "gtol": 0.0, "maxcor": maxcor,
-               "eps": eps}
+    options = {
+        "maxfun": maxfun,
+        "maxiter": maxfun,
+        "ftol": 0.0,
+        "gtol": 0.0,
+        "maxcor": maxcor,
+        "eps": eps,
+    }
     bounds = list(zip(lb, ub, strict=True))
     if fast:
-        gradient = {}
+        gradient: dict[str, np.ndarray] = {}
 
-        def fun(x):
+        def fun(x: np.ndarray) -> float:
             f, gradient["g"] = budget.evaluate(x.copy())
             return f
 
-        def jac(x):  # scipy asks the gradient right after f at the same point
+        def jac(x: np.ndarray) -> np.ndarray:  # asked right after f, at the same point
             if not (x == budget.last).all():
                 raise RuntimeError("L-BFGS-B asked a gradient without its function value")
             return gradient["g"]
@@ -190,7 +232,7 @@ def _public(budget: _Budgeted, fun_batch, x0, lb, ub, maxfun, maxcor, eps, fast)
         return res.x, str(res.message)
     d = x0.size
 
-    def fun_plain(x):  # scipy asks f(x), then its d finite-difference points
+    def fun_plain(x: np.ndarray) -> float:  # scipy asks f(x), then its d finite-difference points
         count = budget.count
         if count + 1 > maxfun:
             raise _BudgetExhausted

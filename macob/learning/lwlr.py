@@ -56,6 +56,7 @@ result does not depend on the rows beside it.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -66,9 +67,13 @@ __all__ = ["interpolant_near", "lwlr_predict", "lwlr_weights"]
 RCOND = 1e-15
 _MARGIN = 1e3  # the interpolant is used only this far above the cutoff
 _NO_ID = np.int64(np.iinfo(np.int64).max)
+# an interpolant: (B (motor_dim + 1, sensory_dim) or None, lambda_min, lambda_max)
+Interpolant = tuple[np.ndarray | None, float, float]
 
 
-def _raw_weights(dist: np.ndarray, sigma: float, motor_dim: int):
+def _raw_weights(
+    dist: np.ndarray, sigma: float, motor_dim: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Spec 3.5 step 2 for dist (q, k): (raw Gaussian weights (q, k), their sums (q, 1), the
     zero thresholds sum * 1e-10 / motor_dim (q, 1))."""
     sigma_sq = float(sigma) * float(sigma)
@@ -102,7 +107,9 @@ def _augmented(query: np.ndarray) -> np.ndarray:
     return xq
 
 
-def _weighted(w, motor_nb, sensory_nb):
+def _weighted(
+    w: np.ndarray, motor_nb: np.ndarray, sensory_nb: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Z = W X with X = (1, m), (q, k, motor_dim + 1), and W Y (q, k, sensory_dim)."""
     q, k, dm = motor_nb.shape
     wc = w[..., None]
@@ -112,7 +119,9 @@ def _weighted(w, motor_nb, sensory_nb):
     return z, np.multiply(sensory_nb, wc, out=np.empty(sensory_nb.shape))
 
 
-def _gram_predict(w, motor_nb, sensory_nb, query):
+def _gram_predict(
+    w: np.ndarray, motor_nb: np.ndarray, sensory_nb: np.ndarray, query: np.ndarray
+) -> np.ndarray:
     """Step 3-4 through the eigen-decomposition of the Gram matrix Z Z^T (see the module
     docstring). Shapes as in `lwlr_predict`, with w (q, k) the final weights."""
     z, wy = _weighted(w, motor_nb, sensory_nb)
@@ -133,14 +142,16 @@ def _pinv(a: np.ndarray) -> np.ndarray:
     return np.matmul(vt.swapaxes(-1, -2), np.multiply(s[..., None], u.swapaxes(-1, -2)))
 
 
-def _pinv_predict(w, motor_nb, sensory_nb, query):
+def _pinv_predict(
+    w: np.ndarray, motor_nb: np.ndarray, sensory_nb: np.ndarray, query: np.ndarray
+) -> np.ndarray:
     """Steps 3-4 literally, in Explauto's order: B = (pinv(Z^T Z) Z^T) (W Y), (1, m_q) B."""
     z, wy = _weighted(w, motor_nb, sensory_nb)
     zt = z.transpose(0, 2, 1)
     return (_augmented(query) @ ((_pinv(zt @ z) @ zt) @ wy))[:, 0]
 
 
-def _interpolant(motor_rows: np.ndarray, sensory_rows: np.ndarray):
+def _interpolant(motor_rows: np.ndarray, sensory_rows: np.ndarray) -> Interpolant:
     """The minimum-norm affine interpolant of r neighbours given in increasing id:
     (B (motor_dim + 1, sensory_dim) or None, lambda_min, lambda_max) with lambda the
     eigenvalues of X X^T, X = (1, m); B is None when X X^T is singular."""
@@ -156,12 +167,26 @@ def _evaluate(beta: np.ndarray, query: np.ndarray) -> np.ndarray:
     return (_augmented(query) @ beta)[:, 0]
 
 
-def _certain(lam_min, lam_max, w_min_sq, w_max_sq, slack: float = 1.0):
-    """The test of the interpolant route (module docstring), `slack` >= 1 times stricter."""
+def _certain(
+    lam_min: float | np.ndarray,
+    lam_max: float | np.ndarray,
+    w_min_sq: float | np.ndarray,
+    w_max_sq: float | np.ndarray,
+    slack: float = 1.0,
+) -> Any:
+    """The test of the interpolant route (module docstring), `slack` >= 1 times stricter: a bool,
+    or a bool array of the arguments' shape."""
     return lam_min * w_min_sq > _MARGIN * RCOND * slack * lam_max * w_max_sq
 
 
-def _interpolate(w, motor_nb, sensory_nb, query, ids, out) -> np.ndarray:
+def _interpolate(
+    w: np.ndarray,
+    motor_nb: np.ndarray,
+    sensory_nb: np.ndarray,
+    query: np.ndarray,
+    ids: np.ndarray,
+    out: np.ndarray,
+) -> np.ndarray:
     """The interpolant route of "gram" (module docstring) for the rows where it is certain:
     writes their predictions into `out` (q, sensory_dim) and returns the (q,) mask of those
     rows. w (q, k) final weights; ids (q, k) integer identities of the neighbours."""
@@ -181,7 +206,7 @@ def _interpolate(w, motor_nb, sensory_nb, query, ids, out) -> np.ndarray:
     sorted_key = np.sort(key, axis=1)
     while todo.size:
         first = todo[0]
-        cols = np.argsort(key[0], kind="stable")[:count[first]]
+        cols = np.argsort(key[0], kind="stable")[: count[first]]
         same = (sorted_key == sorted_key[0]).all(axis=1)
         if same.all():  # the usual case: one neighbourhood for the whole batch
             group, todo = todo, todo[:0]
@@ -200,9 +225,16 @@ def _interpolate(w, motor_nb, sensory_nb, query, ids, out) -> np.ndarray:
     return done
 
 
-def interpolant_near(query: np.ndarray, motor_nb: np.ndarray, sensory_nb: np.ndarray,
-                     dist: np.ndarray, ids: np.ndarray, gap: float, sigma: float,
-                     cache: dict | None = None) -> tuple[np.ndarray | None, bool]:
+def interpolant_near(
+    query: np.ndarray,
+    motor_nb: np.ndarray,
+    sensory_nb: np.ndarray,
+    dist: np.ndarray,
+    ids: np.ndarray,
+    gap: float,
+    sigma: float,
+    cache: dict[tuple[int, ...], Interpolant] | None = None,
+) -> tuple[np.ndarray | None, bool]:
     """The "gram" route of points close together, decided from the neighbours of the first.
 
     query: (q, motor_dim), every row near query[0] (an optimiser's point and its
@@ -223,15 +255,16 @@ def interpolant_near(query: np.ndarray, motor_nb: np.ndarray, sensory_nb: np.nda
     # the same k nearest points for every row
     if q > 1 and not dist[-1] + 2.0 * delta < gap * (1.0 - _MARGIN * 1e-12):
         return None, False
-    raw, total, threshold = _raw_weights(dist[None], sigma, dm)
-    raw, total, threshold = raw[0], float(total[0, 0]), float(threshold[0, 0])
+    raw_rows, totals, thresholds = _raw_weights(dist[None], sigma, dm)
+    raw, total, threshold = raw_rows[0], float(totals[0, 0]), float(thresholds[0, 0])
     if not total > 1e-290:
         return None, False
     # a row's raw weights and their sum are within exp(+-slack) of query[0]'s
     two_sigma_sq = 2.0 * float(sigma) * float(sigma)
     far = dist[-1] + delta
-    slack = (2.0 * far * delta + delta * delta) / two_sigma_sq + 1e-12 * (1.0 + far * far /
-                                                                          two_sigma_sq)
+    slack = (2.0 * far * delta + delta * delta) / two_sigma_sq + 1e-12 * (
+        1.0 + far * far / two_sigma_sq
+    )
     if slack > 1.0:  # rows too far apart for the margins to tell anything
         return None, False
     # every raw weight clear of the threshold by the slack, on either side: the same pattern of
@@ -267,7 +300,9 @@ def interpolant_near(query: np.ndarray, motor_nb: np.ndarray, sensory_nb: np.nda
     return None, not _certain(lam_min * spread, lam_max, w_min_sq, w_max_sq)
 
 
-def _weighted_gram(w, motor_nb, sensory_nb, query, out) -> None:
+def _weighted_gram(
+    w: np.ndarray, motor_nb: np.ndarray, sensory_nb: np.ndarray, query: np.ndarray, out: np.ndarray
+) -> None:
     """The weighted-Gram route of "gram" for every row, into `out`. Neighbours of weight exactly
     0 only add zero rows and columns to the Gram matrix, i.e. zero eigenvalues, which the cutoff
     drops: each row is solved on its non-zero neighbours only (an r x r eigen-decomposition),
@@ -281,13 +316,23 @@ def _weighted_gram(w, motor_nb, sensory_nb, query, out) -> None:
     else:
         for i in range(len(w)):
             cols = np.flatnonzero(nonzero[i])
-            out[i] = _gram_predict(w[i:i + 1, cols], motor_nb[i:i + 1, cols],
-                                   sensory_nb[i:i + 1, cols], query[i:i + 1])[0]
+            out[i] = _gram_predict(
+                w[i : i + 1, cols],
+                motor_nb[i : i + 1, cols],
+                sensory_nb[i : i + 1, cols],
+                query[i : i + 1],
+            )[0]
 
 
-def lwlr_predict(motor_nb: np.ndarray, sensory_nb: np.ndarray, dist: np.ndarray,
-                 query: np.ndarray, sigma: float, method: str = "gram",
-                 ids: np.ndarray | None = None) -> np.ndarray:
+def lwlr_predict(
+    motor_nb: np.ndarray,
+    sensory_nb: np.ndarray,
+    dist: np.ndarray,
+    query: np.ndarray,
+    sigma: float,
+    method: str = "gram",
+    ids: np.ndarray | None = None,
+) -> np.ndarray:
     """LWLR predictions at the query motor vectors.
 
     motor_nb: (q, k, motor_dim) neighbours' motor vectors; sensory_nb: (q, k, sensory_dim) their

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from macob.learning.knn import GrowingIndex, Neighbourhood, distances_of
-from macob.learning.lwlr import interpolant_near, lwlr_predict
+from macob.learning.lwlr import Interpolant, interpolant_near, lwlr_predict
 
 __all__ = ["FastObjective"]
 
@@ -40,19 +40,28 @@ class FastObjective:
     neighbourhood_size: distinct motor vectors fetched around a point.
     """
 
-    def __init__(self, motor: np.ndarray, index: GrowingIndex, sensory: GrowingIndex,
-                 goal: np.ndarray, k: int, sigma: float, regression: str,
-                 neighbourhood_size: int):
+    def __init__(
+        self,
+        motor: np.ndarray,
+        index: GrowingIndex,
+        sensory: GrowingIndex,
+        goal: np.ndarray,
+        k: int,
+        sigma: float,
+        regression: str,
+        neighbourhood_size: int,
+    ) -> None:
         self.motor, self.index, self.sensory, self.goal = motor, index, sensory, goal
         self.k, self.sigma, self.regression = k, sigma, regression
         self.neighbourhood_size = neighbourhood_size
         self.kept: list[Neighbourhood] = []  # the latest used first
-        self.interpolants: dict = {}  # by neighbour set
+        self.interpolants: dict[tuple[int, ...], Interpolant] = {}  # by neighbour set
         self.batches = 0
         # interpolant_near needs the gram regression, at most motor_dim + 1 neighbours, and
         # distinct points (for Neighbourhood.nearest)
-        self.near = (regression == "gram" and k <= motor.shape[1] + 1
-                     and index.n_unique == len(index))
+        self.near = (
+            regression == "gram" and k <= motor.shape[1] + 1 and index.n_unique == len(index)
+        )
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         self.batches += 1
@@ -66,19 +75,27 @@ class FastObjective:
             if found is not None:
                 dist, idx, gap = found
                 motor_nb, sensory_nb = self.motor[idx], self.sensory.points(idx)
-                pred, gram = interpolant_near(x, motor_nb, sensory_nb, dist, idx, gap,
-                                              self.sigma, self.interpolants)
+                pred, gram = interpolant_near(
+                    x, motor_nb, sensory_nb, dist, idx, gap, self.sigma, self.interpolants
+                )
                 if pred is not None:
                     return pred
                 if gram:  # every row has x[0]'s neighbours and takes the weighted-Gram route
                     dist, idx = self._same_neighbours(x, idx)
-                    return lwlr_predict(self.motor[idx], self.sensory.points(idx), dist, x,
-                                        self.sigma, self.regression)
+                    return lwlr_predict(
+                        self.motor[idx],
+                        self.sensory.points(idx),
+                        dist,
+                        x,
+                        self.sigma,
+                        self.regression,
+                    )
         dist, idx = self._neighbours(x)
-        return lwlr_predict(self.motor[idx], self.sensory.points(idx), dist, x, self.sigma,
-                            self.regression, ids=idx)
+        return lwlr_predict(
+            self.motor[idx], self.sensory.points(idx), dist, x, self.sigma, self.regression, ids=idx
+        )
 
-    def _same_neighbours(self, x: np.ndarray, idx: np.ndarray):
+    def _same_neighbours(self, x: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(distances (q, k), insertion indices (q, k)) of the rows of x, whose k-NN
         `interpolant_near` proved to be the points idx (k,): as `index.query`, each row's
         neighbours by distance, ties by insertion index."""
@@ -94,7 +111,7 @@ class FastObjective:
         del self.kept[_KEPT:]
         return nb
 
-    def _nearest(self, y: np.ndarray):
+    def _nearest(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, float] | None:
         """(distances (k,), insertion indices (k,), gap) of one point y, or None."""
         for j, nb in enumerate(self.kept):
             if nb.may_answer(y):
@@ -105,7 +122,7 @@ class FastObjective:
                     return found
         return self._fetch(y).nearest(y, self.k)
 
-    def _neighbours(self, x: np.ndarray):
+    def _neighbours(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(distances (q, k), insertion indices (q, k)) of the rows of x, as `index.query`."""
         k, kept = self.k, self.kept
         for j, nb in enumerate(kept):  # usually the latest neighbourhood answers all

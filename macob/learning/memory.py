@@ -12,7 +12,10 @@ NN forward), and each model keeps only its sensory side.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from macob.arrays import finite_array
 from macob.learning.knn import GrowingIndex
@@ -28,7 +31,7 @@ class PointMemory:
     memory whose index is never asked for never builds one).
     """
 
-    def __init__(self, dim: int):
+    def __init__(self, dim: int) -> None:
         if int(dim) != dim or dim < 1:
             raise ValueError(f"{type(self).__name__}: dim must be a positive integer, got {dim!r}")
         self.dim = int(dim)
@@ -53,7 +56,7 @@ class PointMemory:
             self._index = GrowingIndex(self.dim)
         done = len(self._index)
         if done < self._n:
-            self._index.add_many(self._data[done: self._n])
+            self._index.add_many(self._data[done : self._n])
         return self._index
 
     def _reserve(self, need: int) -> None:
@@ -63,7 +66,7 @@ class PointMemory:
             data[: self._n] = self._data[: self._n]
             self._data = data
 
-    def append(self, x) -> None:
+    def append(self, x: ArrayLike) -> None:
         """Append one point x (dim,)."""
         self._append(finite_array(x, self.dim, f"{type(self).__name__}.append", (1,)))
 
@@ -73,24 +76,24 @@ class PointMemory:
         self._data[self._n] = x
         self._n += 1
 
-    def extend(self, points) -> None:
+    def extend(self, points: ArrayLike) -> None:
         """Append points (n, dim) in row order."""
         points = finite_array(points, self.dim, f"{type(self).__name__}.extend", (2,))
         self._reserve(self._n + len(points))
-        self._data[self._n: self._n + len(points)] = points
+        self._data[self._n : self._n + len(points)] = points
         self._n += len(points)
 
     def nbytes(self) -> int:
         """Approximate memory held (array capacity and index), in bytes."""
         return self._data.nbytes + (self._index.nbytes() if self._index is not None else 0)
 
-    def __getstate__(self):
+    def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_data"] = self._data[: self._n].copy()
         state["_index"] = None  # rebuilt in one batch on first use
         return state
 
-    def __setstate__(self, state):
+    def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
 
 
@@ -111,21 +114,30 @@ class MotorMemory(PointMemory):
             self._append(finite_array(m, self.dim, "MotorMemory.claim: m", (1,)))
         elif position < self._n:
             if not (self._data[position] == m).all():
-                raise ValueError(f"MotorMemory: row {position} holds {self._data[position]!r}, "
-                                 f"not the motor vector {m!r} given by a model sharing it")
+                raise ValueError(
+                    f"MotorMemory: row {position} holds {self._data[position]!r}, "
+                    f"not the motor vector {m!r} given by a model sharing it"
+                )
         else:
-            raise ValueError(f"MotorMemory: a model at position {position} is ahead of the "
-                             f"shared memory ({self._n} rows)")
+            raise ValueError(
+                f"MotorMemory: a model at position {position} is ahead of the "
+                f"shared memory ({self._n} rows)"
+            )
 
     def claim_many(self, position: int, motor: np.ndarray) -> None:
         """`claim` for the rows position .. position + len(motor) - 1 at once."""
         if position > self._n:
-            raise ValueError(f"MotorMemory: a model at position {position} is ahead of the "
-                             f"shared memory ({self._n} rows)")
+            raise ValueError(
+                f"MotorMemory: a model at position {position} is ahead of the "
+                f"shared memory ({self._n} rows)"
+            )
         overlap = min(self._n - position, len(motor))
-        if overlap and not np.array_equal(self._data[position: position + overlap],
-                                          motor[:overlap]):
-            raise ValueError(f"MotorMemory: rows {position}..{position + overlap - 1} differ from "
-                             f"the motor vectors given by a model sharing the memory")
+        if overlap and not np.array_equal(
+            self._data[position : position + overlap], motor[:overlap]
+        ):
+            raise ValueError(
+                f"MotorMemory: rows {position}..{position + overlap - 1} differ from "
+                f"the motor vectors given by a model sharing the memory"
+            )
         if overlap < len(motor):
             self.extend(motor[overlap:])

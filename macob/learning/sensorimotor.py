@@ -38,18 +38,26 @@ Exploration noise (spec 3.7) is `explore_noise`, the one place for that rule.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from macob.arrays import finite_array
 from macob.learning.knn import GrowingIndex
-from macob.learning.lbfgs import DRIVERS, MinimizeResult, minimize_budgeted
+from macob.learning.lbfgs import DRIVERS, MinimizeResult, Objective, minimize_budgeted
 from macob.learning.lwlr import lwlr_predict
 from macob.learning.lwlr_objective import FastObjective
 from macob.learning.memory import MotorMemory
 
-__all__ = ["LWLRModel", "MODELS", "MOTOR_HIGH", "MOTOR_LOW", "NNModel", "NotBootstrapped",
-           "explore_noise"]
+__all__ = [
+    "LWLRModel",
+    "MODELS",
+    "MOTOR_HIGH",
+    "MOTOR_LOW",
+    "NNModel",
+    "NotBootstrapped",
+    "explore_noise",
+]
 
-MODELS = ("NN", "LWLR")   # the models by the paper's names: NNModel, LWLRModel
+MODELS = ("NN", "LWLR")  # the models by the paper's names: NNModel, LWLRModel
 MOTOR_LOW, MOTOR_HIGH = -1.0, 1.0
 _QUEUE = 64  # outcomes queued before they are indexed in one batch
 
@@ -58,7 +66,7 @@ class NotBootstrapped(ValueError):
     """A model holds fewer points than it needs to infer (spec 3.3 rule 1)."""
 
 
-def explore_noise(m, rng: np.random.Generator, sigma_ratio: float = 0.01) -> np.ndarray:
+def explore_noise(m: ArrayLike, rng: np.random.Generator, sigma_ratio: float = 0.01) -> np.ndarray:
     """Exploration noise of spec 3.7: clip(m + N(0, (sigma_ratio * 2)^2 I), -1, 1).
 
     m: (motor_dim,) motor command; rng: the trial's Generator (draws motor_dim normals);
@@ -72,19 +80,20 @@ def explore_noise(m, rng: np.random.Generator, sigma_ratio: float = 0.01) -> np.
 class _Model:
     """Shared plumbing: the (shared or own) motor memory and the model's sensory index."""
 
-    _needed = 1
-
-    def __init__(self, motor_dim: int, sensory_dim: int, motor: MotorMemory | None = None):
+    def __init__(self, motor_dim: int, sensory_dim: int, motor: MotorMemory | None = None) -> None:
         for name, value in (("motor_dim", motor_dim), ("sensory_dim", sensory_dim)):
             if int(value) != value or value < 1:
-                raise ValueError(f"{type(self).__name__}: {name} must be a positive integer, "
-                                 f"got {value!r}")
+                raise ValueError(
+                    f"{type(self).__name__}: {name} must be a positive integer, got {value!r}"
+                )
         self.motor_dim, self.sensory_dim = int(motor_dim), int(sensory_dim)
         if motor is None:
             motor = MotorMemory(self.motor_dim)
         elif not isinstance(motor, MotorMemory) or motor.dim != self.motor_dim:
-            raise ValueError(f"{type(self).__name__}: motor must be a MotorMemory of dimension "
-                             f"{self.motor_dim}, got {motor!r}")
+            raise ValueError(
+                f"{type(self).__name__}: motor must be a MotorMemory of dimension "
+                f"{self.motor_dim}, got {motor!r}"
+            )
         self.motor = motor
         self._index = GrowingIndex(self.sensory_dim)
         self._queue: list[np.ndarray] = []  # outcomes stored but not indexed yet
@@ -110,7 +119,7 @@ class _Model:
         """The exact k-NN index over the stored outcomes (insertion index = row)."""
         return self._indexed()
 
-    def update(self, m, s) -> None:
+    def update(self, m: ArrayLike, s: ArrayLike) -> None:
         """Store one observation: m (motor_dim,), s (sensory_dim,)."""
         m = finite_array(m, self.motor_dim, f"{type(self).__name__}.update: m", (1,))
         s = finite_array(s, self.sensory_dim, f"{type(self).__name__}.update: s", (1,))
@@ -127,7 +136,7 @@ class _Model:
         if len(self._queue) >= _QUEUE:
             self._indexed()
 
-    def update_many(self, motor, sensory) -> None:
+    def update_many(self, motor: ArrayLike, sensory: ArrayLike) -> None:
         """Store observations in row order: motor (n, motor_dim), sensory (n, sensory_dim).
 
         Gives the same state, and bit-identical later results, as n calls to `update`.
@@ -136,33 +145,42 @@ class _Model:
         motor = finite_array(motor, self.motor_dim, f"{what}: motor", (2,))
         sensory = finite_array(sensory, self.sensory_dim, f"{what}: sensory", (2,))
         if len(motor) != len(sensory):
-            raise ValueError(f"{type(self).__name__}.update_many: {len(motor)} motor vectors "
-                             f"but {len(sensory)} outcomes")
+            raise ValueError(
+                f"{type(self).__name__}.update_many: {len(motor)} motor vectors "
+                f"but {len(sensory)} outcomes"
+            )
         if len(motor) == 0:
             return
         self.motor.claim_many(len(self), motor)
         self._indexed().add_many(sensory)  # after the queue, in order
 
+    @property
+    def _needed(self) -> int:
+        """Points needed to infer (spec 3.3 rule 1)."""
+        return 1
+
     def _require(self, what: str) -> None:
         if len(self) < self._needed:
-            raise NotBootstrapped(f"{type(self).__name__}.{what}: {len(self)} points stored, "
-                                  f"{self._needed} needed")
+            raise NotBootstrapped(
+                f"{type(self).__name__}.{what}: {len(self)} points stored, {self._needed} needed"
+            )
 
     def _motor_index(self) -> GrowingIndex:
         if len(self.motor) != len(self):
-            raise ValueError(f"{type(self).__name__}: the shared motor memory holds "
-                             f"{len(self.motor)} vectors but this model {len(self)} outcomes; "
-                             f"update every model sharing it before querying")
+            raise ValueError(
+                f"{type(self).__name__}: the shared motor memory holds "
+                f"{len(self.motor)} vectors but this model {len(self)} outcomes; "
+                f"update every model sharing it before querying"
+            )
         return self.motor.index
 
-    def _goals(self, s_goal, what: str) -> np.ndarray:
+    def _goals(self, s_goal: ArrayLike, what: str) -> np.ndarray:
         return finite_array(s_goal, self.sensory_dim, f"{type(self).__name__}.{what}: a goal")
 
-    def _commands(self, m, what: str) -> np.ndarray:
-        return finite_array(m, self.motor_dim,
-                            f"{type(self).__name__}.{what}: a motor command")
+    def _commands(self, m: ArrayLike, what: str) -> np.ndarray:
+        return finite_array(m, self.motor_dim, f"{type(self).__name__}.{what}: a motor command")
 
-    def nn_inverse(self, s_goal) -> np.ndarray:
+    def nn_inverse(self, s_goal: ArrayLike) -> np.ndarray:
         """The stored motor vector whose outcome is nearest to s_goal (ties: first stored).
 
         s_goal: (sensory_dim,) -> (motor_dim,) copy; or (q, sensory_dim) -> (q, motor_dim).
@@ -183,9 +201,7 @@ class NNModel(_Model):
     motor_dim, sensory_dim: dimensions of m and s; motor: a shared `MotorMemory` (or None).
     """
 
-    _needed = 1
-
-    def forward(self, m) -> np.ndarray:
+    def forward(self, m: ArrayLike) -> np.ndarray:
         """Outcome of the nearest stored motor vector: (motor_dim,) -> (sensory_dim,), or
         (q, motor_dim) -> (q, sensory_dim)."""
         self._require("forward")
@@ -193,7 +209,7 @@ class NNModel(_Model):
         _, idx = self._motor_index().query(m, 1)
         return self._indexed().points(idx[..., 0])
 
-    def inverse(self, s_goal) -> np.ndarray:
+    def inverse(self, s_goal: ArrayLike) -> np.ndarray:
         """Copy of the stored motor vector whose outcome is nearest to s_goal: (sensory_dim,)
         -> (motor_dim,), or (q, sensory_dim) -> (q, motor_dim)."""
         return self.nn_inverse(s_goal)
@@ -215,10 +231,19 @@ class LWLRModel(_Model):
     `last_inverse` holds the `MinimizeResult` of the latest inverse (evaluations, stop reason).
     """
 
-    def __init__(self, motor_dim: int, sensory_dim: int, k: int = 10, sigma: float = 0.1,
-                 maxfun: int = 200, motor: MotorMemory | None = None, *,
-                 regression: str = "gram", neighbourhood_size: int = 32,
-                 driver: str = "auto"):
+    def __init__(
+        self,
+        motor_dim: int,
+        sensory_dim: int,
+        k: int = 10,
+        sigma: float = 0.1,
+        maxfun: int = 200,
+        motor: MotorMemory | None = None,
+        *,
+        regression: str = "gram",
+        neighbourhood_size: int = 32,
+        driver: str = "auto",
+    ) -> None:
         super().__init__(motor_dim, sensory_dim, motor)
         if int(k) != k or k < 1:
             raise ValueError(f"LWLRModel: k must be a positive integer, got {k!r}")
@@ -240,31 +265,46 @@ class LWLRModel(_Model):
     def _needed(self) -> int:
         return self.k
 
-    def forward(self, m) -> np.ndarray:
+    def forward(self, m: ArrayLike) -> np.ndarray:
         """LWLR prediction: (motor_dim,) -> (sensory_dim,), or (q, motor_dim) ->
         (q, sensory_dim)."""
         self._require("forward")
         m = self._commands(m, "forward")
         m2 = m[None] if m.ndim == 1 else m
         dist, idx = self._motor_index().query(m2, self.k)
-        out = lwlr_predict(self.motor.array[idx], self._indexed().points(idx), dist, m2,
-                           self.sigma, self.regression, ids=idx)
+        out = lwlr_predict(
+            self.motor.array[idx],
+            self._indexed().points(idx),
+            dist,
+            m2,
+            self.sigma,
+            self.regression,
+            ids=idx,
+        )
         return out[0] if m.ndim == 1 else out
 
-    def error(self, m, s_goal) -> np.ndarray:
+    def error(self, m: ArrayLike, s_goal: np.ndarray) -> np.ndarray:
         """e(m) = |forward(m) - s_goal|^2: m (q, motor_dim), s_goal (sensory_dim,) -> (q,)."""
         diff = self.forward(m) - s_goal
         return (diff * diff).sum(axis=1)
 
-    def objective(self, s_goal: np.ndarray, plain: bool = False):
+    def objective(self, s_goal: np.ndarray, plain: bool = False) -> Objective:
         """e(M) for the L-BFGS-B inverse towards s_goal (sensory_dim,): `error` (plain) or the
         `FastObjective` that gives its values bit for bit. A callable (q, motor_dim) -> (q,)."""
         if plain:
             return lambda m: self.error(m, s_goal)
-        return FastObjective(self.motor.array, self._motor_index(), self._indexed(), s_goal,
-                             self.k, self.sigma, self.regression, self.neighbourhood_size)
+        return FastObjective(
+            self.motor.array,
+            self._motor_index(),
+            self._indexed(),
+            s_goal,
+            self.k,
+            self.sigma,
+            self.regression,
+            self.neighbourhood_size,
+        )
 
-    def inverse(self, s_goal, *, plain: bool = False) -> np.ndarray:
+    def inverse(self, s_goal: ArrayLike, *, plain: bool = False) -> np.ndarray:
         """Motor command minimising |forward(m) - s_goal|^2 in [-1, 1]^motor_dim (spec 3.6).
 
         s_goal: (sensory_dim,) -> (motor_dim,); a batch (q, sensory_dim) -> (q, motor_dim) runs
@@ -275,10 +315,17 @@ class LWLRModel(_Model):
         s_goal = self._goals(s_goal, "inverse")
         if s_goal.ndim == 2:
             return np.array([self.inverse(g, plain=plain) for g in s_goal]).reshape(
-                len(s_goal), self.motor_dim)
+                len(s_goal), self.motor_dim
+            )
         start = self.nn_inverse(s_goal)
-        res = minimize_budgeted(self.objective(s_goal, plain), start, maxfun=self.maxfun,
-                                lower=MOTOR_LOW, upper=MOTOR_HIGH, fast=not plain,
-                                driver=self.driver)
+        res = minimize_budgeted(
+            self.objective(s_goal, plain),
+            start,
+            maxfun=self.maxfun,
+            lower=MOTOR_LOW,
+            upper=MOTOR_HIGH,
+            fast=not plain,
+            driver=self.driver,
+        )
         self.last_inverse = res
         return res.x

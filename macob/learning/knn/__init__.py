@@ -22,5 +22,13 @@ from macob.learning.knn.protocol import KnnIndex
 from macob.learning.knn.reference import BruteIndex
 from macob.learning.knn.snapshot import IndexSnapshot
 
-__all__ = ["BruteIndex", "GrowingIndex", "IndexSnapshot", "KnnIndex", "Neighbourhood",
-           "distances_of", "distances_to", "nearest_earlier"]
+__all__ = [
+    "BruteIndex",
+    "GrowingIndex",
+    "IndexSnapshot",
+    "KnnIndex",
+    "Neighbourhood",
+    "distances_of",
+    "distances_to",
+    "nearest_earlier",
+]

@@ -29,7 +29,7 @@ __all__ = ["nearest_earlier", "nearest_earlier_brute"]
 
 QUERY_BLOCK = 512  # queries per matrix product
 POINT_TILE = 4096  # earlier points per matrix product (the product is QUERY_BLOCK x POINT_TILE)
-_U32 = 2.0 ** -24
+_U32 = 2.0**-24
 
 
 def nearest_earlier_brute(points: np.ndarray, start: int = 0) -> np.ndarray:
@@ -61,26 +61,35 @@ def nearest_earlier(points: np.ndarray, start: int = 0) -> np.ndarray:
             p1 = min(p0 + POINT_TILE, q1 - 1)
             product = single[q0:q1] @ single[p0:p1].T
             found.scan(product, sqnorm[q0:q1], sqnorm[p0:p1], q0, p0, slack[q0:q1], best)
-        out[q0 - start:q1 - start] = _exact_nearest(points, q0, best, slack[q0:q1],
-                                                    *found.arrays())
+        out[q0 - start : q1 - start] = _exact_nearest(
+            points, q0, best, slack[q0:q1], *found.arrays()
+        )
     return out
 
 
 class _Candidates:
     """The (query row, point, approximate squared distance) triples of one query block."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self._parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self._room = 1024
 
-    def scan(self, product, q_sqnorm, p_sqnorm, q0, p0, slack, best) -> None:
+    def scan(
+        self,
+        product: np.ndarray,
+        q_sqnorm: np.ndarray,
+        p_sqnorm: np.ndarray,
+        q0: int,
+        p0: int,
+        slack: np.ndarray,
+        best: np.ndarray,
+    ) -> None:
         """`_scan_tile` into buffers that are made larger and the tile scanned again until the
         tile's candidates fit (`best` is only lowered by a scan, so a repeat finds the same)."""
         while True:
             rows, cols = np.empty(self._room, np.int64), np.empty(self._room, np.int64)
             approx = np.empty(self._room)
-            count = _scan_tile(product, q_sqnorm, p_sqnorm, q0, p0, slack, best, rows, cols,
-                               approx)
+            count = _scan_tile(product, q_sqnorm, p_sqnorm, q0, p0, slack, best, rows, cols, approx)
             if count <= self._room:
                 self._parts.append((rows[:count], cols[:count], approx[:count]))
                 return
@@ -92,7 +101,18 @@ class _Candidates:
 
 
 @numba.njit(cache=True)
-def _scan_tile(product, q_sqnorm, p_sqnorm, q0, p0, slack, best, rows, cols, approx):
+def _scan_tile(
+    product: np.ndarray,
+    q_sqnorm: np.ndarray,
+    p_sqnorm: np.ndarray,
+    q0: int,
+    p0: int,
+    slack: np.ndarray,
+    best: np.ndarray,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    approx: np.ndarray,
+) -> int:
     """Approximate squared distances of one tile (b, t): lower `best` (b,) to the minimum over
     the earlier points (j < i), then store as candidates (row, j, a) the a within `slack` of it
     (a superset of the final candidates, as `best` may fall further in later tiles). Returns
@@ -116,7 +136,15 @@ def _scan_tile(product, q_sqnorm, p_sqnorm, q0, p0, slack, best, rows, cols, app
 
 
 @numba.njit(cache=True)
-def _exact_nearest(points, q0, best, slack, rows, cols, approx):
+def _exact_nearest(
+    points: np.ndarray,
+    q0: int,
+    best: np.ndarray,
+    slack: np.ndarray,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    approx: np.ndarray,
+) -> np.ndarray:
     """For each query row r (point q0 + r): among its candidates within slack[r] of best[r], the
     one nearest by the fixed formula, ties to the lowest index."""
     b = len(best)

@@ -33,10 +33,10 @@ Structure
   the k-th best distance is not strictly below every bound (ties at the boundary), the query is
   redone with more candidates, so the answer is exact in all cases.
 * Above 32 dimensions (the 93-D flat outcome space) a tree prunes almost nothing, and the "auto"
-  backend scans all distinct points instead ("scan": `macob.learning.knn.scan.VaryingScan`, a float32
-  pass over the coordinates that vary among the stored points with a rigorous rounding bound;
-  the candidates are then re-checked with the fixed formula). The plain "brute" backend does the
-  same scan by one float64 BLAS product over every coordinate (|p|^2 - 2 p.q + |q|^2).
+  backend scans all distinct points instead ("scan": `macob.learning.knn.scan.VaryingScan`, a
+  float32 pass over the coordinates that vary among the stored points with a rigorous rounding
+  bound; the candidates are then re-checked with the fixed formula). The plain "brute" backend
+  does the same scan by one float64 BLAS product over every coordinate (|p|^2 - 2 p.q + |q|^2).
 
 `snapshot` returns a read-only `IndexSnapshot` of the stored points (`macob.learning.knn.snapshot`),
 and `neighbourhood` a `Neighbourhood` built on one: a frozen local copy of the index around a
@@ -47,22 +47,23 @@ inverse, whose finite-difference and line-search points are close together).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from macob.arrays import finite_array
-from macob.learning._blas import one_blas_thread
-from macob.learning.knn.distance import REL, distances_to
+from macob.learning.knn.distance import REL
+from macob.learning.knn.fullscan import Candidates, blas_candidates, every_point, varying_candidates
 from macob.learning.knn.nearest import distances_between, distances_of, nearest_of
 from macob.learning.knn.neighbourhood import Neighbourhood
 from macob.learning.knn.rows import add_rows, rehash, table_size
 from macob.learning.knn.scan import VaryingScan
 from macob.learning.knn.snapshot import IndexSnapshot
 from macob.learning.knn.ties import select
-from macob.learning.knn.trees import BACKENDS
+from macob.learning.knn.trees import BACKENDS, Tree
 
-__all__ = ["GrowingIndex", "Neighbourhood", "distances_to"]
+__all__ = ["GrowingIndex"]
 
 _NO_CANDIDATES = np.empty(0, dtype=np.int64)
 _INT = np.int32  # stored indices and counts (half the memory of int64; 2**31 points at most)
@@ -73,7 +74,7 @@ _ADD_ROWS = 4096  # rows inserted together (room for as many new uniques is rese
 _BRUTE_ROWS = 16  # queries scanned together by the brute backend (memory: rows x n floats)
 
 
-def _grown(a: np.ndarray, need: int, fill=0) -> np.ndarray:
+def _grown(a: np.ndarray, need: int, fill: int = 0) -> np.ndarray:
     """`a` with room for at least `need` rows (capacity at least doubles, so appends cost O(1)
     amortised; a large batch gets exactly the room it needs)."""
     if need <= len(a):
@@ -94,13 +95,14 @@ class GrowingIndex:
     where trees prune little, else "scipy").
 
     A `KnnIndex` (`macob.learning.knn.protocol`): `add(x)` with x (dim,) (or (n, dim), as
-    `add_many`), `add_many(x)` with x (n, dim); `query(x, k)` -> (distances float64, indices int64) with
-    shapes (k,) for one query (dim,) and (q, k) for a batch (q, dim); k is capped at `len(index)`
-    (an empty index answers with empty arrays). Indices are insertion indices (0-based). Ordering
-    is by (distance, insertion index); see the module docstring for the exactness guarantee.
+    `add_many`), `add_many(x)` with x (n, dim); `query(x, k)` -> (distances float64, indices
+    int64) with shapes (k,) for one query (dim,) and (q, k) for a batch (q, dim); k is capped at
+    `len(index)` (an empty index answers with empty arrays). Indices are insertion indices
+    (0-based). Ordering is by (distance, insertion index); see the module docstring for the
+    exactness guarantee.
     """
 
-    def __init__(self, dim: int, *, buffer_size: int = 256, backend: str = "auto"):
+    def __init__(self, dim: int, *, buffer_size: int = 256, backend: str = "auto") -> None:
         if int(dim) != dim or dim < 1:
             raise ValueError(f"GrowingIndex: dim must be a positive integer, got {dim!r}")
         choices = sorted([*BACKENDS, "brute", "scan", "auto"])
@@ -125,17 +127,18 @@ class GrowingIndex:
         self._sqnorm = np.empty(0)  # squared norm of each distinct point (brute, scan backends)
         self._scan = VaryingScan(self.dim) if backend == "scan" else None
         self._slots: np.ndarray | None = np.full(table_size(0), -1, dtype=_INT)  # hash table
+        self._big: Tree | None = None  # tree over distinct points [0, _a)
+        self._mid: Tree | None = None  # tree over distinct points [_a, _b)
         self._reset_trees()
 
     # ------------------------------------------------------------------ structure
 
     def _reset_trees(self) -> None:
-        self._big = None  # tree over distinct points [0, _a)
-        self._mid = None  # tree over distinct points [_a, _b)
+        self._big = self._mid = None
         self._a = 0
         self._b = 0  # brute-force buffer: distinct points [_b, _nu)
 
-    def _build(self, lo: int, hi: int):
+    def _build(self, lo: int, hi: int) -> Tree:
         return BACKENDS[self.backend](self._points[lo:hi])
 
     def _compact(self) -> None:
@@ -162,24 +165,32 @@ class GrowingIndex:
             rehash(self._points, self._nu, self._slots)
             if self.backend == "scan":
                 self._scan = VaryingScan(self.dim)
-                self._scan.extend(self._points[:self._nu], self._points[:self._nu])
+                self._scan.extend(self._points[: self._nu], self._points[: self._nu])
             self._reset_trees()
             if self._nu > self.buffer_size:
                 self._compact()
 
-    def __getstate__(self):
+    def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         nu, n = self._nu, self._n
         state.update(
-            _points=self._points[:nu].copy(), _count=self._count[:nu].copy(),
-            _first=self._first[:nu].copy(), _last=self._last[:nu].copy(),
-            _next=self._next[:n].copy(), _uid=self._uid[:n].copy(),
+            _points=self._points[:nu].copy(),
+            _count=self._count[:nu].copy(),
+            _first=self._first[:nu].copy(),
+            _last=self._last[:nu].copy(),
+            _next=self._next[:n].copy(),
+            _uid=self._uid[:n].copy(),
             _sqnorm=self._sqnorm[:nu].copy(),
-            _slots=None, _scan=None, _big=None, _mid=None, _a=0, _b=0,
+            _slots=None,
+            _scan=None,
+            _big=None,
+            _mid=None,
+            _a=0,
+            _b=0,
         )
         return state
 
-    def __setstate__(self, state):
+    def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
 
     # ------------------------------------------------------------------ sizes
@@ -194,8 +205,18 @@ class GrowingIndex:
 
     def nbytes(self) -> int:
         """Approximate memory held by the index (arrays, hash table, trees), in bytes."""
-        total = sum(a.nbytes for a in (self._points, self._count, self._first, self._last,
-                                        self._next, self._uid, self._sqnorm))
+        total = sum(
+            a.nbytes
+            for a in (
+                self._points,
+                self._count,
+                self._first,
+                self._last,
+                self._next,
+                self._uid,
+                self._sqnorm,
+            )
+        )
         if self._slots is not None:
             total += self._slots.nbytes
         if self._scan is not None:
@@ -204,11 +225,11 @@ class GrowingIndex:
 
     # ------------------------------------------------------------------ data access
 
-    def points(self, idx) -> np.ndarray:
+    def points(self, idx: ArrayLike) -> np.ndarray:
         """Stored coordinates of the insertions `idx`: shape idx.shape + (dim,)."""
         return self._points[self._uid[np.asarray(idx)]]
 
-    def __getitem__(self, i) -> np.ndarray:
+    def __getitem__(self, i: ArrayLike) -> np.ndarray:
         return self.points(i)
 
     # ------------------------------------------------------------------ insertion
@@ -241,38 +262,52 @@ class GrowingIndex:
         """Append the rows (m, dim) of a fresh C-contiguous float64 array with no -0.0."""
         self._ensure_trees()
         for start in range(0, len(rows), _ADD_ROWS):  # bounded room reserved for new uniques
-            self._insert(rows[start:start + _ADD_ROWS])
+            self._insert(rows[start : start + _ADD_ROWS])
 
     def _insert(self, x: np.ndarray) -> None:
         """Append the rows x (m, dim), C-contiguous, with no -0.0 (`macob.learning.knn.rows`)."""
         m, i0, nu0 = len(x), self._n, self._nu
         self._reserve(i0 + m, nu0 + m)
-        if len(self._slots) < 2 * (nu0 + m):
-            self._slots = np.full(table_size(nu0 + m), -1, dtype=_INT)
-            rehash(self._points, nu0, self._slots)
-        self._nu, top = add_rows(x, self._points, nu0, self._slots, self._count, self._first,
-                                 self._last, self._next, self._uid, i0)
+        slots = self._slots
+        if slots is None or len(slots) < 2 * (nu0 + m):
+            slots = self._slots = np.full(table_size(nu0 + m), -1, dtype=_INT)
+            rehash(self._points, nu0, slots)
+        self._nu, top = add_rows(
+            x,
+            self._points,
+            nu0,
+            slots,
+            self._count,
+            self._first,
+            self._last,
+            self._next,
+            self._uid,
+            i0,
+        )
         self._n = i0 + m
         self._max_count = max(self._max_count, top)
         if self._nu > nu0:
-            new = self._points[nu0:self._nu]
+            new = self._points[nu0 : self._nu]
             if self._scanned:
-                self._sqnorm[nu0:self._nu] = np.einsum("ij,ij->i", new, new)
+                self._sqnorm[nu0 : self._nu] = np.einsum("ij,ij->i", new, new)
             if self._scan is not None:
-                self._scan.extend(new, self._points[:self._nu])
+                self._scan.extend(new, self._points[: self._nu])
         if self._nu - self._b > self.buffer_size:
             self._compact()
 
     # ------------------------------------------------------------------ queries
 
-    def _candidates(self, q: np.ndarray, kq: int):
+    def _candidates(self, q: np.ndarray, kq: int) -> Candidates:
         """Candidate distinct points for queries q (r, dim): (uids (r, c), exact distances (r, c),
         bound (r,)). Every distinct point that is not a candidate is at exact distance >= bound
         (inf when all are candidates)."""
-        if self.backend == "scan" and self._scan.can_answer(q):
-            return self._varying_candidates(q, kq)
-        if self._scanned:
-            return self._scan_candidates(q, kq)
+        if self._scanned:  # every distinct point is examined (macob.learning.knn.fullscan)
+            points = self._points[: self._nu]
+            if self._nu <= kq + 1:
+                return every_point(points, q)
+            if self._scan is not None and self._scan.can_answer(q):
+                return varying_candidates(self._scan, points, q, kq)
+            return blas_candidates(points, self._sqnorm[: self._nu], q, kq)
         r = len(q)
         bound = np.full(r, np.inf)
         us, ds = [], []
@@ -303,82 +338,38 @@ class GrowingIndex:
             return us[0], ds[0], bound
         return np.concatenate(us, axis=1), np.concatenate(ds, axis=1), bound
 
-    def _scan_candidates(self, q: np.ndarray, kq: int):
-        """`_candidates` by a BLAS scan of every distinct point (the "brute" backend).
-
-        Squared distances |p|^2 - 2 p.q + |q|^2 are off by at most e = (dim + 4) eps
-        (max|p| + |q|)^2. Points within 2e of the (kq+1)-th smallest are candidates (at least
-        kq + 1 of them); every other point is farther than that value + e, the bound.
-        """
-        r, nu = len(q), self._nu
-        if nu <= kq + 1:
-            u = np.broadcast_to(np.arange(nu), (r, nu))
-            return u, distances_to(self._points[u] - q[:, None, :]), np.full(r, np.inf)
-        points, sqnorm = self._points[:nu], self._sqnorm[:nu]
-        qq = np.einsum("ij,ij->i", q, q)
-        err = (self.dim + 4) * 2.3e-16 * (math.sqrt(sqnorm.max()) + np.sqrt(qq)) ** 2
-        with one_blas_thread():  # a threaded product stalls on a busy machine
-            d2 = q @ points.T
-        d2 *= -2.0
-        d2 += sqnorm
-        d2 += qq[:, None]
-        kth = np.partition(d2, kq, axis=1)[:, kq]
-        rows, cols = np.nonzero(d2 <= (kth + 2.0 * err)[:, None])
-        u, d = self._padded(q, rows, cols)
-        return u, d, np.sqrt(np.maximum(kth + err, 0.0)) * (1.0 - REL)
-
-    def _varying_candidates(self, q: np.ndarray, kq: int):
-        """`_candidates` by the float32 scan over the varying coordinates (the "scan" backend)."""
-        nu = self._nu
-        if nu <= kq + 1:
-            u = np.broadcast_to(np.arange(nu), (len(q), nu))
-            return u, distances_to(self._points[u] - q[:, None, :]), np.full(len(q), np.inf)
-        rows, cols, bound = self._scan.candidates(q, kq)
-        u, d = self._padded(q, rows, cols)
-        return u, d, bound
-
-    def _padded(self, q: np.ndarray, rows: np.ndarray, cols: np.ndarray):
-        """Candidate pairs (query row, distinct point), by row then point, as (uids (r, c),
-        exact distances (r, c)); a short row is padded with its first candidate."""
-        r = len(q)
-        counts = np.bincount(rows, minlength=r)
-        starts = np.cumsum(counts) - counts
-        width = int(counts.max())
-        u = np.repeat(cols[starts][:, None], width, axis=1)  # pad: 1st
-        d = np.full((r, width), np.inf)
-        pos = np.arange(len(rows)) - starts[rows]
-        u[rows, pos] = cols
-        d[rows, pos] = distances_to(self._points[cols] - q[rows])
-        return u, d
-
-    def _select(self, u: np.ndarray, d: np.ndarray, bound: np.ndarray, k: int):
+    def _select(
+        self, u: np.ndarray, d: np.ndarray, bound: np.ndarray, k: int
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """`macob.learning.knn.ties.select` of candidates u (r, c) at exact distances d (r, c)."""
         return select(u, d, bound, k, self._first, self._count, self._next, self._max_count)
 
-    def _nearest(self, q: np.ndarray):
+    def _nearest(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """`_knn` of one query q (dim,) for k = 1 in fewer numpy calls (the NN inverse and the
         interest model ask one nearest point per iteration): (dist (1, 1), idx (1, 1)), or None
         when the general path must decide (a tie at a tree's boundary, a tiny tree)."""
-        candidates, bound = [], np.inf
+        found: list[np.ndarray] = []
+        bound = np.inf
         for tree, lo, size in ((self._big, 0, self._a), (self._mid, self._a, self._b - self._a)):
             if tree is None or size == 0:
                 continue
             if size <= 2:
                 return None
             td, ti = tree.query(q[None], 2)
-            candidates.append(ti[0] + lo)
+            found.append(ti[0] + lo)
             bound = min(bound, td[0, 1] * (1.0 - REL))
-        if len(candidates) != 1:
-            candidates = np.concatenate(candidates) if candidates else _NO_CANDIDATES
+        if len(found) == 1:
+            candidates = found[0]
         else:
-            candidates = candidates[0]
-        dmin, umin = nearest_of(self._points, candidates.astype(np.int64, copy=False), self._b,
-                                self._nu, q)
+            candidates = np.concatenate(found) if found else _NO_CANDIDATES
+        dmin, umin = nearest_of(
+            self._points, candidates.astype(np.int64, copy=False), self._b, self._nu, q
+        )
         if not dmin < bound:
             return None
         return np.array([[dmin]]), np.array([[self._first[umin]]], dtype=np.int64)
 
-    def _knn(self, q: np.ndarray, k: int):
+    def _knn(self, q: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
         """Exact k-NN of q (r, dim), 1 <= k <= len(self)."""
         self._ensure_trees()
         if k == 1 and len(q) == 1 and not self._scanned:
@@ -386,7 +377,7 @@ class GrowingIndex:
             if found is not None:
                 return found
         if self._scanned and len(q) > _BRUTE_ROWS:
-            parts = [self._knn(q[i:i + _BRUTE_ROWS], k) for i in range(0, len(q), _BRUTE_ROWS)]
+            parts = [self._knn(q[i : i + _BRUTE_ROWS], k) for i in range(0, len(q), _BRUTE_ROWS)]
             return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))
         kq = k
         u, d, bound = self._candidates(q, kq)
@@ -402,7 +393,7 @@ class GrowingIndex:
             rows = rows[~okr]
         return dist, idx
 
-    def query(self, x, k: int):
+    def query(self, x: ArrayLike, k: int) -> tuple[np.ndarray, np.ndarray]:
         """k nearest stored points of x (dim,) or of each row of x (q, dim).
 
         Returns (distances float64, insertion indices int64), shapes (k,) or (q, k), sorted by
@@ -427,8 +418,15 @@ class GrowingIndex:
         """Read-only views of the stored points and their insertion chains, as they are now
         (valid until the next `add`)."""
         nu, n = self._nu, self._n
-        views = [a[:size] for a, size in ((self._points, nu), (self._first, nu),
-                                          (self._count, nu), (self._next, n))]
+        views = [
+            a[:size]
+            for a, size in (
+                (self._points, nu),
+                (self._first, nu),
+                (self._count, nu),
+                (self._next, n),
+            )
+        ]
         for view in views:
             view.flags.writeable = False
         points, first, count, nxt = views

@@ -37,7 +37,9 @@ def fixed_distance(p: np.ndarray, q: np.ndarray) -> float:
 
 
 @numba.njit(cache=True)
-def nearest_of(points: np.ndarray, candidates: np.ndarray, lo: int, hi: int, q: np.ndarray):
+def nearest_of(
+    points: np.ndarray, candidates: np.ndarray, lo: int, hi: int, q: np.ndarray
+) -> tuple[float, int]:
     """(distance, unique) of the nearest to q (dim,) among the uniques `candidates` (c,) int64
     and lo .. hi - 1, whose rows are in points (cap, dim); ties go to the lowest unique.
     At least one unique must be given."""

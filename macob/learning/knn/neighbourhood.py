@@ -32,11 +32,25 @@ class Neighbourhood:
     bit for bit: same fixed distance formula, same ordering.
     """
 
-    __slots__ = ("index", "snapshot", "center", "members", "bound", "_points", "_points_t",
-                 "_first")
+    __slots__ = (
+        "index",
+        "snapshot",
+        "center",
+        "members",
+        "bound",
+        "_points",
+        "_points_t",
+        "_first",
+    )
 
-    def __init__(self, index: Sized, snapshot: IndexSnapshot, center: np.ndarray,
-                 members: np.ndarray, bound: float) -> None:
+    def __init__(
+        self,
+        index: Sized,
+        snapshot: IndexSnapshot,
+        center: np.ndarray,
+        members: np.ndarray,
+        bound: float,
+    ) -> None:
         """index: the index the snapshot was taken of (only its length is read, to refuse
         queries once it has grown); snapshot: its stored points; center (dim,); members:
         distinct-point numbers (m,); bound: the distance from `center` beyond which every
@@ -61,8 +75,9 @@ class Neighbourhood:
 
     def _check_current(self) -> None:
         if len(self.index) != self.snapshot.size:
-            raise RuntimeError("Neighbourhood: the index changed since this neighbourhood was "
-                               "built")
+            raise RuntimeError(
+                "Neighbourhood: the index changed since this neighbourhood was built"
+            )
 
     def nearest(self, y: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, float] | None:
         """The k nearest stored points of one point y (dim,), with a gap: (distances (k,),
@@ -107,5 +122,6 @@ class Neighbourhood:
             dist = d[np.arange(q)[:, None], order]
             return dist, self._first[order], dist[:, k - 1] < bound
         u = np.broadcast_to(self.members, d.shape)
-        return select(u, d, bound, k, snap.first, snap.count, snap.nxt, snap.max_count,
-                      uid_sorted=True)
+        return select(
+            u, d, bound, k, snap.first, snap.count, snap.nxt, snap.max_count, uid_sorted=True
+        )

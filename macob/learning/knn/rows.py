@@ -55,9 +55,18 @@ def rehash(points: np.ndarray, n_unique: int, slots: np.ndarray) -> None:
 
 
 @numba.njit(cache=True)
-def add_rows(x: np.ndarray, points: np.ndarray, n_unique: int, slots: np.ndarray,
-             count: np.ndarray, first: np.ndarray, last: np.ndarray, nxt: np.ndarray,
-             uid: np.ndarray, n: int):
+def add_rows(
+    x: np.ndarray,
+    points: np.ndarray,
+    n_unique: int,
+    slots: np.ndarray,
+    count: np.ndarray,
+    first: np.ndarray,
+    last: np.ndarray,
+    nxt: np.ndarray,
+    uid: np.ndarray,
+    n: int,
+) -> tuple[int, int]:
     """Insert the rows x (m, dim) (C-contiguous float64) as insertions n .. n + m - 1.
 
     points (cap, dim): the uniques' rows; count, first, last (cap,): copies, first and last

@@ -28,12 +28,14 @@ magnitude (no float32 overflow); `can_answer` says so.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numba
 import numpy as np
 
 __all__ = ["VaryingScan", "sq_distances32"]
 
-_U = 2.0 ** -24  # unit roundoff of float32
+_U = 2.0**-24  # unit roundoff of float32
 _SAFETY = 2.0
 _MAX_ABS = 1e17  # larger coordinates could overflow a float32 sum of squares
 _TINY = 1e-35  # covers float32 underflow of tiny differences and their squares
@@ -65,7 +67,7 @@ class VaryingScan:
     rebuilt from the float64 points the caller passes as `everything`).
     """
 
-    def __init__(self, dim: int):
+    def __init__(self, dim: int) -> None:
         self.dim = int(dim)
         self.n = 0
         self.first: np.ndarray | None = None  # (dim,) the first point
@@ -102,17 +104,21 @@ class VaryingScan:
             data[:n] = self.data[:n]
             self.data = data
         part = rows[:, self.cols]
-        self.data[n:n + m] = part
+        self.data[n : n + m] = part
         norm = float(np.sqrt(np.einsum("ij,ij->i", part, part).max())) if len(self.cols) else 0.0
         self.max_norm = max(self.max_norm, norm * (1.0 + 1e-12))
         self.n = n + m
 
-    def candidates(self, q: np.ndarray, kq: int, kernel=sq_distances32):
+    def candidates(
+        self, q: np.ndarray, kq: int, kernel: Callable[..., None] = sq_distances32
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Candidates for queries q (r, dim) float64, 0 <= kq < n: (rows (c,), points (c,),
         bound (r,)). Pairs (rows[i], points[i]) are the candidates of each query, by query then
         increasing point; every other point lies at Euclidean distance >= bound[row] (float64,
         over all dim coordinates) from its query. `kernel`: the distance kernel (the compiled one,
         or its plain Python body)."""
+        if self.first is None:
+            raise ValueError("VaryingScan.candidates: no point stored")
         r, n = len(q), self.n
         qv = q[:, self.cols]
         const = np.delete(q, self.cols, axis=1) - np.delete(self.first, self.cols)
@@ -130,4 +136,3 @@ class VaryingScan:
         outside = np.sqrt(thr * (1.0 - _SAFETY * _U) / (1.0 + g)) - h
         bound = np.sqrt(np.maximum(outside, 0.0) ** 2 + c2) * (1.0 - 1e-12)
         return rows, points, bound
-

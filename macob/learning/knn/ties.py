@@ -18,8 +18,17 @@ __all__ = ["NO_UID", "select"]
 NO_UID = np.int64(np.iinfo(np.int64).max)  # no unique: larger than every real one
 
 
-def select(u: np.ndarray, d: np.ndarray, bound: np.ndarray, k: int, first: np.ndarray,
-           count: np.ndarray, nxt: np.ndarray, max_count: int, uid_sorted: bool = False):
+def select(
+    u: np.ndarray,
+    d: np.ndarray,
+    bound: np.ndarray,
+    k: int,
+    first: np.ndarray,
+    count: np.ndarray,
+    nxt: np.ndarray,
+    max_count: int,
+    uid_sorted: bool = False,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The k best entries among candidate uniques u (r, c) at exact distances d (r, c).
 
     first, count, nxt, max_count: the index's arrays (module docstring) and its largest count.
@@ -58,8 +67,9 @@ def select(u: np.ndarray, d: np.ndarray, bound: np.ndarray, k: int, first: np.nd
     return dist, idx, dist[:, k - 1] < bound
 
 
-def _expand(us: np.ndarray, ds: np.ndarray, k: int, first: np.ndarray, count: np.ndarray,
-            nxt: np.ndarray):
+def _expand(
+    us: np.ndarray, ds: np.ndarray, k: int, first: np.ndarray, count: np.ndarray, nxt: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Top-k (distance, insertion index) entries of the candidates us (g, c), sorted by
     distance ds (g, c), counting every copy of each candidate."""
     g, c = us.shape
@@ -74,6 +84,6 @@ def _expand(us: np.ndarray, ds: np.ndarray, k: int, first: np.ndarray, count: np
         cur = np.where(valid, nxt[np.where(valid, cur, 0)], 0)
         ins[..., j] = np.where(valid, cur, NO_UID)
     dd = np.where(ins != NO_UID, ds[..., None], np.inf).reshape(g, c * k)
-    ins = ins.reshape(g, c * k)
-    order = np.lexsort((ins, dd))[:, :k]
-    return np.take_along_axis(dd, order, axis=1), np.take_along_axis(ins, order, axis=1)
+    flat = ins.reshape(g, c * k)
+    order = np.lexsort((flat, dd))[:, :k]
+    return np.take_along_axis(dd, order, axis=1), np.take_along_axis(flat, order, axis=1)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-__all__ = ["BACKENDS", "ScipyTree", "SklearnTree"]
+__all__ = ["BACKENDS", "ScipyTree", "SklearnTree", "Tree"]
 
 
 class ScipyTree:
@@ -31,7 +31,7 @@ class ScipyTree:
 
     __slots__ = ("tree", "order")
 
-    def __init__(self, points: np.ndarray):
+    def __init__(self, points: np.ndarray) -> None:
         options = {"leafsize": 32, "balanced_tree": False, "compact_nodes": False}
         self.order = cKDTree(points, **options).indices
         self.tree = cKDTree(points[self.order], **options)
@@ -53,7 +53,7 @@ class SklearnTree:
 
     __slots__ = ("tree", "size", "dim")
 
-    def __init__(self, points: np.ndarray):
+    def __init__(self, points: np.ndarray) -> None:
         from sklearn.neighbors import KDTree  # lazy: heavy, and only for comparison
 
         self.tree = KDTree(points, leaf_size=40)
@@ -73,4 +73,5 @@ def _node_bytes(size: int, dim: int) -> int:
     return (size // 8 + 1) * 2 * (8 * 4 + 16 * dim)
 
 
-BACKENDS = {"scipy": ScipyTree, "sklearn": SklearnTree}
+Tree = ScipyTree | SklearnTree
+BACKENDS: dict[str, type[Tree]] = {"scipy": ScipyTree, "sklearn": SklearnTree}
