@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from macob.learning.index import GrowingIndex
+from macob.learning.knn import GrowingIndex
 
 DIM, BOUND = 93, 1.5
 

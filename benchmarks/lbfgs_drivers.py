@@ -5,11 +5,11 @@ the public driver's answers (prints only).
     PYTHONPATH=DIR python benchmarks/lbfgs_drivers.py   # DIR: `pip install --target DIR
                                                          # numpy==X scipy==Y threadpoolctl`
 
-The module is loaded from this checkout by itself (with `macob.learning._blas`), without the rest
-of macob, so that any scipy can be tried without numba or MuJoCo built for its numpy. On 30
-random 12-D problems (tanh least squares, box [-1, 1], budget 200 evaluations) it compares the
-automatic choice with `driver="public"`: the points must be equal bit for bit, and both must
-keep the budget.
+The module is loaded from this checkout by itself (with `macob.learning._blas` and
+`macob.learning.internals`), without the rest of macob, so that any scipy can be tried without
+numba or MuJoCo built for its numpy. On 30 random 12-D problems (tanh least squares, box
+[-1, 1], budget 200 evaluations) it compares the automatic choice with `driver="public"`: the
+points must be equal bit for bit, and both must keep the budget.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ def load_lbfgs():
         package = types.ModuleType(name)
         package.__path__ = [str(path)]
         sys.modules[name] = package
-    for name in ("_blas", "lbfgs"):
+    for name in ("_blas", "internals", "lbfgs"):
         spec = importlib.util.spec_from_file_location(f"macob.learning.{name}",
                                                       PACKAGE / "learning" / f"{name}.py")
         module = importlib.util.module_from_spec(spec)
