@@ -11,7 +11,6 @@ from pathlib import Path
 import numpy as np
 
 from macob import version
-from macob.dmp import DEFAULT_VARIANT
 from macob.envs import BACKENDS, make_env
 from macob.envs.render import write_png, write_video
 from macob.evaluate.competence import evaluate_trial
@@ -19,7 +18,8 @@ from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
 from macob.exploration.architectures import ARCHITECTURES
 from macob.exploration.relink import relink_scene
 from macob.exploration.store import TrialStore
-from macob.exploration.trial import DEFAULT_CHECKPOINT_EVERY, TrialInterrupted, explore
+from macob.exploration.config import REGRESSIONS, TrialConfig, default
+from macob.exploration.trial import TrialInterrupted, explore
 from macob.extras import MissingExtra
 from macob.limits import MAX_FPS, MAX_RENDER_SIZE, check_int
 from macob.report import main_summary, write_committed_statistics, write_report
@@ -57,12 +57,12 @@ def _path(text: str) -> str:
 
 
 def _add_env_options(parser: argparse.ArgumentParser):
-    parser.add_argument("--env", default="reference",
+    parser.add_argument("--env", default=default("env"),
                         help=f"environment: {', '.join(BACKENDS)}")
-    parser.add_argument("--noise", type=float, default=0.0,
+    parser.add_argument("--noise", type=float, default=default("noise"),
                         help="stick-angle noise std in units of pi; the paper's noisy "
                              "condition is 0.1")
-    parser.add_argument("--dmp", default=DEFAULT_VARIANT, help="DMP basis variant: A, B or G")
+    parser.add_argument("--dmp", default=default("dmp"), help="DMP basis variant: A, B or G")
     parser.add_argument("--scene", metavar="PATH",
                         help="an MJCF scene file (docs/scenes.md) or a shipped scene name; "
                              "default: the environment's own scene")
@@ -76,9 +76,12 @@ def _env(args, **options):
 
 def cmd_explore(args) -> int:
     before = TrialStore(args.out).committed()
-    trial = explore(arch=args.arch, env=_env(args), iterations=args.iterations, seed=args.seed,
-                    out=args.out, checkpoint_every=args.checkpoint_every,
-                    interest_form=args.interest_form, progress=not args.quiet, wait=args.wait)
+    config = TrialConfig(arch=args.arch, env=args.env, noise=args.noise, dmp=args.dmp,
+                         scene=args.scene, iterations=args.iterations, seed=args.seed,
+                         checkpoint_every=args.checkpoint_every,
+                         interest_form=args.interest_form, sigma_ratio=args.sigma_ratio,
+                         regression=args.regression)
+    trial = explore(config, out=args.out, progress=not args.quiet, wait=args.wait)
     cells = {name: exploration_cells(trial.layout.project(trial.sensory, name))
              for name in TABLE_SPACES}
     counts = np.bincount(trial.module_index, minlength=len(trial.module_names))
@@ -276,13 +279,18 @@ def build_parser() -> argparse.ArgumentParser:
     _add_env_options(p)
     p.add_argument("--iterations", type=int, required=True,
                    help="length of the trial (the paper: 100000)")
-    p.add_argument("--seed", type=int, default=0, help="trial seed")
+    p.add_argument("--seed", type=int, default=default("seed"), help="trial seed")
     p.add_argument("--out", required=True, type=_path,
                    help="trial directory (resumed if unfinished)")
-    p.add_argument("--checkpoint-every", type=int, default=DEFAULT_CHECKPOINT_EVERY,
+    p.add_argument("--checkpoint-every", type=int, default=default("checkpoint_every"),
                    help="iterations between checkpoints")
-    p.add_argument("--interest-form", default="code", choices=["code", "paper"],
+    p.add_argument("--interest-form", default=default("interest_form"), choices=["code", "paper"],
                    help="learning progress as the original code or the paper's Eq. 2")
+    p.add_argument("--sigma-ratio", type=float, default=default("sigma_ratio"),
+                   help="exploration noise std / motor range")
+    p.add_argument("--regression", default=default("regression"), choices=REGRESSIONS,
+                   help="the LWLR models' least squares: normal equations (gram) or a "
+                        "pseudo-inverse (pinv)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--wait", action="store_true",
                    help="if another process writes --out, wait for it instead of refusing")

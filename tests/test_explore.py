@@ -11,6 +11,7 @@ import pytest
 
 from macob import ARCHITECTURES, explore, load_trial, make_env
 from macob.exploration.architectures import Explorer
+from macob.exploration.config import TrialConfig
 from macob.exploration.trial import TrialConfigError, TrialInterrupted, config_conflicts
 from macob.learning import explore_noise
 
@@ -127,10 +128,15 @@ def test_config_conflicts_name_each_key_with_both_values():
               "env": {"env": "reference", "noise": 0.1, "dmp": "G"}}
     assert config_conflicts(stored, wanted) == ["noise 0.0 (wanted 0.1)", "seed 1 (wanted 2)"]
     assert config_conflicts(stored, stored) == []
-    # a partial configuration (a sweep's) is compared on its own keys only
+    # what a sweep knows before it builds an environment is a TrialConfig (its own conflicts)
     partial = {"seed": 1, "env": {"env": "mujoco"}}
-    assert config_conflicts(stored, partial, partial=True) == ["env 'reference' (wanted 'mujoco')"]
+    assert TrialConfig.from_json(stored).conflicts(TrialConfig("RmB", env="mujoco", seed=1)) == [
+        "env 'reference' (wanted 'mujoco')"]
     assert "modules ['flat'] (wanted None)" in config_conflicts(stored, partial)
+    # a record older than the regression setting means "gram"
+    assert config_conflicts(stored, {**stored, "regression": "gram"}) == []
+    assert config_conflicts(stored, {**stored, "regression": "pinv"}) == [
+        "regression 'gram' (wanted 'pinv')"]
 
 def test_constant_modules_keep_zero_interest(tmp_path):
     trial = explore(arch="M-NN-AMB", iterations=3000, seed=0, out=tmp_path / "t")

@@ -33,7 +33,7 @@ def exploration_summary(path: str | Path) -> dict:
     """
     path = Path(path)
     store = TrialStore(path)
-    n = store.state()["iterations"]
+    n = store.state().iterations
     cache = path / EXPLORATION_FILE
     if cache.is_file():
         try:

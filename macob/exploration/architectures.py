@@ -104,16 +104,18 @@ class Explorer:
     rng: the trial's numpy Generator, the only source of randomness
     interest_form: "code" (default, as the original code) or "paper" (Eq. 2)
     sigma_ratio: exploration noise std as a fraction of the motor range
+    regression: the least squares of LWLR models, "gram" (default) or "pinv" (`LWLRModel`)
     """
 
     def __init__(self, arch: str | Architecture, layout: SensoryLayout, motor_dim: int,
                  rng: np.random.Generator, interest_form: str = "code",
-                 sigma_ratio: float = 0.01):
+                 sigma_ratio: float = 0.01, regression: str = "gram"):
         self.arch = arch if isinstance(arch, Architecture) else architecture(arch)
         self.layout = layout
         self.motor_dim = motor_dim
         self.rng = rng
         self.sigma_ratio = sigma_ratio
+        self.regression = regression
         self.t = 0
         self.motor = MotorMemory(motor_dim)
         self._changed = np.zeros(layout.dim, dtype=bool)  # see Module
@@ -142,8 +144,9 @@ class Explorer:
     def _model(self, sensory_dim: int):
         if self.arch.model is None:
             return None
+        options = {"regression": self.regression} if self.arch.model == "LWLR" else {}
         return SENSORIMOTOR_MODELS[self.arch.model](self.motor_dim, sensory_dim,
-                                                    motor=self.motor)
+                                                    motor=self.motor, **options)
 
     @property
     def module_names(self) -> list[str]:

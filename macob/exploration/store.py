@@ -44,6 +44,7 @@ from macob.atomic import (
     write_bytes,
 )
 from macob.exploration.records import CHUNK_NAME, check_config, check_rng, check_state
+from macob.exploration.state import TrialState, chunk_range
 from macob.layout import SensoryLayout, layout_of
 from macob.scene import load_scene, resolve_scene
 
@@ -77,12 +78,6 @@ def is_stray_tmp(path: Path) -> bool:
     return path.name.startswith(".") and path.name.endswith(".tmp")
 
 
-def chunk_range(name: str) -> tuple[int, int]:
-    """The iterations [a, b) of chunk file `name` ("chunk_<a>_<b>.npz")."""
-    a, b = name.removeprefix("chunk_").removesuffix(".npz").split("_")
-    return int(a), int(b)
-
-
 def _human(n: int) -> str:
     for unit in ("B", "KB", "MB", "GB"):
         if n < 1024 or unit == "GB":
@@ -112,17 +107,17 @@ class TrialStore:
         """config.json, checked (DamagedRecordError names it when it is not a trial's)."""
         return read_json(self.config_path, check_config)
 
-    def state(self) -> dict:
+    def state(self) -> TrialState:
         """state.json, checked (DamagedRecordError); the empty state when there is none."""
         if not self.state_path.is_file():
-            return {"iterations": 0, "chunks": [], "rng": None, "checkpoints": {}}
-        return read_json(self.state_path, check_state)
+            return TrialState()
+        return TrialState.from_json(read_json(self.state_path, check_state))
 
     def committed(self) -> int:
         """The committed iteration count; 0 without a config.json or when a record is damaged
         (`heal_records` restarts such a trial from iteration 0)."""
         try:
-            return self.state()["iterations"] if self.exists() and self.config() else 0
+            return self.state().iterations if self.exists() and self.config() else 0
         except DamagedRecordError:
             return 0
 
@@ -144,7 +139,7 @@ class TrialStore:
         self.write_config(config)
 
     def write_config(self, config: dict):
-        self._write(self.config_path, json_bytes(config), "config", self.state()["iterations"])
+        self._write(self.config_path, json_bytes(config), "config", self.state().iterations)
 
     def restart(self, config: dict | None = None):
         """Forget every committed iteration (state.json removed) and write `config` if given:
@@ -162,7 +157,7 @@ class TrialStore:
             raise NotATrialError(f"{self.path} exists and is not a trial directory; "
                                  "choose an empty or new directory")
 
-    def salvage(self) -> dict | None:
+    def salvage(self) -> TrialState | None:
         """What a damaged state.json that still parses vouches for: the longest run of chunks
         from iteration 0 that its "checkpoints" name, each file matching its recorded sha256,
         with the RNG states after it. That state (checked), or None."""
@@ -181,9 +176,7 @@ class TrialStore:
                 break
             if start != end or entry.get("sha256") != sha256(payload):
                 break
-            kept = [*(state["chunks"] if state else []), name]
-            state = {"iterations": stop, "chunks": kept, "rng": entry["rng"],
-                     "checkpoints": {n: checkpoints[n] for n in kept}}
+            state = (state or TrialState()).committed(name, entry["sha256"], entry["rng"])
             end = stop
         return state
 
@@ -202,9 +195,9 @@ class TrialStore:
             if salvaged is None:
                 self.restart()
             else:
-                self._write(self.state_path, json_bytes(salvaged), "state",
-                            salvaged["iterations"])
-            start = 0 if salvaged is None else salvaged["iterations"]
+                self._write(self.state_path, json_bytes(salvaged.to_json()), "state",
+                            salvaged.iterations)
+            start = 0 if salvaged is None else salvaged.iterations
             rebuilt = "" if salvaged is None else "rebuilt from the checkpoints it lists; "
             said.append(f"{damage}; {rebuilt}recomputing the trial from iteration {start}")
         try:
@@ -218,26 +211,22 @@ class TrialStore:
                         "from iteration 0")
         return "; ".join(said) or None
 
-    def write_chunk(self, start: int, arrays: dict[str, np.ndarray], state: dict) -> dict:
-        """Commit iterations [start, start + n): the chunk, durably, then the state naming it.
-
-        state: the committed state with "rng" set to the RNG states after this chunk.
-        Returns the new state.
-        """
-        n = len(arrays["motor"])
+    def write_chunk(self, arrays: dict[str, np.ndarray], state: TrialState,
+                    rng: dict) -> TrialState:
+        """Commit the iterations [state.iterations, + n) of `arrays` (n rows): the chunk,
+        durably, then the state naming it, with `rng` the Generator states after the chunk.
+        Returns the new state."""
+        start, n = state.iterations, len(arrays["motor"])
         name = f"chunk_{start:08d}_{start + n:08d}.npz"
         payload = npz_bytes(compressed=True, **arrays)
         self._write(self.path / name, payload, "chunk", start)
-        checkpoints = {**state.get("checkpoints", {}),
-                       name: {"sha256": sha256(payload), "rng": state["rng"]}}
-        state = {**state, "iterations": start + n, "chunks": state["chunks"] + [name],
-                 "checkpoints": checkpoints}
-        self._write(self.state_path, json_bytes(state), "state", start)
+        state = state.committed(name, sha256(payload), rng)
+        self._write(self.state_path, json_bytes(state.to_json()), "state", start)
         return state
 
-    def _chunk_bytes(self, state: dict, index: int) -> bytes:
+    def _chunk_bytes(self, state: TrialState, index: int) -> bytes:
         """The bytes of the index-th chunk of `state`, checked against its recorded checksum."""
-        name = state["chunks"][index]
+        name = state.chunks[index]
         intact = chunk_range(name)[0]
         try:
             payload = (self.path / name).read_bytes()
@@ -245,14 +234,14 @@ class TrialStore:
             raise DamagedTrialError(self.path / name, "missing", intact) from None
         except OSError as error:
             raise DamagedTrialError(self.path / name, error.strerror, intact) from None
-        recorded = state.get("checkpoints", {}).get(name, {}).get("sha256")
+        recorded = state.sha256(name)
         if recorded is not None and sha256(payload) != recorded:
             raise DamagedTrialError(self.path / name, "checksum mismatch", intact)
         return payload
 
-    def _chunk_arrays(self, state: dict, index: int, keys: tuple[str, ...]) -> dict:
+    def _chunk_arrays(self, state: TrialState, index: int, keys: tuple[str, ...]) -> dict:
         """Arrays `keys` of the index-th chunk, verified (checksum, zip CRC, length)."""
-        name = state["chunks"][index]
+        name = state.chunks[index]
         a, b = chunk_range(name)
         payload = self._chunk_bytes(state, index)
         try:
@@ -271,7 +260,7 @@ class TrialStore:
         Each chunk is decoded into its rows of the result, allocated once: the peak memory is
         the result and one chunk (a 100,000-iteration trial's arrays are about 170 MB)."""
         state = self.state()
-        names = state["chunks"]
+        names = state.chunks
         if not names:
             return {}
         rows = sum(b - a for a, b in map(chunk_range, names))
@@ -293,33 +282,28 @@ class TrialStore:
         """Raise DamagedTrialError if a committed chunk is missing or damaged (checksums only;
         chunks without a recorded checksum are decoded, so their zip CRCs are checked)."""
         state = self.state()
-        for i, name in enumerate(state["chunks"]):
-            if state.get("checkpoints", {}).get(name, {}).get("sha256") is None:
+        for i, name in enumerate(state.chunks):
+            if state.sha256(name) is None:
                 self._chunk_arrays(state, i, ARRAYS)
             else:
                 self._chunk_bytes(state, i)
 
-    def heal(self, damage: DamagedTrialError) -> dict:
+    def heal(self, damage: DamagedTrialError) -> TrialState:
         """Drop the damaged chunk and every chunk after it; commit the last intact checkpoint
         whose RNG states are known (iteration 0 if none) and return that state."""
         state = self.state()
-        keep = state["chunks"].index(damage.file.name)
-        checkpoints = state.get("checkpoints", {})
-        while keep and checkpoints.get(state["chunks"][keep - 1], {}).get("rng") is None:
+        keep = state.chunks.index(damage.file.name)
+        while keep and state.rng_after(state.chunks[keep - 1]) is None:
             keep -= 1
-        kept = state["chunks"][:keep]
-        healed = {**state, "chunks": kept,
-                  "iterations": chunk_range(kept[-1])[1] if kept else 0,
-                  "rng": checkpoints[kept[-1]]["rng"] if kept else None,
-                  "checkpoints": {name: checkpoints[name] for name in kept}}
-        self._write(self.state_path, json_bytes(healed), "state", healed["iterations"])
+        healed = state.kept(keep)
+        self._write(self.state_path, json_bytes(healed.to_json()), "state", healed.iterations)
         self.remove_strays()
         return healed
 
     def remove_strays(self):
         """Delete chunk files the committed state does not name and `.tmp` files (both left by
         interrupted writes). Only the lock holder may call this."""
-        named = set(self.state()["chunks"])
+        named = set(self.state().chunks)
         strays = [p for p in self.path.glob("chunk_*.npz") if p.name not in named]
         strays += [p for p in self.path.iterdir() if is_stray_tmp(p)]
         for path in strays:

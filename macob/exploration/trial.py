@@ -18,6 +18,7 @@ import os
 import platform
 import signal
 import sys
+from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 
@@ -26,9 +27,9 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from macob import __version__
-from macob.dmp import DEFAULT_VARIANT
-from macob.envs import BACKENDS, Environment, make_env, upgrade_config
-from macob.exploration.architectures import Explorer, architecture
+from macob.envs import Environment, make_env, upgrade_config
+from macob.exploration.architectures import Explorer
+from macob.exploration.config import TrialConfig, with_added_keys
 from macob.exploration.lock import trial_lock
 from macob.exploration.stop import Stopped, StopSignals
 from macob.exploration.store import (
@@ -38,11 +39,9 @@ from macob.exploration.store import (
     load_trial,
     trial_of,
 )
-from macob.learning.interest import FORMS
-from macob.limits import MAX_ITERATIONS, MAX_SIGMA_RATIO, check_float, check_int
+from macob.exploration.state import TrialState
 from macob.scene import scene_record
 
-DEFAULT_CHECKPOINT_EVERY = 2000
 PACKAGES = ("macob", "numpy", "scipy", "scikit-learn", "mujoco", "dm-control")
 # Keys of the configuration that do not change the trial's results. The first N iterations of a
 # trial do not depend on its length, so "iterations" only says how far to go (a longer run
@@ -77,20 +76,18 @@ def versions() -> dict[str, str]:
     return found
 
 
-def resolve_env(env, noise: float | None, dmp: str | None) -> Environment:
-    """An environment from a name (with noise / dmp) or an instance (used as given)."""
+def resolve_env(env: str | Environment | None, noise: float | None,
+                dmp: str | None) -> Environment | str:
+    """An Environment instance as given (then noise and dmp must not be), or a backend name."""
     if isinstance(env, Environment):
         if noise is not None or dmp is not None:
             raise ValueError("noise and dmp are set on the environment instance; "
                              "do not pass them to explore()")
         return env
-    if env not in BACKENDS:
-        raise ValueError(f"unknown environment {env!r}; valid environments: {', '.join(BACKENDS)}")
-    return make_env(env, noise=0.0 if noise is None else noise,
-                    dmp=DEFAULT_VARIANT if dmp is None else dmp)
+    return "reference" if env is None else env
 
 
-def check_writable(out: Path):
+def check_writable(out: Path) -> None:
     """Refuse an output directory that cannot be created or written, before writing anything."""
     probe = out
     while not probe.exists():
@@ -100,27 +97,26 @@ def check_writable(out: Path):
                          "directory")
 
 
-def trial_config(arch: str, env: Environment, iterations: int, seed: int, explorer: Explorer,
-                 interest_form: str, sigma_ratio: float, checkpoint_every: int,
-                 out: Path) -> dict:
-    """A trial's config.json; its scene as `scene_record` relative to the trial directory."""
-    env_config = env.config() | scene_record(env.scene.path, out)
-    return {"arch": arch, "env": env_config, "iterations": iterations, "seed": seed,
-            "interest_form": interest_form, "sigma_ratio": sigma_ratio,
-            "modules": explorer.module_names, "motor_dim": env.motor_dim,
-            "sensory_dim": env.sensory_dim, "checkpoint_every": checkpoint_every,
-            "versions": versions()}
+def trial_record(config: TrialConfig, env: Environment, explorer: Explorer, out: Path) -> dict:
+    """A trial's config.json: `config.to_json()`, the environment's record (`Environment.config`,
+    its scene as `scene_record` relative to the trial directory), the explorer's modules, the
+    dimensions and the versions."""
+    record = config.to_json()
+    record["env"] = record["env"] | env.config() | scene_record(env.scene.path, out)
+    return record | {"modules": explorer.module_names, "motor_dim": env.motor_dim,
+                     "sensory_dim": env.sensory_dim, "versions": versions()}
 
 
-def config_conflicts(stored: dict, wanted: dict, partial: bool = False) -> list[str]:
-    """How a stored trial's configuration differs from the `wanted` one in what changes results:
-    one "key stored-value (wanted value)" per differing key, the environment's keys by their own
-    names ("noise 0.0 (wanted 0.1)"). The keys are those of both, or those of `wanted` alone when
-    it is `partial` (what a sweep knows before it builds an environment); NEUTRAL_KEYS never
-    differ, nor the scene's path when both name a scene file by its hash. The stored
-    environments read as today's code writes them (`upgrade_config`: the semantics version)."""
-    have, want = _flat(_upgraded(stored)), _flat(wanted if partial else _upgraded(wanted))
-    keys = (set(want) if partial else set(have) | set(want)) - set(NEUTRAL_KEYS)
+def config_conflicts(stored: dict, wanted: dict) -> list[str]:
+    """How a stored config.json differs from the `wanted` one in what changes results: one
+    "key stored-value (wanted value)" per differing key of either, the environment's keys by
+    their own names ("noise 0.0 (wanted 0.1)"); a key older files lack means its
+    `ADDED_KEYS` value, and the environments read as today's code writes them
+    (`upgrade_config`: the semantics version); NEUTRAL_KEYS never differ, nor the scene's path
+    when both name a scene file by its hash."""
+    have = _flat(_upgraded(with_added_keys(stored)))
+    want = _flat(_upgraded(with_added_keys(wanted)))
+    keys = (set(have) | set(want)) - set(NEUTRAL_KEYS)
     if "scene_sha256" in have and "scene_sha256" in want:
         keys.discard("scene")
     return [f"{k} {have.get(k)!r} (wanted {want.get(k)!r})" for k in sorted(keys)
@@ -140,14 +136,18 @@ def _flat(config: dict) -> dict:
         (env if isinstance(env, dict) else {"env": env})
 
 
-def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
+def explore(arch: str | TrialConfig, env: str | Environment | None = None,
+            iterations: int | None = None, seed: int | None = None,
             out: str | Path | None = None, noise: float | None = None, dmp: str | None = None,
-            checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY, interest_form: str = "code",
-            sigma_ratio: float = 0.01, progress=False, wait: bool = False) -> Trial:
+            checkpoint_every: int | None = None, interest_form: str | None = None,
+            sigma_ratio: float | None = None, regression: str | None = None,
+            progress: bool | Callable[[int], None] = False, wait: bool = False) -> Trial:
     """Run (or resume, extend, heal, or just load) one trial and return it.
 
-    arch: a paper architecture name ("RmB", "F-NN-RGB", ..., "M-LWLR-AMB")
-    env: "reference", "mujoco", or an Environment instance
+    arch: the trial's TrialConfig, or a paper architecture name ("RmB", ..., "M-LWLR-AMB")
+        with the other settings as keywords (a TrialConfig's defaults for those not given)
+    env: a backend name ("reference", "mujoco", ...), or an Environment instance (used as
+        given: its name, noise and DMP variant are the trial's)
     out: the trial directory (required); a finished trial there is loaded and left alone, an
         unfinished one with the same configuration is resumed, a finished one asked for more
         iterations is continued (as if run to the new length from the start), one holding more
@@ -156,27 +156,42 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
     wait: if another process writes `out`, wait for it (else TrialLocked names it)
     progress: True for a progress bar, or a function of the iteration count (see `run`)
     """
-    arch = architecture(arch).name
-    iterations = check_int(iterations, "iterations", 1, MAX_ITERATIONS)
-    seed = check_int(seed, "seed", 0)
-    checkpoint_every = check_int(checkpoint_every, "checkpoint_every", 1, MAX_ITERATIONS)
-    sigma_ratio = check_float(sigma_ratio, "sigma_ratio", 0.0, MAX_SIGMA_RATIO,
-                              "exploration noise std / motor range")
-    if interest_form not in FORMS:
-        raise ValueError(f"unknown interest form {interest_form!r}; valid: {', '.join(FORMS)}")
+    settings = {"iterations": iterations, "seed": seed, "noise": noise, "dmp": dmp,
+                "checkpoint_every": checkpoint_every, "interest_form": interest_form,
+                "sigma_ratio": sigma_ratio, "regression": regression}
+    given = {key: value for key, value in settings.items() if value is not None}
+    instance = None
+    if isinstance(arch, TrialConfig):
+        if given or env is not None:
+            raise ValueError(f"explore() takes a TrialConfig or keyword settings, not both "
+                             f"(got {', '.join(given) or 'env'} beside the TrialConfig)")
+        config = arch
+    else:
+        resolved = resolve_env(env, noise, dmp)
+        if isinstance(resolved, Environment):
+            instance, resolved = resolved, resolved.name
+            given |= {"noise": instance.noise, "dmp": instance.dmp}
+        config = TrialConfig(arch=arch, env=resolved, **given)
     if out is None or str(out) == "":
         raise ValueError(f"explore() needs an output directory (out=...), got {out!r}")
-    out = Path(out)
-    env = resolve_env(env, noise, dmp)
+    return explore_config(config, Path(out), instance, progress, wait)
+
+
+def explore_config(config: TrialConfig, out: Path, env: Environment | None = None,
+                   progress: bool | Callable[[int], None] = False,
+                   wait: bool = False) -> Trial:
+    """`explore` of a TrialConfig into the trial directory `out`; env: an instance to use in
+    place of `make_env(config.env, **config.env_options())` (its settings are the config's)."""
+    env = make_env(config.env, **config.env_options()) if env is None else env
     check_writable(out)
     out.parent.mkdir(parents=True, exist_ok=True)
 
-    explorer_seed, env_seed = np.random.SeedSequence(seed).spawn(2)
-    explorer = Explorer(arch, env.layout, env.motor_dim, np.random.default_rng(explorer_seed),
-                        interest_form=interest_form, sigma_ratio=sigma_ratio)
+    explorer_seed, env_seed = np.random.SeedSequence(config.seed).spawn(2)
+    explorer = Explorer(config.arch, env.layout, env.motor_dim,
+                        np.random.default_rng(explorer_seed), interest_form=config.interest_form,
+                        sigma_ratio=config.sigma_ratio, regression=config.regression)
     env.reset_rng(env_seed)
-    config = trial_config(arch, env, iterations, seed, explorer, interest_form, sigma_ratio,
-                          checkpoint_every, out)
+    record = trial_record(config, env, explorer, out)
     store = TrialStore(out)
     with StopSignals() as stop:
         try:
@@ -184,7 +199,7 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
                 store.check_is_trial()  # before the lock too: a refusal leaves no .lock file
                 with stop.immediate():  # waiting for the lock: a signal stops at once
                     held.enter_context(trial_lock(out, wait=wait))
-                trial = _explore_locked(explorer, env, store, config, checkpoint_every,
+                trial = _explore_locked(explorer, env, store, record, config.checkpoint_every,
                                         progress, stop)
             if stop.signum is not None:  # noted after the last commit: stop all the same
                 raise TrialInterrupted(out, trial.iterations, stop.signum)
@@ -194,7 +209,8 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
 
 
 def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, config: dict,
-                    checkpoint_every: int, progress, stop: StopSignals) -> Trial:
+                    checkpoint_every: int, progress: bool | Callable[[int], None],
+                    stop: StopSignals) -> Trial:
     """explore() once the trial's lock is held: check, clean, heal, replay, run."""
     out, iterations = store.path, config["iterations"]
     store.check_is_trial()
@@ -208,7 +224,7 @@ def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, con
             raise TrialConfigError(
                 f"{out} holds a different trial (differs in: {', '.join(conflicts)}); "
                 "choose another directory")
-        have = store.state()["iterations"]
+        have = store.state().iterations
         if iterations < have:
             raise TrialConfigError(
                 f"{out} holds {have} iterations, more than the {iterations} asked; ask for "
@@ -228,26 +244,28 @@ def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, con
         state = store.heal(damage)
         print(f"macob: {damage.file} is damaged ({damage.reason}): dropped with the chunks after "
               f"it; recomputing from the last intact checkpoint, iteration "
-              f"{state['iterations']}", file=sys.stderr)
+              f"{state.iterations}", file=sys.stderr)
         with stop.immediate():
             done = store.load()
     state = store.state()
-    if state["iterations"] >= iterations:
+    if state.iterations >= iterations:
         return trial_of(out, store.config(), done)
     with threadpool_limits(limits=1):
-        if state["iterations"]:
+        if state.iterations:
             with stop.immediate():
                 explorer.replay(done["motor"], done["sensory"], done["module"], done["goal"])
-            explorer.rng.bit_generator.state = state["rng"]["explorer"]
-            env.rng.bit_generator.state = state["rng"]["env"]
+            assert state.rng is not None  # records.check_state: a resumable state has them
+            explorer.rng.bit_generator.state = state.rng["explorer"]
+            env.rng.bit_generator.state = state.rng["env"]
         run(explorer, env, store, state, iterations, checkpoint_every, progress, stop)
     del explorer  # its models are freed before the trial's arrays are loaded (peak memory)
     return load_trial(out)
 
 
-def run(explorer: Explorer, env: Environment, store: TrialStore, state: dict, iterations: int,
-        checkpoint_every: int, progress, stop: StopSignals):
-    """The exploration loop, from state["iterations"] to `iterations`, with checkpoints; the
+def run(explorer: Explorer, env: Environment, store: TrialStore, state: TrialState,
+        iterations: int, checkpoint_every: int, progress: bool | Callable[[int], None],
+        stop: StopSignals) -> None:
+    """The exploration loop, from state.iterations to `iterations`, with checkpoints; the
     interests recorded with a chunk are those `Explorer.settle` gives at its commit.
 
     progress: True (a progress bar), False, or a function called with the iteration count
@@ -257,7 +275,7 @@ def run(explorer: Explorer, env: Environment, store: TrialStore, state: dict, it
     committed with the RNG states after them, then TrialInterrupted is raised.
     """
     n_modules, dim = len(explorer.modules), env.sensory_dim
-    start = state["iterations"]
+    start = state.iterations
     notify = progress if callable(progress) else None
     bar = tqdm(total=iterations, initial=start, disable=not progress or notify is not None,
                unit="it",
@@ -275,8 +293,7 @@ def run(explorer: Explorer, env: Environment, store: TrialStore, state: dict, it
     def commit(chunk, count, rng):
         nonlocal state
         chunk["interest"][:count] = explorer.settle(count)
-        state = store.write_chunk(state["iterations"], {k: v[:count] for k, v in chunk.items()},
-                                  {**state, "rng": rng})
+        state = store.write_chunk({k: v[:count] for k, v in chunk.items()}, state, rng)
 
     t = start
     chunk, filled = buffers(min(checkpoint_every, iterations - t)), 0
@@ -310,13 +327,13 @@ def run(explorer: Explorer, env: Environment, store: TrialStore, state: dict, it
         if stop.signum is not None:
             if filled:
                 commit(chunk, filled, rng_states())
-            raise TrialInterrupted(store.path, state["iterations"], stop.signum)
+            raise TrialInterrupted(store.path, state.iterations, stop.signum)
     except KeyboardInterrupt as interrupt:
         if isinstance(interrupt, TrialInterrupted):
             raise
         # raised by code inside the iteration (not by a signal): keep the whole ones before it
         if filled:
             commit(chunk, filled, at_start)
-        raise TrialInterrupted(store.path, state["iterations"]) from None
+        raise TrialInterrupted(store.path, state.iterations) from None
     finally:
         bar.close()

@@ -148,7 +148,7 @@ def _interest_curves(result) -> tuple[np.ndarray, np.ndarray, list[str]]:
     (x (P,), interests (trials, P, modules), module names)."""
     stores = [TrialStore(t.path) for t in result.trials]
     names = stores[0].config()["modules"]
-    n = min(s.state()["iterations"] for s in stores)
+    n = min(s.state().iterations for s in stores)
     x = np.unique(np.linspace(1, n, INTEREST_POINTS).round().astype(int))
     curves = np.stack([s.load(("interest",))["interest"][x - 1] for s in stores])
     return x, curves, names
