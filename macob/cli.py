@@ -16,9 +16,9 @@ from macob.envs.render import write_png, write_video
 from macob.evaluate.competence import evaluate_trial
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
 from macob.exploration.architectures import ARCHITECTURES
+from macob.exploration.config import REGRESSIONS, TrialConfig, default
 from macob.exploration.relink import relink_scene
 from macob.exploration.store import TrialStore
-from macob.exploration.config import REGRESSIONS, TrialConfig, default
 from macob.exploration.trial import TrialInterrupted, explore
 from macob.extras import MissingExtra
 from macob.limits import MAX_FPS, MAX_RENDER_SIZE, check_int

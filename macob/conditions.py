@@ -15,6 +15,7 @@
     checkpoint_every = 2000       iterations between checkpoints of a trial
     interest_form = "code"        learning progress as the original code, or "paper" (Eq. 2)
     sigma_ratio = 0.01            exploration noise std / motor range
+    regression = "gram"           the LWLR models' least squares: "gram" or "pinv"
     seed = 0                      mixed into every trial's seed (change it for fresh seeds)
 
     [evaluation]                  competence evaluation
@@ -43,12 +44,13 @@ import hashlib
 import math
 import re
 import tomllib
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path, PurePosixPath
 
-from macob.dmp import DEFAULT_VARIANT, VARIANTS
+from macob.dmp import VARIANTS
 from macob.envs import BACKENDS
 from macob.exploration.architectures import ARCHITECTURES
+from macob.exploration.config import REGRESSIONS, TrialConfig, default
 from macob.exploration.plugins import PluginError, import_plugins
 from macob.learning import MODELS
 from macob.learning.interest import FORMS
@@ -58,6 +60,10 @@ from macob.scene import SceneError, load_scene
 MAX_GOALS = 1000
 TRIAL_DIR = "trial-{index:03d}"
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._+-]*(/[A-Za-z0-9][A-Za-z0-9._+-]*)*$")
+
+
+# TrialConfig's fields a condition does not hold: the seed (per trial), a scene file's hash
+PER_TRIAL = ("seed", "scene_sha256")
 
 
 class ConditionsError(ValueError):
@@ -75,7 +81,8 @@ class Evaluation:
 
 @dataclass(frozen=True)
 class Condition:
-    """One exploration condition: an architecture on an environment, run for `trials` trials.
+    """One exploration condition: an architecture on an environment, run for `trials` trials;
+    its trial settings are a TrialConfig's, with its defaults (`config` gives a trial's).
 
     scene: an MJCF file's absolute path or a shipped scene's name (None: the environment's
     own); imports: the plugins (`macob.exploration.plugins`) its architecture needs.
@@ -83,19 +90,26 @@ class Condition:
 
     name: str
     arch: str
-    noise: float = 0.0
-    env: str = "reference"
-    dmp: str = DEFAULT_VARIANT
+    noise: float = default("noise")
+    env: str = default("env")
+    dmp: str = default("dmp")
     trials: int = 10
-    iterations: int = 100_000
-    checkpoint_every: int = 2000
-    interest_form: str = "code"
-    sigma_ratio: float = 0.01
+    iterations: int = default("iterations")
+    checkpoint_every: int = default("checkpoint_every")
+    interest_form: str = default("interest_form")
+    sigma_ratio: float = default("sigma_ratio")
+    regression: str = default("regression")
     scene: str | None = None
     imports: tuple[str, ...] = ()
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "imports", tuple(self.imports))  # sweep.json holds lists
+
+    def config(self, seed: int) -> TrialConfig:
+        """The TrialConfig of this condition's trial of seed `seed`."""
+        settings = {f.name: getattr(self, f.name) for f in fields(TrialConfig)
+                    if f.name not in PER_TRIAL}
+        return TrialConfig(**settings, seed=seed)
 
 
 @dataclass(frozen=True)
@@ -115,6 +129,11 @@ class TrialSpec:
     @property
     def label(self) -> str:
         return str(self.path)
+
+    @property
+    def config(self) -> TrialConfig:
+        """The trial's TrialConfig (its condition's settings and its seed)."""
+        return self.condition.config(self.seed)
 
 
 @dataclass(frozen=True)
@@ -175,6 +194,7 @@ TRIAL_SETTINGS = {
     "checkpoint_every": ("int", _in(1, MAX_ITERATIONS), _ITERATIONS),
     "interest_form": ("str", tuple(FORMS)),
     "sigma_ratio": ("float", _in(0.0, MAX_SIGMA_RATIO), f"a number in [0, {MAX_SIGMA_RATIO:g}]"),
+    "regression": ("str", REGRESSIONS),
     "scene": ("scene", None),
 }
 STUDY_KEYS = ("name", "description", "seed", *TRIAL_SETTINGS, "imports")

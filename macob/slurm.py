@@ -22,7 +22,8 @@ from pathlib import Path
 from macob.atomic import write_text
 from macob.conditions import Study, TrialSpec, load_study
 from macob.estimate import trial_seconds
-from macob.sweep import check_existing, check_out, is_done, run_trial, trial_summary
+from macob.sweep import run_trial, trial_summary
+from macob.sweep_plan import plan
 from macob.sweep_record import SWEEP_FILE, write_sweep_record
 
 LOGS = "slurm-logs"
@@ -46,16 +47,15 @@ def run_indexed_trial(study: Study | str | Path, out: str | Path, index: int
 
     Returns (the trial, its summary as `macob.sweep.trial_summary`, whether anything was run:
     False when it was already finished). Nothing is written before `out` and the trial's
-    directory are checked (`check_out`, `check_existing`).
+    directory are checked (`macob.sweep_plan.plan`).
     """
     study = load_study(study) if not isinstance(study, Study) else study
     spec = trial_at(study, index)
     out = Path(out).resolve()
-    check_out(out)
-    check_existing(out, [spec])
+    (planned,) = plan(study, out, [spec]).trials
     if not (out / SWEEP_FILE).is_file():
         write_sweep_record(out, study)
-    if is_done(out, spec):
+    if planned.done:
         return spec, trial_summary(spec, out), False
     return spec, run_trial(spec, str(out)), True
 
@@ -114,14 +114,12 @@ def emit_slurm(study: Study | str | Path, out: str | Path, file: str | Path) -> 
         raise ValueError("--emit-slurm needs a study read from a conditions file (the jobs read "
                          "it): give the file")
     out, file = Path(out).resolve(), Path(file)
-    check_out(out)
-    specs = study.trials()
-    check_existing(out, specs)
+    trials = plan(study, out).trials
     if file.is_dir():
         raise ValueError(f"--emit-slurm: {file} is a directory; give the script's file name")
-    indices = [i for i, spec in enumerate(specs) if not is_done(out, spec)]
+    indices = [i for i, trial in enumerate(trials) if not trial.done]
     if not indices:
-        raise ValueError(f"every one of the {len(specs)} trials in {out} is finished: nothing "
+        raise ValueError(f"every one of the {len(trials)} trials in {out} is finished: nothing "
                          "to submit (macob report DIR)")
     write_sweep_record(out, study)
     (out / LOGS).mkdir(exist_ok=True)

@@ -40,18 +40,17 @@ from pathlib import Path
 from tqdm import tqdm
 
 from macob.atomic import DamagedRecordError, write_json
-from macob.conditions import Condition, Study, TrialSpec, load_study
+from macob.conditions import Study, TrialSpec, load_study
 from macob.dask_client import connect, quiet_dask_logs
-from macob.envs import make_env
 from macob.estimate import trial_seconds
 from macob.evaluate.competence import evaluate_trial, load_competence, stored_settings
 from macob.evaluate.summary import exploration_summary
 from macob.exploration.lock import trial_lock
 from macob.exploration.plugins import import_plugins
-from macob.exploration.store import DamagedTrialError, TrialStore
-from macob.exploration.trial import config_conflicts, explore
+from macob.exploration.store import TrialStore
+from macob.exploration.trial import explore_config
 from macob.pool import run_pool
-from macob.scene import scene_sha256
+from macob.sweep_plan import plan, planned
 from macob.sweep_progress import (
     ProgressWriter,
     SweepProgress,
@@ -59,7 +58,7 @@ from macob.sweep_progress import (
     progress_file,
     start_line,
 )
-from macob.sweep_record import append_run, is_evaluated, read_trial_record, write_sweep_record
+from macob.sweep_record import append_run, read_trial_record, write_sweep_record
 
 TRIAL_RECORD = "sweep.json"
 POOL_RETRIES = 2  # fresh workers a trial gets when its local worker dies
@@ -106,15 +105,13 @@ def run_trial(spec: TrialSpec, out: str) -> dict:
     path.parent.mkdir(parents=True, exist_ok=True)
     c, e = spec.condition, spec.evaluation
     with _trial_lock(path):
-        if is_done(Path(out), spec):  # by another process (a second sweep) since the plan
+        import_plugins(c.imports)  # a worker process registers the condition's architecture
+        if planned(Path(out), spec).done:  # by another process (a second sweep) since the plan
             return {**trial_summary(spec, out), "meanwhile": True}
         before = TrialStore(path).committed()
         start = time.perf_counter()
-        import_plugins(c.imports)  # a worker process registers the condition's architecture
         report = ProgressWriter(progress_file(out, spec), c.iterations)
-        trial = explore(c.arch, condition_env(c), c.iterations, spec.seed, path,
-                        checkpoint_every=c.checkpoint_every, interest_form=c.interest_form,
-                        sigma_ratio=c.sigma_ratio, progress=report)
+        trial = explore_config(spec.config, path, progress=report)
         report.remove()
         explored = time.perf_counter()
         had = stored_settings(path)
@@ -133,12 +130,6 @@ def run_trial(spec: TrialSpec, out: str) -> dict:
         if run["explore_seconds"] or run["evaluate_seconds"] or healed:
             write_json(path / TRIAL_RECORD, record)
         return trial_summary(spec, out, run)
-
-
-def condition_env(c: Condition):
-    """The environment of a condition: its backend, noise, DMP variant and scene."""
-    options = {} if c.scene is None else {"scene": c.scene}
-    return make_env(c.env, noise=c.noise, dmp=c.dmp, **options)
 
 
 def _trial_record(path: Path) -> dict | None:
@@ -171,71 +162,6 @@ def trial_summary(spec: TrialSpec, out: str | Path, run: dict | None = None) -> 
 
 
 # ---------------------------------------------------------------------------------------------
-# Planning
-
-def is_done(out: Path, spec: TrialSpec) -> bool:
-    """Explored to the end, every chunk intact (checksums), and evaluated with the study's
-    settings. A damaged trial (a chunk or a record) is not done: running it heals it."""
-    try:
-        if not is_evaluated(out, spec):
-            return False
-        TrialStore(out / spec.path).verify()
-        if (out / spec.path / TRIAL_RECORD).is_file():
-            read_trial_record(out / spec.path / TRIAL_RECORD)
-    except (DamagedTrialError, DamagedRecordError):
-        return False
-    return True
-
-
-def run_order(spec: TrialSpec) -> tuple[int, float]:
-    """Trials run round by round (every condition's trial 0, then every trial 1, ...), so a sweep
-    stopped part-way holds the same number of trials of every condition; within a round the
-    longest start first."""
-    return spec.index, -trial_seconds(spec)
-
-
-def check_out(out: Path):
-    """Refuse, before writing anything, an `out` that is a file, a trial directory or read-only."""
-    existing = next(p for p in (out, *out.parents) if p.exists())
-    if not existing.is_dir():
-        raise ValueError(f"{existing} is a file, not a directory; give a sweep directory")
-    if (out / "config.json").is_file():
-        raise ValueError(f"{out} is the directory of a single trial (macob explore); give the "
-                         "sweep a directory of its own")
-    if not os.access(existing, os.W_OK | os.X_OK):
-        raise ValueError(f"{existing} is not writable; give another --out directory")
-
-
-def check_existing(out: Path, specs: list[TrialSpec]):
-    """Refuse, before running anything, trial directories that hold another configuration
-    (`config_conflicts` on what the study sets; a shorter trial of the same configuration is
-    not another one: it is extended)."""
-    bad = []
-    for spec in specs:
-        store = TrialStore(out / spec.path)
-        try:
-            have, c = store.config(), spec.condition
-        except (FileNotFoundError, DamagedRecordError):  # a damaged one is healed when run
-            continue
-        scene = {} if c.scene is None else (
-            {"scene_sha256": scene_sha256(c.scene)} if c.scene.endswith(".xml")
-            else {"scene": c.scene})
-        wanted = {"arch": c.arch, "seed": spec.seed, "interest_form": c.interest_form,
-                  "sigma_ratio": c.sigma_ratio,
-                  "env": {"env": c.env, "noise": c.noise, "dmp": c.dmp, **scene}}
-        diff = config_conflicts(have, wanted, partial=True)
-        length = have.get("iterations")
-        if not (isinstance(length, int) and length <= c.iterations):
-            diff.append(f"iterations {length!r} (wanted {c.iterations!r})")
-        if diff:
-            bad.append(f"{spec.label}: {', '.join(diff)}")
-    if bad:
-        more = f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""
-        raise ValueError(f"{out} holds trials of another study: {bad[0]}{more}; "
-                         "use another --out directory")
-
-
-# ---------------------------------------------------------------------------------------------
 # Running
 
 def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
@@ -260,10 +186,8 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
     out = Path(out).resolve()
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
-    check_out(out)
     specs = study.trials()
-    check_existing(out, specs)
-    pending = sorted((s for s in specs if not is_done(out, s)), key=run_order)
+    pending = plan(study, out, specs).pending
     client = connect(scheduler, security) if scheduler is not None and pending else None
     healed = write_sweep_record(out, study)
     if healed:
@@ -391,7 +315,7 @@ def _run_dask(pending, out, client, retries, finished):
                     summary = None
                 if summary is not None:
                     finished(spec.label, summary, None)
-                elif is_done(out, spec):
+                elif planned(out, spec).done:
                     finished(spec.label, trial_summary(spec, out), None)
                 elif future.status == "error":
                     finished(spec.label, None, future.exception())

@@ -1,19 +1,19 @@
 """A sweep directory's record: `sweep.json` (the study, its evaluation and every trial's seed,
 then one entry per run of the sweep) and a copy of the conditions file.
 
-The sweep writes it; the report and the sweep read it back (`read_sweep`) and ask which of its
-trials are finished and evaluated (`is_evaluated`).
+The sweep writes it; the report and the sweep read it back (`read_sweep`) and ask what state
+each of its trials is in (`trial_status`: `TrialDir.status` with the study's evaluation).
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
-from macob.atomic import DamagedRecordError, check_object, read_json, write_json, write_text
-from macob.conditions import ConditionsError, Study, TrialSpec, parse_study
-from macob.evaluate.competence import SUMMARY_FILE, evaluation_settings
-from macob.exploration.store import TrialStore
+from macob.atomic import DamagedRecordError, read_json, write_json, write_text
+from macob.conditions import ConditionsError, Evaluation, Study, TrialSpec, parse_study
+from macob.evaluate.competence import evaluation_settings, stored_settings
+from macob.exploration.trialdir import TrialDir, TrialStatus
 
 SWEEP_FILE = "sweep.json"
 CONDITIONS_COPY = "conditions.toml"
@@ -119,17 +119,20 @@ def read_sweep(out: str | Path) -> tuple[Study, list[TrialSpec]]:
     return study, study.trials()
 
 
-def is_evaluated(out: Path, spec: TrialSpec) -> bool:
-    """The trial is explored to the study's length and evaluated with the study's settings
-    (its chunks are not verified here: `TrialStore.verify`). A damaged record of the trial is
-    a DamagedRecordError naming it."""
-    path = out / spec.path
-    store = TrialStore(path)
-    if not (store.state_path.is_file() and store.exists() and (path / SUMMARY_FILE).is_file()):
-        return False
-    config = store.config()
-    if store.state()["iterations"] < max(config["iterations"], spec.condition.iterations):
-        return False
-    e = spec.evaluation
-    wanted = evaluation_settings(config, e.goals, e.models, e.checkpoints)
-    return read_json(path / SUMMARY_FILE, check_object).get("settings") == wanted
+@dataclass(frozen=True)
+class StudyEvaluation:
+    """A study's evaluation as `TrialDir.status` asks for it (`EvaluationCheck`)."""
+
+    evaluation: Evaluation
+
+    def holds(self, path: Path, config: dict) -> bool:
+        """Whether the trial at `path` (config.json `config`) holds a competence result with
+        the study's settings (a damaged summary does not: it is recomputed)."""
+        e = self.evaluation
+        return stored_settings(path) == evaluation_settings(config, e.goals, e.models,
+                                                            e.checkpoints)
+
+
+def trial_status(out: Path, spec: TrialSpec) -> TrialStatus:
+    """`TrialDir.status` of a study's trial in the sweep directory `out`."""
+    return TrialDir(out / spec.path).status(spec.config, StudyEvaluation(spec.evaluation))

@@ -20,7 +20,8 @@ from macob import explore, load_trial
 from macob.atomic import PAUSE_ENV, PAUSE_SECONDS_ENV
 from macob.cli import main
 from macob.exploration.store import TrialStore
-from macob.sweep import _trial_lock, is_done, sweep
+from macob.sweep import _trial_lock, sweep
+from macob.sweep_plan import planned
 from macob.sweep_record import read_sweep
 
 REPO = Path(__file__).resolve().parents[1]
@@ -249,12 +250,12 @@ def test_sweep_and_report_see_a_damaged_chunk_and_the_sweep_heals_it(tmp_path, c
     before = load_trial(trial)
     chunk = trial / "chunk_00000100_00000200.npz"
     chunk.write_bytes(chunk.read_bytes()[:-40])
-    assert not is_done(out, spec)
+    assert not planned(out, spec).done
     capsys.readouterr()
     assert main(["report", str(out), "--no-video"]) == 2
     errors = capsys.readouterr().err.splitlines()
     assert len(errors) == 1 and f"{chunk} is damaged" in errors[0]
     result = sweep(conditions, out, workers=1, progress=False)
     assert result.skipped == 0 and len(result.results) == 1 and not result.failures
-    assert is_done(out, spec)
+    assert planned(out, spec).done
     assert_same(load_trial(trial), before)

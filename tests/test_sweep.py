@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from macob import sweep as sweep_module
+from macob import sweep_plan
 from macob.cli import main
 from macob.conditions import load_study
 from macob.envs.reference import ReferenceEnv
@@ -216,7 +217,7 @@ def test_ctrl_c_stops_a_pool_sweep_quickly_and_it_resumes(tmp_path):
 
 def test_trials_run_round_by_round_longest_first_within_a_round(conditions):
     order = [spec.label for spec in sorted(load_study(conditions).trials(),
-                                           key=sweep_module.run_order)]
+                                           key=sweep_plan.run_order)]
     assert [label.rsplit("/", 1)[1] for label in order] == ["trial-000"] * 4 + ["trial-001"] * 4
     assert [label.split("/")[0] for label in order[:4]] == ["M-NN-AMB"] * 2 + ["RmB"] * 2
     assert order[4:] == [

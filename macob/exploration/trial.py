@@ -31,6 +31,7 @@ from macob.envs import Environment, make_env, upgrade_config
 from macob.exploration.architectures import Explorer
 from macob.exploration.config import TrialConfig, with_added_keys
 from macob.exploration.lock import trial_lock
+from macob.exploration.state import TrialState
 from macob.exploration.stop import Stopped, StopSignals
 from macob.exploration.store import (
     DamagedTrialError,
@@ -39,7 +40,6 @@ from macob.exploration.store import (
     load_trial,
     trial_of,
 )
-from macob.exploration.state import TrialState
 from macob.scene import scene_record
 
 PACKAGES = ("macob", "numpy", "scipy", "scikit-learn", "mujoco", "dm-control")

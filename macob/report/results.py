@@ -18,7 +18,8 @@ from macob.evaluate.exploration import TABLE_SPACES
 from macob.evaluate.replay import NNReplay, nn_replay
 from macob.evaluate.summary import exploration_summary
 from macob.exploration.store import TrialStore, load_trial
-from macob.sweep_record import is_evaluated, read_sweep, read_trial_record
+from macob.exploration.trialdir import TrialDir, TrialStatus
+from macob.sweep_record import read_sweep, read_trial_record, trial_status
 
 
 @dataclass
@@ -93,12 +94,14 @@ def collect(out: str | Path) -> tuple[Study, list[ConditionResult]]:
     for spec in specs:
         path = out / spec.path
         result = results[spec.condition.name]
-        if not is_evaluated(out, spec):
+        status = trial_status(out, spec)  # its chunks verified
+        if status is TrialStatus.DAMAGED:
+            TrialDir(path).verify()  # the damaged record or chunk, named in one line
+        if status is not TrialStatus.EVALUATED:
             result.unfinished.append(spec.label)
             continue
         store = TrialStore(path)
         config = store.config()
-        store.verify()  # a damaged chunk: DamagedTrialError, one line naming it
         explored = exploration_summary(path)
         competence = load_competence(path)
         explore_s, evaluate_s, seconds = _seconds(path)
