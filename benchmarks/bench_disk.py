@@ -28,7 +28,7 @@ def measure(arch: str, env: str, iterations: int) -> str:
                       checkpoint_every=CHUNK)
         store = TrialStore(out)
         state = store.state()
-        stored = sum(os.path.getsize(os.path.join(out, name)) for name in state["chunks"])
+        stored = sum(os.path.getsize(os.path.join(out, name)) for name in state.chunks)
         arrays = store.load()
         plain, seconds = 0, 0.0
         for a in range(0, iterations, CHUNK):

@@ -48,9 +48,9 @@ def child(arch: str, env: str, iterations: int) -> dict:
     cpu = {}
     write_chunk = store.TrialStore.write_chunk
 
-    def timed_write_chunk(self, start, arrays, state):
-        committed = write_chunk(self, start, arrays, state)
-        cpu[committed["iterations"]] = time.process_time() - begin
+    def timed_write_chunk(self, arrays, state, rng):
+        committed = write_chunk(self, arrays, state, rng)
+        cpu[committed.iterations] = time.process_time() - begin
         return committed
 
     store.TrialStore.write_chunk = timed_write_chunk

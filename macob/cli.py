@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import argparse
-import functools
 import os
 import sys
 from pathlib import Path
+from typing import Any, NoReturn
 
 import numpy as np
 
 from macob import version
-from macob.envs import BACKENDS, make_env
+from macob.envs import BACKENDS, Environment, make_env
 from macob.envs.render import write_png, write_video
 from macob.evaluate.competence import evaluate_trial
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
@@ -36,16 +36,20 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
     """Every option's help ends in "(default: ...)", except required ones, flags and options
     whose default is None (their help says what happens without them)."""
 
-    def _get_help_string(self, action):
+    def _get_help_string(self, action: argparse.Action) -> str | None:
         if action.required or action.default is None or action.default is False:
             return action.help
         return super()._get_help_string(action)
 
 
 class _Parser(argparse.ArgumentParser):
-    """An argument parser whose usage errors are one line (exit code 2)."""
+    """An argument parser whose usage errors are one line (exit code 2), its help formatted by
+    HelpFormatter."""
 
-    def error(self, message: str):
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **{"formatter_class": HelpFormatter, **kwargs})
+
+    def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
@@ -56,7 +60,7 @@ def _path(text: str) -> str:
     return text
 
 
-def _add_env_options(parser: argparse.ArgumentParser):
+def _add_env_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--env", default=default("env"),
                         help=f"environment: {', '.join(BACKENDS)}")
     parser.add_argument("--noise", type=float, default=default("noise"),
@@ -68,13 +72,13 @@ def _add_env_options(parser: argparse.ArgumentParser):
                              "default: the environment's own scene")
 
 
-def _env(args, **options):
+def _env(args: argparse.Namespace, **options: Any) -> Environment:
     """The environment of --env, --noise, --dmp and --scene."""
     scene = {} if args.scene is None else {"scene": args.scene}
     return make_env(args.env, noise=args.noise, dmp=args.dmp, **scene, **options)
 
 
-def cmd_explore(args) -> int:
+def cmd_explore(args: argparse.Namespace) -> int:
     before = TrialStore(args.out).committed()
     config = TrialConfig(arch=args.arch, env=args.env, noise=args.noise, dmp=args.dmp,
                          scene=args.scene, iterations=args.iterations, seed=args.seed,
@@ -98,7 +102,7 @@ def cmd_explore(args) -> int:
     return 0
 
 
-def parse_motor(args, motor_dim: int) -> np.ndarray:
+def parse_motor(args: argparse.Namespace, motor_dim: int) -> np.ndarray:
     """A motor command (motor_dim,) in [-1, 1] from --motor (comma list or .npy file) or --random.
 
     A command of another shape or with a value outside [-1, 1] is refused (not reshaped or
@@ -145,8 +149,8 @@ def _load_motor_file(path: Path) -> np.ndarray:
     return motor.astype(float)
 
 
-def cmd_render(args) -> int:
-    env = _env(args, seed=args.seed)
+def cmd_render(args: argparse.Namespace) -> int:
+    env: Any = _env(args, seed=args.seed)  # render_frames where it renders (macob.envs.render)
     if not hasattr(env, "render_video"):
         raise CommandError(f"the {args.env!r} environment cannot render; use --env mujoco")
     motor = env.check_motor(parse_motor(args, env.motor_dim), batch=False)
@@ -165,7 +169,7 @@ def cmd_render(args) -> int:
     return 0
 
 
-def cmd_evaluate(args) -> int:
+def cmd_evaluate(args: argparse.Namespace) -> int:
     models = [m.strip() for m in args.models.split(",") if m.strip()]
     if not models:
         raise CommandError(f"--models must name at least one of NN, LWLR, got {args.models!r}")
@@ -182,7 +186,7 @@ def cmd_evaluate(args) -> int:
     return 0
 
 
-def cmd_sweep(args) -> int:
+def cmd_sweep(args: argparse.Namespace) -> int:
     if args.trial is not None or args.emit_slurm is not None:
         return _sweep_array(args)
     if args.workers is not None and args.workers < 1:
@@ -207,7 +211,7 @@ def cmd_sweep(args) -> int:
     return 0
 
 
-def _sweep_array(args) -> int:
+def _sweep_array(args: argparse.Namespace) -> int:
     """`--emit-slurm FILE` (the job array's script) or `--trial INDEX` (one array task)."""
     given = [o for o, v in (("--trial", args.trial), ("--emit-slurm", args.emit_slurm),
                             ("--scheduler", args.scheduler), ("--workers", args.workers))
@@ -231,7 +235,7 @@ def _sweep_array(args) -> int:
     return 0
 
 
-def _security(args):
+def _security(args: argparse.Namespace) -> Any:
     """A distributed Security from --tls-ca-file / --tls-cert / --tls-key, or None (Dask's
     configuration, distributed.comm.tls.*, applies)."""
     files = {"--tls-ca-file": args.tls_ca_file, "--tls-cert": args.tls_cert,
@@ -255,7 +259,7 @@ def _security(args):
                     tls_client_key=args.tls_key, require_encryption=True)
 
 
-def cmd_report(args) -> int:
+def cmd_report(args: argparse.Namespace) -> int:
     if args.committed:
         print(f"statistics: {write_committed_statistics(args.dir, args.committed)}")
         return 0
@@ -271,7 +275,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {version()}")
     commands = parser.add_subparsers(
         dest="command", required=True,
-        parser_class=functools.partial(_Parser, formatter_class=HelpFormatter))
+        parser_class=_Parser)
 
     p = commands.add_parser("explore", help="run or resume one exploration trial")
     p.add_argument("--arch", required=True,
@@ -354,7 +358,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _check_seeds(args):
+def _check_seeds(args: argparse.Namespace) -> None:
     for option in ("seed", "random"):
         value = getattr(args, option, None)
         if isinstance(value, int) and value < 0:

@@ -44,8 +44,10 @@ import hashlib
 import math
 import re
 import tomllib
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path, PurePosixPath
+from typing import Any, NoReturn
 
 from macob.dmp import VARIANTS
 from macob.envs import BACKENDS
@@ -169,16 +171,16 @@ def default_name(arch: str, noise: float) -> str:
     return f"{arch}/noise-{noise:g}"
 
 
-def _positive_int(v):
+def _positive_int(v: int) -> bool:
     return v >= 1
 
 
-def _in(low, high):
+def _in(low: float, high: float) -> Callable[[float], bool]:
     """A check that a number is in [low, high] (NaN is not; no float conversion of an int)."""
     return lambda v: low <= v <= high
 
 
-def _non_negative(v):
+def _non_negative(v: float) -> bool:
     return math.isfinite(v) and v >= 0
 
 
@@ -186,7 +188,7 @@ _ITERATIONS = f"an integer in 1..{MAX_ITERATIONS:,}"
 _NOISE = _in(0.0, MAX_NOISE), f"a number in [0, {MAX_NOISE:g}] (stick-angle std, units of pi)"
 # Trial settings: key -> ("str", the valid choices) or (kind, check, what is expected). [study]
 # sets them for all conditions, a [[condition]] may override them.
-TRIAL_SETTINGS = {
+TRIAL_SETTINGS: dict[str, tuple[Any, ...]] = {
     "env": ("str", tuple(BACKENDS)),
     "dmp": ("str", VARIANTS),
     "trials": ("int", _in(1, MAX_TRIALS), f"an integer in 1..{MAX_TRIALS:,}"),
@@ -197,6 +199,7 @@ TRIAL_SETTINGS = {
     "regression": ("str", REGRESSIONS),
     "scene": ("scene", None),
 }
+_Planned = tuple[str, float, str | None, dict[str, Any], str]  # arch, noise, name, overrides, where
 STUDY_KEYS = ("name", "description", "seed", *TRIAL_SETTINGS, "imports")
 EVALUATION_KEYS = ("goals", "models", "checkpoints")
 GRID_KEYS = ("architectures", "noise")
@@ -207,14 +210,14 @@ TOP_KEYS = ("study", "evaluation", "grid", "condition")
 class _Checker:
     """Validation helpers that name the file and the key in every error."""
 
-    def __init__(self, source: str, base: Path):
+    def __init__(self, source: str, base: Path) -> None:
         self.source = source
         self.base = base
 
-    def fail(self, where: str, message: str):
+    def fail(self, where: str, message: str) -> NoReturn:
         raise ConditionsError(f"{self.source}: {where}: {message}")
 
-    def keys(self, table, allowed, where: str):
+    def keys(self, table: object, allowed: tuple[str, ...], where: str) -> None:
         if not isinstance(table, dict):
             self.fail(where, f"must be a table, got {_show(table)}")
         for key in table:
@@ -222,32 +225,34 @@ class _Checker:
                 self.fail(f"{where} {key}", f"unknown key {key!r}; valid keys: "
                           f"{', '.join(allowed)}")
 
-    def integer(self, value, where: str, check=_positive_int, expected="an integer >= 1") -> int:
+    def integer(self, value: object, where: str, check: Callable[[int], bool] = _positive_int,
+                expected: str = "an integer >= 1") -> int:
         if isinstance(value, bool) or not isinstance(value, int) or not check(value):
             self.fail(where, f"must be {expected}, got {_show(value)}")
         return value
 
-    def number(self, value, where: str, check=_non_negative, expected="a number >= 0") -> float:
+    def number(self, value: object, where: str, check: Callable[[float], bool] = _non_negative,
+               expected: str = "a number >= 0") -> float:
         if isinstance(value, bool) or not isinstance(value, int | float) or not check(value):
             self.fail(where, f"must be {expected}, got {_show(value)}")
         return float(value)
 
-    def string(self, value, where: str) -> str:
+    def string(self, value: object, where: str) -> str:
         if not isinstance(value, str):
             self.fail(where, f"must be a string, got {_show(value)}")
         return value
 
-    def choice(self, value, where: str, choices) -> str:
+    def choice(self, value: object, where: str, choices: Collection[str]) -> str:
         if not isinstance(value, str) or value not in choices:
             self.fail(where, f"unknown value {_show(value)}; valid choices: {', '.join(choices)}")
         return value
 
-    def array(self, value, where: str) -> list:
+    def array(self, value: object, where: str) -> list[Any]:
         if not isinstance(value, list) or not value:
             self.fail(where, f"must be a non-empty array, got {_show(value)}")
         return value
 
-    def setting(self, key: str, value, where: str):
+    def setting(self, key: str, value: object, where: str) -> Any:
         kind, check, *expected = TRIAL_SETTINGS[key]
         if kind == "scene":
             return self.scene(value, where)
@@ -258,7 +263,7 @@ class _Checker:
         return self.number(value, where, check, *expected)
 
 
-    def scene(self, value, where: str) -> str:
+    def scene(self, value: object, where: str) -> str:
         """A shipped scene's name, or an .xml file relative to `base` (its absolute path)."""
         value = self.string(value, where)
         if not value.endswith(".xml"):
@@ -273,10 +278,10 @@ class _Checker:
                       "conditions file, or a shipped scene name)")
         return str(path)
 
-    def imports(self, value, where: str) -> tuple[str, ...]:
+    def imports(self, value: object, where: str) -> tuple[str, ...]:
         """Plugin modules, .py files made absolute (relative to `base`), imported here."""
-        specs = [self.string(v, where) for v in self.array(value, where)]
-        specs = tuple(str((self.base / v).resolve()) if v.endswith(".py") else v for v in specs)
+        given = [self.string(v, where) for v in self.array(value, where)]
+        specs = tuple(str((self.base / v).resolve()) if v.endswith(".py") else v for v in given)
         try:
             import_plugins(specs)
         except PluginError as error:
@@ -284,11 +289,12 @@ class _Checker:
         return specs
 
 
-def _show(value) -> str:
+def _show(value: object) -> str:
     return repr(value) if not isinstance(value, dict) else "a table"
 
 
-def parse_study(data: dict, source: str = "<conditions>", base: Path | None = None) -> Study:
+def parse_study(data: dict[str, Any], source: str = "<conditions>",
+                base: Path | None = None) -> Study:
     """Validate a parsed conditions file (a dict as tomllib returns it) into a Study; relative
     scene and plugin paths are relative to `base` (default: the working directory)."""
     c = _Checker(source, Path.cwd() if base is None else Path(base))
@@ -310,7 +316,7 @@ def parse_study(data: dict, source: str = "<conditions>", base: Path | None = No
 
     evaluation = _evaluation(c, data.get("evaluation", {}))
 
-    specs = []  # (arch, noise, name, overrides, where)
+    specs: list[_Planned] = []
     if "grid" in data:
         grid = data["grid"]
         c.keys(grid, GRID_KEYS, "[grid]")
@@ -348,7 +354,8 @@ def parse_study(data: dict, source: str = "<conditions>", base: Path | None = No
     if not specs:
         c.fail("conditions", "none given; add a [grid] table or [[condition]] tables")
 
-    built, seen = [], {}
+    built: list[Condition] = []
+    seen: dict[str, str] = {}
     for arch, noise, cname, overrides, where in specs:
         cname = cname or default_name(arch, noise)
         if cname in seen:
@@ -367,7 +374,7 @@ def parse_study(data: dict, source: str = "<conditions>", base: Path | None = No
                  description=description, seed=seed)
 
 
-def _check_scene_dim(c: _Checker, condition: Condition, where: str):
+def _check_scene_dim(c: _Checker, condition: Condition, where: str) -> None:
     """A condition's scene must be one its environment simulates (planar or spatial)."""
     if condition.scene is None:
         return
@@ -378,7 +385,7 @@ def _check_scene_dim(c: _Checker, condition: Condition, where: str):
                f"{condition.env!r} simulates {' or '.join(f'{d}-D' for d in dims)} scenes")
 
 
-def _evaluation(c: _Checker, table) -> Evaluation:
+def _evaluation(c: _Checker, table: Any) -> Evaluation:
     c.keys(table, EVALUATION_KEYS, "[evaluation]")
     goals = c.integer(table.get("goals", MAX_GOALS), "[evaluation] goals",
                       lambda v: 1 <= v <= MAX_GOALS, f"an integer in 1..{MAX_GOALS}")
@@ -387,10 +394,10 @@ def _evaluation(c: _Checker, table) -> Evaluation:
         c.choice(model, "[evaluation] models", MODELS)
     if len(set(models)) != len(models):
         c.fail("[evaluation] models", f"duplicate model in {list(models)}")
-    fractions = c.array(table.get("checkpoints", [0.0, 0.25, 0.5, 0.75, 1.0]),
-                        "[evaluation] checkpoints")
+    given = c.array(table.get("checkpoints", [0.0, 0.25, 0.5, 0.75, 1.0]),
+                    "[evaluation] checkpoints")
     fractions = tuple(c.number(v, "[evaluation] checkpoints", lambda v: 0 <= v <= 1,
-                               "fractions in [0, 1]") for v in fractions)
+                               "fractions in [0, 1]") for v in given)
     if list(fractions) != sorted(set(fractions)):
         c.fail("[evaluation] checkpoints", f"must be increasing, got {list(fractions)}")
     return Evaluation(goals=goals, models=models, checkpoints=fractions)

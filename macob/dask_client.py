@@ -10,12 +10,14 @@ from __future__ import annotations
 import contextlib
 import json
 import logging
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 from macob.extras import MissingExtra
 
 
-def connect(scheduler, security=None):
+def connect(scheduler: object, security: object = None) -> Any:
     """A distributed.Client for an address, a scheduler file or a cluster object.
 
     The connection timeout is Dask's distributed.comm.timeouts.connect (30 s by default).
@@ -52,7 +54,7 @@ def scheduler_file_address(file: Path) -> str:
 
 
 @contextlib.contextmanager
-def quiet_dask_logs():
+def quiet_dask_logs() -> Iterator[None]:
     """Silence distributed's own error logs (tracebacks of a lost scheduler) while a sweep runs:
     the sweep reports every trial's outcome in one line itself."""
     names = ["distributed", *(n for n in logging.root.manager.loggerDict

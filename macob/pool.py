@@ -27,14 +27,23 @@ import sys
 import threading
 import time
 from collections import Counter, deque
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from multiprocessing import connection, get_context
+from multiprocessing.connection import Connection
+from multiprocessing.process import BaseProcess
+from typing import Any
 
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 PARENT_POLL_SECONDS = 0.1  # how often a worker checks that its parent is alive
 GRACE_SECONDS = 60.0  # how long an interrupted worker may take to return before it is killed
+
+
+# finished(item, value, error): the value, or the exception the item raised (the other None)
+Finished = Callable[[Any, Any, BaseException | None], None]
+Reply = tuple[str, Any]  # ("done" | "error" | "interrupted", value) from a worker
 
 
 class WorkerDied(RuntimeError):
@@ -44,7 +53,7 @@ class WorkerDied(RuntimeError):
 # ---------------------------------------------------------------------------------------------
 # In the worker
 
-def _watch_parent(parent: int):
+def _watch_parent(parent: int) -> None:
     """Interrupt this process when its parent is gone (it was re-parented)."""
     while os.getppid() == parent:
         time.sleep(PARENT_POLL_SECONDS)
@@ -61,7 +70,7 @@ def _sendable(error: BaseException) -> BaseException:
     return error
 
 
-def _worker(conn, parent: int, func):
+def _worker(conn: Connection, parent: int, func: Callable[[Any], Any]) -> None:
     """Run items from `conn` until it is closed, then leave at once (`os._exit`)."""
     os.setpgid(0, 0)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # idle workers ignore Ctrl-C
@@ -74,7 +83,7 @@ def _worker(conn, parent: int, func):
     os._exit(0)
 
 
-def _serve(conn, func):
+def _serve(conn: Connection, func: Callable[[Any], Any]) -> None:
     """Run items from `conn` until it is closed or the parent is gone; reply ("done" | "error" |
     "interrupted", value) to each."""
     while True:
@@ -104,9 +113,9 @@ def _serve(conn, func):
 
 @dataclass
 class _Slot:
-    process: object
-    conn: object
-    item: tuple | None = None  # (key, item) while busy
+    process: BaseProcess
+    conn: Connection
+    item: tuple[int, Any] | None = None  # (key, item) while busy
 
 
 def _how(exitcode: int | None) -> str:
@@ -118,7 +127,9 @@ def _how(exitcode: int | None) -> str:
     return f"exit code {exitcode}"
 
 
-def run_pool(func, items, workers: int, finished, retries: int = 2, describe=str, say=print):
+def run_pool(func: Callable[[Any], Any], items: Iterable[Any], workers: int,
+             finished: Finished, retries: int = 2, describe: Callable[[Any], str] = str,
+             say: Callable[[str], None] = print) -> None:
     """Run `func(item)` for every item on `workers` processes; `finished(item, value, error)`.
 
     finished: called in this process once per item, with the value or the exception raised
@@ -127,7 +138,7 @@ def run_pool(func, items, workers: int, finished, retries: int = 2, describe=str
     """
     context = get_context("spawn")
     queue = deque(enumerate(items))
-    deaths = Counter()
+    deaths: Counter[int] = Counter()
 
     def start() -> _Slot:
         ours, theirs = context.Pipe()
@@ -138,10 +149,11 @@ def run_pool(func, items, workers: int, finished, retries: int = 2, describe=str
 
     slots = [start() for _ in range(min(workers, len(queue)))]
 
-    def died(index: int):
+    def died(index: int) -> None:
         """The worker of slots[index] died: retry its item (a fresh worker starts when needed)."""
         slot = slots[index]
         slot.process.join()
+        assert slot.item is not None  # a busy slot's
         (key, item), slot.item = slot.item, None
         deaths[key] += 1
         how = _how(slot.process.exitcode)
@@ -152,7 +164,7 @@ def run_pool(func, items, workers: int, finished, retries: int = 2, describe=str
         else:
             finished(item, None, WorkerDied(f"its worker died {deaths[key]} times, last {how}"))
 
-    def receive(index: int, timeout: float | None = 0.0):
+    def receive(index: int, timeout: float | None = 0.0) -> Reply | None:
         """The reply of a busy worker, or None when it died without one."""
         slot = slots[index]
         try:
@@ -172,14 +184,17 @@ def run_pool(func, items, workers: int, finished, retries: int = 2, describe=str
                     slot.item = queue.popleft()
                     with contextlib.suppress(OSError):  # it just died: its sentinel tells
                         slot.conn.send(slot.item[1])
-            busy = {w: i for i, s in enumerate(slots) if s.item
-                    for w in (s.conn, s.process.sentinel)}
+            busy: dict[Any, int] = {
+                w: i for i, s in enumerate(slots) if s.item
+                for w in (s.conn, s.process.sentinel)}
             for index in sorted(set(busy[w] for w in connection.wait(list(busy)))):
                 reply = receive(index)
                 if reply is None:
                     died(index)
                     continue
-                (_, item), slots[index].item = slots[index].item, None
+                done = slots[index].item
+                assert done is not None  # a busy slot's
+                item, slots[index].item = done[1], None
                 kind, value = reply
                 if kind == "interrupted":
                     raise KeyboardInterrupt(value)
@@ -192,20 +207,21 @@ def run_pool(func, items, workers: int, finished, retries: int = 2, describe=str
         _stop(slots)
 
 
-def _interrupt(slots, receive, finished):
+def _interrupt(slots: list[_Slot], receive: Callable[[int, float], Reply | None],
+               finished: Finished) -> None:
     """SIGINT to every busy worker; report the items that still finished."""
     for slot in slots:
-        if slot.item and slot.process.is_alive():
+        if slot.item and slot.process.is_alive() and slot.process.pid is not None:
             os.kill(slot.process.pid, signal.SIGINT)
     end = time.monotonic() + GRACE_SECONDS
     for index, slot in enumerate(slots):
         if slot.item:
             reply = receive(index, max(0.0, end - time.monotonic()))
-            if reply is not None and reply[0] == "done":
+            if reply is not None and reply[0] == "done" and slot.item is not None:
                 finished(slot.item[1], reply[1], None)
 
 
-def _stop(slots):
+def _stop(slots: list[_Slot]) -> None:
     """Close every pipe (an idle worker leaves at once), then join, killing what is left."""
     for slot in slots:
         slot.conn.close()

@@ -14,6 +14,11 @@ On disk (`out`):
     <condition>/trial-<i>.lock    held while a process works on that trial
     <condition>/trial-<i>.progress   its iteration count while it runs (macob.sweep_progress)
 
+`sweep()` reads top to bottom in three steps: the plan (macob.sweep_plan: each trial's
+`TrialDir.status`, a conflicting directory refused before anything is written), the progress
+(`start_progress`: the first line and the bar) and the execution (inline, a process pool or
+Dask), each trial by `run_trial`.
+
 A trial is a pure function of its specification: its seed comes from the condition name and
 index, and `explore` resumes a checkpointed trial bit-identically. So re-running a sweep skips
 the finished trials and resumes the others, and a trial whose worker died is simply run again
@@ -34,8 +39,11 @@ import sys
 import threading
 import time
 import uuid
+from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from tqdm import tqdm
 
@@ -61,13 +69,15 @@ from macob.sweep_progress import (
 from macob.sweep_record import append_run, read_trial_record, write_sweep_record
 
 TRIAL_RECORD = "sweep.json"
+# what the sweep calls as a trial ends: (label, its summary or None, the error or None)
+Finished = Callable[[str, dict | None, BaseException | None], None]
 POOL_RETRIES = 2  # fresh workers a trial gets when its local worker dies
 
 
 class SweepInterrupted(KeyboardInterrupt):
     """Ctrl-C during a sweep: checkpoints are on disk; the same command resumes."""
 
-    def __init__(self, out: Path, done: int, total: int):
+    def __init__(self, out: Path, done: int, total: int) -> None:
         super().__init__(f"interrupted: {done} of {total} trials finished in {out}; "
                          "run the same command again to resume")
 
@@ -92,7 +102,7 @@ class SweepResult:
 # ---------------------------------------------------------------------------------------------
 # One trial (runs in a worker)
 
-def _trial_lock(path: Path):
+def _trial_lock(path: Path) -> AbstractContextManager[object]:
     """The trial's exclusive lock (macob.exploration.lock, shared with `macob explore`); a worker
     waits while another process holds it."""
     return trial_lock(path, wait=True)
@@ -110,7 +120,7 @@ def run_trial(spec: TrialSpec, out: str) -> dict:
             return {**trial_summary(spec, out), "meanwhile": True}
         before = TrialStore(path).committed()
         start = time.perf_counter()
-        report = ProgressWriter(progress_file(out, spec), c.iterations)
+        report = ProgressWriter(progress_file(Path(out), spec), c.iterations)
         trial = explore_config(spec.config, path, progress=report)
         report.remove()
         explored = time.perf_counter()
@@ -155,6 +165,8 @@ def trial_summary(spec: TrialSpec, out: str | Path, run: dict | None = None) -> 
         runs = (_trial_record(path / TRIAL_RECORD) or {}).get("runs", [])
         run = runs[-1] if runs else {"explore_seconds": 0.0, "evaluate_seconds": 0.0}
     competence = load_competence(path)
+    if competence is None:
+        raise ValueError(f"{path} holds no competence result; run the sweep again to evaluate it")
     medians = competence.medians()[-1]
     return {"label": spec.label, "seed": spec.seed, **run,
             "cells": exploration_summary(path)["cells"],
@@ -166,7 +178,7 @@ def trial_summary(spec: TrialSpec, out: str | Path, run: dict | None = None) -> 
 
 def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
           scheduler: str | None = None, progress: bool = True, retries: int = 3,
-          security=None) -> SweepResult:
+          security: object = None) -> SweepResult:
     """Run every trial of a study that is not finished, then evaluate it.
 
     study: a Study or a conditions file
@@ -187,7 +199,7 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
     specs = study.trials()
-    pending = plan(study, out, specs).pending
+    pending = plan(study, out, specs).pending  # 1. plan: what each trial needs
     client = connect(scheduler, security) if scheduler is not None and pending else None
     healed = write_sweep_record(out, study)
     if healed:
@@ -195,58 +207,73 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
     result = SweepResult(out=out, total=len(specs), skipped=len(specs) - len(pending))
     if not pending:
         return result
-
-    estimate = {spec.label: trial_seconds(spec) for spec in specs}
-    left = sum(estimate[spec.label] for spec in pending)
-    cores = os.cpu_count() or 1
-    if progress:
-        local = None if client is not None else min(workers, len(pending))
-        print(start_line(len(pending), left, local, load_average(), cores), file=sys.stderr)
-    running = {spec.label for spec in pending}
-    bar = tqdm(total=sum(estimate.values()), disable=not progress, desc=study.name,
-               dynamic_ncols=True, smoothing=0,
-               bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}{postfix}]")
-    shown = SweepProgress(bar, out, specs, estimate, {s.label for s in specs} - running, cores)
-    shown.poll()
+    local = None if client is not None else min(workers, len(pending))
+    shown = start_progress(study.name, out, specs, pending, local, progress)  # 2. progress
+    report = _Finished(result, shown, progress)
     start = time.perf_counter()
-
-    def finished(label: str, summary: dict | None, error: BaseException | None):
-        if error is not None:
-            first = str(error).strip().splitlines()[0] if str(error).strip() else ""
-            result.failures[label] = f"{type(error).__name__}: {first}"
-            bar.write(f"failed {label}: {result.failures[label]}")
-        elif summary.get("meanwhile"):
-            result.meanwhile += 1
-            if progress:
-                bar.write(f"done {label} by another process meanwhile")
-        else:
-            result.results.append(summary)
-            if progress:
-                cells = " ".join(f"{k} {v}" for k, v in summary["cells"].items())
-                comp = " ".join(f"{k} {v:.3f}" for k, v in summary["competence"].items())
-                bar.write(f"done {label} ({summary['explore_seconds']:.0f} s): cells {cells}; "
-                          f"median error {comp}")
-        shown.finished(label, failed=error is not None)
-
-    try:
+    try:  # 3. execute
         with _terminate_interrupts(), shown.polling() if progress else contextlib.nullcontext():
             if client is not None:
-                _run_dask(pending, out, client, retries, finished)
+                _run_dask(pending, out, client, retries, report)
             elif workers == 1:
-                _run_inline(pending, out, finished)
+                _run_inline(pending, out, report)
             else:
-                _run_pool(pending, out, workers, finished, bar.write)
+                _run_pool(pending, out, workers, report, shown.bar.write)
     except KeyboardInterrupt:
-        bar.close()
+        shown.bar.close()
         raise SweepInterrupted(out, result.done, result.total) from None
     finally:
         result.seconds = time.perf_counter() - start
         _record_run(out, result, workers, scheduler)
-    bar.close()
+    shown.bar.close()
     return result
 
 
-def _record_run(out: Path, result: SweepResult, workers: int, scheduler):
+def start_progress(name: str, out: Path, specs: list[TrialSpec], pending: list[TrialSpec],
+                   workers: int | None, progress: bool) -> SweepProgress:
+    """The sweep's first line (what is left, `start_line`; workers: local ones, None on a
+    cluster) and its bar (`SweepProgress`, drawn once), both only when `progress`."""
+    estimate = {spec.label: trial_seconds(spec) for spec in specs}
+    cores = os.cpu_count() or 1
+    if progress:
+        left = sum(estimate[spec.label] for spec in pending)
+        print(start_line(len(pending), left, workers, load_average(), cores), file=sys.stderr)
+    bar = tqdm(total=sum(estimate.values()), disable=not progress, desc=name,
+               dynamic_ncols=True, smoothing=0,
+               bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}{postfix}]")
+    done = {s.label for s in specs} - {s.label for s in pending}
+    shown = SweepProgress(bar, out, specs, estimate, done, cores)
+    shown.poll()
+    return shown
+
+
+class _Finished:
+    """What the sweep does as each trial ends: count it in the result, say it, redraw."""
+
+    def __init__(self, result: SweepResult, shown: SweepProgress, progress: bool) -> None:
+        self.result, self.shown, self.progress = result, shown, progress
+
+    def __call__(self, label: str, summary: dict | None, error: BaseException | None) -> None:
+        result, say = self.result, self.shown.bar.write
+        if error is not None:
+            first = str(error).strip().splitlines()[0] if str(error).strip() else ""
+            result.failures[label] = f"{type(error).__name__}: {first}"
+            say(f"failed {label}: {result.failures[label]}")
+        elif summary is not None and summary.get("meanwhile"):
+            result.meanwhile += 1
+            if self.progress:
+                say(f"done {label} by another process meanwhile")
+        elif summary is not None:
+            result.results.append(summary)
+            if self.progress:
+                cells = " ".join(f"{k} {v}" for k, v in summary["cells"].items())
+                comp = " ".join(f"{k} {v:.3f}" for k, v in summary["competence"].items())
+                say(f"done {label} ({summary['explore_seconds']:.0f} s): cells {cells}; "
+                    f"median error {comp}")
+        self.shown.finished(label, failed=error is not None)
+
+
+def _record_run(out: Path, result: SweepResult, workers: int, scheduler: object) -> None:
     """Append this run (wall time, executor, counts) to the sweep's history in sweep.json."""
     where = (f"dask {getattr(scheduler, 'scheduler_address', scheduler)}" if scheduler
              else f"{workers} local worker(s)")
@@ -257,7 +284,7 @@ def _record_run(out: Path, result: SweepResult, workers: int, scheduler):
         "failed": len(result.failures), "total": result.total})
 
 
-def _run_inline(pending, out, finished):
+def _run_inline(pending: list[TrialSpec], out: Path, finished: Finished) -> None:
     for spec in pending:
         try:
             summary = run_trial(spec, str(out))
@@ -268,13 +295,13 @@ def _run_inline(pending, out, finished):
 
 
 @contextlib.contextmanager
-def _terminate_interrupts():
+def _terminate_interrupts() -> Iterator[None]:
     """SIGTERM raises KeyboardInterrupt (as Ctrl-C does) in the main thread while a sweep runs."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
 
-    def interrupt(signum, frame):
+    def interrupt(signum: int, frame: object) -> None:
         raise KeyboardInterrupt("terminated")
 
     previous = signal.signal(signal.SIGTERM, interrupt)
@@ -284,13 +311,15 @@ def _terminate_interrupts():
         signal.signal(signal.SIGTERM, previous)
 
 
-def _run_pool(pending, out, workers, finished, say):
+def _run_pool(pending: list[TrialSpec], out: Path, workers: int, finished: Finished,
+              say: Callable[[str], None]) -> None:
     run_pool(functools.partial(run_trial, out=str(out)), pending, workers,
              lambda spec, summary, error: finished(spec.label, summary, error),
              retries=POOL_RETRIES, describe=lambda spec: spec.label, say=say)
 
 
-def _run_dask(pending, out, client, retries, finished):
+def _run_dask(pending: list[TrialSpec], out: Path, client: Any, retries: int,
+              finished: Finished) -> None:
     """Run the trials on a connected client (closed at the end).
 
     A trial whose future the cluster cancelled or lost (the scheduler died, say) but that is

@@ -15,7 +15,9 @@ import contextlib
 import os
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 from macob.conditions import TrialSpec
 
@@ -33,10 +35,10 @@ class ProgressWriter:
     """A trial's progress reporter (`explore(progress=...)`): writes the iteration count to its
     progress file, at most every WRITE_SECONDS (the first call and the last always)."""
 
-    def __init__(self, path: Path, iterations: int):
+    def __init__(self, path: Path, iterations: int) -> None:
         self.path, self.iterations, self._last = Path(path), iterations, -float("inf")
 
-    def __call__(self, t: int):
+    def __call__(self, t: int) -> None:
         now = time.monotonic()
         if now - self._last < WRITE_SECONDS and t < self.iterations:
             return
@@ -45,7 +47,7 @@ class ProgressWriter:
         tmp.write_text(str(int(t)))
         os.replace(tmp, self.path)  # a reader sees the old count or the new one
 
-    def remove(self):
+    def remove(self) -> None:
         with contextlib.suppress(FileNotFoundError):
             self.path.unlink()
 
@@ -122,8 +124,8 @@ class SweepProgress:
     finished: the labels already done; out: the sweep directory.
     """
 
-    def __init__(self, bar, out: Path, specs: list[TrialSpec], estimate: dict[str, float],
-                 finished: set[str], cores: int):
+    def __init__(self, bar: Any, out: Path, specs: list[TrialSpec], estimate: dict[str, float],
+                 finished: set[str], cores: int) -> None:
         self.bar, self.out, self.cores = bar, Path(out), cores
         self.specs = {spec.label: spec for spec in specs}
         self.estimate = estimate
@@ -133,14 +135,14 @@ class SweepProgress:
         self._iterations = {label: self.specs[label].condition.iterations for label in finished}
         self._lock = threading.Lock()
 
-    def finished(self, label: str, failed: bool = False):
+    def finished(self, label: str, failed: bool = False) -> None:
         with self._lock:
             (self.failed if failed else self.done).add(label)
             if not failed:
                 self._iterations[label] = self.specs[label].condition.iterations
             self._show()
 
-    def poll(self):
+    def poll(self) -> None:
         """Read the running trials' progress files and redraw."""
         with self._lock:
             for label, spec in self.specs.items():
@@ -153,7 +155,7 @@ class SweepProgress:
     def iterations(self) -> int:
         return sum(self._iterations.values())
 
-    def _show(self):
+    def _show(self) -> None:
         fill = sum(self.estimate[label] * min(1.0, n / self.specs[label].condition.iterations)
                    for label, n in self._iterations.items())
         self.bar.n = min(fill, self.bar.total)
@@ -165,11 +167,11 @@ class SweepProgress:
             f"{len(self.done) + len(self.failed)}/{len(self.specs)} trials{failed}{busy}")
 
     @contextlib.contextmanager
-    def polling(self):
+    def polling(self) -> Iterator[SweepProgress]:
         """Poll every POLL_SECONDS in a thread while the sweep runs."""
         stop = threading.Event()
 
-        def loop():
+        def loop() -> None:
             while not stop.wait(POLL_SECONDS):
                 self.poll()
 

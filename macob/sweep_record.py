@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
+from typing import Any
 
 from macob.atomic import DamagedRecordError, read_json, write_json, write_text
 from macob.conditions import ConditionsError, Evaluation, Study, TrialSpec, parse_study
@@ -19,7 +20,7 @@ SWEEP_FILE = "sweep.json"
 CONDITIONS_COPY = "conditions.toml"
 
 
-def _check_runs(record) -> None:
+def _check_runs(record: object) -> None:
     """A record with a "runs" list of JSON objects (sweep.json of a sweep or of a trial)."""
     if not isinstance(record, dict):
         raise ValueError(f"expected a JSON object, got {type(record).__name__}")
@@ -28,7 +29,7 @@ def _check_runs(record) -> None:
         raise ValueError("'runs' must be a list of JSON objects")
 
 
-def _check_trial_record(record) -> None:
+def _check_trial_record(record: Any) -> None:
     """A trial's sweep.json: its runs, each with its iterations and times."""
     _check_runs(record)
     for run in record.get("runs", []):
@@ -38,7 +39,7 @@ def _check_trial_record(record) -> None:
                 raise ValueError(f"a run's {key!r} must be a number, got {value!r}")
 
 
-def _check_sweep_record(record) -> None:
+def _check_sweep_record(record: Any) -> None:
     """A sweep's sweep.json: the study's name, evaluation and conditions, and its runs."""
     _check_runs(record)
     if not isinstance(record.get("study"), str):
@@ -81,7 +82,7 @@ def write_sweep_record(out: Path, study: Study) -> str | None:
     return healed
 
 
-def append_run(out: Path, run: dict):
+def append_run(out: Path, run: dict) -> None:
     """Append one run of the sweep (wall time, executor, counts) to its sweep.json."""
     record = read_json(out / SWEEP_FILE, _check_runs)
     record.setdefault("runs", []).append(run)

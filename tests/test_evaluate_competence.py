@@ -19,6 +19,7 @@ from macob.evaluate.competence import (
     load_competence,
     read_goals_csv,
 )
+from macob.exploration.state import TrialState
 from macob.exploration.store import TrialStore, load_trial
 
 SHIPPED_GOALS = Path(__file__).parents[1] / "experiments" / "competence_goals.csv"
@@ -32,10 +33,10 @@ def make_trial(path: Path, motor: np.ndarray, sensory: np.ndarray, noise: float 
     store = TrialStore(path)
     store.create({"arch": "RmB", "env": env.config(), "iterations": iterations or n,
                   "seed": seed, "modules": ["flat"], "motor_dim": 12, "sensory_dim": 93})
-    store.write_chunk(0, {"motor": motor, "sensory": sensory,
+    store.write_chunk({"motor": motor, "sensory": sensory,
                           "module": np.zeros(n, dtype=np.int16),
                           "goal": np.full((n, 93), np.nan), "interest": np.zeros((n, 1))},
-                      {"iterations": 0, "chunks": [], "rng": None})
+                      TrialState(), None)
     return load_trial(path)
 
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from macob import atomic, explore, load_trial
+from macob.exploration.state import TrialState
 from macob.exploration.store import DamagedTrialError, StoreWriteError, TrialStore
 from macob.exploration.trial import TrialConfigError
 
@@ -42,26 +43,27 @@ def test_chunks_are_compressed_and_lossless(tmp_path):
               "interest": rng.random((50, 15)) * 1e-300}
     store = TrialStore(tmp_path)
     rng_states = {"explorer": rng.bit_generator.state, "env": rng.bit_generator.state}
-    state = store.write_chunk(0, arrays, {"iterations": 0, "chunks": [], "rng": rng_states})
-    name = state["chunks"][0]
+    state = store.write_chunk(arrays, TrialState(), rng_states)
+    name = state.chunks[0]
     with np.load(tmp_path / name) as chunk:
         assert chunk.zip.infolist()[0].compress_type != 0  # deflated members
     loaded = store.load()
     for key, value in arrays.items():
         assert loaded[key].dtype == value.dtype
         np.testing.assert_array_equal(loaded[key], value)  # NaN positions included
-    assert state["checkpoints"][name]["rng"] == rng_states
-    assert len(state["checkpoints"][name]["sha256"]) == 64
+    assert state.checkpoints[name]["rng"] == rng_states == state.rng_after(name) == state.rng
+    assert len(state.sha256(name) or "") == 64 and state.iterations == 50
+    assert TrialState.from_json(json.loads((tmp_path / "state.json").read_text())) == state
 
 
 def test_load_is_the_concatenation_of_the_chunks(clean):
     store = TrialStore(clean.path)
     state = store.state()
-    assert len(state["chunks"]) == 3
+    assert len(state.chunks) == 3
     loaded = store.load()
     for key in loaded:
         parts = []
-        for name in state["chunks"]:
+        for name in state.chunks:
             with np.load(clean.path / name) as chunk:
                 parts.append(chunk[key])
         expected = np.concatenate(parts)
@@ -85,9 +87,8 @@ def test_a_chunk_unlike_the_others_is_named(tmp_path):
         store = TrialStore(tmp_path / case)
         store.path.mkdir()
         rng_states = {"explorer": rng.bit_generator.state, "env": rng.bit_generator.state}
-        state = store.write_chunk(0, arrays(10), {"iterations": 0, "chunks": [],
-                                                  "rng": rng_states})
-        store.write_chunk(10, second, state)
+        state = store.write_chunk(arrays(10), TrialState(), rng_states)
+        store.write_chunk(second, state, rng_states)
         with pytest.raises(DamagedTrialError, match="chunk_00000010_00000015.npz is damaged"):
             store.load()
 

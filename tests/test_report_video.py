@@ -12,6 +12,7 @@ import pytest
 from macob import report
 from macob.envs.probe import moved
 from macob.envs.reference import ReferenceEnv
+from macob.exploration.state import TrialState
 from macob.exploration.store import TrialStore
 
 
@@ -25,10 +26,10 @@ def moved_trial(tmp_path):
     store = TrialStore(tmp_path / "trial")
     store.create({"arch": "RmB", "env": env.config(), "iterations": n, "seed": 1,
                   "modules": ["flat"], "motor_dim": 12, "sensory_dim": 93})
-    store.write_chunk(0, {"motor": motor, "sensory": sensory,
+    store.write_chunk({"motor": motor, "sensory": sensory,
                           "module": np.zeros(n, dtype=np.int16),
                           "goal": np.full((n, 93), np.nan), "interest": np.zeros((n, 1))},
-                      {"iterations": 0, "chunks": [], "rng": None})
+                      TrialState(), None)
     trial = SimpleNamespace(path=store.path, cells={"magnetic1": 2, "hookloop1": 1},
                             spec=SimpleNamespace(index=0))
     result = SimpleNamespace(condition=SimpleNamespace(noise=0.0, name="RmB/noise-0", arch="RmB"),

@@ -124,12 +124,12 @@ def test_a_cancelled_task_resumes_bit_identically(tmp_path):
     job = _submit(str(script))
     store = TrialStore(out / spec.path)
     end = time.monotonic() + 240
-    while not (store.state_path.is_file() and store.state()["iterations"] >= 200):
+    while not (store.state_path.is_file() and store.state().iterations >= 200):
         assert time.monotonic() < end, "the task wrote no checkpoint"
         time.sleep(0.1)
     _in_netns("scancel", job)
     _wait_gone(job, 60)
-    cancelled_at = store.state()["iterations"]
+    cancelled_at = store.state().iterations
     assert 0 < cancelled_at < spec.condition.iterations
     # SLURM's SIGTERM reached the trial, which committed its whole iterations and said so.
     log = (out / "slurm-logs" / f"{job}_0.out").read_text()

@@ -110,7 +110,7 @@ def _partial_trial_of(out: Path, pid: int, specs) -> str | None:
         except FileNotFoundError:
             continue
         if holder and int(holder[-1]) == pid and store.state_path.is_file():
-            if 0 < store.state()["iterations"] < spec.condition.iterations:
+            if 0 < store.state().iterations < spec.condition.iterations:
                 return spec.label
     return None
 
@@ -173,9 +173,9 @@ def test_sweep_survives_a_killed_worker(tmp_path):
     for spec in specs:
         store = TrialStore(out / spec.path)
         state = store.state()
-        assert state["iterations"] == spec.condition.iterations
+        assert state.iterations == spec.condition.iterations
         chunks = sorted(p.name for p in store.path.glob("chunk_*.npz"))
-        assert chunks == sorted(state["chunks"]) and len(set(chunks)) == len(chunks)
+        assert chunks == sorted(state.chunks) and len(set(chunks)) == len(chunks)
         a, b = load_trial(out / spec.path), load_trial(local / spec.path)
         assert a.config["seed"] == b.config["seed"] == spec.seed
         for key in ("motor", "sensory", "module_index", "interests"):

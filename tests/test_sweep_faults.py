@@ -64,7 +64,7 @@ def _partial(out: Path, specs) -> list[str]:
     labels = []
     for spec in specs:
         try:
-            iterations = TrialStore(out / spec.path).state()["iterations"]
+            iterations = TrialStore(out / spec.path).state().iterations
         except (FileNotFoundError, ValueError):
             continue
         if 0 < iterations < spec.condition.iterations:
@@ -151,9 +151,9 @@ def test_a_killed_worker_costs_one_retry_not_the_sweep(tmp_path, capsys):
     sweep(conditions, clean, workers=1, progress=False)
     for spec in specs:
         state = TrialStore(out / spec.path).state()
-        assert state["iterations"] == spec.condition.iterations
+        assert state.iterations == spec.condition.iterations
         assert sorted(p.name for p in (out / spec.path).glob("chunk_*.npz")) == sorted(
-            state["chunks"])
+            state.chunks)
         a, b = load_trial(out / spec.path), load_trial(clean / spec.path)
         for key in ("motor", "sensory", "module_index", "goals", "interests"):
             np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
@@ -197,7 +197,7 @@ def test_no_worker_outlives_the_sweep(tmp_path, sig):
             f"macob: interrupted: 0 of 4 trials finished in {out}; "
             "run the same command again to resume"]
     # Both running trials were checkpointed by their workers on the way out.
-    saved = [TrialStore(out / s.path).state()["iterations"] for s in specs
+    saved = [TrialStore(out / s.path).state().iterations for s in specs
              if TrialStore(out / s.path).state_path.is_file()]
     assert len(saved) >= 2 and all(0 < n < 50_000 for n in saved)
 

@@ -121,7 +121,7 @@ class TrialConfig:
         `trial_dir` is given. Keys a file lacks take their defaults (`ADDED_KEYS`); the other
         keys (versions, modules, physics, ...) are the environment's and the explorer's."""
         env = data["env"]
-        settings = {name: data[name] for name in
+        settings: dict[str, Any] = {name: data[name] for name in
                     ("arch", "iterations", "seed", "checkpoint_every", "interest_form",
                      "sigma_ratio", "regression") if name in data}
         settings |= {name: env[name] for name in ("env", "noise", "dmp") if name in env}

@@ -13,6 +13,7 @@ import fcntl
 import os
 import platform
 import threading
+from collections.abc import Iterator
 from pathlib import Path
 
 from macob.atomic import FILE_MODE
@@ -23,7 +24,7 @@ _held = threading.local()
 class TrialLocked(RuntimeError):
     """Another process is writing this trial directory."""
 
-    def __init__(self, path: Path, holder: str):
+    def __init__(self, path: Path, holder: str) -> None:
         super().__init__(f"{path} is being written by another process ({holder}); wait for it "
                          "to finish, or pass --wait (wait=True) to wait for it")
         self.path, self.holder = path, holder
@@ -45,7 +46,7 @@ def holder(path: Path) -> str:
 
 
 @contextlib.contextmanager
-def trial_lock(path: Path, wait: bool = True):
+def trial_lock(path: Path, wait: bool = True) -> Iterator[None]:
     """Hold the exclusive lock of trial directory `path` (its parent must exist).
 
     wait: block until the holder is gone; else raise TrialLocked naming it.

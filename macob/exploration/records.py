@@ -13,6 +13,7 @@ expected; read_json turns it into a DamagedRecordError naming the file.
 from __future__ import annotations
 
 import re
+from typing import Any
 
 CHUNK_NAME = re.compile(r"chunk_(\d{8,})_(\d{8,})\.npz")
 SHA256 = re.compile(r"[0-9a-f]{64}")
@@ -21,18 +22,18 @@ CONFIG_INTS = {"iterations": 1, "seed": 0, "motor_dim": 1, "sensory_dim": 1}
 OPTIONAL_INTS = {"checkpoint_every": 1}
 
 
-def _show(value) -> str:
+def _show(value: object) -> str:
     text = repr(value)
     return text if len(text) <= 40 else f"{text[:37]}..."
 
 
-def _table(value, where: str) -> dict:
+def _table(value: object, where: str) -> dict:
     if not isinstance(value, dict):
         raise ValueError(f"{where} must be a JSON object, got {_show(value)}")
     return value
 
 
-def _get(table: dict, key: str, where: str = ""):
+def _get(table: dict, key: str, where: str = "") -> Any:
     if key not in table:
         raise ValueError(f"{where}{key!r} is missing")
     return table[key]
@@ -59,10 +60,10 @@ def _string(table: dict, key: str, where: str = "") -> str:
     return value
 
 
-def check_config(config) -> None:
-    """config.json: the keys `macob.exploration.trial.trial_config` writes, of their types (those
+def check_config(config: object) -> None:
+    """config.json: the keys `macob.exploration.trial.trial_record` writes, of their types (those
     that older trials lack, interest_form, sigma_ratio and checkpoint_every, when present)."""
-    _table(config, "the trial configuration")
+    config = _table(config, "the trial configuration")
     _string(config, "arch")
     if "interest_form" in config:
         _string(config, "interest_form")
@@ -82,18 +83,18 @@ def check_config(config) -> None:
         raise ValueError(f"'modules' must be a non-empty list of names, got {_show(modules)}")
 
 
-def check_rng(rng, where: str = "'rng'") -> None:
+def check_rng(rng: object, where: str = "'rng'") -> None:
     """The states of the explorer's and the environment's Generators."""
-    _table(rng, where)
+    rng = _table(rng, where)
     for name in ("explorer", "env"):
         generator = _table(_get(rng, name, f"{where} "), f"{where} {name!r}")
         _string(generator, "bit_generator", f"{where} {name} ")
         _table(_get(generator, "state", f"{where} {name} "), f"{where} {name} 'state'")
 
 
-def check_state(state) -> None:
+def check_state(state: object) -> None:
     """state.json: a count, contiguous chunk names inside the directory, RNG states, checksums."""
-    _table(state, "the trial state")
+    state = _table(state, "the trial state")
     iterations = _integer(state, "iterations", 0)
     chunks = _get(state, "chunks")
     if not isinstance(chunks, list):
@@ -116,7 +117,7 @@ def check_state(state) -> None:
     checkpoints = _table(state.get("checkpoints", {}), "'checkpoints'")
     for name, checkpoint in checkpoints.items():
         where = f"'checkpoints' {name}"
-        _table(checkpoint, where)
+        checkpoint = _table(checkpoint, where)
         digest = checkpoint.get("sha256")
         if digest is not None and not (isinstance(digest, str) and SHA256.fullmatch(digest)):
             raise ValueError(f"{where} 'sha256' must be 64 hex digits, got {_show(digest)}")

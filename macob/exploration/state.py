@@ -54,7 +54,7 @@ class TrialState:
         """The Generator states recorded after chunk `name` (None when not kept)."""
         return self.checkpoints.get(name, {}).get("rng")
 
-    def committed(self, name: str, sha256: str, rng: dict[str, Any]) -> TrialState:
+    def committed(self, name: str, sha256: str, rng: dict[str, Any] | None) -> TrialState:
         """This state with chunk `name` (its checksum, the Generator states after it) added."""
         return TrialState(iterations=chunk_range(name)[1], chunks=(*self.chunks, name), rng=rng,
                           checkpoints={**self.checkpoints, name: {"sha256": sha256, "rng": rng}})

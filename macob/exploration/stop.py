@@ -17,6 +17,8 @@ import contextlib
 import signal
 import sys
 import threading
+from collections.abc import Iterator
+from typing import Any
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
@@ -24,7 +26,7 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM)
 class Stopped(KeyboardInterrupt):
     """A signal stopped the trial before anything was written."""
 
-    def __init__(self, signum: int):
+    def __init__(self, signum: int) -> None:
         super().__init__(signal.Signals(signum).name)
         self.signum = signum
 
@@ -32,10 +34,10 @@ class Stopped(KeyboardInterrupt):
 class StopSignals:
     """Context manager: SIGINT / SIGTERM noted (deferred) or raised as Stopped."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.signum: int | None = None
         self.deferring = True
-        self._previous: dict[int, object] = {}
+        self._previous: dict[int, Any] = {}
 
     def __enter__(self) -> StopSignals:
         if threading.current_thread() is threading.main_thread():
@@ -44,24 +46,24 @@ class StopSignals:
                     self._previous[signum] = signal.signal(signum, self._handle)
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> None:
         for signum, handler in self._previous.items():
             signal.signal(signum, handler)
 
-    def _handle(self, signum, frame):
+    def _handle(self, signum: int, frame: object) -> None:
         self.signum = signum
         if not self.deferring:
             raise Stopped(signum)
 
     @contextlib.contextmanager
-    def immediate(self):
+    def immediate(self) -> Iterator[None]:
         """A stretch where a signal (also one noted before) raises Stopped at once."""
         if self.signum is not None:
             raise Stopped(self.signum)
         self.deferring = False
         previous_hook = sys.unraisablehook
 
-        def drop_stopped(unraisable):
+        def drop_stopped(unraisable: Any) -> None:
             if not isinstance(unraisable.exc_value, Stopped):
                 previous_hook(unraisable)
 

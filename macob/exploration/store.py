@@ -54,7 +54,7 @@ ARRAYS = ("motor", "sensory", "module", "goal", "interest")
 class DamagedTrialError(ValueError):
     """A chunk named by the state is missing or does not match its checksum."""
 
-    def __init__(self, file: Path, reason: str, intact: int):
+    def __init__(self, file: Path, reason: str, intact: int) -> None:
         super().__init__(f"{file} is damaged ({reason}); the last intact checkpoint is at "
                          f"iteration {intact}; run `macob explore` (or the sweep) with the same "
                          "options again to recompute the rest")
@@ -79,17 +79,19 @@ def is_stray_tmp(path: Path) -> bool:
 
 
 def _human(n: int) -> str:
+    """A byte count in words: "512 B", "3.2 MB"."""
+    size = float(n)
     for unit in ("B", "KB", "MB", "GB"):
-        if n < 1024 or unit == "GB":
-            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
-        n /= 1024
+        if size < 1024 or unit == "GB":
+            return f"{size:.0f} {unit}" if unit == "B" else f"{size:.1f} {unit}"
+        size /= 1024
     raise AssertionError
 
 
 class TrialStore:
     """Reads and writes one trial directory."""
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
 
     @property
@@ -121,27 +123,27 @@ class TrialStore:
         except DamagedRecordError:
             return 0
 
-    def _write(self, path: Path, payload: bytes, point: str, intact: int):
+    def _write(self, path: Path, payload: bytes, point: str, intact: int) -> None:
         """write_bytes, with a failure said in one line (StoreWriteError)."""
         try:
             write_bytes(path, payload, point)
         except OSError as error:
             free = _human(shutil.disk_usage(self.path).free)
             full = error.errno in (errno.ENOSPC, errno.EDQUOT)
-            what = "the disk is full" if full else error.strerror
+            what = "the disk is full" if full else (error.strerror or type(error).__name__)
             fix = "free some space" if full else "fix that"
             raise StoreWriteError(
                 f"cannot write {path}: {what} ({free} free); the last checkpoint, at iteration "
                 f"{intact}, is intact; {fix} and run the same command again") from None
 
-    def create(self, config: dict):
+    def create(self, config: dict) -> None:
         self.path.mkdir(parents=True, exist_ok=True)
         self.write_config(config)
 
-    def write_config(self, config: dict):
+    def write_config(self, config: dict) -> None:
         self._write(self.config_path, json_bytes(config), "config", self.state().iterations)
 
-    def restart(self, config: dict | None = None):
+    def restart(self, config: dict | None = None) -> None:
         """Forget every committed iteration (state.json removed) and write `config` if given:
         the trial starts again from iteration 0; its chunks, no longer named, are strays."""
         if self.state_path.exists():
@@ -150,7 +152,7 @@ class TrialStore:
         if config is not None:
             self.write_config(config)
 
-    def check_is_trial(self):
+    def check_is_trial(self) -> None:
         """Refuse (NotATrialError) a directory that holds files but no trial record."""
         if not (self.exists() or self.state_path.is_file()) and self.path.is_dir() and any(
                 not is_stray_tmp(p) for p in self.path.iterdir()):
@@ -212,7 +214,7 @@ class TrialStore:
         return "; ".join(said) or None
 
     def write_chunk(self, arrays: dict[str, np.ndarray], state: TrialState,
-                    rng: dict) -> TrialState:
+                    rng: dict | None) -> TrialState:
         """Commit the iterations [state.iterations, + n) of `arrays` (n rows): the chunk,
         durably, then the state naming it, with `rng` the Generator states after the chunk.
         Returns the new state."""
@@ -233,7 +235,8 @@ class TrialStore:
         except FileNotFoundError:
             raise DamagedTrialError(self.path / name, "missing", intact) from None
         except OSError as error:
-            raise DamagedTrialError(self.path / name, error.strerror, intact) from None
+            raise DamagedTrialError(self.path / name, error.strerror or type(error).__name__,
+                                    intact) from None
         recorded = state.sha256(name)
         if recorded is not None and sha256(payload) != recorded:
             raise DamagedTrialError(self.path / name, "checksum mismatch", intact)
@@ -278,7 +281,7 @@ class TrialStore:
             start += b - a
         return result
 
-    def verify(self):
+    def verify(self) -> None:
         """Raise DamagedTrialError if a committed chunk is missing or damaged (checksums only;
         chunks without a recorded checksum are decoded, so their zip CRCs are checked)."""
         state = self.state()
@@ -300,7 +303,7 @@ class TrialStore:
         self.remove_strays()
         return healed
 
-    def remove_strays(self):
+    def remove_strays(self) -> None:
         """Delete chunk files the committed state does not name and `.tmp` files (both left by
         interrupted writes). Only the lock holder may call this."""
         named = set(self.state().chunks)

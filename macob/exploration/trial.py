@@ -21,6 +21,7 @@ import sys
 from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -57,7 +58,7 @@ class TrialInterrupted(KeyboardInterrupt):
     """SIGINT (Ctrl-C) or SIGTERM during a trial; the whole iterations done were committed and
     the trial can be resumed. exit_code: 128 + the signal number (130, 143)."""
 
-    def __init__(self, path: Path, iterations: int, signum: int = signal.SIGINT):
+    def __init__(self, path: Path, iterations: int, signum: int = signal.SIGINT) -> None:
         super().__init__(f"interrupted by {signal.Signals(signum).name}: {iterations} iterations "
                          f"saved in {path}; run the same command again to resume")
         self.path, self.iterations, self.exit_code = path, iterations, 128 + signum
@@ -159,7 +160,7 @@ def explore(arch: str | TrialConfig, env: str | Environment | None = None,
     settings = {"iterations": iterations, "seed": seed, "noise": noise, "dmp": dmp,
                 "checkpoint_every": checkpoint_every, "interest_form": interest_form,
                 "sigma_ratio": sigma_ratio, "regression": regression}
-    given = {key: value for key, value in settings.items() if value is not None}
+    given: dict[str, Any] = {key: value for key, value in settings.items() if value is not None}
     instance = None
     if isinstance(arch, TrialConfig):
         if given or env is not None:
@@ -282,15 +283,15 @@ def run(explorer: Explorer, env: Environment, store: TrialStore, state: TrialSta
                desc=f"{explorer.arch.name} {store.path.name}", mininterval=0.5)
     names = explorer.module_names
 
-    def buffers(n):
+    def buffers(n: int) -> dict[str, np.ndarray]:
         return {"motor": np.empty((n, env.motor_dim)), "sensory": np.empty((n, dim)),
                 "module": np.empty(n, dtype=np.int16), "goal": np.full((n, dim), np.nan),
                 "interest": np.empty((n, n_modules))}
 
-    def rng_states():
+    def rng_states() -> dict[str, Any]:
         return {"explorer": explorer.rng.bit_generator.state, "env": env.rng.bit_generator.state}
 
-    def commit(chunk, count, rng):
+    def commit(chunk: dict[str, np.ndarray], count: int, rng: dict[str, Any]) -> None:
         nonlocal state
         chunk["interest"][:count] = explorer.settle(count)
         state = store.write_chunk({k: v[:count] for k, v in chunk.items()}, state, rng)
