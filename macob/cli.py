@@ -11,6 +11,7 @@ from typing import Any, NoReturn
 import numpy as np
 
 from macob import version
+from macob.cli_inputs import CommandError, check_seeds, parse_motor
 from macob.envs import BACKENDS, Environment, make_env
 from macob.envs.render import write_png, write_video
 from macob.evaluate.competence import evaluate_trial
@@ -18,18 +19,14 @@ from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
 from macob.exploration.architectures import ARCHITECTURES
 from macob.exploration.config import REGRESSIONS, TrialConfig, default
 from macob.exploration.relink import relink_scene
-from macob.exploration.store import TrialStore
 from macob.exploration.trial import TrialInterrupted, explore
+from macob.exploration.trialdir import TrialDir, TrialStatus
 from macob.extras import MissingExtra
 from macob.limits import MAX_FPS, MAX_RENDER_SIZE, check_int
 from macob.report import main_summary, write_committed_statistics, write_report
 from macob.report.key import with_key
 from macob.slurm import emit_slurm, run_indexed_trial
 from macob.sweep import SweepInterrupted, sweep
-
-
-class CommandError(Exception):
-    """A user error the CLI reports in one line."""
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -79,20 +76,21 @@ def _env(args: argparse.Namespace, **options: Any) -> Environment:
 
 
 def cmd_explore(args: argparse.Namespace) -> int:
-    before = TrialStore(args.out).committed()
     config = TrialConfig(arch=args.arch, env=args.env, noise=args.noise, dmp=args.dmp,
                          scene=args.scene, iterations=args.iterations, seed=args.seed,
                          checkpoint_every=args.checkpoint_every,
                          interest_form=args.interest_form, sigma_ratio=args.sigma_ratio,
                          regression=args.regression)
+    found = TrialDir(args.out)
+    status, before = found.status(config), found.store.committed()
     trial = explore(config, out=args.out, progress=not args.quiet, wait=args.wait)
     cells = {name: exploration_cells(trial.layout.project(trial.sensory, name))
              for name in TABLE_SPACES}
     counts = np.bincount(trial.module_index, minlength=len(trial.module_names))
     top = np.argsort(-counts)[:5]
-    if before >= args.iterations:
+    if status is TrialStatus.EXPLORED:
         print(f"{trial.path} holds a finished trial: left alone")
-    elif before:
+    elif status is TrialStatus.PARTIAL and before:
         print(f"resumed from iteration {before}")
     print(f"{trial.config['arch']} on {trial.config['env']['env']}: {trial.iterations} "
           f"iterations in {trial.path}")
@@ -100,53 +98,6 @@ def cmd_explore(args: argparse.Namespace) -> int:
     print("most chosen modules: " + ", ".join(
         f"{trial.module_names[i]} {counts[i] / trial.iterations:.0%}" for i in top))
     return 0
-
-
-def parse_motor(args: argparse.Namespace, motor_dim: int) -> np.ndarray:
-    """A motor command (motor_dim,) in [-1, 1] from --motor (comma list or .npy file) or --random.
-
-    A command of another shape or with a value outside [-1, 1] is refused (not reshaped or
-    clipped): the movement rendered is the one given.
-    """
-    if (args.motor is None) == (args.random is None):
-        raise CommandError("give exactly one of --motor and --random")
-    if args.random is not None:
-        return np.random.default_rng(args.random).uniform(-1, 1, motor_dim)
-    if args.motor.endswith((".npy", ".npz")):
-        motor = _load_motor_file(Path(args.motor))
-    else:
-        try:
-            motor = np.array([float(v) for v in args.motor.split(",")])
-        except ValueError:
-            raise CommandError(
-                f"--motor must be comma-separated numbers, got {args.motor!r}") from None
-    if motor.shape != (motor_dim,):
-        raise CommandError(f"--motor must hold {motor_dim} values, shape ({motor_dim},); got "
-                           f"shape {motor.shape}")
-    if not np.isfinite(motor).all():
-        raise CommandError(f"--motor holds a non-finite value at index "
-                           f"{int(np.argmin(np.isfinite(motor)))}")
-    outside = np.flatnonzero(np.abs(motor) > 1)
-    if outside.size:
-        raise CommandError(f"--motor values must be in [-1, 1], got {motor[outside[0]]:g} at "
-                           f"index {outside[0]} ({outside.size} outside)")
-    return motor
-
-
-def _load_motor_file(path: Path) -> np.ndarray:
-    """The float array of a .npy file (numpy.save), read without pickles."""
-    if path.suffix == ".npz":
-        raise CommandError(f"--motor takes a .npy file (numpy.save of one array), got {path}")
-    if not path.is_file():
-        raise CommandError(f"motor file not found: {path}")
-    try:
-        motor = np.load(path, allow_pickle=False)
-    except (ValueError, OSError, EOFError):
-        raise CommandError(f"{path} is not a .npy file of numbers (numpy.save); pickled "
-                           "objects are not read") from None
-    if not np.issubdtype(motor.dtype, np.number) or np.iscomplexobj(motor):
-        raise CommandError(f"{path} holds {motor.dtype} values, expected real numbers")
-    return motor.astype(float)
 
 
 def cmd_render(args: argparse.Namespace) -> int:
@@ -358,14 +309,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _check_seeds(args: argparse.Namespace) -> None:
-    for option in ("seed", "random"):
-        value = getattr(args, option, None)
-        if isinstance(value, int) and value < 0:
-            raise CommandError(f"--{option} is a random seed: it must be a non-negative "
-                               f"integer, got {value}")
-
-
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     try:
@@ -374,7 +317,7 @@ def main(argv: list[str] | None = None) -> int:
             parser.print_usage(sys.stderr)
             return 2
         args = parser.parse_args(argv)
-        _check_seeds(args)
+        check_seeds(args)
         return args.func(args)
     except TrialInterrupted as interrupted:
         print(f"macob: {interrupted}", file=sys.stderr)

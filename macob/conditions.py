@@ -41,23 +41,19 @@ added, removed or reordered. Any unknown key, unknown architecture or bad value 
 from __future__ import annotations
 
 import hashlib
-import math
 import re
 import tomllib
-from collections.abc import Callable, Collection
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path, PurePosixPath
-from typing import Any, NoReturn
+from typing import Any
 
-from macob.dmp import VARIANTS
+from macob.conditions_checks import NOISE, TRIAL_SETTINGS, Checker, ConditionsError
 from macob.envs import BACKENDS
 from macob.exploration.architectures import ARCHITECTURES
-from macob.exploration.config import REGRESSIONS, TrialConfig, default
-from macob.exploration.plugins import PluginError, import_plugins
+from macob.exploration.config import TrialConfig, default
 from macob.learning import MODELS
-from macob.learning.interest import FORMS
-from macob.limits import MAX_ITERATIONS, MAX_NOISE, MAX_SIGMA_RATIO, MAX_STUDY_TRIALS, MAX_TRIALS
-from macob.scene import SceneError, load_scene
+from macob.limits import MAX_STUDY_TRIALS
+from macob.scene import load_scene
 
 MAX_GOALS = 1000
 TRIAL_DIR = "trial-{index:03d}"
@@ -66,10 +62,6 @@ _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._+-]*(/[A-Za-z0-9][A-Za-z0-9._+-]*)*
 
 # TrialConfig's fields a condition does not hold: the seed (per trial), a scene file's hash
 PER_TRIAL = ("seed", "scene_sha256")
-
-
-class ConditionsError(ValueError):
-    """A conditions file that cannot be used; the message names the file and the key."""
 
 
 @dataclass(frozen=True)
@@ -171,34 +163,6 @@ def default_name(arch: str, noise: float) -> str:
     return f"{arch}/noise-{noise:g}"
 
 
-def _positive_int(v: int) -> bool:
-    return v >= 1
-
-
-def _in(low: float, high: float) -> Callable[[float], bool]:
-    """A check that a number is in [low, high] (NaN is not; no float conversion of an int)."""
-    return lambda v: low <= v <= high
-
-
-def _non_negative(v: float) -> bool:
-    return math.isfinite(v) and v >= 0
-
-
-_ITERATIONS = f"an integer in 1..{MAX_ITERATIONS:,}"
-_NOISE = _in(0.0, MAX_NOISE), f"a number in [0, {MAX_NOISE:g}] (stick-angle std, units of pi)"
-# Trial settings: key -> ("str", the valid choices) or (kind, check, what is expected). [study]
-# sets them for all conditions, a [[condition]] may override them.
-TRIAL_SETTINGS: dict[str, tuple[Any, ...]] = {
-    "env": ("str", tuple(BACKENDS)),
-    "dmp": ("str", VARIANTS),
-    "trials": ("int", _in(1, MAX_TRIALS), f"an integer in 1..{MAX_TRIALS:,}"),
-    "iterations": ("int", _in(1, MAX_ITERATIONS), _ITERATIONS),
-    "checkpoint_every": ("int", _in(1, MAX_ITERATIONS), _ITERATIONS),
-    "interest_form": ("str", tuple(FORMS)),
-    "sigma_ratio": ("float", _in(0.0, MAX_SIGMA_RATIO), f"a number in [0, {MAX_SIGMA_RATIO:g}]"),
-    "regression": ("str", REGRESSIONS),
-    "scene": ("scene", None),
-}
 _Planned = tuple[str, float, str | None, dict[str, Any], str]  # arch, noise, name, overrides, where
 STUDY_KEYS = ("name", "description", "seed", *TRIAL_SETTINGS, "imports")
 EVALUATION_KEYS = ("goals", "models", "checkpoints")
@@ -207,97 +171,11 @@ CONDITION_KEYS = ("arch", "noise", "name", *TRIAL_SETTINGS)
 TOP_KEYS = ("study", "evaluation", "grid", "condition")
 
 
-class _Checker:
-    """Validation helpers that name the file and the key in every error."""
-
-    def __init__(self, source: str, base: Path) -> None:
-        self.source = source
-        self.base = base
-
-    def fail(self, where: str, message: str) -> NoReturn:
-        raise ConditionsError(f"{self.source}: {where}: {message}")
-
-    def keys(self, table: object, allowed: tuple[str, ...], where: str) -> None:
-        if not isinstance(table, dict):
-            self.fail(where, f"must be a table, got {_show(table)}")
-        for key in table:
-            if key not in allowed:
-                self.fail(f"{where} {key}", f"unknown key {key!r}; valid keys: "
-                          f"{', '.join(allowed)}")
-
-    def integer(self, value: object, where: str, check: Callable[[int], bool] = _positive_int,
-                expected: str = "an integer >= 1") -> int:
-        if isinstance(value, bool) or not isinstance(value, int) or not check(value):
-            self.fail(where, f"must be {expected}, got {_show(value)}")
-        return value
-
-    def number(self, value: object, where: str, check: Callable[[float], bool] = _non_negative,
-               expected: str = "a number >= 0") -> float:
-        if isinstance(value, bool) or not isinstance(value, int | float) or not check(value):
-            self.fail(where, f"must be {expected}, got {_show(value)}")
-        return float(value)
-
-    def string(self, value: object, where: str) -> str:
-        if not isinstance(value, str):
-            self.fail(where, f"must be a string, got {_show(value)}")
-        return value
-
-    def choice(self, value: object, where: str, choices: Collection[str]) -> str:
-        if not isinstance(value, str) or value not in choices:
-            self.fail(where, f"unknown value {_show(value)}; valid choices: {', '.join(choices)}")
-        return value
-
-    def array(self, value: object, where: str) -> list[Any]:
-        if not isinstance(value, list) or not value:
-            self.fail(where, f"must be a non-empty array, got {_show(value)}")
-        return value
-
-    def setting(self, key: str, value: object, where: str) -> Any:
-        kind, check, *expected = TRIAL_SETTINGS[key]
-        if kind == "scene":
-            return self.scene(value, where)
-        if kind == "str":
-            return self.choice(value, where, check)
-        if kind == "int":
-            return self.integer(value, where, check, *expected)
-        return self.number(value, where, check, *expected)
-
-
-    def scene(self, value: object, where: str) -> str:
-        """A shipped scene's name, or an .xml file relative to `base` (its absolute path)."""
-        value = self.string(value, where)
-        if not value.endswith(".xml"):
-            try:
-                load_scene(value)
-            except SceneError as error:
-                self.fail(where, str(error))
-            return value
-        path = (self.base / value).resolve()
-        if not path.is_file():
-            self.fail(where, f"scene file not found: {path} (a path relative to the "
-                      "conditions file, or a shipped scene name)")
-        return str(path)
-
-    def imports(self, value: object, where: str) -> tuple[str, ...]:
-        """Plugin modules, .py files made absolute (relative to `base`), imported here."""
-        given = [self.string(v, where) for v in self.array(value, where)]
-        specs = tuple(str((self.base / v).resolve()) if v.endswith(".py") else v for v in given)
-        try:
-            import_plugins(specs)
-        except PluginError as error:
-            self.fail(where, str(error))
-        return specs
-
-
-def _show(value: object) -> str:
-    return repr(value) if not isinstance(value, dict) else "a table"
-
-
 def parse_study(data: dict[str, Any], source: str = "<conditions>",
                 base: Path | None = None) -> Study:
     """Validate a parsed conditions file (a dict as tomllib returns it) into a Study; relative
     scene and plugin paths are relative to `base` (default: the working directory)."""
-    c = _Checker(source, Path.cwd() if base is None else Path(base))
+    c = Checker(source, Path.cwd() if base is None else Path(base))
     c.keys(data, TOP_KEYS, "top level")
     if "study" not in data:
         c.fail("[study]", "missing table; it needs at least name = \"...\"")
@@ -327,7 +205,7 @@ def parse_study(data: dict[str, Any], source: str = "<conditions>",
         noises = c.array(grid["noise"], "[grid] noise")
         for arch in archs:
             c.choice(arch, "[grid] architectures", ARCHITECTURES)
-        noises = [c.number(v, "[grid] noise", *_NOISE) for v in noises]
+        noises = [c.number(v, "[grid] noise", *NOISE) for v in noises]
         for arch in archs:
             for noise in noises:
                 specs.append((arch, noise, None, {}, "[grid]"))
@@ -341,7 +219,7 @@ def parse_study(data: dict[str, Any], source: str = "<conditions>",
             c.fail(f"{where} arch", f"missing; valid architectures: "
                    f"{', '.join(ARCHITECTURES)}")
         arch = c.choice(table["arch"], f"{where} arch", ARCHITECTURES)
-        noise = c.number(table.get("noise", 0.0), f"{where} noise", *_NOISE)
+        noise = c.number(table.get("noise", 0.0), f"{where} noise", *NOISE)
         cname = table.get("name")
         if cname is not None:
             cname = c.string(cname, f"{where} name")
@@ -374,7 +252,7 @@ def parse_study(data: dict[str, Any], source: str = "<conditions>",
                  description=description, seed=seed)
 
 
-def _check_scene_dim(c: _Checker, condition: Condition, where: str) -> None:
+def _check_scene_dim(c: Checker, condition: Condition, where: str) -> None:
     """A condition's scene must be one its environment simulates (planar or spatial)."""
     if condition.scene is None:
         return
@@ -385,7 +263,7 @@ def _check_scene_dim(c: _Checker, condition: Condition, where: str) -> None:
                f"{condition.env!r} simulates {' or '.join(f'{d}-D' for d in dims)} scenes")
 
 
-def _evaluation(c: _Checker, table: Any) -> Evaluation:
+def _evaluation(c: Checker, table: Any) -> Evaluation:
     c.keys(table, EVALUATION_KEYS, "[evaluation]")
     goals = c.integer(table.get("goals", MAX_GOALS), "[evaluation] goals",
                       lambda v: 1 <= v <= MAX_GOALS, f"an integer in 1..{MAX_GOALS}")
