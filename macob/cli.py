@@ -58,15 +58,20 @@ def _path(text: str) -> str:
 
 
 def _add_env_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--env", default=default("env"),
-                        help=f"environment: {', '.join(BACKENDS)}")
-    parser.add_argument("--noise", type=float, default=default("noise"),
-                        help="stick-angle noise std in units of pi; the paper's noisy "
-                             "condition is 0.1")
+    parser.add_argument("--env", default=default("env"), help=f"environment: {', '.join(BACKENDS)}")
+    parser.add_argument(
+        "--noise",
+        type=float,
+        default=default("noise"),
+        help="stick-angle noise std in units of pi; the paper's noisy condition is 0.1",
+    )
     parser.add_argument("--dmp", default=default("dmp"), help="DMP basis variant: A, B or G")
-    parser.add_argument("--scene", metavar="PATH",
-                        help="an MJCF scene file (docs/scenes.md) or a shipped scene name; "
-                             "default: the environment's own scene")
+    parser.add_argument(
+        "--scene",
+        metavar="PATH",
+        help="an MJCF scene file (docs/scenes.md) or a shipped scene name; "
+        "default: the environment's own scene",
+    )
 
 
 def _env(args: argparse.Namespace, **options: Any) -> Environment:
@@ -76,27 +81,40 @@ def _env(args: argparse.Namespace, **options: Any) -> Environment:
 
 
 def cmd_explore(args: argparse.Namespace) -> int:
-    config = TrialConfig(arch=args.arch, env=args.env, noise=args.noise, dmp=args.dmp,
-                         scene=args.scene, iterations=args.iterations, seed=args.seed,
-                         checkpoint_every=args.checkpoint_every,
-                         interest_form=args.interest_form, sigma_ratio=args.sigma_ratio,
-                         regression=args.regression)
+    config = TrialConfig(
+        arch=args.arch,
+        env=args.env,
+        noise=args.noise,
+        dmp=args.dmp,
+        scene=args.scene,
+        iterations=args.iterations,
+        seed=args.seed,
+        checkpoint_every=args.checkpoint_every,
+        interest_form=args.interest_form,
+        sigma_ratio=args.sigma_ratio,
+        regression=args.regression,
+    )
     found = TrialDir(args.out)
     status, before = found.status(config), found.store.committed()
     trial = explore(config, out=args.out, progress=not args.quiet, wait=args.wait)
-    cells = {name: exploration_cells(trial.layout.project(trial.sensory, name))
-             for name in TABLE_SPACES}
+    cells = {
+        name: exploration_cells(trial.layout.project(trial.sensory, name)) for name in TABLE_SPACES
+    }
     counts = np.bincount(trial.module_index, minlength=len(trial.module_names))
     top = np.argsort(-counts)[:5]
     if status is TrialStatus.EXPLORED:
         print(f"{trial.path} holds a finished trial: left alone")
     elif status is TrialStatus.PARTIAL and before:
         print(f"resumed from iteration {before}")
-    print(f"{trial.config['arch']} on {trial.config['env']['env']}: {trial.iterations} "
-          f"iterations in {trial.path}")
+    print(
+        f"{trial.config['arch']} on {trial.config['env']['env']}: {trial.iterations} "
+        f"iterations in {trial.path}"
+    )
     print("cells reached: " + ", ".join(f"{k} {v}" for k, v in cells.items()))
-    print("most chosen modules: " + ", ".join(
-        f"{trial.module_names[i]} {counts[i] / trial.iterations:.0%}" for i in top))
+    print(
+        "most chosen modules: "
+        + ", ".join(f"{trial.module_names[i]} {counts[i] / trial.iterations:.0%}" for i in top)
+    )
     return 0
 
 
@@ -126,11 +144,14 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         raise CommandError(f"--models must name at least one of NN, LWLR, got {args.models!r}")
     if args.scene is not None and relink_scene(args.dir, args.scene):
         print(f"{args.dir}: its scene file is now {args.scene} (the same SHA-256)")
-    competence = evaluate_trial(args.dir, n_goals=args.goals, models=models, force=args.force,
-                                progress=not args.quiet)
+    competence = evaluate_trial(
+        args.dir, n_goals=args.goals, models=models, force=args.force, progress=not args.quiet
+    )
     medians = competence.medians()
-    print(f"median competence error in {args.dir} ({len(competence.goals)} goals x "
-          f"{', '.join(competence.spaces)}; stored in competence.npz / competence.json)")
+    print(
+        f"median competence error in {args.dir} ({len(competence.goals)} goals x "
+        f"{', '.join(competence.spaces)}; stored in competence.npz / competence.json)"
+    )
     print("iterations  " + "  ".join(f"{m:>8}" for m in competence.models))
     for size, row in zip(competence.iterations, medians, strict=True):
         print(f"{size:>10}  " + "  ".join(f"{v:8.4f}" for v in row))
@@ -144,36 +165,58 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise CommandError(f"--workers must be >= 1, got {args.workers}")
     workers = args.workers or os.cpu_count() or 1
     try:
-        result = sweep(args.file, args.out, workers=workers, scheduler=args.scheduler,
-                       progress=not args.quiet, security=_security(args))
+        result = sweep(
+            args.file,
+            args.out,
+            workers=workers,
+            scheduler=args.scheduler,
+            progress=not args.quiet,
+            security=_security(args),
+        )
     except SweepInterrupted as interrupted:
         print(f"macob: {interrupted}", file=sys.stderr)
         return 130
     ran = len(result.results)
-    meanwhile = (f", {result.meanwhile} finished by another process meanwhile"
-                 if result.meanwhile else "")
-    print(f"{result.done} of {result.total} trials finished in {result.out} ({result.skipped} "
-          f"already done, {ran} run now{meanwhile}, {result.seconds:.0f} s)")
+    meanwhile = (
+        f", {result.meanwhile} finished by another process meanwhile" if result.meanwhile else ""
+    )
+    print(
+        f"{result.done} of {result.total} trials finished in {result.out} ({result.skipped} "
+        f"already done, {ran} run now{meanwhile}, {result.seconds:.0f} s)"
+    )
     if result.failures:
         label, message = next(iter(result.failures.items()))
-        raise CommandError(f"{len(result.failures)} trial(s) failed, first {label}: {message}; "
-                           "run the same command again to retry them")
+        raise CommandError(
+            f"{len(result.failures)} trial(s) failed, first {label}: {message}; "
+            "run the same command again to retry them"
+        )
     print(f"next: macob report {args.out}")
     return 0
 
 
 def _sweep_array(args: argparse.Namespace) -> int:
     """`--emit-slurm FILE` (the job array's script) or `--trial INDEX` (one array task)."""
-    given = [o for o, v in (("--trial", args.trial), ("--emit-slurm", args.emit_slurm),
-                            ("--scheduler", args.scheduler), ("--workers", args.workers))
-             if v is not None]
+    given = [
+        o
+        for o, v in (
+            ("--trial", args.trial),
+            ("--emit-slurm", args.emit_slurm),
+            ("--scheduler", args.scheduler),
+            ("--workers", args.workers),
+        )
+        if v is not None
+    ]
     if len(given) > 1:
-        raise CommandError(f"{given[0]} and {given[1]} do not go together: --emit-slurm writes "
-                           "a job array whose tasks each run one --trial")
+        raise CommandError(
+            f"{given[0]} and {given[1]} do not go together: --emit-slurm writes "
+            "a job array whose tasks each run one --trial"
+        )
     if args.emit_slurm is not None:
         indices = emit_slurm(args.file, args.out, args.emit_slurm)
-        print(f"wrote {args.emit_slurm}: a job array of {len(indices)} task(s), one per "
-              f"unfinished trial; submit it with: sbatch {args.emit_slurm}")
+        print(
+            f"wrote {args.emit_slurm}: a job array of {len(indices)} task(s), one per "
+            f"unfinished trial; submit it with: sbatch {args.emit_slurm}"
+        )
         return 0
     spec, summary, ran = run_indexed_trial(args.file, args.out, args.trial)
     if not ran:
@@ -181,23 +224,30 @@ def _sweep_array(args: argparse.Namespace) -> int:
         return 0
     cells = " ".join(f"{k} {v}" for k, v in summary["cells"].items())
     errors = " ".join(f"{k} {v:.3f}" for k, v in summary["competence"].items())
-    print(f"done {spec.label} (trial {args.trial}, seed {spec.seed}, "
-          f"{summary['explore_seconds']:.0f} s): cells {cells}; median error {errors}")
+    print(
+        f"done {spec.label} (trial {args.trial}, seed {spec.seed}, "
+        f"{summary['explore_seconds']:.0f} s): cells {cells}; median error {errors}"
+    )
     return 0
 
 
 def _security(args: argparse.Namespace) -> Any:
     """A distributed Security from --tls-ca-file / --tls-cert / --tls-key, or None (Dask's
     configuration, distributed.comm.tls.*, applies)."""
-    files = {"--tls-ca-file": args.tls_ca_file, "--tls-cert": args.tls_cert,
-             "--tls-key": args.tls_key}
+    files = {
+        "--tls-ca-file": args.tls_ca_file,
+        "--tls-cert": args.tls_cert,
+        "--tls-key": args.tls_key,
+    }
     if not any(files.values()):
         return None
     if args.scheduler is None:
         raise CommandError("--tls-ca-file, --tls-cert and --tls-key are for --scheduler")
     if not (args.tls_ca_file and args.tls_cert):
-        raise CommandError("a TLS scheduler needs --tls-ca-file and --tls-cert (and --tls-key "
-                           "unless the key is in the certificate file)")
+        raise CommandError(
+            "a TLS scheduler needs --tls-ca-file and --tls-cert (and --tls-key "
+            "unless the key is in the certificate file)"
+        )
     for option, file in files.items():
         if file and not Path(file).is_file():
             raise CommandError(f"{option}: file not found: {file}")
@@ -206,8 +256,12 @@ def _security(args: argparse.Namespace) -> Any:
     except ImportError:
         raise MissingExtra("cluster", "--scheduler (a Dask cluster)") from None
 
-    return Security(tls_ca_file=args.tls_ca_file, tls_client_cert=args.tls_cert,
-                    tls_client_key=args.tls_key, require_encryption=True)
+    return Security(
+        tls_ca_file=args.tls_ca_file,
+        tls_client_cert=args.tls_cert,
+        tls_client_key=args.tls_key,
+        require_encryption=True,
+    )
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -221,34 +275,55 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
-        prog="macob", description="Curiosity-driven tool-use discovery (IROS 2016) in MuJoCo.",
-        formatter_class=HelpFormatter)
+        prog="macob",
+        description="Curiosity-driven tool-use discovery (IROS 2016) in MuJoCo.",
+        formatter_class=HelpFormatter,
+    )
     parser.add_argument("--version", action="version", version=f"%(prog)s {version()}")
-    commands = parser.add_subparsers(
-        dest="command", required=True,
-        parser_class=_Parser)
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = commands.add_parser("explore", help="run or resume one exploration trial")
-    p.add_argument("--arch", required=True,
-                   help=f"architecture: {', '.join(ARCHITECTURES)} (any letter case)")
+    p.add_argument(
+        "--arch", required=True, help=f"architecture: {', '.join(ARCHITECTURES)} (any letter case)"
+    )
     _add_env_options(p)
-    p.add_argument("--iterations", type=int, required=True,
-                   help="length of the trial (the paper: 100000)")
+    p.add_argument(
+        "--iterations", type=int, required=True, help="length of the trial (the paper: 100000)"
+    )
     p.add_argument("--seed", type=int, default=default("seed"), help="trial seed")
-    p.add_argument("--out", required=True, type=_path,
-                   help="trial directory (resumed if unfinished)")
-    p.add_argument("--checkpoint-every", type=int, default=default("checkpoint_every"),
-                   help="iterations between checkpoints")
-    p.add_argument("--interest-form", default=default("interest_form"), choices=["code", "paper"],
-                   help="learning progress as the original code or the paper's Eq. 2")
-    p.add_argument("--sigma-ratio", type=float, default=default("sigma_ratio"),
-                   help="exploration noise std / motor range")
-    p.add_argument("--regression", default=default("regression"), choices=REGRESSIONS,
-                   help="the LWLR models' least squares: normal equations (gram) or a "
-                        "pseudo-inverse (pinv)")
+    p.add_argument(
+        "--out", required=True, type=_path, help="trial directory (resumed if unfinished)"
+    )
+    p.add_argument(
+        "--checkpoint-every",
+        type=int,
+        default=default("checkpoint_every"),
+        help="iterations between checkpoints",
+    )
+    p.add_argument(
+        "--interest-form",
+        default=default("interest_form"),
+        choices=["code", "paper"],
+        help="learning progress as the original code or the paper's Eq. 2",
+    )
+    p.add_argument(
+        "--sigma-ratio",
+        type=float,
+        default=default("sigma_ratio"),
+        help="exploration noise std / motor range",
+    )
+    p.add_argument(
+        "--regression",
+        default=default("regression"),
+        choices=REGRESSIONS,
+        help="the LWLR models' least squares: normal equations (gram) or a pseudo-inverse (pinv)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--wait", action="store_true",
-                   help="if another process writes --out, wait for it instead of refusing")
+    p.add_argument(
+        "--wait",
+        action="store_true",
+        help="if another process writes --out, wait for it instead of refusing",
+    )
     p.set_defaults(func=cmd_explore)
 
     p = commands.add_parser("render", help="render one movement to .mp4 / .gif / .png")
@@ -260,51 +335,78 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, type=_path, help="output file: .mp4, .gif or .png")
     p.add_argument("--fps", type=int, default=25, help="frames per second of a video")
     p.add_argument("--size", type=int, default=480, help="frame width and height in pixels")
-    p.add_argument("--no-key", action="store_true",
-                   help="no colour key below the frame (what each colour and shape is)")
+    p.add_argument(
+        "--no-key",
+        action="store_true",
+        help="no colour key below the frame (what each colour and shape is)",
+    )
     p.set_defaults(func=cmd_render)
 
     p = commands.add_parser("evaluate", help="competence of one trial (Table II measure)")
-    p.add_argument("dir", type=_path,
-                   help="a finished trial directory; the results are stored in it")
-    p.add_argument("--goals", type=int, default=1000,
-                   help="how many of the 1,000 shared goals")
+    p.add_argument(
+        "dir", type=_path, help="a finished trial directory; the results are stored in it"
+    )
+    p.add_argument("--goals", type=int, default=1000, help="how many of the 1,000 shared goals")
     p.add_argument("--models", default="NN,LWLR", help="exploitation models, comma-separated")
     p.add_argument("--force", action="store_true", help="recompute a stored result")
-    p.add_argument("--scene", metavar="PATH",
-                   help="the trial's scene file, when the trial or the file moved (its hash is "
-                        "checked against config.json's)")
+    p.add_argument(
+        "--scene",
+        metavar="PATH",
+        help="the trial's scene file, when the trial or the file moved (its hash is "
+        "checked against config.json's)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_evaluate)
 
     p = commands.add_parser("sweep", help="run a study: every condition x trial, then evaluate")
-    p.add_argument("file", type=_path,
-                   help="conditions file (TOML), e.g. experiments/quick.toml")
+    p.add_argument("file", type=_path, help="conditions file (TOML), e.g. experiments/quick.toml")
     p.add_argument("--out", required=True, type=_path, help="sweep directory (re-run to resume)")
-    p.add_argument("--workers", type=int, default=None,
-                   help="local worker processes (default: the number of cores)")
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="run on a Dask cluster: scheduler address (tcp://host:8786) or "
-                        "scheduler file")
-    for option, what in (("--tls-ca-file", "CA certificate"), ("--tls-cert", "certificate"),
-                         ("--tls-key", "private key")):
-        p.add_argument(option, metavar="FILE",
-                       help=f"TLS scheduler: this client's {what} (PEM), as for dask worker")
-    p.add_argument("--trial", type=int, metavar="INDEX",
-                   help="run only trial INDEX of the study (0-based, conditions in file order, "
-                        "then trials), then evaluate it: one task of a job array")
-    p.add_argument("--emit-slurm", metavar="FILE",
-                   help="write FILE, an `sbatch --array` script with one task (--trial) per "
-                        "unfinished trial, and exit")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local worker processes (default: the number of cores)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on a Dask cluster: scheduler address (tcp://host:8786) or scheduler file",
+    )
+    for option, what in (
+        ("--tls-ca-file", "CA certificate"),
+        ("--tls-cert", "certificate"),
+        ("--tls-key", "private key"),
+    ):
+        p.add_argument(
+            option,
+            metavar="FILE",
+            help=f"TLS scheduler: this client's {what} (PEM), as for dask worker",
+        )
+    p.add_argument(
+        "--trial",
+        type=int,
+        metavar="INDEX",
+        help="run only trial INDEX of the study (0-based, conditions in file order, "
+        "then trials), then evaluate it: one task of a job array",
+    )
+    p.add_argument(
+        "--emit-slurm",
+        metavar="FILE",
+        help="write FILE, an `sbatch --array` script with one task (--trial) per "
+        "unfinished trial, and exit",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress")
     p.set_defaults(func=cmd_sweep)
 
     p = commands.add_parser("report", help="tables, statistics, figures of a sweep directory")
     p.add_argument("dir", type=_path, help="a sweep directory (macob sweep --out DIR)")
     p.add_argument("--no-video", action="store_true", help="skip the tool-use video")
-    p.add_argument("--committed", metavar="CONDITIONS",
-                   help="DIR is a committed report: recompute its statistics from its "
-                        "trials.csv (and goal_errors.npz) with its study's conditions file")
+    p.add_argument(
+        "--committed",
+        metavar="CONDITIONS",
+        help="DIR is a committed report: recompute its statistics from its "
+        "trials.csv (and goal_errors.npz) with its study's conditions file",
+    )
     p.set_defaults(func=cmd_report)
     return parser
 

@@ -30,17 +30,22 @@ def parse_motor(args: argparse.Namespace, motor_dim: int) -> np.ndarray:
             motor = np.array([float(v) for v in args.motor.split(",")])
         except ValueError:
             raise CommandError(
-                f"--motor must be comma-separated numbers, got {args.motor!r}") from None
+                f"--motor must be comma-separated numbers, got {args.motor!r}"
+            ) from None
     if motor.shape != (motor_dim,):
-        raise CommandError(f"--motor must hold {motor_dim} values, shape ({motor_dim},); got "
-                           f"shape {motor.shape}")
+        raise CommandError(
+            f"--motor must hold {motor_dim} values, shape ({motor_dim},); got shape {motor.shape}"
+        )
     if not np.isfinite(motor).all():
-        raise CommandError(f"--motor holds a non-finite value at index "
-                           f"{int(np.argmin(np.isfinite(motor)))}")
+        raise CommandError(
+            f"--motor holds a non-finite value at index {int(np.argmin(np.isfinite(motor)))}"
+        )
     outside = np.flatnonzero(np.abs(motor) > 1)
     if outside.size:
-        raise CommandError(f"--motor values must be in [-1, 1], got {motor[outside[0]]:g} at "
-                           f"index {outside[0]} ({outside.size} outside)")
+        raise CommandError(
+            f"--motor values must be in [-1, 1], got {motor[outside[0]]:g} at "
+            f"index {outside[0]} ({outside.size} outside)"
+        )
     return motor
 
 
@@ -53,8 +58,9 @@ def load_motor_file(path: Path) -> np.ndarray:
     try:
         motor = np.load(path, allow_pickle=False)
     except (ValueError, OSError, EOFError):
-        raise CommandError(f"{path} is not a .npy file of numbers (numpy.save); pickled "
-                           "objects are not read") from None
+        raise CommandError(
+            f"{path} is not a .npy file of numbers (numpy.save); pickled objects are not read"
+        ) from None
     if not np.issubdtype(motor.dtype, np.number) or np.iscomplexobj(motor):
         raise CommandError(f"{path} holds {motor.dtype} values, expected real numbers")
     return motor.astype(float)
@@ -64,5 +70,6 @@ def check_seeds(args: argparse.Namespace) -> None:
     for option in ("seed", "random"):
         value = getattr(args, option, None)
         if isinstance(value, int) and value < 0:
-            raise CommandError(f"--{option} is a random seed: it must be a non-negative "
-                               f"integer, got {value}")
+            raise CommandError(
+                f"--{option} is a random seed: it must be a non-negative integer, got {value}"
+            )

@@ -101,8 +101,9 @@ class Condition:
 
     def config(self, seed: int) -> TrialConfig:
         """The TrialConfig of this condition's trial of seed `seed`."""
-        settings = {f.name: getattr(self, f.name) for f in fields(TrialConfig)
-                    if f.name not in PER_TRIAL}
+        settings = {
+            f.name: getattr(self, f.name) for f in fields(TrialConfig) if f.name not in PER_TRIAL
+        }
         return TrialConfig(**settings, seed=seed)
 
 
@@ -143,8 +144,11 @@ class Study:
 
     def trials(self) -> list[TrialSpec]:
         """Every (condition, index) of the study, in file order."""
-        return [TrialSpec(self.name, c, i, trial_seed(self.seed, c.name, i), self.evaluation)
-                for c in self.conditions for i in range(c.trials)]
+        return [
+            TrialSpec(self.name, c, i, trial_seed(self.seed, c.name, i), self.evaluation)
+            for c in self.conditions
+            for i in range(c.trials)
+        ]
 
     def condition(self, name: str) -> Condition:
         for condition in self.conditions:
@@ -171,14 +175,15 @@ CONDITION_KEYS = ("arch", "noise", "name", *TRIAL_SETTINGS)
 TOP_KEYS = ("study", "evaluation", "grid", "condition")
 
 
-def parse_study(data: dict[str, Any], source: str = "<conditions>",
-                base: Path | None = None) -> Study:
+def parse_study(
+    data: dict[str, Any], source: str = "<conditions>", base: Path | None = None
+) -> Study:
     """Validate a parsed conditions file (a dict as tomllib returns it) into a Study; relative
     scene and plugin paths are relative to `base` (default: the working directory)."""
     c = Checker(source, Path.cwd() if base is None else Path(base))
     c.keys(data, TOP_KEYS, "top level")
     if "study" not in data:
-        c.fail("[study]", "missing table; it needs at least name = \"...\"")
+        c.fail("[study]", 'missing table; it needs at least name = "..."')
     study = data["study"]
     c.keys(study, STUDY_KEYS, "[study]")
     if "name" not in study:
@@ -189,8 +194,9 @@ def parse_study(data: dict[str, Any], source: str = "<conditions>",
     description = c.string(study.get("description", ""), "[study] description")
     seed = c.integer(study.get("seed", 0), "[study] seed", lambda v: v >= 0, "an integer >= 0")
     imports = c.imports(study["imports"], "[study] imports") if "imports" in study else ()
-    defaults = {key: c.setting(key, study[key], f"[study] {key}")
-                for key in TRIAL_SETTINGS if key in study}
+    defaults = {
+        key: c.setting(key, study[key], f"[study] {key}") for key in TRIAL_SETTINGS if key in study
+    }
 
     evaluation = _evaluation(c, data.get("evaluation", {}))
 
@@ -216,18 +222,23 @@ def parse_study(data: dict[str, Any], source: str = "<conditions>",
         where = f"[[condition]] #{i + 1}"
         c.keys(table, CONDITION_KEYS, where)
         if "arch" not in table:
-            c.fail(f"{where} arch", f"missing; valid architectures: "
-                   f"{', '.join(ARCHITECTURES)}")
+            c.fail(f"{where} arch", f"missing; valid architectures: {', '.join(ARCHITECTURES)}")
         arch = c.choice(table["arch"], f"{where} arch", ARCHITECTURES)
         noise = c.number(table.get("noise", 0.0), f"{where} noise", *NOISE)
         cname = table.get("name")
         if cname is not None:
             cname = c.string(cname, f"{where} name")
             if not _NAME.match(cname) or ".." in cname.split("/"):
-                c.fail(f"{where} name", "must be a relative path of letters, digits, '.', "
-                       f"'_', '+' or '-' parts separated by '/', got {cname!r}")
-        overrides = {key: c.setting(key, table[key], f"{where} {key}")
-                     for key in TRIAL_SETTINGS if key in table}
+                c.fail(
+                    f"{where} name",
+                    "must be a relative path of letters, digits, '.', "
+                    f"'_', '+' or '-' parts separated by '/', got {cname!r}",
+                )
+        overrides = {
+            key: c.setting(key, table[key], f"{where} {key}")
+            for key in TRIAL_SETTINGS
+            if key in table
+        }
         specs.append((arch, noise, cname, overrides, where))
     if not specs:
         c.fail("conditions", "none given; add a [grid] table or [[condition]] tables")
@@ -237,19 +248,31 @@ def parse_study(data: dict[str, Any], source: str = "<conditions>",
     for arch, noise, cname, overrides, where in specs:
         cname = cname or default_name(arch, noise)
         if cname in seen:
-            c.fail(f"{where} name", f"duplicate condition {cname!r} (also in {seen[cname]}); "
-                   "give each condition a distinct name = \"...\"")
+            c.fail(
+                f"{where} name",
+                f"duplicate condition {cname!r} (also in {seen[cname]}); "
+                'give each condition a distinct name = "..."',
+            )
         seen[cname] = where
-        condition = Condition(name=cname, arch=arch, noise=noise, imports=imports,
-                              **{**defaults, **overrides})
+        condition = Condition(
+            name=cname, arch=arch, noise=noise, imports=imports, **{**defaults, **overrides}
+        )
         _check_scene_dim(c, condition, where)
         built.append(condition)
     total = sum(condition.trials for condition in built)
     if total > MAX_STUDY_TRIALS:
-        c.fail("conditions", f"{total:,} trials in all; a study holds at most "
-               f"{MAX_STUDY_TRIALS:,} (split it into several)")
-    return Study(name=name, conditions=tuple(built), evaluation=evaluation,
-                 description=description, seed=seed)
+        c.fail(
+            "conditions",
+            f"{total:,} trials in all; a study holds at most "
+            f"{MAX_STUDY_TRIALS:,} (split it into several)",
+        )
+    return Study(
+        name=name,
+        conditions=tuple(built),
+        evaluation=evaluation,
+        description=description,
+        seed=seed,
+    )
 
 
 def _check_scene_dim(c: Checker, condition: Condition, where: str) -> None:
@@ -259,23 +282,33 @@ def _check_scene_dim(c: Checker, condition: Condition, where: str) -> None:
     dims = BACKENDS[condition.env].space_dims
     dim = load_scene(condition.scene).dim
     if dim not in dims:
-        c.fail(f"{where} scene", f"{condition.scene} is a {dim}-D scene; env "
-               f"{condition.env!r} simulates {' or '.join(f'{d}-D' for d in dims)} scenes")
+        c.fail(
+            f"{where} scene",
+            f"{condition.scene} is a {dim}-D scene; env "
+            f"{condition.env!r} simulates {' or '.join(f'{d}-D' for d in dims)} scenes",
+        )
 
 
 def _evaluation(c: Checker, table: Any) -> Evaluation:
     c.keys(table, EVALUATION_KEYS, "[evaluation]")
-    goals = c.integer(table.get("goals", MAX_GOALS), "[evaluation] goals",
-                      lambda v: 1 <= v <= MAX_GOALS, f"an integer in 1..{MAX_GOALS}")
+    goals = c.integer(
+        table.get("goals", MAX_GOALS),
+        "[evaluation] goals",
+        lambda v: 1 <= v <= MAX_GOALS,
+        f"an integer in 1..{MAX_GOALS}",
+    )
     models = tuple(c.array(table.get("models", list(MODELS)), "[evaluation] models"))
     for model in models:
         c.choice(model, "[evaluation] models", MODELS)
     if len(set(models)) != len(models):
         c.fail("[evaluation] models", f"duplicate model in {list(models)}")
-    given = c.array(table.get("checkpoints", [0.0, 0.25, 0.5, 0.75, 1.0]),
-                    "[evaluation] checkpoints")
-    fractions = tuple(c.number(v, "[evaluation] checkpoints", lambda v: 0 <= v <= 1,
-                               "fractions in [0, 1]") for v in given)
+    given = c.array(
+        table.get("checkpoints", [0.0, 0.25, 0.5, 0.75, 1.0]), "[evaluation] checkpoints"
+    )
+    fractions = tuple(
+        c.number(v, "[evaluation] checkpoints", lambda v: 0 <= v <= 1, "fractions in [0, 1]")
+        for v in given
+    )
     if list(fractions) != sorted(set(fractions)):
         c.fail("[evaluation] checkpoints", f"must be increasing, got {list(fractions)}")
     return Evaluation(goals=goals, models=models, checkpoints=fractions)
@@ -291,8 +324,9 @@ def load_study(path: str | Path) -> Study:
     try:  # utf-8-sig: a byte-order mark, as some Windows editors write, is not TOML's concern
         data = tomllib.loads(path.read_text(encoding="utf-8-sig"))
     except UnicodeDecodeError as error:
-        raise ConditionsError(f"{path}: not a TOML text file (byte {error.start} is not "
-                              "UTF-8)") from None
+        raise ConditionsError(
+            f"{path}: not a TOML text file (byte {error.start} is not UTF-8)"
+        ) from None
     except tomllib.TOMLDecodeError as error:
         raise ConditionsError(f"{path}: invalid TOML: {error}") from None
     study = parse_study(data, str(path), base=path.parent)

@@ -67,17 +67,28 @@ class Checker:
             self.fail(where, f"must be a table, got {show(table)}")
         for key in table:
             if key not in allowed:
-                self.fail(f"{where} {key}", f"unknown key {key!r}; valid keys: "
-                          f"{', '.join(allowed)}")
+                self.fail(
+                    f"{where} {key}", f"unknown key {key!r}; valid keys: {', '.join(allowed)}"
+                )
 
-    def integer(self, value: object, where: str, check: Callable[[int], bool] = _positive_int,
-                expected: str = "an integer >= 1") -> int:
+    def integer(
+        self,
+        value: object,
+        where: str,
+        check: Callable[[int], bool] = _positive_int,
+        expected: str = "an integer >= 1",
+    ) -> int:
         if isinstance(value, bool) or not isinstance(value, int) or not check(value):
             self.fail(where, f"must be {expected}, got {show(value)}")
         return value
 
-    def number(self, value: object, where: str, check: Callable[[float], bool] = _non_negative,
-               expected: str = "a number >= 0") -> float:
+    def number(
+        self,
+        value: object,
+        where: str,
+        check: Callable[[float], bool] = _non_negative,
+        expected: str = "a number >= 0",
+    ) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float) or not check(value):
             self.fail(where, f"must be {expected}, got {show(value)}")
         return float(value)
@@ -107,7 +118,6 @@ class Checker:
             return self.integer(value, where, check, *expected)
         return self.number(value, where, check, *expected)
 
-
     def scene(self, value: object, where: str) -> str:
         """A shipped scene's name, or an .xml file relative to `base` (its absolute path)."""
         value = self.string(value, where)
@@ -119,8 +129,11 @@ class Checker:
             return value
         path = (self.base / value).resolve()
         if not path.is_file():
-            self.fail(where, f"scene file not found: {path} (a path relative to the "
-                      "conditions file, or a shipped scene name)")
+            self.fail(
+                where,
+                f"scene file not found: {path} (a path relative to the "
+                "conditions file, or a shipped scene name)",
+            )
         return str(path)
 
     def imports(self, value: object, where: str) -> tuple[str, ...]:

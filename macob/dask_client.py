@@ -1,8 +1,8 @@
 """Connecting a sweep to a Dask distributed cluster (the cluster extra).
 
-    connect(scheduler, security=None)   a distributed.Client for an address ("tcp://host:8786"),
-                                        a scheduler file or a cluster object (dask-jobqueue)
-    quiet_dask_logs()                   distributed's own error logs silenced while a sweep runs
+connect(scheduler, security=None)   a distributed.Client for an address ("tcp://host:8786"),
+                                    a scheduler file or a cluster object (dask-jobqueue)
+quiet_dask_logs()                   distributed's own error logs silenced while a sweep runs
 """
 
 from __future__ import annotations
@@ -46,8 +46,10 @@ def scheduler_file_address(file: Path) -> str:
     try:
         address = json.loads(file.read_text())["address"]
     except (ValueError, KeyError, TypeError):
-        raise RuntimeError(f"{file} is not a Dask scheduler file (JSON with an \"address\", "
-                           "as `dask scheduler --scheduler-file` writes)") from None
+        raise RuntimeError(
+            f'{file} is not a Dask scheduler file (JSON with an "address", '
+            "as `dask scheduler --scheduler-file` writes)"
+        ) from None
     if not isinstance(address, str):
         raise RuntimeError(f"{file}: the scheduler address must be a string, got {address!r}")
     return address
@@ -57,8 +59,10 @@ def scheduler_file_address(file: Path) -> str:
 def quiet_dask_logs() -> Iterator[None]:
     """Silence distributed's own error logs (tracebacks of a lost scheduler) while a sweep runs:
     the sweep reports every trial's outcome in one line itself."""
-    names = ["distributed", *(n for n in logging.root.manager.loggerDict
-                              if n.startswith("distributed."))]
+    names = [
+        "distributed",
+        *(n for n in logging.root.manager.loggerDict if n.startswith("distributed.")),
+    ]
     levels = {name: logging.getLogger(name).level for name in names}
     for name in names:
         logging.getLogger(name).setLevel(logging.CRITICAL)

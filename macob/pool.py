@@ -53,6 +53,7 @@ class WorkerDied(RuntimeError):
 # ---------------------------------------------------------------------------------------------
 # In the worker
 
+
 def _watch_parent(parent: int) -> None:
     """Interrupt this process when its parent is gone (it was re-parented)."""
     while os.getppid() == parent:
@@ -111,6 +112,7 @@ def _serve(conn: Connection, func: Callable[[Any], Any]) -> None:
 # ---------------------------------------------------------------------------------------------
 # In the parent
 
+
 @dataclass
 class _Slot:
     process: BaseProcess
@@ -127,9 +129,15 @@ def _how(exitcode: int | None) -> str:
     return f"exit code {exitcode}"
 
 
-def run_pool(func: Callable[[Any], Any], items: Iterable[Any], workers: int,
-             finished: Finished, retries: int = 2, describe: Callable[[Any], str] = str,
-             say: Callable[[str], None] = print) -> None:
+def run_pool(
+    func: Callable[[Any], Any],
+    items: Iterable[Any],
+    workers: int,
+    finished: Finished,
+    retries: int = 2,
+    describe: Callable[[Any], str] = str,
+    say: Callable[[str], None] = print,
+) -> None:
     """Run `func(item)` for every item on `workers` processes; `finished(item, value, error)`.
 
     finished: called in this process once per item, with the value or the exception raised
@@ -159,8 +167,10 @@ def run_pool(func: Callable[[Any], Any], items: Iterable[Any], workers: int,
         how = _how(slot.process.exitcode)
         if deaths[key] <= retries:
             queue.appendleft((key, item))
-            say(f"worker {slot.process.pid} {how} while running {describe(item)}; retrying it "
-                f"in a fresh worker ({deaths[key]} of {retries})")
+            say(
+                f"worker {slot.process.pid} {how} while running {describe(item)}; retrying it "
+                f"in a fresh worker ({deaths[key]} of {retries})"
+            )
         else:
             finished(item, None, WorkerDied(f"its worker died {deaths[key]} times, last {how}"))
 
@@ -185,8 +195,8 @@ def run_pool(func: Callable[[Any], Any], items: Iterable[Any], workers: int,
                     with contextlib.suppress(OSError):  # it just died: its sentinel tells
                         slot.conn.send(slot.item[1])
             busy: dict[Any, int] = {
-                w: i for i, s in enumerate(slots) if s.item
-                for w in (s.conn, s.process.sentinel)}
+                w: i for i, s in enumerate(slots) if s.item for w in (s.conn, s.process.sentinel)
+            }
             for index in sorted(set(busy[w] for w in connection.wait(list(busy)))):
                 reply = receive(index)
                 if reply is None:
@@ -198,8 +208,9 @@ def run_pool(func: Callable[[Any], Any], items: Iterable[Any], workers: int,
                 kind, value = reply
                 if kind == "interrupted":
                     raise KeyboardInterrupt(value)
-                finished(item, value if kind == "done" else None,
-                         value if kind == "error" else None)
+                finished(
+                    item, value if kind == "done" else None, value if kind == "error" else None
+                )
     except KeyboardInterrupt:
         _interrupt(slots, receive, finished)
         raise
@@ -207,8 +218,9 @@ def run_pool(func: Callable[[Any], Any], items: Iterable[Any], workers: int,
         _stop(slots)
 
 
-def _interrupt(slots: list[_Slot], receive: Callable[[int, float], Reply | None],
-               finished: Finished) -> None:
+def _interrupt(
+    slots: list[_Slot], receive: Callable[[int, float], Reply | None], finished: Finished
+) -> None:
     """SIGINT to every busy worker; report the items that still finished."""
     for slot in slots:
         if slot.item and slot.process.is_alive() and slot.process.pid is not None:

@@ -36,13 +36,16 @@ def trial_at(study: Study, index: int) -> TrialSpec:
     """Trial `index` of the study (0-based, file order); a one-line error outside the range."""
     specs = study.trials()
     if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < len(specs):
-        raise ValueError(f"--trial must be a trial index from 0 to {len(specs) - 1} (study "
-                         f"{study.name!r} has {len(specs)} trials), got {index!r}")
+        raise ValueError(
+            f"--trial must be a trial index from 0 to {len(specs) - 1} (study "
+            f"{study.name!r} has {len(specs)} trials), got {index!r}"
+        )
     return specs[index]
 
 
-def run_indexed_trial(study: Study | str | Path, out: str | Path, index: int
-                      ) -> tuple[TrialSpec, dict, bool]:
+def run_indexed_trial(
+    study: Study | str | Path, out: str | Path, index: int
+) -> tuple[TrialSpec, dict, bool]:
     """Run (or resume) trial `index` of a study in the sweep directory `out`, then evaluate it.
 
     Returns (the trial, its summary as `macob.sweep.trial_summary`, whether anything was run:
@@ -80,27 +83,32 @@ def wall_time(specs: list[TrialSpec]) -> str:
     return f"{minutes // 60}:{minutes % 60:02d}:00"
 
 
-def job_script(study: Study, conditions: Path, out: Path, indices: list[int],
-               python: str = sys.executable) -> str:
+def job_script(
+    study: Study, conditions: Path, out: Path, indices: list[int], python: str = sys.executable
+) -> str:
     """The text of an `sbatch` script whose array tasks run the trials `indices` (absolute paths:
     the jobs may start in any directory)."""
     specs = study.trials()
     command = [python, "-m", "macob", "sweep", str(conditions), "--out", str(out), "--trial"]
-    return "\n".join([
-        "#!/bin/bash",
-        f"# {len(indices)} of the {len(specs)} trials of study {study.name!r}, one per array "
-        "task; submit with `sbatch THIS_FILE`.",
-        "# Options given to sbatch override these (--partition, --account, --time, --array ...).",
-        f"#SBATCH --job-name=macob-{study.name}",
-        f"#SBATCH --array={array_ranges(indices)}",
-        "#SBATCH --ntasks=1",
-        "#SBATCH --cpus-per-task=1",
-        f"#SBATCH --mem={MEMORY}",
-        f"#SBATCH --time={wall_time([specs[i] for i in indices])}",
-        f"#SBATCH --output={out / LOGS}/%A_%a.out",
-        "export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1",
-        f'exec {shlex.join(command)} "$SLURM_ARRAY_TASK_ID" --quiet',
-        ""])
+    return "\n".join(
+        [
+            "#!/bin/bash",
+            f"# {len(indices)} of the {len(specs)} trials of study {study.name!r}, one per array "
+            "task; submit with `sbatch THIS_FILE`.",
+            "# Options given to sbatch override these "
+            "(--partition, --account, --time, --array ...).",
+            f"#SBATCH --job-name=macob-{study.name}",
+            f"#SBATCH --array={array_ranges(indices)}",
+            "#SBATCH --ntasks=1",
+            "#SBATCH --cpus-per-task=1",
+            f"#SBATCH --mem={MEMORY}",
+            f"#SBATCH --time={wall_time([specs[i] for i in indices])}",
+            f"#SBATCH --output={out / LOGS}/%A_%a.out",
+            "export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1",
+            f'exec {shlex.join(command)} "$SLURM_ARRAY_TASK_ID" --quiet',
+            "",
+        ]
+    )
 
 
 def emit_slurm(study: Study | str | Path, out: str | Path, file: str | Path) -> list[int]:
@@ -111,16 +119,20 @@ def emit_slurm(study: Study | str | Path, out: str | Path, file: str | Path) -> 
     if not isinstance(study, Study):
         study = load_study(study)
     if study.source is None:
-        raise ValueError("--emit-slurm needs a study read from a conditions file (the jobs read "
-                         "it): give the file")
+        raise ValueError(
+            "--emit-slurm needs a study read from a conditions file (the jobs read "
+            "it): give the file"
+        )
     out, file = Path(out).resolve(), Path(file)
     trials = plan(study, out).trials
     if file.is_dir():
         raise ValueError(f"--emit-slurm: {file} is a directory; give the script's file name")
     indices = [i for i, trial in enumerate(trials) if not trial.done]
     if not indices:
-        raise ValueError(f"every one of the {len(trials)} trials in {out} is finished: nothing "
-                         "to submit (macob report DIR)")
+        raise ValueError(
+            f"every one of the {len(trials)} trials in {out} is finished: nothing "
+            "to submit (macob report DIR)"
+        )
     write_sweep_record(out, study)
     (out / LOGS).mkdir(exist_ok=True)
     write_text(file, job_script(study, Path(study.source).resolve(), out, indices))

@@ -78,8 +78,10 @@ class SweepInterrupted(KeyboardInterrupt):
     """Ctrl-C during a sweep: checkpoints are on disk; the same command resumes."""
 
     def __init__(self, out: Path, done: int, total: int) -> None:
-        super().__init__(f"interrupted: {done} of {total} trials finished in {out}; "
-                         "run the same command again to resume")
+        super().__init__(
+            f"interrupted: {done} of {total} trials finished in {out}; "
+            "run the same command again to resume"
+        )
 
 
 @dataclass
@@ -101,6 +103,7 @@ class SweepResult:
 
 # ---------------------------------------------------------------------------------------------
 # One trial (runs in a worker)
+
 
 def _trial_lock(path: Path) -> AbstractContextManager[object]:
     """The trial's exclusive lock (macob.exploration.lock, shared with `macob explore`); a worker
@@ -129,12 +132,21 @@ def run_trial(spec: TrialSpec, out: str) -> dict:
         evaluated = time.perf_counter()
         record = _trial_record(path / TRIAL_RECORD)
         healed = record is None and (path / TRIAL_RECORD).is_file()
-        record = record or {"study": spec.study, "condition": c.name, "index": spec.index,
-                            "seed": spec.seed, "runs": []}
-        run = {"host": platform.node(), "pid": os.getpid(), "from_iteration": before,
-               "to_iteration": trial.iterations,
-               "explore_seconds": explored - start if before < c.iterations else 0.0,
-               "evaluate_seconds": evaluated - explored if had != competence.settings else 0.0}
+        record = record or {
+            "study": spec.study,
+            "condition": c.name,
+            "index": spec.index,
+            "seed": spec.seed,
+            "runs": [],
+        }
+        run = {
+            "host": platform.node(),
+            "pid": os.getpid(),
+            "from_iteration": before,
+            "to_iteration": trial.iterations,
+            "explore_seconds": explored - start if before < c.iterations else 0.0,
+            "evaluate_seconds": evaluated - explored if had != competence.settings else 0.0,
+        }
         if run["explore_seconds"] or run["evaluate_seconds"]:
             record["runs"].append(run)
         if run["explore_seconds"] or run["evaluate_seconds"] or healed:
@@ -150,8 +162,10 @@ def _trial_record(path: Path) -> dict | None:
     try:
         return read_trial_record(path)
     except DamagedRecordError as damage:
-        print(f"macob: {damage}; started again (the record of its earlier runs is lost)",
-              file=sys.stderr)
+        print(
+            f"macob: {damage}; started again (the record of its earlier runs is lost)",
+            file=sys.stderr,
+        )
         return None
 
 
@@ -168,17 +182,28 @@ def trial_summary(spec: TrialSpec, out: str | Path, run: dict | None = None) -> 
     if competence is None:
         raise ValueError(f"{path} holds no competence result; run the sweep again to evaluate it")
     medians = competence.medians()[-1]
-    return {"label": spec.label, "seed": spec.seed, **run,
-            "cells": exploration_summary(path)["cells"],
-            "competence": dict(zip(competence.models, medians.tolist(), strict=True))}
+    return {
+        "label": spec.label,
+        "seed": spec.seed,
+        **run,
+        "cells": exploration_summary(path)["cells"],
+        "competence": dict(zip(competence.models, medians.tolist(), strict=True)),
+    }
 
 
 # ---------------------------------------------------------------------------------------------
 # Running
 
-def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
-          scheduler: str | None = None, progress: bool = True, retries: int = 3,
-          security: object = None) -> SweepResult:
+
+def sweep(
+    study: Study | str | Path,
+    out: str | Path,
+    workers: int = 1,
+    scheduler: str | None = None,
+    progress: bool = True,
+    retries: int = 3,
+    security: object = None,
+) -> SweepResult:
     """Run every trial of a study that is not finished, then evaluate it.
 
     study: a Study or a conditions file
@@ -229,8 +254,14 @@ def sweep(study: Study | str | Path, out: str | Path, workers: int = 1,
     return result
 
 
-def start_progress(name: str, out: Path, specs: list[TrialSpec], pending: list[TrialSpec],
-                   workers: int | None, progress: bool) -> SweepProgress:
+def start_progress(
+    name: str,
+    out: Path,
+    specs: list[TrialSpec],
+    pending: list[TrialSpec],
+    workers: int | None,
+    progress: bool,
+) -> SweepProgress:
     """The sweep's first line (what is left, `start_line`; workers: local ones, None on a
     cluster) and its bar (`SweepProgress`, drawn once), both only when `progress`."""
     estimate = {spec.label: trial_seconds(spec) for spec in specs}
@@ -238,9 +269,14 @@ def start_progress(name: str, out: Path, specs: list[TrialSpec], pending: list[T
     if progress:
         left = sum(estimate[spec.label] for spec in pending)
         print(start_line(len(pending), left, workers, load_average(), cores), file=sys.stderr)
-    bar = tqdm(total=sum(estimate.values()), disable=not progress, desc=name,
-               dynamic_ncols=True, smoothing=0,
-               bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}{postfix}]")
+    bar = tqdm(
+        total=sum(estimate.values()),
+        disable=not progress,
+        desc=name,
+        dynamic_ncols=True,
+        smoothing=0,
+        bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}{postfix}]",
+    )
     done = {s.label for s in specs} - {s.label for s in pending}
     shown = SweepProgress(bar, out, specs, estimate, done, cores)
     shown.poll()
@@ -268,20 +304,34 @@ class _Finished:
             if self.progress:
                 cells = " ".join(f"{k} {v}" for k, v in summary["cells"].items())
                 comp = " ".join(f"{k} {v:.3f}" for k, v in summary["competence"].items())
-                say(f"done {label} ({summary['explore_seconds']:.0f} s): cells {cells}; "
-                    f"median error {comp}")
+                say(
+                    f"done {label} ({summary['explore_seconds']:.0f} s): cells {cells}; "
+                    f"median error {comp}"
+                )
         self.shown.finished(label, failed=error is not None)
 
 
 def _record_run(out: Path, result: SweepResult, workers: int, scheduler: object) -> None:
     """Append this run (wall time, executor, counts) to the sweep's history in sweep.json."""
-    where = (f"dask {getattr(scheduler, 'scheduler_address', scheduler)}" if scheduler
-             else f"{workers} local worker(s)")
-    append_run(out, {
-        "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "seconds": round(result.seconds, 1),
-        "executor": where, "host": platform.node(), "ran": len(result.results),
-        "skipped": result.skipped, "meanwhile": result.meanwhile,
-        "failed": len(result.failures), "total": result.total})
+    where = (
+        f"dask {getattr(scheduler, 'scheduler_address', scheduler)}"
+        if scheduler
+        else f"{workers} local worker(s)"
+    )
+    append_run(
+        out,
+        {
+            "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            "seconds": round(result.seconds, 1),
+            "executor": where,
+            "host": platform.node(),
+            "ran": len(result.results),
+            "skipped": result.skipped,
+            "meanwhile": result.meanwhile,
+            "failed": len(result.failures),
+            "total": result.total,
+        },
+    )
 
 
 def _run_inline(pending: list[TrialSpec], out: Path, finished: Finished) -> None:
@@ -311,15 +361,27 @@ def _terminate_interrupts() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
-def _run_pool(pending: list[TrialSpec], out: Path, workers: int, finished: Finished,
-              say: Callable[[str], None]) -> None:
-    run_pool(functools.partial(run_trial, out=str(out)), pending, workers,
-             lambda spec, summary, error: finished(spec.label, summary, error),
-             retries=POOL_RETRIES, describe=lambda spec: spec.label, say=say)
+def _run_pool(
+    pending: list[TrialSpec],
+    out: Path,
+    workers: int,
+    finished: Finished,
+    say: Callable[[str], None],
+) -> None:
+    run_pool(
+        functools.partial(run_trial, out=str(out)),
+        pending,
+        workers,
+        lambda spec, summary, error: finished(spec.label, summary, error),
+        retries=POOL_RETRIES,
+        describe=lambda spec: spec.label,
+        say=say,
+    )
 
 
-def _run_dask(pending: list[TrialSpec], out: Path, client: Any, retries: int,
-              finished: Finished) -> None:
+def _run_dask(
+    pending: list[TrialSpec], out: Path, client: Any, retries: int, finished: Finished
+) -> None:
     """Run the trials on a connected client (closed at the end).
 
     A trial whose future the cluster cancelled or lost (the scheduler died, say) but that is
@@ -332,9 +394,15 @@ def _run_dask(pending: list[TrialSpec], out: Path, client: Any, retries: int,
     with quiet_dask_logs():
         try:
             for rank, spec in enumerate(pending):
-                future = client.submit(run_trial, spec, str(out), pure=False, retries=retries,
-                                       priority=len(pending) - rank,
-                                       key=f"macob-{token}-{spec.label.replace('/', '-')}")
+                future = client.submit(
+                    run_trial,
+                    spec,
+                    str(out),
+                    pure=False,
+                    retries=retries,
+                    priority=len(pending) - rank,
+                    key=f"macob-{token}-{spec.label.replace('/', '-')}",
+                )
                 futures[future] = spec
             for future in as_completed(futures):
                 spec = futures[future]
@@ -349,10 +417,12 @@ def _run_dask(pending: list[TrialSpec], out: Path, client: Any, retries: int,
                 elif future.status == "error":
                     finished(spec.label, None, future.exception())
                 else:
-                    lost = "the scheduler was lost" if client.status != "running" else (
-                        f"{future.status} by the cluster")
-                    finished(spec.label, None, RuntimeError(
-                        f"{lost}; its last checkpoint is kept"))
+                    lost = (
+                        "the scheduler was lost"
+                        if client.status != "running"
+                        else (f"{future.status} by the cluster")
+                    )
+                    finished(spec.label, None, RuntimeError(f"{lost}; its last checkpoint is kept"))
         except BaseException:
             with contextlib.suppress(Exception):
                 client.cancel(list(futures))

@@ -68,8 +68,10 @@ def check_out(out: Path) -> None:
     if not existing.is_dir():
         raise ValueError(f"{existing} is a file, not a directory; give a sweep directory")
     if (out / "config.json").is_file():
-        raise ValueError(f"{out} is the directory of a single trial (macob explore); give the "
-                         "sweep a directory of its own")
+        raise ValueError(
+            f"{out} is the directory of a single trial (macob explore); give the "
+            "sweep a directory of its own"
+        )
     if not os.access(existing, os.W_OK | os.X_OK):
         raise ValueError(f"{existing} is not writable; give another --out directory")
 
@@ -103,10 +105,14 @@ def plan(study: Study, out: Path, specs: list[TrialSpec] | None = None) -> Plan:
     (ValueError, one line) an `out` that cannot hold it, naming the first conflicting trial."""
     check_out(out)
     trials = tuple(planned(out, spec) for spec in (study.trials() if specs is None else specs))
-    bad = [f"{t.spec.label}: {_conflict(out, t.spec)}" for t in trials
-           if t.status is TrialStatus.CONFLICTING]
+    bad = [
+        f"{t.spec.label}: {_conflict(out, t.spec)}"
+        for t in trials
+        if t.status is TrialStatus.CONFLICTING
+    ]
     if bad:
         more = f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""
-        raise ValueError(f"{out} holds trials of another study: {bad[0]}{more}; "
-                         "use another --out directory")
+        raise ValueError(
+            f"{out} holds trials of another study: {bad[0]}{more}; use another --out directory"
+        )
     return Plan(out, trials)

@@ -87,13 +87,16 @@ def core_share(load: float, cores: int, workers: int) -> float:
     return min(1.0, cores / (load + workers))
 
 
-def start_line(trials: int, cpu_seconds: float, workers: int | None, load: float | None,
-               cores: int) -> str:
+def start_line(
+    trials: int, cpu_seconds: float, workers: int | None, load: float | None, cores: int
+) -> str:
     """The sweep's first line: what is left, in CPU time and (locally, workers given) in wall
     time; when the load already on the machine leaves the workers less than a core each (by more
     than BUSY_SLOWDOWN), by how much that stretches the time."""
-    line = (f"{trials} trial(s) to run: about {cpu_duration(cpu_seconds)} (estimated from "
-            "docs/results/speed.md)")
+    line = (
+        f"{trials} trial(s) to run: about {cpu_duration(cpu_seconds)} (estimated from "
+        "docs/results/speed.md)"
+    )
     if workers is None:
         return line
     wall = cpu_seconds / workers
@@ -102,9 +105,11 @@ def start_line(trials: int, cpu_seconds: float, workers: int | None, load: float
         return line
     share = core_share(load, cores, workers)
     if 1 / share > BUSY_SLOWDOWN:
-        line += (f"; the machine is busy (load average {load:.1f} on {cores} cores before "
-                 f"this sweep): each worker gets about {share:.0%} of a core, so about "
-                 f"{duration(wall / share)}")
+        line += (
+            f"; the machine is busy (load average {load:.1f} on {cores} cores before "
+            f"this sweep): each worker gets about {share:.0%} of a core, so about "
+            f"{duration(wall / share)}"
+        )
     return line
 
 
@@ -124,8 +129,15 @@ class SweepProgress:
     finished: the labels already done; out: the sweep directory.
     """
 
-    def __init__(self, bar: Any, out: Path, specs: list[TrialSpec], estimate: dict[str, float],
-                 finished: set[str], cores: int) -> None:
+    def __init__(
+        self,
+        bar: Any,
+        out: Path,
+        specs: list[TrialSpec],
+        estimate: dict[str, float],
+        finished: set[str],
+        cores: int,
+    ) -> None:
         self.bar, self.out, self.cores = bar, Path(out), cores
         self.specs = {spec.label: spec for spec in specs}
         self.estimate = estimate
@@ -147,8 +159,9 @@ class SweepProgress:
         with self._lock:
             for label, spec in self.specs.items():
                 if label not in self.done:  # never back (a file removed as its trial ends)
-                    now = min(read_progress(progress_file(self.out, spec)),
-                              spec.condition.iterations)
+                    now = min(
+                        read_progress(progress_file(self.out, spec)), spec.condition.iterations
+                    )
                     self._iterations[label] = max(now, self._iterations.get(label, 0))
             self._show()
 
@@ -156,15 +169,18 @@ class SweepProgress:
         return sum(self._iterations.values())
 
     def _show(self) -> None:
-        fill = sum(self.estimate[label] * min(1.0, n / self.specs[label].condition.iterations)
-                   for label, n in self._iterations.items())
+        fill = sum(
+            self.estimate[label] * min(1.0, n / self.specs[label].condition.iterations)
+            for label, n in self._iterations.items()
+        )
         self.bar.n = min(fill, self.bar.total)
         failed = f", {len(self.failed)} failed" if self.failed else ""
         load = load_average()
         busy = f", load {load:.1f} on {self.cores} cores" if load and load > self.cores else ""
         self.bar.set_postfix_str(
             f"{self.iterations():,}/{self.total_iterations:,} iterations, "
-            f"{len(self.done) + len(self.failed)}/{len(self.specs)} trials{failed}{busy}")
+            f"{len(self.done) + len(self.failed)}/{len(self.specs)} trials{failed}{busy}"
+        )
 
     @contextlib.contextmanager
     def polling(self) -> Iterator[SweepProgress]:

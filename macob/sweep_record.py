@@ -47,8 +47,9 @@ def _check_sweep_record(record: Any) -> None:
     if not isinstance(record.get("evaluation"), dict):
         raise ValueError("'evaluation' must be a JSON object")
     conditions = record.get("conditions")
-    if not (isinstance(conditions, list) and conditions
-            and all(isinstance(c, dict) for c in conditions)):
+    if not (
+        isinstance(conditions, list) and conditions and all(isinstance(c, dict) for c in conditions)
+    ):
         raise ValueError("'conditions' must be a non-empty list of JSON objects")
 
 
@@ -72,13 +73,27 @@ def write_sweep_record(out: Path, study: Study) -> str | None:
             history = read_json(out / SWEEP_FILE, _check_runs).get("runs", [])
         except DamagedRecordError as damage:
             healed = f"{damage}; rewritten from the conditions file (its history of runs is lost)"
-    write_json(out / SWEEP_FILE, {"runs": history,
-        "study": study.name, "description": study.description, "seed": study.seed,
-        "source": None if study.source is None else str(study.source),
-        "evaluation": asdict(study.evaluation),
-        "conditions": [asdict(c) for c in study.conditions],
-        "trials": [{"condition": t.condition.name, "index": t.index, "seed": t.seed,
-                    "path": str(t.path)} for t in study.trials()]})
+    write_json(
+        out / SWEEP_FILE,
+        {
+            "runs": history,
+            "study": study.name,
+            "description": study.description,
+            "seed": study.seed,
+            "source": None if study.source is None else str(study.source),
+            "evaluation": asdict(study.evaluation),
+            "conditions": [asdict(c) for c in study.conditions],
+            "trials": [
+                {
+                    "condition": t.condition.name,
+                    "index": t.index,
+                    "seed": t.seed,
+                    "path": str(t.path),
+                }
+                for t in study.trials()
+            ],
+        },
+    )
     return healed
 
 
@@ -94,11 +109,15 @@ def read_sweep(out: str | Path) -> tuple[Study, list[TrialSpec]]:
     out = Path(out)
     file = out / SWEEP_FILE
     if not file.is_file():
-        raise FileNotFoundError(f"{out} is not a sweep directory (no {SWEEP_FILE}); "
-                                "run `macob sweep FILE --out DIR` first")
+        raise FileNotFoundError(
+            f"{out} is not a sweep directory (no {SWEEP_FILE}); "
+            "run `macob sweep FILE --out DIR` first"
+        )
     if (out / "config.json").is_file():
-        raise ValueError(f"{out} is not a sweep directory ({file} is not a sweep's record; a "
-                         "trial directory?); give the directory of `macob sweep FILE --out DIR`")
+        raise ValueError(
+            f"{out} is not a sweep directory ({file} is not a sweep's record; a "
+            "trial directory?); give the directory of `macob sweep FILE --out DIR`"
+        )
     data = read_json(file, _check_sweep_record)
     # the scenes and plugins are checked where they are used: a scene as recorded (its path
     # relative to the trials, macob.scene), the plugins imported at the study level
@@ -106,15 +125,25 @@ def read_sweep(out: str | Path) -> tuple[Study, list[TrialSpec]]:
     conditions = [{k: v for k, v in c.items() if k not in ("imports", "scene")} for c in recorded]
     imports = list(dict.fromkeys(i for c in recorded for i in c.get("imports") or ()))
     try:
-        study = parse_study({"study": {"name": data["study"], "seed": data.get("seed", 0),
-                                       "description": data.get("description", ""),
-                                       **({"imports": imports} if imports else {})},
-                             "evaluation": data["evaluation"],
-                             "condition": conditions}, str(file))
+        study = parse_study(
+            {
+                "study": {
+                    "name": data["study"],
+                    "seed": data.get("seed", 0),
+                    "description": data.get("description", ""),
+                    **({"imports": imports} if imports else {}),
+                },
+                "evaluation": data["evaluation"],
+                "condition": conditions,
+            },
+            str(file),
+        )
     except (ConditionsError, TypeError, AttributeError) as error:
         raise DamagedRecordError(file, str(error).removeprefix(f"{file}: ")) from None
-    scenes = tuple(replace(condition, scene=c.get("scene"), imports=tuple(c.get("imports") or ()))
-                   for condition, c in zip(study.conditions, recorded, strict=True))
+    scenes = tuple(
+        replace(condition, scene=c.get("scene"), imports=tuple(c.get("imports") or ()))
+        for condition, c in zip(study.conditions, recorded, strict=True)
+    )
     source = data.get("source")
     study = replace(study, conditions=scenes, source=None if source is None else Path(source))
     return study, study.trials()
@@ -130,8 +159,9 @@ class StudyEvaluation:
         """Whether the trial at `path` (config.json `config`) holds a competence result with
         the study's settings (a damaged summary does not: it is recomputed)."""
         e = self.evaluation
-        return stored_settings(path) == evaluation_settings(config, e.goals, e.models,
-                                                            e.checkpoints)
+        return stored_settings(path) == evaluation_settings(
+            config, e.goals, e.models, e.checkpoints
+        )
 
 
 def trial_status(out: Path, spec: TrialSpec) -> TrialStatus:

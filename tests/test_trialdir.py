@@ -61,8 +61,9 @@ def test_explored_and_evaluated(finished):
 def test_damaged(finished, tmp_path, damage):
     trial = tmp_path / "t"
     shutil.copytree(finished / "evaluated", trial)
-    file = {"chunk": "chunk_00000040_00000080.npz", "state": "state.json",
-            "config": "config.json"}[damage]
+    file = {"chunk": "chunk_00000040_00000080.npz", "state": "state.json", "config": "config.json"}[
+        damage
+    ]
     (trial / file).write_bytes((trial / file).read_bytes()[:-40])
     assert status(trial) is TrialStatus.DAMAGED
     with pytest.raises(ValueError, match=f"{trial / file} is damaged"):
@@ -70,10 +71,11 @@ def test_damaged(finished, tmp_path, damage):
 
 
 def test_conflicting(finished, tmp_path):
-    assert TrialDir(finished / "explored").status(CONFIG.replace(seed=6)) is \
-        TrialStatus.CONFLICTING
-    assert TrialDir(finished / "explored").conflicts(CONFIG.replace(seed=6, regression="pinv")) \
-        == ["seed 5 (wanted 6)", "regression 'gram' (wanted 'pinv')"]
+    assert TrialDir(finished / "explored").status(CONFIG.replace(seed=6)) is TrialStatus.CONFLICTING
+    assert TrialDir(finished / "explored").conflicts(CONFIG.replace(seed=6, regression="pinv")) == [
+        "seed 5 (wanted 6)",
+        "regression 'gram' (wanted 'pinv')",
+    ]
     shorter = CONFIG.replace(iterations=100)  # holds more iterations than asked
     assert TrialDir(finished / "explored").status(shorter) is TrialStatus.CONFLICTING
     (tmp_path / "other").mkdir()
@@ -89,12 +91,14 @@ def test_a_directory_of_main_reads_as_explored_and_evaluated(finished, tmp_path)
     del record["regression"]
     (trial / "config.json").write_text(json.dumps(record, indent=2, sort_keys=True))
     assert status(trial) is TrialStatus.EVALUATED
-    assert TrialDir(trial).status(CONFIG.replace(regression="pinv")) is \
-        TrialStatus.CONFLICTING
+    assert TrialDir(trial).status(CONFIG.replace(regression="pinv")) is TrialStatus.CONFLICTING
 
 
-STUDY = {"study": {"name": "mixed", "trials": 5, "iterations": 120, "checkpoint_every": 40},
-         "evaluation": {"goals": 3, "models": ["NN"]}, "condition": [{"arch": "M-NN-AMB"}]}
+STUDY = {
+    "study": {"name": "mixed", "trials": 5, "iterations": 120, "checkpoint_every": 40},
+    "evaluation": {"goals": 3, "models": ["NN"]},
+    "condition": [{"arch": "M-NN-AMB"}],
+}
 
 
 def test_the_plan_of_a_mixed_study_directory_and_its_resume(tmp_path):
@@ -112,8 +116,12 @@ def test_the_plan_of_a_mixed_study_directory_and_its_resume(tmp_path):
     chunk.write_bytes(chunk.read_bytes()[:-40])
     planned = plan(study, out.resolve())
     assert [t.status for t in planned.trials] == [
-        TrialStatus.EVALUATED, TrialStatus.EXPLORED, TrialStatus.PARTIAL, TrialStatus.DAMAGED,
-        TrialStatus.ABSENT]
+        TrialStatus.EVALUATED,
+        TrialStatus.EXPLORED,
+        TrialStatus.PARTIAL,
+        TrialStatus.DAMAGED,
+        TrialStatus.ABSENT,
+    ]
     assert [s.index for s in planned.pending] == [1, 2, 3, 4]
     result = sweep(study, out, progress=False)
     assert result.skipped == 1 and len(result.results) == 4 and not result.failures
@@ -126,6 +134,9 @@ def test_the_plan_of_a_mixed_study_directory_and_its_resume(tmp_path):
     explore(specs[4].config.replace(seed=1, iterations=40), out=tmp_path / "x")
     shutil.rmtree(out / specs[4].path)
     shutil.copytree(tmp_path / "x", out / specs[4].path)
-    with pytest.raises(ValueError, match=f"holds trials of another study: {specs[4].label}: "
-                                         f"seed 1 \\(wanted {specs[4].seed}\\)"):
+    with pytest.raises(
+        ValueError,
+        match=f"holds trials of another study: {specs[4].label}: "
+        f"seed 1 \\(wanted {specs[4].seed}\\)",
+    ):
         plan(study, out.resolve())

@@ -72,25 +72,31 @@ class TrialConfig:
     scene_sha256: str | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
-        checked = {"arch": architecture(self.arch).name,
-                   "env": _choice(self.env, "environment", tuple(BACKENDS),
-                                  "valid environments"),
-                   "noise": check_float(self.noise, "noise", 0.0, MAX_NOISE,
-                                        "stick-angle std, units of pi"),
-                   "dmp": check_variant(self.dmp),
-                   "iterations": check_int(self.iterations, "iterations", 1, MAX_ITERATIONS),
-                   "seed": check_int(self.seed, "seed", 0),
-                   "checkpoint_every": check_int(self.checkpoint_every, "checkpoint_every", 1,
-                                                 MAX_ITERATIONS),
-                   "interest_form": _choice(self.interest_form, "interest form", FORMS),
-                   "sigma_ratio": check_float(self.sigma_ratio, "sigma_ratio", 0.0,
-                                              MAX_SIGMA_RATIO,
-                                              "exploration noise std / motor range"),
-                   "regression": _choice(self.regression, "regression", REGRESSIONS)}
+        checked = {
+            "arch": architecture(self.arch).name,
+            "env": _choice(self.env, "environment", tuple(BACKENDS), "valid environments"),
+            "noise": check_float(
+                self.noise, "noise", 0.0, MAX_NOISE, "stick-angle std, units of pi"
+            ),
+            "dmp": check_variant(self.dmp),
+            "iterations": check_int(self.iterations, "iterations", 1, MAX_ITERATIONS),
+            "seed": check_int(self.seed, "seed", 0),
+            "checkpoint_every": check_int(
+                self.checkpoint_every, "checkpoint_every", 1, MAX_ITERATIONS
+            ),
+            "interest_form": _choice(self.interest_form, "interest form", FORMS),
+            "sigma_ratio": check_float(
+                self.sigma_ratio,
+                "sigma_ratio",
+                0.0,
+                MAX_SIGMA_RATIO,
+                "exploration noise std / motor range",
+            ),
+            "regression": _choice(self.regression, "regression", REGRESSIONS),
+        }
         if self.scene is not None:
             if not isinstance(self.scene, str) or not self.scene:
-                raise ValueError(f"scene must be a scene name or an MJCF file, got "
-                                 f"{self.scene!r}")
+                raise ValueError(f"scene must be a scene name or an MJCF file, got {self.scene!r}")
             if self.scene.endswith(".xml") and self.scene_sha256 is None:
                 path = Path(self.scene)
                 if not path.is_file():
@@ -110,9 +116,16 @@ class TrialConfig:
             env["scene"] = self.scene
         if self.scene_sha256 is not None:
             env["scene_sha256"] = self.scene_sha256
-        return {"arch": self.arch, "env": env, "iterations": self.iterations, "seed": self.seed,
-                "checkpoint_every": self.checkpoint_every, "interest_form": self.interest_form,
-                "sigma_ratio": self.sigma_ratio, "regression": self.regression}
+        return {
+            "arch": self.arch,
+            "env": env,
+            "iterations": self.iterations,
+            "seed": self.seed,
+            "checkpoint_every": self.checkpoint_every,
+            "interest_form": self.interest_form,
+            "sigma_ratio": self.sigma_ratio,
+            "regression": self.regression,
+        }
 
     @classmethod
     def from_json(cls, data: dict[str, Any], trial_dir: str | Path | None = None) -> TrialConfig:
@@ -121,9 +134,19 @@ class TrialConfig:
         `trial_dir` is given. Keys a file lacks take their defaults (`ADDED_KEYS`); the other
         keys (versions, modules, physics, ...) are the environment's and the explorer's."""
         env = data["env"]
-        settings: dict[str, Any] = {name: data[name] for name in
-                    ("arch", "iterations", "seed", "checkpoint_every", "interest_form",
-                     "sigma_ratio", "regression") if name in data}
+        settings: dict[str, Any] = {
+            name: data[name]
+            for name in (
+                "arch",
+                "iterations",
+                "seed",
+                "checkpoint_every",
+                "interest_form",
+                "sigma_ratio",
+                "regression",
+            )
+            if name in data
+        }
         settings |= {name: env[name] for name in ("env", "noise", "dmp") if name in env}
         scene = env.get("scene")
         if "scene_sha256" in env:

@@ -25,8 +25,10 @@ class TrialLocked(RuntimeError):
     """Another process is writing this trial directory."""
 
     def __init__(self, path: Path, holder: str) -> None:
-        super().__init__(f"{path} is being written by another process ({holder}); wait for it "
-                         "to finish, or pass --wait (wait=True) to wait for it")
+        super().__init__(
+            f"{path} is being written by another process ({holder}); wait for it "
+            "to finish, or pass --wait (wait=True) to wait for it"
+        )
         self.path, self.holder = path, holder
 
 
@@ -37,7 +39,7 @@ def lock_path(path: Path) -> Path:
 
 
 def holder(path: Path) -> str:
-    """"host H, PID P" of the process named in the lock file of `path`, or "unknown"."""
+    """ "host H, PID P" of the process named in the lock file of `path`, or "unknown"."""
     try:
         host, pid = lock_path(path).read_text().split()
     except (OSError, ValueError):

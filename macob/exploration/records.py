@@ -103,12 +103,15 @@ def check_state(state: object) -> None:
     for name in chunks:
         match = CHUNK_NAME.fullmatch(name) if isinstance(name, str) else None
         if match is None:
-            raise ValueError(f"'chunks' holds {_show(name)}, not a chunk file name "
-                             "(chunk_<start>_<stop>.npz)")
+            raise ValueError(
+                f"'chunks' holds {_show(name)}, not a chunk file name (chunk_<start>_<stop>.npz)"
+            )
         start, stop = map(int, match.groups())
         if start != end or stop <= start:
-            raise ValueError(f"'chunks': {name} does not continue the chunks before it "
-                             f"(iterations [{start}, {stop}) after {end})")
+            raise ValueError(
+                f"'chunks': {name} does not continue the chunks before it "
+                f"(iterations [{start}, {stop}) after {end})"
+            )
         end = stop
     if end != iterations:
         raise ValueError(f"'iterations' is {iterations} but the chunks end at iteration {end}")

@@ -38,12 +38,20 @@ class TrialState:
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> TrialState:
         """The state of a state.json already checked by `records.check_state`."""
-        return cls(iterations=data["iterations"], chunks=tuple(data["chunks"]),
-                   rng=data["rng"], checkpoints=dict(data.get("checkpoints", {})))
+        return cls(
+            iterations=data["iterations"],
+            chunks=tuple(data["chunks"]),
+            rng=data["rng"],
+            checkpoints=dict(data.get("checkpoints", {})),
+        )
 
     def to_json(self) -> dict[str, Any]:
-        return {"iterations": self.iterations, "chunks": list(self.chunks), "rng": self.rng,
-                "checkpoints": self.checkpoints}
+        return {
+            "iterations": self.iterations,
+            "chunks": list(self.chunks),
+            "rng": self.rng,
+            "checkpoints": self.checkpoints,
+        }
 
     def sha256(self, name: str) -> str | None:
         """The recorded checksum of chunk `name` (None in stores older than checksums)."""
@@ -56,14 +64,20 @@ class TrialState:
 
     def committed(self, name: str, sha256: str, rng: dict[str, Any] | None) -> TrialState:
         """This state with chunk `name` (its checksum, the Generator states after it) added."""
-        return TrialState(iterations=chunk_range(name)[1], chunks=(*self.chunks, name), rng=rng,
-                          checkpoints={**self.checkpoints, name: {"sha256": sha256, "rng": rng}})
+        return TrialState(
+            iterations=chunk_range(name)[1],
+            chunks=(*self.chunks, name),
+            rng=rng,
+            checkpoints={**self.checkpoints, name: {"sha256": sha256, "rng": rng}},
+        )
 
     def kept(self, count: int) -> TrialState:
         """The state of this state's first `count` chunks (the Generator states after the last
         of them as recorded; iteration 0 when count is 0)."""
         kept = self.chunks[:count]
-        return TrialState(iterations=chunk_range(kept[-1])[1] if kept else 0, chunks=kept,
-                          rng=self.rng_after(kept[-1]) if kept else None,
-                          checkpoints={name: self.checkpoints[name] for name in kept
-                                       if name in self.checkpoints})
+        return TrialState(
+            iterations=chunk_range(kept[-1])[1] if kept else 0,
+            chunks=kept,
+            rng=self.rng_after(kept[-1]) if kept else None,
+            checkpoints={name: self.checkpoints[name] for name in kept if name in self.checkpoints},
+        )

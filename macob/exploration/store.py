@@ -55,9 +55,11 @@ class DamagedTrialError(ValueError):
     """A chunk named by the state is missing or does not match its checksum."""
 
     def __init__(self, file: Path, reason: str, intact: int) -> None:
-        super().__init__(f"{file} is damaged ({reason}); the last intact checkpoint is at "
-                         f"iteration {intact}; run `macob explore` (or the sweep) with the same "
-                         "options again to recompute the rest")
+        super().__init__(
+            f"{file} is damaged ({reason}); the last intact checkpoint is at "
+            f"iteration {intact}; run `macob explore` (or the sweep) with the same "
+            "options again to recompute the rest"
+        )
         self.file, self.reason, self.intact = Path(file), reason, intact
 
 
@@ -134,7 +136,8 @@ class TrialStore:
             fix = "free some space" if full else "fix that"
             raise StoreWriteError(
                 f"cannot write {path}: {what} ({free} free); the last checkpoint, at iteration "
-                f"{intact}, is intact; {fix} and run the same command again") from None
+                f"{intact}, is intact; {fix} and run the same command again"
+            ) from None
 
     def create(self, config: dict) -> None:
         self.path.mkdir(parents=True, exist_ok=True)
@@ -154,10 +157,14 @@ class TrialStore:
 
     def check_is_trial(self) -> None:
         """Refuse (NotATrialError) a directory that holds files but no trial record."""
-        if not (self.exists() or self.state_path.is_file()) and self.path.is_dir() and any(
-                not is_stray_tmp(p) for p in self.path.iterdir()):
-            raise NotATrialError(f"{self.path} exists and is not a trial directory; "
-                                 "choose an empty or new directory")
+        if (
+            not (self.exists() or self.state_path.is_file())
+            and self.path.is_dir()
+            and any(not is_stray_tmp(p) for p in self.path.iterdir())
+        ):
+            raise NotATrialError(
+                f"{self.path} exists and is not a trial directory; choose an empty or new directory"
+            )
 
     def salvage(self) -> TrialState | None:
         """What a damaged state.json that still parses vouches for: the longest run of chunks
@@ -197,8 +204,9 @@ class TrialStore:
             if salvaged is None:
                 self.restart()
             else:
-                self._write(self.state_path, json_bytes(salvaged.to_json()), "state",
-                            salvaged.iterations)
+                self._write(
+                    self.state_path, json_bytes(salvaged.to_json()), "state", salvaged.iterations
+                )
             start = 0 if salvaged is None else salvaged.iterations
             rebuilt = "" if salvaged is None else "rebuilt from the checkpoints it lists; "
             said.append(f"{damage}; {rebuilt}recomputing the trial from iteration {start}")
@@ -209,12 +217,15 @@ class TrialStore:
                 raise DamagedRecordError(self.config_path, "missing beside a state.json")
         except DamagedRecordError as damage:
             self.restart(config)
-            said.append(f"{damage}; rewritten from the options given, recomputing the trial "
-                        "from iteration 0")
+            said.append(
+                f"{damage}; rewritten from the options given, recomputing the trial "
+                "from iteration 0"
+            )
         return "; ".join(said) or None
 
-    def write_chunk(self, arrays: dict[str, np.ndarray], state: TrialState,
-                    rng: dict | None) -> TrialState:
+    def write_chunk(
+        self, arrays: dict[str, np.ndarray], state: TrialState, rng: dict | None
+    ) -> TrialState:
         """Commit the iterations [state.iterations, + n) of `arrays` (n rows): the chunk,
         durably, then the state naming it, with `rng` the Generator states after the chunk.
         Returns the new state."""
@@ -235,8 +246,9 @@ class TrialStore:
         except FileNotFoundError:
             raise DamagedTrialError(self.path / name, "missing", intact) from None
         except OSError as error:
-            raise DamagedTrialError(self.path / name, error.strerror or type(error).__name__,
-                                    intact) from None
+            raise DamagedTrialError(
+                self.path / name, error.strerror or type(error).__name__, intact
+            ) from None
         recorded = state.sha256(name)
         if recorded is not None and sha256(payload) != recorded:
             raise DamagedTrialError(self.path / name, "checksum mismatch", intact)
@@ -275,9 +287,12 @@ class TrialStore:
                 if key not in result:
                     result[key] = np.empty((rows,) + values.shape[1:], values.dtype)
                 elif (values.dtype, values.shape[1:]) != (result[key].dtype, result[key].shape[1:]):
-                    raise DamagedTrialError(self.path / name, f"{key} is {values.dtype} "
-                                            f"{values.shape}, unlike the chunks before it", a)
-                result[key][start:start + b - a] = values
+                    raise DamagedTrialError(
+                        self.path / name,
+                        f"{key} is {values.dtype} {values.shape}, unlike the chunks before it",
+                        a,
+                    )
+                result[key][start : start + b - a] = values
             start += b - a
         return result
 
@@ -354,12 +369,22 @@ def trial_of(path: str | Path, config: dict, arrays: dict[str, np.ndarray]) -> T
     if not arrays:
         n_modules = len(config["modules"])
         motor_dim, sensory_dim = config["motor_dim"], config["sensory_dim"]
-        arrays = {"motor": np.empty((0, motor_dim)), "sensory": np.empty((0, sensory_dim)),
-                  "module": np.empty(0, dtype=np.int16), "goal": np.empty((0, sensory_dim)),
-                  "interest": np.empty((0, n_modules))}
-    return Trial(path=Path(path), config=config, motor=arrays["motor"],
-                 sensory=arrays["sensory"], module_index=arrays["module"],
-                 goals=arrays["goal"], interests=arrays["interest"])
+        arrays = {
+            "motor": np.empty((0, motor_dim)),
+            "sensory": np.empty((0, sensory_dim)),
+            "module": np.empty(0, dtype=np.int16),
+            "goal": np.empty((0, sensory_dim)),
+            "interest": np.empty((0, n_modules)),
+        }
+    return Trial(
+        path=Path(path),
+        config=config,
+        motor=arrays["motor"],
+        sensory=arrays["sensory"],
+        module_index=arrays["module"],
+        goals=arrays["goal"],
+        interests=arrays["interest"],
+    )
 
 
 def load_trial(path: str | Path) -> Trial:

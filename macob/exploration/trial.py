@@ -34,13 +34,7 @@ from macob.exploration.config import TrialConfig, with_added_keys
 from macob.exploration.lock import trial_lock
 from macob.exploration.state import TrialState
 from macob.exploration.stop import Stopped, StopSignals
-from macob.exploration.store import (
-    DamagedTrialError,
-    Trial,
-    TrialStore,
-    load_trial,
-    trial_of,
-)
+from macob.exploration.store import DamagedTrialError, Trial, TrialStore, load_trial, trial_of
 from macob.scene import scene_record
 
 PACKAGES = ("macob", "numpy", "scipy", "scikit-learn", "mujoco", "dm-control")
@@ -59,8 +53,10 @@ class TrialInterrupted(KeyboardInterrupt):
     the trial can be resumed. exit_code: 128 + the signal number (130, 143)."""
 
     def __init__(self, path: Path, iterations: int, signum: int = signal.SIGINT) -> None:
-        super().__init__(f"interrupted by {signal.Signals(signum).name}: {iterations} iterations "
-                         f"saved in {path}; run the same command again to resume")
+        super().__init__(
+            f"interrupted by {signal.Signals(signum).name}: {iterations} iterations "
+            f"saved in {path}; run the same command again to resume"
+        )
         self.path, self.iterations, self.exit_code = path, iterations, 128 + signum
 
 
@@ -72,18 +68,21 @@ def versions() -> dict[str, str]:
         try:
             found[package] = metadata.version(package)
         except metadata.PackageNotFoundError:
-            found[package] = (f"{__version__} (source tree)" if package == "macob"
-                              else "not installed")
+            found[package] = (
+                f"{__version__} (source tree)" if package == "macob" else "not installed"
+            )
     return found
 
 
-def resolve_env(env: str | Environment | None, noise: float | None,
-                dmp: str | None) -> Environment | str:
+def resolve_env(
+    env: str | Environment | None, noise: float | None, dmp: str | None
+) -> Environment | str:
     """An Environment instance as given (then noise and dmp must not be), or a backend name."""
     if isinstance(env, Environment):
         if noise is not None or dmp is not None:
-            raise ValueError("noise and dmp are set on the environment instance; "
-                             "do not pass them to explore()")
+            raise ValueError(
+                "noise and dmp are set on the environment instance; do not pass them to explore()"
+            )
         return env
     return "reference" if env is None else env
 
@@ -94,8 +93,9 @@ def check_writable(out: Path) -> None:
     while not probe.exists():
         probe = probe.parent
     if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
-        raise ValueError(f"cannot write the trial directory {out}: {probe} is not a writable "
-                         "directory")
+        raise ValueError(
+            f"cannot write the trial directory {out}: {probe} is not a writable directory"
+        )
 
 
 def trial_record(config: TrialConfig, env: Environment, explorer: Explorer, out: Path) -> dict:
@@ -104,8 +104,12 @@ def trial_record(config: TrialConfig, env: Environment, explorer: Explorer, out:
     dimensions and the versions."""
     record = config.to_json()
     record["env"] = record["env"] | env.config() | scene_record(env.scene.path, out)
-    return record | {"modules": explorer.module_names, "motor_dim": env.motor_dim,
-                     "sensory_dim": env.sensory_dim, "versions": versions()}
+    return record | {
+        "modules": explorer.module_names,
+        "motor_dim": env.motor_dim,
+        "sensory_dim": env.sensory_dim,
+        "versions": versions(),
+    }
 
 
 def config_conflicts(stored: dict, wanted: dict) -> list[str]:
@@ -120,8 +124,11 @@ def config_conflicts(stored: dict, wanted: dict) -> list[str]:
     keys = (set(have) | set(want)) - set(NEUTRAL_KEYS)
     if "scene_sha256" in have and "scene_sha256" in want:
         keys.discard("scene")
-    return [f"{k} {have.get(k)!r} (wanted {want.get(k)!r})" for k in sorted(keys)
-            if have.get(k) != want.get(k)]
+    return [
+        f"{k} {have.get(k)!r} (wanted {want.get(k)!r})"
+        for k in sorted(keys)
+        if have.get(k) != want.get(k)
+    ]
 
 
 def _upgraded(config: dict) -> dict:
@@ -133,16 +140,26 @@ def _upgraded(config: dict) -> dict:
 def _flat(config: dict) -> dict:
     """A trial configuration with its environment's config (`Environment.config`) inlined."""
     env = config.get("env")
-    return {k: v for k, v in config.items() if k != "env"} | \
-        (env if isinstance(env, dict) else {"env": env})
+    return {k: v for k, v in config.items() if k != "env"} | (
+        env if isinstance(env, dict) else {"env": env}
+    )
 
 
-def explore(arch: str | TrialConfig, env: str | Environment | None = None,
-            iterations: int | None = None, seed: int | None = None,
-            out: str | Path | None = None, noise: float | None = None, dmp: str | None = None,
-            checkpoint_every: int | None = None, interest_form: str | None = None,
-            sigma_ratio: float | None = None, regression: str | None = None,
-            progress: bool | Callable[[int], None] = False, wait: bool = False) -> Trial:
+def explore(
+    arch: str | TrialConfig,
+    env: str | Environment | None = None,
+    iterations: int | None = None,
+    seed: int | None = None,
+    out: str | Path | None = None,
+    noise: float | None = None,
+    dmp: str | None = None,
+    checkpoint_every: int | None = None,
+    interest_form: str | None = None,
+    sigma_ratio: float | None = None,
+    regression: str | None = None,
+    progress: bool | Callable[[int], None] = False,
+    wait: bool = False,
+) -> Trial:
     """Run (or resume, extend, heal, or just load) one trial and return it.
 
     arch: the trial's TrialConfig, or a paper architecture name ("RmB", ..., "M-LWLR-AMB")
@@ -157,15 +174,24 @@ def explore(arch: str | TrialConfig, env: str | Environment | None = None,
     wait: if another process writes `out`, wait for it (else TrialLocked names it)
     progress: True for a progress bar, or a function of the iteration count (see `run`)
     """
-    settings = {"iterations": iterations, "seed": seed, "noise": noise, "dmp": dmp,
-                "checkpoint_every": checkpoint_every, "interest_form": interest_form,
-                "sigma_ratio": sigma_ratio, "regression": regression}
+    settings = {
+        "iterations": iterations,
+        "seed": seed,
+        "noise": noise,
+        "dmp": dmp,
+        "checkpoint_every": checkpoint_every,
+        "interest_form": interest_form,
+        "sigma_ratio": sigma_ratio,
+        "regression": regression,
+    }
     given: dict[str, Any] = {key: value for key, value in settings.items() if value is not None}
     instance = None
     if isinstance(arch, TrialConfig):
         if given or env is not None:
-            raise ValueError(f"explore() takes a TrialConfig or keyword settings, not both "
-                             f"(got {', '.join(given) or 'env'} beside the TrialConfig)")
+            raise ValueError(
+                f"explore() takes a TrialConfig or keyword settings, not both "
+                f"(got {', '.join(given) or 'env'} beside the TrialConfig)"
+            )
         config = arch
     else:
         resolved = resolve_env(env, noise, dmp)
@@ -178,9 +204,13 @@ def explore(arch: str | TrialConfig, env: str | Environment | None = None,
     return explore_config(config, Path(out), instance, progress, wait)
 
 
-def explore_config(config: TrialConfig, out: Path, env: Environment | None = None,
-                   progress: bool | Callable[[int], None] = False,
-                   wait: bool = False) -> Trial:
+def explore_config(
+    config: TrialConfig,
+    out: Path,
+    env: Environment | None = None,
+    progress: bool | Callable[[int], None] = False,
+    wait: bool = False,
+) -> Trial:
     """`explore` of a TrialConfig into the trial directory `out`; env: an instance to use in
     place of `make_env(config.env, **config.env_options())` (its settings are the config's)."""
     env = make_env(config.env, **config.env_options()) if env is None else env
@@ -188,9 +218,15 @@ def explore_config(config: TrialConfig, out: Path, env: Environment | None = Non
     out.parent.mkdir(parents=True, exist_ok=True)
 
     explorer_seed, env_seed = np.random.SeedSequence(config.seed).spawn(2)
-    explorer = Explorer(config.arch, env.layout, env.motor_dim,
-                        np.random.default_rng(explorer_seed), interest_form=config.interest_form,
-                        sigma_ratio=config.sigma_ratio, regression=config.regression)
+    explorer = Explorer(
+        config.arch,
+        env.layout,
+        env.motor_dim,
+        np.random.default_rng(explorer_seed),
+        interest_form=config.interest_form,
+        sigma_ratio=config.sigma_ratio,
+        regression=config.regression,
+    )
     env.reset_rng(env_seed)
     record = trial_record(config, env, explorer, out)
     store = TrialStore(out)
@@ -200,8 +236,9 @@ def explore_config(config: TrialConfig, out: Path, env: Environment | None = Non
                 store.check_is_trial()  # before the lock too: a refusal leaves no .lock file
                 with stop.immediate():  # waiting for the lock: a signal stops at once
                     held.enter_context(trial_lock(out, wait=wait))
-                trial = _explore_locked(explorer, env, store, record, config.checkpoint_every,
-                                        progress, stop)
+                trial = _explore_locked(
+                    explorer, env, store, record, config.checkpoint_every, progress, stop
+                )
             if stop.signum is not None:  # noted after the last commit: stop all the same
                 raise TrialInterrupted(out, trial.iterations, stop.signum)
             return trial
@@ -209,9 +246,15 @@ def explore_config(config: TrialConfig, out: Path, env: Environment | None = Non
             raise TrialInterrupted(out, store.committed(), stopped.signum) from None
 
 
-def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, config: dict,
-                    checkpoint_every: int, progress: bool | Callable[[int], None],
-                    stop: StopSignals) -> Trial:
+def _explore_locked(
+    explorer: Explorer,
+    env: Environment,
+    store: TrialStore,
+    config: dict,
+    checkpoint_every: int,
+    progress: bool | Callable[[int], None],
+    stop: StopSignals,
+) -> Trial:
     """explore() once the trial's lock is held: check, clean, heal, replay, run."""
     out, iterations = store.path, config["iterations"]
     store.check_is_trial()
@@ -224,13 +267,15 @@ def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, con
         if conflicts:
             raise TrialConfigError(
                 f"{out} holds a different trial (differs in: {', '.join(conflicts)}); "
-                "choose another directory")
+                "choose another directory"
+            )
         have = store.state().iterations
         if iterations < have:
             raise TrialConfigError(
                 f"{out} holds {have} iterations, more than the {iterations} asked; ask for "
-                f"--iterations {have} or more (load_trial reads it), or choose another directory")
-        had = upgrade_config(stored["env"])   # (an older record is rewritten only with news)
+                f"--iterations {have} or more (load_trial reads it), or choose another directory"
+            )
+        had = upgrade_config(stored["env"])  # (an older record is rewritten only with news)
         moved = {**stored, "iterations": iterations, "env": had | config["env"]}
         if moved != {**stored, "env": had}:  # a longer trial, or its scene file found elsewhere
             store.write_config(moved)
@@ -243,9 +288,12 @@ def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, con
             done = store.load()
     except DamagedTrialError as damage:
         state = store.heal(damage)
-        print(f"macob: {damage.file} is damaged ({damage.reason}): dropped with the chunks after "
-              f"it; recomputing from the last intact checkpoint, iteration "
-              f"{state.iterations}", file=sys.stderr)
+        print(
+            f"macob: {damage.file} is damaged ({damage.reason}): dropped with the chunks after "
+            f"it; recomputing from the last intact checkpoint, iteration "
+            f"{state.iterations}",
+            file=sys.stderr,
+        )
         with stop.immediate():
             done = store.load()
     state = store.state()
@@ -263,9 +311,16 @@ def _explore_locked(explorer: Explorer, env: Environment, store: TrialStore, con
     return load_trial(out)
 
 
-def run(explorer: Explorer, env: Environment, store: TrialStore, state: TrialState,
-        iterations: int, checkpoint_every: int, progress: bool | Callable[[int], None],
-        stop: StopSignals) -> None:
+def run(
+    explorer: Explorer,
+    env: Environment,
+    store: TrialStore,
+    state: TrialState,
+    iterations: int,
+    checkpoint_every: int,
+    progress: bool | Callable[[int], None],
+    stop: StopSignals,
+) -> None:
     """The exploration loop, from state.iterations to `iterations`, with checkpoints; the
     interests recorded with a chunk are those `Explorer.settle` gives at its commit.
 
@@ -278,15 +333,24 @@ def run(explorer: Explorer, env: Environment, store: TrialStore, state: TrialSta
     n_modules, dim = len(explorer.modules), env.sensory_dim
     start = state.iterations
     notify = progress if callable(progress) else None
-    bar = tqdm(total=iterations, initial=start, disable=not progress or notify is not None,
-               unit="it",
-               desc=f"{explorer.arch.name} {store.path.name}", mininterval=0.5)
+    bar = tqdm(
+        total=iterations,
+        initial=start,
+        disable=not progress or notify is not None,
+        unit="it",
+        desc=f"{explorer.arch.name} {store.path.name}",
+        mininterval=0.5,
+    )
     names = explorer.module_names
 
     def buffers(n: int) -> dict[str, np.ndarray]:
-        return {"motor": np.empty((n, env.motor_dim)), "sensory": np.empty((n, dim)),
-                "module": np.empty(n, dtype=np.int16), "goal": np.full((n, dim), np.nan),
-                "interest": np.empty((n, n_modules))}
+        return {
+            "motor": np.empty((n, env.motor_dim)),
+            "sensory": np.empty((n, dim)),
+            "module": np.empty(n, dtype=np.int16),
+            "goal": np.full((n, dim), np.nan),
+            "interest": np.empty((n, n_modules)),
+        }
 
     def rng_states() -> dict[str, Any]:
         return {"explorer": explorer.rng.bit_generator.state, "env": env.rng.bit_generator.state}

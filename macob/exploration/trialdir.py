@@ -77,8 +77,7 @@ class TrialDir:
         self.store.config()
         self.store.verify()
 
-    def status(self, config: TrialConfig,
-               evaluation: EvaluationCheck | None = None) -> TrialStatus:
+    def status(self, config: TrialConfig, evaluation: EvaluationCheck | None = None) -> TrialStatus:
         """The directory's state for a trial of `config` (evaluated by `evaluation`, if given:
         without one, a finished trial is EXPLORED). Every committed chunk is verified."""
         store = self.store
