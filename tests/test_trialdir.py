@@ -9,6 +9,7 @@ import shutil
 import numpy as np
 import pytest
 
+from macob.cli import main
 from macob.conditions import Evaluation, parse_study
 from macob.evaluate.competence import evaluate_trial
 from macob.exploration.config import TrialConfig
@@ -17,7 +18,7 @@ from macob.exploration.trial import explore, explore_config
 from macob.exploration.trialdir import TrialDir, TrialStatus
 from macob.sweep import sweep
 from macob.sweep_plan import plan
-from macob.sweep_record import StudyEvaluation
+from macob.sweep_record import StudyEvaluation, read_sweep
 
 CONFIG = TrialConfig("M-NN-AMB", iterations=120, seed=5, checkpoint_every=40)
 EVALUATION = Evaluation(goals=3, models=("NN",))
@@ -140,3 +141,34 @@ def test_the_plan_of_a_mixed_study_directory_and_its_resume(tmp_path):
         f"seed 1 \\(wanted {specs[4].seed}\\)",
     ):
         plan(study, out.resolve())
+
+
+def test_a_study_directory_of_main_is_planned_reported_and_resumed(tmp_path, capsys):
+    """sweep.json and config.json as main's code wrote them (no "regression" anywhere): the plan
+    finds every trial evaluated, the report reads them, a longer study extends them."""
+    study = parse_study({**STUDY, "study": {**STUDY["study"], "trials": 2}})
+    out = tmp_path / "sw"
+    sweep(study, out, progress=False)
+    record = json.loads((out / "sweep.json").read_text())
+    for condition in record["conditions"]:
+        del condition["regression"]
+    (out / "sweep.json").write_text(json.dumps(record, indent=2, sort_keys=True))
+    for spec in study.trials():
+        config = json.loads((out / spec.path / "config.json").read_text())
+        del config["regression"]
+        (out / spec.path / "config.json").write_text(json.dumps(config, indent=2, sort_keys=True))
+    read, specs = read_sweep(out)
+    assert specs == study.trials()
+    assert {t.status for t in plan(read, out.resolve()).trials} == {TrialStatus.EVALUATED}
+    assert main(["report", str(out), "--no-video"]) == 0
+    capsys.readouterr()
+    longer = parse_study({**STUDY, "study": {**STUDY["study"], "trials": 2, "iterations": 160}})
+    assert [t.status for t in plan(longer, out.resolve()).trials] == [TrialStatus.PARTIAL] * 2
+    result = sweep(longer, out, progress=False)
+    assert len(result.results) == 2 and not result.failures
+    whole = tmp_path / "whole"
+    sweep(longer, whole, progress=False)
+    for spec in longer.trials():
+        np.testing.assert_array_equal(
+            load_trial(out / spec.path).sensory, load_trial(whole / spec.path).sensory
+        )
