@@ -110,22 +110,12 @@ class TrialConfig:
         return dataclasses.replace(self, **changes)
 
     def to_json(self) -> dict[str, Any]:
-        """The keys of config.json this configuration sets (the scene: see `from_json`)."""
-        env: dict[str, Any] = {"env": self.env, "noise": self.noise, "dmp": self.dmp}
-        if self.scene is not None:
-            env["scene"] = self.scene
+        """The keys of config.json this configuration sets: the environment's settings under
+        "env" (a scene of None left to the environment's record), the others at the top."""
+        env = {name: getattr(self, name) for name in ENV_KEYS if getattr(self, name) is not None}
         if self.scene_sha256 is not None:
             env["scene_sha256"] = self.scene_sha256
-        return {
-            "arch": self.arch,
-            "env": env,
-            "iterations": self.iterations,
-            "seed": self.seed,
-            "checkpoint_every": self.checkpoint_every,
-            "interest_form": self.interest_form,
-            "sigma_ratio": self.sigma_ratio,
-            "regression": self.regression,
-        }
+        return {name: getattr(self, name) for name in _top_keys()} | {"env": env}
 
     @classmethod
     def from_json(cls, data: dict[str, Any], trial_dir: str | Path | None = None) -> TrialConfig:
@@ -134,26 +124,13 @@ class TrialConfig:
         `trial_dir` is given. Keys a file lacks take their defaults (`ADDED_KEYS`); the other
         keys (versions, modules, physics, ...) are the environment's and the explorer's."""
         env = data["env"]
-        settings: dict[str, Any] = {
-            name: data[name]
-            for name in (
-                "arch",
-                "iterations",
-                "seed",
-                "checkpoint_every",
-                "interest_form",
-                "sigma_ratio",
-                "regression",
-            )
-            if name in data
-        }
-        settings |= {name: env[name] for name in ("env", "noise", "dmp") if name in env}
-        scene = env.get("scene")
+        settings = {name: data[name] for name in _top_keys() if name in data}
+        settings |= {name: env[name] for name in ENV_KEYS if name in env}
         if "scene_sha256" in env:
             settings["scene_sha256"] = env["scene_sha256"]
             if trial_dir is not None:
-                scene = str((Path(trial_dir) / scene).resolve())
-        return cls(**settings, scene=scene)
+                settings["scene"] = str((Path(trial_dir) / env["scene"]).resolve())
+        return cls(**settings)
 
     def conflicts(self, wanted: TrialConfig) -> list[str]:
         """How this (stored) configuration differs from `wanted` in what changes results: one
@@ -175,6 +152,13 @@ class TrialConfig:
         """The keyword arguments of `make_env(self.env, ...)`: noise, dmp and the scene."""
         scene = {} if self.scene is None else {"scene": self.scene}
         return {"noise": self.noise, "dmp": self.dmp, **scene}
+
+
+def _top_keys() -> tuple[str, ...]:
+    """TrialConfig's settings config.json holds at its top level (not under "env")."""
+    return tuple(
+        f.name for f in dataclasses.fields(TrialConfig) if f.name not in (*ENV_KEYS, "scene_sha256")
+    )
 
 
 def with_added_keys(record: dict[str, Any]) -> dict[str, Any]:
