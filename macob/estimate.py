@@ -31,8 +31,13 @@ ARCH_MS = {
     "M-LWLR-AMB": (3.44, 3.68),
 }
 # ms added to a movement by the backend, on top of the reference environment's
-ENV_MS = {"reference": 0.0, "mujoco": 0.7, "mujoco-3d": 6.8, "mujoco-contact": 2.5,
-          "mujoco-3d-contact": 7.7}
+ENV_MS = {
+    "reference": 0.0,
+    "mujoco": 0.7,
+    "mujoco-3d": 6.8,
+    "mujoco-contact": 2.5,
+    "mujoco-3d-contact": 7.7,
+}
 # ms of one inverse of an exploitation model (an evaluated goal), and of executing its command
 # in the reference environment
 MODEL_MS = {"NN": 0.1, "LWLR": 3.0}
@@ -46,9 +51,13 @@ def measured_like(arch: str) -> str:
     if arch in ARCH_MS:
         return arch
     a = architecture(arch)
-    return next(name for name in ARCH_MS
-                if (b := architecture(name)).modular == a.modular and b.model == a.model
-                and b.reads_interest == a.reads_interest)
+    return next(
+        name
+        for name in ARCH_MS
+        if (b := architecture(name)).modular == a.modular
+        and b.model == a.model
+        and b.reads_interest == a.reads_interest
+    )
 
 
 def _line(arch: str) -> tuple[float, float]:
@@ -74,6 +83,7 @@ def trial_seconds(spec: TrialSpec) -> float:
     # every checkpoint executes a command per goal; at 0 % the model is empty (random commands)
     per_checkpoint = e.goals * SPACES * len(e.models)
     inverted = sum(f > 0 for f in e.checkpoints)
-    evaluate_ms = per_checkpoint * len(e.checkpoints) * (EXECUTE_MS + env) + \
-        e.goals * SPACES * inverted * sum(MODEL_MS[m] for m in e.models)
+    evaluate_ms = per_checkpoint * len(e.checkpoints) * (
+        EXECUTE_MS + env
+    ) + e.goals * SPACES * inverted * sum(MODEL_MS[m] for m in e.models)
     return (max(explore_ms, 0.0) + evaluate_ms) / 1000

@@ -31,6 +31,8 @@ def main() -> int:
         if stop.signum is None:
             return command()
         signum = stop.signum
-    print(f"macob: interrupted by {signal.Signals(signum).name} while starting; nothing was "
-          f"written", file=sys.stderr)
+    print(
+        f"macob: interrupted by {signal.Signals(signum).name} while starting; nothing was written",
+        file=sys.stderr,
+    )
     return 128 + signum

@@ -16,15 +16,19 @@ def relink_scene(trial_dir: str | Path, scene: str | Path) -> bool:
     config = store.config()
     env = config["env"]
     if "scene_sha256" not in env:
-        raise SceneError(f"{trial_dir} ran on the shipped scene {env['scene']!r}, not on a "
-                         "scene file; --scene is for trials on a scene file")
+        raise SceneError(
+            f"{trial_dir} ran on the shipped scene {env['scene']!r}, not on a "
+            "scene file; --scene is for trials on a scene file"
+        )
     path = Path(scene)
     if not path.is_file():
         raise SceneError(f"scene file not found: {path}")
     record = scene_record(path.resolve(), Path(trial_dir))
     if record.get("scene_sha256") != env["scene_sha256"]:
-        raise SceneError(f"{path} is not the scene {trial_dir} ran on (its SHA-256 differs "
-                         "from config.json's scene_sha256)")
+        raise SceneError(
+            f"{path} is not the scene {trial_dir} ran on (its SHA-256 differs "
+            "from config.json's scene_sha256)"
+        )
     if record["scene"] == env["scene"]:
         return False
     store.write_config({**config, "env": env | record})
