@@ -16,6 +16,7 @@ imports where it can answer a Ctrl-C in one line.
 """
 
 from importlib import import_module
+from typing import Any
 
 __version__ = "0.1.0"   # the one source: pyproject.toml reads it (dynamic version)
 
@@ -35,7 +36,7 @@ _PUBLIC = {  # public name -> the module that defines it
 }
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> Any:
     """A public name or a submodule, imported on first use."""
     if name in _PUBLIC:
         value = getattr(import_module(_PUBLIC[name]), name)
@@ -53,6 +54,7 @@ def __getattr__(name: str):
 
 
 def __dir__() -> list[str]:
+    """The module's names and the public names imported on first use."""
     return sorted({*globals(), *_PUBLIC})
 
 

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
-def finite_array(x, dim: int, what: str, ndim: tuple[int, ...] = (1, 2)) -> np.ndarray:
+def finite_array(x: ArrayLike, dim: int, what: str, ndim: tuple[int, ...] = (1, 2)) -> np.ndarray:
     """x as float64 of shape (dim,) (ndim 1) or (n, dim) (ndim 2), every value finite; not
     copied when it is one already.
 

@@ -17,8 +17,10 @@ import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 PAUSE_ENV = "MACOB_TEST_PAUSE_AT"
 PAUSE_SECONDS_ENV = "MACOB_TEST_PAUSE_SECONDS"
@@ -42,7 +44,7 @@ def _read_umask() -> int:
 FILE_MODE = 0o666 & ~_read_umask()
 
 
-def pause_at(point: str):
+def pause_at(point: str) -> None:
     """Test hook: block here when MACOB_TEST_PAUSE_AT names `point` (or `point@k`, its k-th pass).
 
     Prints "macob-test: paused at <point>" to stderr, then sleeps MACOB_TEST_PAUSE_SECONDS
@@ -59,7 +61,7 @@ def pause_at(point: str):
         time.sleep(float(os.environ.get(PAUSE_SECONDS_ENV, "30")))
 
 
-def fsync_dir(path: Path):
+def fsync_dir(path: Path) -> None:
     """Make a rename or unlink in folder `path` durable."""
     fd = os.open(path, os.O_RDONLY)
     try:
@@ -72,7 +74,7 @@ class WriteError(OSError):
     """A file could not be written (full disk, I/O error): "cannot write <path>: <reason>".
     errno and strerror are the OSError's; nothing is left under the final name."""
 
-    def __init__(self, path: Path, error: OSError):
+    def __init__(self, path: Path, error: OSError) -> None:
         super().__init__(error.errno, error.strerror, str(path))
 
     def __str__(self) -> str:
@@ -118,7 +120,7 @@ def write_bytes(path: Path, payload: bytes, point: str | None = None) -> Path:
     point: a name for `pause_at`: "<point>-partial" halfway through the temporary file,
         "<point>-written" once the file is durable under its final name.
     """
-    def write(tmp: Path):
+    def write(tmp: Path) -> None:
         with open(tmp, "wb") as handle:
             half = len(payload) // 2
             handle.write(payload[:half])
@@ -133,28 +135,29 @@ def write_bytes(path: Path, payload: bytes, point: str | None = None) -> Path:
     return path
 
 
-def json_bytes(data) -> bytes:
+def json_bytes(data: Any) -> bytes:
     """JSON as written by `write_json` (sorted keys, indented)."""
     return json.dumps(data, indent=2, sort_keys=True).encode()
 
 
-def write_json(path: Path, data) -> Path:
+def write_json(path: Path, data: Any) -> Path:
     """Write JSON atomically (sorted keys, indented)."""
     return write_bytes(path, json_bytes(data))
 
 
 def write_text(path: Path, text: str) -> Path:
+    """Write `text` (UTF-8) atomically."""
     return write_bytes(path, text.encode())
 
 
-def npz_bytes(compressed: bool = False, **arrays) -> bytes:
+def npz_bytes(compressed: bool = False, **arrays: ArrayLike) -> bytes:
     """The bytes of an .npz file holding `arrays` (zlib-compressed members if `compressed`)."""
     buffer = io.BytesIO()
     (np.savez_compressed if compressed else np.savez)(buffer, **arrays)
     return buffer.getvalue()
 
 
-def save_npz(path: Path, **arrays) -> Path:
+def save_npz(path: Path, **arrays: ArrayLike) -> Path:
     """Save arrays to an uncompressed .npz atomically."""
     return write_bytes(path, npz_bytes(**arrays))
 
@@ -162,18 +165,18 @@ def save_npz(path: Path, **arrays) -> Path:
 class DamagedRecordError(ValueError):
     """A JSON record that is not JSON, or not of the shape its reader expects."""
 
-    def __init__(self, path: Path, reason: str):
+    def __init__(self, path: Path, reason: str) -> None:
         super().__init__(f"{path} is damaged: {reason}")
         self.path, self.reason = Path(path), reason
 
 
-def check_object(value) -> None:
+def check_object(value: object) -> None:
     """A `read_json` check: the record is a JSON object."""
     if not isinstance(value, dict):
         raise ValueError(f"expected a JSON object, got {type(value).__name__}")
 
 
-def read_json(path: Path, check: Callable[[object], None] | None = None):
+def read_json(path: Path, check: Callable[[object], None] | None = None) -> Any:
     """The JSON value in `path`, checked by `check(value)` (which raises ValueError saying what
     is wrong). Anything but JSON of the expected shape is a DamagedRecordError naming the file;
     a missing file is FileNotFoundError."""

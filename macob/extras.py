@@ -11,6 +11,6 @@ EXTRAS = {"cluster": "dask, distributed, dask-jobqueue"}
 class MissingExtra(RuntimeError):
     """A route was used without the extra that holds its dependencies."""
 
-    def __init__(self, extra: str, route: str):
+    def __init__(self, extra: str, route: str) -> None:
         super().__init__(f"{route} needs the {extra!r} extra ({EXTRAS[extra]}), which is not "
                          f"installed: pip install 'macob[{extra}]'")

@@ -10,8 +10,12 @@ exploration modules) for free.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from macob.scene import Scene
 
 
 @dataclass(frozen=True)
@@ -88,7 +92,7 @@ class SensoryLayout:
         return [subspace.dims(c) for c in subspace.components if c != "gripper"]
 
 
-def layout_of(scene) -> SensoryLayout:
+def layout_of(scene: Scene) -> SensoryLayout:
     """The sensory layout of a `macob.scene.Scene`: its items in order, the hand with gripper."""
     items = [(name, scene.components + (("gripper",) if name == "hand" else ()))
              for name in scene.order]

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import numbers
 import operator
+from typing import Any
 
 MAX_ITERATIONS = 10_000_000  # 100 x the paper's trials; the arrays are about 17 GB
 MAX_TRIALS = 10_000  # per condition
@@ -20,7 +21,7 @@ MAX_RENDER_SIZE = 4096  # pixels, a frame's width or height
 MAX_FPS = 240
 
 
-def check_int(value, name: str, low: int, high: int | None = None) -> int:
+def check_int(value: Any, name: str, low: int, high: int | None = None) -> int:
     """value as an int in low..high (no upper bound if high is None); else a ValueError."""
     expected = f"an integer >= {low:,}" if high is None else f"an integer in {low:,}..{high:,}"
     if isinstance(value, bool):
@@ -34,7 +35,7 @@ def check_int(value, name: str, low: int, high: int | None = None) -> int:
     return number
 
 
-def check_float(value, name: str, low: float, high: float, what: str = "") -> float:
+def check_float(value: Any, name: str, low: float, high: float, what: str = "") -> float:
     """value as a finite float in [low, high] (`what` adds its unit to the message)."""
     expected = f"a number in [{low:g}, {high:g}]{f' ({what})' if what else ''}"
     if isinstance(value, bool) or not isinstance(value, numbers.Real):

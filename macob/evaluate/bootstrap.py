@@ -13,13 +13,14 @@ same values give the same interval).
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 DRAWS = 4000
 LEVEL = 0.95
 SEED = 0
 
 
-def resampled_medians(by_trial, draws: int = DRAWS, seed: int = SEED) -> np.ndarray:
+def resampled_medians(by_trial: ArrayLike, draws: int = DRAWS, seed: int = SEED) -> np.ndarray:
     """The pooled median of `draws` cluster-bootstrap resamples of by_trial: (trials, k) values
     (k per trial), as `numpy.median` of the resample's trials * k values; (draws,) float64.
 
@@ -50,7 +51,9 @@ def resampled_medians(by_trial, draws: int = DRAWS, seed: int = SEED) -> np.ndar
     return (middle[0] + middle[1]) / 2
 
 
-def median_interval(by_trial, draws: int = DRAWS, seed: int = SEED) -> tuple[float, float]:
+def median_interval(
+    by_trial: ArrayLike, draws: int = DRAWS, seed: int = SEED
+) -> tuple[float, float]:
     """The LEVEL cluster-bootstrap percentile interval of the pooled median of by_trial:
     (trials, k) values. One trial gives the interval of its own values' median: (m, m)."""
     medians = resampled_medians(by_trial, draws, seed)

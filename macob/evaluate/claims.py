@@ -33,6 +33,7 @@ claims also across exploitation models (`paper.ACROSS_NOISE`, `paper.ACROSS_MODE
 
 from __future__ import annotations
 
+from collections.abc import Collection, Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,6 +41,7 @@ import numpy as np
 from macob.conditions import Condition
 from macob.evaluate import paper
 from macob.evaluate.replica import replica_pass_shares
+from macob.evaluate.samples import ConditionSample
 from macob.evaluate.stats import exact_mann_whitney, format_p, mann_whitney, p_at_n, smallest_p
 
 # The central claim (issue-level demonstration of the paper's finding): thresholds of the
@@ -117,9 +119,11 @@ def setting(c: Condition) -> tuple:
     return (c.env, c.dmp, c.iterations, c.interest_form, c.sigma_ratio)
 
 
-def _groups(samples) -> dict[tuple, dict[tuple[str, bool], object]]:
+def _groups(
+    samples: Iterable[ConditionSample],
+) -> dict[tuple, dict[tuple[str, bool], ConditionSample]]:
     """Conditions with trials, by setting, then by (architecture, the paper's noise flag)."""
-    groups: dict[tuple, dict[tuple[str, bool], object]] = {}
+    groups: dict[tuple, dict[tuple[str, bool], ConditionSample]] = {}
     for sample in samples:
         noisy = paper.paper_noise(sample.condition.noise)
         if noisy is not None and sample.trials:
@@ -128,16 +132,18 @@ def _groups(samples) -> dict[tuple, dict[tuple[str, bool], object]]:
     return groups
 
 
-def _sample(sides: list[tuple[object, str | None]]) -> tuple[np.ndarray | None, np.ndarray]:
+def _sample(
+    sides: list[tuple[ConditionSample, str | None]],
+) -> tuple[np.ndarray | None, np.ndarray]:
     """The pooled values (None where not committed) and the per-trial values of one or more
     (condition sample, model) sides; model None for Table I."""
-    pooled = [sample.pooled(model) for sample, model in sides]
+    pooled = [p for sample, model in sides if (p := sample.pooled(model)) is not None]
     trials = np.concatenate([sample.per_trial(model) for sample, model in sides])
-    return (None if any(p is None for p in pooled) else np.concatenate(pooled)), trials
+    return (np.concatenate(pooled) if len(pooled) == len(sides) else None), trials
 
 
 def _row(table: str, claim: str, smaller: tuple, larger: tuple, threshold: float,
-         paper_values: int | None = None, **fields) -> dict:
+         paper_values: int | None = None, **fields: object) -> dict:
     """The test that smaller < larger, each (pooled values or None, per-trial values); the
     trial test decides the verdict. paper_values: for a paper claim, the paper's number of values
     per condition (its bound is then also carried to this n, `threshold_at_n`)."""
@@ -161,12 +167,12 @@ def _row(table: str, claim: str, smaller: tuple, larger: tuple, threshold: float
     return row
 
 
-def _side_label(sample, model: str | None, claim: paper.Claim) -> str:
+def _side_label(sample: ConditionSample, model: str | None, claim: paper.Claim) -> str:
     """A side's name in a row: the condition, with its model where the claim crosses models."""
     return sample.condition.name + (f" ({model})" if claim.scope == paper.ACROSS_MODELS else "")
 
 
-def paper_claim_rows(samples, models) -> list[dict]:
+def paper_claim_rows(samples: Iterable[ConditionSample], models: Collection[str]) -> list[dict]:
     """One row per (paper claim, pair of sides) the study can test (paper.CLAIMS)."""
     rows = []
     for key, found in _groups(samples).items():
@@ -187,7 +193,8 @@ def paper_claim_rows(samples, models) -> list[dict]:
     return rows
 
 
-def central_claim_rows(samples, models) -> list[dict]:
+def central_claim_rows(samples: Iterable[ConditionSample],
+                       models: Collection[str]) -> list[dict]:
     """The paper's central finding, per noise level, on Table I and Table II (NN exploitation):
     the modular architectures pooled explore more and reach goals better than the non-modular
     ones pooled (RmB, F-NN-RGB, F-LWLR-RGB; p < POOLED_P), and every modular architecture does
@@ -216,8 +223,9 @@ def central_claim_rows(samples, models) -> list[dict]:
     return rows
 
 
-def _oriented_row(table: str, claim: str, worse: list, better: list, threshold: float,
-                  model: str | None, extra: dict) -> tuple[dict, list, list]:
+def _oriented_row(table: str, claim: str, worse: list[ConditionSample],
+                  better: list[ConditionSample], threshold: float, model: str | None,
+                  extra: dict) -> tuple[dict, list, list]:
     """The test that the conditions `better` (pooled) beat `worse`: Table I counts cells (better
     is higher), Table II errors of `model` (better is lower); (row, lower side, higher side)."""
     lower, higher = (worse, better) if table == "I" else (better, worse)
@@ -226,7 +234,7 @@ def _oriented_row(table: str, claim: str, worse: list, better: list, threshold: 
                  lower=_archs(lower), higher=_archs(higher), **extra), lower, higher)
 
 
-def _archs(side: list) -> str:
+def _archs(side: list[ConditionSample]) -> str:
     """The architectures of pooled conditions, joined by '+'."""
     return "+".join(r.condition.arch for r in side)
 
@@ -244,9 +252,10 @@ def _with_replica(group: list[tuple[dict, list, list]]) -> list[dict]:
     rows = [row for row, _, _ in group]
     sides = [(lower, higher) for _, lower, higher in group]
     present = {r.condition.name: r for pair in sides for side in pair for r in side}
-    fives = {name: paper.table_i(r.condition.arch, r.condition.noise)
-             for name, r in present.items()}
-    if not rows or None in fives.values() or any(
+    tables = {name: paper.table_i(r.condition.arch, r.condition.noise)
+              for name, r in present.items()}
+    fives = {name: five for name, five in tables.items() if five is not None}
+    if not rows or len(fives) < len(tables) or any(
             row["table"] != "I" or row["iterations"] != paper.PAPER_ITERATIONS
             or row["smallest_p_trials"] >= DIRECTION_P for row in rows):
         return [{**row, "replica_passes": None, "replica_every": None} for row in rows]
@@ -259,7 +268,7 @@ def _with_replica(group: list[tuple[dict, list, list]]) -> list[dict]:
             for row, share in zip(rows, passes.pairs, strict=True)]
 
 
-def _noise(result) -> str:
+def _noise(result: ConditionSample) -> str:
     return "Yes" if result.condition.noise > 0 else "No"
 
 

@@ -21,8 +21,10 @@ from __future__ import annotations
 import json
 import time
 import zipfile
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, TypedDict
 
 import numpy as np
 from tqdm import tqdm
@@ -35,8 +37,8 @@ from macob.atomic import (
     write_json,
     write_text,
 )
-from macob.envs import make_env
-from macob.exploration.store import load_trial
+from macob.envs import Environment, make_env
+from macob.exploration.store import Trial, load_trial
 from macob.learning import MODELS, LWLRModel, NNModel, NotBootstrapped
 from macob.scene import resolve_scene
 
@@ -45,7 +47,15 @@ N_GOALS = 1000
 GOAL_BOUND = 1.5
 SPACES = ("magnetic1", "hookloop1")
 CHECKPOINTS = (0.0, 0.25, 0.5, 0.75, 1.0)
-LWLR_SETTINGS = {"k": 10, "sigma": 0.1, "maxfun": 200}
+class LWLRSettings(TypedDict):
+    """The LWLR exploitation model's settings (`LWLRModel` keywords)."""
+
+    k: int
+    sigma: float
+    maxfun: int
+
+
+LWLR_SETTINGS: LWLRSettings = {"k": 10, "sigma": 0.1, "maxfun": 200}
 RESULT_FILE = "competence.npz"
 SUMMARY_FILE = "competence.json"
 GOALS_FILE = "competence_goals.csv"
@@ -80,7 +90,7 @@ def write_goals_file(path: str | Path) -> Path:
     return write_text(Path(path), goals_csv(competence_goals()))
 
 
-def checkpoint_iterations(total: int, fractions=CHECKPOINTS) -> list[int]:
+def checkpoint_iterations(total: int, fractions: Sequence[float] = CHECKPOINTS) -> list[int]:
     """Database sizes of the checkpoints: round(fraction * total) for each fraction."""
     return [int(round(f * total)) for f in fractions]
 
@@ -105,7 +115,7 @@ class Competence:
     errors: np.ndarray
     models: tuple[str, ...]
     spaces: tuple[str, ...]
-    settings: dict
+    settings: dict[str, Any]
 
     def medians(self) -> np.ndarray:
         """(C, M) median error pooled over spaces and goals."""
@@ -113,7 +123,8 @@ class Competence:
         return np.median(self.errors.reshape(c, m, -1), axis=2)
 
 
-def evaluation_settings(config: dict, n_goals: int, models, checkpoints) -> dict:
+def evaluation_settings(config: dict, n_goals: int, models: Sequence[str],
+                        checkpoints: Sequence[float]) -> dict[str, Any]:
     """What defines an evaluation of the trial whose configuration is `config`."""
     env = config["env"]
     return {"version": EVALUATION_VERSION, "goals": int(n_goals), "goals_seed": GOALS_SEED,
@@ -125,7 +136,7 @@ def evaluation_settings(config: dict, n_goals: int, models, checkpoints) -> dict
             "lwlr": dict(LWLR_SETTINGS)}
 
 
-def _make_model(name: str, motor_dim: int, dim: int):
+def _make_model(name: str, motor_dim: int, dim: int) -> NNModel | LWLRModel:
     if name == "NN":
         return NNModel(motor_dim, dim)
     if name == "LWLR":
@@ -133,7 +144,7 @@ def _make_model(name: str, motor_dim: int, dim: int):
     raise ValueError(f"unknown exploitation model {name!r}; valid models: {', '.join(MODELS)}")
 
 
-def evaluation_env(config: dict, trial_dir: str | Path):
+def evaluation_env(config: dict, trial_dir: str | Path) -> Environment:
     """The noise-free environment of a trial's configuration (same backend, DMP and scene)."""
     env = config["env"]
     scene = resolve_scene(env, trial_dir)
@@ -141,14 +152,15 @@ def evaluation_env(config: dict, trial_dir: str | Path):
     return make_env(env["env"], noise=0.0, dmp=env["dmp"], seed=int(config["seed"]), **options)
 
 
-def _execute(env, motor: np.ndarray) -> np.ndarray:
+def _execute(env: Environment, motor: np.ndarray) -> np.ndarray:
     """Sensory vectors (n, dim) of commands (n, motor_dim), each distinct command run once."""
     unique, inverse = np.unique(motor, axis=0, return_inverse=True)
     return env.execute_many(unique)[inverse.ravel()]
 
 
-def evaluate_competence(trial, n_goals: int = N_GOALS, models=MODELS,
-                        checkpoints=CHECKPOINTS, env=None, goals: np.ndarray | None = None,
+def evaluate_competence(trial: Trial, n_goals: int = N_GOALS, models: Sequence[str] = MODELS,
+                        checkpoints: Sequence[float] = CHECKPOINTS,
+                        env: Environment | None = None, goals: np.ndarray | None = None,
                         progress: bool = False) -> Competence:
     """Competence errors of a loaded trial (`macob.load_trial`) at its checkpoints.
 
@@ -209,7 +221,8 @@ def evaluate_competence(trial, n_goals: int = N_GOALS, models=MODELS,
                       settings=evaluation_settings(trial.config, len(goals), models, checkpoints))
 
 
-def save_competence(path: str | Path, competence: Competence, seconds: float | None = None):
+def save_competence(path: str | Path, competence: Competence,
+                    seconds: float | None = None) -> None:
     """Store a result in a trial directory: competence.npz (arrays) + competence.json (medians)."""
     path = Path(path)
     save_npz(path / RESULT_FILE, iterations=competence.iterations, goals=competence.goals,
@@ -258,8 +271,8 @@ def stored_settings(path: str | Path) -> dict | None:
         return None
 
 
-def evaluate_trial(path: str | Path, n_goals: int = N_GOALS, models=MODELS,
-                   checkpoints=CHECKPOINTS, force: bool = False,
+def evaluate_trial(path: str | Path, n_goals: int = N_GOALS, models: Sequence[str] = MODELS,
+                   checkpoints: Sequence[float] = CHECKPOINTS, force: bool = False,
                    progress: bool = False) -> Competence:
     """Evaluate the trial in `path` and store the result there; a stored result with the same
     settings is returned as is (unless force)."""

@@ -19,14 +19,15 @@ executed in the trial's noise-free environment. For an architecture with an inte
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
 
 from macob.evaluate.competence import evaluation_env
 from macob.exploration.store import TrialStore
-from macob.layout import layout_of
-from macob.scene import load_scene, resolve_scene
+from macob.layout import SensoryLayout, layout_of
+from macob.scene import Scene, load_scene, resolve_scene
 
 EVENTS = ("hand", "stick", "object")
 INTEREST = "interest"
@@ -38,10 +39,11 @@ def _first(mask: np.ndarray) -> int | None:
     return int(np.argmax(mask)) + 1 if mask.any() else None
 
 
-def first_moves(sensory: np.ndarray, rest: np.ndarray, layout, scene) -> dict[str, int | None]:
+def first_moves(sensory: np.ndarray, rest: np.ndarray, layout: SensoryLayout,
+                scene: Scene) -> dict[str, int | None]:
     """{event: first iteration} of EVENTS for sensory (n, dim) outcomes in iteration order and
     the rest command's outcome rest (dim,)."""
-    def moved(names) -> np.ndarray:
+    def moved(names: list[str]) -> np.ndarray:
         cols = [i for name in names for i in layout.final_position(name)]
         return np.any(np.abs(sensory[:, cols] - rest[cols]) > MOVED, axis=1)
 
@@ -50,15 +52,15 @@ def first_moves(sensory: np.ndarray, rest: np.ndarray, layout, scene) -> dict[st
             "object": _first(moved([o.name for o in scene.objects]))}
 
 
-def interest_crossing(interest: np.ndarray, modules, scene) -> int | None:
+def interest_crossing(interest: np.ndarray, modules: Iterable[str], scene: Scene) -> int | None:
     """The first iteration (1-based) at which a stick module's interest exceeds the hand's, for
     interests (n, modules) in iteration order; None without a hand or stick module or a
     crossing."""
-    modules = list(modules)
-    sticks = [modules.index(s.name) for s in scene.sticks if s.name in modules]
-    if "hand" not in modules or not sticks:
+    names = list(modules)
+    sticks = [names.index(s.name) for s in scene.sticks if s.name in names]
+    if "hand" not in names or not sticks:
         return None
-    return _first(interest[:, sticks].max(axis=1) > interest[:, modules.index("hand")])
+    return _first(interest[:, sticks].max(axis=1) > interest[:, names.index("hand")])
 
 
 def trial_discoveries(path: str | Path) -> dict[str, int | None]:

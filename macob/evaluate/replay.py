@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from macob.evaluate.competence import SPACES, Competence
+from macob.exploration.store import Trial
 
 
 @dataclass(frozen=True)
@@ -37,7 +38,7 @@ class NNReplay:
     replay: np.ndarray
 
 
-def nn_replay(trial, competence: Competence) -> NNReplay:
+def nn_replay(trial: Trial, competence: Competence) -> NNReplay:
     """`NNReplay` of a loaded trial (`macob.load_trial`) and its NN competence at the last
     checkpoint (`evaluate_competence` with "NN" among its models)."""
     if "NN" not in competence.models:

@@ -22,6 +22,7 @@ The draws use a fixed seed: the same arguments give the same answer (and the sam
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,7 +79,7 @@ class ReplicaPasses:
     every: float
 
 
-def replica_pass_shares(fives: dict[str, tuple[float, ...]], sizes: dict[str, int],
+def replica_pass_shares(fives: Mapping[str, tuple[float, ...]], sizes: Mapping[str, int],
                         pairs: list[tuple[tuple[str, ...], tuple[str, ...], float]],
                         values_per_trial: int = 1) -> ReplicaPasses:
     """`ReplicaPasses` of replica studies drawing sizes[name] trials of each condition, each
@@ -107,6 +108,6 @@ def replica_pass_shares(fives: dict[str, tuple[float, ...]], sizes: dict[str, in
         y = np.concatenate([cells[name] for name in higher], axis=1)
         p = stats.mannwhitneyu(x, y, alternative="less", axis=1, method="asymptotic").pvalue
         passed.append(p < threshold)
-    passed = np.asarray(passed)
-    return ReplicaPasses(pairs=tuple(float(v) for v in passed.mean(axis=1)),
-                         every=float(passed.all(axis=0).mean()))
+    passes = np.asarray(passed)
+    return ReplicaPasses(pairs=tuple(float(v) for v in passes.mean(axis=1)),
+                         every=float(passes.all(axis=0).mean()))

@@ -22,23 +22,25 @@ from dataclasses import dataclass
 from math import comb
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy import stats
 
 FIVE = ("min", "q1", "median", "q3", "max")
 
 
-def five_numbers(values) -> tuple[float, float, float, float, float]:
+def five_numbers(values: ArrayLike) -> tuple[float, float, float, float, float]:
     """(min, Q1, median, Q3, max) of a 1-D sample, numpy's linear-interpolation percentiles."""
     values = np.asarray(values, dtype=float).ravel()
     if values.size == 0:
         raise ValueError("five_numbers needs at least one value")
-    q = np.percentile(values, [0, 25, 50, 75, 100])
-    return tuple(float(v) for v in q)
+    low, q1, median, q3, high = (float(v) for v in np.percentile(values, [0, 25, 50, 75, 100]))
+    return low, q1, median, q3, high
 
 
-def table_i_numbers(values) -> tuple[int, int, int, int, int]:
+def table_i_numbers(values: ArrayLike) -> tuple[int, int, int, int, int]:
     """Table I's row of a pooled sample of cell counts: five_numbers truncated with int()."""
-    return tuple(int(v) for v in five_numbers(values))
+    low, q1, median, q3, high = five_numbers(values)
+    return int(low), int(q1), int(median), int(q3), int(high)
 
 
 @dataclass(frozen=True)
@@ -55,7 +57,7 @@ class Test:
     p_error: float = 0.0
 
 
-def mann_whitney(lower, higher) -> Test:
+def mann_whitney(lower: ArrayLike, higher: ArrayLike) -> Test:
     """One-sided Mann-Whitney U test (scipy) of the hypothesis that `lower` < `higher`.
 
     lower, higher: 1-D samples (pooled values of two conditions). The p-value is scipy's
@@ -78,7 +80,7 @@ MONTE_CARLO = 200_000
 SEED = 0
 
 
-def _samples(lower, higher) -> tuple[np.ndarray, np.ndarray]:
+def _samples(lower: ArrayLike, higher: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     lower = np.asarray(lower, dtype=float).ravel()
     higher = np.asarray(higher, dtype=float).ravel()
     if lower.size == 0 or higher.size == 0:
@@ -98,7 +100,7 @@ def rank_sum_distribution(doubled_ranks: np.ndarray, n: int) -> np.ndarray:
     return ways[n]
 
 
-def exact_mann_whitney(lower, higher, exact_cells: int = EXACT_CELLS) -> Test:
+def exact_mann_whitney(lower: ArrayLike, higher: ArrayLike, exact_cells: int = EXACT_CELLS) -> Test:
     """One-sided Mann-Whitney U test that `lower` < `higher`, exact with ties: p is the share
     of the C(n1 + n2, n1) ways of labelling n1 of the pooled values `lower` whose rank sum
     (midranks) is at most the observed one. Enumerated (`rank_sum_distribution`) while the
@@ -138,7 +140,7 @@ def smallest_p(n_lower: int, n_higher: int, exact: bool = False) -> float:
     return mann_whitney(lower, n_lower + np.arange(n_higher, dtype=float)).p
 
 
-def paired_permutation(lower, higher) -> Test:
+def paired_permutation(lower: ArrayLike, higher: ArrayLike) -> Test:
     """One-sided exact paired permutation test that `lower` < `higher`, pair by pair (the same
     seeds run two ways): p is the share of the 2^n sign flips of the differences higher - lower
     whose sum is at least the observed one (the observed included: floor 2^-n, 9.8e-4 for 10

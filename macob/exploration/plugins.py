@@ -13,7 +13,9 @@ import hashlib
 import importlib
 import importlib.util
 import sys
+from collections.abc import Iterable
 from pathlib import Path
+from types import ModuleType
 
 
 class PluginError(ValueError):
@@ -26,7 +28,7 @@ def module_name(path: Path) -> str:
     return f"macob_plugin_{path.stem.replace('-', '_')}_{digest}"
 
 
-def import_plugin(spec: str):
+def import_plugin(spec: str) -> ModuleType:
     """Import one plugin (a module name or an absolute `.py` path) and return the module."""
     if spec.endswith(".py"):
         path = Path(spec)
@@ -36,6 +38,8 @@ def import_plugin(spec: str):
         if name in sys.modules:
             return sys.modules[name]
         found = importlib.util.spec_from_file_location(name, path)
+        if found is None or found.loader is None:
+            raise PluginError(f"cannot import the plugin file {path}: no loader for it")
         module = importlib.util.module_from_spec(found)
         sys.modules[name] = module
         try:
@@ -51,7 +55,7 @@ def import_plugin(spec: str):
                           "the Python path (a file must end in .py)") from None
 
 
-def import_plugins(specs) -> None:
+def import_plugins(specs: Iterable[str]) -> None:
     """Import every plugin of `specs` (in order)."""
     for spec in specs:
         import_plugin(spec)
