@@ -32,6 +32,8 @@ from macob.exploration.registry import (
     INTEREST_MODELS,
     SENSORIMOTOR_MODELS,
     Architecture,
+    Interest,
+    SensorimotorModel,
     architecture,
     register_architecture,
 )
@@ -52,7 +54,7 @@ for _name, _modular, _model, _choice in [
 PAPER_ARCHITECTURES = tuple(ARCHITECTURES)
 
 
-def update_many(interest_model, goals: np.ndarray, outcomes: np.ndarray) -> np.ndarray:
+def update_many(interest_model: Interest, goals: np.ndarray, outcomes: np.ndarray) -> np.ndarray:
     """An interest model's `update` for each row of goals (n, d) and outcomes (n, d), in order:
     its own `update_many` where it has one (the same, in one batch); the interests after each
     update, (n,)."""
@@ -79,7 +81,8 @@ class Module:
     """
 
     def __init__(self, name: str, dims: slice, low: np.ndarray, high: np.ndarray,
-                 model, interest_model, changed: np.ndarray):
+                 model: SensorimotorModel | None, interest_model: Interest,
+                 changed: np.ndarray) -> None:
         self.name = name
         self.dims = dims
         self.low, self.high = low, high
@@ -139,7 +142,7 @@ class Explorer:
         `settle`."""
         return self.arch.reads_interest and len(self.modules) > 1
 
-    def _model(self, sensory_dim: int):
+    def _model(self, sensory_dim: int) -> SensorimotorModel | None:
         if self.arch.model is None:
             return None
         return SENSORIMOTOR_MODELS[self.arch.model](self.motor_dim, sensory_dim,
@@ -166,7 +169,7 @@ class Explorer:
         """Choose a module and produce a motor command (steps 1-3 above)."""
         index = self.choose(self.interests())
         module = self.modules[index]
-        if self.arch.model is None or self.t < MOTOR_BABBLING_ITERATIONS:
+        if module.model is None or self.t < MOTOR_BABBLING_ITERATIONS:  # RmB: no model
             return Proposal(self.random_motor(), index, None)
         goal = self.rng.uniform(module.low, module.high)
         if not module.bootstrapped:
@@ -177,7 +180,7 @@ class Explorer:
             return Proposal(self.random_motor(), index, goal)
         return Proposal(explore_noise(motor, self.rng, self.sigma_ratio), index, goal)
 
-    def _note_changes(self, outcomes: np.ndarray):
+    def _note_changes(self, outcomes: np.ndarray) -> None:
         """Record which sensory values changed along outcomes (n, dim), after the previous one."""
         if len(outcomes) == 0:
             return
@@ -186,13 +189,14 @@ class Explorer:
         self._changed |= (outcomes[1:] != outcomes[:-1]).any(axis=0)
         self._previous = outcomes[-1].copy()
 
-    def observe(self, proposal: Proposal, sensory: np.ndarray):
+    def observe(self, proposal: Proposal, sensory: np.ndarray) -> None:
         """Every module learns (m, s_i); the chooser updates its interest (steps 5-7), at once
         if the choice reads it, else at the next `settle`."""
         sensory = np.array(sensory, dtype=np.float64)  # the models keep views of this copy
         if self.arch.model is not None:
             self.motor.append(proposal.motor)
-            for module in self.modules:
+        for module in self.modules:
+            if module.model is not None:
                 module.model.record_outcome(sensory[module.dims])
         self._note_changes(sensory[None])
         if proposal.goal is not None and self.arch.model is not None:
@@ -220,22 +224,23 @@ class Explorer:
                                         np.array(outcomes))
                 self._done += [(t, index, i) for t, i in zip(times, interests, strict=True)]
         rows = np.repeat(self._settled_interests[None], count + 1, axis=0)
-        for t, module, interest in sorted(u for u in self._done if u[0] < end):
-            rows[t + 1 - first:, module] = interest
+        for t, index, interest in sorted(u for u in self._done if u[0] < end):
+            rows[t + 1 - first:, index] = interest
         self._done = [u for u in self._done if u[0] >= end]
         self._settled, self._settled_interests = end, rows[-1]
         return rows[:-1]
 
     def replay(self, motor: np.ndarray, sensory: np.ndarray, modules: np.ndarray,
-               goals: np.ndarray):
+               goals: np.ndarray) -> None:
         """Rebuild the state after len(motor) iterations from a trial's arrays.
 
         goals: (n, sensory_dim) with the chooser's goal in its dims and NaN elsewhere (all NaN
         for random iterations). Gives the same state as having run those iterations.
         """
-        if self.arch.model is not None:
-            for module in self.modules:
+        for module in self.modules:
+            if module.model is not None:
                 module.model.update_many(motor, sensory[:, module.dims])
+        if self.arch.model is not None:
             chosen = np.flatnonzero(~np.isnan(goals).all(axis=1))
             for index, module in enumerate(self.modules):
                 mine = chosen[modules[chosen] == index]

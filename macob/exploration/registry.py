@@ -21,6 +21,7 @@ from __future__ import annotations
 import difflib
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Protocol, TypeVar
 
 import numpy as np
 
@@ -29,8 +30,35 @@ from macob.learning.interest import InterestModel
 
 EPSILON = 0.1  # share of uniform choices of active model babbling (the paper's 10%)
 
-SENSORIMOTOR_MODELS: dict[str, Callable] = {"NN": NNModel, "LWLR": LWLRModel}
-INTEREST_MODELS: dict[str, Callable] = {"progress": InterestModel}
+
+class SensorimotorModel(Protocol):
+    """What an explorer asks of a sensorimotor model (module docstring); motor (n, motor_dim),
+    sensory (n, sensory_dim), a goal or an outcome (sensory_dim,)."""
+
+    def record_outcome(self, s: np.ndarray, /) -> None: ...
+
+    def update_many(self, motor: np.ndarray, sensory: np.ndarray, /) -> None: ...
+
+    def inverse(self, goal: np.ndarray, /) -> np.ndarray: ...
+
+
+class Interest(Protocol):
+    """What an explorer asks of an interest model: `update(goal, outcome)` (d,) each, returning
+    the interest after it, and the current `interest`; `update_many` is optional."""
+
+    @property
+    def interest(self) -> float: ...
+
+    def update(self, goal: np.ndarray, outcome: np.ndarray, /) -> float: ...
+
+
+SensorimotorFactory = Callable[..., SensorimotorModel]
+InterestFactory = Callable[..., Interest]
+ChooserFunction = Callable[[np.ndarray, np.random.Generator], int]
+_Value = TypeVar("_Value")
+
+SENSORIMOTOR_MODELS: dict[str, SensorimotorFactory] = {"NN": NNModel, "LWLR": LWLRModel}
+INTEREST_MODELS: dict[str, InterestFactory] = {"progress": InterestModel}
 
 
 @dataclass(frozen=True)
@@ -42,7 +70,7 @@ class Chooser:
     """
 
     name: str
-    function: Callable[[np.ndarray, np.random.Generator], int]
+    function: ChooserFunction
     reads_interest: bool
 
 
@@ -87,7 +115,7 @@ class Architecture:
     interest: str = "progress"
     reads_interest: bool = field(init=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for value, names, what in ((self.model, SENSORIMOTOR_MODELS, "sensorimotor model"),
                                    (self.choice, CHOOSERS, "chooser"),
                                    (self.interest, INTEREST_MODELS, "interest model")):
@@ -101,7 +129,7 @@ class Architecture:
 ARCHITECTURES: dict[str, Architecture] = {}
 
 
-def _register(table: dict, name, value, what: str):
+def _register(table: dict[str, _Value], name: str, value: _Value, what: str) -> _Value:
     if not isinstance(name, str) or not name.strip() or name != name.strip():
         raise ValueError(f"a {what} name must be a non-empty string without surrounding "
                          f"spaces, got {name!r}")
@@ -114,18 +142,18 @@ def _register(table: dict, name, value, what: str):
     return value
 
 
-def register_sensorimotor_model(name: str, factory: Callable) -> Callable:
+def register_sensorimotor_model(name: str, factory: SensorimotorFactory) -> SensorimotorFactory:
     """Make `factory(motor_dim, sensory_dim, motor=MotorMemory)` an architecture's `model`."""
     return _register(SENSORIMOTOR_MODELS, name, factory, "sensorimotor model")
 
 
-def register_interest_model(name: str, factory: Callable) -> Callable:
+def register_interest_model(name: str, factory: InterestFactory) -> InterestFactory:
     """Make `factory(low, high, form=interest_form)` (low, high: (d,) the module's box) an
     architecture's `interest`."""
     return _register(INTEREST_MODELS, name, factory, "interest model")
 
 
-def register_chooser(name: str, function: Callable, reads_interest: bool) -> Chooser:
+def register_chooser(name: str, function: ChooserFunction, reads_interest: bool) -> Chooser:
     """Make `function(interests (n_modules,), rng) -> int` an architecture's `choice`."""
     return _register(CHOOSERS, name, Chooser(name, function, bool(reads_interest)), "chooser")
 

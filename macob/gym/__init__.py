@@ -41,7 +41,7 @@ def reward_threshold(max_episode_steps: int) -> float:
     return -float(max_episode_steps - max_episode_steps // 5)
 
 
-IDS = {}
+IDS: dict[str, tuple[str, dict[str, str], int, float | None]] = {}
 for _name, (_entry_point, _kwargs, _steps) in FAMILIES.items():
     IDS[f"macob/{_name}-v0"] = (_entry_point, _kwargs | {"reward_type": "sparse"}, _steps,
                                 reward_threshold(_steps))

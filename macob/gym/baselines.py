@@ -35,6 +35,7 @@ import os
 import sys
 import tempfile
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -42,10 +43,11 @@ import gymnasium as gym
 import numpy as np
 import torch
 from stable_baselines3 import PPO, SAC, HerReplayBuffer
+from stable_baselines3.common.base_class import BaseAlgorithm
 
 from macob.atomic import read_json, write_json
 from macob.dmp import N_STEPS
-from macob.envs import make_env
+from macob.envs import Environment, make_env
 from macob.evaluate.competence import LWLR_SETTINGS, checkpoint_iterations, competence_goals
 from macob.exploration.trial import explore
 from macob.gym.control import ToolArmEnv
@@ -84,14 +86,15 @@ class PPOSettings:
     net_arch: tuple[int, ...] = (64, 64)
 
 
-def single_thread():
+def single_thread() -> None:
     """One thread for torch and the BLAS of numpy's children (the command's training)."""
     for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[name] = "1"
     torch.set_num_threads(1)
 
 
-def errors_of(target: str, motor: np.ndarray, goals: np.ndarray, env) -> np.ndarray:
+def errors_of(target: str, motor: np.ndarray, goals: np.ndarray,
+              env: Environment) -> np.ndarray:
     """(G,) distances (m) from goals (G, 2) to the target's final position under commands
     (G, 12), executed once each in `env`."""
     reached = env.execute_many(np.clip(motor, -1.0, 1.0))[:, env.layout.final_position(target)]
@@ -153,7 +156,7 @@ def ppo_run(target: str, seed: int, movements: int, goals: np.ndarray,
                 policy_kwargs={"net_arch": list(settings.net_arch)}, seed=seed, device="cpu")
     evaluation = ToolArmEnv(object=target, max_steps=N_STEPS)
 
-    def errors():
+    def errors() -> np.ndarray:
         out = []
         for goal in goals:
             obs, _ = evaluation.reset(seed=0, options={"goal": goal})
@@ -167,7 +170,8 @@ def ppo_run(target: str, seed: int, movements: int, goals: np.ndarray,
     return _train(model, movements, errors, target, N_STEPS)
 
 
-def _train(model, movements: int, errors, target: str, steps_per_movement: int) -> dict:
+def _train(model: BaseAlgorithm, movements: int, errors: Callable[[], np.ndarray], target: str,
+           steps_per_movement: int) -> dict:
     """Train `model` through the checkpoints of the budget, measuring `errors()` at each."""
     rows, sizes = [], []
     for size in checkpoint_iterations(movements, FRACTIONS):
@@ -179,9 +183,10 @@ def _train(model, movements: int, errors, target: str, steps_per_movement: int) 
     return {"sizes": sizes, "errors": {target: rows}}
 
 
-def plan(seeds) -> list[tuple[str, str | None, int]]:
+def plan(seeds: Sequence[int]) -> list[tuple[str, str | None, int]]:
     """(method, target or None, seed) in run order: explorers, then SAC+HER and PPO per seed."""
-    runs = [(arch, None, s) for s in seeds for arch in EXPLORERS]
+    runs: list[tuple[str, str | None, int]] = [(arch, None, s) for s in seeds
+                                               for arch in EXPLORERS]
     for s in seeds:
         runs += [(agent, target, s) for agent in AGENTS for target in TARGETS]
     return runs
@@ -200,6 +205,8 @@ def run(method: str, target: str | None, seed: int, movements: int, n_goals: int
     if method in EXPLORERS:
         result = explorer_run(method, seed, movements, goals)
         settings = {"env": "reference", "model": EXPLORERS[method]}
+    elif target is None:
+        raise ValueError(f"{method} runs need a target, one of {', '.join(TARGETS)}")
     elif method == "SAC+HER":
         result = sac_run(target, seed, movements, goals)
         settings = asdict(SACSettings()) | {"env": "macob/ToolArmMovement-v0"}
@@ -212,7 +219,7 @@ def run(method: str, target: str | None, seed: int, movements: int, n_goals: int
             "cpu_seconds": time.process_time() - start, "settings": settings}
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m macob.gym.baselines",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, required=True, help="results directory")

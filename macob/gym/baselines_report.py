@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib
@@ -39,7 +40,8 @@ def load_runs(out: Path) -> list[dict]:
     return [read_json(p) for p in sorted((out / "runs").glob("*/*.json"))]
 
 
-def curves(runs: list[dict], method: str, target: str):
+def curves(runs: list[dict], method: str,
+           target: str) -> tuple[np.ndarray, np.ndarray, list[int]] | None:
     """(sizes (C,), per-seed median errors (n, C), seeds) of one method on one target."""
     rows = [(r["seed"], r["sizes"], np.median(r["errors"][target], axis=1)) for r in runs
             if r["method"] == method and target in r["errors"]]
@@ -50,7 +52,8 @@ def curves(runs: list[dict], method: str, target: str):
             [row[0] for row in rows])
 
 
-def at_budget(runs: list[dict], method: str, target: str, budget: int):
+def at_budget(runs: list[dict], method: str, target: str,
+              budget: int) -> tuple[np.ndarray, np.ndarray, list[int]] | None:
     """(per-seed median errors, per-seed success rates, seeds) at the checkpoint of `budget`
     movements (the nearest, within NEAR of it), or None."""
     median, success, seeds = [], [], []
@@ -143,7 +146,7 @@ def figure(runs: list[dict], path: Path, budget: int) -> Path:
     return path
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m macob.gym.baselines_report",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("out", type=Path, help="the experiment's directory")

@@ -21,13 +21,17 @@ noise). A rejected action (wrong shape, NaN) raises ValueError before anything m
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from gymnasium import spaces
+from numpy.typing import ArrayLike
 
 from macob.envs.control import load
 from macob.envs.goals import DEFAULT_THRESHOLD
 from macob.envs.render import Offscreen
-from macob.gym.goal_env import GoalEnv, check_limit
+from macob.gym.goal_env import GoalEnv, Info, Observation, Step, check_limit
+from macob.scene import Scene
 
 
 class ToolArmEnv(GoalEnv):
@@ -44,21 +48,22 @@ class ToolArmEnv(GoalEnv):
     def __init__(self, object: str = "magnetic1", reward_type: str = "sparse",
                  scene: str = "tool_arm_2d", noise: float = 0.0, max_steps: int | None = None,
                  distance_threshold: float = DEFAULT_THRESHOLD, render_mode: str | None = None,
-                 width: int = 480, height: int = 480):
+                 width: int = 480, height: int = 480) -> None:
         self._init_render(render_mode, width, height)
         self.max_steps = check_limit("max_steps", max_steps)
         self.dm_env = load(noise=noise, scene=scene, task="bring", object=object,
                            distance_threshold=distance_threshold, time_limit=float("inf"))
         self.task = self.dm_env.task
-        self.scene = scene = self.task.scene
+        self.scene: Scene = self.task.scene
         self._renderer: Offscreen | None = None
-        joints = len(scene.arm.joints)
-        self._init_goals(scene, object, reward_type, distance_threshold,
-                         len(scene.order) * scene.dim + 1 + joints)
+        joints = len(self.scene.arm.joints)
+        self._init_goals(self.scene, object, reward_type, distance_threshold,
+                         len(self.scene.order) * self.scene.dim + 1 + joints)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(joints + 1,), dtype=np.float32)
         self._steps: int | None = None
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[Observation, Info]:
         goal = self._episode_goal(options)
         super().reset(seed=seed)
         self.task.reseed(self.np_random)
@@ -70,21 +75,21 @@ class ToolArmEnv(GoalEnv):
         obs, _, info = self._step_result(timestep.observation)
         return obs, info
 
-    def step(self, action):
-        self._check_running(self._steps, self.max_steps, "control steps")
+    def step(self, action: ArrayLike) -> Step:
+        steps = self._check_running(self._steps, self.max_steps, "control steps")
         timestep = self.dm_env.step(action)
-        self._steps += 1
+        self._steps = steps + 1
         obs, reward, info = self._step_result(timestep.observation)
         return obs, reward, False, self._over(self._steps, self.max_steps), info
 
-    def _step_result(self, observation):
+    def _step_result(self, observation: dict[str, np.ndarray]) -> tuple[Observation, float, Info]:
         vector = np.concatenate([observation[name] for name in self.scene.order]
                                 + [observation["gripper"], observation["joints"]])
         obs, reward, info = self._transition(vector, observation[self.goals.item])
         info["steps"] = self._steps
         return obs, reward, info
 
-    def render(self):
+    def render(self) -> np.ndarray | None:
         """The current state as (height, width, 3) uint8 (render_mode "rgb_array")."""
         if self.render_mode != "rgb_array":
             return None
@@ -93,7 +98,7 @@ class ToolArmEnv(GoalEnv):
                                        camera=self.scene.camera)
         return self._renderer.render(self.dm_env.physics.data.ptr)
 
-    def close(self):
+    def close(self) -> None:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None

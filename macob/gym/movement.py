@@ -26,16 +26,18 @@ may have advanced the random stream.
 from __future__ import annotations
 
 import copy
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
+from numpy.typing import ArrayLike
 
 from macob.dmp import DEFAULT_VARIANT
 from macob.envs import make_env
 from macob.envs.base import Trajectory
 from macob.envs.goals import DEFAULT_THRESHOLD, rest_positions
 from macob.envs.render import player
-from macob.gym.goal_env import GoalEnv, check_limit
+from macob.gym.goal_env import GoalEnv, Info, Observation, Step, check_limit
 
 BACKENDS = ("reference", "mujoco")
 
@@ -57,7 +59,7 @@ class ToolArmMovementEnv(GoalEnv):
                  backend: str = "reference", scene: str = "tool_arm_2d", noise: float = 0.0,
                  dmp: str = DEFAULT_VARIANT, max_movements: int | None = None,
                  distance_threshold: float = DEFAULT_THRESHOLD, render_mode: str | None = None,
-                 width: int = 480, height: int = 480):
+                 width: int = 480, height: int = 480) -> None:
         if backend not in BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; valid backends: {', '.join(BACKENDS)}")
         self._init_render(render_mode, width, height)
@@ -79,7 +81,8 @@ class ToolArmMovementEnv(GoalEnv):
         self._movements: int | None = None
         self._replay: tuple[np.ndarray, np.random.Generator] | None = None
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[Observation, Info]:
         goal = self._episode_goal(options)
         super().reset(seed=seed)
         self.macob_env.reset_rng(self.np_random)
@@ -87,26 +90,26 @@ class ToolArmMovementEnv(GoalEnv):
         self._outcome = self._rest
         self._movements = 0
         self._replay = None
-        obs, _, info = self._step_result()
+        obs, _, info = self._step_result(self._outcome)
         return obs, info
 
-    def step(self, action):
-        self._check_running(self._movements, self.max_movements, "movements")
+    def step(self, action: ArrayLike) -> Step:
+        movements = self._check_running(self._movements, self.max_movements, "movements")
         before = copy.deepcopy(self.macob_env.rng) if self.render_mode else None
         self._outcome = self.macob_env.execute(action)
         if before is not None:
             self._replay = (np.array(action, dtype=float), before)
-        self._movements += 1
-        obs, reward, info = self._step_result()
+        self._movements = movements + 1
+        obs, reward, info = self._step_result(self._outcome)
         return obs, reward, False, self._over(self._movements, self.max_movements), info
 
-    def _step_result(self):
-        s = self._outcome
+    def _step_result(self, s: np.ndarray) -> tuple[Observation, float, Info]:
+        """The transition to the outcome s (sensory_dim,)."""
         obs, reward, info = self._transition(s.copy(), s[self._goal_index])
         info["movements"] = self._movements
         return obs, reward, info
 
-    def render(self):
+    def render(self) -> np.ndarray | None:
         """The last movement's final frame, (height, width, 3) uint8 (render_mode "rgb_array";
         after reset, the scene at rest); None without a render mode."""
         if self.render_mode != "rgb_array":
@@ -121,7 +124,7 @@ class ToolArmMovementEnv(GoalEnv):
                              f"{self.render_mode!r}")
         return self._frames(steps=None)
 
-    def _frames(self, steps) -> np.ndarray:
+    def _frames(self, steps: list[int] | None) -> np.ndarray:
         """Frames of the last movement (or the rest pose), replayed from a copy of the random
         state it started from."""
         if self._replay is None:
