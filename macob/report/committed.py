@@ -17,6 +17,7 @@ values of trials.csv only, and no pooled Table II value exists.
 from __future__ import annotations
 
 import csv
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -26,12 +27,14 @@ from macob.conditions import Condition
 from macob.evaluate.competence import SPACES
 from macob.evaluate.exploration import TABLE_SPACES
 from macob.evaluate.samples import ConditionSample
+from macob.report.results import ConditionResult
 
 GOAL_ERRORS = "goal_errors.npz"
 TRIALS = "trials.csv"
 
 
-def goal_error_arrays(conditions, models) -> dict[str, np.ndarray]:
+def goal_error_arrays(conditions: Sequence[ConditionResult],
+                      models: Sequence[str]) -> dict[str, np.ndarray]:
     """The arrays of goal_errors.npz (module docstring) of a sweep's `ConditionResult`s."""
     trials = [(r.condition.name, t) for r in conditions for t in r.trials]
     shape = (0, len(models), len(SPACES), 0)
@@ -62,7 +65,7 @@ def _read_trials(path: Path) -> list[dict]:
 
 
 def load_samples(directory: str | Path, conditions: list[Condition],
-                 models) -> list[ConditionSample]:
+                 models: Sequence[str]) -> list[ConditionSample]:
     """One `ConditionSample` per condition (in the given order) from a report directory's
     trials.csv and, if present, goal_errors.npz; a condition without trials gets an empty one.
     The two files must hold the same trials (condition and index) in the same order."""

@@ -15,14 +15,21 @@ and returns its file name (None when there is none).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from macob.evaluate import paper
 from macob.evaluate.discoveries import EVENTS, INTEREST
+from macob.evaluate.samples import ConditionSample
 from macob.report.figures import ARCH_STYLES, pyplot, save_figure
 from macob.report.tables import TABLE_I_TOLERANCE, TABLE_II_FACTOR, noise_label, noise_title
+
+if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn (`pyplot`)
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 # The paper's story of the active architectures (iterations): sticks near 10k, objects near 20k.
 PAPER_STORY = {"stick": 10_000, "object": 20_000}
@@ -39,7 +46,7 @@ def _label(row: dict) -> str:
     return f"{row['architecture']} ({noise_label(row['noise'])})"
 
 
-def _forest(ax, rows: list[dict], band: tuple[float, float], title: str):
+def _forest(ax: Axes, rows: list[dict], band: tuple[float, float], title: str) -> None:
     """One forest panel: a row per condition, its ratio and interval; hollow without one."""
     y = np.arange(len(rows))[::-1]
     ax.axvspan(*band, color="0.9", lw=0, zorder=0)
@@ -62,7 +69,7 @@ def _forest(ax, rows: list[dict], band: tuple[float, float], title: str):
     ax.tick_params(axis="x", labelsize=7)
 
 
-def plot_paper_ratios(t1: list[dict], t2: list[dict], models):
+def plot_paper_ratios(t1: list[dict], t2: list[dict], models: Sequence[str]) -> Figure | None:
     """Forest plot of `tables.table_i_rows` and `table_ii_rows` ratios (None without any)."""
     panels = [("Table I: cells", [r for r in t1 if r["ratio"] is not None],
                (1 - TABLE_I_TOLERANCE, 1 + TABLE_I_TOLERANCE))]
@@ -86,11 +93,13 @@ def plot_paper_ratios(t1: list[dict], t2: list[dict], models):
     return fig
 
 
-def figure_paper_ratios(t1, t2, models, path: Path) -> str | None:
+def figure_paper_ratios(t1: list[dict], t2: list[dict], models: Sequence[str],
+                        path: Path) -> str | None:
+    """`plot_paper_ratios` written to `path` (PNG); its file name, or None without a figure."""
     return save_figure(plot_paper_ratios(t1, t2, models), path)
 
 
-def _paper_box(ax, x: float, five, width: float = 0.18):
+def _paper_box(ax: Axes, x: float, five: Sequence[float], width: float = 0.18) -> None:
     """The paper's five numbers drawn as a box at x: whiskers min-max, box Q1-Q3, median."""
     lo, q1, median, q3, hi = five
     ax.plot([x, x], [lo, q1], color="k", lw=0.8)
@@ -99,7 +108,7 @@ def _paper_box(ax, x: float, five, width: float = 0.18):
     ax.plot([x - width / 2, x + width / 2], [median, median], color="k", lw=1.6)
 
 
-def plot_trial_values(samples):
+def plot_trial_values(samples: Sequence[ConditionSample]) -> Figure | None:
     """Strip plots per noise level: Table I cells of every trial and space beside the paper's
     five numbers, and each trial's median NN error beside the paper's median (None without
     trials)."""
@@ -144,11 +153,12 @@ def plot_trial_values(samples):
     return fig
 
 
-def figure_trial_values(samples, path: Path) -> str | None:
+def figure_trial_values(samples: Sequence[ConditionSample], path: Path) -> str | None:
+    """`plot_trial_values` written to `path` (PNG); its file name, or None without a figure."""
     return save_figure(plot_trial_values(samples), path)
 
 
-def plot_discoveries(found: dict[str, list[dict]]):
+def plot_discoveries(found: dict[str, list[dict]]) -> Figure | None:
     """found: {condition label: [per trial {event: iteration or None}]}, in order; one row per
     condition, the events of every trial on a log iteration axis, the paper's story as
     vertical lines (None without trials)."""
@@ -181,5 +191,6 @@ def plot_discoveries(found: dict[str, list[dict]]):
     return fig
 
 
-def figure_discoveries(found, path: Path) -> str | None:
+def figure_discoveries(found: dict[str, list[dict]], path: Path) -> str | None:
+    """`plot_discoveries` written to `path` (PNG); its file name, or None without a figure."""
     return save_figure(plot_discoveries(found), path)

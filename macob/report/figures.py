@@ -11,19 +11,29 @@ and returns its file name (None when there is no figure). Positions are in arm l
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from macob.evaluate.exploration import TABLE_SPACES
 from macob.exploration.store import TrialStore
-from macob.layout import layout_of
+from macob.layout import SensoryLayout, layout_of
 from macob.report.results import ConditionResult, TrialResult
 from macob.report.tables import noise_title
-from macob.scene import load_scene, resolve_scene
+from macob.scene import Scene, load_scene, resolve_scene
+
+if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn (`pyplot`)
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+Conditions = Sequence[ConditionResult]
 
 
-def pyplot():
+def pyplot() -> ModuleType:
     """pyplot on the Agg backend, imported lazily: a backend is chosen only when a figure is
     drawn, and the CLI starts without it."""
     import matplotlib
@@ -49,22 +59,23 @@ ARCH_STYLES = {   # flat architectures dashed, modular solid; RMB light, AMB dar
 UNITS = "arm lengths"   # positions: the arm is 1.0 long
 
 
-def _pick(conditions: list[ConditionResult], archs, prefer_noise: float = 0.0):
+def _pick(conditions: Conditions, archs: Sequence[str],
+          prefer_noise: float = 0.0) -> tuple[ConditionResult, TrialResult]:
     """The first trial of the first condition with one of `archs`, noise-free first."""
     for arch in archs:
         candidates = [r for r in conditions if r.condition.arch == arch and r.trials]
         candidates.sort(key=lambda r: (r.condition.noise != prefer_noise,))
         if candidates:
             return candidates[0], candidates[0].trials[0]
-    return None, None
+    raise ValueError(f"no trial of {', '.join(archs)} among the conditions")
 
 
-def _trial_scene(trial: TrialResult):
+def _trial_scene(trial: TrialResult) -> tuple[Scene, SensoryLayout]:
     scene = load_scene(resolve_scene(TrialStore(trial.path).config()["env"], trial.path))
     return scene, layout_of(scene)
 
 
-def plot_end_positions(conditions):
+def plot_end_positions(conditions: Conditions) -> Figure | None:
     """Fig. 3 as a matplotlib Figure (None without trials): one panel per architecture."""
     archs = list(dict.fromkeys(r.condition.arch for r in conditions if r.trials))
     if not archs:
@@ -91,7 +102,7 @@ def plot_end_positions(conditions):
         moved = []
         for space in TABLE_SPACES:
             item = next(i for i in scene.items if i.name == space)
-            colour = OBJECT_COLOURS.get(item.kind, "tab:red")
+            colour = OBJECT_COLOURS.get(item.kind or "", "tab:red")
             xy = sensory[:, layout.final_position(space)]
             still = np.all(np.abs(xy - item.position) < 1e-6, axis=1)
             ax.scatter(xy[~still, 0], xy[~still, 1], s=10, alpha=0.6, color=colour, lw=0,
@@ -121,18 +132,18 @@ def plot_end_positions(conditions):
     return fig
 
 
-def figure_end_positions(conditions, path: Path) -> str | None:
+def figure_end_positions(conditions: Conditions, path: Path) -> str | None:
     """Fig. 3: final positions of magnetic1 and hookloop1 at every iteration of one trial."""
     return save_figure(plot_end_positions(conditions), path)
 
 
-def module_colours(scene, names) -> dict[str, tuple]:
+def module_colours(scene: Scene, names: Iterable[str]) -> dict[str, tuple]:
     """One colour per module: a shade of its kind's colour family (FAMILY_COLOURS)."""
     plt = pyplot()
     families: dict[str, list[str]] = {}
     for name in names:
         families.setdefault(scene.family(name), []).append(name)
-    colours = {}
+    colours: dict[str, tuple] = {}
     for family, members in families.items():
         cmap = plt.get_cmap(FAMILY_COLOURS[family])
         shades = np.linspace(0.9, 0.6, len(members)) if len(members) > 1 else [0.75]
@@ -143,7 +154,7 @@ def module_colours(scene, names) -> dict[str, tuple]:
 INTEREST_POINTS = 500  # iterations kept per trial for Fig. 4
 
 
-def _interest_curves(result) -> tuple[np.ndarray, np.ndarray, list[str]]:
+def _interest_curves(result: ConditionResult) -> tuple[np.ndarray, np.ndarray, list[str]]:
     """The interests of every trial of a condition at INTEREST_POINTS even iterations:
     (x (P,), interests (trials, P, modules), module names)."""
     stores = [TrialStore(t.path) for t in result.trials]
@@ -154,7 +165,7 @@ def _interest_curves(result) -> tuple[np.ndarray, np.ndarray, list[str]]:
     return x, curves, names
 
 
-def plot_interests(conditions):
+def plot_interests(conditions: Conditions) -> Figure | None:
     """Fig. 4 across trials as a matplotlib Figure (None without an AMB trial): per active
     condition, every module's median interest over the trials with its Q1-Q3 band."""
     active = [r for r in conditions if r.condition.arch in ("M-NN-AMB", "M-LWLR-AMB")
@@ -188,20 +199,22 @@ def plot_interests(conditions):
     return fig
 
 
-def figure_interests(conditions, path: Path) -> str | None:
+def figure_interests(conditions: Conditions, path: Path) -> str | None:
     """Fig. 4: interest of every module along the iterations, across the AMB trials."""
     return save_figure(plot_interests(conditions), path)
 
 
-def _by_noise(conditions):
+def _by_noise(
+    conditions: Conditions,
+) -> tuple[list[float], dict[float, list[ConditionResult]]]:
     noises = sorted({r.condition.noise for r in conditions if r.trials})
     return noises, {n: [r for r in conditions if r.condition.noise == n and r.trials]
                     for n in noises}
 
 
-def _arch_legend(fig, axes):
+def _arch_legend(fig: Figure, axes: np.ndarray) -> None:
     """One legend for the figure, right of the panels: each architecture once."""
-    found = {}
+    found: dict[str, Any] = {}
     for ax in np.ravel(axes):
         for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
             found.setdefault(label, handle)
@@ -210,7 +223,7 @@ def _arch_legend(fig, axes):
                fontsize=8, frameon=False)
 
 
-def plot_exploration(conditions):
+def plot_exploration(conditions: Conditions) -> Figure | None:
     """Cells reached vs iterations, one panel per noise level (shared y-axis); a Figure."""
     noises, by_noise = _by_noise(conditions)
     if not noises:
@@ -233,11 +246,11 @@ def plot_exploration(conditions):
     return fig
 
 
-def figure_exploration(conditions, path: Path) -> str | None:
+def figure_exploration(conditions: Conditions, path: Path) -> str | None:
     return save_figure(plot_exploration(conditions), path)
 
 
-def save_figure(fig, path: Path) -> str | None:
+def save_figure(fig: Figure | None, path: Path) -> str | None:
     """Write a figure as PNG, free it, and return its file name (for the report's links); with
     no figure, remove the file an earlier report may have left."""
     if fig is None:
@@ -248,13 +261,15 @@ def save_figure(fig, path: Path) -> str | None:
     return path.name
 
 
-def _band(ax, x, median, q1, q3, label: str, alpha: float, **line_style):
+def _band(ax: Axes, x: ArrayLike, median: ArrayLike, q1: ArrayLike, q3: ArrayLike, label: str,
+          alpha: float, **line_style: Any) -> None:
     """A median line with its Q1-Q3 band in the line's colour."""
     (line,) = ax.plot(x, median, label=label, **line_style)
     ax.fill_between(x, q1, q3, color=line.get_color(), alpha=alpha, lw=0)
 
 
-def plot_competence(curve_rows, conditions, models):
+def plot_competence(curve_rows: list[dict], conditions: Conditions,
+                    models: Sequence[str]) -> Figure | None:
     """Median competence error vs iterations: a row per model, a column per noise level, one
     y-axis for all panels; a Figure, or None when there is no curve to draw (no conditions, or
     a single checkpoint, whose values are Table II)."""
@@ -286,5 +301,6 @@ def plot_competence(curve_rows, conditions, models):
     return fig
 
 
-def figure_competence(curve_rows, conditions, models, path: Path) -> str | None:
+def figure_competence(curve_rows: list[dict], conditions: Conditions, models: Sequence[str],
+                      path: Path) -> str | None:
     return save_figure(plot_competence(curve_rows, conditions, models), path)

@@ -12,6 +12,9 @@ the committed full-length results.
 
 from __future__ import annotations
 
+from typing import Any
+
+from macob.conditions import Study
 from macob.evaluate import paper
 from macob.evaluate.claims import (
     FULL_LENGTH_RESULTS,
@@ -58,11 +61,11 @@ def _name(row: dict) -> str:
     return f"{row['architecture']} ({noise_label(row['noise'])})"
 
 
-def _interval(low, high, digits: int) -> str:
+def _interval(low: float | None, high: float | None, digits: int) -> str:
     return "–" if low is None else f"{low:.{digits}f}-{high:.{digits}f}"
 
 
-def _ratio(value, low, high) -> str:
+def _ratio(value: float | None, low: float | None, high: float | None) -> str:
     if value is None:
         return "–"
     return f"{value:.2f}" + ("" if low is None else f" ({low:.2f}-{high:.2f})")
@@ -168,7 +171,7 @@ def _verdict_note() -> str:
             "Every pair: mannwhitney.csv.")
 
 
-def paper_lines(study, tests: list[dict]) -> list[str]:
+def paper_lines(study: Study, tests: list[dict]) -> list[str]:
     """The comparisons the paper reports as significant; for a study shorter than the paper's,
     one short section pointing to the full-length results."""
     short = any(c.iterations < paper.PAPER_ITERATIONS for c in study.conditions)
@@ -202,10 +205,11 @@ def paper_lines(study, tests: list[dict]) -> list[str]:
 def fidelity_lines(fidelity: list[dict]) -> list[str]:
     """How close the medians are to the paper's (`tables.fidelity_rows`), with the counts, the
     intervals against the tolerances, and what an exact replica of the paper would give."""
-    def mark(ratio, low, high, within):
+    def mark(ratio: float | None, low: float | None, high: float | None,
+             within: bool | None) -> str:
         return "–" if ratio is None else f"{_ratio(ratio, low, high)} ({'yes' if within else 'no'})"
 
-    def replica(r):
+    def replica(r: dict[str, Any]) -> str:
         if r.get("replica_within") is None:
             return "–"
         inside = "inside" if r["in_replica_range"] else "**outside**"

@@ -17,8 +17,11 @@ import numpy as np
 from matplotlib import font_manager
 from PIL import Image, ImageDraw, ImageFont
 
+from macob.envs import Environment
 from macob.envs.render import player
-from macob.scene import KIND_LABELS, KINDS
+from macob.scene import KIND_LABELS, KINDS, Scene
+
+RGB = tuple[int, int, int]
 
 KEY_FONT = 12       # pixels
 LINE_HEIGHT = 22    # pixels of one line of the key (an even number: mp4 frames)
@@ -26,13 +29,14 @@ GAP = 12            # pixels between two entries
 BACKGROUND = (236, 236, 232)   # light: the black static objects show
 
 
-def _colour(model: mujoco.MjModel, body: str) -> tuple[int, int, int]:
+def _colour(model: mujoco.MjModel, body: str) -> RGB:
     """The RGB (0-255) of a body's first geom."""
     geom = int(model.body(body).geomadr[0])
-    return tuple(int(round(255 * v)) for v in model.geom_rgba[geom, :3])
+    red, green, blue = (int(round(255 * v)) for v in model.geom_rgba[geom, :3])
+    return red, green, blue
 
 
-def key_entries(scene, model: mujoco.MjModel) -> list[tuple[str, str, tuple]]:
+def key_entries(scene: Scene, model: mujoco.MjModel) -> list[tuple[str, str, list[RGB]]]:
     """(label, shape, colours) of each family of the scene: shape "bar", "square" or "oval";
     colours: one RGB per swatch."""
     arm = model.joint(scene.arm.joints[0]).bodyid[0]
@@ -50,12 +54,13 @@ def key_entries(scene, model: mujoco.MjModel) -> list[tuple[str, str, tuple]]:
     return entries
 
 
-def key_band(scene, model: mujoco.MjModel, width: int) -> np.ndarray:
+def key_band(scene: Scene, model: mujoco.MjModel, width: int) -> np.ndarray:
     """A light band (height, width, 3) uint8: one swatch and label per family, on as many lines
     of KEY_FONT-pixel text as the width needs; its height is LINE_HEIGHT per line, plus 2."""
     font = ImageFont.truetype(font_manager.findfont("DejaVu Sans"), KEY_FONT)
     size = KEY_FONT
-    lines, x = [[]], 8.0
+    lines: list[list[tuple[float, str, str, list[RGB]]]] = [[]]
+    x = 8.0
     for label, shape, colours in key_entries(scene, model):
         advance = len(colours) * (size + 3) + 4 + font.getlength(label) + GAP
         if x + advance - GAP > width - 4 and lines[-1]:
@@ -84,7 +89,7 @@ def key_band(scene, model: mujoco.MjModel, width: int) -> np.ndarray:
     return np.asarray(image)
 
 
-def with_key(env, frames: np.ndarray) -> np.ndarray:
+def with_key(env: Environment, frames: np.ndarray) -> np.ndarray:
     """Frames (T, height, width, 3) uint8 of `env`'s scene with its colour key below:
     (T, height + the key's height, width, 3)."""
     key = key_band(env.scene, player(env).world.model, frames.shape[2])

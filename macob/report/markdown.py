@@ -7,6 +7,8 @@ comparisons and medians, the figures, the video, the run time and the files.
 
 from __future__ import annotations
 
+from collections.abc import Collection, Iterable, Sequence
+
 import numpy as np
 
 from macob.conditions import Study
@@ -53,7 +55,7 @@ def study_lines(study: Study, conditions: list[ConditionResult]) -> list[str]:
     planned = sum(r.planned for r in conditions)
     e = study.evaluation
 
-    def join(values):
+    def join(values: Iterable[object]) -> str:
         return ", ".join(f"{v:,}" if isinstance(v, int) else str(v) for v in values)
 
     versions: dict[str, set] = {}
@@ -87,7 +89,7 @@ def study_lines(study: Study, conditions: list[ConditionResult]) -> list[str]:
     return lines + [""]
 
 
-def paper_scale(iterations) -> str:
+def paper_scale(iterations: Collection[int]) -> str:
     """What the paper's values are of, and what to expect of a study whose conditions have these
     iteration counts: shorter, longer, or as long with fewer trials."""
     if any(n < paper.PAPER_ITERATIONS for n in iterations):
@@ -122,7 +124,7 @@ def table_i_lines(t1: list[dict]) -> list[str]:
             ""]
 
 
-def table_ii_lines(t2: list[dict], models) -> list[str]:
+def table_ii_lines(t2: list[dict], models: Sequence[str]) -> list[str]:
     """Table II (`tables.table_ii_rows`, one row per condition and model) beside the paper's
     values, one column group per model."""
     header = ["architecture", "noise", "trials"]
@@ -225,9 +227,11 @@ def runtime_lines(conditions: list[ConditionResult], history: list[dict]) -> lis
             ""]
 
 
-def report_markdown(study: Study, conditions: list[ConditionResult], models, *, t1, t2,
-                    fidelity, central, tests, figures, video_line: str,
-                    history: list[dict], files, replay=(), analysis: str | None = None) -> str:
+def report_markdown(study: Study, conditions: list[ConditionResult], models: Sequence[str], *,
+                    t1: list[dict], t2: list[dict], fidelity: list[dict], central: list[dict],
+                    tests: list[dict], figures: dict[str, str | None], video_line: str,
+                    history: list[dict], files: Iterable[str], replay: Iterable[dict] = (),
+                    analysis: str | None = None) -> str:
     """The whole of report.md: what the study shows first (the per-architecture picture, the
     central claim), then Tables I and II, the paper's comparisons and medians, the figures,
     the video, the run time and the file links.
@@ -253,9 +257,10 @@ def statistics_markdown(study: Study, parts: dict, figures: dict[str, str | None
     per-architecture picture, the central claim, Table I, the paper's comparisons and medians,
     recomputed from the committed trials.csv (and goal_errors.npz)."""
     source = "trials.csv and goal_errors.npz" if goal_errors else "trials.csv"
-    where = study.source.parent.name if study.source else ""
-    conditions = f"{where}/{study.source.name}" if where == "experiments" else \
-        getattr(study.source, "name", "CONDITIONS")
+    source_file = study.source
+    where = source_file.parent.name if source_file else ""
+    conditions = f"{where}/{source_file.name}" if source_file and where == "experiments" else \
+        getattr(source_file, "name", "CONDITIONS")
     md = [f"# macob statistics: {study.name}", "",
           f"Recomputed from this directory's committed {source} alone (`macob report DIR "
           f"--committed {conditions}`), with the trial as the unit; they supersede the "

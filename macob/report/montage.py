@@ -10,6 +10,7 @@ and the colour key (macob.report.key) below it, and writes one video.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,9 +18,11 @@ import numpy as np
 from matplotlib import font_manager
 from PIL import Image, ImageDraw, ImageFont
 
+from macob.envs import Environment
 from macob.envs.probe import moved, tool_items
 from macob.envs.render import reach_rows, write_video
 from macob.report.key import with_key
+from macob.scene import Scene
 
 MAX_SEGMENTS = 6
 CAPTION_HEIGHT = 56      # pixels of the caption band above each frame
@@ -51,7 +54,7 @@ class Written:
     captions: tuple[tuple[str, str], ...]
 
 
-def discoveries(env, motor: np.ndarray, sensory: np.ndarray, limit: int = MAX_SEGMENTS,
+def discoveries(env: Environment, motor: np.ndarray, sensory: np.ndarray, limit: int = MAX_SEGMENTS,
                 candidates: int = 20) -> list[Segment]:
     """The first movements of a trial that moved each tool and object, in iteration order.
 
@@ -76,9 +79,9 @@ def discoveries(env, motor: np.ndarray, sensory: np.ndarray, limit: int = MAX_SE
             for t in sorted(chosen)[:limit]]
 
 
-def caption(scene, segment: Segment, title: str) -> tuple[str, str]:
+def caption(scene: Scene, segment: Segment, title: str) -> tuple[str, str]:
     """The two caption lines of a segment: where it comes from, and what moved."""
-    def names(items):
+    def names(items: Iterable[str]) -> str:
         return ", ".join(scene.label(n) for n in items)
 
     also = [n for n in segment.moved if n not in segment.first]
@@ -87,7 +90,7 @@ def caption(scene, segment: Segment, title: str) -> tuple[str, str]:
             + (f" (also moved: {names(also)})" if also else ""))
 
 
-def caption_band(lines, width: int, height: int = CAPTION_HEIGHT) -> np.ndarray:
+def caption_band(lines: Sequence[str], width: int, height: int = CAPTION_HEIGHT) -> np.ndarray:
     """A dark band (height, width, 3) uint8 with two lines of white text, shrunk to fit."""
     path = font_manager.findfont("DejaVu Sans")
     size = FONT_SIZE
@@ -102,7 +105,8 @@ def caption_band(lines, width: int, height: int = CAPTION_HEIGHT) -> np.ndarray:
     return np.asarray(image)
 
 
-def write_montage(env, segments: list[Segment], path, title: str, size=(640, 480),
+def write_montage(env: Environment, segments: list[Segment], path: str | Path, title: str,
+                  size: tuple[int, int] = (640, 480),
                   fps: float = 25, lead: float = 0.6, hold: float = 1.2) -> Written:
     """Render the segments one after the other into one captioned video (.mp4 or .gif).
 
@@ -112,9 +116,14 @@ def write_montage(env, segments: list[Segment], path, title: str, size=(640, 480
     """
     if not segments:
         raise ValueError("a montage needs at least one segment, got none")
+    if not hasattr(env, "render_frames"):
+        raise ValueError(f"a montage needs an environment that renders, got {type(env).__name__}")
     width, height = (int(v) for v in size)
     rows = reach_rows(env, (width, height))
-    parts, starts, lengths, captions = [], [], [], []
+    parts: list[np.ndarray] = []
+    starts: list[int] = []
+    lengths: list[int] = []
+    captions: list[tuple[str, str]] = []
     for segment in segments:
         frames = env.render_frames(segment.motor, size=(width, height))[:, :rows]
         frames = np.concatenate([np.repeat(frames[:1], round(lead * fps), axis=0), frames,

@@ -101,6 +101,8 @@ def collect(out: str | Path) -> tuple[Study, list[ConditionResult]]:
         store.verify()  # a damaged chunk: DamagedTrialError, one line naming it
         explored = exploration_summary(path)
         competence = load_competence(path)
+        if competence is None:  # removed since is_evaluated found it
+            raise ValueError(f"{path}: no {spec.label} competence result; evaluate it again")
         explore_s, evaluate_s, seconds = _seconds(path)
         replay = (nn_replay(load_trial(path), competence)
                   if spec.condition.noise > 0 and "NN" in competence.models else None)

@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -35,7 +37,8 @@ from macob.report.results import ConditionResult
 
 def noise_label(noise: float) -> str:
     """Table I/II's noise column: "No" / "Yes" for the paper's two levels, else the number."""
-    return {False: "No", True: "Yes"}.get(paper.paper_noise(noise), f"{noise:g}")
+    flag = paper.paper_noise(noise)
+    return f"{noise:g}" if flag is None else ("Yes" if flag else "No")
 
 
 def noise_title(noise: float) -> str:
@@ -43,16 +46,19 @@ def noise_title(noise: float) -> str:
     return "no stick noise" if noise == 0 else f"stick noise {noise:g}"
 
 
-def _interval(sample, model: str | None, published: float | None) -> dict:
+def _interval(sample: ConditionSample, model: str | None, published: float | None) -> dict:
     """The cluster-bootstrap 95% interval over trials (`macob.evaluate.bootstrap`) of a
     condition's pooled median, and of its ratio to the paper's median; None where there are no
     trials or no pooled values (no per-goal errors committed) or no published value."""
     by_trial = sample.by_trial(model) if sample.trials else None
-    low, high = median_interval(by_trial) if by_trial is not None else (None, None)
-    ratio = published is not None and low is not None and published > 0
+    if by_trial is None:
+        return {"median_ci_low": None, "median_ci_high": None, "ratio_ci_low": None,
+                "ratio_ci_high": None}
+    low, high = median_interval(by_trial)
+    scale = published if published is not None and published > 0 else None
     return {"median_ci_low": low, "median_ci_high": high,
-            "ratio_ci_low": low / published if ratio else None,
-            "ratio_ci_high": high / published if ratio else None}
+            "ratio_ci_low": low / scale if scale is not None else None,
+            "ratio_ci_high": high / scale if scale is not None else None}
 
 
 def table_i_rows(samples: list[ConditionSample]) -> list[dict]:
@@ -62,11 +68,11 @@ def table_i_rows(samples: list[ConditionSample]) -> list[dict]:
     rows = []
     for sample in samples:
         c = sample.condition
-        row = {"condition": c.name, "architecture": c.arch, "noise": c.noise,
-               "iterations": c.iterations, "trials": sample.trials}
+        row: dict[str, Any] = {"condition": c.name, "architecture": c.arch, "noise": c.noise,
+                               "iterations": c.iterations, "trials": sample.trials}
         values = sample.pooled_cells()
-        ours = table_i_numbers(values) if values.size else (None,) * 5
-        published = paper.table_i(c.arch, c.noise) or (None,) * 5
+        ours: Sequence[int | None] = table_i_numbers(values) if values.size else (None,) * 5
+        published: Sequence[int | None] = paper.table_i(c.arch, c.noise) or (None,) * 5
         for key, v, p in zip(FIVE, ours, published, strict=True):
             row[key], row[f"paper_{key}"] = v, p
         row["ratio"] = (row["median"] / published[2]   # the printed (truncated) median's
@@ -75,7 +81,7 @@ def table_i_rows(samples: list[ConditionSample]) -> list[dict]:
     return rows
 
 
-def table_ii_rows(samples: list[ConditionSample], models) -> list[dict]:
+def table_ii_rows(samples: list[ConditionSample], models: Sequence[str]) -> list[dict]:
     """One row per (condition, model): the median competence error pooled over its trials,
     spaces and goals at the last checkpoint, the paper's, their ratio, and the cluster-bootstrap
     intervals; the median of the per-trial medians (`trial_median`) and its interval beside
@@ -96,7 +102,7 @@ def table_ii_rows(samples: list[ConditionSample], models) -> list[dict]:
     return rows
 
 
-def _trial_median(sample, model: str) -> dict:
+def _trial_median(sample: ConditionSample, model: str) -> dict:
     """The median of a condition's per-trial median errors and its bootstrap interval over
     trials (what trials.csv alone gives), or Nones without trials."""
     if not sample.trials:
@@ -108,7 +114,7 @@ def _trial_median(sample, model: str) -> dict:
             "trial_median_ci_high": high}
 
 
-def table_ii_value(t2: list[dict], condition: str, model: str, key: str = "median"):
+def table_ii_value(t2: list[dict], condition: str, model: str, key: str = "median") -> Any:
     """One value of `table_ii_rows`: `key` of (condition, model), or None."""
     return next((r[key] for r in t2 if r["condition"] == condition and r["model"] == model),
                 None)
@@ -132,10 +138,10 @@ def fidelity_rows(t1: list[dict], t2: list[dict]) -> list[dict]:
     rows = []
     for one in t1:
         cells = one["ratio"]
-        five = tuple(one.get(f"paper_{key}") for key in FIVE)
+        five = tuple(v for key in FIVE if (v := one.get(f"paper_{key}")) is not None)
         at_length = one.get("iterations") == paper.PAPER_ITERATIONS
         replica = (replica_median(five, one["trials"] * len(TABLE_SPACES), TABLE_I_TOLERANCE)
-                   if cells is not None and None not in five and at_length else None)
+                   if cells is not None and len(five) == len(FIVE) and at_length else None)
         error = table_ii_value(t2, one["condition"], "NN", "ratio")
         rows.append({
             "condition": one["condition"], "architecture": one["architecture"],
@@ -165,10 +171,11 @@ def replay_rows(conditions: list[ConditionResult]) -> list[dict]:
     rows = []
     for result in conditions:
         trials = [t for t in result.trials if t.replay is not None]
+        replays = [t.replay for t in trials if t.replay is not None]
         if not trials:
             continue
-        coverage = np.concatenate([t.replay.coverage.ravel() for t in trials])
-        replay = np.concatenate([t.replay.replay.ravel() for t in trials])
+        coverage = np.concatenate([r.coverage.ravel() for r in replays])
+        replay = np.concatenate([r.replay.ravel() for r in replays])
         known = ~np.isnan(coverage)
         coverage, replay = coverage[known], replay[known]
         c = result.condition
@@ -183,7 +190,8 @@ def replay_rows(conditions: list[ConditionResult]) -> list[dict]:
     return rows
 
 
-def trial_rows(conditions: list[ConditionResult], models) -> list[dict]:
+def trial_rows(conditions: list[ConditionResult], models: Sequence[str]) -> list[dict]:
+    """One row per finished trial (trials.csv): its cells, median errors and times."""
     return [{"condition": r.condition.name, "architecture": r.condition.arch,
              "noise": r.condition.noise, "index": t.spec.index, "seed": t.spec.seed,
              **{f"cells_{s}": t.cells[s] for s in TABLE_SPACES},
@@ -192,7 +200,8 @@ def trial_rows(conditions: list[ConditionResult], models) -> list[dict]:
             for r in conditions for t in r.trials]
 
 
-def exploration_curve_rows(conditions) -> list[dict]:
+def exploration_curve_rows(conditions: Sequence[ConditionResult]) -> list[dict]:
+    """Per condition and curve point: the quartiles of the cells reached over trials and spaces."""
     rows = []
     for result in conditions:
         if not result.trials:
@@ -205,7 +214,9 @@ def exploration_curve_rows(conditions) -> list[dict]:
     return rows
 
 
-def competence_curve_rows(conditions, models) -> list[dict]:
+def competence_curve_rows(conditions: Sequence[ConditionResult],
+                          models: Sequence[str]) -> list[dict]:
+    """Per condition, model and checkpoint: the pooled median error, the trial medians' Q1, Q3."""
     rows = []
     for result in conditions:
         if not result.trials:
@@ -234,7 +245,7 @@ def to_csv(rows: list[dict]) -> str:
     return buffer.getvalue()
 
 
-def fmt(value, digits: int = 3) -> str:
+def fmt(value: object, digits: int = 3) -> str:
     """A markdown cell: "–" for None, a float with `digits` decimals, anything else as str."""
     if value is None:
         return "–"

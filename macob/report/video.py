@@ -7,6 +7,7 @@ captioned montage; it returns one line of markdown, which says why when there is
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 from macob.envs import make_env
@@ -14,13 +15,15 @@ from macob.evaluate.exploration import TABLE_SPACES
 from macob.exploration.architectures import ARCHITECTURES
 from macob.exploration.store import TrialStore
 from macob.report import montage
+from macob.report.results import ConditionResult, TrialResult
 from macob.report.tables import noise_title
 from macob.scene import resolve_scene
 
 VIDEO = "tool_use.mp4"
 
 
-def render_tool_use(conditions, path: Path, candidates: int = 20) -> str:
+def render_tool_use(conditions: Sequence[ConditionResult], path: Path,
+                    candidates: int = 20) -> str:
     """Render the tool-use montage (macob.report.montage) to an mp4; one line for the report.
 
     The trial: noise-free conditions first, modular architectures first (the paper's subject),
@@ -32,7 +35,7 @@ def render_tool_use(conditions, path: Path, candidates: int = 20) -> str:
     if not trials:
         return "No finished trial, so there is no tool-use video."
 
-    def preference(pair):
+    def preference(pair: tuple[ConditionResult, TrialResult]) -> tuple[bool, bool, int, int]:
         condition, cells = pair[0].condition, pair[1].cells
         return (condition.noise != 0, not ARCHITECTURES[condition.arch].modular,
                 -sum(cells[s] > 1 for s in TABLE_SPACES), -sum(cells.values()))

@@ -6,12 +6,14 @@ recomputed from its committed files alone."""
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 
 from macob.atomic import read_json, write_json, write_text
 from macob.conditions import load_study
 from macob.evaluate.claims import central_claim_rows, paper_claim_rows
 from macob.evaluate.discoveries import trial_discoveries
+from macob.evaluate.samples import ConditionSample
 from macob.report.committed import (
     GOAL_ERRORS,
     TRIALS,
@@ -27,7 +29,7 @@ from macob.report.figures import (
     figure_interests,
 )
 from macob.report.markdown import report_markdown, statistics_markdown
-from macob.report.results import collect
+from macob.report.results import ConditionResult, collect
 from macob.report.tables import (
     competence_curve_rows,
     exploration_curve_rows,
@@ -46,7 +48,7 @@ RATIOS = "paper_ratios.png"
 DISCOVERIES = "discoveries.png"
 
 
-def discoveries(conditions) -> dict[str, list[dict]]:
+def discoveries(conditions: Sequence[ConditionResult]) -> dict[str, list[dict]]:
     """{condition label: per trial `trial_discoveries`} of a sweep's `ConditionResult`s."""
     return {f"{r.condition.arch} ({noise_label(r.condition.noise)})":
             [trial_discoveries(t.path) for t in r.trials] for r in conditions if r.trials}
@@ -56,7 +58,8 @@ def discoveries(conditions) -> dict[str, list[dict]]:
 ANALYSIS = "analysis.md"
 
 
-def statistics_files(samples, models) -> tuple[dict[str, list[dict]], dict]:
+def statistics_files(samples: list[ConditionSample],
+                     models: Sequence[str]) -> tuple[dict[str, list[dict]], dict]:
     """The tables and tests of condition samples (`macob.report.committed.load_samples`): the
     files {name: rows} and the parts of report.md that use them."""
     t1, t2 = table_i_rows(samples), table_ii_rows(samples, models)
@@ -88,7 +91,7 @@ def write_report(out: str | Path, video: bool = True) -> Path:
                   "competence_curves.csv": c_curves})
     for name, rows in files.items():
         write_text(out / name, to_csv(rows))
-    files = {**files, TRIALS: None, GOAL_ERRORS: None}
+    listed = [*files, TRIALS, GOAL_ERRORS]
 
     figures = {
         "ratios": figure_paper_ratios(parts["t1"], parts["t2"], models, out / RATIOS),
@@ -106,10 +109,10 @@ def write_report(out: str | Path, video: bool = True) -> Path:
     report = out / "report.md"
     write_text(report, report_markdown(
         study, conditions, models, **parts, figures=figures, video_line=video_line,
-        history=read_json(out / SWEEP_FILE).get("runs", []), files=files, replay=replay,
+        history=read_json(out / SWEEP_FILE).get("runs", []), files=listed, replay=replay,
         analysis=ANALYSIS if (out / ANALYSIS).is_file() else None))
     write_json(out / "report.json", {"figures": figures, "video": video_line,
-                                     "files": list(files),
+                                     "files": listed,
                                      "trials": sum(len(r.trials) for r in conditions)})
     return report
 
