@@ -153,13 +153,14 @@ def write_text(path: Path, text: str) -> Path:
 def npz_bytes(compressed: bool = False, **arrays: ArrayLike) -> bytes:
     """The bytes of an .npz file holding `arrays` (zlib-compressed members if `compressed`)."""
     buffer = io.BytesIO()
-    (np.savez_compressed if compressed else np.savez)(buffer, **arrays)
+    save: Callable[..., None] = np.savez_compressed if compressed else np.savez  # arrays by name
+    save(buffer, **arrays)
     return buffer.getvalue()
 
 
 def save_npz(path: Path, **arrays: ArrayLike) -> Path:
     """Save arrays to an uncompressed .npz atomically."""
-    return write_bytes(path, npz_bytes(**arrays))
+    return write_bytes(path, npz_bytes(False, **arrays))  # uncompressed
 
 
 class DamagedRecordError(ValueError):
