@@ -18,7 +18,7 @@ imports where it can answer a Ctrl-C in one line.
 from importlib import import_module
 from typing import Any
 
-__version__ = "0.1.0"   # the one source: pyproject.toml reads it (dynamic version)
+__version__ = "0.1.0"  # the one source: pyproject.toml reads it (dynamic version)
 
 _PUBLIC = {  # public name -> the module that defines it
     "ARCHITECTURES": "macob.exploration.architectures",
@@ -68,7 +68,19 @@ def version() -> str:
         return __version__
 
 
-__all__ = ["ARCHITECTURES", "SensoryLayout", "__version__", "exploration_cells",
-           "exploration_curve", "explore", "load_scene", "load_trial", "make_env",
-           "register_architecture", "register_chooser", "register_interest_model",
-           "register_sensorimotor_model", "version"]
+__all__ = [
+    "ARCHITECTURES",
+    "SensoryLayout",
+    "__version__",
+    "exploration_cells",
+    "exploration_curve",
+    "explore",
+    "load_scene",
+    "load_trial",
+    "make_env",
+    "register_architecture",
+    "register_chooser",
+    "register_interest_model",
+    "register_sensorimotor_model",
+    "version",
+]

@@ -92,8 +92,9 @@ def write_with(path: Path, write: Callable[[Path], None], tmp_suffix: str = "") 
     if not path.parent.is_dir():
         raise ValueError(f"output folder does not exist: {path.parent}")
     try:
-        fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
-                                    suffix=f".tmp{tmp_suffix}")
+        fd, name = tempfile.mkstemp(
+            dir=path.parent, prefix=f".{path.name}.", suffix=f".tmp{tmp_suffix}"
+        )
     except OSError as error:
         raise WriteError(path, error) from None
     tmp = Path(name)
@@ -120,6 +121,7 @@ def write_bytes(path: Path, payload: bytes, point: str | None = None) -> Path:
     point: a name for `pause_at`: "<point>-partial" halfway through the temporary file,
         "<point>-written" once the file is durable under its final name.
     """
+
     def write(tmp: Path) -> None:
         with open(tmp, "wb") as handle:
             half = len(payload) // 2
@@ -185,8 +187,9 @@ def read_json(path: Path, check: Callable[[object], None] | None = None) -> Any:
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except UnicodeDecodeError as error:
-        raise DamagedRecordError(path, f"not valid JSON (byte {error.start} is not "
-                                       "UTF-8)") from None
+        raise DamagedRecordError(
+            path, f"not valid JSON (byte {error.start} is not UTF-8)"
+        ) from None
     except json.JSONDecodeError as error:
         raise DamagedRecordError(path, f"not valid JSON ({error})") from None
     except RecursionError:

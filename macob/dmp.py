@@ -53,11 +53,13 @@ def check_variant(variant: str) -> str:
 def basis(variant: str) -> Basis:
     """Centres, widths and front term of a DMP variant (spec 1.5)."""
     check_variant(variant)
-    first, last = {"A": (0.4, 0.8),
-                   "B": (np.exp(-1.0), 1.05 - np.exp(-1.0)),
-                   "G": (np.exp(-2.0), 1.05 - np.exp(-2.0))}[variant]
+    first, last = {
+        "A": (0.4, 0.8),
+        "B": (np.exp(-1.0), 1.05 - np.exp(-1.0)),
+        "G": (np.exp(-2.0), 1.05 - np.exp(-2.0)),
+    }[variant]
     centres = -np.log(np.linspace(first, last, N_BASES))
-    widths = N_BASES ** 1.5 / centres
+    widths = N_BASES**1.5 / centres
     return Basis(centres=centres, widths=widths, goal_scaled=variant == "B")
 
 
@@ -131,7 +133,7 @@ def rollout_many(motor: np.ndarray, variant: str = DEFAULT_VARIANT) -> np.ndarra
     weight_map, goal_map, motor_map = linear_map(check_variant(variant), d)
     if not basis(variant).goal_scaled:
         return (motor @ motor_map).reshape(len(motor), N_STEPS, d)
-    weights, goals = motor[:, :N_BASES * d], motor[:, N_BASES * d:]
+    weights, goals = motor[:, : N_BASES * d], motor[:, N_BASES * d :]
     forcing = (weights @ weight_map).reshape(-1, N_STEPS, d)
     forcing *= np.where(goals == 0.0, 1.0, goals)[:, None, :]
     return forcing + (goals @ goal_map).reshape(-1, N_STEPS, d)

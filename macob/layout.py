@@ -49,8 +49,9 @@ class SensoryLayout:
     bound: float
 
     @classmethod
-    def from_items(cls, items: list[tuple[str, tuple[str, ...]]], n_samples: int,
-                   bound: float) -> SensoryLayout:
+    def from_items(
+        cls, items: list[tuple[str, tuple[str, ...]]], n_samples: int, bound: float
+    ) -> SensoryLayout:
         """Build a layout from (name, components) pairs in sensory order."""
         start, subspaces = 0, []
         for name, components in items:
@@ -94,6 +95,7 @@ class SensoryLayout:
 
 def layout_of(scene: Scene) -> SensoryLayout:
     """The sensory layout of a `macob.scene.Scene`: its items in order, the hand with gripper."""
-    items = [(name, scene.components + (("gripper",) if name == "hand" else ()))
-             for name in scene.order]
+    items = [
+        (name, scene.components + (("gripper",) if name == "hand" else ())) for name in scene.order
+    ]
     return SensoryLayout.from_items(items, len(scene.sample_steps), scene.sensory_bound)

@@ -34,10 +34,7 @@ def _bin(tmp_path: Path, check: int = 0, format_check: int = 0, mypy: int = 0) -
 
 def _gates(pytest_status: int, bin_dir: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [str(GATES), str(pytest_status), str(bin_dir)],
-        capture_output=True,
-        text=True,
-        timeout=60,
+        [str(GATES), str(pytest_status), str(bin_dir)], capture_output=True, text=True, timeout=60
     )
 
 

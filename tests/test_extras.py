@@ -14,8 +14,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 # Run macob's command line with dask and distributed unimportable (as if not installed).
-WITHOUT_DASK = ("import sys; sys.modules.update(dask=None, distributed=None); "
-                "from macob.cli import main; sys.exit(main(sys.argv[1:]))")
+WITHOUT_DASK = (
+    "import sys; sys.modules.update(dask=None, distributed=None); "
+    "from macob.cli import main; sys.exit(main(sys.argv[1:]))"
+)
 STUDY = """
 [study]
 name = "no-dask"
@@ -35,13 +37,20 @@ noise = [0.0]
 
 
 def _without_dask(*args, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-c", WITHOUT_DASK, *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=120,
-                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    return subprocess.run(
+        [sys.executable, "-c", WITHOUT_DASK, *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
 
 
-MISSING = ("macob: error: --scheduler (a Dask cluster) needs the 'cluster' extra (dask, "
-           "distributed, dask-jobqueue), which is not installed: pip install 'macob[cluster]'\n")
+MISSING = (
+    "macob: error: --scheduler (a Dask cluster) needs the 'cluster' extra (dask, "
+    "distributed, dask-jobqueue), which is not installed: pip install 'macob[cluster]'\n"
+)
 CLUSTER = {"dask", "distributed", "dask-jobqueue"}
 
 
@@ -65,8 +74,16 @@ def test_the_dask_route_names_the_missing_extra(tmp_path: Path, tls: bool) -> No
         for name in ("ca.pem", "cert.pem"):
             (tmp_path / name).write_text("not read: the extra is missing first\n")
         options = ["--tls-ca-file", tmp_path / "ca.pem", "--tls-cert", tmp_path / "cert.pem"]
-    done = _without_dask("sweep", conditions, "--out", tmp_path / "out", "--scheduler",
-                         "tcp://127.0.0.1:1", *options, cwd=tmp_path)
+    done = _without_dask(
+        "sweep",
+        conditions,
+        "--out",
+        tmp_path / "out",
+        "--scheduler",
+        "tcp://127.0.0.1:1",
+        *options,
+        cwd=tmp_path,
+    )
     assert done.returncode == 2
     assert done.stderr == MISSING
     assert not (tmp_path / "out").exists()
@@ -75,10 +92,10 @@ def test_the_dask_route_names_the_missing_extra(tmp_path: Path, tls: bool) -> No
 def test_the_local_routes_need_no_dask(tmp_path):
     conditions = tmp_path / "s.toml"
     conditions.write_text(STUDY)
-    local = _without_dask("sweep", conditions, "--out", tmp_path / "a", "--workers", "1",
-                          "--quiet", cwd=tmp_path)
+    local = _without_dask(
+        "sweep", conditions, "--out", tmp_path / "a", "--workers", "1", "--quiet", cwd=tmp_path
+    )
     assert local.returncode == 0, local.stderr
     assert "1 of 1 trials finished" in local.stdout
-    one = _without_dask("sweep", conditions, "--out", tmp_path / "b", "--trial", "0",
-                        cwd=tmp_path)
+    one = _without_dask("sweep", conditions, "--out", tmp_path / "b", "--trial", "0", cwd=tmp_path)
     assert one.returncode == 0 and one.stdout.startswith("done RmB/noise-0/trial-000"), one.stderr

@@ -47,6 +47,8 @@ N_GOALS = 1000
 GOAL_BOUND = 1.5
 SPACES = ("magnetic1", "hookloop1")
 CHECKPOINTS = (0.0, 0.25, 0.5, 0.75, 1.0)
+
+
 class LWLRSettings(TypedDict):
     """The LWLR exploitation model's settings (`LWLRModel` keywords)."""
 
@@ -123,17 +125,27 @@ class Competence:
         return np.median(self.errors.reshape(c, m, -1), axis=2)
 
 
-def evaluation_settings(config: dict, n_goals: int, models: Sequence[str],
-                        checkpoints: Sequence[float]) -> dict[str, Any]:
+def evaluation_settings(
+    config: dict, n_goals: int, models: Sequence[str], checkpoints: Sequence[float]
+) -> dict[str, Any]:
     """What defines an evaluation of the trial whose configuration is `config`."""
     env = config["env"]
-    return {"version": EVALUATION_VERSION, "goals": int(n_goals), "goals_seed": GOALS_SEED,
-            "models": list(models), "spaces": list(SPACES),
-            "checkpoints": [float(f) for f in checkpoints],
-            "trial_iterations": int(config["iterations"]),
-            "env": {"env": env["env"], "noise": 0.0, "dmp": env["dmp"],
-                    "scene": env.get("scene_sha256", env["scene"])},  # a file by its hash
-            "lwlr": dict(LWLR_SETTINGS)}
+    return {
+        "version": EVALUATION_VERSION,
+        "goals": int(n_goals),
+        "goals_seed": GOALS_SEED,
+        "models": list(models),
+        "spaces": list(SPACES),
+        "checkpoints": [float(f) for f in checkpoints],
+        "trial_iterations": int(config["iterations"]),
+        "env": {
+            "env": env["env"],
+            "noise": 0.0,
+            "dmp": env["dmp"],
+            "scene": env.get("scene_sha256", env["scene"]),
+        },  # a file by its hash
+        "lwlr": dict(LWLR_SETTINGS),
+    }
 
 
 def _make_model(name: str, motor_dim: int, dim: int) -> NNModel | LWLRModel:
@@ -158,10 +170,15 @@ def _execute(env: Environment, motor: np.ndarray) -> np.ndarray:
     return env.execute_many(unique)[inverse.ravel()]
 
 
-def evaluate_competence(trial: Trial, n_goals: int = N_GOALS, models: Sequence[str] = MODELS,
-                        checkpoints: Sequence[float] = CHECKPOINTS,
-                        env: Environment | None = None, goals: np.ndarray | None = None,
-                        progress: bool = False) -> Competence:
+def evaluate_competence(
+    trial: Trial,
+    n_goals: int = N_GOALS,
+    models: Sequence[str] = MODELS,
+    checkpoints: Sequence[float] = CHECKPOINTS,
+    env: Environment | None = None,
+    goals: np.ndarray | None = None,
+    progress: bool = False,
+) -> Competence:
     """Competence errors of a loaded trial (`macob.load_trial`) at its checkpoints.
 
     n_goals: how many of the shared goals (ignored when `goals` (G, dim) is given)
@@ -171,8 +188,9 @@ def evaluate_competence(trial: Trial, n_goals: int = N_GOALS, models: Sequence[s
     """
     for name in models:
         if name not in MODELS:
-            raise ValueError(f"unknown exploitation model {name!r}; valid models: "
-                             f"{', '.join(MODELS)}")
+            raise ValueError(
+                f"unknown exploitation model {name!r}; valid models: {', '.join(MODELS)}"
+            )
     dims = {space: trial.layout.final_position(space) for space in SPACES}
     dim = len(dims[SPACES[0]])
     goals = competence_goals(n_goals, dim) if goals is None else np.asarray(goals, dtype=float)
@@ -182,9 +200,11 @@ def evaluate_competence(trial: Trial, n_goals: int = N_GOALS, models: Sequence[s
     if list(sizes) != sorted(sizes):
         raise ValueError(f"checkpoints must be increasing fractions, got {list(checkpoints)}")
     if sizes and sizes[-1] > trial.iterations:
-        raise ValueError(f"{trial.path}: the trial has {trial.iterations} of its "
-                         f"{trial.config['iterations']} iterations; finish it before evaluating "
-                         "(run the same explore or sweep command again)")
+        raise ValueError(
+            f"{trial.path}: the trial has {trial.iterations} of its "
+            f"{trial.config['iterations']} iterations; finish it before evaluating "
+            "(run the same explore or sweep command again)"
+        )
     env = evaluation_env(trial.config, trial.path) if env is None else env
     motor_dim = trial.motor.shape[1]
     seed = int(trial.config["seed"])
@@ -193,14 +213,19 @@ def evaluate_competence(trial: Trial, n_goals: int = N_GOALS, models: Sequence[s
     reached = np.empty(shape + (dim,))
     bar = None
     if progress:
-        bar = tqdm(total=len(sizes) * len(models) * len(SPACES), unit="eval",
-                   desc=f"competence {Path(trial.path).name}")
+        bar = tqdm(
+            total=len(sizes) * len(models) * len(SPACES),
+            unit="eval",
+            desc=f"competence {Path(trial.path).name}",
+        )
     for mi, name in enumerate(models):
         for si, space in enumerate(SPACES):
             model, loaded = _make_model(name, motor_dim, dim), 0
             for ci, size in enumerate(sizes):
-                model.update_many(np.ascontiguousarray(trial.motor[loaded:size]),
-                                  np.ascontiguousarray(trial.sensory[loaded:size][:, dims[space]]))
+                model.update_many(
+                    np.ascontiguousarray(trial.motor[loaded:size]),
+                    np.ascontiguousarray(trial.sensory[loaded:size][:, dims[space]]),
+                )
                 loaded = size
                 rng = np.random.default_rng([seed, ci, mi, si])
                 try:
@@ -216,25 +241,44 @@ def evaluate_competence(trial: Trial, n_goals: int = N_GOALS, models: Sequence[s
     errors = np.linalg.norm(reached - goals, axis=-1)
     if bar is not None:
         bar.close()
-    return Competence(iterations=np.array(sizes), goals=goals, motor=motor, reached=reached,
-                      errors=errors, models=tuple(models), spaces=SPACES,
-                      settings=evaluation_settings(trial.config, len(goals), models, checkpoints))
+    return Competence(
+        iterations=np.array(sizes),
+        goals=goals,
+        motor=motor,
+        reached=reached,
+        errors=errors,
+        models=tuple(models),
+        spaces=SPACES,
+        settings=evaluation_settings(trial.config, len(goals), models, checkpoints),
+    )
 
 
-def save_competence(path: str | Path, competence: Competence,
-                    seconds: float | None = None) -> None:
+def save_competence(path: str | Path, competence: Competence, seconds: float | None = None) -> None:
     """Store a result in a trial directory: competence.npz (arrays) + competence.json (medians)."""
     path = Path(path)
-    save_npz(path / RESULT_FILE, iterations=competence.iterations, goals=competence.goals,
-             motor=competence.motor, reached=competence.reached, errors=competence.errors,
-             models=np.array(competence.models), spaces=np.array(competence.spaces),
-             settings=np.array(json.dumps(competence.settings, sort_keys=True)))
+    save_npz(
+        path / RESULT_FILE,
+        iterations=competence.iterations,
+        goals=competence.goals,
+        motor=competence.motor,
+        reached=competence.reached,
+        errors=competence.errors,
+        models=np.array(competence.models),
+        spaces=np.array(competence.spaces),
+        settings=np.array(json.dumps(competence.settings, sort_keys=True)),
+    )
     medians = competence.medians()
-    write_json(path / SUMMARY_FILE, {
-        "settings": competence.settings, "seconds": seconds,
-        "iterations": competence.iterations.tolist(),
-        "median_error": {name: medians[:, i].tolist()
-                         for i, name in enumerate(competence.models)}})
+    write_json(
+        path / SUMMARY_FILE,
+        {
+            "settings": competence.settings,
+            "seconds": seconds,
+            "iterations": competence.iterations.tolist(),
+            "median_error": {
+                name: medians[:, i].tolist() for i, name in enumerate(competence.models)
+            },
+        },
+    )
 
 
 def load_competence(path: str | Path) -> Competence | None:
@@ -247,16 +291,22 @@ def load_competence(path: str | Path) -> Competence | None:
         return None
     try:
         with np.load(file, allow_pickle=False) as data:
-            return Competence(iterations=data["iterations"], goals=data["goals"],
-                              motor=data["motor"], reached=data["reached"],
-                              errors=data["errors"],
-                              models=tuple(str(v) for v in data["models"]),
-                              spaces=tuple(str(v) for v in data["spaces"]),
-                              settings=json.loads(str(data["settings"])))
+            return Competence(
+                iterations=data["iterations"],
+                goals=data["goals"],
+                motor=data["motor"],
+                reached=data["reached"],
+                errors=data["errors"],
+                models=tuple(str(v) for v in data["models"]),
+                spaces=tuple(str(v) for v in data["spaces"]),
+                settings=json.loads(str(data["settings"])),
+            )
     except (ValueError, OSError, EOFError, KeyError, zipfile.BadZipFile) as error:
-        raise ValueError(f"{file} is damaged (not a readable .npz: {type(error).__name__}); "
-                         f"recompute it with "
-                         f"`macob evaluate {path} --force`") from None
+        raise ValueError(
+            f"{file} is damaged (not a readable .npz: {type(error).__name__}); "
+            f"recompute it with "
+            f"`macob evaluate {path} --force`"
+        ) from None
 
 
 def stored_settings(path: str | Path) -> dict | None:
@@ -271,9 +321,14 @@ def stored_settings(path: str | Path) -> dict | None:
         return None
 
 
-def evaluate_trial(path: str | Path, n_goals: int = N_GOALS, models: Sequence[str] = MODELS,
-                   checkpoints: Sequence[float] = CHECKPOINTS, force: bool = False,
-                   progress: bool = False) -> Competence:
+def evaluate_trial(
+    path: str | Path,
+    n_goals: int = N_GOALS,
+    models: Sequence[str] = MODELS,
+    checkpoints: Sequence[float] = CHECKPOINTS,
+    force: bool = False,
+    progress: bool = False,
+) -> Competence:
     """Evaluate the trial in `path` and store the result there; a stored result with the same
     settings is returned as is (unless force)."""
     trial = load_trial(path)

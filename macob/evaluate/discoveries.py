@@ -39,17 +39,21 @@ def _first(mask: np.ndarray) -> int | None:
     return int(np.argmax(mask)) + 1 if mask.any() else None
 
 
-def first_moves(sensory: np.ndarray, rest: np.ndarray, layout: SensoryLayout,
-                scene: Scene) -> dict[str, int | None]:
+def first_moves(
+    sensory: np.ndarray, rest: np.ndarray, layout: SensoryLayout, scene: Scene
+) -> dict[str, int | None]:
     """{event: first iteration} of EVENTS for sensory (n, dim) outcomes in iteration order and
     the rest command's outcome rest (dim,)."""
+
     def moved(names: list[str]) -> np.ndarray:
         cols = [i for name in names for i in layout.final_position(name)]
         return np.any(np.abs(sensory[:, cols] - rest[cols]) > MOVED, axis=1)
 
-    return {"hand": _first(moved(["hand"])),
-            "stick": _first(moved([s.name for s in scene.sticks])),
-            "object": _first(moved([o.name for o in scene.objects]))}
+    return {
+        "hand": _first(moved(["hand"])),
+        "stick": _first(moved([s.name for s in scene.sticks])),
+        "object": _first(moved([o.name for o in scene.objects])),
+    }
 
 
 def interest_crossing(interest: np.ndarray, modules: Iterable[str], scene: Scene) -> int | None:

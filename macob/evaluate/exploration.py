@@ -13,26 +13,30 @@ import numpy as np
 TABLE_SPACES = ("magnetic1", "hookloop1")
 
 
-def cell_codes(points: np.ndarray, low: float = -2.0, high: float = 2.0,
-               bins: int = 10) -> np.ndarray:
+def cell_codes(
+    points: np.ndarray, low: float = -2.0, high: float = 2.0, bins: int = 10
+) -> np.ndarray:
     """One integer per point naming its grid cell, (n,); points (n, d)."""
     points = np.asarray(points, dtype=float)
     if points.ndim != 2:
         raise ValueError(f"points must have shape (n, d), got {points.shape}")
     finite = np.isfinite(points).all(axis=1)
     if not finite.all():
-        raise ValueError(f"points must be finite: row {int(np.argmin(finite))} holds NaN or inf "
-                         f"({int((~finite).sum())} of {len(points)} rows)")
+        raise ValueError(
+            f"points must be finite: row {int(np.argmin(finite))} holds NaN or inf "
+            f"({int((~finite).sum())} of {len(points)} rows)"
+        )
     if not high > low or bins < 1:
         raise ValueError(f"need high > low and bins >= 1, got low={low}, high={high}, bins={bins}")
     index = np.clip(((points - low) / ((high - low) / bins)).astype(np.int64), 0, bins - 1)
-    if bins ** points.shape[1] < 2 ** 62:
+    if bins ** points.shape[1] < 2**62:
         return index @ (bins ** np.arange(points.shape[1], dtype=np.int64))
     return np.unique(index, axis=0, return_inverse=True)[1].ravel()
 
 
-def exploration_cells(points: np.ndarray, low: float = -2.0, high: float = 2.0,
-                      bins: int = 10) -> int:
+def exploration_cells(
+    points: np.ndarray, low: float = -2.0, high: float = 2.0, bins: int = 10
+) -> int:
     """Number of distinct grid cells visited by points (n, d), finite (NaN rows are refused:
     they are in no cell)."""
     if len(points) == 0:
@@ -40,12 +44,12 @@ def exploration_cells(points: np.ndarray, low: float = -2.0, high: float = 2.0,
     return int(np.unique(cell_codes(points, low, high, bins)).size)
 
 
-def exploration_curve(points: np.ndarray, low: float = -2.0, high: float = 2.0,
-                      bins: int = 10) -> np.ndarray:
+def exploration_curve(
+    points: np.ndarray, low: float = -2.0, high: float = 2.0, bins: int = 10
+) -> np.ndarray:
     """Distinct cells visited after each iteration, (n,) non-decreasing."""
     codes = cell_codes(points, low, high, bins)
     _, first = np.unique(codes, return_index=True)
     new = np.zeros(len(codes), dtype=np.int64)
     new[first] = 1
     return np.cumsum(new)
-

@@ -53,8 +53,9 @@ def nn_replay(trial: Trial, competence: Competence) -> NNReplay:
     replay = np.full_like(coverage, np.nan)
     for si, space in enumerate(SPACES):
         stored = trial.sensory[:size][:, trial.layout.final_position(space)]
-        for gi, (goal, command) in enumerate(zip(competence.goals, competence.motor[-1, mi, si],
-                                                 strict=True)):
+        for gi, (goal, command) in enumerate(
+            zip(competence.goals, competence.motor[-1, mi, si], strict=True)
+        ):
             same = rows.get(np.ascontiguousarray(command).tobytes())
             if same is None:
                 continue

@@ -49,8 +49,11 @@ class ConditionSample:
     def per_trial(self, model: str | None) -> np.ndarray:
         """The trial-level value of Table I (model None: mean cells) or Table II (median error
         of `model`), (trials,)."""
-        return self.trial_cells() if model is None else np.asarray(self.trial_errors[model],
-                                                                    dtype=float)
+        return (
+            self.trial_cells()
+            if model is None
+            else np.asarray(self.trial_errors[model], dtype=float)
+        )
 
     def pooled(self, model: str | None) -> np.ndarray | None:
         """The pooled sample of the paper's test: cells (Table I) or errors of `model`."""

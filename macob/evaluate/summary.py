@@ -48,8 +48,12 @@ def exploration_summary(path: str | Path) -> dict:
     sensory = stored.get("sensory", np.empty((0, config["sensory_dim"])))
     x = curve_points(n) if n else np.array([], dtype=int)
     curves = {s: exploration_curve(layout.project(sensory, s)) for s in TABLE_SPACES}
-    summary = {"iterations": n, "spaces": list(TABLE_SPACES),
-               "cells": {s: int(c[-1]) if len(c) else 0 for s, c in curves.items()},
-               "x": x.tolist(), "curves": {s: c[x - 1].tolist() for s, c in curves.items()}}
+    summary = {
+        "iterations": n,
+        "spaces": list(TABLE_SPACES),
+        "cells": {s: int(c[-1]) if len(c) else 0 for s, c in curves.items()},
+        "x": x.tolist(),
+        "curves": {s: c[x - 1].tolist() for s, c in curves.items()},
+    }
     write_json(cache, summary)
     return summary

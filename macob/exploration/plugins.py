@@ -51,8 +51,10 @@ def import_plugin(spec: str) -> ModuleType:
     try:
         return importlib.import_module(spec)
     except ModuleNotFoundError as missing:
-        raise PluginError(f"cannot import the plugin {spec!r}: no module {missing.name!r} on "
-                          "the Python path (a file must end in .py)") from None
+        raise PluginError(
+            f"cannot import the plugin {spec!r}: no module {missing.name!r} on "
+            "the Python path (a file must end in .py)"
+        ) from None
 
 
 def import_plugins(specs: Iterable[str]) -> None:

@@ -116,12 +116,16 @@ class Architecture:
     reads_interest: bool = field(init=False)
 
     def __post_init__(self) -> None:
-        for value, names, what in ((self.model, SENSORIMOTOR_MODELS, "sensorimotor model"),
-                                   (self.choice, CHOOSERS, "chooser"),
-                                   (self.interest, INTEREST_MODELS, "interest model")):
+        for value, names, what in (
+            (self.model, SENSORIMOTOR_MODELS, "sensorimotor model"),
+            (self.choice, CHOOSERS, "chooser"),
+            (self.interest, INTEREST_MODELS, "interest model"),
+        ):
             if value is not None and value not in names:
-                raise ValueError(f"architecture {self.name!r}: unknown {what} {value!r}; "
-                                 f"registered: {', '.join(names)}")
+                raise ValueError(
+                    f"architecture {self.name!r}: unknown {what} {value!r}; "
+                    f"registered: {', '.join(names)}"
+                )
         reads = self.modular and self.model is not None and CHOOSERS[self.choice].reads_interest
         object.__setattr__(self, "reads_interest", reads)
 
@@ -131,12 +135,14 @@ ARCHITECTURES: dict[str, Architecture] = {}
 
 def _register(table: dict[str, _Value], name: str, value: _Value, what: str) -> _Value:
     if not isinstance(name, str) or not name.strip() or name != name.strip():
-        raise ValueError(f"a {what} name must be a non-empty string without surrounding "
-                         f"spaces, got {name!r}")
+        raise ValueError(
+            f"a {what} name must be a non-empty string without surrounding spaces, got {name!r}"
+        )
     if name in table:
         if table[name] != value:
-            raise ValueError(f"{what} {name!r} is already registered (as {table[name]!r}); "
-                             "choose another name")
+            raise ValueError(
+                f"{what} {name!r} is already registered (as {table[name]!r}); choose another name"
+            )
         return table[name]
     table[name] = value
     return value
@@ -158,17 +164,19 @@ def register_chooser(name: str, function: ChooserFunction, reads_interest: bool)
     return _register(CHOOSERS, name, Chooser(name, function, bool(reads_interest)), "chooser")
 
 
-def register_architecture(name: str, *, modular: bool, model: str | None, choice: str,
-                          interest: str = "progress") -> Architecture:
+def register_architecture(
+    name: str, *, modular: bool, model: str | None, choice: str, interest: str = "progress"
+) -> Architecture:
     """Add an architecture by name (usable as `explore(arch=name)`, `--arch`, and in a study's
     TOML); registering the same definition twice is allowed, another under a taken name not."""
-    arch = Architecture(name, modular=bool(modular), model=model, choice=choice,
-                        interest=interest)
+    arch = Architecture(name, modular=bool(modular), model=model, choice=choice, interest=interest)
     folded = {key.casefold(): key for key in ARCHITECTURES}
     taken = folded.get(str(name).casefold())
     if taken is not None and taken != name:
-        raise ValueError(f"architecture {name!r} differs from the registered {taken!r} only in "
-                         "letter case; choose another name")
+        raise ValueError(
+            f"architecture {name!r} differs from the registered {taken!r} only in "
+            "letter case; choose another name"
+        )
     return _register(ARCHITECTURES, name, arch, "architecture")
 
 
@@ -181,9 +189,12 @@ def architecture(name: str) -> Architecture:
     found = folded.get(str(name).strip().casefold())
     if found is not None:
         return found
-    close = difflib.get_close_matches(str(name).upper(), [k.upper() for k in ARCHITECTURES],
-                                      n=2, cutoff=0.6)
-    hint = (f"did you mean {' or '.join(folded[c.casefold()].name for c in close)}? "
-            if close else "")
-    raise ValueError(f"unknown architecture {name!r}; {hint}valid architectures: "
-                     f"{', '.join(ARCHITECTURES)}")
+    close = difflib.get_close_matches(
+        str(name).upper(), [k.upper() for k in ARCHITECTURES], n=2, cutoff=0.6
+    )
+    hint = (
+        f"did you mean {' or '.join(folded[c.casefold()].name for c in close)}? " if close else ""
+    )
+    raise ValueError(
+        f"unknown architecture {name!r}; {hint}valid architectures: {', '.join(ARCHITECTURES)}"
+    )

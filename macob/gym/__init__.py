@@ -29,8 +29,11 @@ from macob.gym.movement import ToolArmMovementEnv
 # name: entry point, keyword arguments, max_episode_steps (movements or control steps)
 FAMILIES = {
     "ToolArmMovement": ("macob.gym.movement:ToolArmMovementEnv", {}, 10),
-    "ToolArmMovement3D": ("macob.gym.movement:ToolArmMovementEnv",
-                          {"backend": "mujoco", "scene": "tool_arm_3d"}, 10),
+    "ToolArmMovement3D": (
+        "macob.gym.movement:ToolArmMovementEnv",
+        {"backend": "mujoco", "scene": "tool_arm_3d"},
+        10,
+    ),
     "ToolArm": ("macob.gym.control:ToolArmEnv", {}, 50),
     "ToolArm3D": ("macob.gym.control:ToolArmEnv", {"scene": "tool_arm_3d"}, 50),
 }
@@ -43,13 +46,21 @@ def reward_threshold(max_episode_steps: int) -> float:
 
 IDS: dict[str, tuple[str, dict[str, str], int, float | None]] = {}
 for _name, (_entry_point, _kwargs, _steps) in FAMILIES.items():
-    IDS[f"macob/{_name}-v0"] = (_entry_point, _kwargs | {"reward_type": "sparse"}, _steps,
-                                reward_threshold(_steps))
-    IDS[f"macob/{_name}Dense-v0"] = (_entry_point, _kwargs | {"reward_type": "dense"}, _steps,
-                                     None)
+    IDS[f"macob/{_name}-v0"] = (
+        _entry_point,
+        _kwargs | {"reward_type": "sparse"},
+        _steps,
+        reward_threshold(_steps),
+    )
+    IDS[f"macob/{_name}Dense-v0"] = (_entry_point, _kwargs | {"reward_type": "dense"}, _steps, None)
 
 for _id, (_entry_point, _kwargs, _steps, _threshold) in IDS.items():
-    gymnasium.register(id=_id, entry_point=_entry_point, kwargs=_kwargs,
-                       max_episode_steps=_steps, reward_threshold=_threshold)
+    gymnasium.register(
+        id=_id,
+        entry_point=_entry_point,
+        kwargs=_kwargs,
+        max_episode_steps=_steps,
+        reward_threshold=_threshold,
+    )
 
 __all__ = ["FAMILIES", "IDS", "GoalEnv", "ToolArmEnv", "ToolArmMovementEnv", "reward_threshold"]

@@ -67,7 +67,7 @@ class SACSettings:
     gamma: float = 0.95
     tau: float = 0.05
     batch_size: int = 256
-    buffer_size: int = 100_000   # >= the budget: nothing is dropped
+    buffer_size: int = 100_000  # >= the budget: nothing is dropped
     learning_starts: int = 1000
     net_arch: tuple[int, ...] = (256, 256)
     n_sampled_goal: int = 4
@@ -93,8 +93,7 @@ def single_thread() -> None:
     torch.set_num_threads(1)
 
 
-def errors_of(target: str, motor: np.ndarray, goals: np.ndarray,
-              env: Environment) -> np.ndarray:
+def errors_of(target: str, motor: np.ndarray, goals: np.ndarray, env: Environment) -> np.ndarray:
     """(G,) distances (m) from goals (G, 2) to the target's final position under commands
     (G, 12), executed once each in `env`."""
     reached = env.execute_many(np.clip(motor, -1.0, 1.0))[:, env.layout.final_position(target)]
@@ -114,8 +113,10 @@ def explorer_run(arch: str, seed: int, movements: int, goals: np.ndarray) -> dic
         model = NNModel(12, 2) if EXPLORERS[arch] == "NN" else LWLRModel(12, 2, **LWLR_SETTINGS)
         loaded, rows = 0, []
         for c, size in enumerate(sizes):
-            model.update_many(np.ascontiguousarray(motor[loaded:size]),
-                              np.ascontiguousarray(sensory[loaded:size][:, dims]))
+            model.update_many(
+                np.ascontiguousarray(motor[loaded:size]),
+                np.ascontiguousarray(sensory[loaded:size][:, dims]),
+            )
             loaded = size
             try:
                 commands = model.inverse(goals)
@@ -126,34 +127,64 @@ def explorer_run(arch: str, seed: int, movements: int, goals: np.ndarray) -> dic
     return {"sizes": sizes, "errors": errors}
 
 
-def sac_run(target: str, seed: int, movements: int, goals: np.ndarray,
-            settings: SACSettings = SACSettings()) -> dict:
+def sac_run(
+    target: str, seed: int, movements: int, goals: np.ndarray, settings: SACSettings = SACSettings()
+) -> dict:
     """SAC + HER on the movement env for one target: {"errors": {target: (C, G)}}."""
-    env = gym.make("macob/ToolArmMovement-v0", object=target, reward_type="sparse",
-                   max_movements=settings.max_movements)
-    model = SAC("MultiInputPolicy", env, learning_rate=settings.learning_rate,
-                gamma=settings.gamma, tau=settings.tau, batch_size=settings.batch_size,
-                buffer_size=settings.buffer_size, learning_starts=settings.learning_starts,
-                replay_buffer_class=HerReplayBuffer,
-                replay_buffer_kwargs={"n_sampled_goal": settings.n_sampled_goal,
-                                      "goal_selection_strategy": "future"},
-                policy_kwargs={"net_arch": list(settings.net_arch)}, seed=seed, device="cpu")
+    env = gym.make(
+        "macob/ToolArmMovement-v0",
+        object=target,
+        reward_type="sparse",
+        max_movements=settings.max_movements,
+    )
+    model = SAC(
+        "MultiInputPolicy",
+        env,
+        learning_rate=settings.learning_rate,
+        gamma=settings.gamma,
+        tau=settings.tau,
+        batch_size=settings.batch_size,
+        buffer_size=settings.buffer_size,
+        learning_starts=settings.learning_starts,
+        replay_buffer_class=HerReplayBuffer,
+        replay_buffer_kwargs={
+            "n_sampled_goal": settings.n_sampled_goal,
+            "goal_selection_strategy": "future",
+        },
+        policy_kwargs={"net_arch": list(settings.net_arch)},
+        seed=seed,
+        device="cpu",
+    )
     evaluation = make_env("reference")
     probe = gym.make("macob/ToolArmMovement-v0", object=target).unwrapped
     obs = [probe.reset(options={"goal": goal})[0] for goal in goals]
     batch = {key: np.stack([o[key] for o in obs]) for key in obs[0]}
-    return _train(model, movements, lambda: errors_of(
-        target, model.predict(batch, deterministic=True)[0], goals, evaluation), target, 1)
+    return _train(
+        model,
+        movements,
+        lambda: errors_of(target, model.predict(batch, deterministic=True)[0], goals, evaluation),
+        target,
+        1,
+    )
 
 
-def ppo_run(target: str, seed: int, movements: int, goals: np.ndarray,
-            settings: PPOSettings = PPOSettings()) -> dict:
+def ppo_run(
+    target: str, seed: int, movements: int, goals: np.ndarray, settings: PPOSettings = PPOSettings()
+) -> dict:
     """PPO on the control-step env for one target (dense reward): {"errors": {target: (C, G)}}."""
     env = gym.make("macob/ToolArm-v0", object=target, reward_type="dense")
-    model = PPO("MultiInputPolicy", env, learning_rate=settings.learning_rate,
-                n_steps=settings.n_steps, batch_size=settings.batch_size,
-                n_epochs=settings.n_epochs, gamma=settings.gamma,
-                policy_kwargs={"net_arch": list(settings.net_arch)}, seed=seed, device="cpu")
+    model = PPO(
+        "MultiInputPolicy",
+        env,
+        learning_rate=settings.learning_rate,
+        n_steps=settings.n_steps,
+        batch_size=settings.batch_size,
+        n_epochs=settings.n_epochs,
+        gamma=settings.gamma,
+        policy_kwargs={"net_arch": list(settings.net_arch)},
+        seed=seed,
+        device="cpu",
+    )
     evaluation = ToolArmEnv(object=target, max_steps=N_STEPS)
 
     def errors() -> np.ndarray:
@@ -170,13 +201,18 @@ def ppo_run(target: str, seed: int, movements: int, goals: np.ndarray,
     return _train(model, movements, errors, target, N_STEPS)
 
 
-def _train(model: BaseAlgorithm, movements: int, errors: Callable[[], np.ndarray], target: str,
-           steps_per_movement: int) -> dict:
+def _train(
+    model: BaseAlgorithm,
+    movements: int,
+    errors: Callable[[], np.ndarray],
+    target: str,
+    steps_per_movement: int,
+) -> dict:
     """Train `model` through the checkpoints of the budget, measuring `errors()` at each."""
     rows, sizes = [], []
     for size in checkpoint_iterations(movements, FRACTIONS):
         steps = size * steps_per_movement - model.num_timesteps
-        if steps > 0:   # PPO learns whole rollouts: up to n_steps - 1 more steps
+        if steps > 0:  # PPO learns whole rollouts: up to n_steps - 1 more steps
             model.learn(steps, reset_num_timesteps=model.num_timesteps == 0)
         sizes.append(model.num_timesteps / steps_per_movement)
         rows.append(errors())
@@ -185,8 +221,7 @@ def _train(model: BaseAlgorithm, movements: int, errors: Callable[[], np.ndarray
 
 def plan(seeds: Sequence[int]) -> list[tuple[str, str | None, int]]:
     """(method, target or None, seed) in run order: explorers, then SAC+HER and PPO per seed."""
-    runs: list[tuple[str, str | None, int]] = [(arch, None, s) for s in seeds
-                                               for arch in EXPLORERS]
+    runs: list[tuple[str, str | None, int]] = [(arch, None, s) for s in seeds for arch in EXPLORERS]
     for s in seeds:
         runs += [(agent, target, s) for agent in AGENTS for target in TARGETS]
     return runs
@@ -213,32 +248,48 @@ def run(method: str, target: str | None, seed: int, movements: int, n_goals: int
     else:
         result = ppo_run(target, seed, movements, goals)
         settings = asdict(PPOSettings()) | {"env": "macob/ToolArm-v0"}
-    return {"method": method, "seed": seed, "movements": movements, "goals": n_goals,
-            "sizes": result["sizes"],
-            "errors": {k: np.asarray(v).round(6).tolist() for k, v in result["errors"].items()},
-            "cpu_seconds": time.process_time() - start, "settings": settings}
+    return {
+        "method": method,
+        "seed": seed,
+        "movements": movements,
+        "goals": n_goals,
+        "sizes": result["sizes"],
+        "errors": {k: np.asarray(v).round(6).tolist() for k, v in result["errors"].items()},
+        "cpu_seconds": time.process_time() - start,
+        "settings": settings,
+    }
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m macob.gym.baselines",
-                                     description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m macob.gym.baselines", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument("--out", type=Path, required=True, help="results directory")
     parser.add_argument("--movements", type=int, default=10_000, help="budget per run")
-    parser.add_argument("--rl-movements", type=int, default=None,
-                        help="budget of the RL runs (default: --movements)")
+    parser.add_argument(
+        "--rl-movements",
+        type=int,
+        default=None,
+        help="budget of the RL runs (default: --movements)",
+    )
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     parser.add_argument("--goals", type=int, default=200, help="competence goals (<= 1000)")
-    parser.add_argument("--methods", nargs="+", default=[*EXPLORERS, *AGENTS],
-                        choices=[*EXPLORERS, *AGENTS],
-                        help="only these methods' runs (one process per subset runs them side "
-                             "by side)")
+    parser.add_argument(
+        "--methods",
+        nargs="+",
+        default=[*EXPLORERS, *AGENTS],
+        choices=[*EXPLORERS, *AGENTS],
+        help="only these methods' runs (one process per subset runs them side by side)",
+    )
     args = parser.parse_args(argv)
     rl_movements = args.movements if args.rl_movements is None else args.rl_movements
-    if min(args.movements, rl_movements) < 4 or not 1 <= args.goals <= 1000 or \
-            min(args.seeds) < 0:
-        print(f"error: --movements and --rl-movements must be >= 4 (got {args.movements}, "
-              f"{rl_movements}), --goals in 1..1000 (got {args.goals}), --seeds >= 0 (got "
-              f"{args.seeds})", file=sys.stderr)
+    if min(args.movements, rl_movements) < 4 or not 1 <= args.goals <= 1000 or min(args.seeds) < 0:
+        print(
+            f"error: --movements and --rl-movements must be >= 4 (got {args.movements}, "
+            f"{rl_movements}), --goals in 1..1000 (got {args.goals}), --seeds >= 0 (got "
+            f"{args.seeds})",
+            file=sys.stderr,
+        )
         return 2
     single_thread()
     for method, target, seed in plan(args.seeds):
@@ -251,8 +302,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         path.parent.mkdir(parents=True, exist_ok=True)
         result = run(method, target, seed, movements, args.goals)
         write_json(path, result)
-        print(f"{method} {target or 'all'} seed {seed}: {result['cpu_seconds']:.0f} CPU s",
-              flush=True)
+        print(
+            f"{method} {target or 'all'} seed {seed}: {result['cpu_seconds']:.0f} CPU s", flush=True
+        )
     return 0
 
 

@@ -35,7 +35,7 @@ from macob.envs.goals import GoalSpace, goal_space
 from macob.scene import Scene
 
 if importlib.util.find_spec("gymnasium_robotics") is not None:
-    with contextlib.redirect_stderr(io.StringIO()):   # its import prints a release notice
+    with contextlib.redirect_stderr(io.StringIO()):  # its import prints a release notice
         from gymnasium_robotics.core import GoalEnv as _Base
 else:
     _Base = gymnasium.Env
@@ -63,11 +63,18 @@ class GoalEnv(_Base):
     `goals` is the `GoalSpace` of the selected object; `goal` the current episode's (dim,).
     """
 
-    def _init_goals(self, scene: Scene, object: str, reward_type: str,
-                    distance_threshold: float, observation_dim: int) -> None:
+    def _init_goals(
+        self,
+        scene: Scene,
+        object: str,
+        reward_type: str,
+        distance_threshold: float,
+        observation_dim: int,
+    ) -> None:
         if reward_type not in REWARD_TYPES:
-            raise ValueError(f"reward_type must be one of {', '.join(REWARD_TYPES)}, got "
-                             f"{reward_type!r}")
+            raise ValueError(
+                f"reward_type must be one of {', '.join(REWARD_TYPES)}, got {reward_type!r}"
+            )
         self.reward_type = reward_type
         self.goals: GoalSpace = goal_space(scene, object, distance_threshold)
         bound = scene.sensory_bound
@@ -75,9 +82,13 @@ class GoalEnv(_Base):
         def box(n: int) -> spaces.Box:
             return spaces.Box(-bound, bound, shape=(n,), dtype=np.float64)
 
-        self.observation_space = spaces.Dict({"observation": box(observation_dim),
-                                              "achieved_goal": box(scene.dim),
-                                              "desired_goal": box(scene.dim)})
+        self.observation_space = spaces.Dict(
+            {
+                "observation": box(observation_dim),
+                "achieved_goal": box(scene.dim),
+                "desired_goal": box(scene.dim),
+            }
+        )
         self.goal: np.ndarray | None = None
 
     def _init_render(self, render_mode: str | None, width: int, height: int) -> None:
@@ -91,8 +102,10 @@ class GoalEnv(_Base):
         """`done`, the steps so far; ResetNeeded before the first reset, or after the env's own
         limit."""
         if done is None or (limit is not None and done >= limit):
-            raise ResetNeeded(f"call reset() before step(): the episode has not started or is "
-                              f"over ({limit} {unit})")
+            raise ResetNeeded(
+                f"call reset() before step(): the episode has not started or is "
+                f"over ({limit} {unit})"
+            )
         return done
 
     @staticmethod
@@ -100,21 +113,26 @@ class GoalEnv(_Base):
         """Whether the env's own limit truncates the episode now."""
         return limit is not None and done >= limit
 
-    def compute_reward(self, achieved_goal: ArrayLike, desired_goal: ArrayLike,
-                       info: object) -> np.ndarray:
+    def compute_reward(
+        self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: object
+    ) -> np.ndarray:
         """Rewards of positions (..., dim) for goals (..., dim) -> (...,) float64."""
         if self.reward_type == "sparse":
             return self.goals.success(achieved_goal, desired_goal).astype(np.float64) - 1.0
         return -self.goals.distance(achieved_goal, desired_goal)
 
-    def compute_terminated(self, achieved_goal: ArrayLike, desired_goal: ArrayLike,
-                           info: object) -> np.ndarray:
+    def compute_terminated(
+        self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: object
+    ) -> np.ndarray:
         """(...,) bool, all False: reaching the goal does not end an episode."""
-        return np.zeros(np.broadcast_shapes(np.shape(achieved_goal)[:-1],
-                                            np.shape(desired_goal)[:-1]), dtype=bool)
+        return np.zeros(
+            np.broadcast_shapes(np.shape(achieved_goal)[:-1], np.shape(desired_goal)[:-1]),
+            dtype=bool,
+        )
 
-    def compute_truncated(self, achieved_goal: ArrayLike, desired_goal: ArrayLike,
-                          info: object) -> np.ndarray:
+    def compute_truncated(
+        self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: object
+    ) -> np.ndarray:
         """(...,) bool, all False: the episode's length is not a function of the goals."""
         return self.compute_terminated(achieved_goal, desired_goal, info)
 
@@ -126,13 +144,17 @@ class GoalEnv(_Base):
             raise ValueError(f"unknown reset option(s) {sorted(unknown)}; valid: 'goal'")
         return None if given.get("goal") is None else self.goals.check(given["goal"])
 
-    def _transition(self, observation: np.ndarray,
-                    achieved: np.ndarray) -> tuple[Observation, float, Info]:
+    def _transition(
+        self, observation: np.ndarray, achieved: np.ndarray
+    ) -> tuple[Observation, float, Info]:
         """The Dict observation, the reward and the info of a state."""
         if self.goal is None:
             raise ResetNeeded("call reset() before step(): the episode has no goal")
-        obs = {"observation": observation, "achieved_goal": achieved,
-               "desired_goal": self.goal.copy()}
+        obs = {
+            "observation": observation,
+            "achieved_goal": achieved,
+            "desired_goal": self.goal.copy(),
+        }
         distance = float(self.goals.distance(achieved, self.goal))
         info: Info = {"is_success": float(distance < self.goals.threshold), "distance": distance}
         return obs, float(self.compute_reward(achieved, self.goal, info)), info
