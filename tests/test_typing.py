@@ -98,6 +98,21 @@ def test_the_public_api_is_fully_annotated() -> None:
     assert missing == {}
 
 
+def _wheel(source: Path, dist: Path) -> subprocess.CompletedProcess[str]:
+    """`pip wheel` of a source tree into dist/: with the running environment's setuptools when
+    it can build the project (fast, offline), else in pip's isolated build environment (a fresh
+    venv's setuptools may be older than pyproject's build requirement, or lack bdist_wheel)."""
+
+    def run(*options: str) -> subprocess.CompletedProcess[str]:
+        command = [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", *options]
+        return subprocess.run(
+            [*command, "-w", str(dist), str(source)], capture_output=True, text=True, timeout=300
+        )
+
+    built = run("--no-build-isolation")
+    return built if built.returncode == 0 else run()
+
+
 def test_the_wheel_ships_py_typed_and_every_module(tmp_path: Path) -> None:
     source = tmp_path / "source"
     source.mkdir()
@@ -105,23 +120,7 @@ def test_the_wheel_ships_py_typed_and_every_module(tmp_path: Path) -> None:
         shutil.copy(ROOT / name, source / name)
     for name in ("macob", "models"):
         shutil.copytree(ROOT / name, source / name, ignore=shutil.ignore_patterns("__pycache__"))
-    built = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pip",
-            "wheel",
-            "--no-deps",
-            "--no-build-isolation",
-            "-q",
-            "-w",
-            str(tmp_path / "dist"),
-            str(source),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    built = _wheel(source, tmp_path / "dist")
     assert built.returncode == 0, built.stderr
     (wheel,) = (tmp_path / "dist").glob("macob-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
