@@ -18,9 +18,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("macob", "macob.envs", "macob.gym")
-# Modules being annotated on other branches of issue #28 (worlds: macob/envs/, config: the
-# trial), left out until those merge; the lead empties this tuple then.
-PENDING = ("macob.envs.", "macob.exploration.trial.")
+# Modules being annotated on another branch of issue #28 (config: the trial), left out until it
+# merges; the lead empties this tuple then.
+PENDING = ("macob.exploration.trial.",)
 
 
 def unannotated(function: Callable[..., object]) -> list[str]:
@@ -55,18 +55,30 @@ def _own_members(cls: type) -> Iterator[tuple[str, object]]:
                 yield f"{klass.__module__}.{klass.__qualname__}.{name}", member
 
 
+def _classes(value: object) -> list[type]:
+    """The macob classes a public value stands for: itself if it is a class; for an instance of
+    a macob class, that class and the classes its attributes hold (a `macob.envs.BACKENDS`
+    entry's environment class)."""
+    if inspect.isclass(value):
+        return [value]
+    if not type(value).__module__.startswith("macob"):
+        return []
+    held = getattr(value, "__dict__", {}).values()
+    return [type(value), *(v for v in held if inspect.isclass(v))]
+
+
 def public_callables(module: ModuleType) -> Iterator[tuple[str, Callable[..., object]]]:
     """(qualified name, function) for every function, and every class's own public method,
-    property and constructor, among the module's `__all__` and the classes a public mapping of
-    it holds (`macob.envs.BACKENDS`)."""
+    property and constructor, among the module's `__all__` and the values of its public
+    mappings (`macob.envs.BACKENDS`, `macob.ARCHITECTURES`)."""
     for name in module.__all__:
         value = getattr(module, name)
         values = list(value.values()) if isinstance(value, dict) else [value]
         for item in values:
-            if inspect.isclass(item):
-                yield from _own_members(item)
-            elif inspect.isfunction(item):
+            if inspect.isfunction(item):
                 yield f"{item.__module__}.{item.__qualname__}", item
+            for cls in _classes(item):
+                yield from _own_members(cls)
 
 
 def _modules() -> list[ModuleType]:
@@ -90,6 +102,7 @@ def test_the_public_api_is_fully_annotated() -> None:
     found = dict(item for module in _modules() for item in public_callables(module))
     assert "macob.exploration.trial.explore" in found
     assert "macob.gym.goal_env.GoalEnv.compute_reward" in found
+    assert "macob.envs.mujoco.MujocoEnv.__init__" in found  # a registry entry's class
     missing = {
         name: gaps
         for name, function in found.items()
