@@ -10,8 +10,12 @@ exploration modules) for free.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from macob.scene import Scene
 
 
 @dataclass(frozen=True)
@@ -45,8 +49,9 @@ class SensoryLayout:
     bound: float
 
     @classmethod
-    def from_items(cls, items: list[tuple[str, tuple[str, ...]]], n_samples: int,
-                   bound: float) -> SensoryLayout:
+    def from_items(
+        cls, items: list[tuple[str, tuple[str, ...]]], n_samples: int, bound: float
+    ) -> SensoryLayout:
         """Build a layout from (name, components) pairs in sensory order."""
         start, subspaces = 0, []
         for name, components in items:
@@ -88,8 +93,9 @@ class SensoryLayout:
         return [subspace.dims(c) for c in subspace.components if c != "gripper"]
 
 
-def layout_of(scene) -> SensoryLayout:
+def layout_of(scene: Scene) -> SensoryLayout:
     """The sensory layout of a `macob.scene.Scene`: its items in order, the hand with gripper."""
-    items = [(name, scene.components + (("gripper",) if name == "hand" else ()))
-             for name in scene.order]
+    items = [
+        (name, scene.components + (("gripper",) if name == "hand" else ())) for name in scene.order
+    ]
     return SensoryLayout.from_items(items, len(scene.sample_steps), scene.sensory_bound)

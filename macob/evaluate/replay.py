@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from macob.evaluate.competence import SPACES, Competence
+from macob.exploration.store import Trial
 
 
 @dataclass(frozen=True)
@@ -37,7 +38,7 @@ class NNReplay:
     replay: np.ndarray
 
 
-def nn_replay(trial, competence: Competence) -> NNReplay:
+def nn_replay(trial: Trial, competence: Competence) -> NNReplay:
     """`NNReplay` of a loaded trial (`macob.load_trial`) and its NN competence at the last
     checkpoint (`evaluate_competence` with "NN" among its models)."""
     if "NN" not in competence.models:
@@ -52,8 +53,9 @@ def nn_replay(trial, competence: Competence) -> NNReplay:
     replay = np.full_like(coverage, np.nan)
     for si, space in enumerate(SPACES):
         stored = trial.sensory[:size][:, trial.layout.final_position(space)]
-        for gi, (goal, command) in enumerate(zip(competence.goals, competence.motor[-1, mi, si],
-                                                 strict=True)):
+        for gi, (goal, command) in enumerate(
+            zip(competence.goals, competence.motor[-1, mi, si], strict=True)
+        ):
             same = rows.get(np.ascontiguousarray(command).tobytes())
             if same is None:
                 continue

@@ -21,6 +21,7 @@ from __future__ import annotations
 import difflib
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Protocol, TypeVar
 
 import numpy as np
 
@@ -29,8 +30,35 @@ from macob.learning.interest import InterestModel
 
 EPSILON = 0.1  # share of uniform choices of active model babbling (the paper's 10%)
 
-SENSORIMOTOR_MODELS: dict[str, Callable] = {"NN": NNModel, "LWLR": LWLRModel}
-INTEREST_MODELS: dict[str, Callable] = {"progress": InterestModel}
+
+class SensorimotorModel(Protocol):
+    """What an explorer asks of a sensorimotor model (module docstring); motor (n, motor_dim),
+    sensory (n, sensory_dim), a goal or an outcome (sensory_dim,)."""
+
+    def record_outcome(self, s: np.ndarray, /) -> None: ...
+
+    def update_many(self, motor: np.ndarray, sensory: np.ndarray, /) -> None: ...
+
+    def inverse(self, goal: np.ndarray, /) -> np.ndarray: ...
+
+
+class Interest(Protocol):
+    """What an explorer asks of an interest model: `update(goal, outcome)` (d,) each, returning
+    the interest after it, and the current `interest`; `update_many` is optional."""
+
+    @property
+    def interest(self) -> float: ...
+
+    def update(self, goal: np.ndarray, outcome: np.ndarray, /) -> float: ...
+
+
+SensorimotorFactory = Callable[..., SensorimotorModel]
+InterestFactory = Callable[..., Interest]
+ChooserFunction = Callable[[np.ndarray, np.random.Generator], int]
+_Value = TypeVar("_Value")
+
+SENSORIMOTOR_MODELS: dict[str, SensorimotorFactory] = {"NN": NNModel, "LWLR": LWLRModel}
+INTEREST_MODELS: dict[str, InterestFactory] = {"progress": InterestModel}
 
 
 @dataclass(frozen=True)
@@ -42,7 +70,7 @@ class Chooser:
     """
 
     name: str
-    function: Callable[[np.ndarray, np.random.Generator], int]
+    function: ChooserFunction
     reads_interest: bool
 
 
@@ -87,13 +115,17 @@ class Architecture:
     interest: str = "progress"
     reads_interest: bool = field(init=False)
 
-    def __post_init__(self):
-        for value, names, what in ((self.model, SENSORIMOTOR_MODELS, "sensorimotor model"),
-                                   (self.choice, CHOOSERS, "chooser"),
-                                   (self.interest, INTEREST_MODELS, "interest model")):
+    def __post_init__(self) -> None:
+        for value, names, what in (
+            (self.model, SENSORIMOTOR_MODELS, "sensorimotor model"),
+            (self.choice, CHOOSERS, "chooser"),
+            (self.interest, INTEREST_MODELS, "interest model"),
+        ):
             if value is not None and value not in names:
-                raise ValueError(f"architecture {self.name!r}: unknown {what} {value!r}; "
-                                 f"registered: {', '.join(names)}")
+                raise ValueError(
+                    f"architecture {self.name!r}: unknown {what} {value!r}; "
+                    f"registered: {', '.join(names)}"
+                )
         reads = self.modular and self.model is not None and CHOOSERS[self.choice].reads_interest
         object.__setattr__(self, "reads_interest", reads)
 
@@ -101,46 +133,50 @@ class Architecture:
 ARCHITECTURES: dict[str, Architecture] = {}
 
 
-def _register(table: dict, name, value, what: str):
+def _register(table: dict[str, _Value], name: str, value: _Value, what: str) -> _Value:
     if not isinstance(name, str) or not name.strip() or name != name.strip():
-        raise ValueError(f"a {what} name must be a non-empty string without surrounding "
-                         f"spaces, got {name!r}")
+        raise ValueError(
+            f"a {what} name must be a non-empty string without surrounding spaces, got {name!r}"
+        )
     if name in table:
         if table[name] != value:
-            raise ValueError(f"{what} {name!r} is already registered (as {table[name]!r}); "
-                             "choose another name")
+            raise ValueError(
+                f"{what} {name!r} is already registered (as {table[name]!r}); choose another name"
+            )
         return table[name]
     table[name] = value
     return value
 
 
-def register_sensorimotor_model(name: str, factory: Callable) -> Callable:
+def register_sensorimotor_model(name: str, factory: SensorimotorFactory) -> SensorimotorFactory:
     """Make `factory(motor_dim, sensory_dim, motor=MotorMemory)` an architecture's `model`."""
     return _register(SENSORIMOTOR_MODELS, name, factory, "sensorimotor model")
 
 
-def register_interest_model(name: str, factory: Callable) -> Callable:
+def register_interest_model(name: str, factory: InterestFactory) -> InterestFactory:
     """Make `factory(low, high, form=interest_form)` (low, high: (d,) the module's box) an
     architecture's `interest`."""
     return _register(INTEREST_MODELS, name, factory, "interest model")
 
 
-def register_chooser(name: str, function: Callable, reads_interest: bool) -> Chooser:
+def register_chooser(name: str, function: ChooserFunction, reads_interest: bool) -> Chooser:
     """Make `function(interests (n_modules,), rng) -> int` an architecture's `choice`."""
     return _register(CHOOSERS, name, Chooser(name, function, bool(reads_interest)), "chooser")
 
 
-def register_architecture(name: str, *, modular: bool, model: str | None, choice: str,
-                          interest: str = "progress") -> Architecture:
+def register_architecture(
+    name: str, *, modular: bool, model: str | None, choice: str, interest: str = "progress"
+) -> Architecture:
     """Add an architecture by name (usable as `explore(arch=name)`, `--arch`, and in a study's
     TOML); registering the same definition twice is allowed, another under a taken name not."""
-    arch = Architecture(name, modular=bool(modular), model=model, choice=choice,
-                        interest=interest)
+    arch = Architecture(name, modular=bool(modular), model=model, choice=choice, interest=interest)
     folded = {key.casefold(): key for key in ARCHITECTURES}
     taken = folded.get(str(name).casefold())
     if taken is not None and taken != name:
-        raise ValueError(f"architecture {name!r} differs from the registered {taken!r} only in "
-                         "letter case; choose another name")
+        raise ValueError(
+            f"architecture {name!r} differs from the registered {taken!r} only in "
+            "letter case; choose another name"
+        )
     return _register(ARCHITECTURES, name, arch, "architecture")
 
 
@@ -153,9 +189,12 @@ def architecture(name: str) -> Architecture:
     found = folded.get(str(name).strip().casefold())
     if found is not None:
         return found
-    close = difflib.get_close_matches(str(name).upper(), [k.upper() for k in ARCHITECTURES],
-                                      n=2, cutoff=0.6)
-    hint = (f"did you mean {' or '.join(folded[c.casefold()].name for c in close)}? "
-            if close else "")
-    raise ValueError(f"unknown architecture {name!r}; {hint}valid architectures: "
-                     f"{', '.join(ARCHITECTURES)}")
+    close = difflib.get_close_matches(
+        str(name).upper(), [k.upper() for k in ARCHITECTURES], n=2, cutoff=0.6
+    )
+    hint = (
+        f"did you mean {' or '.join(folded[c.casefold()].name for c in close)}? " if close else ""
+    )
+    raise ValueError(
+        f"unknown architecture {name!r}; {hint}valid architectures: {', '.join(ARCHITECTURES)}"
+    )
