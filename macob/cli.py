@@ -16,7 +16,7 @@ from macob.envs import BACKENDS, make_env
 from macob.envs.render import write_png, write_video
 from macob.evaluate.competence import evaluate_trial
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
-from macob.exploration.architectures import ARCHITECTURES
+from macob.exploration.architectures import ARCHITECTURES, REGRESSIONS
 from macob.exploration.relink import relink_scene
 from macob.exploration.store import TrialStore
 from macob.exploration.trial import DEFAULT_CHECKPOINT_EVERY, TrialInterrupted, explore
@@ -78,7 +78,8 @@ def cmd_explore(args) -> int:
     before = TrialStore(args.out).committed()
     trial = explore(arch=args.arch, env=_env(args), iterations=args.iterations, seed=args.seed,
                     out=args.out, checkpoint_every=args.checkpoint_every,
-                    interest_form=args.interest_form, progress=not args.quiet, wait=args.wait)
+                    interest_form=args.interest_form, regression=args.regression,
+                    progress=not args.quiet, wait=args.wait)
     cells = {name: exploration_cells(trial.layout.project(trial.sensory, name))
              for name in TABLE_SPACES}
     counts = np.bincount(trial.module_index, minlength=len(trial.module_names))
@@ -283,6 +284,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="iterations between checkpoints")
     p.add_argument("--interest-form", default="code", choices=["code", "paper"],
                    help="learning progress as the original code or the paper's Eq. 2")
+    p.add_argument("--regression", default="gram", choices=list(REGRESSIONS),
+                   help="the LWLR model's regression route: gram, or pinv (the original's "
+                        "literal formula)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--wait", action="store_true",
                    help="if another process writes --out, wait for it instead of refusing")

@@ -15,6 +15,8 @@
     checkpoint_every = 2000       iterations between checkpoints of a trial
     interest_form = "code"        learning progress as the original code, or "paper" (Eq. 2)
     sigma_ratio = 0.01            exploration noise std / motor range
+    regression = "gram"           the LWLR model's regression route, "gram" or "pinv" (the
+                                  original's literal formula)
     seed = 0                      mixed into every trial's seed (change it for fresh seeds)
 
     [evaluation]                  competence evaluation
@@ -48,7 +50,7 @@ from pathlib import Path, PurePosixPath
 
 from macob.dmp import DEFAULT_VARIANT, VARIANTS
 from macob.envs import BACKENDS
-from macob.exploration.architectures import ARCHITECTURES
+from macob.exploration.architectures import ARCHITECTURES, REGRESSIONS
 from macob.exploration.plugins import PluginError, import_plugins
 from macob.learning import MODELS
 from macob.learning.interest import FORMS
@@ -91,6 +93,7 @@ class Condition:
     checkpoint_every: int = 2000
     interest_form: str = "code"
     sigma_ratio: float = 0.01
+    regression: str = "gram"
     scene: str | None = None
     imports: tuple[str, ...] = ()
 
@@ -175,6 +178,7 @@ TRIAL_SETTINGS = {
     "checkpoint_every": ("int", _in(1, MAX_ITERATIONS), _ITERATIONS),
     "interest_form": ("str", tuple(FORMS)),
     "sigma_ratio": ("float", _in(0.0, MAX_SIGMA_RATIO), f"a number in [0, {MAX_SIGMA_RATIO:g}]"),
+    "regression": ("str", REGRESSIONS),
     "scene": ("scene", None),
 }
 STUDY_KEYS = ("name", "description", "seed", *TRIAL_SETTINGS, "imports")

@@ -114,7 +114,7 @@ def run_trial(spec: TrialSpec, out: str) -> dict:
         report = ProgressWriter(progress_file(out, spec), c.iterations)
         trial = explore(c.arch, condition_env(c), c.iterations, spec.seed, path,
                         checkpoint_every=c.checkpoint_every, interest_form=c.interest_form,
-                        sigma_ratio=c.sigma_ratio, progress=report)
+                        sigma_ratio=c.sigma_ratio, regression=c.regression, progress=report)
         report.remove()
         explored = time.perf_counter()
         had = stored_settings(path)
@@ -221,7 +221,7 @@ def check_existing(out: Path, specs: list[TrialSpec]):
             {"scene_sha256": scene_sha256(c.scene)} if c.scene.endswith(".xml")
             else {"scene": c.scene})
         wanted = {"arch": c.arch, "seed": spec.seed, "interest_form": c.interest_form,
-                  "sigma_ratio": c.sigma_ratio,
+                  "sigma_ratio": c.sigma_ratio, "regression": c.regression,
                   "env": {"env": c.env, "noise": c.noise, "dmp": c.dmp, **scene}}
         diff = config_conflicts(have, wanted, partial=True)
         length = have.get("iterations")

@@ -116,7 +116,7 @@ def reproduces(row: dict) -> bool:
 
 def setting(c: Condition) -> tuple:
     """What must be equal for two conditions to be compared (all but arch and noise)."""
-    return (c.env, c.dmp, c.iterations, c.interest_form, c.sigma_ratio)
+    return (c.env, c.dmp, c.iterations, c.interest_form, c.sigma_ratio, c.regression)
 
 
 def _groups(

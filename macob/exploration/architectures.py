@@ -41,6 +41,9 @@ from macob.layout import SensoryLayout
 from macob.learning import MotorMemory, NotBootstrapped, explore_noise
 
 MOTOR_BABBLING_ITERATIONS = 10
+# The LWLR model's regression routes (`LWLRModel(regression=...)`): "gram", macob's default, or
+# "pinv", the original's literal pseudo-inverse formula.
+REGRESSIONS = ("gram", "pinv")
 
 for _name, _modular, _model, _choice in [
         ("RmB", False, None, "random"),
@@ -107,16 +110,21 @@ class Explorer:
     rng: the trial's numpy Generator, the only source of randomness
     interest_form: "code" (default, as the original code) or "paper" (Eq. 2)
     sigma_ratio: exploration noise std as a fraction of the motor range
+    regression: the LWLR model's regression route, one of REGRESSIONS (other models ignore it)
     """
 
     def __init__(self, arch: str | Architecture, layout: SensoryLayout, motor_dim: int,
                  rng: np.random.Generator, interest_form: str = "code",
-                 sigma_ratio: float = 0.01):
+                 sigma_ratio: float = 0.01, regression: str = "gram"):
+        if regression not in REGRESSIONS:
+            raise ValueError(f"unknown regression route {regression!r}; valid: "
+                             f"{', '.join(REGRESSIONS)}")
         self.arch = arch if isinstance(arch, Architecture) else architecture(arch)
         self.layout = layout
         self.motor_dim = motor_dim
         self.rng = rng
         self.sigma_ratio = sigma_ratio
+        self.regression = regression
         self.t = 0
         self.motor = MotorMemory(motor_dim)
         self._changed = np.zeros(layout.dim, dtype=bool)  # see Module
@@ -145,8 +153,9 @@ class Explorer:
     def _model(self, sensory_dim: int) -> SensorimotorModel | None:
         if self.arch.model is None:
             return None
+        options = {"regression": self.regression} if self.arch.model == "LWLR" else {}
         return SENSORIMOTOR_MODELS[self.arch.model](self.motor_dim, sensory_dim,
-                                                    motor=self.motor)
+                                                    motor=self.motor, **options)
 
     @property
     def module_names(self) -> list[str]:

@@ -1,7 +1,8 @@
 """The shapes of a trial's JSON records, checked on every read (`atomic.read_json(path, check)`).
 
     config.json   what defines the trial: arch, env {env, noise, dmp, ...}, iterations, seed,
-                  interest_form, sigma_ratio, modules, motor_dim, sensory_dim, checkpoint_every
+                  interest_form, sigma_ratio, regression, modules, motor_dim, sensory_dim,
+                  checkpoint_every
     state.json    iterations, chunks (contiguous "chunk_<a>_<b>.npz" names from 0 to iterations),
                   rng (the Generators' states; null before the first chunk), checkpoints
                   ({chunk: {"sha256": hex, "rng": ...}}; absent in stores older than checksums)
@@ -61,13 +62,16 @@ def _string(table: dict, key: str, where: str = "") -> str:
 
 def check_config(config) -> None:
     """config.json: the keys `macob.exploration.trial.trial_config` writes, of their types (those
-    that older trials lack, interest_form, sigma_ratio and checkpoint_every, when present)."""
+    that older trials lack, interest_form, sigma_ratio, regression and checkpoint_every, when
+    present)."""
     _table(config, "the trial configuration")
     _string(config, "arch")
     if "interest_form" in config:
         _string(config, "interest_form")
     if "sigma_ratio" in config:
         _number(config, "sigma_ratio")
+    if "regression" in config:
+        _string(config, "regression")
     for key, low in CONFIG_INTS.items():
         _integer(config, key, low)
     for key, low in OPTIONAL_INTS.items():

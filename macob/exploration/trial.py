@@ -28,7 +28,7 @@ from tqdm import tqdm
 from macob import __version__
 from macob.dmp import DEFAULT_VARIANT
 from macob.envs import BACKENDS, Environment, make_env, upgrade_config
-from macob.exploration.architectures import Explorer, architecture
+from macob.exploration.architectures import REGRESSIONS, Explorer, architecture
 from macob.exploration.lock import trial_lock
 from macob.exploration.stop import Stopped, StopSignals
 from macob.exploration.store import (
@@ -48,6 +48,8 @@ PACKAGES = ("macob", "numpy", "scipy", "scikit-learn", "mujoco", "dm-control")
 # trial do not depend on its length, so "iterations" only says how far to go (a longer run
 # continues the stored trial; explore() refuses one shorter than what is stored).
 NEUTRAL_KEYS = ("versions", "checkpoint_every", "iterations")
+# Keys added to config.json after trials were stored without them: their value when missing.
+CONFIG_DEFAULTS = {"regression": "gram"}
 
 
 class TrialConfigError(ValueError):
@@ -107,6 +109,7 @@ def trial_config(arch: str, env: Environment, iterations: int, seed: int, explor
     env_config = env.config() | scene_record(env.scene.path, out)
     return {"arch": arch, "env": env_config, "iterations": iterations, "seed": seed,
             "interest_form": interest_form, "sigma_ratio": sigma_ratio,
+            "regression": explorer.regression,
             "modules": explorer.module_names, "motor_dim": env.motor_dim,
             "sensory_dim": env.sensory_dim, "checkpoint_every": checkpoint_every,
             "versions": versions()}
@@ -118,7 +121,8 @@ def config_conflicts(stored: dict, wanted: dict, partial: bool = False) -> list[
     names ("noise 0.0 (wanted 0.1)"). The keys are those of both, or those of `wanted` alone when
     it is `partial` (what a sweep knows before it builds an environment); NEUTRAL_KEYS never
     differ, nor the scene's path when both name a scene file by its hash. The stored
-    environments read as today's code writes them (`upgrade_config`: the semantics version)."""
+    environments read as today's code writes them (`upgrade_config`: the semantics version); a
+    key of CONFIG_DEFAULTS that a configuration lacks has its default value."""
     have, want = _flat(_upgraded(stored)), _flat(wanted if partial else _upgraded(wanted))
     keys = (set(want) if partial else set(have) | set(want)) - set(NEUTRAL_KEYS)
     if "scene_sha256" in have and "scene_sha256" in want:
@@ -136,18 +140,20 @@ def _upgraded(config: dict) -> dict:
 def _flat(config: dict) -> dict:
     """A trial configuration with its environment's config (`Environment.config`) inlined."""
     env = config.get("env")
-    return {k: v for k, v in config.items() if k != "env"} | \
+    return CONFIG_DEFAULTS | {k: v for k, v in config.items() if k != "env"} | \
         (env if isinstance(env, dict) else {"env": env})
 
 
 def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
             out: str | Path | None = None, noise: float | None = None, dmp: str | None = None,
             checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY, interest_form: str = "code",
-            sigma_ratio: float = 0.01, progress=False, wait: bool = False) -> Trial:
+            sigma_ratio: float = 0.01, regression: str = "gram", progress=False,
+            wait: bool = False) -> Trial:
     """Run (or resume, extend, heal, or just load) one trial and return it.
 
     arch: a paper architecture name ("RmB", "F-NN-RGB", ..., "M-LWLR-AMB")
     env: "reference", "mujoco", or an Environment instance
+    regression: the LWLR model's regression route, "gram" (default) or "pinv"
     out: the trial directory (required); a finished trial there is loaded and left alone, an
         unfinished one with the same configuration is resumed, a finished one asked for more
         iterations is continued (as if run to the new length from the start), one holding more
@@ -164,6 +170,9 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
                               "exploration noise std / motor range")
     if interest_form not in FORMS:
         raise ValueError(f"unknown interest form {interest_form!r}; valid: {', '.join(FORMS)}")
+    if regression not in REGRESSIONS:
+        raise ValueError(f"unknown regression route {regression!r}; valid: "
+                         f"{', '.join(REGRESSIONS)}")
     if out is None or str(out) == "":
         raise ValueError(f"explore() needs an output directory (out=...), got {out!r}")
     out = Path(out)
@@ -173,7 +182,8 @@ def explore(arch: str, env="reference", iterations: int = 1000, seed: int = 0,
 
     explorer_seed, env_seed = np.random.SeedSequence(seed).spawn(2)
     explorer = Explorer(arch, env.layout, env.motor_dim, np.random.default_rng(explorer_seed),
-                        interest_form=interest_form, sigma_ratio=sigma_ratio)
+                        interest_form=interest_form, sigma_ratio=sigma_ratio,
+                        regression=regression)
     env.reset_rng(env_seed)
     config = trial_config(arch, env, iterations, seed, explorer, interest_form, sigma_ratio,
                           checkpoint_every, out)
