@@ -24,8 +24,8 @@ from macob.evaluate.replica import replica_median
 from macob.evaluate.stats import exact_mann_whitney, format_p
 from macob.exploration.store import load_trial
 from macob.report.committed import GOAL_ERRORS, load_samples, read_goal_errors
-from macob.report.findings import central_lines, fidelity_lines, paper_lines
-from macob.report.markdown import runtime_lines, worker_time
+from macob.report.findings import central_lines, fidelity_lines, paper_lines, picture_lines
+from macob.report.markdown import runtime_lines, table_i_lines, worker_time
 from macob.report.results import collect
 from macob.sweep import sweep
 from macob.sweep_record import read_sweep
@@ -140,8 +140,10 @@ def test_table1_intervals_are_the_cluster_bootstrap_of_trials_csv(swept):
         cells = np.array([[int(t[f"cells_{s}"]) for s in TABLE_SPACES] for t in trials
                           if t["condition"] == row["condition"]])
         low, high = median_interval(cells)
-        assert (float(row["median_ci_low"]), float(row["median_ci_high"])) == (low, high)
+        assert (row["median_ci_low"], row["median_ci_high"]) == (str(int(low)), str(int(high)))
+        assert int(row["median_ci_low"]) <= int(row["median"]) <= int(row["median_ci_high"])
         assert float(row["ratio"]) == int(np.median(cells)) / float(row["paper_median"])
+        assert float(row["ratio_ci_low"]) == int(low) / float(row["paper_median"])
 
 
 def test_samples_without_goal_errors_keep_the_trial_values(swept, tmp_path):
@@ -319,6 +321,23 @@ def test_fidelity_rows_on_known_values():
     assert [r["cells_within"] for r in rows] == [True, False, None, None]
     assert [r["nn_error_within"] for r in rows] == [True, False, None, None]
     assert rows[0]["cells_ratio"] == 1.25 and rows[1]["nn_error_ratio"] == pytest.approx(0.66)
+
+
+def test_one_trials_table_i_interval_is_its_median_as_printed():
+    """Cells 71 and 72: the pooled median 71.5 is printed 71 (truncated, as the paper's Table
+    I); its interval is printed the same way, 71-71, not 72-72, and so are the ratios."""
+    from macob.conditions import Condition
+    from macob.evaluate.samples import ConditionSample
+
+    sample = ConditionSample(Condition("RmB/noise-0", "RmB"), np.array([[71, 72]]),
+                             {"NN": np.array([0.187])})
+    [row] = report.table_i_rows([sample])
+    assert (row["median"], row["median_ci_low"], row["median_ci_high"]) == (71, 71, 71)
+    assert row["ratio"] == row["ratio_ci_low"] == row["ratio_ci_high"] == 71 / 73
+    table = "\n".join(table_i_lines([row]))
+    assert "| RmB | No | 1 | 71 | 71 | 71 | 71 | 72 | 71-71 | 57 |" in table
+    picture = "\n".join(picture_lines([row], []))
+    assert "| RmB | No | 1 | 71 | 71-71 | 0.97 (0.97-0.97) |" in picture
 
 
 def test_replay_table_of_the_noisy_conditions(swept):

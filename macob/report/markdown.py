@@ -109,7 +109,8 @@ def table_i_lines(t1: list[dict]) -> list[str]:
             "Cells reached in magnetic1 and hookloop1 ([-2, 2]^d grid over their d-D spaces: 6-D "
             "in the 2-D scene, 9-D in the 3-D one; 10 bins per dimension), "
             "pooled over the two spaces and the trials; min, Q1, median, Q3, max truncated to "
-            "integers; the median's 95% cluster-bootstrap interval over trials. *paper*: "
+            "integers; the median's 95% cluster-bootstrap interval over trials, truncated "
+            "likewise. *paper*: "
             "Forestier & Oudeyer 2016, Table I.", "",
             md_table(
                 ["architecture", "noise", "trials", "min", "Q1", "median", "Q3", "max",

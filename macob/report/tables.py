@@ -12,9 +12,10 @@
 
 Tables I and II and the fidelity rows are computed from `ConditionSample`s (the committed
 trials.csv and goal_errors.npz, `macob.report.committed`); the others from the sweep's trials.
-Cells are pooled over the two spaces and the trials, truncated by `table_i_numbers`; errors are
-in arm lengths, Table II's pooled over both spaces and all goals of all trials at the last
-checkpoint. Intervals: cluster bootstrap over trials, 95% (`macob.evaluate.bootstrap`).
+Cells are pooled over the two spaces and the trials, truncated by `table_i_numbers` (and the
+median's interval with them); errors are in arm lengths, Table II's pooled over both spaces and
+all goals of all trials at the last checkpoint. Intervals: cluster bootstrap over trials, 95%
+(`macob.evaluate.bootstrap`).
 """
 
 from __future__ import annotations
@@ -46,15 +47,19 @@ def noise_title(noise: float) -> str:
     return "no stick noise" if noise == 0 else f"stick noise {noise:g}"
 
 
-def _interval(sample: ConditionSample, model: str | None, published: float | None) -> dict:
+def _interval(sample: ConditionSample, model: str | None, published: float | None,
+              truncate: bool = False) -> dict:
     """The cluster-bootstrap 95% interval over trials (`macob.evaluate.bootstrap`) of a
     condition's pooled median, and of its ratio to the paper's median; None where there are no
-    trials or no pooled values (no per-goal errors committed) or no published value."""
+    trials or no pooled values (no per-goal errors committed) or no published value. truncate:
+    the bounds truncated to integers with int(), as Table I truncates its median."""
     by_trial = sample.by_trial(model) if sample.trials else None
     if by_trial is None:
         return {"median_ci_low": None, "median_ci_high": None, "ratio_ci_low": None,
                 "ratio_ci_high": None}
     low, high = median_interval(by_trial)
+    if truncate:
+        low, high = int(low), int(high)
     scale = published if published is not None and published > 0 else None
     return {"median_ci_low": low, "median_ci_high": high,
             "ratio_ci_low": low / scale if scale is not None else None,
@@ -64,7 +69,8 @@ def _interval(sample: ConditionSample, model: str | None, published: float | Non
 def table_i_rows(samples: list[ConditionSample]) -> list[dict]:
     """Per condition: the five numbers of its pooled cells (truncated, as Table I prints them)
     and the paper's; the ratio of the median to the paper's; the cluster-bootstrap interval of
-    the (untruncated) median, and that interval over the paper's median."""
+    the median, truncated like it (so that one trial's interval is its median: 71-71 beside 71,
+    not 72-72 from 71.5), and that interval over the paper's median."""
     rows = []
     for sample in samples:
         c = sample.condition
@@ -77,7 +83,7 @@ def table_i_rows(samples: list[ConditionSample]) -> list[dict]:
             row[key], row[f"paper_{key}"] = v, p
         row["ratio"] = (row["median"] / published[2]   # the printed (truncated) median's
                         if row["median"] is not None and published[2] else None)
-        rows.append({**row, **_interval(sample, None, published[2])})
+        rows.append({**row, **_interval(sample, None, published[2], truncate=True)})
     return rows
 
 
