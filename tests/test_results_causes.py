@@ -1,5 +1,6 @@
-"""docs/results/causes/README.md: its paired table and its tests are those of the committed
-trials.csv files (the tenth's M-NN-AMB/noise-0 trials are the "code" side of each pair)."""
+"""docs/results/causes/README.md: each cause test's paired table and its tests are those of the
+committed trials.csv files (the tenth's M-NN-AMB/noise-0 and M-LWLR-AMB/noise-0 trials are the
+"code" and the "gram" side of their pairs), and the re-run trials of the tenth are the tenth's."""
 
 from __future__ import annotations
 
@@ -15,46 +16,80 @@ from macob.evaluate.stats import exact_mann_whitney, format_p, paired_permutatio
 
 ROOT = Path(__file__).resolve().parents[1]
 CAUSES = ROOT / "docs" / "results" / "causes"
-CONDITION = "M-NN-AMB/noise-0"
+TENTH = ROOT / "docs" / "results" / "iros2016-tenth" / "trials.csv"
+# section heading -> (condition, (name, trials.csv) of the side expected higher, of the other
+# side, the other side's conditions file)
+TESTS = {
+    "## M-NN-AMB": ("M-NN-AMB/noise-0", ("code", TENTH), ("paper", CAUSES / "amb-paper"),
+                    "causes-amb-paper.toml"),
+    "## M-LWLR-AMB": ("M-LWLR-AMB/noise-0", ("gram", TENTH), ("pinv", CAUSES / "lwlr-amb-pinv"),
+                      "causes-lwlr-amb-pinv.toml"),
+    "## F-LWLR-RGB": ("F-LWLR-RGB/noise-0", ("gram", CAUSES / "lwlr-rgb-gram"),
+                      ("pinv", CAUSES / "lwlr-rgb-pinv"), "causes-lwlr-rgb-pinv.toml"),
+}
+# a re-run of the tenth's trials (the same seeds and settings) -> the tenth's condition
+RERUNS = {"lwlr-amb-gram": "M-LWLR-AMB/noise-0"}
 
 
-def trials(path: Path) -> dict[int, dict]:
+def trials(path: Path, condition: str) -> dict[int, dict]:
+    path = path if path.suffix == ".csv" else path / "trials.csv"
     with open(path) as handle:
-        return {int(r["index"]): r for r in csv.DictReader(handle) if r["condition"] == CONDITION}
+        return {int(r["index"]): r for r in csv.DictReader(handle) if r["condition"] == condition}
 
 
 def cells(row: dict) -> float:
     return (int(row["cells_magnetic1"]) + int(row["cells_hookloop1"])) / 2
 
 
-@pytest.mark.skipif(not (CAUSES / "amb-paper" / "trials.csv").is_file(),
-                    reason="the paper-form cause run is not committed")
-def test_the_amb_pairs_table_and_tests_are_the_committed_trials():
-    code = trials(ROOT / "docs" / "results" / "iros2016-tenth" / "trials.csv")
-    form = trials(CAUSES / "amb-paper" / "trials.csv")
-    pairs = sorted(set(code) & set(form))
-    assert pairs
-    seeds = {t.index: t.seed for t in load_study(
-        ROOT / "experiments" / "causes-amb-paper.toml").trials()}
-    for i in pairs:                              # the same seed on both sides of a pair
-        assert int(code[i]["seed"]) == int(form[i]["seed"]) == seeds[i]
+def section(heading: str) -> str:
     text = (CAUSES / "README.md").read_text()
-    rows = [line.strip("|").split("|") for line in text.split("## M-NN-AMB", 1)[1].splitlines()
+    assert f"\n{heading}" in text, heading
+    return text.split(f"\n{heading}", 1)[1].split("\n## ", 1)[0]
+
+
+@pytest.mark.parametrize("heading", list(TESTS))
+def test_each_pairs_table_and_tests_are_the_committed_trials(heading):
+    condition, (high_name, high_path), (low_name, low_path), toml = TESTS[heading]
+    if not (low_path / "trials.csv").is_file():
+        pytest.skip(f"{low_path} is not committed")
+    high, low = trials(high_path, condition), trials(low_path, condition)
+    pairs = sorted(set(high) & set(low))
+    assert pairs
+    seeds = {t.index: t.seed for t in load_study(ROOT / "experiments" / toml).trials()}
+    for i in pairs:                              # the same seed on both sides of a pair
+        assert int(high[i]["seed"]) == int(low[i]["seed"]) == seeds[i]
+    text = section(heading)
+    rows = [line.strip("|").split("|") for line in text.splitlines()
             if line.startswith("| ") and line[2].isdigit()]
-    expected = [[str(i), str(code[i]["seed"]), f"{cells(code[i]):g}", f"{cells(form[i]):g}",
-                 f"{cells(form[i]) - cells(code[i]):+g}"] for i in pairs]
+    expected = [[str(i), str(high[i]["seed"]), f"{cells(high[i]):g}", f"{cells(low[i]):g}",
+                 f"{cells(low[i]) - cells(high[i]):+g}"] for i in pairs]
     assert [[c.strip() for c in row] for row in rows] == expected
-    a = np.array([cells(code[i]) for i in pairs])
-    b = np.array([cells(form[i]) for i in pairs])
-    paired = paired_permutation(b, a)            # the paper form below the code's?
-    assert f"paired p = {format_p(paired.p)}" in text
+    a = np.array([cells(high[i]) for i in pairs])
+    b = np.array([cells(low[i]) for i in pairs])
+    assert f"paired p = {format_p(paired_permutation(b, a).p)}" in text
     assert f"unpaired p = {format_p(exact_mann_whitney(b, a).p)}" in text
-    medians = {name: np.median([float(side[i]["median_error_NN"]) for i in pairs])
-               for name, side in (("paper", form), ("code", code))}
-    assert "median of the trials' medians: paper {paper:.3f}, code {code:.3f}".format(
-        **medians) in text
-    for name, side in (("code", code), ("paper", form)):
+    medians = [np.median([float(side[i]["median_error_NN"]) for i in pairs])
+               for side in (low, high)]
+    assert (f"median of the trials' medians: {low_name} {medians[0]:.3f}, "
+            f"{high_name} {medians[1]:.3f}") in text
+    for name, side in ((high_name, high), (low_name, low)):
         values = np.array([[int(side[i][f"cells_{s}"]) for s in ("magnetic1", "hookloop1")]
                            for i in pairs])
-        low, high = median_interval(values)
-        assert f"{name}: median {int(np.median(values))} cells ({low:.0f}-{high:.0f})" in text
+        low_ci, high_ci = median_interval(values)
+        assert (f"{name}: median {int(np.median(values))} cells "
+                f"({int(low_ci)}-{int(high_ci)})") in text
+
+
+@pytest.mark.parametrize("directory", sorted(RERUNS))
+def test_a_rerun_of_the_tenths_trials_is_the_tenths(directory):
+    """Same seed, same settings: the same cells and the same NN error, trial by trial."""
+    if not (CAUSES / directory / "trials.csv").is_file():
+        pytest.skip(f"{directory} is not committed")
+    condition = RERUNS[directory]
+    again, tenth = trials(CAUSES / directory, condition), trials(TENTH, condition)
+    assert again
+    for i, row in again.items():
+        for key in ("seed", "cells_magnetic1", "cells_hookloop1"):
+            assert row[key] == tenth[i][key], (i, key)
+        assert float(row["median_error_NN"]) == pytest.approx(
+            float(tenth[i]["median_error_NN"]), abs=5e-7)
