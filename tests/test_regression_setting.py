@@ -40,8 +40,11 @@ arch = "F-LWLR-RGB"
 
 def same(a, b) -> bool:
     """Bit for bit (the goals of random iterations are NaN)."""
-    return all(np.ascontiguousarray(getattr(a, k)).tobytes()
-               == np.ascontiguousarray(getattr(b, k)).tobytes() for k in ARRAYS)
+    return all(
+        np.ascontiguousarray(getattr(a, k)).tobytes()
+        == np.ascontiguousarray(getattr(b, k)).tobytes()
+        for k in ARRAYS
+    )
 
 
 def drop_regression(config_file) -> None:
@@ -55,8 +58,9 @@ def drop_regression(config_file) -> None:
 def test_the_explorer_gives_its_route_to_every_lwlr_model(arch):
     env = make_env("reference")
     for route in ("gram", "pinv"):
-        explorer = Explorer(arch, env.layout, env.motor_dim, np.random.default_rng(0),
-                            regression=route)
+        explorer = Explorer(
+            arch, env.layout, env.motor_dim, np.random.default_rng(0), regression=route
+        )
         assert {m.model.regression for m in explorer.modules} == {route}
     default = Explorer(arch, env.layout, env.motor_dim, np.random.default_rng(0))
     assert {m.model.regression for m in default.modules} == {"gram"}
@@ -81,8 +85,10 @@ def test_the_route_changes_an_lwlr_trial_after_motor_babbling_and_is_recorded(tm
 
 def test_the_route_leaves_an_nn_trial_alone(tmp_path):
     run = {"arch": "M-NN-AMB", "seed": 2, "iterations": 60}
-    assert same(explore(**run, out=tmp_path / "gram"),
-                explore(**run, out=tmp_path / "pinv", regression="pinv"))
+    assert same(
+        explore(**run, out=tmp_path / "gram"),
+        explore(**run, out=tmp_path / "pinv", regression="pinv"),
+    )
 
 
 def test_a_trial_written_without_the_key_is_gram_and_resumes_bit_identically(tmp_path):
@@ -100,15 +106,24 @@ def test_a_trial_written_without_the_key_is_gram_and_resumes_bit_identically(tmp
 
 
 def test_a_study_sets_the_route_for_its_conditions_and_refuses_another():
-    study = parse_study({"study": {"name": "s", "regression": "pinv"},
-                         "condition": [{"arch": "M-LWLR-AMB"},
-                                       {"arch": "F-LWLR-RGB", "regression": "gram"}]}, "s.toml")
+    study = parse_study(
+        {
+            "study": {"name": "s", "regression": "pinv"},
+            "condition": [{"arch": "M-LWLR-AMB"}, {"arch": "F-LWLR-RGB", "regression": "gram"}],
+        },
+        "s.toml",
+    )
     assert [c.regression for c in study.conditions] == ["pinv", "gram"]
-    assert parse_study({"study": {"name": "s"}, "condition": [{"arch": "RmB"}]},
-                       "s.toml").conditions[0].regression == "gram"
+    assert (
+        parse_study({"study": {"name": "s"}, "condition": [{"arch": "RmB"}]}, "s.toml")
+        .conditions[0]
+        .regression
+        == "gram"
+    )
     with pytest.raises(ConditionsError) as error:
-        parse_study({"study": {"name": "s", "regression": "qr"},
-                     "condition": [{"arch": "RmB"}]}, "s.toml")
+        parse_study(
+            {"study": {"name": "s", "regression": "qr"}, "condition": [{"arch": "RmB"}]}, "s.toml"
+        )
     assert "s.toml: [study] regression" in str(error.value)
     assert "unknown value 'qr'; valid choices: gram, pinv" in str(error.value)
 
@@ -137,13 +152,39 @@ def test_a_sweep_runs_its_route_and_reads_todays_records_as_gram(tmp_path):
 
 def test_the_command_line_sets_the_route_and_refuses_another_in_one_line(tmp_path, capsys):
     out = tmp_path / "t"
-    assert main(["explore", "--arch", "F-LWLR-RGB", "--iterations", "15", "--out", str(out),
-                 "--regression", "pinv", "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "explore",
+                "--arch",
+                "F-LWLR-RGB",
+                "--iterations",
+                "15",
+                "--out",
+                str(out),
+                "--regression",
+                "pinv",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     assert json.loads((out / "config.json").read_text())["regression"] == "pinv"
     capsys.readouterr()
     with pytest.raises(SystemExit) as exit:
-        main(["explore", "--arch", "F-LWLR-RGB", "--iterations", "15",
-              "--out", str(tmp_path / "u"), "--regression", "svd"])
+        main(
+            [
+                "explore",
+                "--arch",
+                "F-LWLR-RGB",
+                "--iterations",
+                "15",
+                "--out",
+                str(tmp_path / "u"),
+                "--regression",
+                "svd",
+            ]
+        )
     err = capsys.readouterr().err.strip().splitlines()
     assert exit.value.code == 2 and len(err) == 1
     assert "--regression" in err[0] and "'svd'" in err[0]

@@ -20,12 +20,24 @@ TENTH = ROOT / "docs" / "results" / "iros2016-tenth" / "trials.csv"
 # section heading -> (condition, (name, trials.csv) of the side expected higher, of the other
 # side, the other side's conditions file)
 TESTS = {
-    "## M-NN-AMB": ("M-NN-AMB/noise-0", ("code", TENTH), ("paper", CAUSES / "amb-paper"),
-                    "causes-amb-paper.toml"),
-    "## M-LWLR-AMB": ("M-LWLR-AMB/noise-0", ("gram", TENTH), ("pinv", CAUSES / "lwlr-amb-pinv"),
-                      "causes-lwlr-amb-pinv.toml"),
-    "## F-LWLR-RGB": ("F-LWLR-RGB/noise-0", ("gram", CAUSES / "lwlr-rgb-gram"),
-                      ("pinv", CAUSES / "lwlr-rgb-pinv"), "causes-lwlr-rgb-pinv.toml"),
+    "## M-NN-AMB": (
+        "M-NN-AMB/noise-0",
+        ("code", TENTH),
+        ("paper", CAUSES / "amb-paper"),
+        "causes-amb-paper.toml",
+    ),
+    "## M-LWLR-AMB": (
+        "M-LWLR-AMB/noise-0",
+        ("gram", TENTH),
+        ("pinv", CAUSES / "lwlr-amb-pinv"),
+        "causes-lwlr-amb-pinv.toml",
+    ),
+    "## F-LWLR-RGB": (
+        "F-LWLR-RGB/noise-0",
+        ("gram", CAUSES / "lwlr-rgb-gram"),
+        ("pinv", CAUSES / "lwlr-rgb-pinv"),
+        "causes-lwlr-rgb-pinv.toml",
+    ),
 }
 # a re-run of the tenth's trials (the same seeds and settings) -> the tenth's condition
 RERUNS = {"lwlr-amb-gram": "M-LWLR-AMB/noise-0"}
@@ -56,28 +68,43 @@ def test_each_pairs_table_and_tests_are_the_committed_trials(heading):
     pairs = sorted(set(high) & set(low))
     assert pairs
     seeds = {t.index: t.seed for t in load_study(ROOT / "experiments" / toml).trials()}
-    for i in pairs:                              # the same seed on both sides of a pair
+    for i in pairs:  # the same seed on both sides of a pair
         assert int(high[i]["seed"]) == int(low[i]["seed"]) == seeds[i]
     text = section(heading)
-    rows = [line.strip("|").split("|") for line in text.splitlines()
-            if line.startswith("| ") and line[2].isdigit()]
-    expected = [[str(i), str(high[i]["seed"]), f"{cells(high[i]):g}", f"{cells(low[i]):g}",
-                 f"{cells(low[i]) - cells(high[i]):+g}"] for i in pairs]
+    rows = [
+        line.strip("|").split("|")
+        for line in text.splitlines()
+        if line.startswith("| ") and line[2].isdigit()
+    ]
+    expected = [
+        [
+            str(i),
+            str(high[i]["seed"]),
+            f"{cells(high[i]):g}",
+            f"{cells(low[i]):g}",
+            f"{cells(low[i]) - cells(high[i]):+g}",
+        ]
+        for i in pairs
+    ]
     assert [[c.strip() for c in row] for row in rows] == expected
     a = np.array([cells(high[i]) for i in pairs])
     b = np.array([cells(low[i]) for i in pairs])
     assert f"paired p = {format_p(paired_permutation(b, a).p)}" in text
     assert f"unpaired p = {format_p(exact_mann_whitney(b, a).p)}" in text
-    medians = [np.median([float(side[i]["median_error_NN"]) for i in pairs])
-               for side in (low, high)]
-    assert (f"median of the trials' medians: {low_name} {medians[0]:.3f}, "
-            f"{high_name} {medians[1]:.3f}") in text
+    medians = [
+        np.median([float(side[i]["median_error_NN"]) for i in pairs]) for side in (low, high)
+    ]
+    assert (
+        f"median of the trials' medians: {low_name} {medians[0]:.3f}, {high_name} {medians[1]:.3f}"
+    ) in text
     for name, side in ((high_name, high), (low_name, low)):
-        values = np.array([[int(side[i][f"cells_{s}"]) for s in ("magnetic1", "hookloop1")]
-                           for i in pairs])
+        values = np.array(
+            [[int(side[i][f"cells_{s}"]) for s in ("magnetic1", "hookloop1")] for i in pairs]
+        )
         low_ci, high_ci = median_interval(values)
-        assert (f"{name}: median {int(np.median(values))} cells "
-                f"({int(low_ci)}-{int(high_ci)})") in text
+        assert (
+            f"{name}: median {int(np.median(values))} cells ({int(low_ci)}-{int(high_ci)})"
+        ) in text
 
 
 @pytest.mark.parametrize("directory", sorted(RERUNS))
@@ -92,4 +119,5 @@ def test_a_rerun_of_the_tenths_trials_is_the_tenths(directory):
         for key in ("seed", "cells_magnetic1", "cells_hookloop1"):
             assert row[key] == tenth[i][key], (i, key)
         assert float(row["median_error_NN"]) == pytest.approx(
-            float(tenth[i]["median_error_NN"]), abs=5e-7)
+            float(tenth[i]["median_error_NN"]), abs=5e-7
+        )
