@@ -3,17 +3,16 @@
 macob's LWLR (`macob.learning.lwlr`) evaluates the regression of spec 3.5 by the "gram" route by
 default; the original system's literal formula is `regression="pinv"`. The two are the same
 function in exact arithmetic, not in float64 (the module's docstring says where they differ).
-This script runs one LWLR architecture with each route on the same seeds, the architecture's
-LWLR models built with the route given (`macob.exploration.architectures.LWLRModel` patched for the
-run), and compares Table I's cells of magnetic1 and hookloop1 (two-sided Mann-Whitney U over
-the pooled values).
+This script runs one LWLR architecture with each route on the same seeds (the trial setting
+`explore(..., regression=...)`), and compares Table I's cells of magnetic1 and hookloop1
+(two-sided Mann-Whitney U over the pooled values). The paired cause tests with the trial as the
+unit are studies: experiments/causes-lwlr-*.toml, docs/results/causes/.
 
     python benchmarks/lwlr_regression_study.py --arch F-LWLR-RGB --iterations 20000 \\
         --seeds 0-4 --out runs/lwlr-regression
 
-Trials go to OUT/<arch>-<regression>-<iterations>-<seed>; a finished one is loaded, not re-run.
-The route is not part of a trial's stored configuration: the directory name is what tells them
-apart.
+Trials go to OUT/<arch>-<regression>-<iterations>-<seed> (their config.json records the route);
+a finished one is loaded, not re-run.
 """
 
 from __future__ import annotations
@@ -22,30 +21,20 @@ import argparse
 import sys
 import time
 from pathlib import Path
-from unittest import mock
 
 import numpy as np
 from scipy import stats
 
 import macob
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
-from macob.learning.sensorimotor import LWLRModel
-
-REGRESSIONS = ("gram", "pinv")
-
-
-def model_with(regression: str):
-    """An LWLRModel factory with the regression route fixed."""
-    def make(*args, **kwargs):
-        return LWLRModel(*args, **{**kwargs, "regression": regression})
-    return make
+from macob.exploration.architectures import REGRESSIONS
 
 
 def run(arch: str, regression: str, iterations: int, seed: int, out: Path) -> list[int]:
     """The trial's cells in magnetic1 and hookloop1 (run first if not finished)."""
-    with mock.patch("macob.exploration.architectures.LWLRModel", model_with(regression)):
-        trial = macob.explore(arch=arch, env="reference", iterations=iterations, seed=seed,
-                              out=out / f"{arch}-{regression}-{iterations}-{seed}")
+    trial = macob.explore(arch=arch, env="reference", iterations=iterations, seed=seed,
+                          regression=regression,
+                          out=out / f"{arch}-{regression}-{iterations}-{seed}")
     return [exploration_cells(trial.layout.project(trial.sensory, s)) for s in TABLE_SPACES]
 
 
