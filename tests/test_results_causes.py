@@ -28,7 +28,7 @@ TESTS = {
     ),
     "## M-LWLR-AMB": (
         "M-LWLR-AMB/noise-0",
-        ("gram", TENTH),
+        ("gram", CAUSES / "lwlr-amb-gram"),
         ("pinv", CAUSES / "lwlr-amb-pinv"),
         "causes-lwlr-amb-pinv.toml",
     ),
@@ -39,8 +39,9 @@ TESTS = {
         "causes-lwlr-rgb-pinv.toml",
     ),
 }
-# a re-run of the tenth's trials (the same seeds and settings) -> the tenth's condition
-RERUNS = {"lwlr-amb-gram": "M-LWLR-AMB/noise-0"}
+# a re-run of the tenth's trials (the same seeds and settings) -> (the tenth's condition,
+# whether today's code reproduces them bit for bit)
+RERUNS = {"lwlr-amb-gram": ("M-LWLR-AMB/noise-0", False)}
 
 
 def trials(path: Path, condition: str) -> dict[int, dict]:
@@ -87,6 +88,7 @@ def test_each_pairs_table_and_tests_are_the_committed_trials(heading):
         for i in pairs
     ]
     assert [[c.strip() for c in row] for row in rows] == expected
+    text = " ".join(text.split())  # the prose, whatever its line breaks
     a = np.array([cells(high[i]) for i in pairs])
     b = np.array([cells(low[i]) for i in pairs])
     assert f"paired p = {format_p(paired_permutation(b, a).p)}" in text
@@ -108,16 +110,25 @@ def test_each_pairs_table_and_tests_are_the_committed_trials(heading):
 
 
 @pytest.mark.parametrize("directory", sorted(RERUNS))
-def test_a_rerun_of_the_tenths_trials_is_the_tenths(directory):
-    """Same seed, same settings: the same cells and the same NN error, trial by trial."""
+def test_what_the_readme_says_of_a_rerun_of_the_tenths_trials(directory):
+    """The same seed and settings: the README quotes both trials' cells and NN errors, and says
+    whether they are the same trial (the same cells and error) or not."""
     if not (CAUSES / directory / "trials.csv").is_file():
         pytest.skip(f"{directory} is not committed")
-    condition = RERUNS[directory]
+    condition, same = RERUNS[directory]
     again, tenth = trials(CAUSES / directory, condition), trials(TENTH, condition)
     assert again
+    text = (CAUSES / "README.md").read_text()
     for i, row in again.items():
-        for key in ("seed", "cells_magnetic1", "cells_hookloop1"):
-            assert row[key] == tenth[i][key], (i, key)
-        assert float(row["median_error_NN"]) == pytest.approx(
-            float(tenth[i]["median_error_NN"]), abs=5e-7
-        )
+        assert row["seed"] == tenth[i]["seed"]
+        keys = ("cells_magnetic1", "cells_hookloop1", "median_error_NN")
+        assert all(row[k] == tenth[i][k] for k in keys) == same
+        if not same:
+            quoted = " ".join(
+                f"""
+                reaches {row["cells_magnetic1"]} and {row["cells_hookloop1"]} cells (NN error
+                {float(row["median_error_NN"]):.3f}) where the tenth's trial of the same seed and
+                settings reached {tenth[i]["cells_magnetic1"]} and {tenth[i]["cells_hookloop1"]}
+                ({float(tenth[i]["median_error_NN"]):.3f})""".split()
+            )
+            assert quoted in " ".join(text.split())

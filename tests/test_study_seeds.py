@@ -15,7 +15,11 @@ RESULTS = ROOT / "docs" / "results"
 COMMITTED = {"iros2016-tenth": "iros2016-tenth.toml", "mujoco100k": "mujoco-100k.toml",
              "table1-controls": "table1-controls.toml", "tool3d": "tool3d.toml",
              "contact": "contact.toml", "mujoco-tenth": "mujoco-tenth.toml",
-             "causes/amb-paper": "causes-amb-paper.toml"}
+             "causes/amb-paper": "causes-amb-paper.toml",
+             "causes/lwlr-amb-gram": "causes-lwlr-amb-gram.toml",
+             "causes/lwlr-amb-pinv": "causes-lwlr-amb-pinv.toml",
+             "causes/lwlr-rgb-gram": "causes-lwlr-rgb-gram.toml",
+             "causes/lwlr-rgb-pinv": "causes-lwlr-rgb-pinv.toml"}
 # a study meant as independent evidence -> the studies whose seeds it must not share
 INDEPENDENT = {"mujoco-tenth.toml": ["iros2016-tenth.toml", "mujoco-100k.toml",
                                      "table1-controls.toml", "tool3d.toml", "contact.toml"],
@@ -25,7 +29,12 @@ INDEPENDENT = {"mujoco-tenth.toml": ["iros2016-tenth.toml", "mujoco-100k.toml",
                                     "mujoco-tenth.toml", "contact-100k.toml"],
                "contact-100k.toml": ["iros2016-tenth.toml", "mujoco-100k.toml",
                                      "table1-controls.toml", "tool3d.toml", "contact.toml",
-                                     "mujoco-tenth.toml"]}
+                                     "mujoco-tenth.toml"],
+               "causes-lwlr-rgb-gram.toml": ["iros2016-tenth.toml", "mujoco-100k.toml",
+                                             "table1-controls.toml", "tool3d.toml",
+                                             "contact.toml", "mujoco-tenth.toml",
+                                             "tool3d-100k.toml", "contact-100k.toml",
+                                             "causes-amb-paper.toml"]}
 
 
 def seeds(toml: str) -> set[int]:
@@ -38,6 +47,15 @@ def test_independent_studies_share_no_seed(study, others):
     assert len(mine) == len(load_study(EXPERIMENTS / study).trials())
     for other in others:
         assert not mine & seeds(other), other
+
+
+def test_each_cause_tests_two_arms_share_their_seeds():
+    """A cause test's pairs: the two variants run on the same trial seeds."""
+    for first, second in (("causes-amb-code.toml", "causes-amb-paper.toml"),
+                          ("causes-lwlr-amb-gram.toml", "causes-lwlr-amb-pinv.toml"),
+                          ("causes-lwlr-rgb-gram.toml", "causes-lwlr-rgb-pinv.toml")):
+        assert seeds(first) == seeds(second)
+    assert seeds("causes-lwlr-amb-gram.toml") <= seeds("iros2016-tenth.toml")
 
 
 def test_mujoco100k_shares_the_kinematic_tenths_seeds():
