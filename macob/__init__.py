@@ -16,8 +16,9 @@ imports where it can answer a Ctrl-C in one line.
 """
 
 from importlib import import_module
+from typing import Any
 
-__version__ = "0.1.0"   # the one source: pyproject.toml reads it (dynamic version)
+__version__ = "0.1.0"  # the one source: pyproject.toml reads it (dynamic version)
 
 _PUBLIC = {  # public name -> the module that defines it
     "ARCHITECTURES": "macob.exploration.architectures",
@@ -35,7 +36,7 @@ _PUBLIC = {  # public name -> the module that defines it
 }
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> Any:
     """A public name or a submodule, imported on first use."""
     if name in _PUBLIC:
         value = getattr(import_module(_PUBLIC[name]), name)
@@ -53,6 +54,7 @@ def __getattr__(name: str):
 
 
 def __dir__() -> list[str]:
+    """The module's names and the public names imported on first use."""
     return sorted({*globals(), *_PUBLIC})
 
 
@@ -66,7 +68,19 @@ def version() -> str:
         return __version__
 
 
-__all__ = ["ARCHITECTURES", "SensoryLayout", "__version__", "exploration_cells",
-           "exploration_curve", "explore", "load_scene", "load_trial", "make_env",
-           "register_architecture", "register_chooser", "register_interest_model",
-           "register_sensorimotor_model", "version"]
+__all__ = [
+    "ARCHITECTURES",
+    "SensoryLayout",
+    "__version__",
+    "exploration_cells",
+    "exploration_curve",
+    "explore",
+    "load_scene",
+    "load_trial",
+    "make_env",
+    "register_architecture",
+    "register_chooser",
+    "register_interest_model",
+    "register_sensorimotor_model",
+    "version",
+]

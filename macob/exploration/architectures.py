@@ -32,6 +32,8 @@ from macob.exploration.registry import (
     INTEREST_MODELS,
     SENSORIMOTOR_MODELS,
     Architecture,
+    Interest,
+    SensorimotorModel,
     architecture,
     register_architecture,
 )
@@ -39,6 +41,9 @@ from macob.layout import SensoryLayout
 from macob.learning import MotorMemory, NotBootstrapped, explore_noise
 
 MOTOR_BABBLING_ITERATIONS = 10
+# The LWLR model's regression routes (`LWLRModel(regression=...)`): "gram", macob's default, or
+# "pinv", the original's literal pseudo-inverse formula.
+REGRESSIONS = ("gram", "pinv")
 
 for _name, _modular, _model, _choice in [
         ("RmB", False, None, "random"),
@@ -52,7 +57,7 @@ for _name, _modular, _model, _choice in [
 PAPER_ARCHITECTURES = tuple(ARCHITECTURES)
 
 
-def update_many(interest_model, goals: np.ndarray, outcomes: np.ndarray) -> np.ndarray:
+def update_many(interest_model: Interest, goals: np.ndarray, outcomes: np.ndarray) -> np.ndarray:
     """An interest model's `update` for each row of goals (n, d) and outcomes (n, d), in order:
     its own `update_many` where it has one (the same, in one batch); the interests after each
     update, (n,)."""
@@ -79,7 +84,8 @@ class Module:
     """
 
     def __init__(self, name: str, dims: slice, low: np.ndarray, high: np.ndarray,
-                 model, interest_model, changed: np.ndarray):
+                 model: SensorimotorModel | None, interest_model: Interest,
+                 changed: np.ndarray) -> None:
         self.name = name
         self.dims = dims
         self.low, self.high = low, high
@@ -104,12 +110,15 @@ class Explorer:
     rng: the trial's numpy Generator, the only source of randomness
     interest_form: "code" (default, as the original code) or "paper" (Eq. 2)
     sigma_ratio: exploration noise std as a fraction of the motor range
-    regression: the least squares of LWLR models, "gram" (default) or "pinv" (`LWLRModel`)
+    regression: the LWLR model's regression route, one of REGRESSIONS (other models ignore it)
     """
 
     def __init__(self, arch: str | Architecture, layout: SensoryLayout, motor_dim: int,
                  rng: np.random.Generator, interest_form: str = "code",
                  sigma_ratio: float = 0.01, regression: str = "gram"):
+        if regression not in REGRESSIONS:
+            raise ValueError(f"unknown regression route {regression!r}; valid: "
+                             f"{', '.join(REGRESSIONS)}")
         self.arch = arch if isinstance(arch, Architecture) else architecture(arch)
         self.layout = layout
         self.motor_dim = motor_dim
@@ -141,7 +150,7 @@ class Explorer:
         `settle`."""
         return self.arch.reads_interest and len(self.modules) > 1
 
-    def _model(self, sensory_dim: int):
+    def _model(self, sensory_dim: int) -> SensorimotorModel | None:
         if self.arch.model is None:
             return None
         options = {"regression": self.regression} if self.arch.model == "LWLR" else {}
@@ -169,7 +178,7 @@ class Explorer:
         """Choose a module and produce a motor command (steps 1-3 above)."""
         index = self.choose(self.interests())
         module = self.modules[index]
-        if self.arch.model is None or self.t < MOTOR_BABBLING_ITERATIONS:
+        if module.model is None or self.t < MOTOR_BABBLING_ITERATIONS:  # RmB: no model
             return Proposal(self.random_motor(), index, None)
         goal = self.rng.uniform(module.low, module.high)
         if not module.bootstrapped:
@@ -180,7 +189,7 @@ class Explorer:
             return Proposal(self.random_motor(), index, goal)
         return Proposal(explore_noise(motor, self.rng, self.sigma_ratio), index, goal)
 
-    def _note_changes(self, outcomes: np.ndarray):
+    def _note_changes(self, outcomes: np.ndarray) -> None:
         """Record which sensory values changed along outcomes (n, dim), after the previous one."""
         if len(outcomes) == 0:
             return
@@ -189,13 +198,14 @@ class Explorer:
         self._changed |= (outcomes[1:] != outcomes[:-1]).any(axis=0)
         self._previous = outcomes[-1].copy()
 
-    def observe(self, proposal: Proposal, sensory: np.ndarray):
+    def observe(self, proposal: Proposal, sensory: np.ndarray) -> None:
         """Every module learns (m, s_i); the chooser updates its interest (steps 5-7), at once
         if the choice reads it, else at the next `settle`."""
         sensory = np.array(sensory, dtype=np.float64)  # the models keep views of this copy
         if self.arch.model is not None:
             self.motor.append(proposal.motor)
-            for module in self.modules:
+        for module in self.modules:
+            if module.model is not None:
                 module.model.record_outcome(sensory[module.dims])
         self._note_changes(sensory[None])
         if proposal.goal is not None and self.arch.model is not None:
@@ -223,22 +233,23 @@ class Explorer:
                                         np.array(outcomes))
                 self._done += [(t, index, i) for t, i in zip(times, interests, strict=True)]
         rows = np.repeat(self._settled_interests[None], count + 1, axis=0)
-        for t, module, interest in sorted(u for u in self._done if u[0] < end):
-            rows[t + 1 - first:, module] = interest
+        for t, index, interest in sorted(u for u in self._done if u[0] < end):
+            rows[t + 1 - first:, index] = interest
         self._done = [u for u in self._done if u[0] >= end]
         self._settled, self._settled_interests = end, rows[-1]
         return rows[:-1]
 
     def replay(self, motor: np.ndarray, sensory: np.ndarray, modules: np.ndarray,
-               goals: np.ndarray):
+               goals: np.ndarray) -> None:
         """Rebuild the state after len(motor) iterations from a trial's arrays.
 
         goals: (n, sensory_dim) with the chooser's goal in its dims and NaN elsewhere (all NaN
         for random iterations). Gives the same state as having run those iterations.
         """
-        if self.arch.model is not None:
-            for module in self.modules:
+        for module in self.modules:
+            if module.model is not None:
                 module.model.update_many(motor, sensory[:, module.dims])
+        if self.arch.model is not None:
             chosen = np.flatnonzero(~np.isnan(goals).all(axis=1))
             for index, module in enumerate(self.modules):
                 mine = chosen[modules[chosen] == index]

@@ -69,6 +69,8 @@ def check_config(config: object) -> None:
         _string(config, "interest_form")
     if "sigma_ratio" in config:
         _number(config, "sigma_ratio")
+    if "regression" in config:
+        _string(config, "regression")
     for key, low in CONFIG_INTS.items():
         _integer(config, key, low)
     for key, low in OPTIONAL_INTS.items():

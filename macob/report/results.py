@@ -104,6 +104,8 @@ def collect(out: str | Path) -> tuple[Study, list[ConditionResult]]:
         config = store.config()
         explored = exploration_summary(path)
         competence = load_competence(path)
+        if competence is None:  # removed since is_evaluated found it
+            raise ValueError(f"{path}: no {spec.label} competence result; evaluate it again")
         explore_s, evaluate_s, seconds = _seconds(path)
         replay = (nn_replay(load_trial(path), competence)
                   if spec.condition.noise > 0 and "NN" in competence.models else None)
