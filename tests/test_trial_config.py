@@ -163,7 +163,7 @@ def test_every_field_is_a_conflict_or_neutral():
 @pytest.mark.parametrize(
     "changes, message",
     [
-        ({"regression": "qr"}, "unknown regression 'qr'; valid: gram, pinv"),
+        ({"regression": "qr"}, "unknown regression route 'qr'; valid: gram, pinv"),
         ({"env": "mars"}, "unknown environment 'mars'; valid environments: reference, mujoco"),
         ({"interest_form": "x"}, "unknown interest form 'x'; valid: code, paper"),
         ({"arch": "XX"}, "unknown architecture 'XX'"),

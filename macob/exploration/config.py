@@ -92,7 +92,7 @@ class TrialConfig:
                 MAX_SIGMA_RATIO,
                 "exploration noise std / motor range",
             ),
-            "regression": _choice(self.regression, "regression", REGRESSIONS),
+            "regression": _choice(self.regression, "regression route", REGRESSIONS),
         }
         if self.scene is not None:
             if not isinstance(self.scene, str) or not self.scene:
