@@ -27,13 +27,15 @@ LIMITS_MS = {"random": 3.0, "tool": 5.0}
 
 def speed(name: str, motor: dict[str, np.ndarray], repeats: int):
     env = make_env(name, seed=0)
-    env.execute_many(motor["random"][:20])   # warm up
+    env.execute_many(motor["random"][:20])  # warm up
     for kind, commands in motor.items():
         runs = [per_call_ms(env, commands) for _ in range(repeats)]
         median = np.median([np.median(r) for r in runs])
         p90 = np.median([np.percentile(r, 90) for r in runs])
-        print(f"  {name:18s} {kind:6s} n={len(commands):5d}  median {median:6.3f} ms  "
-              f"p90 {p90:6.3f} ms  (limit {LIMITS_MS[kind]} ms)  load {os.getloadavg()[0]:.2f}")
+        print(
+            f"  {name:18s} {kind:6s} n={len(commands):5d}  median {median:6.3f} ms  "
+            f"p90 {p90:6.3f} ms  (limit {LIMITS_MS[kind]} ms)  load {os.getloadavg()[0]:.2f}"
+        )
 
 
 def events(name: str, motor: dict[str, np.ndarray]):
@@ -59,16 +61,23 @@ def main():
     babble = rng.uniform(-1, 1, (30 * args.tool, 15))
     env3d = make_env("mujoco-3d-contact", seed=0)
     used = moved(env3d, env3d.execute_many(babble)).any(axis=1)
-    motor3d = {"random": rng.uniform(-1, 1, (args.commands, 15)),
-               "tool": babble[used][:args.tool]}
+    motor3d = {"random": rng.uniform(-1, 1, (args.commands, 15)), "tool": babble[used][: args.tool]}
 
     print("execute, CPU time per call:")
-    for name, motor in (("mujoco-contact", motor2d), ("mujoco", motor2d),
-                        ("mujoco-3d-contact", motor3d), ("mujoco-3d", motor3d)):
+    for name, motor in (
+        ("mujoco-contact", motor2d),
+        ("mujoco", motor2d),
+        ("mujoco-3d-contact", motor3d),
+        ("mujoco-3d", motor3d),
+    ):
         speed(name, motor, args.repeats)
     print("items moved (count of commands):")
-    for name, motor in (("mujoco-contact", motor2d), ("mujoco", motor2d),
-                        ("mujoco-3d-contact", motor3d), ("mujoco-3d", motor3d)):
+    for name, motor in (
+        ("mujoco-contact", motor2d),
+        ("mujoco", motor2d),
+        ("mujoco-3d-contact", motor3d),
+        ("mujoco-3d", motor3d),
+    ):
         events(name, motor)
     print(f"load average at end: {os.getloadavg()}")
 

@@ -24,25 +24,28 @@ CHUNK = 2000
 def measure(arch: str, env: str, iterations: int) -> str:
     with tempfile.TemporaryDirectory() as folder:
         out = os.path.join(folder, "t")
-        macob.explore(arch=arch, env=env, iterations=iterations, seed=0, out=out,
-                      checkpoint_every=CHUNK)
+        macob.explore(
+            arch=arch, env=env, iterations=iterations, seed=0, out=out, checkpoint_every=CHUNK
+        )
         store = TrialStore(out)
         state = store.state()
         stored = sum(os.path.getsize(os.path.join(out, name)) for name in state.chunks)
         arrays = store.load()
         plain, seconds = 0, 0.0
         for a in range(0, iterations, CHUNK):
-            part = {key: value[a:a + CHUNK] for key, value in arrays.items()}
+            part = {key: value[a : a + CHUNK] for key, value in arrays.items()}
             plain += len(npz_bytes(**part))
             start = time.process_time()
             npz_bytes(compressed=True, **part)
             seconds += time.process_time() - start
         small = os.path.getsize(store.state_path) + os.path.getsize(store.config_path)
     chunks = -(-iterations // CHUNK)
-    return (f"{env} {arch} {iterations} it: compressed {stored / iterations:.0f} B/it, "
-            f"uncompressed {plain / iterations:.0f} B/it, ratio {plain / stored:.2f}, "
-            f"config+state {small} B, compressing {seconds / chunks * 1000:.0f} ms CPU per "
-            f"{CHUNK}-iteration chunk (load {os.getloadavg()[0]:.1f})")
+    return (
+        f"{env} {arch} {iterations} it: compressed {stored / iterations:.0f} B/it, "
+        f"uncompressed {plain / iterations:.0f} B/it, ratio {plain / stored:.2f}, "
+        f"config+state {small} B, compressing {seconds / chunks * 1000:.0f} ms CPU per "
+        f"{CHUNK}-iteration chunk (load {os.getloadavg()[0]:.1f})"
+    )
 
 
 def main():

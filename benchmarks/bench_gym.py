@@ -33,9 +33,11 @@ def cpu_per_call(function, inputs) -> float:
 
 def movement_step(env):
     """step() with a reset at the end of each episode (its cost included)."""
+
     def step(action):
         if env.step(action)[3]:
             env.reset()
+
     return step
 
 
@@ -47,8 +49,11 @@ def bench_movements(backend: str, n: int):
     made = gym.make("macob/ToolArmMovement-v0", backend=backend)
     for env in (unwrapped, made):
         env.reset(seed=0)
-    calls = {"env.execute": plain.execute, "step (unwrapped)": movement_step(unwrapped),
-             "step (gymnasium.make)": movement_step(made)}
+    calls = {
+        "env.execute": plain.execute,
+        "step (unwrapped)": movement_step(unwrapped),
+        "step (gymnasium.make)": movement_step(made),
+    }
     times = {name: [] for name in calls}
     for _ in range(ROUNDS):
         for name, function in calls.items():
@@ -65,7 +70,7 @@ def bench_control_steps(n: int):
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, (n, 4)).astype(np.float32)
     env = gym.make("macob/ToolArm-v0", max_steps=n).unwrapped
-    dm = env.dm_env   # the same dm_control environment (no time limit), stepped directly
+    dm = env.dm_env  # the same dm_control environment (no time limit), stepped directly
     times = {"dm_control step": [], "ToolArm-v0 step": []}
     for _ in range(ROUNDS):
         dm.reset()

@@ -36,8 +36,10 @@ def main(argv=None) -> int:
             model.update_many(goals, np.clip(0.1 * goals, low, high))
         cpu = time.process_time() - start
     load = " ".join(f"{v:.1f}" for v in os.getloadavg())
-    print(f"{args.iterations} updates of {args.dim}-D goals in chunks of {args.chunk}: {cpu:.1f} s "
-          f"CPU, {1000 * cpu / args.iterations:.3f} ms per iteration (load {load})")
+    print(
+        f"{args.iterations} updates of {args.dim}-D goals in chunks of {args.chunk}: {cpu:.1f} s "
+        f"CPU, {1000 * cpu / args.iterations:.3f} ms per iteration (load {load})"
+    )
     return 0
 
 

@@ -33,8 +33,9 @@ def outcomes(rng: np.random.Generator, size: int, trial: str | None) -> np.ndarr
         base[:, :45] = rng.uniform(-BOUND, BOUND, (size, 45))
     varying = (base != base[0]).any(axis=0)
     reps = -(-size // len(base))
-    noisy = [base] + [base + np.where(varying, rng.normal(0, 0.01, base.shape), 0.0)
-                      for _ in range(reps - 1)]
+    noisy = [base] + [
+        base + np.where(varying, rng.normal(0, 0.01, base.shape), 0.0) for _ in range(reps - 1)
+    ]
     return np.concatenate(noisy)[:size]
 
 
@@ -54,8 +55,10 @@ def main(argv=None):
     goals = rng.uniform(-BOUND, BOUND, (100, DIM))
     print(f"{'index':>9} {'points':>7} {'brute ms':>9} {'scan ms':>8}  load", flush=True)
     for size in args.sizes:
-        for name, points in (("goals", rng.uniform(-BOUND, BOUND, (size, DIM))),
-                             ("outcomes", outcomes(rng, size, args.trial))):
+        for name, points in (
+            ("goals", rng.uniform(-BOUND, BOUND, (size, DIM))),
+            ("outcomes", outcomes(rng, size, args.trial)),
+        ):
             times = []
             answers = []
             for backend in ("brute", "scan"):

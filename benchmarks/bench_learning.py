@@ -111,8 +111,10 @@ def bench_size(n: int, kind: str, rng, n_queries=200, n_inverses=40, n_plain=10)
         return model.inverse(goal, plain=True)
 
     return {
-        "n": n, "data": kind,
-        "add 6-D": adds["6-D"], "add 12-D": adds["12-D"],
+        "n": n,
+        "data": kind,
+        "add 6-D": adds["6-D"],
+        "add 12-D": adds["12-D"],
         "query 6-D k=1": per_call(functools.partial(model.sensory_index.query, k=1), goals),
         "query 12-D k=10": per_call(functools.partial(model.motor.index.query, k=10), q12),
         "NN inverse": per_call(nn.inverse, goals),
@@ -170,16 +172,25 @@ def main(argv=None):
     if args.memory:  # the child process of the memory figure
         print(json.dumps(bench_memory(args.memory, args.heavy)))
         return None
-    sizes = ([int(s) for s in args.sizes.split(",")] if args.sizes else
-             [1000, 10000] if args.quick else [1000, 10000, 100000])
+    sizes = (
+        [int(s) for s in args.sizes.split(",")]
+        if args.sizes
+        else [1000, 10000]
+        if args.quick
+        else [1000, 10000, 100000]
+    )
     rng = np.random.default_rng(0)
     print("macob.learning benchmark (per call; best of repeats, median over calls)")
     rows = []
     for n in sizes:
         for kind in ("uniform", "babbling"):
             rows.append(bench_size(n, kind, rng))
-            print(" | ".join(f"{k} {v if isinstance(v, (int, str)) else us(v)}"
-                             for k, v in rows[-1].items()), flush=True)
+            print(
+                " | ".join(
+                    f"{k} {v if isinstance(v, (int, str)) else us(v)}" for k, v in rows[-1].items()
+                ),
+                flush=True,
+            )
     print_table(rows)
     n = max(sizes)
     for heavy in (False, True):
@@ -187,9 +198,11 @@ def main(argv=None):
         out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
         mem = json.loads(out.splitlines()[-1])
         label = "objects mostly at rest" if heavy else "every outcome distinct"
-        print(f"\nmemory, 15 LWLR modules sharing one MotorMemory, {n} points, {label}: "
-              f"RSS +{mem['rss_mb']:.0f} MB (estimated {mem['estimate_mb']:.0f} MB, of which "
-              f"the motor memory and its index {mem['motor_mb']:.0f} MB)")
+        print(
+            f"\nmemory, 15 LWLR modules sharing one MotorMemory, {n} points, {label}: "
+            f"RSS +{mem['rss_mb']:.0f} MB (estimated {mem['estimate_mb']:.0f} MB, of which "
+            f"the motor memory and its index {mem['motor_mb']:.0f} MB)"
+        )
     return rows
 
 

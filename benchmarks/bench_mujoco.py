@@ -67,7 +67,7 @@ def per_call_ms(env, motor):
 
 def random_speed(env, random, repeats):
     """Print the `execute` median and p90 on random commands (medians over repeats)."""
-    env.execute_many(random[:50])   # warm up
+    env.execute_many(random[:50])  # warm up
     medians, p90s = [], []
     for _ in range(repeats):
         env.fast_movements = 0
@@ -76,9 +76,11 @@ def random_speed(env, random, repeats):
         p90s.append(np.quantile(times, 0.9))
     fast = env.fast_movements / len(random)
     median = float(np.median(medians))
-    print(f"execute, random commands: median {median:.3f} ms, p90 {np.median(p90s):.3f} ms "
-          f"({fast:.1%} on the arm-only model); limit {LIMIT_MS} ms -> ratio "
-          f"{median / LIMIT_MS:.2f}; {load()}")
+    print(
+        f"execute, random commands: median {median:.3f} ms, p90 {np.median(p90s):.3f} ms "
+        f"({fast:.1%} on the arm-only model); limit {LIMIT_MS} ms -> ratio "
+        f"{median / LIMIT_MS:.2f}; {load()}"
+    )
 
 
 def raw_step_us(model, repeats):
@@ -100,9 +102,11 @@ def speed_medians(commands: int) -> dict:
     what `--baseline` compares, with any checkout's macob."""
     random, grasps = tool_commands(commands, commands, seed=7)
     env = make_env("mujoco", seed=0)
-    env.execute_many(random[:50])   # warm up
-    return {"random": float(np.median(per_call_ms(env, random))),
-            "grasp": float(np.median(per_call_ms(env, grasps[: max(100, commands // 5)])))}
+    env.execute_many(random[:50])  # warm up
+    return {
+        "random": float(np.median(per_call_ms(env, random))),
+        "grasp": float(np.median(per_call_ms(env, grasps[: max(100, commands // 5)]))),
+    }
 
 
 def against_baseline(args):
@@ -113,18 +117,27 @@ def against_baseline(args):
     for _ in range(args.repeats):
         for label, root in (("baseline", args.baseline), ("this", here)):
             env = os.environ | {"PYTHONPATH": str(root)}
-            out = subprocess.run([sys.executable, __file__, "--speed-child", str(args.commands)],
-                                 env=env, check=True, capture_output=True, text=True).stdout
+            out = subprocess.run(
+                [sys.executable, __file__, "--speed-child", str(args.commands)],
+                env=env,
+                check=True,
+                capture_output=True,
+                text=True,
+            ).stdout
             runs[label].append(json.loads(out.splitlines()[-1]))
-    print(f"baseline {args.baseline} vs this checkout, {args.repeats} alternating child runs "
-          f"each, CPU time; {load()}")
+    print(
+        f"baseline {args.baseline} vs this checkout, {args.repeats} alternating child runs "
+        f"each, CPU time; {load()}"
+    )
     for kind in ("random", "grasp"):
         before = [r[kind] for r in runs["baseline"]]
         after = [r[kind] for r in runs["this"]]
-        print(f"  execute median, {kind} commands: baseline {np.median(before):.3f} ms "
-              f"({' '.join(f'{v:.3f}' for v in before)}), this {np.median(after):.3f} ms "
-              f"({' '.join(f'{v:.3f}' for v in after)}) -> "
-              f"x{np.median(before) / np.median(after):.2f}")
+        print(
+            f"  execute median, {kind} commands: baseline {np.median(before):.3f} ms "
+            f"({' '.join(f'{v:.3f}' for v in before)}), this {np.median(after):.3f} ms "
+            f"({' '.join(f'{v:.3f}' for v in after)}) -> "
+            f"x{np.median(before) / np.median(after):.2f}"
+        )
 
 
 def fidelity(motor, dmp, expected=None, atol=0.0):
@@ -147,11 +160,19 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--commands", type=int, default=1000)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--babble", type=int, default=20000,
-                        help="random commands babbled through the 3-D scene (default 20000)")
+    parser.add_argument(
+        "--babble",
+        type=int,
+        default=20000,
+        help="random commands babbled through the 3-D scene (default 20000)",
+    )
     parser.add_argument("--only", choices=["2d", "3d"], default=None)
-    parser.add_argument("--baseline", type=Path, default=None,
-                        help="a checkout of an earlier commit to compare `execute` with")
+    parser.add_argument(
+        "--baseline",
+        type=Path,
+        default=None,
+        help="a checkout of an earlier commit to compare `execute` with",
+    )
     parser.add_argument("--speed-child", type=int, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if hasattr(os, "sched_setaffinity"):
@@ -173,10 +194,12 @@ def two_d(args):
     env = make_env("mujoco", seed=0)
     physics = env.physics
     kp, kv = env.model.actuator_gainprm[0, 0], -env.model.actuator_biasprm[0, 2]
-    print(f"MuJoCo {mujoco.__version__}; integrator discrete, timestep "
-          f"{physics.timestep * 1e3:g} ms, {physics.substeps} substeps per control step "
-          f"({physics.control_duration * 1e3:g} ms), servo kp {kp:.3g}, kv {kv:.3g}, solref "
-          f"{physics.solref_resolved}")
+    print(
+        f"MuJoCo {mujoco.__version__}; integrator discrete, timestep "
+        f"{physics.timestep * 1e3:g} ms, {physics.substeps} substeps per control step "
+        f"({physics.control_duration * 1e3:g} ms), servo kp {kp:.3g}, kv {kv:.3g}, solref "
+        f"{physics.solref_resolved}"
+    )
 
     random, grasps = tool_commands(args.commands, args.commands, seed=7)
     print("\n== speed (one core) ==")
@@ -186,30 +209,43 @@ def two_d(args):
     arm_us = raw_step_us(env.arm_model, args.repeats)
     random_speed(env, random, args.repeats)
     grasp_times = per_call_ms(env, grasps[: max(100, args.commands // 5)])
-    print(f"execute, grasp-rich commands (arm-only model until the grasp, then the tool model "
-          f"+ rules): median {np.median(grasp_times):.3f} ms, p90 "
-          f"{np.quantile(grasp_times, 0.9):.3f} ms; {load()}")
-    print(f"mj_step per movement: {per_step} (50 control steps x {physics.substeps}), plus "
-          f"mj_kinematics at the sample and closing steps")
-    print(f"raw mj_step: whole model {full_us:.2f} us, tool model {tool_us:.2f} us, arm-only "
-          f"model {arm_us:.2f} us -> {per_step * arm_us / 1e3:.3f} ms / "
-          f"{per_step * tool_us / 1e3:.3f} ms of stepping per movement (arm only / tool model)")
+    print(
+        f"execute, grasp-rich commands (arm-only model until the grasp, then the tool model "
+        f"+ rules): median {np.median(grasp_times):.3f} ms, p90 "
+        f"{np.quantile(grasp_times, 0.9):.3f} ms; {load()}"
+    )
+    print(
+        f"mj_step per movement: {per_step} (50 control steps x {physics.substeps}), plus "
+        f"mj_kinematics at the sample and closing steps"
+    )
+    print(
+        f"raw mj_step: whole model {full_us:.2f} us, tool model {tool_us:.2f} us, arm-only "
+        f"model {arm_us:.2f} us -> {per_step * arm_us / 1e3:.3f} ms / "
+        f"{per_step * tool_us / 1e3:.3f} ms of stepping per movement (arm only / tool model)"
+    )
 
     print("\n== fidelity against the reference env (animals excluded) ==")
     with np.load(GOLDEN) as golden:
         agree, errors, per_command = fidelity(golden["motor"], "B", golden["sensory"], atol=1e-6)
-    print(f"golden cases (variant B, {len(agree)}): agreement {agree.mean():.1%}; per command "
-          f"max error {quantiles(per_command)} (the file holds 6 decimals)")
-    for label, motor in (("random", random), ("grasp-rich", grasps),
-                         ("all", np.vstack([random, grasps]))):
+    print(
+        f"golden cases (variant B, {len(agree)}): agreement {agree.mean():.1%}; per command "
+        f"max error {quantiles(per_command)} (the file holds 6 decimals)"
+    )
+    for label, motor in (
+        ("random", random),
+        ("grasp-rich", grasps),
+        ("all", np.vstack([random, grasps])),
+    ):
         agree, errors, per_command = fidelity(motor, "G")
-        print(f"{label} ({len(motor)}, variant G): agreement {agree.mean():.2%}; all values "
-              f"{quantiles(errors)}; per command max {quantiles(per_command)}")
+        print(
+            f"{label} ({len(motor)}, variant G): agreement {agree.mean():.2%}; all values "
+            f"{quantiles(errors)}; per command max {quantiles(per_command)}"
+        )
 
     print("\n== rendering 480 x 480 ==")
     from macob.envs.render import gl_backend
 
-    env.render_frames(grasps[0], size=(480, 480))   # context creation
+    env.render_frames(grasps[0], size=(480, 480))  # context creation
     costs = []
     for r in range(args.repeats):
         start = time.perf_counter()
@@ -220,16 +256,20 @@ def two_d(args):
         start = time.perf_counter()
         env.render_video(grasps[0], Path(folder) / "movie.mp4", size=(480, 480))
         video = time.perf_counter() - start
-    print(f"backend {gl_backend()}: {np.median(costs) * 1e3:.1f} ms per frame (wall time, incl. "
-          f"the simulation, ~{trajectory_ms / 50:.2f} ms per frame); one 50-frame mp4 "
-          f"{video:.2f} s")
+    print(
+        f"backend {gl_backend()}: {np.median(costs) * 1e3:.1f} ms per frame (wall time, incl. "
+        f"the simulation, ~{trajectory_ms / 50:.2f} ms per frame); one 50-frame mp4 "
+        f"{video:.2f} s"
+    )
 
 
 def three_d(args):
     """The 3-D scene: babbling rates, speed, rendering."""
     env = make_env("mujoco-3d", seed=0)
-    print(f"\n== 3-D scene ({env.scene.path.name}: {len(env.scene.arm.joints)} joints, motor "
-          f"{env.motor_dim}-D, sensory {env.sensory_dim}-D) ==")
+    print(
+        f"\n== 3-D scene ({env.scene.path.name}: {len(env.scene.arm.joints)} joints, motor "
+        f"{env.motor_dim}-D, sensory {env.sensory_dim}-D) =="
+    )
     rng = np.random.default_rng(11)
     pool = rng.uniform(-1, 1, (args.babble, env.motor_dim))
     start = time.process_time()
@@ -238,43 +278,55 @@ def three_d(args):
     names = [n for n in env.layout.names if n not in ("hand", "cat", "dog")]
     events = moved(env, s, names)
     rates = events.mean(axis=0)
-    print(f"random babbling ({len(pool)} commands, variant G; {babble_ms:.3f} ms per movement "
-          f"through execute_many): fraction of commands that move each item")
+    print(
+        f"random babbling ({len(pool)} commands, variant G; {babble_ms:.3f} ms per movement "
+        f"through execute_many): fraction of commands that move each item"
+    )
     for name, rate, count in zip(names, rates, events.sum(axis=0), strict=True):
         error = np.sqrt(rate * (1 - rate) / len(pool))
         print(f"  {name:10s} {rate:7.3%} +- {error:.3%} ({count})")
     grasps = pool[events[:, :2].any(axis=1)]
     objects = pool[events[:, 2:].any(axis=1)]
-    print(f"  any stick {events[:, :2].any(axis=1).mean():.3%}, any object "
-          f"{events[:, 2:].any(axis=1).mean():.3%}")
+    print(
+        f"  any stick {events[:, :2].any(axis=1).mean():.3%}, any object "
+        f"{events[:, 2:].any(axis=1).mean():.3%}"
+    )
 
     random = rng.uniform(-1, 1, (args.commands, env.motor_dim))
     random_speed(env, random, args.repeats)
-    rich = np.vstack([objects, grasps])[:max(100, args.commands // 5)]
+    rich = np.vstack([objects, grasps])[: max(100, args.commands // 5)]
     grasp_times = per_call_ms(env, rich)
     tool_us = raw_step_us(env.simulation.tool_model, args.repeats)
     arm_us = raw_step_us(env.arm_model, args.repeats)
-    print(f"execute, grasp-rich commands ({len(rich)}, {min(len(objects), len(rich))} catching an "
-          f"object; tool model + rules from the grasp on): median "
-          f"{np.median(grasp_times):.3f} ms, p90 {np.quantile(grasp_times, 0.9):.3f} ms")
+    print(
+        f"execute, grasp-rich commands ({len(rich)}, {min(len(objects), len(rich))} catching an "
+        f"object; tool model + rules from the grasp on): median "
+        f"{np.median(grasp_times):.3f} ms, p90 {np.quantile(grasp_times, 0.9):.3f} ms"
+    )
     noisy = make_env("mujoco-3d", seed=0, noise=0.1)
     noisy_times = per_call_ms(noisy, rich)
-    print(f"execute, grasp-rich commands, stick noise 0.1: median {np.median(noisy_times):.3f} "
-          f"ms, p90 {np.quantile(noisy_times, 0.9):.3f} ms")
-    print(f"raw mj_step: tool model {tool_us:.2f} us, arm-only model {arm_us:.2f} us -> "
-          f"{env.steps_per_movement * arm_us / 1e3:.3f} ms / "
-          f"{env.steps_per_movement * tool_us / 1e3:.3f} ms of stepping per movement; {load()}")
+    print(
+        f"execute, grasp-rich commands, stick noise 0.1: median {np.median(noisy_times):.3f} "
+        f"ms, p90 {np.quantile(noisy_times, 0.9):.3f} ms"
+    )
+    print(
+        f"raw mj_step: tool model {tool_us:.2f} us, arm-only model {arm_us:.2f} us -> "
+        f"{env.steps_per_movement * arm_us / 1e3:.3f} ms / "
+        f"{env.steps_per_movement * tool_us / 1e3:.3f} ms of stepping per movement; {load()}"
+    )
 
     from macob.envs.render import gl_backend
 
-    env.render_frames(rich[0], size=(480, 480))   # context creation
+    env.render_frames(rich[0], size=(480, 480))  # context creation
     costs = []
     for r in range(args.repeats):
         start = time.perf_counter()
         env.render_frames(rich[r % len(rich)], size=(480, 480))
         costs.append((time.perf_counter() - start) / 50)
-    print(f"rendering 480 x 480 from the {env.scene.camera!r} camera ({gl_backend()}): "
-          f"{np.median(costs) * 1e3:.1f} ms per frame (incl. the simulation)")
+    print(
+        f"rendering 480 x 480 from the {env.scene.camera!r} camera ({gl_backend()}): "
+        f"{np.median(costs) * 1e3:.1f} ms per frame (incl. the simulation)"
+    )
 
 
 if __name__ == "__main__":

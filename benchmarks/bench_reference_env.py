@@ -23,8 +23,10 @@ def main():
         env.execute(m)
         times.append(time.perf_counter() - start)
     times = np.array(times) * 1e6
-    print(f"execute: median {np.median(times):.1f} us, p90 {np.percentile(times, 90):.1f} us "
-          f"(limit 50 us)")
+    print(
+        f"execute: median {np.median(times):.1f} us, p90 {np.percentile(times, 90):.1f} us "
+        f"(limit 50 us)"
+    )
     grasp = env.execute_many(motor)
     rest = env.execute(np.zeros(12))
     moving = motor[(grasp[:, 9:21] != rest[9:21]).any(axis=1)]
@@ -40,8 +42,10 @@ def main():
         start = time.perf_counter()
         env.execute_many(big)
         rates.append(len(big) / (time.perf_counter() - start))
-    print(f"execute_many: {max(rates):,.0f} commands/s best of 3, {min(rates):,.0f} worst "
-          f"(limit >= 50,000)")
+    print(
+        f"execute_many: {max(rates):,.0f} commands/s best of 3, {min(rates):,.0f} worst "
+        f"(limit >= 50,000)"
+    )
 
 
 if __name__ == "__main__":

@@ -56,13 +56,25 @@ def child(arch: str, env: str, iterations: int) -> dict:
     store.TrialStore.write_chunk = timed_write_chunk
     with tempfile.TemporaryDirectory() as out:
         begin, wall = time.process_time(), time.perf_counter()
-        trial = explore(arch=arch, env=env, iterations=iterations, seed=0, out=f"{out}/trial",
-                        checkpoint_every=STEP)
+        trial = explore(
+            arch=arch,
+            env=env,
+            iterations=iterations,
+            seed=0,
+            out=f"{out}/trial",
+            checkpoint_every=STEP,
+        )
         wall = time.perf_counter() - wall
         digest = trial_digest(trial)
-    return {"arch": arch, "env": env, "iterations": iterations, "cpu": cpu, "wall": wall,
-            "max_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-            "hash": digest[:16]}
+    return {
+        "arch": arch,
+        "env": env,
+        "iterations": iterations,
+        "cpu": cpu,
+        "wall": wall,
+        "max_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "hash": digest[:16],
+    }
 
 
 def main(argv=None):
@@ -78,13 +90,19 @@ def main(argv=None):
         print(json.dumps(child(args.child[0], args.child[1], int(args.child[2]))))
         return
     rows = []
-    print(f"{'env':>9} {'architecture':>12} {'code':>8} " + " ".join(
-        f"{f'{m // 1000}k it. (s)':>13} {'ms / it.':>9}" for m in _marks(args.iterations))
+    print(
+        f"{'env':>9} {'architecture':>12} {'code':>8} "
+        + " ".join(
+            f"{f'{m // 1000}k it. (s)':>13} {'ms / it.':>9}" for m in _marks(args.iterations)
+        )
         + "".join(f" {f'at {p // 1000}k':>8}" for p in POINTS if p <= args.iterations)
-        + f" {'peak MB':>8} {'hash':>16}  load", flush=True)
+        + f" {'peak MB':>8} {'hash':>16}  load",
+        flush=True,
+    )
     here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    codes = ([("baseline", os.path.abspath(args.baseline))] if args.baseline else []) + \
-        [("this", here)]
+    codes = ([("baseline", os.path.abspath(args.baseline))] if args.baseline else []) + [
+        ("this", here)
+    ]
     for env in args.envs:
         for arch in args.archs:
             for code, root in codes:
@@ -102,8 +120,13 @@ def _marks(iterations: int) -> list[int]:
 def _run(arch: str, env: str, iterations: int, code: str, root: str) -> dict:
     """One trial in a child process importing macob from `root`; prints and returns its row."""
     environ = dict(os.environ, PYTHONPATH=root)
-    run = subprocess.run([sys.executable, __file__, "--child", arch, env, str(iterations)],
-                         capture_output=True, text=True, check=True, env=environ)
+    run = subprocess.run(
+        [sys.executable, __file__, "--child", arch, env, str(iterations)],
+        capture_output=True,
+        text=True,
+        check=True,
+        env=environ,
+    )
     row = json.loads(run.stdout.strip().splitlines()[-1])
     row["code"], row["root"] = code, root
     cells = []
@@ -115,8 +138,11 @@ def _run(arch: str, env: str, iterations: int, code: str, root: str) -> dict:
             ms = (row["cpu"][str(p)] - row["cpu"].get(str(p - STEP), 0.0)) / STEP * 1e3
             cells.append(f"{ms:>8.3f}")
     row["load"] = os.getloadavg()
-    print(f"{env:>9} {arch:>12} {code:>8} " + " ".join(cells) + f" {row['max_rss_mb']:>8.0f} "
-          f"{row['hash']:>16}  " + " ".join(f"{x:.1f}" for x in row["load"]), flush=True)
+    print(
+        f"{env:>9} {arch:>12} {code:>8} " + " ".join(cells) + f" {row['max_rss_mb']:>8.0f} "
+        f"{row['hash']:>16}  " + " ".join(f"{x:.1f}" for x in row["load"]),
+        flush=True,
+    )
     return row
 
 

@@ -32,8 +32,9 @@ def load_lbfgs():
         package.__path__ = [str(path)]
         sys.modules[name] = package
     for name in ("_blas", "internals", "lbfgs"):
-        spec = importlib.util.spec_from_file_location(f"macob.learning.{name}",
-                                                      PACKAGE / "learning" / f"{name}.py")
+        spec = importlib.util.spec_from_file_location(
+            f"macob.learning.{name}", PACKAGE / "learning" / f"{name}.py"
+        )
         module = importlib.util.module_from_spec(spec)
         sys.modules[spec.name] = module
         spec.loader.exec_module(module)
@@ -55,10 +56,12 @@ def main() -> None:
         public = lbfgs.minimize_budgeted(f, x0, maxfun=200, driver="public")
         largest = max(largest, float(np.abs(auto.x - public.x).max()))
         kept &= auto.nfev <= 200 and public.nfev <= 200
-    print(f"numpy {np.__version__}, scipy {scipy.__version__}: private driver "
-          f"{'used' if lbfgs.private_driver_usable() else 'not used (public fallback)'}; "
-          f"automatic against public: largest |dx| {largest:.1e} over 30 problems; "
-          f"budget kept: {kept}")
+    print(
+        f"numpy {np.__version__}, scipy {scipy.__version__}: private driver "
+        f"{'used' if lbfgs.private_driver_usable() else 'not used (public fallback)'}; "
+        f"automatic against public: largest |dx| {largest:.1e} over 30 problems; "
+        f"budget kept: {kept}"
+    )
 
 
 if __name__ == "__main__":

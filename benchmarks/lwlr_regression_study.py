@@ -32,9 +32,14 @@ from macob.exploration.architectures import REGRESSIONS
 
 def run(arch: str, regression: str, iterations: int, seed: int, out: Path) -> list[int]:
     """The trial's cells in magnetic1 and hookloop1 (run first if not finished)."""
-    trial = macob.explore(arch=arch, env="reference", iterations=iterations, seed=seed,
-                          regression=regression,
-                          out=out / f"{arch}-{regression}-{iterations}-{seed}")
+    trial = macob.explore(
+        arch=arch,
+        env="reference",
+        iterations=iterations,
+        seed=seed,
+        regression=regression,
+        out=out / f"{arch}-{regression}-{iterations}-{seed}",
+    )
     return [exploration_cells(trial.layout.project(trial.sensory, s)) for s in TABLE_SPACES]
 
 
@@ -48,8 +53,9 @@ def seeds(text: str) -> list[int]:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--arch", default="F-LWLR-RGB",
-                        choices=["F-LWLR-RGB", "M-LWLR-RMB", "M-LWLR-AMB"])
+    parser.add_argument(
+        "--arch", default="F-LWLR-RGB", choices=["F-LWLR-RGB", "M-LWLR-RMB", "M-LWLR-AMB"]
+    )
     parser.add_argument("--iterations", type=int, default=20_000)
     parser.add_argument("--seeds", type=seeds, default=seeds("0-4"))
     parser.add_argument("--out", type=Path, required=True)
@@ -59,17 +65,26 @@ def main(argv=None) -> int:
         for regression in REGRESSIONS:
             start = time.process_time()
             cells.setdefault(regression, []).append(
-                run(args.arch, regression, args.iterations, seed, args.out))
-            print(f"{args.arch} {regression} seed {seed}: cells {cells[regression][-1]} "
-                  f"({time.process_time() - start:.0f} CPU s here)", file=sys.stderr)
+                run(args.arch, regression, args.iterations, seed, args.out)
+            )
+            print(
+                f"{args.arch} {regression} seed {seed}: cells {cells[regression][-1]} "
+                f"({time.process_time() - start:.0f} CPU s here)",
+                file=sys.stderr,
+            )
     for regression in REGRESSIONS:
         values = np.ravel(cells[regression])
-        print(f"{args.arch} {args.iterations} {regression}: seeds {args.seeds}, cells "
-              f"{cells[regression]}, median {np.median(values):g}")
-    test = stats.mannwhitneyu(np.ravel(cells["gram"]), np.ravel(cells["pinv"]),
-                              alternative="two-sided")
-    print(f"gram against pinv: two-sided Mann-Whitney p = {test.pvalue:.3f} "
-          f"({len(args.seeds) * len(TABLE_SPACES)} values each)")
+        print(
+            f"{args.arch} {args.iterations} {regression}: seeds {args.seeds}, cells "
+            f"{cells[regression]}, median {np.median(values):g}"
+        )
+    test = stats.mannwhitneyu(
+        np.ravel(cells["gram"]), np.ravel(cells["pinv"]), alternative="two-sided"
+    )
+    print(
+        f"gram against pinv: two-sided Mann-Whitney p = {test.pvalue:.3f} "
+        f"({len(args.seeds) * len(TABLE_SPACES)} values each)"
+    )
     return 0
 
 

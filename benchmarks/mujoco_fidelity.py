@@ -18,8 +18,14 @@ for arch in ["RmB", "M-NN-RMB", "M-NN-AMB"]:
     for seed in range(5):
         with tempfile.TemporaryDirectory() as d:
             t = time.process_time()
-            tr = macob.explore(arch=arch, env="mujoco", iterations=20000, seed=seed, out=f"{d}/t",
-                               checkpoint_every=5000)
+            tr = macob.explore(
+                arch=arch,
+                env="mujoco",
+                iterations=20000,
+                seed=seed,
+                out=f"{d}/t",
+                checkpoint_every=5000,
+            )
             cells = [int(exploration_cells(tr.layout.project(tr.sensory, s))) for s in TABLE_SPACES]
             res[f"{arch}/{seed}"] = cells
             print(arch, seed, cells, f"{time.process_time() - t:.0f}s", flush=True)

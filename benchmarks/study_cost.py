@@ -22,13 +22,15 @@ def costs(path: str, env: str | None = None) -> dict[str, tuple[float, float]]:
     out: dict[str, tuple[float, float]] = {}
     for spec in load_study(path).trials():
         if env is not None:
-            spec = dataclasses.replace(spec, condition=dataclasses.replace(spec.condition,
-                                                                            env=env))
-        explore_only = dataclasses.replace(spec, evaluation=dataclasses.replace(
-            spec.evaluation, goals=0))
+            spec = dataclasses.replace(spec, condition=dataclasses.replace(spec.condition, env=env))
+        explore_only = dataclasses.replace(
+            spec, evaluation=dataclasses.replace(spec.evaluation, goals=0)
+        )
         a, b = out.get(spec.condition.arch, (0.0, 0.0))
-        out[spec.condition.arch] = (a + trial_seconds(explore_only) / 3600,
-                                    b + trial_seconds(spec) / 3600)
+        out[spec.condition.arch] = (
+            a + trial_seconds(explore_only) / 3600,
+            b + trial_seconds(spec) / 3600,
+        )
     return out
 
 
@@ -39,12 +41,16 @@ def main(argv=None):
     args = parser.parse_args(argv)
     for path in args.studies:
         rows = costs(path, args.env)
-        print(f"{path}{f' (env {args.env})' if args.env else ''}: core-hours, exploration / "
-              f"with evaluation")
+        print(
+            f"{path}{f' (env {args.env})' if args.env else ''}: core-hours, exploration / "
+            f"with evaluation"
+        )
         for arch, (explore_h, total_h) in rows.items():
             print(f"  {arch:>12} {explore_h:8.2f} {total_h:8.2f}")
-        print(f"  {'total':>12} {sum(r[0] for r in rows.values()):8.2f} "
-              f"{sum(r[1] for r in rows.values()):8.2f}")
+        print(
+            f"  {'total':>12} {sum(r[0] for r in rows.values()):8.2f} "
+            f"{sum(r[1] for r in rows.values()):8.2f}"
+        )
 
 
 if __name__ == "__main__":

@@ -40,8 +40,17 @@ def trial_hash(arch: str, env: str, noise: float, iterations: int) -> str:
     from macob import explore
 
     with tempfile.TemporaryDirectory() as out:
-        return trial_digest(explore(arch=arch, env=env, iterations=iterations, seed=0,
-                                    noise=noise, out=f"{out}/trial", checkpoint_every=700))
+        return trial_digest(
+            explore(
+                arch=arch,
+                env=env,
+                iterations=iterations,
+                seed=0,
+                noise=noise,
+                out=f"{out}/trial",
+                checkpoint_every=700,
+            )
+        )
 
 
 def compare(old: dict, new: dict) -> int:
@@ -49,8 +58,10 @@ def compare(old: dict, new: dict) -> int:
     differ = [key for key in sorted(set(old) | set(new)) if old.get(key) != new.get(key)]
     for key in differ:
         print(f"differs: {key}")
-    print(f"{len(set(old) & set(new)) - len(set(differ) & set(old) & set(new))} identical, "
-          f"{len(differ)} differ")
+    print(
+        f"{len(set(old) & set(new)) - len(set(differ) & set(old) & set(new))} identical, "
+        f"{len(differ)} differ"
+    )
     return 1 if differ else 0
 
 
@@ -59,8 +70,13 @@ def main(argv=None) -> int:
     parser.add_argument("--json", help="write the hashes to this file")
     parser.add_argument("--compare", nargs=2, metavar=("OLD", "NEW"))
     parser.add_argument("--iterations", type=int, default=1500)
-    parser.add_argument("--envs", nargs="+", default=["reference", "mujoco"],
-                        choices=list(BACKENDS), help="the worlds (default: reference mujoco)")
+    parser.add_argument(
+        "--envs",
+        nargs="+",
+        default=["reference", "mujoco"],
+        choices=list(BACKENDS),
+        help="the worlds (default: reference mujoco)",
+    )
     parser.add_argument("--noise", nargs="+", type=float, default=[0.0, 0.1])
     parser.add_argument("--archs", nargs="+", default=list(ARCHITECTURES))
     args = parser.parse_args(argv)

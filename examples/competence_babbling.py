@@ -19,8 +19,7 @@ class CompetenceInterest:
     rate: weight of the latest attempt in the running average.
     """
 
-    def __init__(self, low: np.ndarray, high: np.ndarray, form: str = "code",
-                 rate: float = 0.01):
+    def __init__(self, low: np.ndarray, high: np.ndarray, form: str = "code", rate: float = 0.01):
         self.dist_max = float(np.linalg.norm(np.asarray(high) - np.asarray(low)))
         self.rate = rate
         self.competence = 0.0
@@ -38,5 +37,6 @@ class CompetenceInterest:
 
 
 macob.register_interest_model("competence", CompetenceInterest)
-macob.register_architecture("M-NN-CMB", modular=True, model="NN", choice="prop",
-                            interest="competence")
+macob.register_architecture(
+    "M-NN-CMB", modular=True, model="NN", choice="prop", interest="competence"
+)

@@ -20,17 +20,23 @@ import competence_babbling  # noqa: E402,F401  (registers M-NN-CMB)
 
 def main(out: Path):
     arch = macob.ARCHITECTURES["M-NN-CMB"]
-    print(f"{arch.name}: modular {arch.modular}, model {arch.model}, choice {arch.choice}, "
-          f"interest {arch.interest}, reads interest {arch.reads_interest}")
+    print(
+        f"{arch.name}: modular {arch.modular}, model {arch.model}, choice {arch.choice}, "
+        f"interest {arch.interest}, reads interest {arch.reads_interest}"
+    )
     for name in ("M-NN-AMB", "M-NN-CMB"):
         trial = macob.explore(arch=name, iterations=2000, seed=0, out=out / name)
         shares = np.bincount(trial.module_index, minlength=len(trial.module_names))
         shares = shares / trial.iterations
         top = np.argsort(-shares)[:4]
-        cells = sum(macob.exploration_cells(trial.layout.project(trial.sensory, s))
-                    for s in ("magnetic1", "hookloop1"))
-        print(f"{name}: {cells} cells in magnetic1 + hookloop1; most chosen: " + ", ".join(
-            f"{trial.module_names[i]} {shares[i]:.0%}" for i in top))
+        cells = sum(
+            macob.exploration_cells(trial.layout.project(trial.sensory, s))
+            for s in ("magnetic1", "hookloop1")
+        )
+        print(
+            f"{name}: {cells} cells in magnetic1 + hookloop1; most chosen: "
+            + ", ".join(f"{trial.module_names[i]} {shares[i]:.0%}" for i in top)
+        )
 
 
 if __name__ == "__main__":

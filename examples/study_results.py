@@ -15,9 +15,11 @@ from macob.conditions import parse_study
 from macob.report import write_report
 from macob.sweep import sweep
 
-STUDY = {"study": {"name": "tiny", "trials": 2, "iterations": 800, "checkpoint_every": 400},
-         "evaluation": {"goals": 10, "models": ["NN"], "checkpoints": [0.0, 1.0]},
-         "grid": {"architectures": ["RmB", "M-NN-AMB"], "noise": [0.0]}}
+STUDY = {
+    "study": {"name": "tiny", "trials": 2, "iterations": 800, "checkpoint_every": 400},
+    "evaluation": {"goals": 10, "models": ["NN"], "checkpoints": [0.0, 1.0]},
+    "grid": {"architectures": ["RmB", "M-NN-AMB"], "noise": [0.0]},
+}
 
 
 def read_table(path: Path) -> dict[str, np.ndarray]:
@@ -38,17 +40,22 @@ def main(out: Path):
     if not (out / "trials.csv").is_file():
         sweep(parse_study(STUDY, "tiny"), out, workers=1, progress=False)
         write_report(out, video=False)
-    trials = read_table(out / "trials.csv")       # one row per trial
+    trials = read_table(out / "trials.csv")  # one row per trial
     print(f"{len(trials['condition'])} trials; columns: {', '.join(trials)}")
     for condition in dict.fromkeys(trials["condition"]):
         rows = trials["condition"] == condition
         cells = trials["cells_magnetic1"][rows] + trials["cells_hookloop1"][rows]
-        print(f"{condition}: cells per trial {cells.astype(int).tolist()}, median NN error "
-              f"{np.median(trials['median_error_NN'][rows]):.3f}")
-    tests = read_table(out / "mannwhitney.csv")   # one row per comparison
-    print(f"{len(tests['claim'])} comparisons; verdicts: "
-          + ", ".join(f"{v} {int((tests['verdict'] == v).sum())}"
-                      for v in dict.fromkeys(tests["verdict"])))
+        print(
+            f"{condition}: cells per trial {cells.astype(int).tolist()}, median NN error "
+            f"{np.median(trials['median_error_NN'][rows]):.3f}"
+        )
+    tests = read_table(out / "mannwhitney.csv")  # one row per comparison
+    print(
+        f"{len(tests['claim'])} comparisons; verdicts: "
+        + ", ".join(
+            f"{v} {int((tests['verdict'] == v).sum())}" for v in dict.fromkeys(tests["verdict"])
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -14,12 +14,18 @@ from macob.report import montage
 
 def main(out: Path):
     trial = macob.explore(arch="M-NN-AMB", iterations=1500, seed=0, out=out / "trial")
-    env = macob.make_env("reference")   # the trial's world, without noise; renders headless
+    env = macob.make_env("reference")  # the trial's world, without noise; renders headless
     segments = montage.discoveries(env, trial.motor, trial.sensory, limit=3)
     for segment in segments:
         print(f"iteration {segment.iteration + 1}: first to move {', '.join(segment.first)}")
-    written = montage.write_montage(env, segments, out / "discoveries.mp4",
-                                    "M-NN-AMB (no noise), seed 0", size=(320, 240), fps=20)
+    written = montage.write_montage(
+        env,
+        segments,
+        out / "discoveries.mp4",
+        "M-NN-AMB (no noise), seed 0",
+        size=(320, 240),
+        fps=20,
+    )
     print(f"wrote {written.path.name}: {sum(written.lengths)} frames")
 
 

@@ -3,6 +3,9 @@
 Public API:
     make_env(name, noise=0.0, seed=None, dmp="G", ...)   "reference", "mujoco", "mujoco-3d"
     explore(arch=..., env=..., iterations=..., seed=..., out=...)   one resumable trial
+    explore(TrialConfig(arch=..., ...), out=...)         the same from one settings object
+    TrialDir(path).status(config, evaluation)            absent / partial / damaged / explored /
+                                                         evaluated / conflicting (TrialStatus)
     load_trial(path)                                     a trial's arrays and configuration
     exploration_cells(points, low=-2.0, high=2.0, bins=10)          Table I's measure
     load_scene(path)                                     an MJCF scene's items
@@ -23,6 +26,9 @@ __version__ = "0.1.0"  # the one source: pyproject.toml reads it (dynamic versio
 _PUBLIC = {  # public name -> the module that defines it
     "ARCHITECTURES": "macob.exploration.architectures",
     "SensoryLayout": "macob.layout",
+    "TrialConfig": "macob.exploration.config",
+    "TrialDir": "macob.exploration.trialdir",
+    "TrialStatus": "macob.exploration.trialdir",
     "exploration_cells": "macob.evaluate.exploration",
     "exploration_curve": "macob.evaluate.exploration",
     "explore": "macob.exploration.trial",
@@ -71,6 +77,9 @@ def version() -> str:
 __all__ = [
     "ARCHITECTURES",
     "SensoryLayout",
+    "TrialConfig",
+    "TrialDir",
+    "TrialStatus",
     "__version__",
     "exploration_cells",
     "exploration_curve",

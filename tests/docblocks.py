@@ -50,8 +50,14 @@ class Block:
     @property
     def first(self) -> str:
         """The block's first line that is not a comment."""
-        return next((line.strip() for line in self.code.splitlines()
-                     if line.strip() and not line.lstrip().startswith("#")), "")
+        return next(
+            (
+                line.strip()
+                for line in self.code.splitlines()
+                if line.strip() and not line.lstrip().startswith("#")
+            ),
+            "",
+        )
 
 
 def blocks(path: Path, languages=SHELLS) -> list[Block]:
@@ -61,9 +67,13 @@ def blocks(path: Path, languages=SHELLS) -> list[Block]:
     for match in FENCE.finditer(text):
         if match.group(2) not in languages:
             continue
-        block = Block(path, text.count("\n", 0, match.start()) + 1, match.group(2),
-                      textwrap.dedent(match.group(3)))
-        before = text[:match.start()].rstrip().rsplit("\n\n", 1)[-1]
+        block = Block(
+            path,
+            text.count("\n", 0, match.start()) + 1,
+            match.group(2),
+            textwrap.dedent(match.group(3)),
+        )
+        before = text[: match.start()].rstrip().rsplit("\n\n", 1)[-1]
         marker = MARKER.search(before)
         rule = marker.group(1) if marker else ""
         if rule.startswith("skip"):  # tests/test_docs.py's marker of a python block

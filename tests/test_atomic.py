@@ -14,8 +14,8 @@ def test_write_with_names_the_temporary_file_and_replaces_the_target(tmp_path):
     def write(tmp):
         seen.append(tmp)
         assert tmp.parent == tmp_path and tmp.name.startswith(".movie.mp4.")
-        assert tmp.name.endswith(".tmp.mp4")   # a writer that reads the format from the name
-        assert target.read_bytes() == b"old"   # the target is untouched until the replace
+        assert tmp.name.endswith(".tmp.mp4")  # a writer that reads the format from the name
+        assert target.read_bytes() == b"old"  # the target is untouched until the replace
         tmp.write_bytes(b"new")
 
     assert write_with(target, write, tmp_suffix=".mp4") == target

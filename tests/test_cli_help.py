@@ -20,8 +20,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def run_module(*args):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.run([sys.executable, "-m", "macob", *args], capture_output=True,
-                          text=True, env=env, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "macob", *args], capture_output=True, text=True, env=env, timeout=120
+    )
 
 
 def commands():
@@ -66,15 +67,23 @@ def test_every_option_with_a_default_shows_it():
     assert checked >= 12
 
 
-@pytest.mark.parametrize("command, option, default", [
-    ("explore", "--seed", "0"), ("explore", "--checkpoint-every", "2000"),
-    ("explore", "--env", "reference"), ("render", "--env", "mujoco"),
-    ("render", "--fps", "25"), ("render", "--size", "480"), ("render", "--seed", "0"),
-    ("evaluate", "--goals", "1000"), ("evaluate", "--models", "NN,LWLR"),
-])
+@pytest.mark.parametrize(
+    "command, option, default",
+    [
+        ("explore", "--seed", "0"),
+        ("explore", "--checkpoint-every", "2000"),
+        ("explore", "--env", "reference"),
+        ("render", "--env", "mujoco"),
+        ("render", "--fps", "25"),
+        ("render", "--size", "480"),
+        ("render", "--seed", "0"),
+        ("evaluate", "--goals", "1000"),
+        ("evaluate", "--models", "NN,LWLR"),
+    ],
+)
 def test_named_defaults(command, option, default):
     text = flat_help(commands()[command]).split(" options: ", 1)[1]
-    entry = text.split(f" {option} ", 1)[1].split(" --", 1)[0]    # this option's help
+    entry = text.split(f" {option} ", 1)[1].split(" --", 1)[0]  # this option's help
     assert entry.endswith(f"(default: {default})"), entry
 
 
@@ -95,10 +104,15 @@ def test_architecture_names_in_any_case(spelling):
     assert found.name.casefold() == spelling.strip().casefold()
 
 
-@pytest.mark.parametrize("typo, suggestion", [
-    ("M-NN-ABM", "M-NN-AMB"), ("MNN-AMB", "M-NN-AMB"), ("M-LWLR-AM", "M-LWLR-AMB"),
-    ("F-NN-RBG", "F-NN-RGB"),
-])
+@pytest.mark.parametrize(
+    "typo, suggestion",
+    [
+        ("M-NN-ABM", "M-NN-AMB"),
+        ("MNN-AMB", "M-NN-AMB"),
+        ("M-LWLR-AM", "M-LWLR-AMB"),
+        ("F-NN-RBG", "F-NN-RGB"),
+    ],
+)
 def test_a_typo_is_answered_with_the_closest_names(typo, suggestion):
     with pytest.raises(ValueError, match=rf"did you mean {suggestion}\b"):
         architecture(typo)
@@ -113,16 +127,30 @@ def test_an_unrelated_name_lists_the_architectures():
 
 def test_cli_explore_normalises_the_name(tmp_path, capsys):
     out = tmp_path / "t"
-    assert main(["explore", "--arch", "m-nn-amb", "--iterations", "30", "--out", str(out),
-                 "--quiet"]) == 0
+    assert (
+        main(["explore", "--arch", "m-nn-amb", "--iterations", "30", "--out", str(out), "--quiet"])
+        == 0
+    )
     assert json.loads((out / "config.json").read_text())["arch"] == "M-NN-AMB"
     assert "M-NN-AMB on reference: 30 iterations" in capsys.readouterr().out
 
 
 def test_cli_explore_suggests_on_a_typo(tmp_path, capsys):
-    assert main(["explore", "--arch", "M-NN-ABM", "--iterations", "30",
-                 "--out", str(tmp_path / "t"), "--quiet"]) == 2
+    assert (
+        main(
+            [
+                "explore",
+                "--arch",
+                "M-NN-ABM",
+                "--iterations",
+                "30",
+                "--out",
+                str(tmp_path / "t"),
+                "--quiet",
+            ]
+        )
+        == 2
+    )
     error = capsys.readouterr().err
-    assert error.startswith("macob: error: unknown architecture 'M-NN-ABM'; did you mean "
-                            "M-NN-AMB")
+    assert error.startswith("macob: error: unknown architecture 'M-NN-ABM'; did you mean M-NN-AMB")
     assert not (tmp_path / "t").exists()

@@ -52,8 +52,12 @@ def made(tmp_path_factory) -> Path:
     (root / "adir").mkdir()
     (root / "adir" / "notes.txt").write_text("not a trial\n")
     np.save(root / "objects.npy", np.array([{}], dtype=object), allow_pickle=True)
-    for name, file in (("bad-state", "state.json"), ("bad-config", "config.json"),
-                       ("bad-record", "sweep.json"), ("bad-competence", "competence.npz")):
+    for name, file in (
+        ("bad-state", "state.json"),
+        ("bad-config", "config.json"),
+        ("bad-record", "sweep.json"),
+        ("bad-competence", "competence.npz"),
+    ):
         shutil.copytree(root / "sw", root / name)
         damaged = root / name / (file if file == "sweep.json" else f"{TRIAL}/{file}")
         damaged.write_bytes(damaged.read_bytes()[:9])
@@ -64,14 +68,24 @@ def made(tmp_path_factory) -> Path:
 
 
 def _hashes(root: Path) -> dict[str, str]:
-    return {str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(root.rglob("*")) if p.is_file()}
+    return {
+        str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(root.rglob("*"))
+        if p.is_file()
+    }
 
 
 def _macob(args, cwd: Path, env=None, **kwargs) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}
-    return subprocess.run([sys.executable, "-m", "macob.cli", *args], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=120, **kwargs)
+    return subprocess.run(
+        [sys.executable, "-m", "macob.cli", *args],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        **kwargs,
+    )
 
 
 MOTOR_OUT = "0.5,0,0,0,0,0,0,0,0,0,0,1.5"
@@ -81,76 +95,141 @@ CASES = {
     "out is a trial": (["sweep", "tiny.toml", "--out", f"sw/{TRIAL}"], "a single trial"),
     "report a trial": (["report", f"sw/{TRIAL}"], "is not a sweep directory"),
     "report a file": (["report", "afile"], "is not a sweep directory"),
-    "broken state.json (evaluate)": (["evaluate", f"bad-state/{TRIAL}", "--goals", "5"],
-                                     f"bad-state/{TRIAL}/state.json is damaged"),
-    "broken state.json (report)": (["report", "bad-state", "--no-video"],
-                                   f"bad-state/{TRIAL}/state.json is damaged"),
-    "broken config.json (evaluate)": (["evaluate", f"bad-config/{TRIAL}"],
-                                      f"bad-config/{TRIAL}/config.json is damaged"),
+    "broken state.json (evaluate)": (
+        ["evaluate", f"bad-state/{TRIAL}", "--goals", "5"],
+        f"bad-state/{TRIAL}/state.json is damaged",
+    ),
+    "broken state.json (report)": (
+        ["report", "bad-state", "--no-video"],
+        f"bad-state/{TRIAL}/state.json is damaged",
+    ),
+    "broken config.json (evaluate)": (
+        ["evaluate", f"bad-config/{TRIAL}"],
+        f"bad-config/{TRIAL}/config.json is damaged",
+    ),
     "broken sweep.json (report)": (["report", "bad-record"], "bad-record/sweep.json is damaged"),
-    "garbage competence.npz": (["report", "bad-competence", "--no-video"],
-                               f"bad-competence/{TRIAL}/competence.npz is damaged"),
+    "garbage competence.npz": (
+        ["report", "bad-competence", "--no-video"],
+        f"bad-competence/{TRIAL}/competence.npz is damaged",
+    ),
     "wrong-shaped state.json (evaluate)": (
         ["evaluate", f"shape-state/{TRIAL}", "--goals", "5"],
         f"shape-state/{TRIAL}/state.json is damaged: 'iterations' must be an integer >= 0, got "
-        "'twenty'"),
+        "'twenty'",
+    ),
     "explore 26-digit iterations": (
-        ["explore", "--arch", "RmB", "--iterations", "12345678901234567890123456", "--out",
-         "new"], "iterations must be an integer in 1..10,000,000, got 12,345,678,901,234,567"),
-    "explore noise 1e308": (["explore", "--arch", "RmB", "--iterations", "10", "--noise",
-                             "1e308", "--out", "new"],
-                            "noise must be a number in [0, 10] (stick-angle std, units of pi)"),
-    "explore checkpoint 0": (["explore", "--arch", "RmB", "--iterations", "10",
-                              "--checkpoint-every", "0", "--out", "new"],
-                             "checkpoint_every must be an integer in 1..10,000,000, got 0"),
-    "explore out empty": (["explore", "--arch", "RmB", "--iterations", "10", "--out", ""],
-                          "argument --out: must name a file or directory, got ''"),
-    "sweep out empty": (["sweep", "tiny.toml", "--out", ""],
-                        "argument --out: must name a file or directory, got ''"),
-    "explore dmp empty": (["explore", "--arch", "RmB", "--iterations", "10", "--dmp", "",
-                           "--out", "new"], "unknown DMP variant ''; valid variants: A, B, G"),
-    "explore a non-trial directory": (["explore", "--arch", "RmB", "--iterations", "10",
-                                       "--out", "adir"],
-                                      "adir exists and is not a trial directory"),
-    "conditions file a directory": (["sweep", "adir", "--out", "new"],
-                                    "adir is a directory, not a conditions file"),
-    "render size 100000": (["render", "--random", "0", "--size", "100000", "--out", "x.png"],
-                           "--size must be an integer in 2..4,096, got 100,000"),
-    "render fps 0": (["render", "--random", "0", "--fps", "0", "--out", "x.mp4"],
-                     "--fps must be an integer in 1..240, got 0"),
-    "complex .npy": (["render", "--motor", "complex.npy", "--out", "x.png"],
-                     "complex.npy holds complex128 values, expected real numbers"),
-    "models comma": (["evaluate", f"sw/{TRIAL}", "--models", ","],
-                     "--models must name at least one of NN, LWLR"),
-    "garbage .npy": (["render", "--motor", "garbage.npy", "--out", "x.png"],
-                     "garbage.npy is not a .npy file of numbers"),
-    "object .npy": (["render", "--motor", "objects.npy", "--out", "x.png"],
-                    "objects.npy is not a .npy file of numbers"),
-    "garbage .npz": (["render", "--motor", "garbage.npz", "--out", "x.png"],
-                     "--motor takes a .npy file"),
-    "motor (3, 4)": (["render", "--motor", "m34.npy", "--out", "x.png"],
-                     "--motor must hold 12 values, shape (12,); got shape (3, 4)"),
+        ["explore", "--arch", "RmB", "--iterations", "12345678901234567890123456", "--out", "new"],
+        "iterations must be an integer in 1..10,000,000, got 12,345,678,901,234,567",
+    ),
+    "explore noise 1e308": (
+        ["explore", "--arch", "RmB", "--iterations", "10", "--noise", "1e308", "--out", "new"],
+        "noise must be a number in [0, 10] (stick-angle std, units of pi)",
+    ),
+    "explore checkpoint 0": (
+        [
+            "explore",
+            "--arch",
+            "RmB",
+            "--iterations",
+            "10",
+            "--checkpoint-every",
+            "0",
+            "--out",
+            "new",
+        ],
+        "checkpoint_every must be an integer in 1..10,000,000, got 0",
+    ),
+    "explore out empty": (
+        ["explore", "--arch", "RmB", "--iterations", "10", "--out", ""],
+        "argument --out: must name a file or directory, got ''",
+    ),
+    "sweep out empty": (
+        ["sweep", "tiny.toml", "--out", ""],
+        "argument --out: must name a file or directory, got ''",
+    ),
+    "explore dmp empty": (
+        ["explore", "--arch", "RmB", "--iterations", "10", "--dmp", "", "--out", "new"],
+        "unknown DMP variant ''; valid variants: A, B, G",
+    ),
+    "explore a non-trial directory": (
+        ["explore", "--arch", "RmB", "--iterations", "10", "--out", "adir"],
+        "adir exists and is not a trial directory",
+    ),
+    "conditions file a directory": (
+        ["sweep", "adir", "--out", "new"],
+        "adir is a directory, not a conditions file",
+    ),
+    "render size 100000": (
+        ["render", "--random", "0", "--size", "100000", "--out", "x.png"],
+        "--size must be an integer in 2..4,096, got 100,000",
+    ),
+    "render fps 0": (
+        ["render", "--random", "0", "--fps", "0", "--out", "x.mp4"],
+        "--fps must be an integer in 1..240, got 0",
+    ),
+    "complex .npy": (
+        ["render", "--motor", "complex.npy", "--out", "x.png"],
+        "complex.npy holds complex128 values, expected real numbers",
+    ),
+    "models comma": (
+        ["evaluate", f"sw/{TRIAL}", "--models", ","],
+        "--models must name at least one of NN, LWLR",
+    ),
+    "garbage .npy": (
+        ["render", "--motor", "garbage.npy", "--out", "x.png"],
+        "garbage.npy is not a .npy file of numbers",
+    ),
+    "object .npy": (
+        ["render", "--motor", "objects.npy", "--out", "x.png"],
+        "objects.npy is not a .npy file of numbers",
+    ),
+    "garbage .npz": (
+        ["render", "--motor", "garbage.npz", "--out", "x.png"],
+        "--motor takes a .npy file",
+    ),
+    "motor (3, 4)": (
+        ["render", "--motor", "m34.npy", "--out", "x.png"],
+        "--motor must hold 12 values, shape (12,); got shape (3, 4)",
+    ),
     "motor 3 values": (["render", "--motor", "1,2,3", "--out", "x.png"], "got shape (3,)"),
-    "motor out of range": (["render", "--motor", MOTOR_OUT, "--out", "x.png"],
-                           "--motor values must be in [-1, 1], got 1.5 at index 11"),
-    "motor not numbers": (["render", "--motor", "a,b", "--out", "x.png"],
-                          "--motor must be comma-separated numbers"),
+    "motor out of range": (
+        ["render", "--motor", MOTOR_OUT, "--out", "x.png"],
+        "--motor values must be in [-1, 1], got 1.5 at index 11",
+    ),
+    "motor not numbers": (
+        ["render", "--motor", "a,b", "--out", "x.png"],
+        "--motor must be comma-separated numbers",
+    ),
     "binary TOML": (["sweep", "binary.toml", "--out", "new"], "binary.toml: not a TOML text"),
     "missing TOML": (["sweep", "missing.toml", "--out", "new"], "conditions file not found"),
-    "explore seed -1": (["explore", "--arch", "RmB", "--iterations", "10", "--seed", "-1",
-                         "--out", "new"], "--seed is a random seed: it must be a non-negative"),
-    "render random -1": (["render", "--random", "-1", "--out", "x.png"],
-                         "--random is a random seed"),
-    "workers not a number": (["sweep", "tiny.toml", "--out", "new", "--workers", "x"],
-                             "argument --workers: invalid int value"),
-    "workers 0": (["sweep", "tiny.toml", "--out", "new", "--workers", "0"],
-                  "--workers must be >= 1"),
-    "TLS key without scheduler": (["sweep", "tiny.toml", "--out", "new", "--tls-cert", "afile"],
-                                  "are for --scheduler"),
-    "not a scheduler file": (["sweep", "tiny.toml", "--out", "new", "--scheduler", "afile"],
-                             "afile is not a Dask scheduler file"),
-    "unreachable scheduler": (["sweep", "tiny.toml", "--out", "new", "--scheduler",
-                               "tcp://127.0.0.1:9"], "cannot reach the Dask scheduler"),
+    "explore seed -1": (
+        ["explore", "--arch", "RmB", "--iterations", "10", "--seed", "-1", "--out", "new"],
+        "--seed is a random seed: it must be a non-negative",
+    ),
+    "render random -1": (
+        ["render", "--random", "-1", "--out", "x.png"],
+        "--random is a random seed",
+    ),
+    "workers not a number": (
+        ["sweep", "tiny.toml", "--out", "new", "--workers", "x"],
+        "argument --workers: invalid int value",
+    ),
+    "workers 0": (
+        ["sweep", "tiny.toml", "--out", "new", "--workers", "0"],
+        "--workers must be >= 1",
+    ),
+    "TLS key without scheduler": (
+        ["sweep", "tiny.toml", "--out", "new", "--tls-cert", "afile"],
+        "are for --scheduler",
+    ),
+    "not a scheduler file": (
+        ["sweep", "tiny.toml", "--out", "new", "--scheduler", "afile"],
+        "afile is not a Dask scheduler file",
+    ),
+    "unreachable scheduler": (
+        ["sweep", "tiny.toml", "--out", "new", "--scheduler", "tcp://127.0.0.1:9"],
+        "cannot reach the Dask scheduler",
+    ),
 }
 
 
@@ -176,9 +255,16 @@ def test_a_bad_input_is_one_line_and_changes_nothing(made, case, monkeypatch, ca
     assert not (made / "x.mp4").exists() and not list(made.glob("*.lock"))
 
 
-@pytest.mark.parametrize("case", ["out is a trial", "broken state.json (evaluate)",
-                                  "garbage .npy", "unreachable scheduler",
-                                  "explore a non-trial directory"])
+@pytest.mark.parametrize(
+    "case",
+    [
+        "out is a trial",
+        "broken state.json (evaluate)",
+        "garbage .npy",
+        "unreachable scheduler",
+        "explore a non-trial directory",
+    ],
+)
 def test_the_real_command_line(made, case):
     args, expected = CASES[case]
     before = _hashes(made)
@@ -201,10 +287,13 @@ def test_a_read_only_out_is_refused(made):
 def test_an_interrupt_before_the_work_is_one_line(made):
     """SIGINT once the package is imported (command imports, checks): one line, exit 130."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    code = ("import sys, os, signal, threading, macob, macob.cli\n"
-            "threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGINT)).start()\n"
-            "sys.exit(macob.cli.main(['report', 'sw', '--no-video']))\n")
-    done = subprocess.run([sys.executable, "-c", code], cwd=made, env=env, capture_output=True,
-                          text=True, timeout=120)
+    code = (
+        "import sys, os, signal, threading, macob, macob.cli\n"
+        "threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGINT)).start()\n"
+        "sys.exit(macob.cli.main(['report', 'sw', '--no-video']))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=made, env=env, capture_output=True, text=True, timeout=120
+    )
     assert done.returncode == 130, done.stderr
     assert done.stderr.strip() == "macob: interrupted"

@@ -33,7 +33,8 @@ def test_iros2016_is_the_papers_study():
     study = load_study(EXPERIMENTS / "iros2016.toml")
     assert len(study.conditions) == 14
     assert {(c.arch, c.noise) for c in study.conditions} == {
-        (a, n) for a in ARCHITECTURES for n in (0.0, 0.1)}
+        (a, n) for a in ARCHITECTURES for n in (0.0, 0.1)
+    }
     for c in study.conditions:
         assert (c.trials, c.iterations, c.env, c.dmp) == (100, 100_000, "reference", "G")
         assert c.interest_form == "code" and c.sigma_ratio == 0.01
@@ -47,7 +48,8 @@ def test_quick_has_the_same_conditions_on_the_reference_world():
     quick = load_study(EXPERIMENTS / "quick.toml")
     paper = load_study(EXPERIMENTS / "iros2016.toml")
     assert [(c.arch, c.noise) for c in quick.conditions] == [
-        (c.arch, c.noise) for c in paper.conditions]
+        (c.arch, c.noise) for c in paper.conditions
+    ]
     assert {c.env for c in quick.conditions} == {"reference"}
     assert {(c.trials, c.iterations) for c in quick.conditions} == {(4, 10_000)}
     assert quick.evaluation.models == ("NN", "LWLR")
@@ -62,81 +64,154 @@ def test_trial_seeds_are_stable_and_recorded(tmp_path):
     assert str(first.path) == "RmB/noise-0/trial-000"
     assert str(trials[-1].path) == "M-NN-AMB/noise-0.1/trial-001"
     # Reordering or adding conditions does not change a trial's seed.
-    reordered = load_study(write(tmp_path, MINIMAL.replace('["RmB", "M-NN-AMB"]',
-                                                           '["M-NN-RMB", "M-NN-AMB", "RmB"]')))
+    reordered = load_study(
+        write(tmp_path, MINIMAL.replace('["RmB", "M-NN-AMB"]', '["M-NN-RMB", "M-NN-AMB", "RmB"]'))
+    )
     seeds = {t.label: t.seed for t in reordered.trials()}
     assert all(seeds[t.label] == t.seed for t in trials)
     # The study seed draws another set.
-    other = load_study(write(tmp_path, MINIMAL.replace('name = "mini"',
-                                                       'name = "mini"\nseed = 1')))
+    other = load_study(write(tmp_path, MINIMAL.replace('name = "mini"', 'name = "mini"\nseed = 1')))
     assert other.trials()[0].seed != first.seed
 
 
 def test_single_conditions_override_the_study_settings(tmp_path):
-    study = load_study(write(tmp_path, MINIMAL + """
+    study = load_study(
+        write(
+            tmp_path,
+            MINIMAL
+            + """
 [[condition]]
 arch = "M-LWLR-AMB"
 noise = 0.1
 name = "mujoco/amb-noisy"
 env = "mujoco"
 iterations = 20
-"""))
+""",
+        )
+    )
     c = study.condition("mujoco/amb-noisy")
-    assert (c.arch, c.noise, c.env, c.iterations, c.trials) == ("M-LWLR-AMB", 0.1, "mujoco",
-                                                                20, 2)
+    assert (c.arch, c.noise, c.env, c.iterations, c.trials) == ("M-LWLR-AMB", 0.1, "mujoco", 20, 2)
     assert study.condition("RmB/noise-0").env == "reference"
 
 
-@pytest.mark.parametrize("text, where, expected", [
-    (MINIMAL.replace("iterations = 50", "iteration = 50"), "[study] iteration",
-     "unknown key 'iteration'; valid keys: name, description, seed, env, dmp, trials, "
-     "iterations"),
-    (MINIMAL.replace('"RmB"', '"RMB"'), "[grid] architectures",
-     "unknown value 'RMB'; valid choices: RmB, F-NN-RGB, F-LWLR-RGB, M-NN-RMB, M-NN-AMB, "
-     "M-LWLR-RMB, M-LWLR-AMB"),
-    (MINIMAL.replace("trials = 2", "trials = 0"), "[study] trials",
-     "an integer in 1..10,000, got 0"),
-    (MINIMAL.replace("trials = 2", 'trials = "2"'), "[study] trials",
-     "an integer in 1..10,000, got '2'"),
-    (MINIMAL.replace("trials = 2", "trials = 1000000000"), "[study] trials",
-     "an integer in 1..10,000, got 1000000000"),
-    (MINIMAL.replace("trials = 2", "trials = 2.0"), "[study] trials",
-     "an integer in 1..10,000, got 2.0"),
-    (MINIMAL.replace("iterations = 50", "iterations = 12345678901234567890123456"),
-     "[study] iterations", "an integer in 1..10,000,000, got 12345678901234567890123456"),
-    (MINIMAL.replace("iterations = 50", "iterations = 50\ncheckpoint_every = 0"),
-     "[study] checkpoint_every", "an integer in 1..10,000,000, got 0"),
-    (MINIMAL.replace("iterations = 50", "iterations = 50\nsigma_ratio = inf"),
-     "[study] sigma_ratio", "a number in [0, 1], got inf"),
-    (MINIMAL.replace("iterations = 50", "iterations = 50\nsigma_ratio = nan"),
-     "[study] sigma_ratio", "a number in [0, 1], got nan"),
-    (MINIMAL.replace("[0.0, 0.1]", "[0.0, -0.1]"), "[grid] noise",
-     "a number in [0, 10] (stick-angle std, units of pi), got -0.1"),
-    (MINIMAL.replace("[0.0, 0.1]", "[0.0, 1e308]"), "[grid] noise",
-     "a number in [0, 10] (stick-angle std, units of pi), got 1e+308"),
-    (MINIMAL + "".join(f'[[condition]]\narch = "RmB"\nname = "c{i}"\ntrials = 10000\n'
-                       for i in range(10)), "conditions",
-     "100,008 trials in all; a study holds at most 100,000"),
-    (MINIMAL.replace('name = "mini"', 'name = "mini"\nenv = "gazebo"'), "[study] env",
-     "unknown value 'gazebo'; valid choices: reference, mujoco"),
-    (MINIMAL.replace('name = "mini"', 'name = "mini"\ndmp = "C"'), "[study] dmp",
-     "valid choices: A, B, G"),
-    (MINIMAL + "[evaluation]\ngoals = 5000\n", "[evaluation] goals",
-     "an integer in 1..1000, got 5000"),
-    (MINIMAL + '[evaluation]\nmodels = ["NN", "GP"]\n', "[evaluation] models",
-     "unknown value 'GP'; valid choices: NN, LWLR"),
-    (MINIMAL + "[evaluation]\ncheckpoints = [0.5, 0.25]\n", "[evaluation] checkpoints",
-     "must be increasing"),
-    (MINIMAL + "[extra]\nx = 1\n", "top level extra",
-     "unknown key 'extra'; valid keys: study, evaluation, grid, condition"),
-    (MINIMAL + '[[condition]]\narch = "RmB"\n', "[[condition]] #1 name",
-     "duplicate condition 'RmB/noise-0'"),
-    (MINIMAL + '[[condition]]\nnoise = 0.1\n', "[[condition]] #1 arch", "missing"),
-    (MINIMAL + '[[condition]]\narch = "RmB"\nname = "../x"\n', "[[condition]] #1 name",
-     "relative path"),
-    ("[study]\ntrials = 2\n", "[study] name", "missing"),
-    ('[study]\nname = "x"\n', "conditions", "none given"),
-])
+@pytest.mark.parametrize(
+    "text, where, expected",
+    [
+        (
+            MINIMAL.replace("iterations = 50", "iteration = 50"),
+            "[study] iteration",
+            "unknown key 'iteration'; valid keys: name, description, seed, env, dmp, trials, "
+            "iterations",
+        ),
+        (
+            MINIMAL.replace('"RmB"', '"RMB"'),
+            "[grid] architectures",
+            "unknown value 'RMB'; valid choices: RmB, F-NN-RGB, F-LWLR-RGB, M-NN-RMB, M-NN-AMB, "
+            "M-LWLR-RMB, M-LWLR-AMB",
+        ),
+        (
+            MINIMAL.replace("trials = 2", "trials = 0"),
+            "[study] trials",
+            "an integer in 1..10,000, got 0",
+        ),
+        (
+            MINIMAL.replace("trials = 2", 'trials = "2"'),
+            "[study] trials",
+            "an integer in 1..10,000, got '2'",
+        ),
+        (
+            MINIMAL.replace("trials = 2", "trials = 1000000000"),
+            "[study] trials",
+            "an integer in 1..10,000, got 1000000000",
+        ),
+        (
+            MINIMAL.replace("trials = 2", "trials = 2.0"),
+            "[study] trials",
+            "an integer in 1..10,000, got 2.0",
+        ),
+        (
+            MINIMAL.replace("iterations = 50", "iterations = 12345678901234567890123456"),
+            "[study] iterations",
+            "an integer in 1..10,000,000, got 12345678901234567890123456",
+        ),
+        (
+            MINIMAL.replace("iterations = 50", "iterations = 50\ncheckpoint_every = 0"),
+            "[study] checkpoint_every",
+            "an integer in 1..10,000,000, got 0",
+        ),
+        (
+            MINIMAL.replace("iterations = 50", "iterations = 50\nsigma_ratio = inf"),
+            "[study] sigma_ratio",
+            "a number in [0, 1], got inf",
+        ),
+        (
+            MINIMAL.replace("iterations = 50", "iterations = 50\nsigma_ratio = nan"),
+            "[study] sigma_ratio",
+            "a number in [0, 1], got nan",
+        ),
+        (
+            MINIMAL.replace("[0.0, 0.1]", "[0.0, -0.1]"),
+            "[grid] noise",
+            "a number in [0, 10] (stick-angle std, units of pi), got -0.1",
+        ),
+        (
+            MINIMAL.replace("[0.0, 0.1]", "[0.0, 1e308]"),
+            "[grid] noise",
+            "a number in [0, 10] (stick-angle std, units of pi), got 1e+308",
+        ),
+        (
+            MINIMAL
+            + "".join(
+                f'[[condition]]\narch = "RmB"\nname = "c{i}"\ntrials = 10000\n' for i in range(10)
+            ),
+            "conditions",
+            "100,008 trials in all; a study holds at most 100,000",
+        ),
+        (
+            MINIMAL.replace('name = "mini"', 'name = "mini"\nenv = "gazebo"'),
+            "[study] env",
+            "unknown value 'gazebo'; valid choices: reference, mujoco",
+        ),
+        (
+            MINIMAL.replace('name = "mini"', 'name = "mini"\ndmp = "C"'),
+            "[study] dmp",
+            "valid choices: A, B, G",
+        ),
+        (
+            MINIMAL + "[evaluation]\ngoals = 5000\n",
+            "[evaluation] goals",
+            "an integer in 1..1000, got 5000",
+        ),
+        (
+            MINIMAL + '[evaluation]\nmodels = ["NN", "GP"]\n',
+            "[evaluation] models",
+            "unknown value 'GP'; valid choices: NN, LWLR",
+        ),
+        (
+            MINIMAL + "[evaluation]\ncheckpoints = [0.5, 0.25]\n",
+            "[evaluation] checkpoints",
+            "must be increasing",
+        ),
+        (
+            MINIMAL + "[extra]\nx = 1\n",
+            "top level extra",
+            "unknown key 'extra'; valid keys: study, evaluation, grid, condition",
+        ),
+        (
+            MINIMAL + '[[condition]]\narch = "RmB"\n',
+            "[[condition]] #1 name",
+            "duplicate condition 'RmB/noise-0'",
+        ),
+        (MINIMAL + "[[condition]]\nnoise = 0.1\n", "[[condition]] #1 arch", "missing"),
+        (
+            MINIMAL + '[[condition]]\narch = "RmB"\nname = "../x"\n',
+            "[[condition]] #1 name",
+            "relative path",
+        ),
+        ("[study]\ntrials = 2\n", "[study] name", "missing"),
+        ('[study]\nname = "x"\n', "conditions", "none given"),
+    ],
+)
 def test_mistakes_are_one_clear_error(tmp_path, text, where, expected):
     path = write(tmp_path, text)
     with pytest.raises(ConditionsError) as error:

@@ -50,9 +50,8 @@ def blocks(path: Path) -> list[Block]:
     text = path.read_text()
     found = []
     for match in FENCE.finditer(text):
-        block = Block(path, text.count("\n", 0, match.start()) + 1,
-                      textwrap.dedent(match.group(2)))
-        before = text[:match.start()].rstrip().rsplit("\n\n", 1)[-1]
+        block = Block(path, text.count("\n", 0, match.start()) + 1, textwrap.dedent(match.group(2)))
+        before = text[: match.start()].rstrip().rsplit("\n\n", 1)[-1]
         marker = MARKER.search(before)
         if marker:
             rule = marker.group(1)
@@ -92,14 +91,19 @@ def test_the_docs_have_python_blocks():
 
 def test_markers_are_read(tmp_path):
     doc = tmp_path / "x.md"
-    doc.write_text('text\n\n<!-- docs-test: shorten "n=100000" -> "n=10" -->\n```python\n'
-                   'n=100000\n```\n\n<!-- docs-test: skip (a cluster) -->\n```python\nboom\n'
-                   '```\n\n```python\nprint(n)\n```\n\n* a list item:\n\n  ```python\n'
-                   '  if n:\n      print(n)\n  ```\n')
+    doc.write_text(
+        'text\n\n<!-- docs-test: shorten "n=100000" -> "n=10" -->\n```python\n'
+        "n=100000\n```\n\n<!-- docs-test: skip (a cluster) -->\n```python\nboom\n"
+        "```\n\n```python\nprint(n)\n```\n\n* a list item:\n\n  ```python\n"
+        "  if n:\n      print(n)\n  ```\n"
+    )
     found = blocks(doc)
     assert [(b.line, b.code, b.skip) for b in found] == [
-        (4, "n=10\n", None), (9, "boom\n", "a cluster"), (13, "print(n)\n", None),
-        (19, "if n:\n    print(n)\n", None)]
+        (4, "n=10\n", None),
+        (9, "boom\n", "a cluster"),
+        (13, "print(n)\n", None),
+        (19, "if n:\n    print(n)\n", None),
+    ]
 
 
 @pytest.mark.parametrize("path", DOCS, ids=[str(p.relative_to(ROOT)) for p in DOCS])
@@ -114,13 +118,23 @@ def test_python_blocks_run(path, tmp_path):
     source.write_text(script(runnable))
     work = tmp_path / "cwd"
     work.mkdir()
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
-        [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]), "MPLBACKEND": "Agg"}
-    done = subprocess.run([sys.executable, str(source)], cwd=work, env=env,
-                          capture_output=True, text=True, timeout=600)
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]),
+        "MPLBACKEND": "Agg",
+    }
+    done = subprocess.run(
+        [sys.executable, str(source)],
+        cwd=work,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, (
         f"the python blocks of {path.name} fail (blocks at "
-        f"{', '.join(b.where for b in runnable)}):\n{done.stderr[-3000:]}")
+        f"{', '.join(b.where for b in runnable)}):\n{done.stderr[-3000:]}"
+    )
 
 
 HEADLINE = "## The paper's study at its length"
@@ -133,8 +147,11 @@ def test_the_readme_headline_is_the_committed_full_length_report():
     text = (ROOT / "README.md").read_text()
     assert HEADLINE in text
     section = text.split(HEADLINE, 1)[1].split("\n## ", 1)[0]
-    rows = [line.strip("|").split("|") for line in section.splitlines()
-            if line.startswith("| ") and not line.startswith("| architecture")]
+    rows = [
+        line.strip("|").split("|")
+        for line in section.splitlines()
+        if line.startswith("| ") and not line.startswith("| architecture")
+    ]
     table = ROOT / "docs" / "results" / "iros2016-tenth"
 
     def read(name):
@@ -146,10 +163,18 @@ def test_the_readme_headline_is_the_committed_full_length_report():
         if int(one["trials"]) == 0:
             continue
         low, high = (float(one[k]) for k in ("median_ci_low", "median_ci_high"))
-        ratio, r_low, r_high = (float(one[k]) for k in ("ratio", "ratio_ci_low",
-                                                          "ratio_ci_high"))
-        expected.append([one["architecture"], "no" if float(one["noise"]) == 0 else "0.1",
-                         one["trials"], one["median"], f"{low:.0f}-{high:.0f}",
-                         f"{ratio:.2f} ({r_low:.2f}-{r_high:.2f})", one["paper_median"],
-                         f"{float(two['NN']):.3f}", f"{float(two['paper_NN']):.3f}"])
+        ratio, r_low, r_high = (float(one[k]) for k in ("ratio", "ratio_ci_low", "ratio_ci_high"))
+        expected.append(
+            [
+                one["architecture"],
+                "no" if float(one["noise"]) == 0 else "0.1",
+                one["trials"],
+                one["median"],
+                f"{low:.0f}-{high:.0f}",
+                f"{ratio:.2f} ({r_low:.2f}-{r_high:.2f})",
+                one["paper_median"],
+                f"{float(two['NN']):.3f}",
+                f"{float(two['paper_NN']):.3f}",
+            ]
+        )
     assert [[cell.strip() for cell in row] for row in rows] == expected

@@ -22,25 +22,35 @@ from test_docs import rendering_available
 
 # (file, the block's first command) -> why it is not run by this test
 NOT_HERE = {
-    ("README.md", "python3.11 -m venv .venv && .venv/bin/pip install . && .venv/bin/macob sweep "
-                  "experiments/quick.toml --out runs/quick --workers 2 && .venv/bin/macob report "
-                  "runs/quick"):
-        "a fresh venv installed from the package index, then the 8-minute quick study: timed by "
-        "hand on a fresh clone (the README gives the times); study.md's blocks run the same "
-        "sweep and report on a shortened copy",
-    ("README.md", "python3.11 -m venv .venv && .venv/bin/pip install '.[test]' && .venv/bin/"
-                  "python -m pytest -q"):
-        "the test suite itself: .ci/run runs exactly this command",
-    ("docs/rl.md", "pip install '.[rl]'               # from a checkout: macob + gymnasium "
-                   "(dm_control and dm_env come with macob)"):
-        "an install into the running environment; .ci/run installs the "
-        "extras ('.[test]' holds rl's gymnasium and the cluster extra)",
-    ("docs/results/quick/README.md", "cp runs/quick/*.csv docs/results/quick/"):
-        "copies a finished quick run's tables into the checkout; tests/test_results_docs.py "
-        "checks the copy against quick.md",
-    ("docs/study.md", "pip install '.[cluster]'          # from a checkout of macob"):
-        "an install into the running environment; .ci/run installs the "
-        "cluster extra ('.[test]' holds it)",
+    (
+        "README.md",
+        "python3.11 -m venv .venv && .venv/bin/pip install . && .venv/bin/macob sweep "
+        "experiments/quick.toml --out runs/quick --workers 2 && .venv/bin/macob report "
+        "runs/quick",
+    ): "a fresh venv installed from the package index, then the 8-minute quick study: timed by "
+    "hand on a fresh clone (the README gives the times); study.md's blocks run the same "
+    "sweep and report on a shortened copy",
+    (
+        "README.md",
+        "python3.11 -m venv .venv && .venv/bin/pip install '.[test]' && .venv/bin/"
+        "python -m pytest -q",
+    ): "the test suite itself: .ci/run runs exactly this command",
+    (
+        "docs/rl.md",
+        "pip install '.[rl]'               # from a checkout: macob + gymnasium "
+        "(dm_control and dm_env come with macob)",
+    ): "an install into the running environment; .ci/run installs the "
+    "extras ('.[test]' holds rl's gymnasium and the cluster extra)",
+    (
+        "docs/results/quick/README.md",
+        "cp runs/quick/*.csv docs/results/quick/",
+    ): "copies a finished quick run's tables into the checkout; tests/test_results_docs.py "
+    "checks the copy against quick.md",
+    (
+        "docs/study.md",
+        "pip install '.[cluster]'          # from a checkout of macob",
+    ): "an install into the running environment; .ci/run installs the "
+    "cluster extra ('.[test]' holds it)",
 }
 
 
@@ -68,17 +78,25 @@ def test_shell_blocks_run(path, tmp_path):
         pytest.skip(f"no headless OpenGL here, and {renders[0]} renders")
     work = workspace(tmp_path / "cwd")
     python = shlex.quote(sys.executable)
-    script = "\n".join([
-        "set -euo pipefail",
-        f'macob() {{ {python} -m macob "$@"; }}',
-        *(f"# --- {b.where}\n{b.code}" for b in runnable)])
-    env = {**os.environ, "MPLBACKEND": "Agg", "HOME": str(tmp_path / "home"),
-           "PATH": os.pathsep.join([str(Path(sys.executable).parent), os.environ["PATH"]]),
-           "PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [
-               os.environ.get("PYTHONPATH")])])}
+    script = "\n".join(
+        [
+            "set -euo pipefail",
+            f'macob() {{ {python} -m macob "$@"; }}',
+            *(f"# --- {b.where}\n{b.code}" for b in runnable),
+        ]
+    )
+    env = {
+        **os.environ,
+        "MPLBACKEND": "Agg",
+        "HOME": str(tmp_path / "home"),
+        "PATH": os.pathsep.join([str(Path(sys.executable).parent), os.environ["PATH"]]),
+        "PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]),
+    }
     (tmp_path / "home").mkdir()
-    done = subprocess.run(["bash", "-c", script], cwd=work, env=env, capture_output=True,
-                          text=True, timeout=900)
+    done = subprocess.run(
+        ["bash", "-c", script], cwd=work, env=env, capture_output=True, text=True, timeout=900
+    )
     assert done.returncode == 0, (
         f"the shell blocks of {path.name} fail (blocks at "
-        f"{', '.join(b.where for b in runnable)}):\n{done.stdout[-2000:]}\n{done.stderr[-3000:]}")
+        f"{', '.join(b.where for b in runnable)}):\n{done.stdout[-2000:]}\n{done.stderr[-3000:]}"
+    )

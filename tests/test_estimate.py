@@ -9,9 +9,13 @@ from macob.estimate import ARCH_MS, per_iteration_ms, trial_seconds
 
 
 def spec(arch="M-NN-AMB", iterations=100_000, env="reference", goals=0, models=("NN",)):
-    return TrialSpec(study="s", condition=Condition(name="c", arch=arch, env=env,
-                                                     iterations=iterations),
-                     index=0, seed=0, evaluation=Evaluation(goals=goals, models=models))
+    return TrialSpec(
+        study="s",
+        condition=Condition(name="c", arch=arch, env=env, iterations=iterations),
+        index=0,
+        seed=0,
+        evaluation=Evaluation(goals=goals, models=models),
+    )
 
 
 def test_per_iteration_cost_meets_the_measured_points():
@@ -39,12 +43,18 @@ def test_physics_and_evaluation_add_to_the_cost():
 
 def test_the_empty_model_of_checkpoint_0_costs_no_inverse():
     def evaluation(checkpoints):
-        return TrialSpec(study="s", condition=Condition(name="c", arch="RmB", iterations=1000),
-                         index=0, seed=0, evaluation=Evaluation(
-                             goals=100, models=("LWLR",), checkpoints=checkpoints))
-    execute = 100 * 2 * 0.05 / 1000                 # 100 goals x 2 spaces, 0.05 ms each
-    inverse = 100 * 2 * 3.0 / 1000                  # one LWLR inverse per goal and space
+        return TrialSpec(
+            study="s",
+            condition=Condition(name="c", arch="RmB", iterations=1000),
+            index=0,
+            seed=0,
+            evaluation=Evaluation(goals=100, models=("LWLR",), checkpoints=checkpoints),
+        )
+
+    execute = 100 * 2 * 0.05 / 1000  # 100 goals x 2 spaces, 0.05 ms each
+    inverse = 100 * 2 * 3.0 / 1000  # one LWLR inverse per goal and space
     with_zero = trial_seconds(evaluation((0.0, 0.5, 1.0)))
     assert with_zero - trial_seconds(evaluation((0.5, 1.0))) == pytest.approx(execute)
-    assert trial_seconds(evaluation((0.5, 1.0))) - trial_seconds(evaluation((1.0,))) == \
-        pytest.approx(execute + inverse)
+    assert trial_seconds(evaluation((0.5, 1.0))) - trial_seconds(
+        evaluation((1.0,))
+    ) == pytest.approx(execute + inverse)

@@ -13,8 +13,9 @@ from macob.evaluate.bootstrap import DRAWS, median_interval, resampled_medians
 def test_each_draw_is_the_median_of_the_pooled_resampled_trials(shape):
     values = np.random.default_rng(1).integers(0, 6, size=shape).astype(float)  # with ties
     medians = resampled_medians(values, draws=300, seed=4)
-    counts = np.random.default_rng(4).multinomial(shape[0], np.full(shape[0], 1 / shape[0]),
-                                                  size=300)
+    counts = np.random.default_rng(4).multinomial(
+        shape[0], np.full(shape[0], 1 / shape[0]), size=300
+    )
     expected = [np.median(np.repeat(values, c, axis=0)) for c in counts]
     assert np.array_equal(medians, expected)
 

@@ -25,18 +25,40 @@ from macob.exploration.store import TrialStore, load_trial
 SHIPPED_GOALS = Path(__file__).parents[1] / "experiments" / "competence_goals.csv"
 
 
-def make_trial(path: Path, motor: np.ndarray, sensory: np.ndarray, noise: float = 0.0,
-               iterations: int | None = None, seed: int = 5):
+def make_trial(
+    path: Path,
+    motor: np.ndarray,
+    sensory: np.ndarray,
+    noise: float = 0.0,
+    iterations: int | None = None,
+    seed: int = 5,
+):
     """A trial directory holding exactly the given database (as the trial runner writes it)."""
     env = make_env("reference", noise=noise)
     n = len(motor)
     store = TrialStore(path)
-    store.create({"arch": "RmB", "env": env.config(), "iterations": iterations or n,
-                  "seed": seed, "modules": ["flat"], "motor_dim": 12, "sensory_dim": 93})
-    store.write_chunk({"motor": motor, "sensory": sensory,
-                          "module": np.zeros(n, dtype=np.int16),
-                          "goal": np.full((n, 93), np.nan), "interest": np.zeros((n, 1))},
-                      TrialState(), None)
+    store.create(
+        {
+            "arch": "RmB",
+            "env": env.config(),
+            "iterations": iterations or n,
+            "seed": seed,
+            "modules": ["flat"],
+            "motor_dim": 12,
+            "sensory_dim": 93,
+        }
+    )
+    store.write_chunk(
+        {
+            "motor": motor,
+            "sensory": sensory,
+            "module": np.zeros(n, dtype=np.int16),
+            "goal": np.full((n, 93), np.nan),
+            "interest": np.zeros((n, 1)),
+        },
+        TrialState(),
+        None,
+    )
     return load_trial(path)
 
 
@@ -62,8 +84,7 @@ def test_shipped_goals_file_is_the_regenerated_set():
 
 def test_a_database_holding_the_exact_solutions_gives_zero_nn_error(tmp_path, babbling):
     env, motor, sensory = babbling
-    ends = {s: np.unique(sensory[:, env.layout.final_position(s)], axis=0)
-            for s in comp.SPACES}
+    ends = {s: np.unique(sensory[:, env.layout.final_position(s)], axis=0) for s in comp.SPACES}
     assert all(len(e) >= 2 for e in ends.values())  # the objects did move sometimes
     goals = np.vstack([ends["magnetic1"], ends["hookloop1"]])
     n_mag = len(ends["magnetic1"])
@@ -81,8 +102,9 @@ def test_a_database_holding_the_exact_solutions_gives_zero_nn_error(tmp_path, ba
     trial = make_trial(tmp_path / "still", motor[still], sensory[still])
     result = evaluate_competence(trial, goals=goals, models=("NN",))
     rest_mag = rest[env.layout.final_position("magnetic1")]
-    np.testing.assert_allclose(result.errors[-1, 0, 0],
-                               np.linalg.norm(goals - rest_mag, axis=1), atol=1e-12)
+    np.testing.assert_allclose(
+        result.errors[-1, 0, 0], np.linalg.norm(goals - rest_mag, axis=1), atol=1e-12
+    )
 
 
 def test_stored_results_recompute_from_their_commands(tmp_path, babbling):
@@ -99,8 +121,9 @@ def test_stored_results_recompute_from_their_commands(tmp_path, babbling):
         s = env.execute_many(flat)[:, dims].reshape(result.reached.shape)
         reached[:, :, si] = s[:, :, si]
     np.testing.assert_array_equal(reached, result.reached)
-    np.testing.assert_allclose(result.errors,
-                               np.linalg.norm(result.reached - result.goals, axis=-1))
+    np.testing.assert_allclose(
+        result.errors, np.linalg.norm(result.reached - result.goals, axis=-1)
+    )
     # Checkpoint 0: an empty database, so uniform random commands, different per goal.
     assert len(np.unique(result.motor[0, 0, 0], axis=0)) == 30
     # Reproducible.
@@ -108,12 +131,10 @@ def test_stored_results_recompute_from_their_commands(tmp_path, babbling):
     np.testing.assert_array_equal(again.errors, result.errors)
     np.testing.assert_array_equal(again.motor, result.motor)
     # Medians pool the two spaces and the goals.
-    np.testing.assert_allclose(result.medians()[-1, 1],
-                               np.median(result.errors[-1, 1].ravel()))
+    np.testing.assert_allclose(result.medians()[-1, 1], np.median(result.errors[-1, 1].ravel()))
 
 
-def test_evaluate_trial_stores_once_and_recomputes_on_new_settings(tmp_path, babbling,
-                                                                    monkeypatch):
+def test_evaluate_trial_stores_once_and_recomputes_on_new_settings(tmp_path, babbling, monkeypatch):
     _, motor, sensory = babbling
     path = tmp_path / "t"
     make_trial(path, motor[:200], sensory[:200])

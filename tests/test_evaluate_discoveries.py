@@ -17,8 +17,8 @@ def test_first_moves_on_known_outcomes():
     layout = layout_of(scene)
     rest = np.zeros(layout.dim)
     sensory = np.zeros((6, layout.dim))
-    sensory[2:, layout.final_position("hand")] = 0.3          # the hand moves at iteration 3
-    sensory[4, layout.final_position("stick2")[0]] = 1e-3      # stick2 at 5
+    sensory[2:, layout.final_position("hand")] = 0.3  # the hand moves at iteration 3
+    sensory[4, layout.final_position("stick2")[0]] = 1e-3  # stick2 at 5
     assert first_moves(sensory, rest, layout, scene) == {"hand": 3, "stick": 5, "object": None}
     sensory[5, layout.final_position("hookloop1")[1]] = 0.5
     assert first_moves(sensory, rest, layout, scene)["object"] == 6
@@ -46,5 +46,5 @@ def test_a_trials_discoveries_are_read_from_its_database(tmp_path):
     sticks = [i for s in ("stick1", "stick2") for i in layout.final_position(s)]
     moved = np.any(np.abs(trial.sensory[:, sticks] - rest[sticks]) > 1e-6, axis=1)
     assert found["stick"] == (int(np.argmax(moved)) + 1 if moved.any() else None)
-    assert found["hand"] == 1                    # every movement ends away from rest
+    assert found["hand"] == 1  # every movement ends away from rest
     assert "interest" in found

@@ -10,10 +10,18 @@ from macob.evaluate.replay import nn_replay
 
 @pytest.fixture(scope="module", params=[0.0, 0.1], ids=["no-noise", "noise"])
 def evaluated(request, tmp_path_factory):
-    trial = explore(arch="M-NN-RMB", iterations=1500, seed=2, noise=request.param,
-                    out=tmp_path_factory.mktemp("replay") / "t")
-    return request.param, trial, evaluate_competence(trial, n_goals=60, models=("NN",),
-                                                     checkpoints=(0.5, 1.0))
+    trial = explore(
+        arch="M-NN-RMB",
+        iterations=1500,
+        seed=2,
+        noise=request.param,
+        out=tmp_path_factory.mktemp("replay") / "t",
+    )
+    return (
+        request.param,
+        trial,
+        evaluate_competence(trial, n_goals=60, models=("NN",), checkpoints=(0.5, 1.0)),
+    )
 
 
 def test_coverage_and_replay_against_brute_force(evaluated):
@@ -30,7 +38,8 @@ def test_coverage_and_replay_against_brute_force(evaluated):
             reached = competence.reached[-1, 0, si, gi]
             assert found.coverage[si, gi] == pytest.approx(d.min(), rel=1e-12, abs=1e-15)
             assert found.replay[si, gi] == pytest.approx(
-                np.linalg.norm(stored[nearest] - reached), rel=1e-12, abs=1e-15)
+                np.linalg.norm(stored[nearest] - reached), rel=1e-12, abs=1e-15
+            )
     # the error is at most coverage + replay (triangle inequality)
     assert (competence.errors[-1, 0] <= found.coverage + found.replay + 1e-12).all()
     if noise == 0:

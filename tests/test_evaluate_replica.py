@@ -33,8 +33,8 @@ def test_one_value_of_a_log_uniform_distribution():
     within +-25% of the median 4, in [3, 5], with probability (log2 5 - log2 3) / 4."""
     found = replica_median((1, 2, 4, 8, 16), 1, 0.25)
     assert found.within == pytest.approx((math.log2(5) - math.log2(3)) / 4, abs=0.01)
-    assert found.low == pytest.approx(2 ** 0.2, rel=0.02)
-    assert found.high == pytest.approx(2 ** 3.8, rel=0.02)
+    assert found.low == pytest.approx(2**0.2, rel=0.02)
+    assert found.high == pytest.approx(2**3.8, rel=0.02)
 
 
 def test_more_values_narrow_the_median():
@@ -67,29 +67,37 @@ def test_bad_n_is_refused(n):
 def brute_force_passes(fives, sizes, pairs, draws):
     """replica_pass_shares the slow way: the same draws, one scipy test per replica study."""
     rng = np.random.default_rng(replica.SEED)
-    cells = {name: np.floor(paper_quantile(fives[name], rng.random((draws, sizes[name]))))
-             for name in sorted(fives)}
+    cells = {
+        name: np.floor(paper_quantile(fives[name], rng.random((draws, sizes[name]))))
+        for name in sorted(fives)
+    }
     passed = np.zeros((len(pairs), draws), dtype=bool)
     for i, (lower, higher, threshold) in enumerate(pairs):
         for d in range(draws):
             x = np.concatenate([cells[name][d] for name in lower])
             y = np.concatenate([cells[name][d] for name in higher])
-            passed[i, d] = stats.mannwhitneyu(x, y, alternative="less",
-                                              method="asymptotic").pvalue < threshold
+            passed[i, d] = (
+                stats.mannwhitneyu(x, y, alternative="less", method="asymptotic").pvalue < threshold
+            )
     return passed.mean(axis=1), passed.all(axis=0).mean()
 
 
 def test_pass_shares_equal_one_test_per_replica_study(monkeypatch):
     monkeypatch.setattr(replica, "PASS_DRAWS", 300)
-    fives = {arch: paper.TABLE_I[(arch, True)] for arch in ("F-LWLR-RGB", "M-NN-RMB",
-                                                              "M-NN-AMB", "F-NN-RGB")}
+    fives = {
+        arch: paper.TABLE_I[(arch, True)]
+        for arch in ("F-LWLR-RGB", "M-NN-RMB", "M-NN-AMB", "F-NN-RGB")
+    }
     sizes = {"F-LWLR-RGB": 20, "M-NN-RMB": 20, "M-NN-AMB": 14, "F-NN-RGB": 6}
-    pairs = [(("F-LWLR-RGB",), ("M-NN-RMB",), 0.05), (("F-LWLR-RGB",), ("M-NN-AMB",), 0.05),
-             (("F-NN-RGB", "F-LWLR-RGB"), ("M-NN-RMB", "M-NN-AMB"), 0.01)]
+    pairs = [
+        (("F-LWLR-RGB",), ("M-NN-RMB",), 0.05),
+        (("F-LWLR-RGB",), ("M-NN-AMB",), 0.05),
+        (("F-NN-RGB", "F-LWLR-RGB"), ("M-NN-RMB", "M-NN-AMB"), 0.01),
+    ]
     found = replica_pass_shares(fives, sizes, pairs)
     shares, every = brute_force_passes(fives, sizes, pairs, 300)
     assert found.pairs == tuple(shares) and found.every == every
-    assert 0 < every < min(found.pairs) < 1   # two uncertain pairs fail in different studies
+    assert 0 < every < min(found.pairs) < 1  # two uncertain pairs fail in different studies
     assert replica_pass_shares(fives, sizes, pairs) == found  # a fixed seed: the same answer
 
 
@@ -105,8 +113,9 @@ def test_the_paper_passes_its_claims_with_its_own_numbers_of_values():
 
 def test_identical_distributions_pass_at_about_the_threshold():
     five = paper.TABLE_I[("M-NN-RMB", False)]
-    found = replica_pass_shares({"a": five, "b": five}, {"a": 40, "b": 40},
-                                [(("a",), ("b",), 0.05)])
+    found = replica_pass_shares(
+        {"a": five, "b": five}, {"a": 40, "b": 40}, [(("a",), ("b",), 0.05)]
+    )
     assert found.every == pytest.approx(0.05, abs=0.015)
 
 

@@ -16,8 +16,16 @@ from macob.exploration.trial import TrialConfigError, TrialInterrupted, config_c
 from macob.learning import explore_noise
 
 ARRAYS = ("motor", "sensory", "module_index", "goals", "interests")
-CONSTANT = ["magnetic2", "magnetic3", "hookloop2", "hookloop3",
-            "static1", "static2", "static3", "static4"]
+CONSTANT = [
+    "magnetic2",
+    "magnetic3",
+    "hookloop2",
+    "hookloop3",
+    "static1",
+    "static2",
+    "static3",
+    "static4",
+]
 
 
 def assert_same(a, b):
@@ -47,8 +55,9 @@ def test_each_architecture_writes_a_loadable_trial(arch, tmp_path):
     # The database is what the environment returns for the stored commands.
     env = make_env("reference")
     rest = ~np.isin(np.arange(93), np.r_[57:69])
-    np.testing.assert_allclose(env.execute_many(loaded.motor)[:, rest], loaded.sensory[:, rest],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        env.execute_many(loaded.motor)[:, rest], loaded.sensory[:, rest], atol=1e-12
+    )
 
 
 def test_same_seed_same_trial_different_seeds_differ(tmp_path):
@@ -62,8 +71,9 @@ def test_same_seed_same_trial_different_seeds_differ(tmp_path):
 @pytest.mark.parametrize("arch", ["M-LWLR-AMB", "F-NN-RGB", "M-NN-RMB"])
 def test_interrupt_and_resume_is_bit_identical(arch, tmp_path, monkeypatch):
     """Also for the architectures whose interest updates wait for the chunk's commit."""
-    whole = explore(arch=arch, iterations=260, seed=2, out=tmp_path / "whole",
-                    checkpoint_every=100, noise=0.1)
+    whole = explore(
+        arch=arch, iterations=260, seed=2, out=tmp_path / "whole", checkpoint_every=100, noise=0.1
+    )
     env = make_env("reference", noise=0.1)
     calls = {"n": 0}
     original = env.execute
@@ -76,20 +86,35 @@ def test_interrupt_and_resume_is_bit_identical(arch, tmp_path, monkeypatch):
 
     monkeypatch.setattr(env, "execute", interrupted)
     with pytest.raises(TrialInterrupted, match="150 iterations saved"):
-        explore(arch=arch, iterations=260, seed=2, out=tmp_path / "cut", env=env,
-                checkpoint_every=100)
+        explore(
+            arch=arch, iterations=260, seed=2, out=tmp_path / "cut", env=env, checkpoint_every=100
+        )
     partial = load_trial(tmp_path / "cut")
     assert partial.iterations == 150 and not partial.finished
-    resumed = explore(arch=arch, iterations=260, seed=2, out=tmp_path / "cut",
-                      noise=0.1, checkpoint_every=100)
+    resumed = explore(
+        arch=arch, iterations=260, seed=2, out=tmp_path / "cut", noise=0.1, checkpoint_every=100
+    )
     assert_same(whole, resumed)
 
 
 @pytest.mark.parametrize("arch", ["M-NN-AMB", "F-NN-RGB"])
 def test_resume_after_kill_is_bit_identical(arch, tmp_path):
     """SIGKILL a running `macob explore`, run the same command again: same arrays."""
-    args = [sys.executable, "-m", "macob.cli", "explore", "--arch", arch,
-            "--iterations", "6000", "--seed", "3", "--checkpoint-every", "500", "--quiet"]
+    args = [
+        sys.executable,
+        "-m",
+        "macob.cli",
+        "explore",
+        "--arch",
+        arch,
+        "--iterations",
+        "6000",
+        "--seed",
+        "3",
+        "--checkpoint-every",
+        "500",
+        "--quiet",
+    ]
     killed = tmp_path / "killed"
     process = subprocess.Popen(args + ["--out", str(killed)])
     state = killed / "state.json"
@@ -122,21 +147,35 @@ def test_finished_trial_is_left_alone_and_other_config_refused(tmp_path):
 
 
 def test_config_conflicts_name_each_key_with_both_values():
-    stored = {"arch": "RmB", "seed": 1, "iterations": 500, "versions": {"numpy": "1"},
-              "modules": ["flat"], "env": {"env": "reference", "noise": 0.0, "dmp": "G"}}
-    wanted = {**stored, "seed": 2, "iterations": 900, "versions": {"numpy": "2"},
-              "env": {"env": "reference", "noise": 0.1, "dmp": "G"}}
+    stored = {
+        "arch": "RmB",
+        "seed": 1,
+        "iterations": 500,
+        "versions": {"numpy": "1"},
+        "modules": ["flat"],
+        "env": {"env": "reference", "noise": 0.0, "dmp": "G"},
+    }
+    wanted = {
+        **stored,
+        "seed": 2,
+        "iterations": 900,
+        "versions": {"numpy": "2"},
+        "env": {"env": "reference", "noise": 0.1, "dmp": "G"},
+    }
     assert config_conflicts(stored, wanted) == ["noise 0.0 (wanted 0.1)", "seed 1 (wanted 2)"]
     assert config_conflicts(stored, stored) == []
     # what a sweep knows before it builds an environment is a TrialConfig (its own conflicts)
     partial = {"seed": 1, "env": {"env": "mujoco"}}
     assert TrialConfig.from_json(stored).conflicts(TrialConfig("RmB", env="mujoco", seed=1)) == [
-        "env 'reference' (wanted 'mujoco')"]
+        "env 'reference' (wanted 'mujoco')"
+    ]
     assert "modules ['flat'] (wanted None)" in config_conflicts(stored, partial)
     # a record older than the regression setting means "gram"
     assert config_conflicts(stored, {**stored, "regression": "gram"}) == []
     assert config_conflicts(stored, {**stored, "regression": "pinv"}) == [
-        "regression 'gram' (wanted 'pinv')"]
+        "regression 'gram' (wanted 'pinv')"
+    ]
+
 
 def test_constant_modules_keep_zero_interest(tmp_path):
     trial = explore(arch="M-NN-AMB", iterations=3000, seed=0, out=tmp_path / "t")
@@ -214,16 +253,20 @@ def test_modular_architectures_move_objects(tmp_path):
 
 
 def run_cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "macob.cli", *args], capture_output=True,
-                          text=True, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-m", "macob.cli", *args], capture_output=True, text=True, cwd=cwd
+    )
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--arch", "M-XX", "--iterations", "10"], "unknown architecture 'M-XX'; valid"),
-    (["--arch", "RmB", "--env", "gazebo", "--iterations", "10"], "unknown environment"),
-    (["--arch", "RmB", "--iterations", "0"], "iterations must be an integer in 1..10,000,000"),
-    (["--arch", "RmB", "--iterations", "10", "--noise", "-1"], "noise must be"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--arch", "M-XX", "--iterations", "10"], "unknown architecture 'M-XX'; valid"),
+        (["--arch", "RmB", "--env", "gazebo", "--iterations", "10"], "unknown environment"),
+        (["--arch", "RmB", "--iterations", "0"], "iterations must be an integer in 1..10,000,000"),
+        (["--arch", "RmB", "--iterations", "10", "--noise", "-1"], "noise must be"),
+    ],
+)
 def test_cli_bad_input(tmp_path, args, message):
     out = tmp_path / "out"
     result = run_cli("explore", *args, "--out", str(out))
@@ -241,8 +284,9 @@ def test_cli_unwritable_dir(tmp_path):
     try:
         if os.access(locked, os.W_OK):
             pytest.skip("running as a user who can write anywhere")
-        result = run_cli("explore", "--arch", "RmB", "--iterations", "10",
-                         "--out", str(locked / "t"))
+        result = run_cli(
+            "explore", "--arch", "RmB", "--iterations", "10", "--out", str(locked / "t")
+        )
         assert result.returncode != 0 and "cannot write" in result.stderr
     finally:
         locked.chmod(0o700)
@@ -251,19 +295,38 @@ def test_cli_unwritable_dir(tmp_path):
 def test_cli_unwritable_path_is_a_file(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    result = run_cli("explore", "--arch", "RmB", "--iterations", "10",
-                     "--out", str(blocker / "t"))
+    result = run_cli("explore", "--arch", "RmB", "--iterations", "10", "--out", str(blocker / "t"))
     assert result.returncode != 0 and "cannot write" in result.stderr
     assert "Traceback" not in result.stderr
 
 
 def test_cli_explore_summary(tmp_path):
-    result = run_cli("explore", "--arch", "RmB", "--iterations", "200", "--seed", "0",
-                     "--out", str(tmp_path / "t"), "--quiet")
+    result = run_cli(
+        "explore",
+        "--arch",
+        "RmB",
+        "--iterations",
+        "200",
+        "--seed",
+        "0",
+        "--out",
+        str(tmp_path / "t"),
+        "--quiet",
+    )
     assert result.returncode == 0, result.stderr
     assert "cells reached: magnetic1" in result.stdout
-    again = run_cli("explore", "--arch", "RmB", "--iterations", "200", "--seed", "0",
-                    "--out", str(tmp_path / "t"), "--quiet")
+    again = run_cli(
+        "explore",
+        "--arch",
+        "RmB",
+        "--iterations",
+        "200",
+        "--seed",
+        "0",
+        "--out",
+        str(tmp_path / "t"),
+        "--quiet",
+    )
     assert again.returncode == 0 and "200 iterations" in again.stdout
 
 

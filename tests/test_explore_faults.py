@@ -27,8 +27,21 @@ from macob.sweep_record import read_sweep
 REPO = Path(__file__).resolve().parents[1]
 ARRAYS = ("motor", "sensory", "module_index", "goals", "interests")
 RUN = {"arch": "M-NN-AMB", "seed": 3, "checkpoint_every": 100, "iterations": 300}
-ARGS = [sys.executable, "-m", "macob.cli", "explore", "--arch", "M-NN-AMB", "--iterations",
-        "300", "--seed", "3", "--checkpoint-every", "100", "--quiet"]
+ARGS = [
+    sys.executable,
+    "-m",
+    "macob.cli",
+    "explore",
+    "--arch",
+    "M-NN-AMB",
+    "--iterations",
+    "300",
+    "--seed",
+    "3",
+    "--checkpoint-every",
+    "100",
+    "--quiet",
+]
 TIMEOUT = 120
 
 
@@ -44,8 +57,10 @@ def clean(tmp_path_factory):
 
 
 def environ(pause=None, seconds=30.0):
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
-        [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])])}
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]),
+    }
     env.pop(PAUSE_ENV, None)
     if pause:
         env[PAUSE_ENV], env[PAUSE_SECONDS_ENV] = pause, str(seconds)
@@ -53,8 +68,14 @@ def environ(pause=None, seconds=30.0):
 
 
 def start(out, pause=None, seconds=30.0, extra=(), **popen):
-    return subprocess.Popen([*ARGS, "--out", str(out), *extra], env=environ(pause, seconds),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **popen)
+    return subprocess.Popen(
+        [*ARGS, "--out", str(out), *extra],
+        env=environ(pause, seconds),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **popen,
+    )
 
 
 def wait_paused(process, point):
@@ -73,13 +94,21 @@ def wait_paused(process, point):
 
 def finish(process):
     stdout, stderr = process.communicate(timeout=TIMEOUT)
-    return process.returncode, stdout, [line for line in stderr.splitlines()
-                                        if not line.startswith("macob-test:")]
+    return (
+        process.returncode,
+        stdout,
+        [line for line in stderr.splitlines() if not line.startswith("macob-test:")],
+    )
 
 
 def rerun(out, extra=()):
-    done = subprocess.run([*ARGS, "--out", str(out), *extra], env=environ(),
-                          capture_output=True, text=True, timeout=TIMEOUT)
+    done = subprocess.run(
+        [*ARGS, "--out", str(out), *extra],
+        env=environ(),
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT,
+    )
     assert done.returncode == 0, done.stderr
     return done
 
@@ -92,9 +121,16 @@ def assert_clean_dir(out):
     TrialStore(out).verify()
 
 
-@pytest.mark.parametrize("point, committed", [
-    ("config-partial", None), ("chunk-partial@2", 100), ("chunk-written@2", 100),
-    ("state-partial@2", 100), ("state-written@2", 200)])
+@pytest.mark.parametrize(
+    "point, committed",
+    [
+        ("config-partial", None),
+        ("chunk-partial@2", 100),
+        ("chunk-written@2", 100),
+        ("state-partial@2", 100),
+        ("state-written@2", 200),
+    ],
+)
 def test_kill_9_at_any_instant_of_a_commit(tmp_path, clean, point, committed):
     out = tmp_path / "t"
     process = start(out, pause=point)
@@ -108,9 +144,15 @@ def test_kill_9_at_any_instant_of_a_commit(tmp_path, clean, point, committed):
     assert_clean_dir(out)
 
 
-@pytest.mark.parametrize("signum, point", [
-    (signal.SIGINT, "chunk-partial@2"), (signal.SIGINT, "state-partial@2"),
-    (signal.SIGTERM, "chunk-partial@2"), (signal.SIGTERM, "chunk-written@2")])
+@pytest.mark.parametrize(
+    "signum, point",
+    [
+        (signal.SIGINT, "chunk-partial@2"),
+        (signal.SIGINT, "state-partial@2"),
+        (signal.SIGTERM, "chunk-partial@2"),
+        (signal.SIGTERM, "chunk-written@2"),
+    ],
+)
 def test_signal_inside_a_commit_checkpoints_and_exits(tmp_path, clean, signum, point):
     out = tmp_path / "t"
     process = start(out, pause=point, seconds=1.5)
@@ -119,8 +161,10 @@ def test_signal_inside_a_commit_checkpoints_and_exits(tmp_path, clean, signum, p
     code, _, errors = finish(process)
     assert code == 128 + signum
     name = signal.Signals(signum).name
-    assert errors == [f"macob: interrupted by {name}: 200 iterations saved in {out}; run the "
-                      "same command again to resume"]
+    assert errors == [
+        f"macob: interrupted by {name}: 200 iterations saved in {out}; run the "
+        "same command again to resume"
+    ]
     assert_clean_dir(out)
     assert "resumed from iteration 200" in rerun(out).stdout
     assert_same(load_trial(out), clean)
@@ -130,12 +174,14 @@ def test_second_explore_refuses_and_wait_takes_over_from_a_dead_holder(tmp_path,
     out = tmp_path / "t"
     holder = start(out, pause="chunk-written@1")
     wait_paused(holder, "chunk-written")
-    refused = subprocess.run([*ARGS, "--out", str(out)], env=environ(), capture_output=True,
-                             text=True, timeout=TIMEOUT)
+    refused = subprocess.run(
+        [*ARGS, "--out", str(out)], env=environ(), capture_output=True, text=True, timeout=TIMEOUT
+    )
     assert refused.returncode == 2
     assert refused.stderr.splitlines() == [
         f"macob: error: {out} is being written by another process (host {platform.node()}, "
-        f"PID {holder.pid}); wait for it to finish, or pass --wait (wait=True) to wait for it"]
+        f"PID {holder.pid}); wait for it to finish, or pass --wait (wait=True) to wait for it"
+    ]
     waiting = start(out, extra=["--wait"])
     time.sleep(1.5)
     assert waiting.poll() is None
@@ -170,8 +216,13 @@ def test_two_explores_started_together_one_computes(tmp_path, clean):
 def test_sweep_lock_holder_beside_explore(tmp_path, clean):
     out = tmp_path / "t"
     with _trial_lock(out):
-        refused = subprocess.run([*ARGS, "--out", str(out)], env=environ(),
-                                 capture_output=True, text=True, timeout=TIMEOUT)
+        refused = subprocess.run(
+            [*ARGS, "--out", str(out)],
+            env=environ(),
+            capture_output=True,
+            text=True,
+            timeout=TIMEOUT,
+        )
         assert refused.returncode == 2
         assert f"(host {platform.node()}, PID {os.getpid()})" in refused.stderr
         assert len(refused.stderr.splitlines()) == 1
@@ -188,8 +239,9 @@ def small_disk(tmp_path):
     """A 64 KB tmpfs (root only; skipped where mounting is not allowed)."""
     mount = tmp_path / "disk"
     mount.mkdir()
-    made = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mount)],
-                          capture_output=True)
+    made = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mount)], capture_output=True
+    )
     if made.returncode:
         pytest.skip("cannot mount a tmpfs here")
     try:
@@ -215,8 +267,14 @@ def test_full_disk_one_line_nothing_lost(small_disk, clean):
 
 def test_files_follow_the_umask(tmp_path):
     out = tmp_path / "t"
-    done = subprocess.run([*ARGS, "--iterations", "150", "--out", str(out)], env=environ(),
-                          capture_output=True, text=True, timeout=TIMEOUT, umask=0o022)
+    done = subprocess.run(
+        [*ARGS, "--iterations", "150", "--out", str(out)],
+        env=environ(),
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT,
+        umask=0o022,
+    )
     assert done.returncode == 0, done.stderr
     for path in [*out.iterdir(), out.with_name("t.lock")]:
         assert stat.S_IMODE(path.stat().st_mode) == 0o644, path

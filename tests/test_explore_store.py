@@ -37,10 +37,13 @@ def copy_of(trial, tmp_path):
 
 def test_chunks_are_compressed_and_lossless(tmp_path):
     rng = np.random.default_rng(0)
-    arrays = {"motor": rng.uniform(-1, 1, (50, 12)), "sensory": rng.normal(size=(50, 93)),
-              "module": rng.integers(0, 15, 50).astype(np.int16),
-              "goal": np.where(rng.random((50, 93)) < 0.9, np.nan, rng.normal(size=(50, 93))),
-              "interest": rng.random((50, 15)) * 1e-300}
+    arrays = {
+        "motor": rng.uniform(-1, 1, (50, 12)),
+        "sensory": rng.normal(size=(50, 93)),
+        "module": rng.integers(0, 15, 50).astype(np.int16),
+        "goal": np.where(rng.random((50, 93)) < 0.9, np.nan, rng.normal(size=(50, 93))),
+        "interest": rng.random((50, 15)) * 1e-300,
+    }
     store = TrialStore(tmp_path)
     rng_states = {"explorer": rng.bit_generator.state, "env": rng.bit_generator.state}
     state = store.write_chunk(arrays, TrialState(), rng_states)
@@ -77,13 +80,18 @@ def test_a_chunk_unlike_the_others_is_named(tmp_path):
     rng = np.random.default_rng(1)
 
     def arrays(n, motor_dtype=np.float64, sensory_dim=93):
-        return {"motor": rng.uniform(-1, 1, (n, 12)).astype(motor_dtype),
-                "sensory": rng.normal(size=(n, sensory_dim)),
-                "module": rng.integers(0, 15, n).astype(np.int16),
-                "goal": rng.normal(size=(n, sensory_dim)), "interest": rng.random((n, 15))}
+        return {
+            "motor": rng.uniform(-1, 1, (n, 12)).astype(motor_dtype),
+            "sensory": rng.normal(size=(n, sensory_dim)),
+            "module": rng.integers(0, 15, n).astype(np.int16),
+            "goal": rng.normal(size=(n, sensory_dim)),
+            "interest": rng.random((n, 15)),
+        }
 
-    for case, second in (("dtype", arrays(5, motor_dtype=np.float32)),
-                         ("shape", arrays(5, sensory_dim=92))):
+    for case, second in (
+        ("dtype", arrays(5, motor_dtype=np.float32)),
+        ("shape", arrays(5, sensory_dim=92)),
+    ):
         store = TrialStore(tmp_path / case)
         store.path.mkdir()
         rng_states = {"explorer": rng.bit_generator.state, "env": rng.bit_generator.state}

@@ -21,8 +21,20 @@ from macob.envs.render import RenderError  # noqa: E402
 from macob.scene import load_scene  # noqa: E402
 
 # catches magnetic1 with stick 1 and leaves it at CAUGHT (variant G, the reference env's value)
-CATCH = [0.363538, -0.027745, -0.519518, -0.603115, -0.226084, -0.637467, 0.872314, -0.9599,
-         0.05893, 0.849147, 0.122423, -0.627551]
+CATCH = [
+    0.363538,
+    -0.027745,
+    -0.519518,
+    -0.603115,
+    -0.226084,
+    -0.637467,
+    0.872314,
+    -0.9599,
+    0.05893,
+    0.849147,
+    0.122423,
+    -0.627551,
+]
 CAUGHT = [-1.04109582, 0.53914184]
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "rl.md"
 SHAPES = {  # id: action, observation, goal dims
@@ -51,15 +63,20 @@ def test_check_env_passes_without_warnings(env_id):
     assert env_id in macob.gym.IDS and env.spec.id == env_id
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        check_env(env.unwrapped, skip_render_check=not (env_id.startswith("macob/ToolArm-")
-                                                         and rendering()))
+        check_env(
+            env.unwrapped,
+            skip_render_check=not (env_id.startswith("macob/ToolArm-") and rendering()),
+        )
     assert [str(w.message) for w in caught] == []
     action, observation, goal = SHAPES[env_id]
     assert env.action_space.shape == (action,) and env.action_space.dtype == np.float32
     assert (env.action_space.low == -1).all() and (env.action_space.high == 1).all()
     obs, info = env.reset(seed=1)
-    assert [obs[k].shape for k in ("observation", "achieved_goal", "desired_goal")] == \
-        [(observation,), (goal,), (goal,)]
+    assert [obs[k].shape for k in ("observation", "achieved_goal", "desired_goal")] == [
+        (observation,),
+        (goal,),
+        (goal,),
+    ]
     assert set(info) >= {"is_success", "distance"}
     env.close()
 
@@ -69,14 +86,13 @@ def test_compute_reward_is_vectorised():
     dense = gym.make("macob/ToolArmMovement-v0", reward_type="dense").unwrapped
     rng = np.random.default_rng(0)
     achieved = rng.uniform(-1.5, 1.5, (5, 3, 2))
-    desired = achieved + rng.choice([0.05, 0.5], (5, 3, 1)) * [0.6, 0.8]   # distance 0.05 or 0.5
+    desired = achieved + rng.choice([0.05, 0.5], (5, 3, 1)) * [0.6, 0.8]  # distance 0.05 or 0.5
     sparse = env.compute_reward(achieved, desired, {})
     assert sparse.shape == (5, 3) and sparse.dtype == np.float64
     distance = np.linalg.norm(achieved - desired, axis=-1)
     np.testing.assert_array_equal(sparse, np.where(distance < 0.1, 0.0, -1.0))
     assert set(np.unique(sparse)) == {0.0, -1.0}
-    np.testing.assert_allclose(dense.compute_reward(achieved, desired, None), -distance,
-                               rtol=1e-15)
+    np.testing.assert_allclose(dense.compute_reward(achieved, desired, None), -distance, rtol=1e-15)
     assert env.compute_reward(achieved[0, 0], desired[0, 0], {}).shape == ()
     # HER relabels with a batch of infos: the rewards of stored transitions are recomputed
     obs, _ = env.reset(seed=0)
@@ -87,7 +103,7 @@ def test_compute_reward_is_vectorised():
 def test_movement_step_is_execute_with_the_episode_generator():
     env = gym.make("macob/ToolArmMovement-v0", backend="mujoco", noise=0.1).unwrapped
     obs, _ = env.reset(seed=5)
-    rng = np.random.default_rng(5)   # reset(seed=5)'s np_random: the goal, then the env's rng
+    rng = np.random.default_rng(5)  # reset(seed=5)'s np_random: the goal, then the env's rng
     space = goal_space(load_scene("tool_arm_2d"), "magnetic1")
     np.testing.assert_array_equal(obs["desired_goal"], space.sample(rng))
     mj = make_env("mujoco", noise=0.1)
@@ -106,11 +122,11 @@ def test_reset_observation_is_the_scene_at_rest():
     ref = make_env("reference")
     s = obs["observation"]
     np.testing.assert_allclose(s[ref.layout.final_position("hand")], [0.0, 1.0], atol=1e-12)
-    np.testing.assert_array_equal(s[ref.layout.slice("hand")][6:], 0.0)   # gripper state 0
+    np.testing.assert_array_equal(s[ref.layout.slice("hand")][6:], 0.0)  # gripper state 0
     np.testing.assert_array_equal(obs["achieved_goal"], [-0.3, 1.1])
     np.testing.assert_array_equal(s[ref.layout.slice("static4")], [0.7] * 3 + [1.1] * 3)
     assert info["movements"] == 0
-    assert np.linalg.norm(obs["desired_goal"] - [-0.3, 1.1]) >= 0.1   # never met at rest
+    assert np.linalg.norm(obs["desired_goal"] - [-0.3, 1.1]) >= 0.1  # never met at rest
 
 
 def test_seeding_makes_episodes_reproducible():
@@ -148,8 +164,23 @@ def test_a_tool_use_movement_earns_the_reward():
 def test_a_spatial_tool_use_movement_earns_the_reward():
     """The 3-D scene: this command grasps the magnetic stick and catches magnetic1 (the hand
     sliding along the table to the handle: tests/test_envs_mujoco_3d.py's MAGNETIC)."""
-    motor = [-0.982547, -0.260821, -0.667383, 0.00531, 0.884796, -0.044833, -0.193006,
-             0.817424, 0.128505, 0.111478, -0.480593, 0.73248, 0.991989, -0.843392, -0.324503]
+    motor = [
+        -0.982547,
+        -0.260821,
+        -0.667383,
+        0.00531,
+        0.884796,
+        -0.044833,
+        -0.193006,
+        0.817424,
+        0.128505,
+        0.111478,
+        -0.480593,
+        0.73248,
+        0.991989,
+        -0.843392,
+        -0.324503,
+    ]
     mj = make_env("mujoco-3d")
     caught = mj.execute(motor)[mj.layout.final_position("magnetic1")]
     assert np.linalg.norm(caught - [-1.1, 0.0, 0.0]) > 0.05
@@ -171,7 +202,7 @@ def test_control_steps_earn_the_reward_at_the_carried_position():
         assert truncated is (t == 49) and terminated is False and info["steps"] == t + 1
     np.testing.assert_allclose(obs["achieved_goal"], CAUGHT, atol=1e-6)
     assert rewards[0] == -1.0 and rewards[-1] == 0.0
-    np.testing.assert_array_equal(obs["observation"][6:8], obs["achieved_goal"])   # magnetic1
+    np.testing.assert_array_equal(obs["observation"][6:8], obs["achieved_goal"])  # magnetic1
     with pytest.raises(ResetNeeded):
         env.step(targets[0])
 
@@ -189,8 +220,11 @@ def test_rejected_actions_leave_the_episode_unchanged(env_id):
     env.reset(seed=3)
     bad = good.copy()
     bad[1] = np.nan
-    for action, match in ((np.zeros(n - 1), rf"\({n},\)|{n} finite"),
-                          (bad, "non-finite|finite numbers"), ("left", "could not convert")):
+    for action, match in (
+        (np.zeros(n - 1), rf"\({n},\)|{n} finite"),
+        (bad, "non-finite|finite numbers"),
+        ("left", "could not convert"),
+    ):
         with pytest.raises(ValueError, match=match):
             env.step(action)
     got = env.step(good)
@@ -200,8 +234,9 @@ def test_rejected_actions_leave_the_episode_unchanged(env_id):
 
 
 def test_bad_arguments_are_named():
-    with pytest.raises(ValueError, match="unknown goal object 'cat'.*hand, stick1, stick2, "
-                                         "magnetic1, hookloop1"):
+    with pytest.raises(
+        ValueError, match="unknown goal object 'cat'.*hand, stick1, stick2, magnetic1, hookloop1"
+    ):
         gym.make("macob/ToolArmMovement-v0", object="cat")
     with pytest.raises(ValueError, match="reward_type must be one of sparse, dense"):
         gym.make("macob/ToolArm-v0", reward_type="shaped")
@@ -252,15 +287,19 @@ def test_render_rgb_array():
 
 
 def test_nothing_else_in_macob_imports_gymnasium():
-    code = ("import sys, macob, macob.cli, macob.envs.control, macob.envs.goals, macob.sweep; "
-            "macob.make_env('mujoco'); "
-            "assert 'gymnasium' not in sys.modules, sorted(m for m in sys.modules if 'gym' in m)")
+    code = (
+        "import sys, macob, macob.cli, macob.envs.control, macob.envs.goals, macob.sweep; "
+        "macob.make_env('mujoco'); "
+        "assert 'gymnasium' not in sys.modules, sorted(m for m in sys.modules if 'gym' in m)"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
 def test_make_imports_the_module_from_the_id():
-    code = ("import gymnasium; env = gymnasium.make('macob.gym:macob/ToolArm-v0'); "
-            "assert env.action_space.shape == (4,)")
+    code = (
+        "import gymnasium; env = gymnasium.make('macob.gym:macob/ToolArm-v0'); "
+        "assert env.action_space.shape == (4,)"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
@@ -272,7 +311,8 @@ def test_docs_examples_run_and_print_what_the_docs_say(capsys):
     for block in blocks:
         exec(compile(block, str(DOCS), "exec"), {"__name__": "docs_rl"})
         outputs.append(capsys.readouterr().out)
-    assert re.fullmatch(r"random policy: goal reached in \d+% of 100 episodes of 10 movements\n",
-                        outputs[0])
+    assert re.fullmatch(
+        r"random policy: goal reached in \d+% of 100 episodes of 10 movements\n", outputs[0]
+    )
     assert outputs[1] == re.search(r"It prints.*?```text\n(.*?)```", text, re.S).group(1)
     assert re.fullmatch(r"goal \[.*\], return of a random episode: 0\.0\n", outputs[2])

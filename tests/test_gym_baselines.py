@@ -15,8 +15,20 @@ from macob import make_env  # noqa: E402
 from macob.evaluate.competence import competence_goals  # noqa: E402
 from macob.gym import baselines, baselines_report  # noqa: E402
 
-CATCH = [0.363538, -0.027745, -0.519518, -0.603115, -0.226084, -0.637467, 0.872314, -0.9599,
-         0.05893, 0.849147, 0.122423, -0.627551]
+CATCH = [
+    0.363538,
+    -0.027745,
+    -0.519518,
+    -0.603115,
+    -0.226084,
+    -0.637467,
+    0.872314,
+    -0.9599,
+    0.05893,
+    0.849147,
+    0.122423,
+    -0.627551,
+]
 CAUGHT = np.array([-1.04109582, 0.53914184])
 
 
@@ -25,13 +37,14 @@ def test_errors_are_the_distances_to_where_the_target_ends():
     goals = np.array([CAUGHT, CAUGHT + [0.3, 0.4], [-0.3, 1.1]])
     motor = np.array([CATCH, CATCH, np.zeros(12)])
     errors = baselines.errors_of("magnetic1", motor, goals, env)
-    np.testing.assert_allclose(errors, [0.0, 0.5, 0.0], atol=1e-6)   # rest is (-0.3, 1.1)
+    np.testing.assert_allclose(errors, [0.0, 0.5, 0.0], atol=1e-6)  # rest is (-0.3, 1.1)
     hand = env.execute(np.zeros(12))[env.layout.final_position("hand")]
     assert baselines.errors_of("hand", np.zeros((1, 12)), hand[None], env)[0] == 0.0
     # commands outside [-1, 1] are clipped, as the explorers' are
     np.testing.assert_array_equal(
         baselines.errors_of("hand", np.full((1, 12), 5.0), goals[:1], env),
-        baselines.errors_of("hand", np.ones((1, 12)), goals[:1], env))
+        baselines.errors_of("hand", np.ones((1, 12)), goals[:1], env),
+    )
 
 
 def test_plan_runs_explorers_first_then_each_seed_in_full():
@@ -39,8 +52,10 @@ def test_plan_runs_explorers_first_then_each_seed_in_full():
     assert runs[:6] == [(arch, None, s) for s in (0, 1) for arch in baselines.EXPLORERS]
     seed0 = [(agent, target, 0) for agent in baselines.AGENTS for target in baselines.TARGETS]
     assert runs[6:14] == seed0 and len(runs) == 6 + 16
-    assert baselines.run_file(baselines.Path("d"), "PPO", "hand", 3).as_posix() == \
-        "d/runs/PPO/hand-seed3.json"
+    assert (
+        baselines.run_file(baselines.Path("d"), "PPO", "hand", 3).as_posix()
+        == "d/runs/PPO/hand-seed3.json"
+    )
 
 
 def test_explorer_run_measures_every_target_at_every_checkpoint():
@@ -55,22 +70,36 @@ def test_explorer_run_measures_every_target_at_every_checkpoint():
 
 
 def _run(method, target, seed, sizes, errors, cpu=1.0):
-    return {"method": method, "seed": seed, "movements": sizes[-1], "goals": len(errors[0]),
-            "sizes": sizes, "errors": {target: errors} if target else
-            {t: errors for t in baselines.TARGETS}, "cpu_seconds": cpu, "settings": {}}
+    return {
+        "method": method,
+        "seed": seed,
+        "movements": sizes[-1],
+        "goals": len(errors[0]),
+        "sizes": sizes,
+        "errors": {target: errors} if target else {t: errors for t in baselines.TARGETS},
+        "cpu_seconds": cpu,
+        "settings": {},
+    }
 
 
 def test_table_reads_the_budget_checkpoint_and_names_the_runs_in_it():
-    runs = [_run("RmB", None, 0, [0, 50, 100], [[2.0, 2.0], [0.05, 1.0], [0.05, 0.05]]),
-            _run("RmB", None, 1, [0, 50, 100], [[2.0, 2.0], [0.3, 0.3], [0.0, 0.0]]),
-            _run("PPO", "hand", 0, [0, 51.2, 102.4], [[1.0, 1.0], [0.5, 0.02], [0, 0]], cpu=7)]
+    runs = [
+        _run("RmB", None, 0, [0, 50, 100], [[2.0, 2.0], [0.05, 1.0], [0.05, 0.05]]),
+        _run("RmB", None, 1, [0, 50, 100], [[2.0, 2.0], [0.3, 0.3], [0.0, 0.0]]),
+        _run("PPO", "hand", 0, [0, 51.2, 102.4], [[1.0, 1.0], [0.5, 0.02], [0, 0]], cpu=7),
+    ]
     text = baselines_report.table(runs, 50)
-    rows = {line.split(" | ")[0].lstrip("| "): line for line in text.splitlines()
-            if line.startswith("| ")}
+    rows = {
+        line.split(" | ")[0].lstrip("| "): line
+        for line in text.splitlines()
+        if line.startswith("| ")
+    }
     # RmB at 50: per-seed medians 0.525 and 0.3 -> median 0.4125; success (1/2 + 0/2) / 2
     assert "0.412 [0.300 - 0.525], success 25%, n=2 (seeds 0, 1)" in rows["RmB"]
-    assert rows["PPO"].count("not run") == 3 and "0.260 [0.260 - 0.260], success 50%, n=1" \
-        in rows["PPO"]
+    assert (
+        rows["PPO"].count("not run") == 3
+        and "0.260 [0.260 - 0.260], success 50%, n=1" in rows["PPO"]
+    )
     assert rows["SAC+HER"].count("not run") == 4
     cpu = baselines_report.cpu_table(runs)
     assert "| PPO | hand | 0 | 102.4 | 7 |" in cpu or "| PPO | hand | 0 | 102 | 7 |" in cpu
@@ -84,22 +113,42 @@ def test_moved_fraction_counts_random_movements_that_move_the_target():
 
 def test_bad_budget_is_one_line_and_exit_2(tmp_path):
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
-    result = subprocess.run([sys.executable, "-m", "macob.gym.baselines", "--out", str(tmp_path),
-                             "--movements", "2"], capture_output=True, text=True, env=env)
+    result = subprocess.run(
+        [sys.executable, "-m", "macob.gym.baselines", "--out", str(tmp_path), "--movements", "2"],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     assert result.returncode == 2 and not list(tmp_path.iterdir())
     assert result.stderr.strip().splitlines() == [
         "error: --movements and --rl-movements must be >= 4 (got 2, 2), --goals in 1..1000 "
-        "(got 200), --seeds >= 0 (got [0, 1, 2, 3, 4])"]
-    report = subprocess.run([sys.executable, "-m", "macob.gym.baselines_report", str(tmp_path)],
-                            capture_output=True, text=True, env=env)
+        "(got 200), --seeds >= 0 (got [0, 1, 2, 3, 4])"
+    ]
+    report = subprocess.run(
+        [sys.executable, "-m", "macob.gym.baselines_report", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     assert report.returncode == 2 and "no finished runs" in report.stderr
 
 
 @pytest.mark.slow
 def test_a_tiny_experiment_runs_every_method_and_resumes(tmp_path):
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
-    command = [sys.executable, "-m", "macob.gym.baselines", "--out", str(tmp_path),
-               "--movements", "8", "--seeds", "0", "--goals", "3"]
+    command = [
+        sys.executable,
+        "-m",
+        "macob.gym.baselines",
+        "--out",
+        str(tmp_path),
+        "--movements",
+        "8",
+        "--seeds",
+        "0",
+        "--goals",
+        "3",
+    ]
     first = subprocess.run(command, capture_output=True, text=True, env=env, check=True)
     files = sorted(tmp_path.glob("runs/*/*.json"))
     assert len(files) == 3 + 8 and len(first.stdout.splitlines()) == 11

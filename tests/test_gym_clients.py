@@ -13,8 +13,20 @@ from macob.envs.control import load  # noqa: E402
 from macob.envs.render import RenderError  # noqa: E402
 
 # grasps stick 1 and catches magnetic1 with it (the same command as tests/test_gym.py's CATCH)
-CATCH = [0.363538, -0.027745, -0.519518, -0.603115, -0.226084, -0.637467, 0.872314, -0.9599,
-         0.05893, 0.849147, 0.122423, -0.627551]
+CATCH = [
+    0.363538,
+    -0.027745,
+    -0.519518,
+    -0.603115,
+    -0.226084,
+    -0.637467,
+    0.872314,
+    -0.9599,
+    0.05893,
+    0.849147,
+    0.122423,
+    -0.627551,
+]
 
 
 def rendering() -> bool:
@@ -35,14 +47,17 @@ def catch_targets() -> np.ndarray:
 
 # --- 1. the dm_control goal tasks have bounded specs before the first reset -------------------
 
+
 @pytest.mark.parametrize("scene", ["tool_arm_2d", "tool_arm_3d"])
 def test_goal_task_specs_exist_before_reset_and_bound_the_observations(scene):
     env = load(task="bring", scene=scene, seed=0)
-    spec = env.observation_spec()   # before any reset: the goal is not drawn yet
+    spec = env.observation_spec()  # before any reset: the goal is not drawn yet
     dim = 2 if scene == "tool_arm_2d" else 3
     assert spec["goal"].shape == (dim,) and spec["hand"].shape == (dim,)
-    assert all(s.dtype == np.float64 and np.isfinite(s.minimum).all() and
-               np.isfinite(s.maximum).all() for s in spec.values())
+    assert all(
+        s.dtype == np.float64 and np.isfinite(s.minimum).all() and np.isfinite(s.maximum).all()
+        for s in spec.values()
+    )
     assert (spec["magnetic1"].minimum, spec["magnetic1"].maximum) == (-1.5, 1.5)
     assert env.action_spec().dtype == np.float32
     timestep = env.reset()
@@ -54,12 +69,15 @@ def test_goal_task_specs_exist_before_reset_and_bound_the_observations(scene):
 
 def test_shimmy_and_gymnasium_build_the_dm_control_goal_tasks():
     shimmy = pytest.importorskip("shimmy")
-    for env in (shimmy.DmControlCompatibilityV0(load(task="bring_sparse", object="hookloop1")),
-                gym.make("dm_control/compatibility-env-v0", env=load(task="bring"))):
+    for env in (
+        shimmy.DmControlCompatibilityV0(load(task="bring_sparse", object="hookloop1")),
+        gym.make("dm_control/compatibility-env-v0", env=load(task="bring")),
+    ):
         space = env.observation_space
         assert set(space) >= {"goal", "hookloop1", "gripper", "joints"}
-        assert all(np.isfinite(box.low).all() and np.isfinite(box.high).all()
-                   for box in space.values())
+        assert all(
+            np.isfinite(box.low).all() and np.isfinite(box.high).all() for box in space.values()
+        )
         assert env.action_space.dtype == np.float32 and env.action_space.shape == (4,)
         obs, _ = env.reset(seed=0)
         assert obs in space
@@ -69,6 +87,7 @@ def test_shimmy_and_gymnasium_build_the_dm_control_goal_tasks():
 
 
 # --- 3. seeding through shimmy is reproducible with stick noise --------------------------------
+
 
 def test_the_stick_noise_follows_the_task_random_state_set_by_convention():
     """dm_control's convention (what shimmy does): replace `task._random`, then reset."""
@@ -102,7 +121,7 @@ def test_shimmy_seeding_reproduces_noisy_tool_use():
     env, first = episode(3)
     _, again = episode(3)
     np.testing.assert_array_equal(first, again)
-    np.testing.assert_array_equal(episode(3, env)[1], first)   # the same env, seeded again
+    np.testing.assert_array_equal(episode(3, env)[1], first)  # the same env, seeded again
     _, other = episode(4)
     # the stick's end moved by the noise: a different seed, a different noisy grasp
     assert np.linalg.norm(other[:2] - first[:2]) > 1e-3
@@ -113,11 +132,12 @@ def test_shimmy_seeding_reproduces_noisy_tool_use():
 
 # --- 2. SB3's make_vec_env, rgb_array rendering, RecordVideo and VecVideoRecorder --------------
 
+
 def test_sb3_make_vec_env_builds_every_id():
     env_util = pytest.importorskip("stable_baselines3.common.env_util")
     for env_id in macob.gym.IDS:
         if "3D" in env_id:
-            continue   # the same classes; 3-D MuJoCo models cost seconds to compile
+            continue  # the same classes; 3-D MuJoCo models cost seconds to compile
         vec = env_util.make_vec_env(env_id, n_envs=2, seed=0)
         obs = vec.reset()
         assert obs["desired_goal"].shape == (2, 2)
@@ -131,8 +151,14 @@ def test_sb3_make_vec_env_builds_every_id():
 @pytest.mark.parametrize("backend", ["reference", "mujoco"])
 def test_movement_env_renders_the_last_movement(backend):
     plain = gym.make("macob/ToolArmMovement-v0", backend=backend, noise=0.1)
-    env = gym.make("macob/ToolArmMovement-v0", backend=backend, noise=0.1,
-                   render_mode="rgb_array", width=64, height=48)
+    env = gym.make(
+        "macob/ToolArmMovement-v0",
+        backend=backend,
+        noise=0.1,
+        render_mode="rgb_array",
+        width=64,
+        height=48,
+    )
     expected, got = [plain.reset(seed=2)[0]], [env.reset(seed=2)[0]]
     rest = env.render()
     assert rest.shape == (48, 64, 3) and rest.dtype == np.uint8
@@ -144,7 +170,7 @@ def test_movement_env_renders_the_last_movement(backend):
         movement = env.unwrapped.render_movement()
         assert movement.shape == (50, 48, 64, 3)
         np.testing.assert_array_equal(frame, movement[-1])
-        np.testing.assert_array_equal(env.render(), frame)   # a replay: the same every time
+        np.testing.assert_array_equal(env.render(), frame)  # a replay: the same every time
         assert (frame != rest).any()
     # rendering replays a copy of the movement's random state: the episode is untouched
     for e, g in zip(expected, got, strict=True):
@@ -178,20 +204,27 @@ def test_record_video_and_vec_video_recorder_write_videos(tmp_path):
 
     for env_id, steps in (("macob/ToolArmMovement-v0", 10), ("macob/ToolArm-v0", 50)):
         folder = tmp_path / env_id.split("/")[1]
-        env = RecordVideo(gym.make(env_id, render_mode="rgb_array", width=64, height=64),
-                          str(folder), episode_trigger=lambda episode: True,
-                          disable_logger=True)
+        env = RecordVideo(
+            gym.make(env_id, render_mode="rgb_array", width=64, height=64),
+            str(folder),
+            episode_trigger=lambda episode: True,
+            disable_logger=True,
+        )
         env.reset(seed=0)
         truncated = False
         while not truncated:
             *_, truncated, _ = env.step(env.action_space.sample())
         env.close()
         assert [p.name for p in folder.glob("*.mp4")] == ["rl-video-episode-0.mp4"]
-        vec = env_util.make_vec_env(env_id, n_envs=1, seed=0,
-                                    env_kwargs={"width": 64, "height": 64})
-        recorder = vec_env.VecVideoRecorder(vec, str(folder / "vec"),
-                                            record_video_trigger=lambda step: step == 0,
-                                            video_length=steps)
+        vec = env_util.make_vec_env(
+            env_id, n_envs=1, seed=0, env_kwargs={"width": 64, "height": 64}
+        )
+        recorder = vec_env.VecVideoRecorder(
+            vec,
+            str(folder / "vec"),
+            record_video_trigger=lambda step: step == 0,
+            video_length=steps,
+        )
         recorder.reset()
         for _ in range(steps + 1):
             recorder.step(np.zeros((1,) + vec.action_space.shape, dtype=np.float32))
@@ -201,6 +234,7 @@ def test_record_video_and_vec_video_recorder_write_videos(tmp_path):
 
 
 # --- 4. registration: TimeLimit, spec, Dense ids, GoalEnv --------------------------------------
+
 
 @pytest.mark.parametrize("family, steps", [("ToolArmMovement", 10), ("ToolArm", 50)])
 def test_ids_are_registered_as_gymnasium_robotics_registers(family, steps):

@@ -44,8 +44,11 @@ MODULES = {module_name(p): p for p in sorted(PACKAGE.rglob("*.py"))}
 
 
 def _is_type_checking(node) -> bool:
-    return isinstance(node, ast.If) and isinstance(node.test, ast.Name) and \
-        node.test.id == "TYPE_CHECKING"
+    return (
+        isinstance(node, ast.If)
+        and isinstance(node.test, ast.Name)
+        and node.test.id == "TYPE_CHECKING"
+    )
 
 
 def _import_nodes(node, in_function=False):
@@ -58,8 +61,11 @@ def _import_nodes(node, in_function=False):
         elif isinstance(child, (ast.Import, ast.ImportFrom)):
             yield child, in_function
         else:
-            yield from _import_nodes(child, in_function or isinstance(
-                child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)))
+            yield from _import_nodes(
+                child,
+                in_function
+                or isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)),
+            )
 
 
 def imports(name: str) -> list[tuple[str, bool]]:
@@ -87,13 +93,15 @@ def imports(name: str) -> list[tuple[str, bool]]:
 
 def graph() -> dict[str, set[str]]:
     """Module -> the macob modules it imports (anywhere in it)."""
-    return {name: {target for target, _ in imports(name) if target in MODULES and target != name}
-            for name in MODULES}
+    return {
+        name: {target for target, _ in imports(name) if target in MODULES and target != name}
+        for name in MODULES
+    }
 
 
 def find_cycle(edges: dict[str, set[str]]) -> list[str] | None:
     """A cycle of the graph as [a, b, ..., a], or None (depth-first search)."""
-    state: dict[str, int] = {}   # 1: on the current path, 2: done
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
     path: list[str] = []
 
     def visit(node):
@@ -101,7 +109,7 @@ def find_cycle(edges: dict[str, set[str]]) -> list[str] | None:
         path.append(node)
         for nxt in sorted(edges.get(node, ())):
             if state.get(nxt) == 1:
-                return path[path.index(nxt):] + [nxt]
+                return path[path.index(nxt) :] + [nxt]
             if nxt not in state and (cycle := visit(nxt)):
                 return cycle
         path.pop()
@@ -115,11 +123,17 @@ def find_cycle(edges: dict[str, set[str]]) -> list[str] | None:
 
 
 def test_the_walk_sees_every_module_and_its_imports():
-    assert {"macob", "macob.cli", "macob.report", "macob.report.write", "macob.envs.render",
-            "macob.learning.knn.index"} <= set(MODULES)
-    assert ("macob.report", True) in imports("macob.cli")         # from package import name
-    assert ("macob.report.montage", True) in imports("macob.report.video")   # from pkg import mod
-    assert ("matplotlib.pyplot", False) in imports("macob.report.figures")   # function-local
+    assert {
+        "macob",
+        "macob.cli",
+        "macob.report",
+        "macob.report.write",
+        "macob.envs.render",
+        "macob.learning.knn.index",
+    } <= set(MODULES)
+    assert ("macob.report", True) in imports("macob.cli")  # from package import name
+    assert ("macob.report.montage", True) in imports("macob.report.video")  # from pkg import mod
+    assert ("matplotlib.pyplot", False) in imports("macob.report.figures")  # function-local
     assert "macob.sweep_record" in graph()["macob.sweep"]
     assert "macob.learning.knn.index" not in graph()["macob.learning.knn.neighbourhood"]  # one way
     assert ("numpy.linalg._umath_linalg", True) in imports("macob.learning.internals")  # try: top
@@ -144,19 +158,28 @@ def test_function_local_imports_are_deliberately_lazy(name):
 
 
 def test_every_allowed_lazy_import_still_exists():
-    local = {(name, target) for name in MODULES for target, at_top in imports(name)
-             if not at_top}
+    local = {(name, target) for name in MODULES for target, at_top in imports(name) if not at_top}
     assert set(LAZY) <= local, sorted(set(LAZY) - local)
 
 
 def layer(name: str) -> int:
     """The module's position in DOWNSTREAM (-1: upstream of all of them)."""
-    return max((i for i, prefix in enumerate(DOWNSTREAM)
-                if name == prefix or name.startswith(prefix + ".")), default=-1)
+    return max(
+        (
+            i
+            for i, prefix in enumerate(DOWNSTREAM)
+            if name == prefix or name.startswith(prefix + ".")
+        ),
+        default=-1,
+    )
 
 
 def test_imports_point_downstream():
-    wrong = sorted((name, target) for name, targets in graph().items()
-                   if name not in ("macob", "macob.__main__")
-                   for target in targets if layer(target) > layer(name))
+    wrong = sorted(
+        (name, target)
+        for name, targets in graph().items()
+        if name not in ("macob", "macob.__main__")
+        for target in targets
+        if layer(target) > layer(name)
+    )
     assert not wrong, f"modules importing from downstream of them: {wrong}"

@@ -4,8 +4,23 @@ import pytest
 from macob import load_scene
 from macob.layout import layout_of
 
-NAMES = ["hand", "stick1", "stick2", "magnetic1", "magnetic2", "magnetic3", "hookloop1",
-         "hookloop2", "hookloop3", "cat", "dog", "static1", "static2", "static3", "static4"]
+NAMES = [
+    "hand",
+    "stick1",
+    "stick2",
+    "magnetic1",
+    "magnetic2",
+    "magnetic3",
+    "hookloop1",
+    "hookloop2",
+    "hookloop3",
+    "cat",
+    "dog",
+    "static1",
+    "static2",
+    "static3",
+    "static4",
+]
 
 
 @pytest.fixture(scope="module")

@@ -60,44 +60,78 @@ def _config(clean) -> dict:
 RECORDS = {
     "state {}": ("state.json", lambda c: {}, "'iterations' is missing"),
     "state a list": ("state.json", lambda c: [1, 2, 3], "must be a JSON object, got [1, 2, 3]"),
-    "state iterations a word": ("state.json", lambda c: {**_state(c), "iterations": "twenty"},
-                                "'iterations' must be an integer >= 0, got 'twenty'"),
-    "state iterations too many": ("state.json", lambda c: {**_state(c), "iterations": 400},
-                                  "'iterations' is 400 but the chunks end at iteration 300"),
-    "state ../x chunk": ("state.json", lambda c: {**_state(c), "chunks": ["../x"]},
-                         "'chunks' holds '../x', not a chunk file name"),
-    "state chunk gap": ("state.json", lambda c: {**_state(c), "chunks": _state(c)["chunks"][1:]},
-                        "does not continue the chunks before it"),
-    "state rng a word": ("state.json", lambda c: {**_state(c), "rng": "pcg"},
-                         "'rng' must be a JSON object, got 'pcg'"),
-    "state bad sha256": ("state.json", lambda c: {**_state(c), "checkpoints": {
-        "chunk_00000000_00000100.npz": {"sha256": "beef"}}}, "'sha256' must be 64 hex digits"),
+    "state iterations a word": (
+        "state.json",
+        lambda c: {**_state(c), "iterations": "twenty"},
+        "'iterations' must be an integer >= 0, got 'twenty'",
+    ),
+    "state iterations too many": (
+        "state.json",
+        lambda c: {**_state(c), "iterations": 400},
+        "'iterations' is 400 but the chunks end at iteration 300",
+    ),
+    "state ../x chunk": (
+        "state.json",
+        lambda c: {**_state(c), "chunks": ["../x"]},
+        "'chunks' holds '../x', not a chunk file name",
+    ),
+    "state chunk gap": (
+        "state.json",
+        lambda c: {**_state(c), "chunks": _state(c)["chunks"][1:]},
+        "does not continue the chunks before it",
+    ),
+    "state rng a word": (
+        "state.json",
+        lambda c: {**_state(c), "rng": "pcg"},
+        "'rng' must be a JSON object, got 'pcg'",
+    ),
+    "state bad sha256": (
+        "state.json",
+        lambda c: {**_state(c), "checkpoints": {"chunk_00000000_00000100.npz": {"sha256": "beef"}}},
+        "'sha256' must be 64 hex digits",
+    ),
     "state truncated": ("state.json", lambda c: json.dumps(_state(c))[:9], "not valid JSON"),
     "state binary": ("state.json", lambda c: bytes(range(256)), "not valid JSON (byte 128"),
     "config a list": ("config.json", lambda c: [1, 2, 3], "must be a JSON object, got [1, 2, 3]"),
     "config {}": ("config.json", lambda c: {}, "'arch' is missing"),
-    "config seed a float": ("config.json", lambda c: {**_config(c), "seed": 2.5},
-                            "'seed' must be an integer >= 0, got 2.5"),
-    "config env a string": ("config.json", lambda c: {**_config(c), "env": "reference"},
-                            "'env' must be a JSON object"),
-    "config noise NaN": ("config.json",
-                         lambda c: {**_config(c), "env": {**_config(c)["env"], "noise": "NaN"}},
-                         "env 'noise' must be a number >= 0"),
+    "config seed a float": (
+        "config.json",
+        lambda c: {**_config(c), "seed": 2.5},
+        "'seed' must be an integer >= 0, got 2.5",
+    ),
+    "config env a string": (
+        "config.json",
+        lambda c: {**_config(c), "env": "reference"},
+        "'env' must be a JSON object",
+    ),
+    "config noise NaN": (
+        "config.json",
+        lambda c: {**_config(c), "env": {**_config(c)["env"], "noise": "NaN"}},
+        "env 'noise' must be a number >= 0",
+    ),
     "config truncated": ("config.json", lambda c: json.dumps(_config(c))[:9], "not valid JSON"),
     "config binary": ("config.json", lambda c: b"\xff\xfe\x00garbage", "not valid JSON"),
 }
 
 
 # A damaged state whose checkpoints still vouch for chunks is rebuilt from them (the rest: 0).
-SALVAGED = {"state iterations a word": 300, "state iterations too many": 300,
-            "state ../x chunk": 300, "state chunk gap": 300, "state rng a word": 300}
+SALVAGED = {
+    "state iterations a word": 300,
+    "state iterations too many": 300,
+    "state ../x chunk": 300,
+    "state chunk gap": 300,
+    "state rng a word": 300,
+}
 
 
 def _damage(out: Path, case: str, clean) -> Path:
     file, content, _ = RECORDS[case]
     value = content(clean)
-    payload = value if isinstance(value, bytes) else (
-        value if isinstance(value, str) else json.dumps(value)).encode()
+    payload = (
+        value
+        if isinstance(value, bytes)
+        else (value if isinstance(value, str) else json.dumps(value)).encode()
+    )
     (out / file).write_bytes(payload)
     return out / file
 
@@ -184,8 +218,7 @@ def test_a_damaged_study_heals_each_trial_and_the_rest_goes_on(swept, tmp_path, 
     (out / "sweep.json").write_bytes(b"\x00\x01garbage")
     untouched = {p: _hash(p) for p in (out / labels[3]).glob("chunk_*.npz")}
 
-    assert main(["sweep", str(conditions), "--out", str(out), "--workers", "1",
-                 "--quiet"]) == 0
+    assert main(["sweep", str(conditions), "--out", str(out), "--workers", "1", "--quiet"]) == 0
     captured = capsys.readouterr()
     err = captured.err
     assert f"{out / 'sweep.json'} is damaged: not valid JSON" in err
@@ -209,14 +242,21 @@ def test_a_damaged_study_heals_each_trial_and_the_rest_goes_on(swept, tmp_path, 
     assert main(["report", str(out), "--no-video"]) == 0
 
 
-@pytest.mark.parametrize("content, expected", [
-    (b"\x00garbage", "not valid JSON"),
-    (b"[]", "expected a JSON object, got list"),
-    (b'{"study": "records", "evaluation": {}, "conditions": [{"arch": "XX"}]}',
-     "[[condition]] #1 arch: unknown value 'XX'"),
-    (b'{"study": "records", "evaluation": {}, "conditions": 5}',
-     "'conditions' must be a non-empty list"),
-])
+@pytest.mark.parametrize(
+    "content, expected",
+    [
+        (b"\x00garbage", "not valid JSON"),
+        (b"[]", "expected a JSON object, got list"),
+        (
+            b'{"study": "records", "evaluation": {}, "conditions": [{"arch": "XX"}]}',
+            "[[condition]] #1 arch: unknown value 'XX'",
+        ),
+        (
+            b'{"study": "records", "evaluation": {}, "conditions": 5}',
+            "'conditions' must be a non-empty list",
+        ),
+    ],
+)
 def test_a_report_names_a_damaged_sweep_record(swept, tmp_path, capsys, content, expected):
     _, clean = swept
     out = tmp_path / "sw"

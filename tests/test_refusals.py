@@ -19,24 +19,35 @@ from macob.sweep import sweep
 RUN = {"arch": "RmB", "iterations": 20}
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({"iterations": 10.7}, "iterations must be an integer in 1..10,000,000, got 10.7"),
-    ({"iterations": True}, "iterations must be an integer in 1..10,000,000, got True"),
-    ({"iterations": 10**26}, "iterations must be an integer in 1..10,000,000, got 100,000,"),
-    ({"seed": 2.9}, "seed must be an integer >= 0, got 2.9"),
-    ({"seed": -1}, "seed must be an integer >= 0, got -1"),
-    ({"checkpoint_every": 2.5}, "checkpoint_every must be an integer in 1..10,000,000, got 2.5"),
-    ({"sigma_ratio": -0.1}, "sigma_ratio must be a number in [0, 1] (exploration noise std / "
-                            "motor range), got -0.1"),
-    ({"sigma_ratio": float("nan")}, "sigma_ratio must be a number in [0, 1]"),
-    ({"sigma_ratio": "0.01"}, "sigma_ratio must be a number in [0, 1]"),
-    ({"sigma_ratio": 1j}, "sigma_ratio must be a number in [0, 1]"),
-    ({"noise": 1e308}, "noise must be a number in [0, 10] (stick-angle std, units of pi), got "
-                       "1e+308"),
-    ({"noise": float("inf")}, "noise must be a number in [0, 10]"),
-    ({"dmp": ""}, "unknown DMP variant ''; valid variants: A, B, G"),
-    ({"out": ""}, "explore() needs an output directory (out=...), got ''"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"iterations": 10.7}, "iterations must be an integer in 1..10,000,000, got 10.7"),
+        ({"iterations": True}, "iterations must be an integer in 1..10,000,000, got True"),
+        ({"iterations": 10**26}, "iterations must be an integer in 1..10,000,000, got 100,000,"),
+        ({"seed": 2.9}, "seed must be an integer >= 0, got 2.9"),
+        ({"seed": -1}, "seed must be an integer >= 0, got -1"),
+        (
+            {"checkpoint_every": 2.5},
+            "checkpoint_every must be an integer in 1..10,000,000, got 2.5",
+        ),
+        (
+            {"sigma_ratio": -0.1},
+            "sigma_ratio must be a number in [0, 1] (exploration noise std / "
+            "motor range), got -0.1",
+        ),
+        ({"sigma_ratio": float("nan")}, "sigma_ratio must be a number in [0, 1]"),
+        ({"sigma_ratio": "0.01"}, "sigma_ratio must be a number in [0, 1]"),
+        ({"sigma_ratio": 1j}, "sigma_ratio must be a number in [0, 1]"),
+        (
+            {"noise": 1e308},
+            "noise must be a number in [0, 10] (stick-angle std, units of pi), got 1e+308",
+        ),
+        ({"noise": float("inf")}, "noise must be a number in [0, 10]"),
+        ({"dmp": ""}, "unknown DMP variant ''; valid variants: A, B, G"),
+        ({"out": ""}, "explore() needs an output directory (out=...), got ''"),
+    ],
+)
 def test_explore_refuses_instead_of_truncating(tmp_path, monkeypatch, kwargs, message):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(ValueError) as error:
@@ -46,14 +57,20 @@ def test_explore_refuses_instead_of_truncating(tmp_path, monkeypatch, kwargs, me
 
 
 def test_numpy_integers_are_integers(tmp_path):
-    trial = explore(arch="RmB", iterations=np.int64(20), seed=np.uint8(2),
-                    checkpoint_every=np.int32(10), out=tmp_path / "t")
+    trial = explore(
+        arch="RmB",
+        iterations=np.int64(20),
+        seed=np.uint8(2),
+        checkpoint_every=np.int32(10),
+        out=tmp_path / "t",
+    )
     assert trial.iterations == 20 and trial.config["seed"] == 2
 
 
 def test_a_sweep_out_must_be_named(tmp_path, monkeypatch):
-    (tmp_path / "s.toml").write_text('[study]\nname = "s"\ntrials = 1\niterations = 10\n'
-                                     '[[condition]]\narch = "RmB"\n')
+    (tmp_path / "s.toml").write_text(
+        '[study]\nname = "s"\ntrials = 1\niterations = 10\n[[condition]]\narch = "RmB"\n'
+    )
     monkeypatch.chdir(tmp_path)
     with pytest.raises(ValueError, match="the sweep needs an output directory"):
         sweep(tmp_path / "s.toml", "", progress=False)
@@ -110,8 +127,10 @@ def test_render_refuses_an_absurd_frame_size():
 
 def test_a_full_disk_names_the_report_file(tmp_path, monkeypatch, capsys):
     """ENOSPC at the fsync of the report's files: one line naming the file, exit 2."""
-    study = ('[study]\nname = "full"\ntrials = 1\niterations = 30\n[evaluation]\ngoals = 3\n'
-             'models = ["NN"]\n[[condition]]\narch = "RmB"\n')
+    study = (
+        '[study]\nname = "full"\ntrials = 1\niterations = 30\n[evaluation]\ngoals = 3\n'
+        'models = ["NN"]\n[[condition]]\narch = "RmB"\n'
+    )
     (tmp_path / "full.toml").write_text(study)
     sweep(tmp_path / "full.toml", tmp_path / "sw", workers=1, progress=False)
     before = {p: p.read_bytes() for p in (tmp_path / "sw").rglob("*") if p.is_file()}

@@ -18,11 +18,27 @@ STUDY = ROOT / "examples" / "competence_study.toml"
 
 
 def test_the_paper_architectures_say_whether_their_chooser_reads_interest():
-    reads = {name: architecture(name).reads_interest for name in
-             ("RmB", "F-NN-RGB", "F-LWLR-RGB", "M-NN-RMB", "M-NN-AMB", "M-LWLR-RMB",
-              "M-LWLR-AMB")}
-    assert reads == {"RmB": False, "F-NN-RGB": False, "F-LWLR-RGB": False, "M-NN-RMB": False,
-                     "M-NN-AMB": True, "M-LWLR-RMB": False, "M-LWLR-AMB": True}
+    reads = {
+        name: architecture(name).reads_interest
+        for name in (
+            "RmB",
+            "F-NN-RGB",
+            "F-LWLR-RGB",
+            "M-NN-RMB",
+            "M-NN-AMB",
+            "M-LWLR-RMB",
+            "M-LWLR-AMB",
+        )
+    }
+    assert reads == {
+        "RmB": False,
+        "F-NN-RGB": False,
+        "F-LWLR-RGB": False,
+        "M-NN-RMB": False,
+        "M-NN-AMB": True,
+        "M-LWLR-RMB": False,
+        "M-LWLR-AMB": True,
+    }
     assert not CHOOSERS["random"].reads_interest and CHOOSERS["prop"].reads_interest
 
 
@@ -50,18 +66,22 @@ def test_a_registered_chooser_and_model_drive_an_explorer(tmp_path):
 
     macob.register_chooser("test-first", first_module, reads_interest=True)
     macob.register_sensorimotor_model("test-nn", macob.learning.NNModel)
-    macob.register_architecture("M-TEST-FIRST", modular=True, model="test-nn",
-                                choice="test-first")
+    macob.register_architecture("M-TEST-FIRST", modular=True, model="test-nn", choice="test-first")
     trial = macob.explore(arch="M-TEST-FIRST", iterations=60, seed=1, out=tmp_path / "t")
     assert len(calls) == 60 and (trial.module_index == 0).all()
     assert np.array_equal(np.array(calls), trial.interests)
 
 
 def test_a_plugin_that_cannot_be_imported_is_named(tmp_path):
-    data = {"study": {"name": "s", "imports": ["missing_plugin.py"]},
-            "grid": {"architectures": ["RmB"], "noise": [0.0]}}
-    with pytest.raises(ConditionsError, match=r"\[study\] imports: plugin file not found: .*"
-                                              "missing_plugin.py"):
+    data = {
+        "study": {"name": "s", "imports": ["missing_plugin.py"]},
+        "grid": {"architectures": ["RmB"], "noise": [0.0]},
+    }
+    with pytest.raises(
+        ConditionsError,
+        match=r"\[study\] imports: plugin file not found: .*"
+        "missing_plugin.py",
+    ):
         parse_study(data, "s.toml", base=tmp_path)
     data["study"]["imports"] = ["no_such_module_xyz"]
     with pytest.raises(ConditionsError, match="no module 'no_such_module_xyz'"):
@@ -74,8 +94,9 @@ def test_the_tutorial_architecture_runs_in_a_study_beside_amb(tmp_path):
     assert architecture("M-NN-CMB").reads_interest
     result = sweep(study, tmp_path / "runs", workers=2, progress=False)
     assert result.done == 4 and not result.failures
-    plugin = next(m for name, m in sys.modules.items()
-                  if name.startswith("macob_plugin_competence_babbling_"))
+    plugin = next(
+        m for name, m in sys.modules.items() if name.startswith("macob_plugin_competence_babbling_")
+    )
     for index in range(2):
         trial = macob.load_trial(tmp_path / "runs" / f"M-NN-CMB/noise-0/trial-{index:03d}")
         # the interests it chose from are the competences of its modules, recomputed here
@@ -102,15 +123,19 @@ def test_the_tutorial_shows_the_example_module_as_it_is():
 def test_an_interest_model_without_update_many_works_unread_and_across_a_resume(tmp_path):
     plugin = import_plugin(str(ROOT / "examples" / "competence_babbling.py"))
     assert not hasattr(plugin.CompetenceInterest, "update_many")
-    macob.register_architecture("M-NN-CRMB", modular=True, model="NN", choice="random",
-                                interest="competence")
-    assert not architecture("M-NN-CRMB").reads_interest   # its updates wait for the commit
-    whole = macob.explore(arch="M-NN-CRMB", iterations=600, seed=3, out=tmp_path / "whole",
-                          checkpoint_every=200)
-    macob.explore(arch="M-NN-CRMB", iterations=300, seed=3, out=tmp_path / "parts",
-                  checkpoint_every=200)
-    parts = macob.explore(arch="M-NN-CRMB", iterations=600, seed=3, out=tmp_path / "parts",
-                          checkpoint_every=200)
+    macob.register_architecture(
+        "M-NN-CRMB", modular=True, model="NN", choice="random", interest="competence"
+    )
+    assert not architecture("M-NN-CRMB").reads_interest  # its updates wait for the commit
+    whole = macob.explore(
+        arch="M-NN-CRMB", iterations=600, seed=3, out=tmp_path / "whole", checkpoint_every=200
+    )
+    macob.explore(
+        arch="M-NN-CRMB", iterations=300, seed=3, out=tmp_path / "parts", checkpoint_every=200
+    )
+    parts = macob.explore(
+        arch="M-NN-CRMB", iterations=600, seed=3, out=tmp_path / "parts", checkpoint_every=200
+    )
     for name in ("motor", "sensory", "module_index", "interests"):
         assert np.array_equal(getattr(whole, name), getattr(parts, name)), name
     assert whole.interests[-1].max() > 0

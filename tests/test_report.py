@@ -16,7 +16,8 @@ from test_evaluate_claims import study
 from macob import report
 from macob.cli import main
 from macob.evaluate import paper
-from macob.evaluate.claims import central_claim_rows, paper_claim_rows, passing_p, summarise
+from macob.evaluate.claim_summary import summarise
+from macob.evaluate.claims import central_claim_rows, paper_claim_rows, passing_p
 from macob.evaluate.competence import load_competence
 from macob.evaluate.exploration import TABLE_SPACES, exploration_cells
 from macob.evaluate.replay import nn_replay
@@ -74,15 +75,17 @@ def test_table_i_is_recomputed_from_the_trial_arrays(swept):
         cells = []
         for spec in (s for s in specs if s.condition == condition):
             trial = load_trial(swept / spec.path)
-            cells += [exploration_cells(trial.layout.project(trial.sensory, s))
-                      for s in TABLE_SPACES]
+            cells += [
+                exploration_cells(trial.layout.project(trial.sensory, s)) for s in TABLE_SPACES
+            ]
         assert len(cells) == 6
         expected = [int(v) for v in np.percentile(cells, [0, 25, 50, 75, 100])]
         row = rows[condition.name]
         assert [int(row[k]) for k in ("min", "q1", "median", "q3", "max")] == expected
         published = paper.TABLE_I[(condition.arch, condition.noise > 0)]
         assert [int(row[f"paper_{k}"]) for k in ("min", "q1", "median", "q3", "max")] == list(
-            published)
+            published
+        )
         assert int(row["trials"]) == 3
 
 
@@ -103,8 +106,9 @@ def test_table_ii_is_recomputed_from_the_trial_arrays(swept):
             row = rows[(condition.name, model)]
             assert float(row["median"]) == pytest.approx(np.median(pooled), abs=1e-6)
             assert float(row["paper"]) == paper.table_ii(condition.arch, condition.noise, model)
-            assert float(row["median_ci_low"]) <= float(row["median"]) <= float(
-                row["median_ci_high"])
+            assert (
+                float(row["median_ci_low"]) <= float(row["median"]) <= float(row["median_ci_high"])
+            )
 
 
 def test_goal_errors_npz_reproduces_table2_csv(swept):
@@ -127,9 +131,15 @@ def test_goal_errors_npz_reproduces_table2_csv(swept):
         assert (float(row["median_ci_low"]), float(row["median_ci_high"])) == (low, high)
         published = paper.table_ii(row["architecture"], float(row["noise"]), row["model"])
         assert float(row["ratio_ci_low"]) == pytest.approx(low / published)
-        assert float(row["trial_median"]) == pytest.approx(np.median(
-            [float(t[f"median_error_{row['model']}"]) for t in trials
-             if t["condition"] == row["condition"]]))
+        assert float(row["trial_median"]) == pytest.approx(
+            np.median(
+                [
+                    float(t[f"median_error_{row['model']}"])
+                    for t in trials
+                    if t["condition"] == row["condition"]
+                ]
+            )
+        )
 
 
 def test_table1_intervals_are_the_cluster_bootstrap_of_trials_csv(swept):
@@ -137,8 +147,13 @@ def test_table1_intervals_are_the_cluster_bootstrap_of_trials_csv(swept):
 
     trials = read_csv(swept / "trials.csv")
     for row in read_csv(swept / "table1.csv"):
-        cells = np.array([[int(t[f"cells_{s}"]) for s in TABLE_SPACES] for t in trials
-                          if t["condition"] == row["condition"]])
+        cells = np.array(
+            [
+                [int(t[f"cells_{s}"]) for s in TABLE_SPACES]
+                for t in trials
+                if t["condition"] == row["condition"]
+            ]
+        )
         low, high = median_interval(cells)
         assert (row["median_ci_low"], row["median_ci_high"]) == (str(int(low)), str(int(high)))
         assert int(row["median_ci_low"]) <= int(row["median"]) <= int(row["median_ci_high"])
@@ -160,8 +175,9 @@ def test_samples_without_goal_errors_keep_the_trial_values(swept, tmp_path):
     rows = report.table_ii_rows(samples, ("NN",))
     assert {r["median"] for r in rows} == {None}
     (tmp_path / GOAL_ERRORS).write_bytes((swept / GOAL_ERRORS).read_bytes())
-    (tmp_path / "trials.csv").write_text("".join(
-        (swept / "trials.csv").read_text().splitlines(keepends=True)[:-1]))
+    (tmp_path / "trials.csv").write_text(
+        "".join((swept / "trials.csv").read_text().splitlines(keepends=True)[:-1])
+    )
     with pytest.raises(ValueError, match="its trials are not those of"):
         load_samples(tmp_path, list(study.conditions), ("NN",))
 
@@ -170,22 +186,30 @@ def test_mann_whitney_rows_match_scipy(swept):
     rows = read_csv(swept / "mannwhitney.csv")
     claims = {(r["claim"], r["noise"], r["model"]) for r in rows}
     assert ("M-NN-RMB < M-NN-AMB", "No", "") in claims
-    assert ("every RMB condition has a larger error than every AMB condition", "No",
-            "LWLR") in claims
+    assert (
+        "every RMB condition has a larger error than every AMB condition",
+        "No",
+        "LWLR",
+    ) in claims
     row = next(r for r in rows if r["claim"] == "M-NN-RMB < M-NN-AMB")
     pooled = {}
     for name in (row["lower"], row["higher"]):
         trials = [t for t in (swept / name).iterdir() if t.is_dir()]
-        pooled[name] = [exploration_cells(load_trial(t).layout.project(load_trial(t).sensory, s))
-                        for t in sorted(trials) for s in TABLE_SPACES]
-    expected = stats.mannwhitneyu(pooled[row["lower"]], pooled[row["higher"]],
-                                  alternative="less").pvalue
+        pooled[name] = [
+            exploration_cells(load_trial(t).layout.project(load_trial(t).sensory, s))
+            for t in sorted(trials)
+            for s in TABLE_SPACES
+        ]
+    expected = stats.mannwhitneyu(
+        pooled[row["lower"]], pooled[row["higher"]], alternative="less"
+    ).pvalue
     assert float(row["p_pooled"]) == pytest.approx(expected)
     assert float(row["smallest_p_pooled"]) == pytest.approx(1 / 924)  # 6 against 6 values
-    lower, higher = (np.mean(np.reshape(pooled[k], (3, 2)), axis=1)
-                     for k in (row["lower"], row["higher"]))
+    lower, higher = (
+        np.mean(np.reshape(pooled[k], (3, 2)), axis=1) for k in (row["lower"], row["higher"])
+    )
     assert float(row["p_trials"]) == pytest.approx(exact_mann_whitney(lower, higher).p)
-    assert float(row["smallest_p_trials"]) == pytest.approx(1 / 20)   # 3 trials against 3
+    assert float(row["smallest_p_trials"]) == pytest.approx(1 / 20)  # 3 trials against 3
     assert row["verdict"] == "untestable at this n"
     # Flat < modular: 2 flat conditions present (RmB, F-NN-RGB) x 2 modular, per noise level
     # and across the two (flat without noise against modular with, and the other way).
@@ -195,26 +219,38 @@ def test_mann_whitney_rows_match_scipy(swept):
 
 def test_report_names_what_produced_it_and_links_its_figures(swept):
     text = (swept / "report.md").read_text()
-    assert "Produced by the **reference** environment, DMP variant **G**, **3** trials per " \
-           "condition of **400** iterations" in text
+    assert (
+        "Produced by the **reference** environment, DMP variant **G**, **3** trials per "
+        "condition of **400** iterations" in text
+    )
     assert "Trials finished and evaluated: **24 of 24**." in text
     assert "A tiny study for the report tests" in text
     table_i = text.split("## Table I")[1]
     line = next(li for li in table_i.splitlines() if li.startswith("| M-NN-AMB | Yes |"))
     assert "| 156 | 431 | 517 | 721 | 1453 |" in line  # the paper's row, adjacent
     # what the run shows comes first, what needs the paper's length after the tables
-    assert text.index("## Per architecture") < text.index("## The central claim") < \
-        text.index("## Table I") < text.index("## What needs the paper's length")
-    for name in ("fig3_end_positions.png", "fig4_interests.png", "exploration.png",
-                 "competence.png", "paper_ratios.png", "trial_values.png", "discoveries.png"):
+    assert (
+        text.index("## Per architecture")
+        < text.index("## The central claim")
+        < text.index("## Table I")
+        < text.index("## What needs the paper's length")
+    )
+    for name in (
+        "fig3_end_positions.png",
+        "fig4_interests.png",
+        "exploration.png",
+        "competence.png",
+        "paper_ratios.png",
+        "trial_values.png",
+        "discoveries.png",
+    ):
         assert f"]({name})" in text
         assert (swept / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "Video not rendered (disabled)." in text
     curves = read_csv(swept / "competence_curves.csv")
     assert {r["iterations"] for r in curves} == {"0", "200", "400"}
     trials = read_csv(swept / "trials.csv")
-    assert len(trials) == 24 and {"seed", "cells_magnetic1", "median_error_LWLR"} <= set(
-        trials[0])
+    assert len(trials) == 24 and {"seed", "cells_magnetic1", "median_error_LWLR"} <= set(trials[0])
 
 
 def test_partial_sweeps_are_reported_as_such(swept, tmp_path):
@@ -274,11 +310,23 @@ def test_the_exact_replica_of_full_length_conditions():
     t1, t2 = [], []
     for (arch, noisy), five in sorted(paper.TABLE_I.items()):
         median = five[2] * (2.0 if arch == "F-NN-RGB" else 1.1)
-        t1.append({"condition": f"{arch}/{noisy}", "architecture": arch,
-                   "noise": 0.1 if noisy else 0.0, "iterations": 100_000, "trials": 3,
-                   "median": median, "ratio": median / five[2], "ratio_ci_low": None,
-                   "ratio_ci_high": None, **{f"paper_{k}": v for k, v in zip(
-                       ("min", "q1", "median", "q3", "max"), five, strict=True)}})
+        t1.append(
+            {
+                "condition": f"{arch}/{noisy}",
+                "architecture": arch,
+                "noise": 0.1 if noisy else 0.0,
+                "iterations": 100_000,
+                "trials": 3,
+                "median": median,
+                "ratio": median / five[2],
+                "ratio_ci_low": None,
+                "ratio_ci_high": None,
+                **{
+                    f"paper_{k}": v
+                    for k, v in zip(("min", "q1", "median", "q3", "max"), five, strict=True)
+                },
+            }
+        )
         t2.append(table_ii_row(f"{arch}/{noisy}", 0.1, 0.1))
     rows = report.fidelity_rows(t1, t2)
     for one, row in zip(t1, rows, strict=True):
@@ -299,21 +347,43 @@ def test_the_exact_replica_of_full_length_conditions():
 def table_ii_row(condition: str, median, published, low=None, high=None) -> dict:
     """A `table_ii_rows` row of the NN model (intervals on the ratio: low, high)."""
     ratio = median / published if median is not None and published else None
-    return {"condition": condition, "model": "NN", "median": median, "paper": published,
-            "ratio": ratio, "ratio_ci_low": low, "ratio_ci_high": high}
+    return {
+        "condition": condition,
+        "model": "NN",
+        "median": median,
+        "paper": published,
+        "ratio": ratio,
+        "ratio_ci_low": low,
+        "ratio_ci_high": high,
+    }
 
 
 def test_fidelity_rows_on_known_values():
     def one(name, median, paper_median, low=None, high=None):
-        return {"condition": name, "architecture": "a", "noise": 0.0, "trials": 1,
-                "median": median, "paper_median": paper_median,
-                "ratio": median / paper_median if median and paper_median else None,
-                "ratio_ci_low": low, "ratio_ci_high": high}
+        return {
+            "condition": name,
+            "architecture": "a",
+            "noise": 0.0,
+            "trials": 1,
+            "median": median,
+            "paper_median": paper_median,
+            "ratio": median / paper_median if median and paper_median else None,
+            "ratio_ci_low": low,
+            "ratio_ci_high": high,
+        }
 
-    t1 = [one("a", 125, 100, 1.3, 1.4), one("b", 126, 100, 1.1, 1.4), one("c", None, 100),
-          one("d", 10, None)]
-    t2 = [table_ii_row("a", 0.15, 0.1, 1.6, 1.7), table_ii_row("b", 0.066, 0.1),
-          table_ii_row("c", None, 0.1), table_ii_row("d", 0.1, None)]
+    t1 = [
+        one("a", 125, 100, 1.3, 1.4),
+        one("b", 126, 100, 1.1, 1.4),
+        one("c", None, 100),
+        one("d", 10, None),
+    ]
+    t2 = [
+        table_ii_row("a", 0.15, 0.1, 1.6, 1.7),
+        table_ii_row("b", 0.066, 0.1),
+        table_ii_row("c", None, 0.1),
+        table_ii_row("d", 0.1, None),
+    ]
     rows = report.fidelity_rows(t1, t2)
     text = "\n".join(fidelity_lines(rows))
     assert "1 of 2 intervals reach the tolerance; wholly outside it: a (No)" in text
@@ -329,8 +399,9 @@ def test_one_trials_table_i_interval_is_its_median_as_printed():
     from macob.conditions import Condition
     from macob.evaluate.samples import ConditionSample
 
-    sample = ConditionSample(Condition("RmB/noise-0", "RmB"), np.array([[71, 72]]),
-                             {"NN": np.array([0.187])})
+    sample = ConditionSample(
+        Condition("RmB/noise-0", "RmB"), np.array([[71, 72]]), {"NN": np.array([0.187])}
+    )
     [row] = report.table_i_rows([sample])
     assert (row["median"], row["median_ci_low"], row["median_ci_high"]) == (71, 71, 71)
     assert row["ratio"] == row["ratio_ci_low"] == row["ratio_ci_high"] == 71 / 73
@@ -355,17 +426,21 @@ def test_replay_table_of_the_noisy_conditions(swept):
         coverage, replay = np.concatenate(coverage), np.concatenate(replay)
         known = ~np.isnan(coverage)
         assert float(rows[condition.name]["coverage"]) == pytest.approx(
-            np.median(coverage[known]), rel=1e-12)
+            np.median(coverage[known]), rel=1e-12
+        )
         assert float(rows[condition.name]["replay"]) == pytest.approx(
-            np.median(replay[known]), rel=1e-12)
+            np.median(replay[known]), rel=1e-12
+        )
     assert "### Table II with noise: coverage and replay" in (swept / "report.md").read_text()
 
 
 def test_a_single_checkpoint_gives_table_ii_and_no_competence_curve(tmp_path):
     conditions = tmp_path / "study.toml"
-    conditions.write_text(STUDY.replace("checkpoints = [0.0, 0.5, 1.0]", "checkpoints = [1.0]")
-                          .replace('"RmB", "F-NN-RGB", "M-NN-RMB", "M-NN-AMB"', '"RmB"')
-                          .replace("trials = 3", "trials = 2"))
+    conditions.write_text(
+        STUDY.replace("checkpoints = [0.0, 0.5, 1.0]", "checkpoints = [1.0]")
+        .replace('"RmB", "F-NN-RGB", "M-NN-RMB", "M-NN-AMB"', '"RmB"')
+        .replace("trials = 3", "trials = 2")
+    )
     out = tmp_path / "out"
     sweep(conditions, out, workers=1, progress=False)
     (out / "competence.png").write_bytes(b"left by an earlier report")
@@ -391,7 +466,8 @@ def test_many_missing_trials_and_mixed_software_are_named(swept, tmp_path):
     text = (partial / "report.md").read_text()
     assert "and 6 more. Run the same `macob sweep` command" in text
     numpy = json.loads((swept / "RmB" / "noise-0" / "trial-001" / "config.json").read_text())[
-        "versions"]["numpy"]
+        "versions"
+    ]["numpy"]
     assert f"numpy {' / '.join(sorted({'1.26.4', numpy}))}," in text
 
 
@@ -402,26 +478,38 @@ def test_the_statistics_tables_lead_with_the_trials_and_show_the_replica_share()
     conditions = study(better=3.0)
     central = central_claim_rows(conditions, ("NN",))
     tests = paper_claim_rows(conditions, ("NN",))
-    text = "\n".join(central_lines(central) + paper_lines(
-        SimpleNamespace(conditions=[c.condition for c in conditions]), tests))
-    assert "| weakest pair, trials as units: p | floor | needed | reproduces | pooled values" \
-        in text
+    text = "\n".join(
+        central_lines(central)
+        + paper_lines(SimpleNamespace(conditions=[c.condition for c in conditions]), tests)
+    )
+    assert (
+        "| weakest pair, trials as units: p | floor | needed | reproduces | pooled values" in text
+    )
     assert "5.4e-06 for 10 trials against 10" in text
     for group in summarise(central + tests):
         scope = "–" if group.scope == paper.SAME else group.scope
-        line = next(x for x in text.splitlines()
-                    if x.startswith(f"| {group.table} | {group.claim} | {scope} | "
-                                    f"{group.noise} | {group.model or '–'} |"))
+        line = next(
+            x
+            for x in text.splitlines()
+            if x.startswith(
+                f"| {group.table} | {group.claim} | {scope} | "
+                f"{group.noise} | {group.model or '–'} |"
+            )
+        )
         cell = line.rstrip(" |").rsplit("| ", 1)[1]
         assert cell == ("–" if group.table == "II" else f"{group.replica_every:.0%}")
         row = group.weakest
         assert f"| {format_p(row['smallest_p_trials'])} |" in line
         asked = passing_p(row["threshold"], row["smallest_p_trials"], row["threshold_at_n"])
-        assert f"| < {row['threshold']:g}" + ("" if asked == row["threshold"] else
-                                              f" (< {format_p(asked)} at this n)") + " |" in line
-    assert "| < 1e-23 (< 0.050 at this n) |" in text   # 4 trials against 4: the direction
+        assert (
+            f"| < {row['threshold']:g}"
+            + ("" if asked == row["threshold"] else f" (< {format_p(asked)} at this n)")
+            + " |"
+            in line
+        )
+    assert "| < 1e-23 (< 0.050 at this n) |" in text  # 4 trials against 4: the direction
     assert "| < 1e-100 (< 0.050 at this n) |" in text
-    assert "| < 0.05 |" in text                        # flat < modular: 0.05 at any n
+    assert "| < 0.05 |" in text  # flat < modular: 0.05 at any n
 
 
 def test_a_short_study_has_no_exact_replica_of_its_comparisons(swept):
@@ -433,12 +521,25 @@ def test_run_time_names_the_cost_and_the_trials_no_run_recorded(swept):
     """The trials' recorded seconds add up to the report's worker-hours; a history that misses
     trials (a sweep killed with SIGKILL records nothing) says how many it accounts for."""
     _, conditions = collect(swept)
-    records = [json.loads((t.path / "sweep.json").read_text())["runs"]
-               for c in conditions for t in c.trials]
+    records = [
+        json.loads((t.path / "sweep.json").read_text())["runs"]
+        for c in conditions
+        for t in c.trials
+    ]
     seconds = sum(r["explore_seconds"] + r["evaluate_seconds"] for runs in records for r in runs)
     trials = sum(len(c.trials) for c in conditions)
-    history = [{"finished": "2026-12-15T00:00:00+0000", "seconds": 10.0, "executor": "x",
-                "host": "h", "ran": 5, "skipped": 0, "failed": 0, "total": trials}]
+    history = [
+        {
+            "finished": "2026-12-15T00:00:00+0000",
+            "seconds": 10.0,
+            "executor": "x",
+            "host": "h",
+            "ran": 5,
+            "skipped": 0,
+            "failed": 0,
+            "total": trials,
+        }
+    ]
     text = "\n".join(runtime_lines(conditions, history))
     assert seconds > 0 and f"The {trials} trials took {worker_time(seconds)} in all" in text
     assert worker_time(5400) == "1.5 worker-hours" and worker_time(90) == "1.5 worker-minutes"
@@ -447,8 +548,11 @@ def test_run_time_names_the_cost_and_the_trials_no_run_recorded(swept):
     assert "These runs finished" not in "\n".join(runtime_lines(conditions, history))
 
 
-COMMITTED = {"iros2016-tenth": "iros2016-tenth.toml", "mujoco100k": "mujoco-100k.toml",
-             "table1-controls": "table1-controls.toml"}
+COMMITTED = {
+    "iros2016-tenth": "iros2016-tenth.toml",
+    "mujoco100k": "mujoco-100k.toml",
+    "table1-controls": "table1-controls.toml",
+}
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -467,10 +571,15 @@ def test_committed_statistics_are_what_their_trials_give(name, tmp_path, capsys)
         assert (copy / file).read_text() == (committed / file).read_text(), file
     trials = read_csv(committed / "trials.csv")
     for row in read_csv(committed / "table1.csv"):
-        cells = [int(t[f"cells_{s}"]) for t in trials if t["condition"] == row["condition"]
-                 for s in TABLE_SPACES]
+        cells = [
+            int(t[f"cells_{s}"])
+            for t in trials
+            if t["condition"] == row["condition"]
+            for s in TABLE_SPACES
+        ]
         assert [int(row[k]) for k in ("min", "q1", "median", "q3", "max")] == [
-            int(v) for v in np.percentile(cells, [0, 25, 50, 75, 100])]
+            int(v) for v in np.percentile(cells, [0, 25, 50, 75, 100])
+        ]
     text = (committed / "statistics.md").read_text()
     if not (committed / GOAL_ERRORS).is_file():
         assert "**Not recomputable**" in text and "no per-goal errors" in text

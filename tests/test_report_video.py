@@ -24,16 +24,34 @@ def moved_trial(tmp_path):
     sensory = env.execute_many(motor)
     n = len(motor)
     store = TrialStore(tmp_path / "trial")
-    store.create({"arch": "RmB", "env": env.config(), "iterations": n, "seed": 1,
-                  "modules": ["flat"], "motor_dim": 12, "sensory_dim": 93})
-    store.write_chunk({"motor": motor, "sensory": sensory,
-                          "module": np.zeros(n, dtype=np.int16),
-                          "goal": np.full((n, 93), np.nan), "interest": np.zeros((n, 1))},
-                      TrialState(), None)
-    trial = SimpleNamespace(path=store.path, cells={"magnetic1": 2, "hookloop1": 1},
-                            spec=SimpleNamespace(index=0))
-    result = SimpleNamespace(condition=SimpleNamespace(noise=0.0, name="RmB/noise-0", arch="RmB"),
-                             trials=[trial])
+    store.create(
+        {
+            "arch": "RmB",
+            "env": env.config(),
+            "iterations": n,
+            "seed": 1,
+            "modules": ["flat"],
+            "motor_dim": 12,
+            "sensory_dim": 93,
+        }
+    )
+    store.write_chunk(
+        {
+            "motor": motor,
+            "sensory": sensory,
+            "module": np.zeros(n, dtype=np.int16),
+            "goal": np.full((n, 93), np.nan),
+            "interest": np.zeros((n, 1)),
+        },
+        TrialState(),
+        None,
+    )
+    trial = SimpleNamespace(
+        path=store.path, cells={"magnetic1": 2, "hookloop1": 1}, spec=SimpleNamespace(index=0)
+    )
+    result = SimpleNamespace(
+        condition=SimpleNamespace(noise=0.0, name="RmB/noise-0", arch="RmB"), trials=[trial]
+    )
     return [result], motor, sensory
 
 
@@ -48,20 +66,23 @@ class RenderingEnv(ReferenceEnv):
         return np.full((50, size[1], size[0], 3), grey, dtype=np.uint8)
 
 
-def test_the_video_shows_the_first_movements_that_moved_each_tool(moved_trial, tmp_path,
-                                                                    monkeypatch):
+def test_the_video_shows_the_first_movements_that_moved_each_tool(
+    moved_trial, tmp_path, monkeypatch
+):
     conditions, motor, sensory = moved_trial
     RenderingEnv.rendered = []
     monkeypatch.setattr("macob.report.video.make_env", lambda name, **kw: RenderingEnv(noise=0.0))
     line = report.render_tool_use(conditions, tmp_path / "tool_use.mp4")
     assert line.startswith("[tool_use.mp4](tool_use.mp4): ")
     env = ReferenceEnv()
-    events = moved(env, sensory)                          # sticks, then objects
-    firsts = sorted({int(np.argmax(events[:, j])) for j in range(events.shape[1])
-                     if events[:, j].any()})
-    assert len(firsts) >= 3                               # both sticks and magnetic1
+    events = moved(env, sensory)  # sticks, then objects
+    firsts = sorted(
+        {int(np.argmax(events[:, j])) for j in range(events.shape[1]) if events[:, j].any()}
+    )
+    assert len(firsts) >= 3  # both sticks and magnetic1
     assert [(m.tolist(), size) for m, size in RenderingEnv.rendered] == [
-        (motor[t].tolist(), (640, 480)) for t in firsts]
+        (motor[t].tolist(), (640, 480)) for t in firsts
+    ]
     assert f"{len(firsts)} movements of RmB/noise-0 trial 0" in line
     assert f"iteration {firsts[0] + 1}: " in line
     with imageio.get_reader(tmp_path / "tool_use.mp4") as reader:
@@ -73,8 +94,11 @@ class NoRenderEnv:
 
     def __init__(self):
         self._env = ReferenceEnv()
-        self.layout, self.motor_dim, self.execute = (self._env.layout, self._env.motor_dim,
-                                                     self._env.execute)
+        self.layout, self.motor_dim, self.execute = (
+            self._env.layout,
+            self._env.motor_dim,
+            self._env.execute,
+        )
 
 
 def test_without_rendering_the_report_says_so_in_one_line(moved_trial, tmp_path, monkeypatch):
@@ -85,8 +109,9 @@ def test_without_rendering_the_report_says_so_in_one_line(moved_trial, tmp_path,
 
     monkeypatch.setattr("macob.report.video.make_env", unavailable)
     line = report.render_tool_use(conditions, tmp_path / "tool_use.mp4")
-    assert line == ("Video not rendered: the reference environment is unavailable "
-                    "(no OpenGL context).")
+    assert line == (
+        "Video not rendered: the reference environment is unavailable (no OpenGL context)."
+    )
     monkeypatch.setattr("macob.report.video.make_env", lambda name, **kw: NoRenderEnv())
     line = report.render_tool_use(conditions, tmp_path / "tool_use.mp4")
     assert line == "Video not rendered: the reference environment cannot render."

@@ -52,40 +52,71 @@ def p_text(p: float) -> str:
     return f"{p:.3f}" if p >= 0.001 else f"{p:.1e}"
 
 
-CENTRAL = ["table", "claim", "noise", "weakest pair, trials as units: p", "floor", "needed",
-           "holds", "pooled values: largest p"]
-CLAIMS = {"modular pooled > non-modular pooled": "modular pooled vs non-modular pooled",
-          "every modular > RmB": "every modular architecture vs RmB",
-          "every modular > F-NN-RGB": "every modular architecture vs F-NN-RGB",
-          "modular pooled < non-modular pooled": "modular pooled vs non-modular pooled",
-          "every modular < RmB": "every modular architecture vs RmB",
-          "every modular < F-NN-RGB": "every modular architecture vs F-NN-RGB"}
+CENTRAL = [
+    "table",
+    "claim",
+    "noise",
+    "weakest pair, trials as units: p",
+    "floor",
+    "needed",
+    "holds",
+    "pooled values: largest p",
+]
+CLAIMS = {
+    "modular pooled > non-modular pooled": "modular pooled vs non-modular pooled",
+    "every modular > RmB": "every modular architecture vs RmB",
+    "every modular > F-NN-RGB": "every modular architecture vs F-NN-RGB",
+    "modular pooled < non-modular pooled": "modular pooled vs non-modular pooled",
+    "every modular < RmB": "every modular architecture vs RmB",
+    "every modular < F-NN-RGB": "every modular architecture vs F-NN-RGB",
+}
 
 
 def central_row(rows: list[dict], table: str, claim: str, noise: str) -> list[str]:
     """quick.md's row of one central claim from the report's mannwhitney.csv rows."""
     name, model = (table.split() + [""])[:2]
-    pairs = [r for r in rows if r["source"] == "central" and r["table"] == name
-             and r["model"] == model and r["claim"] == CLAIMS[claim]
-             and (r["noise"] == "No") == (noise == "no")]
+    pairs = [
+        r
+        for r in rows
+        if r["source"] == "central"
+        and r["table"] == name
+        and r["model"] == model
+        and r["claim"] == CLAIMS[claim]
+        and (r["noise"] == "No") == (noise == "no")
+    ]
     assert pairs, (table, claim, noise)
     weakest = max(pairs, key=lambda r: float(r["p_trials"]))
     p = p_text(float(weakest["p_trials"]))
     if len(pairs) > 1:  # the modular architecture of the weakest pair: more cells, less error
         p += f" ({weakest['lower'] if '<' in claim else weakest['higher']})"
     passed = sum(r["verdict"] != "no" for r in pairs)
-    holds = ("yes" if passed == len(pairs) else "**no**" if len(pairs) == 1
-             else f"**{passed} of {len(pairs)} pairs**")
+    holds = (
+        "yes"
+        if passed == len(pairs)
+        else "**no**"
+        if len(pairs) == 1
+        else f"**{passed} of {len(pairs)} pairs**"
+    )
     needed = f"< {float(weakest['threshold']):g}"
-    return [table, claim, noise, p, p_text(float(weakest["smallest_p_trials"])), needed, holds,
-            p_text(max(float(r["p_pooled"]) for r in pairs))]
+    return [
+        table,
+        claim,
+        noise,
+        p,
+        p_text(float(weakest["smallest_p_trials"])),
+        needed,
+        holds,
+        p_text(max(float(r["p_pooled"]) for r in pairs)),
+    ]
 
 
 def test_the_quick_study_document_is_its_committed_csvs():
     run = RESULTS / "quick"
     if not (run / "mannwhitney.csv").is_file():
-        pytest.skip("docs/results/quick/ holds no CSVs of the quick run yet (its README.md "
-                    "says how to add them)")
+        pytest.skip(
+            "docs/results/quick/ holds no CSVs of the quick run yet (its README.md "
+            "says how to add them)"
+        )
     rows = read_csv(run / "mannwhitney.csv")
     documented = table_with(RESULTS / "quick.md", CENTRAL)
     assert documented == [central_row(rows, *row[:3]) for row in documented]
@@ -94,5 +125,9 @@ def test_the_quick_study_document_is_its_committed_csvs():
 def test_the_table_reader_finds_rows_and_skips_the_separator():
     text = "x\n\n| a | b |\n|---|:-:|\n| 1 | 2 |\n| 3 | 4 |\ntext\n| c |\n|---|\n| 5 |\n"
     assert markdown_tables(text) == [[["a", "b"], ["1", "2"], ["3", "4"]], [["c"], ["5"]]]
-    assert [p_text(v) for v in (0.0, 0.0312, 9.7e-4, 1.0)] == ["< 1e-300", "0.031", "9.7e-04",
-                                                                "1.000"]
+    assert [p_text(v) for v in (0.0, 0.0312, 9.7e-4, 1.0)] == [
+        "< 1e-300",
+        "0.031",
+        "9.7e-04",
+        "1.000",
+    ]

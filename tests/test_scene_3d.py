@@ -9,8 +9,23 @@ from macob import load_scene, make_env
 from macob.layout import layout_of
 from macob.scene import SceneError, model_path
 
-NAMES = ["hand", "stick1", "stick2", "magnetic1", "magnetic2", "magnetic3", "hookloop1",
-         "hookloop2", "hookloop3", "cat", "dog", "static1", "static2", "static3", "static4"]
+NAMES = [
+    "hand",
+    "stick1",
+    "stick2",
+    "magnetic1",
+    "magnetic2",
+    "magnetic3",
+    "hookloop1",
+    "hookloop2",
+    "hookloop3",
+    "cat",
+    "dog",
+    "static1",
+    "static2",
+    "static3",
+    "static4",
+]
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +48,7 @@ def test_arm_and_sticks(scene):
     arm = scene.arm
     assert arm.joints == ("yaw", "pitch1", "pitch2", "pitch3")
     assert arm.lengths == (0.5, 0.3, 0.2) and sum(arm.lengths) == 1.0
-    assert arm.angle_shift == 0.5                 # vertical at rest
+    assert arm.angle_shift == 0.5  # vertical at rest
     np.testing.assert_array_equal(arm.base, [0, 0, 0])
     np.testing.assert_array_equal(arm.axes, [[0, 0, 1], [0, -1, 0], [0, -1, 0], [0, -1, 0]])
     stick1, stick2 = scene.sticks
@@ -62,14 +77,14 @@ def test_items_match_the_xml(scene, xml):
         item = items[name]
         assert item.role == words[0] and item.kind == (words[1] if len(words) > 1 else None)
         np.testing.assert_array_equal(item.position, vector(bodies[name].get("pos")))
-        assert item.position.shape == (3,) and item.position[2] == 0.0   # on the table
+        assert item.position.shape == (3,) and item.position[2] == 0.0  # on the table
         if item.role == "object":
             assert item.tolerance == numerics[f"tolerance_{name}"][0]
     for stick in scene.sticks:
         np.testing.assert_array_equal(stick.handle, vector(bodies[stick.name].get("pos")))
     reachable = {o.name for o in scene.objects if o.tolerance > 0}
     assert reachable == {"magnetic1", "hookloop1"}
-    for name in reachable:   # out of the hand's reach, within the held stick end's
+    for name in reachable:  # out of the hand's reach, within the held stick end's
         assert 1.0 < np.linalg.norm(items[name].position) < 1.5
 
 
@@ -83,16 +98,19 @@ def test_layout_dims_and_order(scene):
     assert layout.slice("magnetic1") == slice(30, 39)
     assert layout.slice("static4") == slice(129, 138)
     assert all(layout[n].dim == 9 for n in NAMES[1:])
-    assert layout.final_position("magnetic1") == [32, 35, 38]   # x, y, z at the last sample
+    assert layout.final_position("magnetic1") == [32, 35, 38]  # x, y, z at the last sample
     low, high = layout.bounds("hookloop1")
     np.testing.assert_array_equal(high, np.full(9, 1.5))
     assert (low == -1.5).all()
 
 
 def test_space_dim_is_read_from_the_model(tmp_path):
-    assert load_scene().dim == 2 and load_scene().components == ("x", "y")   # default 2
-    text = model_path("tool_arm_3d").read_text().replace(
-        '<numeric name="space_dim" data="3"/>', '<numeric name="space_dim" data="4"/>')
+    assert load_scene().dim == 2 and load_scene().components == ("x", "y")  # default 2
+    text = (
+        model_path("tool_arm_3d")
+        .read_text()
+        .replace('<numeric name="space_dim" data="3"/>', '<numeric name="space_dim" data="4"/>')
+    )
     path = tmp_path / "bad.xml"
     path.write_text(text)
     with pytest.raises(SceneError, match="space_dim must be 2 or 3, got 4"):
@@ -100,9 +118,14 @@ def test_space_dim_is_read_from_the_model(tmp_path):
 
 
 def test_xml_edit_moves_an_object(tmp_path):
-    text = model_path("tool_arm_3d").read_text().replace(
-        'name="hookloop1" childclass="hookloop" pos="1.1 0 0"',
-        'name="hookloop1" childclass="hookloop" pos="1.15 0.1 0"')
+    text = (
+        model_path("tool_arm_3d")
+        .read_text()
+        .replace(
+            'name="hookloop1" childclass="hookloop" pos="1.1 0 0"',
+            'name="hookloop1" childclass="hookloop" pos="1.15 0.1 0"',
+        )
+    )
     path = tmp_path / "edited.xml"
     path.write_text(text)
     env = make_env("mujoco", scene=load_scene(path))
@@ -112,8 +135,9 @@ def test_xml_edit_moves_an_object(tmp_path):
 
 
 def test_backends_accept_or_refuse_the_dimension():
-    with pytest.raises(ValueError, match="'reference' environment simulates 2-D scenes; "
-                                         "tool_arm_3d.xml is 3-D"):
+    with pytest.raises(
+        ValueError, match="'reference' environment simulates 2-D scenes; tool_arm_3d.xml is 3-D"
+    ):
         make_env("reference", scene="tool_arm_3d")
     with pytest.raises(ValueError, match="mujoco-3d environment needs a spatial scene"):
         make_env("mujoco-3d", scene="tool_arm_2d")

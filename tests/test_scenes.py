@@ -24,8 +24,14 @@ SCENE = EXAMPLES / "scenes" / "tool_arm_2d_extra.xml"
 
 def macob(*args, cwd=None):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.run([sys.executable, "-m", "macob", *map(str, args)], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=600)
+    return subprocess.run(
+        [sys.executable, "-m", "macob", *map(str, args)],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
 
 
 def test_the_example_scene_has_one_more_object_than_the_2d_scene():
@@ -41,8 +47,9 @@ def test_the_example_study_runs_from_the_cli_through_sweep_and_report(tmp_path):
     shutil.copytree(EXAMPLES / "scenes", study / "scenes")
     shutil.copy(EXAMPLES / "scene_study.toml", study)
     out = study / "runs"
-    ran = macob("sweep", "scene_study.toml", "--out", "runs", "--workers", "2", "--quiet",
-                cwd=study)
+    ran = macob(
+        "sweep", "scene_study.toml", "--out", "runs", "--workers", "2", "--quiet", cwd=study
+    )
     assert ran.returncode == 0, ran.stderr
     assert "4 of 4 trials finished" in ran.stdout
     config = json.loads((out / "M-NN-AMB/noise-0/trial-000/config.json").read_text())
@@ -68,8 +75,18 @@ def test_a_moved_trial_is_relinked_to_its_scene_by_hash_and_a_changed_file_refus
     scene = tmp_path / "scene.xml"
     shutil.copy(SCENE, scene)
     trial = tmp_path / "a" / "trial"
-    ran = macob("explore", "--arch", "M-NN-AMB", "--scene", scene, "--iterations", 120,
-                "--out", trial, "--quiet")
+    ran = macob(
+        "explore",
+        "--arch",
+        "M-NN-AMB",
+        "--scene",
+        scene,
+        "--iterations",
+        120,
+        "--out",
+        trial,
+        "--quiet",
+    )
     assert ran.returncode == 0, ran.stderr
     assert json.loads((trial / "config.json").read_text())["env"]["scene"] == "../../scene.xml"
     before = load_trial(trial)
@@ -91,18 +108,40 @@ def test_a_moved_trial_is_relinked_to_its_scene_by_hash_and_a_changed_file_refus
     relinked = macob("evaluate", moved, "--goals", 5, "--quiet", "--scene", scene)
     assert relinked.returncode == 0, relinked.stderr
     assert json.loads((moved / "config.json").read_text())["env"]["scene"] == "../../../scene.xml"
-    resumed = macob("explore", "--arch", "M-NN-AMB", "--scene", scene, "--iterations", 120,
-                    "--out", moved, "--quiet")
+    resumed = macob(
+        "explore",
+        "--arch",
+        "M-NN-AMB",
+        "--scene",
+        scene,
+        "--iterations",
+        120,
+        "--out",
+        moved,
+        "--quiet",
+    )
     assert resumed.returncode == 0, resumed.stderr
     assert np.array_equal(load_trial(moved).sensory, before.sensory)
-    other = macob("explore", "--arch", "M-NN-AMB", "--scene", changed, "--iterations", 150,
-                  "--out", moved, "--quiet")
+    other = macob(
+        "explore",
+        "--arch",
+        "M-NN-AMB",
+        "--scene",
+        changed,
+        "--iterations",
+        150,
+        "--out",
+        moved,
+        "--quiet",
+    )
     assert other.returncode == 2 and "scene_sha256" in other.stderr
 
 
 def _study(scene, **extra):
-    return {"study": {"name": "s", "scene": scene, **extra}, "grid": {
-        "architectures": ["RmB"], "noise": [0.0]}}
+    return {
+        "study": {"name": "s", "scene": scene, **extra},
+        "grid": {"architectures": ["RmB"], "noise": [0.0]},
+    }
 
 
 def test_a_study_scene_is_relative_to_its_file_and_checked_on_load(tmp_path):
@@ -114,14 +153,16 @@ def test_a_study_scene_is_relative_to_its_file_and_checked_on_load(tmp_path):
     with pytest.raises(ConditionsError, match="unknown scene 'tool_arm_9d'"):
         parse_study(_study("tool_arm_9d"), "s.toml")
     with pytest.raises(ConditionsError, match="is a 2-D scene; env 'mujoco-3d-contact'"):
-        parse_study(_study("scenes/tool_arm_2d_extra.xml", env="mujoco-3d-contact"), "s.toml",
-                    base=EXAMPLES)
+        parse_study(
+            _study("scenes/tool_arm_2d_extra.xml", env="mujoco-3d-contact"), "s.toml", base=EXAMPLES
+        )
 
 
 def test_a_condition_overrides_the_study_scene():
-    data = {"study": {"name": "s", "scene": "scenes/tool_arm_2d_extra.xml"},
-            "condition": [{"arch": "RmB"}, {"arch": "RmB", "name": "plain",
-                                            "scene": "tool_arm_2d"}]}
+    data = {
+        "study": {"name": "s", "scene": "scenes/tool_arm_2d_extra.xml"},
+        "condition": [{"arch": "RmB"}, {"arch": "RmB", "name": "plain", "scene": "tool_arm_2d"}],
+    }
     first, second = parse_study(data, "s.toml", base=EXAMPLES).conditions
     assert (first.scene, second.scene) == (str(SCENE), "tool_arm_2d")
 
@@ -132,11 +173,12 @@ def test_render_draws_the_scene_given(tmp_path):
     except render.RenderError as error:
         pytest.skip(f"no headless OpenGL here: {error}")
     for name, scene in (("plain", []), ("extra", ["--scene", SCENE])):
-        ran = macob("render", "--random", 0, "--size", 160, "--out", tmp_path / f"{name}.png",
-                    *scene)
+        ran = macob(
+            "render", "--random", 0, "--size", 160, "--out", tmp_path / f"{name}.png", *scene
+        )
         assert ran.returncode == 0, ran.stderr
     plain, extra = (imageio.imread(tmp_path / f"{n}.png").astype(int) for n in ("plain", "extra"))
     # magnetic4 at (0, 1.35): the top camera sees y in [-1.55, 1.65], x in [-1.6, 1.6]
     row, column = int((1.65 - 1.35) / 3.2 * 160), 80
-    assert (plain[row, column] > 200).all()                       # the floor, nearly white
-    assert extra[row, column, 2] > 150 > extra[row, column, 0]    # the magnetic object's blue
+    assert (plain[row, column] > 200).all()  # the floor, nearly white
+    assert extra[row, column, 2] > 150 > extra[row, column, 0]  # the magnetic object's blue

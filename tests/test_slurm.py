@@ -34,8 +34,10 @@ from macob.sweep import run_trial, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 LOCAL = ROOT / "scripts" / "slurm-local.sh"
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(
-    [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])}
+ENV = {
+    **os.environ,
+    "PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]),
+}
 
 
 def _slurm_up() -> bool:
@@ -44,8 +46,12 @@ def _slurm_up() -> bool:
     return subprocess.run([str(LOCAL), "status"], capture_output=True, timeout=30).returncode == 0
 
 
-pytestmark = [pytest.mark.slurm, pytest.mark.skipif(
-    not _slurm_up(), reason="no local SLURM: scripts/slurm-local.sh start (root, slurm-wlm)")]
+pytestmark = [
+    pytest.mark.slurm,
+    pytest.mark.skipif(
+        not _slurm_up(), reason="no local SLURM: scripts/slurm-local.sh start (root, slurm-wlm)"
+    ),
+]
 
 STUDY = """
 [study]
@@ -66,26 +72,46 @@ noise = [0.0]
 """
 
 
-def _study(tmp_path: Path, name: str, trials=2, iterations=400, every=100,
-           architectures=("M-NN-AMB", "RmB")) -> Path:
+def _study(
+    tmp_path: Path,
+    name: str,
+    trials=2,
+    iterations=400,
+    every=100,
+    architectures=("M-NN-AMB", "RmB"),
+) -> Path:
     file = tmp_path / f"{name}.toml"
-    file.write_text(STUDY.format(name=name, trials=trials, iterations=iterations, every=every,
-                                 architectures=list(architectures)).replace("'", '"'))
+    file.write_text(
+        STUDY.format(
+            name=name,
+            trials=trials,
+            iterations=iterations,
+            every=every,
+            architectures=list(architectures),
+        ).replace("'", '"')
+    )
     return file
 
 
-def _in_netns(*command: str, timeout: float = 60, check: bool = True
-              ) -> subprocess.CompletedProcess:
-    done = subprocess.run([str(LOCAL), "run", *command], capture_output=True, text=True,
-                          env=ENV, timeout=timeout)
+def _in_netns(
+    *command: str, timeout: float = 60, check: bool = True
+) -> subprocess.CompletedProcess:
+    done = subprocess.run(
+        [str(LOCAL), "run", *command], capture_output=True, text=True, env=ENV, timeout=timeout
+    )
     if check:
         assert done.returncode == 0, f"{' '.join(command)}: {done.stderr}"
     return done
 
 
 def _macob(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
-    done = subprocess.run([sys.executable, "-m", "macob", *args], capture_output=True, text=True,
-                          env=ENV, timeout=timeout)
+    done = subprocess.run(
+        [sys.executable, "-m", "macob", *args],
+        capture_output=True,
+        text=True,
+        env=ENV,
+        timeout=timeout,
+    )
     assert done.returncode == 0, f"macob {' '.join(args)}: {done.stderr}"
     return done
 
@@ -111,14 +137,16 @@ def _same_arrays(a_dir: Path, b_dir: Path, specs):
         assert a.config["seed"] == b.config["seed"] == spec.seed
         for key in ("motor", "sensory", "module_index", "interests", "goals"):
             np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
-        np.testing.assert_array_equal(load_competence(a_dir / spec.path).errors,
-                                      load_competence(b_dir / spec.path).errors)
+        np.testing.assert_array_equal(
+            load_competence(a_dir / spec.path).errors, load_competence(b_dir / spec.path).errors
+        )
 
 
 def test_a_cancelled_task_resumes_bit_identically(tmp_path):
-    conditions = _study(tmp_path, "cancel", trials=1, iterations=3000, every=50,
-                        architectures=("M-NN-AMB",))
-    spec, = load_study(conditions).trials()
+    conditions = _study(
+        tmp_path, "cancel", trials=1, iterations=3000, every=50, architectures=("M-NN-AMB",)
+    )
+    (spec,) = load_study(conditions).trials()
     out, script = tmp_path / "cancel", tmp_path / "cancel.sh"
     _macob("sweep", str(conditions), "--out", str(out), "--emit-slurm", str(script))
     job = _submit(str(script))
@@ -146,15 +174,13 @@ def test_a_cancelled_task_resumes_bit_identically(tmp_path):
     _same_arrays(out, local, [spec])
 
 
-
 # ---------------------------------------------------------------------------------------------
 # docs/study.md's cluster section, block by block
 
 STUDY_MD = ROOT / "docs" / "study.md"
 DOC_BLOCKS = {b.first: b for b in blocks(STUDY_MD, SHELLS + ("python",)) if b.mode == "slurm"}
 # The trials compared with a local run: a flat, a modular and a noisy one of short/iros2016.toml.
-COMPARED = ("RmB/noise-0/trial-000", "F-LWLR-RGB/noise-0/trial-000",
-            "M-NN-AMB/noise-0.1/trial-000")
+COMPARED = ("RmB/noise-0/trial-000", "F-LWLR-RGB/noise-0/trial-000", "M-NN-AMB/noise-0.1/trial-000")
 
 
 def _doc_block(first: str):
@@ -187,22 +213,36 @@ def _run_doc_block(block, tmp_path: Path, before: str = "", timeout: float = 420
         code = f"{shlex.quote(sys.executable)} block.py"
     else:
         code = block.code
-    script = "\n".join([
-        "set -euo pipefail",
-        f'macob() {{ {shlex.quote(sys.executable)} -m macob "$@"; }}',
-        "trap 'kill $(jobs -p) 2>/dev/null || true' EXIT", before, code])
-    env = {**ENV, "HOME": str(home), "MPLBACKEND": "Agg",
-           "PATH": os.pathsep.join([str(Path(sys.executable).parent), os.environ["PATH"]])}
+    script = "\n".join(
+        [
+            "set -euo pipefail",
+            f'macob() {{ {shlex.quote(sys.executable)} -m macob "$@"; }}',
+            "trap 'kill $(jobs -p) 2>/dev/null || true' EXIT",
+            before,
+            code,
+        ]
+    )
+    env = {
+        **ENV,
+        "HOME": str(home),
+        "MPLBACKEND": "Agg",
+        "PATH": os.pathsep.join([str(Path(sys.executable).parent), os.environ["PATH"]]),
+    }
     queued = set(_in_netns("squeue", "-h", "-o", "%A").stdout.split())
     try:
-        done = subprocess.run([str(LOCAL), "run", "bash", "-c", script], cwd=work, env=env,
-                              capture_output=True, text=True, timeout=timeout)
+        done = subprocess.run(
+            [str(LOCAL), "run", "bash", "-c", script],
+            cwd=work,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+        )
     finally:
         left = set(_in_netns("squeue", "-h", "-o", "%A").stdout.split()) - queued
         if left:
             _in_netns("scancel", *sorted(left))
-    assert done.returncode == 0, (f"{block.where}:\n{done.stdout[-2000:]}\n"
-                                  f"{done.stderr[-4000:]}")
+    assert done.returncode == 0, f"{block.where}:\n{done.stdout[-2000:]}\n{done.stderr[-4000:]}"
     return work, done
 
 
@@ -263,8 +303,9 @@ def test_the_documented_tls_cluster(tmp_path, short_iros2016):
         pytest.skip("no openssl to make the certificates")
     specs, _ = short_iros2016
     certificates = next(b for b in blocks(STUDY_MD) if b.first.startswith("openssl req -x509"))
-    work, done = _run_doc_block(_doc_block('TLS="--tls-ca-file'), tmp_path,
-                                before=certificates.code)
+    work, done = _run_doc_block(
+        _doc_block('TLS="--tls-ca-file'), tmp_path, before=certificates.code
+    )
     assert f"{len(specs)} of {len(specs)} trials finished" in done.stdout
     _assert_workers_listened_on_loopback(work, "tls", 1)
     _compare_with_local(work / "runs" / "iros2016", short_iros2016)

@@ -45,12 +45,19 @@ def conditions(tmp_path) -> Path:
 
 def _macob(*args) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.run([sys.executable, "-m", "macob", *map(str, args)], capture_output=True,
-                          text=True, env=env, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "macob", *map(str, args)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
 
 
-@pytest.mark.parametrize(("indices", "expected"), [
-    ([0], "0"), ([0, 1, 2, 5, 7, 8], "0-2,5,7-8"), ([3, 5, 7], "3,5,7"), ([4, 5], "4-5")])
+@pytest.mark.parametrize(
+    ("indices", "expected"),
+    [([0], "0"), ([0, 1, 2, 5, 7, 8], "0-2,5,7-8"), ([3, 5, 7], "3,5,7"), ([4, 5], "4-5")],
+)
 def test_array_ranges(indices, expected):
     assert array_ranges(indices) == expected
 
@@ -71,8 +78,10 @@ def test_the_script_runs_every_unfinished_trial_by_its_index(conditions, tmp_pat
     assert lines[0] == "#!/bin/bash"
     assert "#SBATCH --array=0-3" in lines and "#SBATCH --cpus-per-task=1" in lines
     assert f"#SBATCH --output={out.resolve()}/slurm-logs/%A_%a.out" in lines
-    assert lines[-1] == (f"exec {sys.executable} -m macob sweep {conditions.resolve()} --out "
-                         f'{out.resolve()} --trial "$SLURM_ARRAY_TASK_ID" --quiet')
+    assert lines[-1] == (
+        f"exec {sys.executable} -m macob sweep {conditions.resolve()} --out "
+        f'{out.resolve()} --trial "$SLURM_ARRAY_TASK_ID" --quiet'
+    )
     assert (out / "sweep.json").is_file() and (out / "slurm-logs").is_dir()
 
     spec, summary, ran = run_indexed_trial(conditions, out, 2)
@@ -99,21 +108,33 @@ def test_the_cli_runs_one_trial_and_says_so(conditions, tmp_path):
     assert again.stdout == f"{spec.label} is finished: left alone\n"
 
 
-@pytest.mark.parametrize(("args", "message"), [
-    (["--trial", "4"], "--trial must be a trial index from 0 to 3 (study 'array' has 4 "
-                       "trials), got 4"),
-    (["--trial", "-1"], "--trial must be a trial index from 0 to 3"),
-    (["--trial", "0", "--emit-slurm", "x.sh"], "--trial and --emit-slurm do not go together"),
-    (["--trial", "0", "--workers", "2"], "--trial and --workers do not go together"),
-    (["--emit-slurm", "x.sh", "--scheduler", "tcp://127.0.0.1:1"],
-     "--emit-slurm and --scheduler do not go together"),
-    (["--emit-slurm", "."], "--emit-slurm: . is a directory"),
-])
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            ["--trial", "4"],
+            "--trial must be a trial index from 0 to 3 (study 'array' has 4 trials), got 4",
+        ),
+        (["--trial", "-1"], "--trial must be a trial index from 0 to 3"),
+        (["--trial", "0", "--emit-slurm", "x.sh"], "--trial and --emit-slurm do not go together"),
+        (["--trial", "0", "--workers", "2"], "--trial and --workers do not go together"),
+        (
+            ["--emit-slurm", "x.sh", "--scheduler", "tcp://127.0.0.1:1"],
+            "--emit-slurm and --scheduler do not go together",
+        ),
+        (["--emit-slurm", "."], "--emit-slurm: . is a directory"),
+    ],
+)
 def test_bad_array_options_are_one_line_and_write_nothing(conditions, tmp_path, args, message):
     out = tmp_path / "out"
-    done = subprocess.run([sys.executable, "-m", "macob", "sweep", str(conditions), "--out",
-                           str(out), *args], capture_output=True, text=True, cwd=tmp_path,
-                          env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-m", "macob", "sweep", str(conditions), "--out", str(out), *args],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        timeout=120,
+    )
     assert done.returncode == 2
     assert done.stderr.startswith(f"macob: error: {message}"), done.stderr
     assert len(done.stderr.splitlines()) == 1

@@ -31,19 +31,37 @@ def entry_point(entry: str) -> list[str]:
     if entry == "module":
         return [sys.executable, "-X", "importtime", "-m", "macob"]
     module, function = SCRIPT.split(":")
-    return [sys.executable, "-X", "importtime", "-c",
-            f"import sys; from {module} import {function}; sys.exit({function}())"]
+    return [
+        sys.executable,
+        "-X",
+        "importtime",
+        "-c",
+        f"import sys; from {module} import {function}; sys.exit({function}())",
+    ]
 
 
 def start(entry: str, tmp_path: Path) -> subprocess.Popen:
     """`macob explore` into tmp_path / "t", stdout to tmp_path / "stdout"; killed after TIMEOUT."""
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
-        [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])])}
-    args = ["explore", "--arch", "RmB", "--iterations", "20000", "--seed", "0", "--quiet",
-            "--out", str(tmp_path / "t")]
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]),
+    }
+    args = [
+        "explore",
+        "--arch",
+        "RmB",
+        "--iterations",
+        "20000",
+        "--seed",
+        "0",
+        "--quiet",
+        "--out",
+        str(tmp_path / "t"),
+    ]
     with open(tmp_path / "stdout", "w") as stdout:
-        process = subprocess.Popen([*entry_point(entry), *args], env=env, stdout=stdout,
-                                   stderr=subprocess.PIPE, text=True)
+        process = subprocess.Popen(
+            [*entry_point(entry), *args], env=env, stdout=stdout, stderr=subprocess.PIPE, text=True
+        )
     watchdog = threading.Timer(TIMEOUT, process.kill)
     watchdog.start()
     process.watchdog = watchdog
@@ -57,8 +75,10 @@ def wait_imported(process: subprocess.Popen, module: str) -> list[str]:
         lines.append(line)
         if line.startswith(IMPORT_TIME) and line.rsplit("|", 1)[1].strip() == module:
             return lines
-    raise AssertionError(f"the command ended (code {process.wait()}) without importing "
-                         f"{module}: {''.join(lines)[-2000:]}")
+    raise AssertionError(
+        f"the command ended (code {process.wait()}) without importing "
+        f"{module}: {''.join(lines)[-2000:]}"
+    )
 
 
 def finish(process: subprocess.Popen, read: list[str]) -> tuple[int, list[str]]:
@@ -78,8 +98,9 @@ def written(tmp_path: Path) -> list[str]:
 
 
 def starting(signum: int) -> str:
-    return (f"macob: interrupted by {signal.Signals(signum).name} while starting; "
-            f"nothing was written")
+    return (
+        f"macob: interrupted by {signal.Signals(signum).name} while starting; nothing was written"
+    )
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
@@ -112,9 +133,14 @@ def test_ctrl_c_at_any_moment_of_the_start_is_one_line(tmp_path, entry, delay):
 
 def run_fresh(code: str) -> dict:
     """What `code` prints (JSON) in a fresh interpreter that imports macob from this tree."""
-    done = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True,
-                          text=True, timeout=TIMEOUT, cwd=REPO,
-                          env={**os.environ, "PYTHONPATH": str(REPO)})
+    done = subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)],
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT,
+        cwd=REPO,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+    )
     assert done.returncode == 0, done.stderr
     return json.loads(done.stdout)
 

@@ -12,29 +12,58 @@ ROOT = Path(__file__).parents[1]
 EXPERIMENTS = ROOT / "experiments"
 RESULTS = ROOT / "docs" / "results"
 # committed result directory -> its conditions file
-COMMITTED = {"iros2016-tenth": "iros2016-tenth.toml", "mujoco100k": "mujoco-100k.toml",
-             "table1-controls": "table1-controls.toml", "tool3d": "tool3d.toml",
-             "contact": "contact.toml", "mujoco-tenth": "mujoco-tenth.toml",
-             "causes/amb-paper": "causes-amb-paper.toml",
-             "causes/lwlr-amb-gram": "causes-lwlr-amb-gram.toml",
-             "causes/lwlr-amb-pinv": "causes-lwlr-amb-pinv.toml",
-             "causes/lwlr-rgb-gram": "causes-lwlr-rgb-gram.toml",
-             "causes/lwlr-rgb-pinv": "causes-lwlr-rgb-pinv.toml"}
+COMMITTED = {
+    "iros2016-tenth": "iros2016-tenth.toml",
+    "mujoco100k": "mujoco-100k.toml",
+    "table1-controls": "table1-controls.toml",
+    "tool3d": "tool3d.toml",
+    "contact": "contact.toml",
+    "mujoco-tenth": "mujoco-tenth.toml",
+    "causes/amb-paper": "causes-amb-paper.toml",
+    "causes/lwlr-amb-gram": "causes-lwlr-amb-gram.toml",
+    "causes/lwlr-amb-pinv": "causes-lwlr-amb-pinv.toml",
+    "causes/lwlr-rgb-gram": "causes-lwlr-rgb-gram.toml",
+    "causes/lwlr-rgb-pinv": "causes-lwlr-rgb-pinv.toml",
+}
 # a study meant as independent evidence -> the studies whose seeds it must not share
-INDEPENDENT = {"mujoco-tenth.toml": ["iros2016-tenth.toml", "mujoco-100k.toml",
-                                     "table1-controls.toml", "tool3d.toml", "contact.toml"],
-               "table1-controls.toml": ["iros2016-tenth.toml", "mujoco-100k.toml"],
-               "tool3d-100k.toml": ["iros2016-tenth.toml", "mujoco-100k.toml",
-                                    "table1-controls.toml", "tool3d.toml", "contact.toml",
-                                    "mujoco-tenth.toml", "contact-100k.toml"],
-               "contact-100k.toml": ["iros2016-tenth.toml", "mujoco-100k.toml",
-                                     "table1-controls.toml", "tool3d.toml", "contact.toml",
-                                     "mujoco-tenth.toml"],
-               "causes-lwlr-rgb-gram.toml": ["iros2016-tenth.toml", "mujoco-100k.toml",
-                                             "table1-controls.toml", "tool3d.toml",
-                                             "contact.toml", "mujoco-tenth.toml",
-                                             "tool3d-100k.toml", "contact-100k.toml",
-                                             "causes-amb-paper.toml"]}
+INDEPENDENT = {
+    "mujoco-tenth.toml": [
+        "iros2016-tenth.toml",
+        "mujoco-100k.toml",
+        "table1-controls.toml",
+        "tool3d.toml",
+        "contact.toml",
+    ],
+    "table1-controls.toml": ["iros2016-tenth.toml", "mujoco-100k.toml"],
+    "tool3d-100k.toml": [
+        "iros2016-tenth.toml",
+        "mujoco-100k.toml",
+        "table1-controls.toml",
+        "tool3d.toml",
+        "contact.toml",
+        "mujoco-tenth.toml",
+        "contact-100k.toml",
+    ],
+    "contact-100k.toml": [
+        "iros2016-tenth.toml",
+        "mujoco-100k.toml",
+        "table1-controls.toml",
+        "tool3d.toml",
+        "contact.toml",
+        "mujoco-tenth.toml",
+    ],
+    "causes-lwlr-rgb-gram.toml": [
+        "iros2016-tenth.toml",
+        "mujoco-100k.toml",
+        "table1-controls.toml",
+        "tool3d.toml",
+        "contact.toml",
+        "mujoco-tenth.toml",
+        "tool3d-100k.toml",
+        "contact-100k.toml",
+        "causes-amb-paper.toml",
+    ],
+}
 
 
 def seeds(toml: str) -> set[int]:
@@ -51,9 +80,11 @@ def test_independent_studies_share_no_seed(study, others):
 
 def test_each_cause_tests_two_arms_share_their_seeds():
     """A cause test's pairs: the two variants run on the same trial seeds."""
-    for first, second in (("causes-amb-code.toml", "causes-amb-paper.toml"),
-                          ("causes-lwlr-amb-gram.toml", "causes-lwlr-amb-pinv.toml"),
-                          ("causes-lwlr-rgb-gram.toml", "causes-lwlr-rgb-pinv.toml")):
+    for first, second in (
+        ("causes-amb-code.toml", "causes-amb-paper.toml"),
+        ("causes-lwlr-amb-gram.toml", "causes-lwlr-amb-pinv.toml"),
+        ("causes-lwlr-rgb-gram.toml", "causes-lwlr-rgb-pinv.toml"),
+    ):
         assert seeds(first) == seeds(second)
     assert seeds("causes-lwlr-amb-gram.toml") <= seeds("iros2016-tenth.toml")
 
@@ -68,8 +99,9 @@ def test_committed_trials_list_their_studys_seeds(directory, toml):
     listed = RESULTS / directory / "trials.csv"
     if not listed.is_file():
         pytest.skip(f"{listed} is not committed yet")
-    expected = {(s.condition.name, s.index): s.seed
-                for s in load_study(EXPERIMENTS / toml).trials()}
+    expected = {
+        (s.condition.name, s.index): s.seed for s in load_study(EXPERIMENTS / toml).trials()
+    }
     with listed.open() as f:
         rows = list(csv.DictReader(f))
     assert rows

@@ -56,8 +56,16 @@ def finished(tmp_path_factory):
 
 def direct(spec, out):
     c = spec.condition
-    return explore(c.arch, c.env, c.iterations, spec.seed, out, noise=c.noise, dmp=c.dmp,
-                   checkpoint_every=c.checkpoint_every)
+    return explore(
+        c.arch,
+        c.env,
+        c.iterations,
+        spec.seed,
+        out,
+        noise=c.noise,
+        dmp=c.dmp,
+        checkpoint_every=c.checkpoint_every,
+    )
 
 
 def assert_same_trial(a, b):
@@ -77,14 +85,21 @@ def test_pool_sweep_layout_seeds_and_results(finished, tmp_path):
     assert read_sweep(out)[1] == specs
     assert (out / "M-NN-AMB" / "noise-0.1" / "trial-001" / "config.json").is_file()
     for spec, entry in zip(specs, recorded["trials"], strict=True):
-        assert entry == {"condition": spec.condition.name, "index": spec.index,
-                         "seed": spec.seed, "path": str(spec.path)}
+        assert entry == {
+            "condition": spec.condition.name,
+            "index": spec.index,
+            "seed": spec.seed,
+            "path": str(spec.path),
+        }
         trial = load_trial(out / spec.path)
         assert trial.finished and trial.config["seed"] == spec.seed
         assert trial.config["env"]["noise"] == spec.condition.noise
         record = json.loads((out / spec.path / "sweep.json").read_text())
         assert (record["condition"], record["index"], record["seed"]) == (
-            spec.condition.name, spec.index, spec.seed)
+            spec.condition.name,
+            spec.index,
+            spec.seed,
+        )
         assert load_competence(out / spec.path).errors.shape == (5, 2, 2, 10)
     # A sweep trial is the trial `explore` gives for the same seed.
     spec = specs[-1]
@@ -93,8 +108,11 @@ def test_pool_sweep_layout_seeds_and_results(finished, tmp_path):
 
 def test_rerun_skips_finished_trials(finished, monkeypatch, capsys):
     path, out, _ = finished
-    stamps = {p: os.stat(p).st_mtime_ns for p in out.rglob("*") if p.is_file()
-              and p.name not in ("sweep.json", "conditions.toml")}
+    stamps = {
+        p: os.stat(p).st_mtime_ns
+        for p in out.rglob("*")
+        if p.is_file() and p.name not in ("sweep.json", "conditions.toml")
+    }
 
     def fail(*args):
         raise AssertionError("ran a finished trial")
@@ -128,8 +146,14 @@ def test_unfinished_trials_are_resumed_bit_identically(conditions, tmp_path, cap
     spec = next(s for s in study.trials() if s.condition.arch == "M-NN-AMB")
     c = spec.condition
     with pytest.raises(TrialInterrupted):
-        explore(c.arch, InterruptedEnv(250, noise=c.noise, dmp=c.dmp), c.iterations, spec.seed,
-                out / spec.path, checkpoint_every=c.checkpoint_every)
+        explore(
+            c.arch,
+            InterruptedEnv(250, noise=c.noise, dmp=c.dmp),
+            c.iterations,
+            spec.seed,
+            out / spec.path,
+            checkpoint_every=c.checkpoint_every,
+        )
     saved = load_trial(out / spec.path).iterations
     assert saved == 250  # Ctrl-C commits the iterations done
     result = sweep(conditions, out, workers=1, progress=True)
@@ -145,8 +169,11 @@ def test_a_directory_of_another_study_is_refused_before_running(conditions, tmp_
     out = tmp_path / "out"
     spec = load_study(conditions).trials()[0]
     explore("RmB", "reference", 50, 123, out / spec.path)
-    with pytest.raises(ValueError, match=r"holds trials of another study: RmB/noise-0/trial-000:"
-                                         r" seed 123 \(wanted \d+\); use another"):
+    with pytest.raises(
+        ValueError,
+        match=r"holds trials of another study: RmB/noise-0/trial-000:"
+        r" seed 123 \(wanted \d+\); use another",
+    ):
         sweep(conditions, out, workers=1, progress=False)
     assert not (out / "sweep.json").exists()
 
@@ -174,8 +201,12 @@ def test_failures_are_reported_not_fatal(conditions, tmp_path, monkeypatch, caps
     result = sweep(conditions, tmp_path / "out", workers=1, progress=False)
     assert len(result.results) == 4 and len(result.failures) == 4
     assert result.failures["RmB/noise-0/trial-001"] == "RuntimeError: disk full"
-    assert main(["sweep", str(conditions), "--out", str(tmp_path / "out"), "--workers", "1",
-                 "--quiet"]) == 2
+    assert (
+        main(
+            ["sweep", str(conditions), "--out", str(tmp_path / "out"), "--workers", "1", "--quiet"]
+        )
+        == 2
+    )
     err = capsys.readouterr().err  # the longest trials run first
     assert "4 trial(s) failed, first M-NN-AMB/noise-0/trial-001: RuntimeError: disk full" in err
 
@@ -187,13 +218,27 @@ def test_ctrl_c_stops_a_pool_sweep_quickly_and_it_resumes(tmp_path):
     import time
 
     conditions = tmp_path / "slow.toml"
-    conditions.write_text(STUDY.replace('["RmB", "M-NN-AMB"]', '["F-LWLR-RGB"]')
-                          .replace("iterations = 300", "iterations = 2000"))
+    conditions.write_text(
+        STUDY.replace('["RmB", "M-NN-AMB"]', '["F-LWLR-RGB"]').replace(
+            "iterations = 300", "iterations = 2000"
+        )
+    )
     out = tmp_path / "out"
-    command = [sys.executable, "-m", "macob.cli", "sweep", str(conditions), "--out", str(out),
-               "--workers", "2", "--quiet"]
-    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+    command = [
+        sys.executable,
+        "-m",
+        "macob.cli",
+        "sweep",
+        str(conditions),
+        "--out",
+        str(out),
+        "--workers",
+        "2",
+        "--quiet",
+    ]
+    proc = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
     try:
         end = time.monotonic() + 120
         while not list(out.glob("*/*/*/state.json")):
@@ -210,15 +255,16 @@ def test_ctrl_c_stops_a_pool_sweep_quickly_and_it_resumes(tmp_path):
     assert proc.returncode == 130
     assert "interrupted: 0 of 4 trials finished" in err and "run the same command again" in err
     assert "Traceback" not in err
-    saved = {p.parent.name: json.loads(p.read_text())["iterations"]
-             for p in out.glob("*/*/*/state.json")}
+    saved = {
+        p.parent.name: json.loads(p.read_text())["iterations"] for p in out.glob("*/*/*/state.json")
+    }
     assert saved and all(0 < n < 2000 for n in saved.values())
 
 
 def test_trials_run_round_by_round_longest_first_within_a_round(conditions):
-    order = [spec.label for spec in sorted(load_study(conditions).trials(),
-                                           key=sweep_plan.run_order)]
+    order = [
+        spec.label for spec in sorted(load_study(conditions).trials(), key=sweep_plan.run_order)
+    ]
     assert [label.rsplit("/", 1)[1] for label in order] == ["trial-000"] * 4 + ["trial-001"] * 4
     assert [label.split("/")[0] for label in order[:4]] == ["M-NN-AMB"] * 2 + ["RmB"] * 2
-    assert order[4:] == [
-        label.replace("trial-000", "trial-001") for label in order[:4]]
+    assert order[4:] == [label.replace("trial-000", "trial-001") for label in order[:4]]

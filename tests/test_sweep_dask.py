@@ -48,8 +48,9 @@ ROOT = Path(__file__).resolve().parents[1]
 def _start(args: list[str], log: Path) -> subprocess.Popen:
     handle = open(log, "w")  # noqa: SIM115 - closed with the process
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
-    return subprocess.Popen([DASK, *args], stdout=handle, stderr=subprocess.STDOUT, env=env,
-                            start_new_session=True)
+    return subprocess.Popen(
+        [DASK, *args], stdout=handle, stderr=subprocess.STDOUT, env=env, start_new_session=True
+    )
 
 
 def _wait_for(predicate, timeout: float, what: str, procs=()):
@@ -77,9 +78,22 @@ def _stop(proc: subprocess.Popen):
 def _start_scheduler(scheduler_file: Path, log: Path, procs: list):
     """A plain scheduler on 127.0.0.1 (its dashboard too) writing `scheduler_file`, appended to
     `procs` once its address can be read."""
-    procs.append(_start(["scheduler", "--host", "127.0.0.1", "--port", "0",
-                         "--dashboard-address", LOCAL_DASHBOARD,
-                         "--scheduler-file", str(scheduler_file)], log))
+    procs.append(
+        _start(
+            [
+                "scheduler",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                "0",
+                "--dashboard-address",
+                LOCAL_DASHBOARD,
+                "--scheduler-file",
+                str(scheduler_file),
+            ],
+            log,
+        )
+    )
     _wait_for(lambda: _address(scheduler_file), 60, "the scheduler", procs)
 
 
@@ -90,8 +104,9 @@ def _sweep_in_thread(conditions, out, scheduler_file, progress: bool):
 
     def run():
         try:
-            outcome["result"] = sweep(conditions, out, scheduler=str(scheduler_file),
-                                      progress=progress)
+            outcome["result"] = sweep(
+                conditions, out, scheduler=str(scheduler_file), progress=progress
+            )
         except BaseException as error:  # noqa: BLE001 - re-raised in the test thread
             outcome["error"] = error
 
@@ -125,12 +140,32 @@ def test_sweep_survives_a_killed_worker(tmp_path):
     procs = []
     try:
         _start_scheduler(scheduler_file, tmp_path / "scheduler.log", procs)
-        workers = [_start(["worker", "--scheduler-file", str(scheduler_file),
-                           "--host", "127.0.0.1", "--nworkers", "1", "--nthreads", "1",
-                           "--no-nanny", "--dashboard-address", LOCAL_DASHBOARD,
-                           "--death-timeout", "60",
-                           "--name", f"w{i}", "--local-directory", str(tmp_path / f"w{i}")],
-                          tmp_path / f"worker{i}.log") for i in range(2)]
+        workers = [
+            _start(
+                [
+                    "worker",
+                    "--scheduler-file",
+                    str(scheduler_file),
+                    "--host",
+                    "127.0.0.1",
+                    "--nworkers",
+                    "1",
+                    "--nthreads",
+                    "1",
+                    "--no-nanny",
+                    "--dashboard-address",
+                    LOCAL_DASHBOARD,
+                    "--death-timeout",
+                    "60",
+                    "--name",
+                    f"w{i}",
+                    "--local-directory",
+                    str(tmp_path / f"w{i}"),
+                ],
+                tmp_path / f"worker{i}.log",
+            )
+            for i in range(2)
+        ]
         procs += workers
 
         from distributed import Client
@@ -181,8 +216,9 @@ def test_sweep_survives_a_killed_worker(tmp_path):
         for key in ("motor", "sensory", "module_index", "interests"):
             np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
         np.testing.assert_array_equal(a.goals, b.goals)
-        np.testing.assert_array_equal(load_competence(out / spec.path).errors,
-                                      load_competence(local / spec.path).errors)
+        np.testing.assert_array_equal(
+            load_competence(out / spec.path).errors, load_competence(local / spec.path).errors
+        )
 
 
 def _throwaway_certificates(folder: Path) -> dict[str, str]:
@@ -195,17 +231,23 @@ def _throwaway_certificates(folder: Path) -> dict[str, str]:
     now = datetime.datetime.now(datetime.UTC)
 
     def certificate(name: str, key, issuer, issuer_key, ca: bool):
-        builder = (x509.CertificateBuilder()
-                   .subject_name(x509.Name([x509.NameAttribute(NameOID.COMMON_NAME, name)]))
-                   .issuer_name(issuer).public_key(key.public_key())
-                   .serial_number(x509.random_serial_number())
-                   .not_valid_before(now - datetime.timedelta(minutes=5))
-                   .not_valid_after(now + datetime.timedelta(days=1))
-                   .add_extension(x509.BasicConstraints(ca=ca, path_length=None), critical=True))
+        builder = (
+            x509.CertificateBuilder()
+            .subject_name(x509.Name([x509.NameAttribute(NameOID.COMMON_NAME, name)]))
+            .issuer_name(issuer)
+            .public_key(key.public_key())
+            .serial_number(x509.random_serial_number())
+            .not_valid_before(now - datetime.timedelta(minutes=5))
+            .not_valid_after(now + datetime.timedelta(days=1))
+            .add_extension(x509.BasicConstraints(ca=ca, path_length=None), critical=True)
+        )
         if not ca:
-            builder = builder.add_extension(x509.SubjectAlternativeName(
-                [x509.IPAddress(ipaddress.ip_address("127.0.0.1")), x509.DNSName("localhost")]),
-                critical=False)
+            builder = builder.add_extension(
+                x509.SubjectAlternativeName(
+                    [x509.IPAddress(ipaddress.ip_address("127.0.0.1")), x509.DNSName("localhost")]
+                ),
+                critical=False,
+            )
         return builder.sign(issuer_key, hashes.SHA256())
 
     ca_key, key = ec.generate_private_key(ec.SECP256R1()), ec.generate_private_key(ec.SECP256R1())
@@ -215,9 +257,13 @@ def _throwaway_certificates(folder: Path) -> dict[str, str]:
     files = {"ca": folder / "ca.pem", "cert": folder / "cert.pem", "key": folder / "key.pem"}
     files["ca"].write_bytes(ca.public_bytes(serialization.Encoding.PEM))
     files["cert"].write_bytes(cert.public_bytes(serialization.Encoding.PEM))
-    files["key"].write_bytes(key.private_bytes(serialization.Encoding.PEM,
-                                               serialization.PrivateFormat.PKCS8,
-                                               serialization.NoEncryption()))
+    files["key"].write_bytes(
+        key.private_bytes(
+            serialization.Encoding.PEM,
+            serialization.PrivateFormat.PKCS8,
+            serialization.NoEncryption(),
+        )
+    )
     return {k: str(v) for k, v in files.items()}
 
 
@@ -229,8 +275,9 @@ def _address(scheduler_file: Path) -> str | None:
         return None
 
 
-TLS_STUDY = STUDY.replace("trials = 3", "trials = 1").replace("iterations = 2500",
-                                                                "iterations = 300")
+TLS_STUDY = STUDY.replace("trials = 3", "trials = 1").replace(
+    "iterations = 2500", "iterations = 300"
+)
 
 
 def test_sweep_on_a_tls_scheduler(tmp_path):
@@ -241,27 +288,84 @@ def test_sweep_on_a_tls_scheduler(tmp_path):
     scheduler_file = tmp_path / "scheduler.json"
     procs = []
     try:
-        procs.append(_start(["scheduler", "--host", "127.0.0.1", "--port", "0", "--protocol",
-                             "tls", "--dashboard-address", LOCAL_DASHBOARD, *tls,
-                             "--scheduler-file", str(scheduler_file)], tmp_path / "s.log"))
+        procs.append(
+            _start(
+                [
+                    "scheduler",
+                    "--host",
+                    "127.0.0.1",
+                    "--port",
+                    "0",
+                    "--protocol",
+                    "tls",
+                    "--dashboard-address",
+                    LOCAL_DASHBOARD,
+                    *tls,
+                    "--scheduler-file",
+                    str(scheduler_file),
+                ],
+                tmp_path / "s.log",
+            )
+        )
         _wait_for(lambda: _address(scheduler_file), 60, "the scheduler", procs)
         assert _address(scheduler_file).startswith("tls://127.0.0.1:")
-        procs.append(_start(["worker", "--scheduler-file", str(scheduler_file), "--host",
-                             "127.0.0.1", "--protocol", "tls", "--nworkers", "1", "--nthreads",
-                             "1", "--no-nanny", "--dashboard-address", LOCAL_DASHBOARD, *tls,
-                             "--local-directory", str(tmp_path / "w")], tmp_path / "w.log"))
-        command = [sys.executable, "-m", "macob.cli", "sweep", str(conditions), "--quiet",
-                   "--scheduler", str(scheduler_file)]
-        env = {**os.environ, "PYTHONPATH": str(ROOT),
-               "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "5s"}
+        procs.append(
+            _start(
+                [
+                    "worker",
+                    "--scheduler-file",
+                    str(scheduler_file),
+                    "--host",
+                    "127.0.0.1",
+                    "--protocol",
+                    "tls",
+                    "--nworkers",
+                    "1",
+                    "--nthreads",
+                    "1",
+                    "--no-nanny",
+                    "--dashboard-address",
+                    LOCAL_DASHBOARD,
+                    *tls,
+                    "--local-directory",
+                    str(tmp_path / "w"),
+                ],
+                tmp_path / "w.log",
+            )
+        )
+        command = [
+            sys.executable,
+            "-m",
+            "macob.cli",
+            "sweep",
+            str(conditions),
+            "--quiet",
+            "--scheduler",
+            str(scheduler_file),
+        ]
+        env = {
+            **os.environ,
+            "PYTHONPATH": str(ROOT),
+            "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "5s",
+        }
         # Without the certificates the client is refused, in one line, and writes nothing.
-        plain = subprocess.run([*command, "--out", str(tmp_path / "plain")], env=env,
-                               capture_output=True, text=True, timeout=120)
+        plain = subprocess.run(
+            [*command, "--out", str(tmp_path / "plain")],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
         assert plain.returncode == 2 and "cannot reach the Dask scheduler" in plain.stderr
         assert len(plain.stderr.strip().splitlines()) == 1, plain.stderr
         assert not (tmp_path / "plain").exists()
-        secured = subprocess.run([*command, "--out", str(tmp_path / "tls"), *tls], env=env,
-                                 capture_output=True, text=True, timeout=300)
+        secured = subprocess.run(
+            [*command, "--out", str(tmp_path / "tls"), *tls],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert secured.returncode == 0, secured.stderr
         assert "2 of 2 trials finished" in secured.stdout
     finally:
@@ -286,14 +390,32 @@ def test_a_lost_scheduler_keeps_the_finished_trials(tmp_path, capfd):
     procs = []
     try:
         _start_scheduler(scheduler_file, tmp_path / "s.log", procs)
-        procs.append(_start(["worker", "--scheduler-file", str(scheduler_file), "--host",
-                             "127.0.0.1", "--nworkers", "1", "--nthreads", "1", "--no-nanny",
-                             "--dashboard-address", LOCAL_DASHBOARD, "--death-timeout", "5",
-                             "--local-directory", str(tmp_path / "w")], tmp_path / "w.log"))
+        procs.append(
+            _start(
+                [
+                    "worker",
+                    "--scheduler-file",
+                    str(scheduler_file),
+                    "--host",
+                    "127.0.0.1",
+                    "--nworkers",
+                    "1",
+                    "--nthreads",
+                    "1",
+                    "--no-nanny",
+                    "--dashboard-address",
+                    LOCAL_DASHBOARD,
+                    "--death-timeout",
+                    "5",
+                    "--local-directory",
+                    str(tmp_path / "w"),
+                ],
+                tmp_path / "w.log",
+            )
+        )
 
         thread, outcome = _sweep_in_thread(conditions, out, scheduler_file, progress=True)
-        _wait_for(lambda: list(out.glob("*/*/*/competence.json")), 120, "a finished trial",
-                  procs)
+        _wait_for(lambda: list(out.glob("*/*/*/competence.json")), 120, "a finished trial", procs)
         at_kill = {str(p.parent.relative_to(out)) for p in out.glob("*/*/*/competence.json")}
         os.kill(procs[0].pid, signal.SIGKILL)
         thread.join(120)
@@ -309,6 +431,7 @@ def test_a_lost_scheduler_keeps_the_finished_trials(tmp_path, capfd):
     assert at_kill <= done <= finished_on_disk
     assert set(result.failures) == {s.label for s in specs} - done
     assert set(result.failures.values()) <= {
-        "RuntimeError: the scheduler was lost; its last checkpoint is kept"}
+        "RuntimeError: the scheduler was lost; its last checkpoint is kept"
+    }
     printed = capfd.readouterr()
     assert "Traceback" not in printed.out + printed.err

@@ -21,8 +21,9 @@ from macob.pool import WorkerDied, run_pool
 from macob.sweep import sweep
 from macob.sweep_record import read_sweep
 
-pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").is_file(),
-                                reason="processes are looked up in /proc")
+pytestmark = pytest.mark.skipif(
+    not Path("/proc/self/stat").is_file(), reason="processes are looked up in /proc"
+)
 
 STUDY = """
 [study]
@@ -78,7 +79,7 @@ def _stat(pid: int) -> tuple[str, int] | None:
         stat = Path(f"/proc/{pid}/stat").read_text()
     except (FileNotFoundError, ProcessLookupError):
         return None
-    state, ppid = stat[stat.rindex(")") + 2:].split()[:2]
+    state, ppid = stat[stat.rindex(")") + 2 :].split()[:2]
     return state, int(ppid)
 
 
@@ -126,8 +127,9 @@ def test_a_killed_worker_costs_one_retry_not_the_sweep(tmp_path, capsys):
     thread = threading.Thread(target=run)
     thread.start()
     try:
-        specs = _wait_for(lambda: (out / "sweep.json").is_file() and read_sweep(out)[1], 30,
-                          "the sweep record")
+        specs = _wait_for(
+            lambda: (out / "sweep.json").is_file() and read_sweep(out)[1], 30, "the sweep record"
+        )
         _wait_for(lambda: len(_partial(out, specs)) == 2, 120, "both workers to checkpoint")
         victim = _workers(os.getpid())[0]
         os.kill(victim, signal.SIGKILL)
@@ -138,8 +140,11 @@ def test_a_killed_worker_costs_one_retry_not_the_sweep(tmp_path, capsys):
         raise outcome["error"]
     result = outcome["result"]
     printed = capsys.readouterr().out
-    retried = re.findall(rf"worker {victim} killed by SIGKILL while running (\S+); retrying it "
-                         r"in a fresh worker \(1 of 2\)", printed)
+    retried = re.findall(
+        rf"worker {victim} killed by SIGKILL while running (\S+); retrying it "
+        r"in a fresh worker \(1 of 2\)",
+        printed,
+    )
     assert len(retried) == 1, printed
     label = retried[0]
     assert not result.failures
@@ -152,21 +157,38 @@ def test_a_killed_worker_costs_one_retry_not_the_sweep(tmp_path, capsys):
     for spec in specs:
         state = TrialStore(out / spec.path).state()
         assert state.iterations == spec.condition.iterations
-        assert sorted(p.name for p in (out / spec.path).glob("chunk_*.npz")) == sorted(
-            state.chunks)
+        assert sorted(p.name for p in (out / spec.path).glob("chunk_*.npz")) == sorted(state.chunks)
         a, b = load_trial(out / spec.path), load_trial(clean / spec.path)
         for key in ("motor", "sensory", "module_index", "goals", "interests"):
             np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
-        np.testing.assert_array_equal(load_competence(out / spec.path).errors,
-                                      load_competence(clean / spec.path).errors)
+        np.testing.assert_array_equal(
+            load_competence(out / spec.path).errors, load_competence(clean / spec.path).errors
+        )
 
 
 def _start_sweep(conditions: Path, out: Path) -> subprocess.Popen:
-    command = [sys.executable, "-m", "macob.cli", "sweep", str(conditions), "--out", str(out),
-               "--workers", "2", "--quiet"]
+    command = [
+        sys.executable,
+        "-m",
+        "macob.cli",
+        "sweep",
+        str(conditions),
+        "--out",
+        str(out),
+        "--workers",
+        "2",
+        "--quiet",
+    ]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True, env=env, cwd=ROOT)
+    return subprocess.Popen(
+        command,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        env=env,
+        cwd=ROOT,
+    )
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
@@ -176,8 +198,9 @@ def test_no_worker_outlives_the_sweep(tmp_path, sig):
     proc = _start_sweep(conditions, out)
     children = []
     try:
-        specs = _wait_for(lambda: (out / "sweep.json").is_file() and read_sweep(out)[1], 60,
-                          "the sweep record")
+        specs = _wait_for(
+            lambda: (out / "sweep.json").is_file() and read_sweep(out)[1], 60, "the sweep record"
+        )
         _wait_for(lambda: len(_partial(out, specs)) == 2, 120, "both workers to checkpoint")
         children = _children(proc.pid)
         assert len(_workers(proc.pid)) == 2  # and multiprocessing's resource tracker
@@ -195,10 +218,14 @@ def test_no_worker_outlives_the_sweep(tmp_path, sig):
         assert proc.returncode == 130
         assert err.strip().splitlines() == [
             f"macob: interrupted: 0 of 4 trials finished in {out}; "
-            "run the same command again to resume"]
+            "run the same command again to resume"
+        ]
     # Both running trials were checkpointed by their workers on the way out.
-    saved = [TrialStore(out / s.path).state().iterations for s in specs
-             if TrialStore(out / s.path).state_path.is_file()]
+    saved = [
+        TrialStore(out / s.path).state().iterations
+        for s in specs
+        if TrialStore(out / s.path).state_path.is_file()
+    ]
     assert len(saved) >= 2 and all(0 < n < 50_000 for n in saved)
 
 
@@ -211,16 +238,23 @@ def _double_or_die(item: int) -> int:
 
 def test_the_retries_of_a_dying_item_are_bounded():
     results, lines = {}, []
-    run_pool(_double_or_die, range(6), 2,
-             lambda item, value, error: results.setdefault(item, (value, error)),
-             retries=2, say=lines.append)
+    run_pool(
+        _double_or_die,
+        range(6),
+        2,
+        lambda item, value, error: results.setdefault(item, (value, error)),
+        retries=2,
+        say=lines.append,
+    )
     assert sorted(results) == list(range(6))
     assert {k: v for k, (v, _) in results.items() if k != 3} == {0: 0, 1: 2, 2: 4, 4: 8, 5: 10}
     value, error = results[3]
     assert value is None and isinstance(error, WorkerDied)
     assert str(error) == "its worker died 3 times, last killed by SIGKILL"
     assert [line.split(" killed by SIGKILL while running 3; ")[1] for line in lines] == [
-        "retrying it in a fresh worker (1 of 2)", "retrying it in a fresh worker (2 of 2)"]
+        "retrying it in a fresh worker (1 of 2)",
+        "retrying it in a fresh worker (2 of 2)",
+    ]
 
 
 KILL_ONCE = """
@@ -250,8 +284,14 @@ def test_a_killed_worker_leaves_no_leaked_semaphore(tmp_path):
     resource tracker has nothing to clean up and warns of nothing when the pool ends."""
     (tmp_path / "kill_once.py").write_text(KILL_ONCE)
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    done = subprocess.run([sys.executable, str(tmp_path / "kill_once.py"), str(tmp_path)],
-                          capture_output=True, text=True, timeout=300, env=env, cwd=tmp_path)
+    done = subprocess.run(
+        [sys.executable, str(tmp_path / "kill_once.py"), str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+        cwd=tmp_path,
+    )
     assert done.returncode == 0, done.stderr
     assert "killed by SIGKILL while running 1; retrying it" in done.stdout
     assert done.stdout.strip().splitlines()[-1] == "[(0, 20), (1, 20), (2, 20)]"
@@ -275,8 +315,11 @@ def test_two_sweeps_on_one_out_run_each_trial_once(tmp_path):
     counts = []
     for stdout, stderr in outputs:
         assert "Traceback" not in stderr, stderr
-        line = re.search(r"4 of 4 trials finished in \S+ \((\d+) already done, (\d+) run now"
-                         r"(?:, (\d+) finished by another process meanwhile)?", stdout)
+        line = re.search(
+            r"4 of 4 trials finished in \S+ \((\d+) already done, (\d+) run now"
+            r"(?:, (\d+) finished by another process meanwhile)?",
+            stdout,
+        )
         assert line, stdout
         counts.append([int(v or 0) for v in line.groups()])
     assert sum(ran for _, ran, _ in counts) == 4, outputs
@@ -291,8 +334,9 @@ def _seconds_to_leave(conditions: Path, out: Path) -> float:
     worker is gone."""
     proc = _start_sweep(conditions, out)
     try:
-        specs = _wait_for(lambda: (out / "sweep.json").is_file() and read_sweep(out)[1], 60,
-                          "the sweep record")
+        specs = _wait_for(
+            lambda: (out / "sweep.json").is_file() and read_sweep(out)[1], 60, "the sweep record"
+        )
         _wait_for(lambda: len(_partial(out, specs)) == 2, 120, "both workers to checkpoint")
         workers = _workers(proc.pid)
         os.kill(proc.pid, signal.SIGKILL)
@@ -311,5 +355,7 @@ def test_how_soon_workers_leave_a_killed_sweep(tmp_path):
     checkpoints its trial first), printed for docs/reliability.md; not asserted."""
     conditions = _conditions(tmp_path, 50_000)
     times = [_seconds_to_leave(conditions, tmp_path / f"pool-{run}") for run in range(5)]
-    print(f"\nworkers gone after SIGKILL of the sweep: {', '.join(f'{t:.2f}' for t in times)} s "
-          f"(median {np.median(times):.2f} s, max {max(times):.2f} s)")
+    print(
+        f"\nworkers gone after SIGKILL of the sweep: {', '.join(f'{t:.2f}' for t in times)} s "
+        f"(median {np.median(times):.2f} s, max {max(times):.2f} s)"
+    )

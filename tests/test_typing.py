@@ -18,9 +18,6 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("macob", "macob.envs", "macob.gym")
-# Modules being annotated on another branch of issue #28 (config: the trial), left out until it
-# merges; the lead empties this tuple then.
-PENDING = ("macob.exploration.trial.",)
 
 
 def unannotated(function: Callable[..., object]) -> list[str]:
@@ -103,11 +100,7 @@ def test_the_public_api_is_fully_annotated() -> None:
     assert "macob.exploration.trial.explore" in found
     assert "macob.gym.goal_env.GoalEnv.compute_reward" in found
     assert "macob.envs.mujoco.MujocoEnv.__init__" in found  # a registry entry's class
-    missing = {
-        name: gaps
-        for name, function in found.items()
-        if (gaps := unannotated(function)) and not name.startswith(PENDING)
-    }
+    missing = {name: gaps for name, function in found.items() if (gaps := unannotated(function))}
     assert missing == {}
 
 

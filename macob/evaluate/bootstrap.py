@@ -31,17 +31,19 @@ def resampled_medians(by_trial: ArrayLike, draws: int = DRAWS, seed: int = SEED)
     below a position."""
     values = np.asarray(by_trial, dtype=float)
     if values.ndim != 2 or values.shape[0] < 1 or values.shape[1] < 1:
-        raise ValueError(f"resampled_medians: (trials, k) values expected, got shape "
-                         f"{values.shape}")
+        raise ValueError(
+            f"resampled_medians: (trials, k) values expected, got shape {values.shape}"
+        )
     trials, k = values.shape
     order = np.argsort(values, axis=None, kind="stable")
     sorted_values = values.ravel()[order]
     below = np.cumsum(np.eye(trials, dtype=np.int64)[order // k], axis=0)  # (trials * k, trials)
     total = trials * k
-    counts = np.random.default_rng(seed).multinomial(trials, np.full(trials, 1 / trials),
-                                                     size=draws)
+    counts = np.random.default_rng(seed).multinomial(
+        trials, np.full(trials, 1 / trials), size=draws
+    )
     middle = []
-    for rank in ((total - 1) // 2 + 1, total // 2 + 1):      # 1-based order statistics
+    for rank in ((total - 1) // 2 + 1, total // 2 + 1):  # 1-based order statistics
         low, high = np.zeros(draws, dtype=np.int64), np.full(draws, total - 1)
         while np.any(low < high):
             mid = (low + high) // 2

@@ -34,7 +34,6 @@ claims also across exploitation models (`paper.ACROSS_NOISE`, `paper.ACROSS_MODE
 from __future__ import annotations
 
 from collections.abc import Collection, Iterable
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -42,7 +41,7 @@ from macob.conditions import Condition
 from macob.evaluate import paper
 from macob.evaluate.replica import replica_pass_shares
 from macob.evaluate.samples import ConditionSample
-from macob.evaluate.stats import exact_mann_whitney, format_p, mann_whitney, p_at_n, smallest_p
+from macob.evaluate.stats import exact_mann_whitney, mann_whitney, p_at_n, smallest_p
 
 # The central claim (issue-level demonstration of the paper's finding): thresholds of the
 # pooled test and of each pairwise test.
@@ -71,7 +70,8 @@ LENGTH_NOTE = (
     "against 10 (docs/results/iros2016-tenth/). In "
     "the macob repository, experiments/iros2016-tenth.toml (14 conditions x 10 trials x "
     "100,000 iterations) and experiments/table1-controls.toml write their reports to "
-    f"{FULL_LENGTH_RESULTS}.")
+    f"{FULL_LENGTH_RESULTS}."
+)
 
 
 UNTESTABLE = "untestable at this n"
@@ -94,8 +94,7 @@ def passing_p(threshold: float, floor: float, threshold_at_n: float | None = Non
     return max(asked, min(threshold_at_n, DIRECTION_P))
 
 
-def verdict(p: float, threshold: float, floor: float,
-            threshold_at_n: float | None = None) -> str:
+def verdict(p: float, threshold: float, floor: float, threshold_at_n: float | None = None) -> str:
     """'yes' (p below the threshold), 'yes at this n' (p below `passing_p`: the direction where
     the bound is out of reach, or at least the paper's effect at this n), UNTESTABLE (even
     completely separated samples of these sizes give p >= DIRECTION_P: too few values,
@@ -127,8 +126,9 @@ def _groups(
     for sample in samples:
         noisy = paper.paper_noise(sample.condition.noise)
         if noisy is not None and sample.trials:
-            groups.setdefault(setting(sample.condition), {})[
-                (sample.condition.arch, noisy)] = sample
+            groups.setdefault(setting(sample.condition), {})[(sample.condition.arch, noisy)] = (
+                sample
+            )
     return groups
 
 
@@ -142,28 +142,54 @@ def _sample(
     return (np.concatenate(pooled) if len(pooled) == len(sides) else None), trials
 
 
-def _row(table: str, claim: str, smaller: tuple, larger: tuple, threshold: float,
-         paper_values: int | None = None, **fields: object) -> dict:
+def _row(
+    table: str,
+    claim: str,
+    smaller: tuple,
+    larger: tuple,
+    threshold: float,
+    paper_values: int | None = None,
+    **fields: object,
+) -> dict:
     """The test that smaller < larger, each (pooled values or None, per-trial values); the
     trial test decides the verdict. paper_values: for a paper claim, the paper's number of values
     per condition (its bound is then also carried to this n, `threshold_at_n`)."""
     by_trial = exact_mann_whitney(smaller[1], larger[1])
     floor = smallest_p(by_trial.n_lower, by_trial.n_higher, exact=True)
-    at_n = (p_at_n(threshold, paper_values, by_trial.n_lower, by_trial.n_higher)
-            if paper_values else None)
-    row = {"table": table, "claim": claim, **fields,
-           "trials_lower": by_trial.n_lower, "trials_higher": by_trial.n_higher,
-           "U_trials": by_trial.statistic, "p_trials": by_trial.p,
-           "p_trials_method": by_trial.method, "p_trials_error": by_trial.p_error,
-           "smallest_p_trials": floor, "threshold": threshold, "threshold_at_n": at_n,
-           "verdict": verdict(by_trial.p, threshold, floor, at_n),
-           "n_lower": None, "n_higher": None, "U_pooled": None, "p_pooled": None,
-           "smallest_p_pooled": None}
+    at_n = (
+        p_at_n(threshold, paper_values, by_trial.n_lower, by_trial.n_higher)
+        if paper_values
+        else None
+    )
+    row = {
+        "table": table,
+        "claim": claim,
+        **fields,
+        "trials_lower": by_trial.n_lower,
+        "trials_higher": by_trial.n_higher,
+        "U_trials": by_trial.statistic,
+        "p_trials": by_trial.p,
+        "p_trials_method": by_trial.method,
+        "p_trials_error": by_trial.p_error,
+        "smallest_p_trials": floor,
+        "threshold": threshold,
+        "threshold_at_n": at_n,
+        "verdict": verdict(by_trial.p, threshold, floor, at_n),
+        "n_lower": None,
+        "n_higher": None,
+        "U_pooled": None,
+        "p_pooled": None,
+        "smallest_p_pooled": None,
+    }
     if smaller[0] is not None and larger[0] is not None:
         pooled = mann_whitney(smaller[0], larger[0])
-        row.update(n_lower=pooled.n_lower, n_higher=pooled.n_higher, U_pooled=pooled.statistic,
-                   p_pooled=pooled.p, smallest_p_pooled=smallest_p(pooled.n_lower,
-                                                                   pooled.n_higher))
+        row.update(
+            n_lower=pooled.n_lower,
+            n_higher=pooled.n_higher,
+            U_pooled=pooled.statistic,
+            p_pooled=pooled.p,
+            smallest_p_pooled=smallest_p(pooled.n_lower, pooled.n_higher),
+        )
     return row
 
 
@@ -180,21 +206,38 @@ def paper_claim_rows(samples: Iterable[ConditionSample], models: Collection[str]
             group = []
             for (la, ln, lm), (ha, hn, hm) in claim.pairs:
                 a, b = found.get((la, ln)), found.get((ha, hn))
-                if a is None or b is None or any(m is not None and m not in models
-                                                 for m in (lm, hm)):
+                if (
+                    a is None
+                    or b is None
+                    or any(m is not None and m not in models for m in (lm, hm))
+                ):
                     continue
-                group.append((_row(
-                    claim.table, claim.text, _sample([(a, lm)]), _sample([(b, hm)]),
-                    claim.p_below, paper.PAPER_VALUES[claim.table], scope=claim.scope,
-                    noise=claim.noise, model=claim.model, lower=_side_label(a, lm, claim),
-                    higher=_side_label(b, hm, claim), setting="/".join(str(v) for v in key),
-                    iterations=key[2]), [a], [b]))
+                group.append(
+                    (
+                        _row(
+                            claim.table,
+                            claim.text,
+                            _sample([(a, lm)]),
+                            _sample([(b, hm)]),
+                            claim.p_below,
+                            paper.PAPER_VALUES[claim.table],
+                            scope=claim.scope,
+                            noise=claim.noise,
+                            model=claim.model,
+                            lower=_side_label(a, lm, claim),
+                            higher=_side_label(b, hm, claim),
+                            setting="/".join(str(v) for v in key),
+                            iterations=key[2],
+                        ),
+                        [a],
+                        [b],
+                    )
+                )
             rows += _with_replica(group)
     return rows
 
 
-def central_claim_rows(samples: Iterable[ConditionSample],
-                       models: Collection[str]) -> list[dict]:
+def central_claim_rows(samples: Iterable[ConditionSample], models: Collection[str]) -> list[dict]:
     """The paper's central finding, per noise level, on Table I and Table II (NN exploitation):
     the modular architectures pooled explore more and reach goals better than the non-modular
     ones pooled (RmB, F-NN-RGB, F-LWLR-RGB; p < POOLED_P), and every modular architecture does
@@ -203,35 +246,81 @@ def central_claim_rows(samples: Iterable[ConditionSample],
     tables = [("I", None)] + [("II", m) for m in CENTRAL_MODELS if m in models]
     for key, found in _groups(samples).items():
         for noisy in (False, True):
-            present = {arch: found[(arch, noisy)] for arch in (*paper.FLAT, *paper.MODULAR)
-                       if (arch, noisy) in found}
+            present = {
+                arch: found[(arch, noisy)]
+                for arch in (*paper.FLAT, *paper.MODULAR)
+                if (arch, noisy) in found
+            }
             modular = [present[a] for a in paper.MODULAR if a in present]
             flat = [present[a] for a in paper.FLAT if a in present]
             if not modular or not flat:
                 continue
             noise = _noise(modular[0])
             for table, model in tables:
-                extra = {"scope": paper.SAME, "noise": noise, "model": model or "",
-                         "setting": "/".join(str(v) for v in key), "iterations": key[2]}
-                rows += _with_replica([_oriented_row(
-                    table, "modular pooled vs non-modular pooled", flat, modular, POOLED_P,
-                    model, extra)])
+                extra = {
+                    "scope": paper.SAME,
+                    "noise": noise,
+                    "model": model or "",
+                    "setting": "/".join(str(v) for v in key),
+                    "iterations": key[2],
+                }
+                rows += _with_replica(
+                    [
+                        _oriented_row(
+                            table,
+                            "modular pooled vs non-modular pooled",
+                            flat,
+                            modular,
+                            POOLED_P,
+                            model,
+                            extra,
+                        )
+                    ]
+                )
                 for base in (b for b in BASELINES if b in present):
-                    rows += _with_replica([_oriented_row(
-                        table, f"every modular architecture vs {base}", [present[base]],
-                        [result], PAIRWISE_P, model, extra) for result in modular])
+                    rows += _with_replica(
+                        [
+                            _oriented_row(
+                                table,
+                                f"every modular architecture vs {base}",
+                                [present[base]],
+                                [result],
+                                PAIRWISE_P,
+                                model,
+                                extra,
+                            )
+                            for result in modular
+                        ]
+                    )
     return rows
 
 
-def _oriented_row(table: str, claim: str, worse: list[ConditionSample],
-                  better: list[ConditionSample], threshold: float, model: str | None,
-                  extra: dict) -> tuple[dict, list, list]:
+def _oriented_row(
+    table: str,
+    claim: str,
+    worse: list[ConditionSample],
+    better: list[ConditionSample],
+    threshold: float,
+    model: str | None,
+    extra: dict,
+) -> tuple[dict, list, list]:
     """The test that the conditions `better` (pooled) beat `worse`: Table I counts cells (better
     is higher), Table II errors of `model` (better is lower); (row, lower side, higher side)."""
     lower, higher = (worse, better) if table == "I" else (better, worse)
-    return (_row(table, claim, _sample([(r, model) for r in lower]),
-                 _sample([(r, model) for r in higher]), threshold,
-                 lower=_archs(lower), higher=_archs(higher), **extra), lower, higher)
+    return (
+        _row(
+            table,
+            claim,
+            _sample([(r, model) for r in lower]),
+            _sample([(r, model) for r in higher]),
+            threshold,
+            lower=_archs(lower),
+            higher=_archs(higher),
+            **extra,
+        ),
+        lower,
+        higher,
+    )
 
 
 def _archs(side: list[ConditionSample]) -> str:
@@ -252,100 +341,40 @@ def _with_replica(group: list[tuple[dict, list, list]]) -> list[dict]:
     rows = [row for row, _, _ in group]
     sides = [(lower, higher) for _, lower, higher in group]
     present = {r.condition.name: r for pair in sides for side in pair for r in side}
-    tables = {name: paper.table_i(r.condition.arch, r.condition.noise)
-              for name, r in present.items()}
+    tables = {
+        name: paper.table_i(r.condition.arch, r.condition.noise) for name, r in present.items()
+    }
     fives = {name: five for name, five in tables.items() if five is not None}
-    if not rows or len(fives) < len(tables) or any(
-            row["table"] != "I" or row["iterations"] != paper.PAPER_ITERATIONS
-            or row["smallest_p_trials"] >= DIRECTION_P for row in rows):
+    if (
+        not rows
+        or len(fives) < len(tables)
+        or any(
+            row["table"] != "I"
+            or row["iterations"] != paper.PAPER_ITERATIONS
+            or row["smallest_p_trials"] >= DIRECTION_P
+            for row in rows
+        )
+    ):
         return [{**row, "replica_passes": None, "replica_every": None} for row in rows]
     sizes = {name: r.trials for name, r in present.items()}
-    passes = replica_pass_shares(fives, sizes, [
-        (tuple(r.condition.name for r in lower), tuple(r.condition.name for r in higher),
-         passing_p(row["threshold"], row["smallest_p_trials"], row["threshold_at_n"]))
-        for row, (lower, higher) in zip(rows, sides, strict=True)], values_per_trial=2)
-    return [{**row, "replica_passes": share, "replica_every": passes.every}
-            for row, share in zip(rows, passes.pairs, strict=True)]
+    passes = replica_pass_shares(
+        fives,
+        sizes,
+        [
+            (
+                tuple(r.condition.name for r in lower),
+                tuple(r.condition.name for r in higher),
+                passing_p(row["threshold"], row["smallest_p_trials"], row["threshold_at_n"]),
+            )
+            for row, (lower, higher) in zip(rows, sides, strict=True)
+        ],
+        values_per_trial=2,
+    )
+    return [
+        {**row, "replica_passes": share, "replica_every": passes.every}
+        for row, share in zip(rows, passes.pairs, strict=True)
+    ]
 
 
 def _noise(result: ConditionSample) -> str:
     return "Yes" if result.condition.noise > 0 else "No"
-
-
-@dataclass(frozen=True)
-class Summary:
-    """One (claim, scope, noise, model) group of rows: how many pairs reproduce, how many are
-    untestable at this n, the weakest pair with the trials as units (which decides) and the
-    weakest pooled one (the paper's test, secondary; None where not committed)."""
-
-    table: str
-    claim: str
-    scope: str
-    noise: str
-    model: str
-    pairs: int
-    reproduced: int
-    weakest: dict
-    weakest_pooled: dict | None
-    untestable: int = 0  # pairs whose samples are too small for p < DIRECTION_P
-
-    @property
-    def verdict(self) -> str:
-        if self.reproduced == self.pairs:
-            return self.weakest["verdict"]  # "yes at this n" when any pair is only that
-        if self.untestable == self.pairs:
-            return UNTESTABLE
-        if self.pairs == 1:
-            return "no"
-        untestable = f", {self.untestable} {UNTESTABLE}" if self.untestable else ""
-        return f"{self.reproduced} of {self.pairs} pairs{untestable}"
-
-    @property
-    def at_this_length(self) -> str:
-        """The verdict, and for a claim that does not reproduce in a study shorter than the
-        paper's, its length and where the full-length results are."""
-        iterations = self.weakest.get("iterations")
-        if self.reproduced == self.pairs or self.untestable == self.pairs or \
-                iterations is None or iterations >= paper.PAPER_ITERATIONS:
-            return self.verdict
-        return (f"{self.verdict} at {iterations:,} iterations (at {paper.PAPER_ITERATIONS:,}: "
-                f"{FULL_LENGTH_RESULTS})")
-
-    @property
-    def replica_every(self) -> float | None:
-        """The share of exact replicas passing every pair of the claim, or None."""
-        return self.weakest.get("replica_every")
-
-    @property
-    def trials_p(self) -> str:
-        """The largest p over the pairs with the trials as units, with its standard error
-        where it is Monte-Carlo."""
-        row = self.weakest
-        if row["p_trials_method"] == "monte-carlo":
-            return f"{format_p(row['p_trials'])} +- {row['p_trials_error']:.1g} (Monte-Carlo)"
-        return format_p(row["p_trials"])
-
-    @property
-    def pooled_p(self) -> str:
-        """The largest pooled p over the pairs (the paper's test), or why there is none."""
-        if self.weakest_pooled is None:
-            return "no per-goal errors"
-        return format_p(self.weakest_pooled["p_pooled"])
-
-
-def summarise(rows: list[dict]) -> list[Summary]:
-    """Rows grouped by (table, claim, scope, noise, model, setting), in their order."""
-    groups: dict[tuple, list[dict]] = {}
-    for row in rows:
-        key = (row["table"], row["claim"], row["scope"], row["noise"], row["model"],
-               row["setting"])
-        groups.setdefault(key, []).append(row)
-    summaries = []
-    for (table, claim, scope, noise, model, _), group in groups.items():
-        worst = max(group, key=lambda r: (r["verdict"] != "yes", r["p_trials"]))
-        pooled = [r for r in group if r["p_pooled"] is not None]
-        summaries.append(Summary(table, claim, scope, noise, model, len(group),
-                                 sum(reproduces(r) for r in group), worst,
-                                 max(pooled, key=lambda r: r["p_pooled"]) if pooled else None,
-                                 sum(r["verdict"] == UNTESTABLE for r in group)))
-    return summaries

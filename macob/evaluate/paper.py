@@ -88,7 +88,7 @@ def table_ii(arch: str, noise: float, model: str) -> float | None:
 # One side of a comparison: (architecture, the paper's noise flag, exploitation model or None
 # for Table I).
 Side = tuple[str, bool, "str | None"]
-SAME = "as each noise level and model"      # a claim's pairs within one noise level and model
+SAME = "as each noise level and model"  # a claim's pairs within one noise level and model
 ACROSS_NOISE = "across noise levels"
 ACROSS_MODELS = "across exploitation models"
 
@@ -123,36 +123,120 @@ def _flag(noisy: bool) -> str:
 
 def _claims() -> tuple[Claim, ...]:
     flat_text = "every flat architecture reaches fewer cells than every modular one"
-    claims = [Claim("I", flat_text, tuple(((f, noisy, None), (m, noisy, None))
-                                          for f in FLAT for m in MODULAR), _flag(noisy), "", 0.05)
-              for noisy in (False, True)]
-    claims.append(Claim("I", flat_text, tuple(
-        ((f, a, None), (m, not a, None)) for a in (False, True) for f in FLAT for m in MODULAR),
-        ACROSS_NOISE, "", 0.05, ACROSS_NOISE))
+    claims = [
+        Claim(
+            "I",
+            flat_text,
+            tuple(((f, noisy, None), (m, noisy, None)) for f in FLAT for m in MODULAR),
+            _flag(noisy),
+            "",
+            0.05,
+        )
+        for noisy in (False, True)
+    ]
+    claims.append(
+        Claim(
+            "I",
+            flat_text,
+            tuple(
+                ((f, a, None), (m, not a, None))
+                for a in (False, True)
+                for f in FLAT
+                for m in MODULAR
+            ),
+            ACROSS_NOISE,
+            "",
+            0.05,
+            ACROSS_NOISE,
+        )
+    )
     claims += [
-        Claim("I", "M-NN-RMB < M-NN-AMB", ((("M-NN-RMB", False, None), ("M-NN-AMB", False, None)),),
-              "No", "", 1e-23),
-        Claim("I", "M-LWLR-RMB < M-LWLR-AMB",
-              ((("M-LWLR-RMB", False, None), ("M-LWLR-AMB", False, None)),), "No", "", 1e-55),
-        Claim("I", "M-LWLR-RMB < M-LWLR-AMB",
-              ((("M-LWLR-RMB", True, None), ("M-LWLR-AMB", True, None)),), "Yes", "", 1e-39),
+        Claim(
+            "I",
+            "M-NN-RMB < M-NN-AMB",
+            ((("M-NN-RMB", False, None), ("M-NN-AMB", False, None)),),
+            "No",
+            "",
+            1e-23,
+        ),
+        Claim(
+            "I",
+            "M-LWLR-RMB < M-LWLR-AMB",
+            ((("M-LWLR-RMB", False, None), ("M-LWLR-AMB", False, None)),),
+            "No",
+            "",
+            1e-55,
+        ),
+        Claim(
+            "I",
+            "M-LWLR-RMB < M-LWLR-AMB",
+            ((("M-LWLR-RMB", True, None), ("M-LWLR-AMB", True, None)),),
+            "Yes",
+            "",
+            1e-39,
+        ),
     ]
     flat_ii = "every flat architecture has a larger error than every modular one"
     rmb_ii = "every RMB condition has a larger error than every AMB condition"
     for noisy in (False, True):
         for model in MODELS:
-            claims.append(Claim("II", flat_ii, tuple(((m, noisy, model), (f, noisy, model))
-                                                     for f in FLAT for m in MODULAR),
-                                _flag(noisy), model, 1e-100))
-        claims.append(Claim("II", flat_ii, tuple(
-            ((m, noisy, a), (f, noisy, b)) for a in MODELS for b in MODELS if a != b
-            for f in FLAT for m in MODULAR), _flag(noisy), ACROSS_MODELS, 1e-100, ACROSS_MODELS))
+            claims.append(
+                Claim(
+                    "II",
+                    flat_ii,
+                    tuple(((m, noisy, model), (f, noisy, model)) for f in FLAT for m in MODULAR),
+                    _flag(noisy),
+                    model,
+                    1e-100,
+                )
+            )
+        claims.append(
+            Claim(
+                "II",
+                flat_ii,
+                tuple(
+                    ((m, noisy, a), (f, noisy, b))
+                    for a in MODELS
+                    for b in MODELS
+                    if a != b
+                    for f in FLAT
+                    for m in MODULAR
+                ),
+                _flag(noisy),
+                ACROSS_MODELS,
+                1e-100,
+                ACROSS_MODELS,
+            )
+        )
     for model in MODELS:
-        claims.append(Claim("II", rmb_ii, tuple(((a, False, model), (r, False, model))
-                                                for r in RMB for a in AMB), "No", model, 0.05))
-    claims.append(Claim("II", rmb_ii, tuple(
-        ((a, False, x), (r, False, y)) for x in MODELS for y in MODELS if x != y
-        for r in RMB for a in AMB), "No", ACROSS_MODELS, 0.05, ACROSS_MODELS))
+        claims.append(
+            Claim(
+                "II",
+                rmb_ii,
+                tuple(((a, False, model), (r, False, model)) for r in RMB for a in AMB),
+                "No",
+                model,
+                0.05,
+            )
+        )
+    claims.append(
+        Claim(
+            "II",
+            rmb_ii,
+            tuple(
+                ((a, False, x), (r, False, y))
+                for x in MODELS
+                for y in MODELS
+                if x != y
+                for r in RMB
+                for a in AMB
+            ),
+            "No",
+            ACROSS_MODELS,
+            0.05,
+            ACROSS_MODELS,
+        )
+    )
     return tuple(claims)
 
 

@@ -79,9 +79,12 @@ class ReplicaPasses:
     every: float
 
 
-def replica_pass_shares(fives: Mapping[str, tuple[float, ...]], sizes: Mapping[str, int],
-                        pairs: list[tuple[tuple[str, ...], tuple[str, ...], float]],
-                        values_per_trial: int = 1) -> ReplicaPasses:
+def replica_pass_shares(
+    fives: Mapping[str, tuple[float, ...]],
+    sizes: Mapping[str, int],
+    pairs: list[tuple[tuple[str, ...], tuple[str, ...], float]],
+    values_per_trial: int = 1,
+) -> ReplicaPasses:
     """`ReplicaPasses` of replica studies drawing sizes[name] trials of each condition, each
     trial the mean of `values_per_trial` values drawn from `paper_quantile(fives[name])`,
     truncated to whole cells as Table I counts them (values_per_trial 2: a trial's mean cells
@@ -96,12 +99,17 @@ def replica_pass_shares(fives: Mapping[str, tuple[float, ...]], sizes: Mapping[s
         raise ValueError("replica_pass_shares: no pairs to test")
     for name in sorted(fives):
         if int(sizes[name]) != sizes[name] or sizes[name] < 1:
-            raise ValueError(f"replica_pass_shares: the size of {name} must be a positive "
-                             f"integer, got {sizes[name]!r}")
+            raise ValueError(
+                f"replica_pass_shares: the size of {name} must be a positive "
+                f"integer, got {sizes[name]!r}"
+            )
     rng = np.random.default_rng(SEED)
-    cells = {name: np.floor(paper_quantile(
-        fives[name], rng.random((PASS_DRAWS, sizes[name], values_per_trial)))).mean(axis=2)
-        for name in sorted(fives)}
+    cells = {
+        name: np.floor(
+            paper_quantile(fives[name], rng.random((PASS_DRAWS, sizes[name], values_per_trial)))
+        ).mean(axis=2)
+        for name in sorted(fives)
+    }
     passed = []
     for lower, higher, threshold in pairs:
         x = np.concatenate([cells[name] for name in lower], axis=1)
@@ -109,5 +117,6 @@ def replica_pass_shares(fives: Mapping[str, tuple[float, ...]], sizes: Mapping[s
         p = stats.mannwhitneyu(x, y, alternative="less", axis=1, method="asymptotic").pvalue
         passed.append(p < threshold)
     passes = np.asarray(passed)
-    return ReplicaPasses(pairs=tuple(float(v) for v in passes.mean(axis=1)),
-                         every=float(passes.all(axis=0).mean()))
+    return ReplicaPasses(
+        pairs=tuple(float(v) for v in passes.mean(axis=1)), every=float(passes.all(axis=0).mean())
+    )

@@ -1,18 +1,18 @@
 """The statistics of the paper's tables (the paper's section V and Tables I, II).
 
-    five_numbers(values)        min, Q1, median, Q3, max (numpy percentiles, linear)
-    table_i_numbers(values)     the same truncated with int(), as Table I prints them
-    mann_whitney(lower, higher) one-sided Mann-Whitney U p-value that `lower` < `higher`
-                                (scipy: the pooled values of the paper's tests)
-    exact_mann_whitney(lower, higher)
-                                the same test exact, ties included: the permutation
-                                distribution of the rank sum, enumerated by dynamic programming
-                                (Monte-Carlo with its standard error beyond EXACT_CELLS)
-    smallest_p(n1, n2)          the smallest p-value that test can give with n1 and n2 values
-    paired_permutation(lower, higher)
-                                one-sided exact paired test that `lower` < `higher`, pair by pair
-    p_at_n(p, n, n1, n2)        the p-value that an effect giving p with n values each gives with
-                                n1 and n2 values
+five_numbers(values)        min, Q1, median, Q3, max (numpy percentiles, linear)
+table_i_numbers(values)     the same truncated with int(), as Table I prints them
+mann_whitney(lower, higher) one-sided Mann-Whitney U p-value that `lower` < `higher`
+                            (scipy: the pooled values of the paper's tests)
+exact_mann_whitney(lower, higher)
+                            the same test exact, ties included: the permutation
+                            distribution of the rank sum, enumerated by dynamic programming
+                            (Monte-Carlo with its standard error beyond EXACT_CELLS)
+smallest_p(n1, n2)          the smallest p-value that test can give with n1 and n2 values
+paired_permutation(lower, higher)
+                            one-sided exact paired test that `lower` < `higher`, pair by pair
+p_at_n(p, n, n1, n2)        the p-value that an effect giving p with n values each gives with
+                            n1 and n2 values
 """
 
 from __future__ import annotations
@@ -66,9 +66,13 @@ def mann_whitney(lower: ArrayLike, higher: ArrayLike) -> Test:
     1 / C(n1 + n2, n1) on tied or small samples: `exact_mann_whitney` does not)."""
     lower, higher = _samples(lower, higher)
     result = stats.mannwhitneyu(lower, higher, alternative="less")
-    method = "exact" if lower.size < 8 and higher.size < 8 and \
-        np.unique(np.concatenate([lower, higher])).size == lower.size + higher.size \
+    method = (
+        "exact"
+        if lower.size < 8
+        and higher.size < 8
+        and np.unique(np.concatenate([lower, higher])).size == lower.size + higher.size
         else "normal approximation"
+    )
     return Test(float(result.statistic), float(result.pvalue), lower.size, higher.size, method)
 
 
@@ -96,7 +100,7 @@ def rank_sum_distribution(doubled_ranks: np.ndarray, n: int) -> np.ndarray:
     ways = np.zeros((n + 1, total + 1))
     ways[0, 0] = 1.0
     for r in doubled_ranks:
-        ways[1:, r:] = ways[1:, r:] + ways[:-1, :total + 1 - r]
+        ways[1:, r:] = ways[1:, r:] + ways[:-1, : total + 1 - r]
     return ways[n]
 
 
@@ -115,8 +119,9 @@ def exact_mann_whitney(lower: ArrayLike, higher: ArrayLike, exact_cells: int = E
     size = (n1 + 1) * (int(np.sort(doubled)[::-1][:n1].sum()) + 1) * n
     if size <= exact_cells:
         ways = rank_sum_distribution(doubled, n1)
-        return Test(u, float(min(1.0, ways[:observed + 1].sum() / ways.sum())), n1,
-                    higher.size, "exact")
+        return Test(
+            u, float(min(1.0, ways[: observed + 1].sum() / ways.sum())), n1, higher.size, "exact"
+        )
     rng = np.random.default_rng(SEED)
     hits = 0
     for start in range(0, MONTE_CARLO, 10_000):
@@ -147,10 +152,12 @@ def paired_permutation(lower: ArrayLike, higher: ArrayLike) -> Test:
     pairs). statistic: the mean difference. Up to 20 pairs (2^20 flips)."""
     lower, higher = _samples(lower, higher)
     if lower.size != higher.size or lower.size > 20:
-        raise ValueError(f"paired_permutation: two samples of the same size <= 20 expected, got "
-                         f"{lower.size} and {higher.size}")
+        raise ValueError(
+            f"paired_permutation: two samples of the same size <= 20 expected, got "
+            f"{lower.size} and {higher.size}"
+        )
     d = higher - lower
-    signs = 1 - 2 * ((np.arange(2 ** d.size)[:, None] >> np.arange(d.size)) & 1)
+    signs = 1 - 2 * ((np.arange(2**d.size)[:, None] >> np.arange(d.size)) & 1)
     sums = signs @ d
     observed = d.sum()
     p = float(np.mean(sums >= observed - 1e-9 * max(1.0, np.abs(d).sum())))
@@ -165,8 +172,10 @@ def p_at_n(p: float, n: int, n_lower: int, n_higher: int) -> float:
     bound such as the paper's p < 1e-100 over 200,000 values becomes the larger p-value that
     the weakest effect it allows gives at this n."""
     if not 0 < p < 1 or min(n, n_lower, n_higher) < 1:
-        raise ValueError(f"p_at_n: p in (0, 1) and sizes >= 1 expected, got p={p!r}, n={n!r}, "
-                         f"n1={n_lower!r}, n2={n_higher!r}")
+        raise ValueError(
+            f"p_at_n: p in (0, 1) and sizes >= 1 expected, got p={p!r}, n={n!r}, "
+            f"n1={n_lower!r}, n2={n_higher!r}"
+        )
     scale = math.sqrt((n_lower * n_higher / (n_lower + n_higher + 1)) / (n * n / (2 * n + 1)))
     return float(stats.norm.sf(stats.norm.isf(p) * scale))
 

@@ -46,13 +46,14 @@ MOTOR_BABBLING_ITERATIONS = 10
 REGRESSIONS = ("gram", "pinv")
 
 for _name, _modular, _model, _choice in [
-        ("RmB", False, None, "random"),
-        ("F-NN-RGB", False, "NN", "random"),
-        ("F-LWLR-RGB", False, "LWLR", "random"),
-        ("M-NN-RMB", True, "NN", "random"),
-        ("M-NN-AMB", True, "NN", "prop"),
-        ("M-LWLR-RMB", True, "LWLR", "random"),
-        ("M-LWLR-AMB", True, "LWLR", "prop")]:
+    ("RmB", False, None, "random"),
+    ("F-NN-RGB", False, "NN", "random"),
+    ("F-LWLR-RGB", False, "LWLR", "random"),
+    ("M-NN-RMB", True, "NN", "random"),
+    ("M-NN-AMB", True, "NN", "prop"),
+    ("M-LWLR-RMB", True, "LWLR", "random"),
+    ("M-LWLR-AMB", True, "LWLR", "prop"),
+]:
     register_architecture(_name, modular=_modular, model=_model, choice=_choice)
 PAPER_ARCHITECTURES = tuple(ARCHITECTURES)
 
@@ -63,8 +64,12 @@ def update_many(interest_model: Interest, goals: np.ndarray, outcomes: np.ndarra
     update, (n,)."""
     if hasattr(interest_model, "update_many"):
         return interest_model.update_many(goals, outcomes)
-    return np.array([interest_model.update(goal, outcome)
-                     for goal, outcome in zip(goals, outcomes, strict=True)])
+    return np.array(
+        [
+            interest_model.update(goal, outcome)
+            for goal, outcome in zip(goals, outcomes, strict=True)
+        ]
+    )
 
 
 @dataclass(frozen=True)
@@ -83,9 +88,16 @@ class Module:
     two consecutive iterations; the module is bootstrapped once one of its dimensions did.
     """
 
-    def __init__(self, name: str, dims: slice, low: np.ndarray, high: np.ndarray,
-                 model: SensorimotorModel | None, interest_model: Interest,
-                 changed: np.ndarray) -> None:
+    def __init__(
+        self,
+        name: str,
+        dims: slice,
+        low: np.ndarray,
+        high: np.ndarray,
+        model: SensorimotorModel | None,
+        interest_model: Interest,
+        changed: np.ndarray,
+    ) -> None:
         self.name = name
         self.dims = dims
         self.low, self.high = low, high
@@ -113,12 +125,20 @@ class Explorer:
     regression: the LWLR model's regression route, one of REGRESSIONS (other models ignore it)
     """
 
-    def __init__(self, arch: str | Architecture, layout: SensoryLayout, motor_dim: int,
-                 rng: np.random.Generator, interest_form: str = "code",
-                 sigma_ratio: float = 0.01, regression: str = "gram"):
+    def __init__(
+        self,
+        arch: str | Architecture,
+        layout: SensoryLayout,
+        motor_dim: int,
+        rng: np.random.Generator,
+        interest_form: str = "code",
+        sigma_ratio: float = 0.01,
+        regression: str = "gram",
+    ) -> None:
         if regression not in REGRESSIONS:
-            raise ValueError(f"unknown regression route {regression!r}; valid: "
-                             f"{', '.join(REGRESSIONS)}")
+            raise ValueError(
+                f"unknown regression route {regression!r}; valid: {', '.join(REGRESSIONS)}"
+            )
         self.arch = arch if isinstance(arch, Architecture) else architecture(arch)
         self.layout = layout
         self.motor_dim = motor_dim
@@ -134,9 +154,18 @@ class Explorer:
         else:
             spaces = [("flat", slice(0, layout.dim), *layout.bounds())]
         interest = INTEREST_MODELS[self.arch.interest]
-        self.modules = [Module(name, dims, low, high, self._model(high.size),
-                               interest(low, high, form=interest_form), self._changed)
-                        for name, dims, low, high in spaces]
+        self.modules = [
+            Module(
+                name,
+                dims,
+                low,
+                high,
+                self._model(high.size),
+                interest(low, high, form=interest_form),
+                self._changed,
+            )
+            for name, dims, low, high in spaces
+        ]
         self._choose = CHOOSERS[self.arch.choice].function
         self._settled = 0  # iterations whose interests `settle` has returned
         self._settled_interests = self.interests()  # at the start of iteration _settled
@@ -154,8 +183,9 @@ class Explorer:
         if self.arch.model is None:
             return None
         options = {"regression": self.regression} if self.arch.model == "LWLR" else {}
-        return SENSORIMOTOR_MODELS[self.arch.model](self.motor_dim, sensory_dim,
-                                                    motor=self.motor, **options)
+        return SENSORIMOTOR_MODELS[self.arch.model](
+            self.motor_dim, sensory_dim, motor=self.motor, **options
+        )
 
     @property
     def module_names(self) -> list[str]:
@@ -194,7 +224,7 @@ class Explorer:
         if len(outcomes) == 0:
             return
         if self._previous is not None:
-            self._changed |= (outcomes[0] != self._previous)
+            self._changed |= outcomes[0] != self._previous
         self._changed |= (outcomes[1:] != outcomes[:-1]).any(axis=0)
         self._previous = outcomes[-1].copy()
 
@@ -224,23 +254,23 @@ class Explorer:
         are done."""
         first, end = self._settled, self._settled + count
         due = [update for update in self._pending if update[0] < end]
-        self._pending = self._pending[len(due):]
+        self._pending = self._pending[len(due) :]
         for index, module in enumerate(self.modules):
             mine = [(t, goal, outcome) for t, m, goal, outcome in due if m == index]
             if mine:
                 times, goals, outcomes = zip(*mine, strict=True)
-                interests = update_many(module.interest_model, np.array(goals),
-                                        np.array(outcomes))
+                interests = update_many(module.interest_model, np.array(goals), np.array(outcomes))
                 self._done += [(t, index, i) for t, i in zip(times, interests, strict=True)]
         rows = np.repeat(self._settled_interests[None], count + 1, axis=0)
         for t, index, interest in sorted(u for u in self._done if u[0] < end):
-            rows[t + 1 - first:, index] = interest
+            rows[t + 1 - first :, index] = interest
         self._done = [u for u in self._done if u[0] >= end]
         self._settled, self._settled_interests = end, rows[-1]
         return rows[:-1]
 
-    def replay(self, motor: np.ndarray, sensory: np.ndarray, modules: np.ndarray,
-               goals: np.ndarray) -> None:
+    def replay(
+        self, motor: np.ndarray, sensory: np.ndarray, modules: np.ndarray, goals: np.ndarray
+    ) -> None:
         """Rebuild the state after len(motor) iterations from a trial's arrays.
 
         goals: (n, sensory_dim) with the chooser's goal in its dims and NaN elsewhere (all NaN
@@ -254,8 +284,9 @@ class Explorer:
             for index, module in enumerate(self.modules):
                 mine = chosen[modules[chosen] == index]
                 if len(mine):
-                    update_many(module.interest_model, goals[mine, module.dims],
-                                sensory[mine, module.dims])
+                    update_many(
+                        module.interest_model, goals[mine, module.dims], sensory[mine, module.dims]
+                    )
         self._note_changes(sensory)
         self.t = self._settled = len(motor)
         self._settled_interests = self.interests()

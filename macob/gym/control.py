@@ -45,25 +45,45 @@ class ToolArmEnv(GoalEnv):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
 
-    def __init__(self, object: str = "magnetic1", reward_type: str = "sparse",
-                 scene: str = "tool_arm_2d", noise: float = 0.0, max_steps: int | None = None,
-                 distance_threshold: float = DEFAULT_THRESHOLD, render_mode: str | None = None,
-                 width: int = 480, height: int = 480) -> None:
+    def __init__(
+        self,
+        object: str = "magnetic1",
+        reward_type: str = "sparse",
+        scene: str = "tool_arm_2d",
+        noise: float = 0.0,
+        max_steps: int | None = None,
+        distance_threshold: float = DEFAULT_THRESHOLD,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+    ) -> None:
         self._init_render(render_mode, width, height)
         self.max_steps = check_limit("max_steps", max_steps)
-        self.dm_env = load(noise=noise, scene=scene, task="bring", object=object,
-                           distance_threshold=distance_threshold, time_limit=float("inf"))
+        self.dm_env = load(
+            noise=noise,
+            scene=scene,
+            task="bring",
+            object=object,
+            distance_threshold=distance_threshold,
+            time_limit=float("inf"),
+        )
         self.task = self.dm_env.task
         self.scene: Scene = self.task.scene
         self._renderer: Offscreen | None = None
         joints = len(self.scene.arm.joints)
-        self._init_goals(self.scene, object, reward_type, distance_threshold,
-                         len(self.scene.order) * self.scene.dim + 1 + joints)
+        self._init_goals(
+            self.scene,
+            object,
+            reward_type,
+            distance_threshold,
+            len(self.scene.order) * self.scene.dim + 1 + joints,
+        )
         self.action_space = spaces.Box(-1.0, 1.0, shape=(joints + 1,), dtype=np.float32)
         self._steps: int | None = None
 
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[Observation, Info]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Observation, Info]:
         goal = self._episode_goal(options)
         super().reset(seed=seed)
         self.task.reseed(self.np_random)
@@ -83,8 +103,10 @@ class ToolArmEnv(GoalEnv):
         return obs, reward, False, self._over(self._steps, self.max_steps), info
 
     def _step_result(self, observation: dict[str, np.ndarray]) -> tuple[Observation, float, Info]:
-        vector = np.concatenate([observation[name] for name in self.scene.order]
-                                + [observation["gripper"], observation["joints"]])
+        vector = np.concatenate(
+            [observation[name] for name in self.scene.order]
+            + [observation["gripper"], observation["joints"]]
+        )
         obs, reward, info = self._transition(vector, observation[self.goals.item])
         info["steps"] = self._steps
         return obs, reward, info
@@ -94,8 +116,9 @@ class ToolArmEnv(GoalEnv):
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
-            self._renderer = Offscreen(self.dm_env.physics.model.ptr, self.size,
-                                       camera=self.scene.camera)
+            self._renderer = Offscreen(
+                self.dm_env.physics.model.ptr, self.size, camera=self.scene.camera
+            )
         return self._renderer.render(self.dm_env.physics.data.ptr)
 
     def close(self) -> None:

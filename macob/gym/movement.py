@@ -55,11 +55,20 @@ class ToolArmMovementEnv(GoalEnv):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
 
-    def __init__(self, object: str = "magnetic1", reward_type: str = "sparse",
-                 backend: str = "reference", scene: str = "tool_arm_2d", noise: float = 0.0,
-                 dmp: str = DEFAULT_VARIANT, max_movements: int | None = None,
-                 distance_threshold: float = DEFAULT_THRESHOLD, render_mode: str | None = None,
-                 width: int = 480, height: int = 480) -> None:
+    def __init__(
+        self,
+        object: str = "magnetic1",
+        reward_type: str = "sparse",
+        backend: str = "reference",
+        scene: str = "tool_arm_2d",
+        noise: float = 0.0,
+        dmp: str = DEFAULT_VARIANT,
+        max_movements: int | None = None,
+        distance_threshold: float = DEFAULT_THRESHOLD,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+    ) -> None:
         if backend not in BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; valid backends: {', '.join(BACKENDS)}")
         self._init_render(render_mode, width, height)
@@ -69,20 +78,26 @@ class ToolArmMovementEnv(GoalEnv):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(env.motor_dim,), dtype=np.float32)
         rest = rest_positions(env.scene)
         n = len(env.scene.sample_steps)
-        self._rest = env.sample({k: np.broadcast_to(v, (1, n, len(v))) for k, v in rest.items()},
-                                np.zeros((1, n)), at=slice(None))[0]
+        self._rest = env.sample(
+            {k: np.broadcast_to(v, (1, n, len(v))) for k, v in rest.items()},
+            np.zeros((1, n)),
+            at=slice(None),
+        )[0]
         self._rest_pose = Trajectory(
-            joints=np.zeros((1, len(env.scene.arm.joints))), gripper=np.zeros(1),
+            joints=np.zeros((1, len(env.scene.arm.joints))),
+            gripper=np.zeros(1),
             positions={k: v[None] for k, v in rest.items()},
             handles={s.name: np.asarray(s.handle)[None] for s in env.scene.sticks},
-            sensory=self._rest)
+            sensory=self._rest,
+        )
         self._goal_index = env.layout.final_position(object)
         self._outcome: np.ndarray | None = None
         self._movements: int | None = None
         self._replay: tuple[np.ndarray, np.random.Generator] | None = None
 
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[Observation, Info]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Observation, Info]:
         goal = self._episode_goal(options)
         super().reset(seed=seed)
         self.macob_env.reset_rng(self.np_random)
@@ -120,8 +135,9 @@ class ToolArmMovementEnv(GoalEnv):
         """The last movement's frames, (50, height, width, 3) uint8, one per control step
         (after reset, (1, height, width, 3): the scene at rest). Needs render_mode "rgb_array"."""
         if self.render_mode != "rgb_array":
-            raise ValueError(f"render_movement() needs render_mode='rgb_array', got "
-                             f"{self.render_mode!r}")
+            raise ValueError(
+                f"render_movement() needs render_mode='rgb_array', got {self.render_mode!r}"
+            )
         return self._frames(steps=None)
 
     def _frames(self, steps: list[int] | None) -> np.ndarray:

@@ -33,13 +33,16 @@ if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn (`pyplot`)
 
 # The paper's story of the active architectures (iterations): sticks near 10k, objects near 20k.
 PAPER_STORY = {"stick": 10_000, "object": 20_000}
-RATIO_TICKS = (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0)           # a narrow ratio axis
+RATIO_TICKS = (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0)  # a narrow ratio axis
 COARSE_TICKS = (0.01, 0.05, 0.1, 0.25, 0.5, 1.0, 2.0, 4.0, 10.0, 40.0)
-EVENT_LABELS = {"hand": "first hand movement", "stick": "first stick grasp",
-                "object": "first object moved", INTEREST: "stick interest passes the hand's"}
+EVENT_LABELS = {
+    "hand": "first hand movement",
+    "stick": "first stick grasp",
+    "object": "first object moved",
+    INTEREST: "stick interest passes the hand's",
+}
 EVENT_MARKERS = {"hand": "o", "stick": "s", "object": "^", INTEREST: "x"}
-EVENT_COLOURS = {"hand": "tab:red", "stick": "tab:purple", "object": "tab:blue",
-                 INTEREST: "0.2"}
+EVENT_COLOURS = {"hand": "tab:red", "stick": "tab:purple", "object": "tab:blue", INTEREST: "0.2"}
 
 
 def _label(row: dict) -> str:
@@ -71,30 +74,43 @@ def _forest(ax: Axes, rows: list[dict], band: tuple[float, float], title: str) -
 
 def plot_paper_ratios(t1: list[dict], t2: list[dict], models: Sequence[str]) -> Figure | None:
     """Forest plot of `tables.table_i_rows` and `table_ii_rows` ratios (None without any)."""
-    panels = [("Table I: cells", [r for r in t1 if r["ratio"] is not None],
-               (1 - TABLE_I_TOLERANCE, 1 + TABLE_I_TOLERANCE))]
-    panels += [(f"Table II: {m} error", [r for r in t2 if r["model"] == m
-                                         and r["ratio"] is not None],
-                (1 / TABLE_II_FACTOR, TABLE_II_FACTOR)) for m in models]
+    panels = [
+        (
+            "Table I: cells",
+            [r for r in t1 if r["ratio"] is not None],
+            (1 - TABLE_I_TOLERANCE, 1 + TABLE_I_TOLERANCE),
+        )
+    ]
+    panels += [
+        (
+            f"Table II: {m} error",
+            [r for r in t2 if r["model"] == m and r["ratio"] is not None],
+            (1 / TABLE_II_FACTOR, TABLE_II_FACTOR),
+        )
+        for m in models
+    ]
     panels = [p for p in panels if p[1]]
     if not panels:
         return None
     plt = pyplot()
     height = 1.6 + 0.28 * max(len(rows) for _, rows, _ in panels)
-    fig, axes = plt.subplots(1, len(panels), figsize=(3.6 * len(panels), height),
-                             squeeze=False)
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.6 * len(panels), height), squeeze=False)
     for ax, (title, rows, band) in zip(axes[0], panels, strict=True):
         _forest(ax, rows, band, title)
     missing = any(r["ratio_ci_low"] is None for _, rows, _ in panels for r in rows)
-    fig.suptitle("macob's medians over the paper's, 95% cluster-bootstrap intervals over "
-                 "trials; grey: the tolerance" + ("; hollow: no interval (no per-goal errors)"
-                                                 if missing else ""), fontsize=9)
+    fig.suptitle(
+        "macob's medians over the paper's, 95% cluster-bootstrap intervals over "
+        "trials; grey: the tolerance"
+        + ("; hollow: no interval (no per-goal errors)" if missing else ""),
+        fontsize=9,
+    )
     fig.tight_layout()
     return fig
 
 
-def figure_paper_ratios(t1: list[dict], t2: list[dict], models: Sequence[str],
-                        path: Path) -> str | None:
+def figure_paper_ratios(
+    t1: list[dict], t2: list[dict], models: Sequence[str], path: Path
+) -> str | None:
     """`plot_paper_ratios` written to `path` (PNG); its file name, or None without a figure."""
     return save_figure(plot_paper_ratios(t1, t2, models), path)
 
@@ -117,37 +133,54 @@ def plot_trial_values(samples: Sequence[ConditionSample]) -> Figure | None:
         return None
     plt = pyplot()
     nn = any("NN" in s.trial_errors for s in samples if s.trials)
-    fig, axes = plt.subplots(1 + nn, len(noises), figsize=(5.6 * len(noises), 3.6 * (1 + nn)),
-                             squeeze=False)
+    fig, axes = plt.subplots(
+        1 + nn, len(noises), figsize=(5.6 * len(noises), 3.6 * (1 + nn)), squeeze=False
+    )
     jitter = np.random.default_rng(0)
     for j, noise in enumerate(noises):
         shown = [s for s in samples if s.condition.noise == noise and s.trials]
         for i, sample in enumerate(shown):
             colour = ARCH_STYLES.get(sample.condition.arch, {}).get("color", "k")
             cells = sample.pooled_cells()
-            axes[0, j].scatter(i - 0.12 + jitter.uniform(-0.06, 0.06, cells.size),
-                               np.maximum(cells, 0.8), s=9, color=colour, alpha=0.8, lw=0)
+            axes[0, j].scatter(
+                i - 0.12 + jitter.uniform(-0.06, 0.06, cells.size),
+                np.maximum(cells, 0.8),
+                s=9,
+                color=colour,
+                alpha=0.8,
+                lw=0,
+            )
             five = paper.table_i(sample.condition.arch, noise)
             if five:
                 _paper_box(axes[0, j], i + 0.18, five)
             if nn:
                 errors = sample.per_trial("NN")
-                axes[1, j].scatter(i - 0.12 + jitter.uniform(-0.06, 0.06, errors.size), errors,
-                                   s=9, color=colour, alpha=0.8, lw=0)
+                axes[1, j].scatter(
+                    i - 0.12 + jitter.uniform(-0.06, 0.06, errors.size),
+                    errors,
+                    s=9,
+                    color=colour,
+                    alpha=0.8,
+                    lw=0,
+                )
                 published = paper.table_ii(sample.condition.arch, noise, "NN")
                 if published:
                     axes[1, j].plot([i + 0.08, i + 0.28], [published] * 2, color="k", lw=1.6)
         names = [s.condition.arch for s in shown]
         for row in range(1 + nn):
-            axes[row, j].set_xticks(range(len(names)), names, rotation=35, ha="right",
-                                    fontsize=7.5)
+            axes[row, j].set_xticks(range(len(names)), names, rotation=35, ha="right", fontsize=7.5)
             axes[row, j].set_yscale("log")
-        axes[0, j].set_title(f"Table I, {noise_title(noise)}: cells per trial and space "
-                             "(dots), paper (box)", fontsize=8.5)
+        axes[0, j].set_title(
+            f"Table I, {noise_title(noise)}: cells per trial and space (dots), paper (box)",
+            fontsize=8.5,
+        )
         axes[0, j].set_ylabel("cells reached (log)", fontsize=8)
         if nn:
-            axes[1, j].set_title(f"Table II, {noise_title(noise)}: median NN error per trial "
-                                 "(dots), paper's median (bar)", fontsize=8.5)
+            axes[1, j].set_title(
+                f"Table II, {noise_title(noise)}: median NN error per trial "
+                "(dots), paper's median (bar)",
+                fontsize=8.5,
+            )
             axes[1, j].set_ylabel("arm lengths (log)", fontsize=8)
     fig.tight_layout()
     return fig
@@ -175,13 +208,24 @@ def plot_discoveries(found: dict[str, list[dict]]) -> Figure | None:
             for event, iteration in trial.items():
                 if iteration is None:
                     continue
-                ax.plot(iteration, yi + offsets[event], EVENT_MARKERS[event], ms=4,
-                        color=EVENT_COLOURS[event], mfc="none" if event != INTEREST else None,
-                        label=None if event in seen else EVENT_LABELS[event])
+                ax.plot(
+                    iteration,
+                    yi + offsets[event],
+                    EVENT_MARKERS[event],
+                    ms=4,
+                    color=EVENT_COLOURS[event],
+                    mfc="none" if event != INTEREST else None,
+                    label=None if event in seen else EVENT_LABELS[event],
+                )
                 seen.add(event)
     for event, iteration in PAPER_STORY.items():
-        ax.axvline(iteration, color=EVENT_COLOURS[event], ls="--", lw=0.9,
-                   label=f"paper's story: {event}s near {iteration:,}")
+        ax.axvline(
+            iteration,
+            color=EVENT_COLOURS[event],
+            ls="--",
+            lw=0.9,
+            label=f"paper's story: {event}s near {iteration:,}",
+        )
     ax.set_xscale("log")
     ax.set_yticks(y, labels, fontsize=7.5)
     ax.set_xlabel("iteration (log)", fontsize=8)

@@ -44,10 +44,16 @@ def pyplot() -> ModuleType:
     return plt
 
 
-FAMILY_COLOURS = {"hand": "Reds", "stick": "Purples", "magnetic": "Blues", "hookloop": "Greens",
-                  "animal": "Oranges", "static": "Greys"}   # one matplotlib colour map per kind
+FAMILY_COLOURS = {
+    "hand": "Reds",
+    "stick": "Purples",
+    "magnetic": "Blues",
+    "hookloop": "Greens",
+    "animal": "Oranges",
+    "static": "Greys",
+}  # one matplotlib colour map per kind
 OBJECT_COLOURS = {"magnetic": "tab:blue", "hookloop": "tab:green"}
-ARCH_STYLES = {   # flat architectures dashed, modular solid; RMB light, AMB dark
+ARCH_STYLES = {  # flat architectures dashed, modular solid; RMB light, AMB dark
     "RmB": {"color": "0.45", "ls": ":"},
     "F-NN-RGB": {"color": "#e69f00", "ls": "--"},
     "F-LWLR-RGB": {"color": "#a0522d", "ls": "--"},
@@ -56,11 +62,12 @@ ARCH_STYLES = {   # flat architectures dashed, modular solid; RMB light, AMB dar
     "M-LWLR-RMB": {"color": "#7fc97f", "ls": "-"},
     "M-LWLR-AMB": {"color": "#1b7a34", "ls": "-"},
 }
-UNITS = "arm lengths"   # positions: the arm is 1.0 long
+UNITS = "arm lengths"  # positions: the arm is 1.0 long
 
 
-def _pick(conditions: Conditions, archs: Sequence[str],
-          prefer_noise: float = 0.0) -> tuple[ConditionResult, TrialResult]:
+def _pick(
+    conditions: Conditions, archs: Sequence[str], prefer_noise: float = 0.0
+) -> tuple[ConditionResult, TrialResult]:
     """The first trial of the first condition with one of `archs`, noise-free first."""
     for arch in archs:
         candidates = [r for r in conditions if r.condition.arch == arch and r.trials]
@@ -85,49 +92,94 @@ def plot_end_positions(conditions: Conditions) -> Figure | None:
     rows = -(-len(archs) // cols)
     height = 3.6 * rows + 0.8  # inches: the panels, the legend below, the title above
     fig, axes = plt.subplots(rows, cols, figsize=(3.4 * cols, height), squeeze=False)
-    for ax in axes.ravel()[len(archs):]:
+    for ax in axes.ravel()[len(archs) :]:
         ax.axis("off")
     for ax, arch in zip(axes.ravel(), archs, strict=False):
         result, trial = _pick(conditions, [arch])
         scene, layout = _trial_scene(trial)
         sensory = TrialStore(trial.path).load(("sensory",))["sensory"]
-        reach = plt.Circle(scene.arm.base[:2], sum(scene.arm.lengths), fill=False, ls="--", lw=0.8,
-                           color="0.6", label="the hand's reach")
+        reach = plt.Circle(
+            scene.arm.base[:2],
+            sum(scene.arm.lengths),
+            fill=False,
+            ls="--",
+            lw=0.8,
+            color="0.6",
+            label="the hand's reach",
+        )
         ax.add_patch(reach)
         ax.plot(*scene.arm.base[:2], "k+", ms=8, mew=1.5, label="arm base")
         for i, stick in enumerate(scene.sticks):
             ends = np.array([stick.handle, stick.end])
-            ax.plot(ends[:, 0], ends[:, 1], color="0.55", lw=2.5, solid_capstyle="round",
-                    label="sticks at rest" if i == 0 else None)
+            ax.plot(
+                ends[:, 0],
+                ends[:, 1],
+                color="0.55",
+                lw=2.5,
+                solid_capstyle="round",
+                label="sticks at rest" if i == 0 else None,
+            )
         moved = []
         for space in TABLE_SPACES:
             item = next(i for i in scene.items if i.name == space)
             colour = OBJECT_COLOURS.get(item.kind or "", "tab:red")
             xy = sensory[:, layout.final_position(space)]
             still = np.all(np.abs(xy - item.position) < 1e-6, axis=1)
-            ax.scatter(xy[~still, 0], xy[~still, 1], s=10, alpha=0.6, color=colour, lw=0,
-                       label=f"{space}: end position after a movement")
-            ax.scatter(*item.position[:2], s=90, marker="s", facecolor="none",
-                       edgecolor=colour, lw=1.6, zorder=3,
-                       label=f"{space} at rest (not moved: {still.sum()} movements)")
+            ax.scatter(
+                xy[~still, 0],
+                xy[~still, 1],
+                s=10,
+                alpha=0.6,
+                color=colour,
+                lw=0,
+                label=f"{space}: end position after a movement",
+            )
+            ax.scatter(
+                *item.position[:2],
+                s=90,
+                marker="s",
+                facecolor="none",
+                edgecolor=colour,
+                lw=1.6,
+                zorder=3,
+                label=f"{space} at rest (not moved: {still.sum()} movements)",
+            )
             moved.append(f"{space} {int((~still).sum())}")
         noise = "" if result.condition.noise == 0 else f", {noise_title(result.condition.noise)}"
-        ax.set(xlim=(-1.6, 1.6), ylim=(-1.6, 1.6), aspect="equal", xlabel=f"x ({UNITS})",
-               ylabel=f"y ({UNITS})", title=f"{arch}{noise}, trial {trial.spec.index}")
-        ax.text(0.02, 0.02, "times moved: " + ", ".join(moved), transform=ax.transAxes,
-                fontsize=6.5, color="0.3")
+        ax.set(
+            xlim=(-1.6, 1.6),
+            ylim=(-1.6, 1.6),
+            aspect="equal",
+            xlabel=f"x ({UNITS})",
+            ylabel=f"y ({UNITS})",
+            title=f"{arch}{noise}, trial {trial.spec.index}",
+        )
+        ax.text(
+            0.02,
+            0.02,
+            "times moved: " + ", ".join(moved),
+            transform=ax.transAxes,
+            fontsize=6.5,
+            color="0.3",
+        )
         ax.tick_params(labelsize=7)
         ax.title.set_fontsize(9)
         ax.xaxis.label.set_fontsize(8)
         ax.yaxis.label.set_fontsize(8)
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    labels = [label.split(" (not moved")[0] + (" (where it stays when not moved)"
-                                                if label.endswith("movements)") else "")
-              for label in labels]
-    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7.5, markerscale=1.5,
-               frameon=False)
-    fig.suptitle(f"Fig. 3: end positions of {' and '.join(TABLE_SPACES)} at every iteration of "
-                 f"one trial per architecture ({UNITS})", fontsize=10)
+    labels = [
+        label.split(" (not moved")[0]
+        + (" (where it stays when not moved)" if label.endswith("movements)") else "")
+        for label in labels
+    ]
+    fig.legend(
+        handles, labels, loc="lower center", ncol=3, fontsize=7.5, markerscale=1.5, frameon=False
+    )
+    fig.suptitle(
+        f"Fig. 3: end positions of {' and '.join(TABLE_SPACES)} at every iteration of "
+        f"one trial per architecture ({UNITS})",
+        fontsize=10,
+    )
     fig.tight_layout(rect=(0, 0.75 / height, 1, 1 - 0.15 / height), h_pad=2.5)
     return fig
 
@@ -168,13 +220,13 @@ def _interest_curves(result: ConditionResult) -> tuple[np.ndarray, np.ndarray, l
 def plot_interests(conditions: Conditions) -> Figure | None:
     """Fig. 4 across trials as a matplotlib Figure (None without an AMB trial): per active
     condition, every module's median interest over the trials with its Q1-Q3 band."""
-    active = [r for r in conditions if r.condition.arch in ("M-NN-AMB", "M-LWLR-AMB")
-              and r.trials]
+    active = [r for r in conditions if r.condition.arch in ("M-NN-AMB", "M-LWLR-AMB") and r.trials]
     if not active:
         return None
     plt = pyplot()
-    fig, axes = plt.subplots(len(active), 1, figsize=(9, 3.2 * len(active)), squeeze=False,
-                             sharex=True)
+    fig, axes = plt.subplots(
+        len(active), 1, figsize=(9, 3.2 * len(active)), squeeze=False, sharex=True
+    )
     for ax, result in zip(axes[:, 0], active, strict=True):
         x, curves, names = _interest_curves(result)
         scene, _ = _trial_scene(result.trials[0])
@@ -184,14 +236,32 @@ def plot_interests(conditions: Conditions) -> Figure | None:
             label = scene.label(name)
             label = f"{label} ({name})" if label != name else label
             if curves[:, :, i].max() > 0:
-                _band(ax, x, median[:, i], q1[:, i], q3[:, i], label, alpha=0.2, lw=1.3,
-                      color=colours[name])
+                _band(
+                    ax,
+                    x,
+                    median[:, i],
+                    q1[:, i],
+                    q3[:, i],
+                    label,
+                    alpha=0.2,
+                    lw=1.3,
+                    color=colours[name],
+                )
             else:
-                ax.plot(x, median[:, i], lw=0.8, ls="--", color=colours[name],
-                        label=f"{label} (always 0)")
+                ax.plot(
+                    x,
+                    median[:, i],
+                    lw=0.8,
+                    ls="--",
+                    color=colours[name],
+                    label=f"{label} (always 0)",
+                )
         ax.set_ylabel("interest", fontsize=8)
-        ax.set_title(f"{result.condition.arch}, {noise_title(result.condition.noise)}: median "
-                     f"over {len(result.trials)} trials, Q1-Q3 band", fontsize=9)
+        ax.set_title(
+            f"{result.condition.arch}, {noise_title(result.condition.noise)}: median "
+            f"over {len(result.trials)} trials, Q1-Q3 band",
+            fontsize=9,
+        )
     axes[-1, 0].set_xlabel("iterations")
     axes[0, 0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     fig.suptitle("Fig. 4: interest (learning progress) of each module", fontsize=10)
@@ -204,12 +274,11 @@ def figure_interests(conditions: Conditions, path: Path) -> str | None:
     return save_figure(plot_interests(conditions), path)
 
 
-def _by_noise(
-    conditions: Conditions,
-) -> tuple[list[float], dict[float, list[ConditionResult]]]:
+def _by_noise(conditions: Conditions) -> tuple[list[float], dict[float, list[ConditionResult]]]:
     noises = sorted({r.condition.noise for r in conditions if r.trials})
-    return noises, {n: [r for r in conditions if r.condition.noise == n and r.trials]
-                    for n in noises}
+    return noises, {
+        n: [r for r in conditions if r.condition.noise == n and r.trials] for n in noises
+    }
 
 
 def _arch_legend(fig: Figure, axes: np.ndarray) -> None:
@@ -219,8 +288,14 @@ def _arch_legend(fig: Figure, axes: np.ndarray) -> None:
         for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
             found.setdefault(label, handle)
     order = [a for a in ARCH_STYLES if a in found] + [a for a in found if a not in ARCH_STYLES]
-    fig.legend([found[a] for a in order], order, loc="center left", bbox_to_anchor=(0.995, 0.5),
-               fontsize=8, frameon=False)
+    fig.legend(
+        [found[a] for a in order],
+        order,
+        loc="center left",
+        bbox_to_anchor=(0.995, 0.5),
+        fontsize=8,
+        frameon=False,
+    )
 
 
 def plot_exploration(conditions: Conditions) -> Figure | None:
@@ -229,15 +304,25 @@ def plot_exploration(conditions: Conditions) -> Figure | None:
     if not noises:
         return None
     plt = pyplot()
-    fig, axes = plt.subplots(1, len(noises), figsize=(5.2 * len(noises), 4), squeeze=False,
-                             sharey=True)
+    fig, axes = plt.subplots(
+        1, len(noises), figsize=(5.2 * len(noises), 4), squeeze=False, sharey=True
+    )
     for ax, noise in zip(axes[0], noises, strict=True):
         for result in by_noise[noise]:
             x = result.trials[0].curve_x
             curves = np.array([t.curves[s] for t in result.trials for s in TABLE_SPACES])
             q1, median, q3 = np.percentile(curves, [25, 50, 75], axis=0)
-            _band(ax, x, median, q1, q3, result.condition.arch, alpha=0.15, lw=1.6,
-                  **ARCH_STYLES.get(result.condition.arch, {}))
+            _band(
+                ax,
+                x,
+                median,
+                q1,
+                q3,
+                result.condition.arch,
+                alpha=0.15,
+                lw=1.6,
+                **ARCH_STYLES.get(result.condition.arch, {}),
+            )
         ax.set(xlabel="iterations", title=f"Exploration, {noise_title(noise)}")
         ax.title.set_fontsize(11)
     axes[0, 0].set_ylabel(f"cells reached ({', '.join(TABLE_SPACES)})")
@@ -261,15 +346,24 @@ def save_figure(fig: Figure | None, path: Path) -> str | None:
     return path.name
 
 
-def _band(ax: Axes, x: ArrayLike, median: ArrayLike, q1: ArrayLike, q3: ArrayLike, label: str,
-          alpha: float, **line_style: Any) -> None:
+def _band(
+    ax: Axes,
+    x: ArrayLike,
+    median: ArrayLike,
+    q1: ArrayLike,
+    q3: ArrayLike,
+    label: str,
+    alpha: float,
+    **line_style: Any,
+) -> None:
     """A median line with its Q1-Q3 band in the line's colour."""
     (line,) = ax.plot(x, median, label=label, **line_style)
     ax.fill_between(x, q1, q3, color=line.get_color(), alpha=alpha, lw=0)
 
 
-def plot_competence(curve_rows: list[dict], conditions: Conditions,
-                    models: Sequence[str]) -> Figure | None:
+def plot_competence(
+    curve_rows: list[dict], conditions: Conditions, models: Sequence[str]
+) -> Figure | None:
     """Median competence error vs iterations: a row per model, a column per noise level, one
     y-axis for all panels; a Figure, or None when there is no curve to draw (no conditions, or
     a single checkpoint, whose values are Table II)."""
@@ -277,19 +371,35 @@ def plot_competence(curve_rows: list[dict], conditions: Conditions,
     if not noises or len({r["iterations"] for r in curve_rows}) < 2:
         return None
     plt = pyplot()
-    fig, axes = plt.subplots(len(models), len(noises),
-                             figsize=(5.2 * len(noises), 3.6 * len(models)), squeeze=False,
-                             sharex=True, sharey=True)
+    fig, axes = plt.subplots(
+        len(models),
+        len(noises),
+        figsize=(5.2 * len(noises), 3.6 * len(models)),
+        squeeze=False,
+        sharex=True,
+        sharey=True,
+    )
     for i, model in enumerate(models):
         for j, noise in enumerate(noises):
             ax = axes[i, j]
             for result in by_noise[noise]:
-                rows = [r for r in curve_rows if r["condition"] == result.condition.name
-                        and r["model"] == model]
-                _band(ax, [r["iterations"] for r in rows], [r["median"] for r in rows],
-                      [r["trial_median_q1"] for r in rows], [r["trial_median_q3"] for r in rows],
-                      result.condition.arch, alpha=0.12, marker="o", ms=3,
-                      **ARCH_STYLES.get(result.condition.arch, {}))
+                rows = [
+                    r
+                    for r in curve_rows
+                    if r["condition"] == result.condition.name and r["model"] == model
+                ]
+                _band(
+                    ax,
+                    [r["iterations"] for r in rows],
+                    [r["median"] for r in rows],
+                    [r["trial_median_q1"] for r in rows],
+                    [r["trial_median_q3"] for r in rows],
+                    result.condition.arch,
+                    alpha=0.12,
+                    marker="o",
+                    ms=3,
+                    **ARCH_STYLES.get(result.condition.arch, {}),
+                )
             ax.set_title(f"{model} exploitation, {noise_title(noise)}", fontsize=11)
             if i == len(models) - 1:
                 ax.set_xlabel("iterations")
@@ -301,6 +411,7 @@ def plot_competence(curve_rows: list[dict], conditions: Conditions,
     return fig
 
 
-def figure_competence(curve_rows: list[dict], conditions: Conditions, models: Sequence[str],
-                      path: Path) -> str | None:
+def figure_competence(
+    curve_rows: list[dict], conditions: Conditions, models: Sequence[str], path: Path
+) -> str | None:
     return save_figure(plot_competence(curve_rows, conditions, models), path)

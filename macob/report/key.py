@@ -23,10 +23,10 @@ from macob.scene import KIND_LABELS, KINDS, Scene
 
 RGB = tuple[int, int, int]
 
-KEY_FONT = 12       # pixels
-LINE_HEIGHT = 22    # pixels of one line of the key (an even number: mp4 frames)
-GAP = 12            # pixels between two entries
-BACKGROUND = (236, 236, 232)   # light: the black static objects show
+KEY_FONT = 12  # pixels
+LINE_HEIGHT = 22  # pixels of one line of the key (an even number: mp4 frames)
+GAP = 12  # pixels between two entries
+BACKGROUND = (236, 236, 232)  # light: the black static objects show
 
 
 def _colour(model: mujoco.MjModel, body: str) -> RGB:
@@ -44,13 +44,11 @@ def key_entries(scene: Scene, model: mujoco.MjModel) -> list[tuple[str, str, lis
     for kind in KINDS:
         objects = [o.name for o in scene.objects if o.kind == kind]
         if objects:
-            entries.append((KIND_LABELS[kind], "square",
-                            [_colour(model, objects[0])]))
+            entries.append((KIND_LABELS[kind], "square", [_colour(model, objects[0])]))
     if scene.statics:
         entries.append(("static", "square", [_colour(model, scene.statics[0].name)]))
     if scene.animals:
-        entries.append(("animals (ovals)", "oval",
-                        [_colour(model, a.name) for a in scene.animals]))
+        entries.append(("animals (ovals)", "oval", [_colour(model, a.name) for a in scene.animals]))
     return entries
 
 
@@ -71,7 +69,7 @@ def key_band(scene: Scene, model: mujoco.MjModel, width: int) -> np.ndarray:
     height = LINE_HEIGHT * len(lines) + 2
     image = Image.new("RGB", (width, height), BACKGROUND)
     draw = ImageDraw.Draw(image)
-    draw.line((0, 0, width, 0), fill=(170, 170, 170))   # the frame above may be white too
+    draw.line((0, 0, width, 0), fill=(170, 170, 170))  # the frame above may be white too
     for row, entries in enumerate(lines):
         top = 2 + row * LINE_HEIGHT + (LINE_HEIGHT - size) / 2
         for x, label, shape, colours in entries:
@@ -79,11 +77,11 @@ def key_band(scene: Scene, model: mujoco.MjModel, width: int) -> np.ndarray:
                 if shape == "oval":
                     draw.ellipse((x, top + size * 0.2, x + size, top + size * 0.8), fill=colour)
                 elif shape == "bar":
-                    draw.rectangle((x, top + size * 0.35, x + size, top + size * 0.65),
-                                   fill=colour)
+                    draw.rectangle((x, top + size * 0.35, x + size, top + size * 0.65), fill=colour)
                 else:
-                    draw.rectangle((x, top + 1, x + size, top + size - 1), fill=colour,
-                                   outline=(120, 120, 120))
+                    draw.rectangle(
+                        (x, top + 1, x + size, top + size - 1), fill=colour, outline=(120, 120, 120)
+                    )
                 x += size + 3
             draw.text((x + 1, top - 1), label, fill=(25, 25, 25), font=font)
     return np.asarray(image)

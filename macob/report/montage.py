@@ -25,8 +25,8 @@ from macob.report.key import with_key
 from macob.scene import Scene
 
 MAX_SEGMENTS = 6
-CAPTION_HEIGHT = 56      # pixels of the caption band above each frame
-FONT_SIZE = 17           # pixels
+CAPTION_HEIGHT = 56  # pixels of the caption band above each frame
+FONT_SIZE = 17  # pixels
 
 
 @dataclass(frozen=True)
@@ -54,8 +54,13 @@ class Written:
     captions: tuple[tuple[str, str], ...]
 
 
-def discoveries(env: Environment, motor: np.ndarray, sensory: np.ndarray, limit: int = MAX_SEGMENTS,
-                candidates: int = 20) -> list[Segment]:
+def discoveries(
+    env: Environment,
+    motor: np.ndarray,
+    sensory: np.ndarray,
+    limit: int = MAX_SEGMENTS,
+    candidates: int = 20,
+) -> list[Segment]:
     """The first movements of a trial that moved each tool and object, in iteration order.
 
     motor: (n, motor_dim), sensory: (n, sensory_dim) a trial's stored arrays. For each item the
@@ -63,7 +68,7 @@ def discoveries(env: Environment, motor: np.ndarray, sensory: np.ndarray, limit:
     is kept; items first moved by the same movement share one segment; at most `limit`.
     """
     items = tool_items(env)
-    stored = moved(env, sensory, items)                         # (n, items)
+    stored = moved(env, sensory, items)  # (n, items)
     chosen: dict[int, list[str]] = {}
     replayed: dict[int, tuple[str, ...]] = {}
     for j, name in enumerate(items):
@@ -75,19 +80,24 @@ def discoveries(env: Environment, motor: np.ndarray, sensory: np.ndarray, limit:
             if name in replayed[t]:
                 chosen.setdefault(t, []).append(name)
                 break
-    return [Segment(t, np.asarray(motor[t], dtype=float), tuple(chosen[t]), replayed[t])
-            for t in sorted(chosen)[:limit]]
+    return [
+        Segment(t, np.asarray(motor[t], dtype=float), tuple(chosen[t]), replayed[t])
+        for t in sorted(chosen)[:limit]
+    ]
 
 
 def caption(scene: Scene, segment: Segment, title: str) -> tuple[str, str]:
     """The two caption lines of a segment: where it comes from, and what moved."""
+
     def names(items: Iterable[str]) -> str:
         return ", ".join(scene.label(n) for n in items)
 
     also = [n for n in segment.moved if n not in segment.first]
-    return (f"{title}, iteration {segment.iteration + 1}",
-            f"first to move: {names(segment.first)}"
-            + (f" (also moved: {names(also)})" if also else ""))
+    return (
+        f"{title}, iteration {segment.iteration + 1}",
+        f"first to move: {names(segment.first)}"
+        + (f" (also moved: {names(also)})" if also else ""),
+    )
 
 
 def caption_band(lines: Sequence[str], width: int, height: int = CAPTION_HEIGHT) -> np.ndarray:
@@ -105,9 +115,16 @@ def caption_band(lines: Sequence[str], width: int, height: int = CAPTION_HEIGHT)
     return np.asarray(image)
 
 
-def write_montage(env: Environment, segments: list[Segment], path: str | Path, title: str,
-                  size: tuple[int, int] = (640, 480),
-                  fps: float = 25, lead: float = 0.6, hold: float = 1.2) -> Written:
+def write_montage(
+    env: Environment,
+    segments: list[Segment],
+    path: str | Path,
+    title: str,
+    size: tuple[int, int] = (640, 480),
+    fps: float = 25,
+    lead: float = 0.6,
+    hold: float = 1.2,
+) -> Written:
     """Render the segments one after the other into one captioned video (.mp4 or .gif).
 
     size: (width, height) of the scene's part of a frame (the caption band is added above, the
@@ -126,8 +143,13 @@ def write_montage(env: Environment, segments: list[Segment], path: str | Path, t
     captions: list[tuple[str, str]] = []
     for segment in segments:
         frames = env.render_frames(segment.motor, size=(width, height))[:, :rows]
-        frames = np.concatenate([np.repeat(frames[:1], round(lead * fps), axis=0), frames,
-                                 np.repeat(frames[-1:], round(hold * fps), axis=0)])
+        frames = np.concatenate(
+            [
+                np.repeat(frames[:1], round(lead * fps), axis=0),
+                frames,
+                np.repeat(frames[-1:], round(hold * fps), axis=0),
+            ]
+        )
         lines = caption(env.scene, segment, title)
         band = np.broadcast_to(caption_band(lines, width), (len(frames), CAPTION_HEIGHT, width, 3))
         starts.append(sum(lengths))

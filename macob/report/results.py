@@ -78,11 +78,13 @@ def _seconds(path: Path) -> tuple[float | None, float | None, float]:
     if not record.is_file():
         return None, None, 0.0
     runs = read_trial_record(record).get("runs", [])
-    explore = [r["explore_seconds"] for r in runs if r["from_iteration"] == 0
-               and r["explore_seconds"]]
+    explore = [
+        r["explore_seconds"] for r in runs if r["from_iteration"] == 0 and r["explore_seconds"]
+    ]
     evaluate = [r["evaluate_seconds"] for r in runs if r["evaluate_seconds"]]
-    total = sum((r.get("explore_seconds") or 0.0) + (r.get("evaluate_seconds") or 0.0)
-                for r in runs)
+    total = sum(
+        (r.get("explore_seconds") or 0.0) + (r.get("evaluate_seconds") or 0.0) for r in runs
+    )
     return (explore[-1] if explore else None), (evaluate[-1] if evaluate else None), total
 
 
@@ -107,13 +109,27 @@ def collect(out: str | Path) -> tuple[Study, list[ConditionResult]]:
         if competence is None:  # removed since is_evaluated found it
             raise ValueError(f"{path}: no {spec.label} competence result; evaluate it again")
         explore_s, evaluate_s, seconds = _seconds(path)
-        replay = (nn_replay(load_trial(path), competence)
-                  if spec.condition.noise > 0 and "NN" in competence.models else None)
-        result.trials.append(TrialResult(
-            spec=spec, path=path, iterations=explored["iterations"], cells=explored["cells"],
-            curve_x=np.array(explored["x"]),
-            curves={s: np.array(v) for s, v in explored["curves"].items()},
-            checkpoints=competence.iterations, errors=competence.errors.astype(np.float32),
-            models=competence.models, explore_seconds=explore_s, evaluate_seconds=evaluate_s,
-            versions=config.get("versions", {}), replay=replay, seconds=seconds))
+        replay = (
+            nn_replay(load_trial(path), competence)
+            if spec.condition.noise > 0 and "NN" in competence.models
+            else None
+        )
+        result.trials.append(
+            TrialResult(
+                spec=spec,
+                path=path,
+                iterations=explored["iterations"],
+                cells=explored["cells"],
+                curve_x=np.array(explored["x"]),
+                curves={s: np.array(v) for s, v in explored["curves"].items()},
+                checkpoints=competence.iterations,
+                errors=competence.errors.astype(np.float32),
+                models=competence.models,
+                explore_seconds=explore_s,
+                evaluate_seconds=evaluate_s,
+                versions=config.get("versions", {}),
+                replay=replay,
+                seconds=seconds,
+            )
+        )
     return study, list(results.values())

@@ -22,8 +22,7 @@ from macob.scene import resolve_scene
 VIDEO = "tool_use.mp4"
 
 
-def render_tool_use(conditions: Sequence[ConditionResult], path: Path,
-                    candidates: int = 20) -> str:
+def render_tool_use(conditions: Sequence[ConditionResult], path: Path, candidates: int = 20) -> str:
     """Render the tool-use montage (macob.report.montage) to an mp4; one line for the report.
 
     The trial: noise-free conditions first, modular architectures first (the paper's subject),
@@ -37,8 +36,12 @@ def render_tool_use(conditions: Sequence[ConditionResult], path: Path,
 
     def preference(pair: tuple[ConditionResult, TrialResult]) -> tuple[bool, bool, int, int]:
         condition, cells = pair[0].condition, pair[1].cells
-        return (condition.noise != 0, not ARCHITECTURES[condition.arch].modular,
-                -sum(cells[s] > 1 for s in TABLE_SPACES), -sum(cells.values()))
+        return (
+            condition.noise != 0,
+            not ARCHITECTURES[condition.arch].modular,
+            -sum(cells[s] > 1 for s in TABLE_SPACES),
+            -sum(cells.values()),
+        )
 
     result, trial = min(trials, key=preference)
     store = TrialStore(trial.path)
@@ -54,8 +57,7 @@ def render_tool_use(conditions: Sequence[ConditionResult], path: Path,
     if not hasattr(env, "render_frames"):
         return f"Video not rendered: the {name} environment cannot render."
     arrays = store.load(("motor", "sensory"))
-    segments = montage.discoveries(env, arrays["motor"], arrays["sensory"],
-                                   candidates=candidates)
+    segments = montage.discoveries(env, arrays["motor"], arrays["sensory"], candidates=candidates)
     if not segments:
         return f"No movement of {label} moves a tool or an object, so there is no video."
     noise = noise_title(result.condition.noise)
@@ -64,8 +66,12 @@ def render_tool_use(conditions: Sequence[ConditionResult], path: Path,
         montage.write_montage(env, segments, path, title)
     except Exception as error:  # noqa: BLE001
         return f"Video not rendered: {type(error).__name__}: {error}."
-    firsts = "; ".join(f"iteration {s.iteration + 1}: "
-                       f"{', '.join(env.scene.label(n) for n in s.first)}" for s in segments)
-    return (f"[{path.name}]({path.name}): {len(segments)} movements of {label}, the first that "
-            f"moved each tool and object ({firsts}), re-executed without noise in the {name} "
-            "environment, each captioned and held a moment.")
+    firsts = "; ".join(
+        f"iteration {s.iteration + 1}: {', '.join(env.scene.label(n) for n in s.first)}"
+        for s in segments
+    )
+    return (
+        f"[{path.name}]({path.name}): {len(segments)} movements of {label}, the first that "
+        f"moved each tool and object ({firsts}), re-executed without noise in the {name} "
+        "environment, each captioned and held a moment."
+    )

@@ -50,27 +50,36 @@ DISCOVERIES = "discoveries.png"
 
 def discoveries(conditions: Sequence[ConditionResult]) -> dict[str, list[dict]]:
     """{condition label: per trial `trial_discoveries`} of a sweep's `ConditionResult`s."""
-    return {f"{r.condition.arch} ({noise_label(r.condition.noise)})":
-            [trial_discoveries(t.path) for t in r.trials] for r in conditions if r.trials}
+    return {
+        f"{r.condition.arch} ({noise_label(r.condition.noise)})": [
+            trial_discoveries(t.path) for t in r.trials
+        ]
+        for r in conditions
+        if r.trials
+    }
 
 
 # A researcher's written reading of a study, kept in its directory; the report links it.
 ANALYSIS = "analysis.md"
 
 
-def statistics_files(samples: list[ConditionSample],
-                     models: Sequence[str]) -> tuple[dict[str, list[dict]], dict]:
+def statistics_files(
+    samples: list[ConditionSample], models: Sequence[str]
+) -> tuple[dict[str, list[dict]], dict]:
     """The tables and tests of condition samples (`macob.report.committed.load_samples`): the
     files {name: rows} and the parts of report.md that use them."""
     t1, t2 = table_i_rows(samples), table_ii_rows(samples, models)
     central = central_claim_rows(samples, models)
     tests = paper_claim_rows(samples, models)
     fidelity = fidelity_rows(t1, t2)
-    files = {"table1.csv": t1, "table2.csv": t2, "fidelity.csv": fidelity,
-             "mannwhitney.csv": [{"source": "central", **r} for r in central]
-             + [{"source": "paper", **r} for r in tests]}
-    return files, {"t1": t1, "t2": t2, "fidelity": fidelity, "central": central,
-                   "tests": tests}
+    files = {
+        "table1.csv": t1,
+        "table2.csv": t2,
+        "fidelity.csv": fidelity,
+        "mannwhitney.csv": [{"source": "central", **r} for r in central]
+        + [{"source": "paper", **r} for r in tests],
+    }
+    return files, {"t1": t1, "t2": t2, "fidelity": fidelity, "central": central, "tests": tests}
 
 
 def write_report(out: str | Path, video: bool = True) -> Path:
@@ -86,9 +95,13 @@ def write_report(out: str | Path, video: bool = True) -> Path:
     files, parts = statistics_files(samples, models)
     replay = replay_rows(conditions)
     c_curves = competence_curve_rows(conditions, models)
-    files.update({**({"replay.csv": replay} if replay else {}),
-                  "exploration_curves.csv": exploration_curve_rows(conditions),
-                  "competence_curves.csv": c_curves})
+    files.update(
+        {
+            **({"replay.csv": replay} if replay else {}),
+            "exploration_curves.csv": exploration_curve_rows(conditions),
+            "competence_curves.csv": c_curves,
+        }
+    )
     for name, rows in files.items():
         write_text(out / name, to_csv(rows))
     listed = [*files, TRIALS, GOAL_ERRORS]
@@ -107,13 +120,30 @@ def write_report(out: str | Path, video: bool = True) -> Path:
     else:
         video_line = "Video not rendered (disabled)."
     report = out / "report.md"
-    write_text(report, report_markdown(
-        study, conditions, models, **parts, figures=figures, video_line=video_line,
-        history=read_json(out / SWEEP_FILE).get("runs", []), files=listed, replay=replay,
-        analysis=ANALYSIS if (out / ANALYSIS).is_file() else None))
-    write_json(out / "report.json", {"figures": figures, "video": video_line,
-                                     "files": listed,
-                                     "trials": sum(len(r.trials) for r in conditions)})
+    write_text(
+        report,
+        report_markdown(
+            study,
+            conditions,
+            models,
+            **parts,
+            figures=figures,
+            video_line=video_line,
+            history=read_json(out / SWEEP_FILE).get("runs", []),
+            files=listed,
+            replay=replay,
+            analysis=ANALYSIS if (out / ANALYSIS).is_file() else None,
+        ),
+    )
+    write_json(
+        out / "report.json",
+        {
+            "figures": figures,
+            "video": video_line,
+            "files": listed,
+            "trials": sum(len(r.trials) for r in conditions),
+        },
+    )
     return report
 
 
@@ -122,10 +152,12 @@ def main_summary(out: str | Path) -> str:
     out = Path(out)
     info = json.loads((out / "report.json").read_text())
     figures = [name for name in info["figures"].values() if name]
-    return (f"report: {out / 'report.md'} ({info['trials']} trials)\n"
-            f"tables: {', '.join(str(out / f) for f in info['files'][:3])}\n"
-            f"figures: {', '.join(str(out / f) for f in figures)}\n"
-            f"video: {info['video']}")
+    return (
+        f"report: {out / 'report.md'} ({info['trials']} trials)\n"
+        f"tables: {', '.join(str(out / f) for f in info['files'][:3])}\n"
+        f"figures: {', '.join(str(out / f) for f in figures)}\n"
+        f"video: {info['video']}"
+    )
 
 
 STATISTICS = "statistics.md"
@@ -148,10 +180,12 @@ def write_committed_statistics(directory: str | Path, conditions_file: str | Pat
     files, parts = statistics_files(samples, models)
     goal_errors = (directory / GOAL_ERRORS).is_file()
     for name in ("table1.csv", "mannwhitney.csv", "fidelity.csv") + (
-            ("table2.csv",) if goal_errors else ()):
+        ("table2.csv",) if goal_errors else ()
+    ):
         write_text(directory / name, to_csv(files[name]))
-    figures = {"ratios": figure_paper_ratios(parts["t1"], parts["t2"], models,
-                                             directory / RATIOS),
-               "trial_values": figure_trial_values(samples, directory / "trial_values.png")}
+    figures = {
+        "ratios": figure_paper_ratios(parts["t1"], parts["t2"], models, directory / RATIOS),
+        "trial_values": figure_trial_values(samples, directory / "trial_values.png"),
+    }
     write_text(directory / STATISTICS, statistics_markdown(study, parts, figures, goal_errors))
     return directory / STATISTICS
