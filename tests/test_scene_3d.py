@@ -139,6 +139,8 @@ def test_backends_accept_or_refuse_the_dimension():
         ValueError, match="'reference' environment simulates 2-D scenes; tool_arm_3d.xml is 3-D"
     ):
         make_env("reference", scene="tool_arm_3d")
-    with pytest.raises(ValueError, match="mujoco-3d environment needs a spatial scene"):
+    with pytest.raises(
+        ValueError, match="'mujoco-3d' environment simulates 3-D scenes; tool_arm_2d.xml is 2-D"
+    ):
         make_env("mujoco-3d", scene="tool_arm_2d")
     assert make_env("mujoco", scene="tool_arm_3d").sensory_dim == 138
