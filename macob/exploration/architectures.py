@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from macob import defaults
 from macob.exploration.registry import (
     ARCHITECTURES,
     CHOOSERS,
@@ -131,9 +132,9 @@ class Explorer:
         layout: SensoryLayout,
         motor_dim: int,
         rng: np.random.Generator,
-        interest_form: str = "code",
-        sigma_ratio: float = 0.01,
-        regression: str = "gram",
+        interest_form: str = defaults.INTEREST_FORM,
+        sigma_ratio: float = defaults.SIGMA_RATIO,
+        regression: str = defaults.REGRESSION,
     ) -> None:
         if regression not in REGRESSIONS:
             raise ValueError(

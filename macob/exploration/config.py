@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from macob import defaults
 from macob.dmp import DEFAULT_VARIANT, check_variant
 from macob.envs import BACKENDS
 from macob.exploration.architectures import architecture
@@ -65,10 +66,10 @@ class TrialConfig:
     scene: str | None = None
     iterations: int = 100_000
     seed: int = 0
-    checkpoint_every: int = 2000
-    interest_form: str = "code"
-    sigma_ratio: float = 0.01
-    regression: str = "gram"
+    checkpoint_every: int = defaults.CHECKPOINT_EVERY
+    interest_form: str = defaults.INTEREST_FORM
+    sigma_ratio: float = defaults.SIGMA_RATIO
+    regression: str = defaults.REGRESSION
     scene_sha256: str | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:

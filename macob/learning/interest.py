@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from macob import defaults
 from macob.learning.knn import nearest_earlier
 from macob.learning.memory import PointMemory
 
@@ -30,7 +31,11 @@ class InterestModel:
     """Running learning progress over one module's goals and outcomes."""
 
     def __init__(
-        self, low: np.ndarray, high: np.ndarray, rate: float = 1e-3, form: str = "code"
+        self,
+        low: np.ndarray,
+        high: np.ndarray,
+        rate: float = 1e-3,
+        form: str = defaults.INTEREST_FORM,
     ) -> None:
         if form not in FORMS:
             raise ValueError(f"unknown interest form {form!r}; valid forms: {', '.join(FORMS)}")

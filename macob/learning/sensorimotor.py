@@ -40,6 +40,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from macob import defaults
 from macob.arrays import finite_array
 from macob.learning.knn import GrowingIndex
 from macob.learning.lbfgs import DRIVERS, MinimizeResult, Objective, minimize_budgeted
@@ -66,7 +67,9 @@ class NotBootstrapped(ValueError):
     """A model holds fewer points than it needs to infer (spec 3.3 rule 1)."""
 
 
-def explore_noise(m: ArrayLike, rng: np.random.Generator, sigma_ratio: float = 0.01) -> np.ndarray:
+def explore_noise(
+    m: ArrayLike, rng: np.random.Generator, sigma_ratio: float = defaults.SIGMA_RATIO
+) -> np.ndarray:
     """Exploration noise of spec 3.7: clip(m + N(0, (sigma_ratio * 2)^2 I), -1, 1).
 
     m: (motor_dim,) motor command; rng: the trial's Generator (draws motor_dim normals);
