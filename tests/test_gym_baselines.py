@@ -13,6 +13,7 @@ pytest.importorskip("stable_baselines3")
 
 from macob import make_env  # noqa: E402
 from macob.evaluate.competence import competence_goals  # noqa: E402
+from macob.evaluate.stats import exact_mann_whitney  # noqa: E402
 from macob.gym import baselines, baselines_report  # noqa: E402
 
 CATCH = [
@@ -168,3 +169,20 @@ def test_committed_results_are_what_the_committed_runs_give():
     assert (out / "cpu.md").read_text() == baselines_report.cpu_table(runs)
     readme = (out / "README.md").read_text()
     assert table in readme and baselines_report.cpu_table(runs) in readme
+
+
+def test_the_committed_seed_level_tests_of_sac_her_against_the_explorers():
+    """The README's tests with the seed as the unit: SAC + HER's per-seed median error above the
+    explorers' at 5,000 movements, exact one-sided Mann-Whitney, as its Reading states."""
+    out = baselines.Path(__file__).resolve().parent.parent / "docs" / "results" / "rl-baselines"
+    runs = baselines_report.load_runs(out)
+    stated = {"hand": 1 / 56, "stick1": 1 / 56, "magnetic1": 1 / 21, "hookloop1": 1 / 21}
+    for target, floor in stated.items():
+        sac = baselines_report.at_budget(runs, "SAC+HER", target, 5000)[0]
+        for method in ("RmB", "M-NN-AMB", "M-LWLR-AMB"):
+            explorer = baselines_report.at_budget(runs, method, target, 5000)[0]
+            p = exact_mann_whitney(explorer, sac).p
+            expected = 1 / 7 if (target, method) == ("hookloop1", "M-NN-AMB") else floor
+            assert p == pytest.approx(expected, rel=1e-12), (target, method)
+    readme = (out / "README.md").read_text()
+    assert "p = 0.018, the floor of that test" in readme and "(p = 0.14:" in readme
