@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import replace
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -28,11 +28,9 @@ from macob.envs.models import compile_models, compile_tool_model
 from macob.envs.physics import PhysicsSettings
 from macob.envs.prefix import ArmPrefix, Outcome
 from macob.envs.render import playback
+from macob.envs.simulated import SimulatedEnv
 from macob.envs.world import ToolWorld
 from macob.scene import Scene
-
-if TYPE_CHECKING:  # (the environment builds its simulation: a type, not an import)
-    from macob.envs.mujoco import MujocoEnv
 
 
 def _dofs(model: mujoco.MjModel, joints: tuple[str, ...]) -> np.ndarray:
@@ -45,7 +43,8 @@ def _dofs(model: mujoco.MjModel, joints: tuple[str, ...]) -> np.ndarray:
 class RuleSimulation:
     """The two-model run of a rule-based MuJoCo world (see the module docstring).
 
-    env: the `MujocoEnv` it simulates for; `tools` is the tool model's world (`tool_model`),
+    env: the environment it simulates for (a `MujocoEnv`, read as `SimulatedEnv`); `tools` is
+    the tool model's world (`tool_model`),
     `worlds` the worlds it runs besides the environment's (they draw the stick noise from
     `env.rng`). `arm_first`: a movement starts on the arm-only model (no object is within a
     stick's reach at rest).
@@ -58,7 +57,7 @@ class RuleSimulation:
         """The whole scene's simulated model and its arm-only copy (`compile_models`)."""
         return compile_models(scene, physics)
 
-    def __init__(self, env: MujocoEnv) -> None:
+    def __init__(self, env: SimulatedEnv) -> None:
         self.env = env
         scene = env.scene
         model = compile_tool_model(scene, env.physics)
