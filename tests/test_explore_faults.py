@@ -170,6 +170,33 @@ def test_signal_inside_a_commit_checkpoints_and_exits(tmp_path, clean, signum, p
     assert_same(load_trial(out), clean)
 
 
+def ignore_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def test_a_background_job_keeps_sigint_ignored_and_sigterm_stops_it(tmp_path, clean):
+    """A job a non-interactive shell starts in the background (`cmd &` in a script) inherits
+    SIGINT ignored (POSIX); macob keeps it so, like any program: SIGINT changes nothing and the
+    trial ends whole, while SIGTERM, the route docs/reliability.md gives, still stops it."""
+    out = tmp_path / "t"
+    process = start(out, pause="chunk-written@2", seconds=1.5, preexec_fn=ignore_sigint)
+    wait_paused(process, "chunk-written")
+    process.send_signal(signal.SIGINT)
+    code, _, errors = finish(process)
+    assert (code, errors) == (0, [])
+    assert_same(load_trial(out), clean)
+    other = tmp_path / "u"
+    process = start(other, pause="chunk-written@2", seconds=1.5, preexec_fn=ignore_sigint)
+    wait_paused(process, "chunk-written")
+    process.send_signal(signal.SIGTERM)
+    code, _, errors = finish(process)
+    assert code == 128 + signal.SIGTERM
+    assert errors == [
+        f"macob: interrupted by SIGTERM: 200 iterations saved in {other}; run the "
+        "same command again to resume"
+    ]
+
+
 def test_second_explore_refuses_and_wait_takes_over_from_a_dead_holder(tmp_path, clean):
     out = tmp_path / "t"
     holder = start(out, pause="chunk-written@1")
