@@ -1,6 +1,7 @@
 import copy
 import json
 import os
+import platform
 import signal
 import subprocess
 import sys
@@ -343,3 +344,22 @@ def test_versions_name_a_source_tree_macob_by_its_version(monkeypatch):
     found = trial_module.versions()
     assert found["macob"] == f"{macob.__version__} (source tree)"
     assert found["numpy"] == "not installed"
+
+
+def test_versions_name_the_blas_kernels_that_run_the_trial():
+    """OpenBLAS picks its kernels by processor or OPENBLAS_CORETYPE, and LWLR trials differ in
+    rounding between kernels: the trial records the kernels it ran on."""
+    import threadpoolctl
+
+    if not any(i.get("internal_api") == "openblas" for i in threadpoolctl.threadpool_info()):
+        pytest.skip("numpy does not run on OpenBLAS here")
+    if platform.machine() not in ("x86_64", "AMD64"):
+        pytest.skip("OPENBLAS_CORETYPE names x86-64 kernels")
+    code = "from macob.exploration.trial import versions; print(versions()['blas'])"
+    for kernel in ("Haswell", "Sandybridge"):
+        env = {**os.environ, "OPENBLAS_CORETYPE": kernel}
+        done = subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+        )
+        names = done.stdout.strip().split(" / ")
+        assert names and all(n.startswith("openblas ") and n.endswith(f" {kernel}") for n in names)

@@ -72,10 +72,10 @@ def test_each_pairs_table_and_tests_are_the_committed_trials(heading):
     for i in pairs:  # the same seed on both sides of a pair
         assert int(high[i]["seed"]) == int(low[i]["seed"]) == seeds[i]
     text = section(heading)
-    rows = [
+    rows = [  # the pairs table: pair, seed, both sides' cells, their difference
         line.strip("|").split("|")
         for line in text.splitlines()
-        if line.startswith("| ") and line[2].isdigit()
+        if line.startswith("| ") and line[2].isdigit() and line.count("|") == 6
     ]
     expected = [
         [
@@ -111,24 +111,22 @@ def test_each_pairs_table_and_tests_are_the_committed_trials(heading):
 
 @pytest.mark.parametrize("directory", sorted(RERUNS))
 def test_what_the_readme_says_of_a_rerun_of_the_tenths_trials(directory):
-    """The same seed and settings: the README quotes both trials' cells and NN errors, and says
-    whether they are the same trial (the same cells and error) or not."""
+    """The same seed and settings: the README's re-run table quotes both trials' cells and NN
+    errors, and whether they are the same trial (the same cells and error) is as stated."""
     if not (CAUSES / directory / "trials.csv").is_file():
         pytest.skip(f"{directory} is not committed")
     condition, same = RERUNS[directory]
     again, tenth = trials(CAUSES / directory, condition), trials(TENTH, condition)
     assert again
     text = (CAUSES / "README.md").read_text()
+
+    def quoted(row: dict) -> str:
+        cells = f"{row['cells_magnetic1']} and {row['cells_hookloop1']}"
+        return f"{cells} ({float(row['median_error_NN']):.3f})"
+
     for i, row in again.items():
         assert row["seed"] == tenth[i]["seed"]
         keys = ("cells_magnetic1", "cells_hookloop1", "median_error_NN")
         assert all(row[k] == tenth[i][k] for k in keys) == same
         if not same:
-            quoted = " ".join(
-                f"""
-                reaches {row["cells_magnetic1"]} and {row["cells_hookloop1"]} cells (NN error
-                {float(row["median_error_NN"]):.3f}) where the tenth's trial of the same seed and
-                settings reached {tenth[i]["cells_magnetic1"]} and {tenth[i]["cells_hookloop1"]}
-                ({float(tenth[i]["median_error_NN"]):.3f})""".split()
-            )
-            assert quoted in " ".join(text.split())
+            assert f"| {i} | {row['seed']} | {quoted(tenth[i])} | {quoted(row)} |" in text

@@ -35,6 +35,7 @@ from macob.exploration.lock import trial_lock
 from macob.exploration.state import TrialState
 from macob.exploration.stop import Stopped, StopSignals
 from macob.exploration.store import DamagedTrialError, Trial, TrialStore, load_trial, trial_of
+from macob.learning._blas import blas_kernels
 from macob.scene import scene_record
 
 PACKAGES = ("macob", "numpy", "scipy", "scikit-learn", "mujoco", "dm-control")
@@ -61,9 +62,10 @@ class TrialInterrupted(KeyboardInterrupt):
 
 
 def versions() -> dict[str, str]:
-    """The versions of Python and of PACKAGES that run a trial; macob run from a source tree
+    """The versions of Python and of PACKAGES that run a trial, and the BLAS kernels (`blas`:
+    LWLR trials are bit-reproducible only on the same ones); macob run from a source tree
     without installing it is its `__version__` marked "(source tree)"."""
-    found = {"python": platform.python_version()}
+    found = {"python": platform.python_version(), "blas": blas_kernels()}
     for package in PACKAGES:
         try:
             found[package] = metadata.version(package)

@@ -8,7 +8,7 @@ from typing import Any
 
 from threadpoolctl import ThreadpoolController
 
-__all__ = ["one_blas_thread"]
+__all__ = ["blas_kernels", "one_blas_thread"]
 
 
 @functools.cache
@@ -27,3 +27,19 @@ def one_blas_thread() -> AbstractContextManager[Any]:
     restored afterwards.
     """
     return _controller().limit(limits=1, user_api="blas")
+
+
+def blas_kernels() -> str:
+    """The BLAS libraries numpy and scipy run on, each as "api version architecture" (e.g.
+    "openblas 0.3.31 Haswell"), joined by " / ": OpenBLAS picks its kernels by processor (or by
+    `OPENBLAS_CORETYPE`), and kernels differ in rounding, so results built on BLAS products (the
+    LWLR regressions) are bit-reproducible only on the same kernels (docs/design.md)."""
+    keys = ("internal_api", "version", "architecture")
+    found = sorted(
+        {
+            " ".join(str(info[key]) for key in keys if info.get(key))
+            for info in ThreadpoolController().info()
+            if info.get("user_api") == "blas"
+        }
+    )
+    return " / ".join(found) or "unknown"

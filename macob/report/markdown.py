@@ -64,7 +64,7 @@ def study_lines(study: Study, conditions: list[ConditionResult]) -> list[str]:
             versions.setdefault(k, set()).add(v)
     software = ", ".join(
         f"{k} {' / '.join(sorted(versions[k]))}"
-        for k in ("macob", "python", "numpy", "scipy", "mujoco")
+        for k in ("macob", "python", "numpy", "scipy", "mujoco", "blas")
         if k in versions
     )
     lines = [f"# macob report: {study.name}", ""]
@@ -383,8 +383,9 @@ def statistics_markdown(
         f"# macob statistics: {study.name}",
         "",
         f"Recomputed from this directory's committed {source} alone (`macob report DIR "
-        f"--committed {conditions}`), with the trial as the unit; they supersede the "
-        "statistics sections of report.md, written before.",
+        f"--committed {conditions}`), with the trial as the unit. Where report.md was "
+        "written by older code, these supersede its statistics sections; where it was "
+        "written by today's, they are its own.",
     ]
     if not goal_errors:
         md += [
