@@ -33,6 +33,7 @@ __all__ = ["LEAF", "KdTree", "box_bound", "depth_limit"]
 
 LEAF = 16  # bucket capacity: a leaf holding LEAF uniques splits
 _CHUNK = 4096  # uniques inserted per compiled call (room for 2 new nodes each is reserved)
+_IN_ORDER = np.empty(0, dtype=np.int64)  # `_insert`'s order: the uniques' own
 _NO_UID = np.iinfo(np.int64).max
 
 
@@ -113,7 +114,9 @@ def _split(
 @numba.njit(cache=True)
 def _insert(
     points: np.ndarray,
-    ids: np.ndarray,
+    order: np.ndarray,
+    start: int,
+    stop: int,
     lo: np.ndarray,
     hi: np.ndarray,
     split_dim: np.ndarray,
@@ -124,10 +127,11 @@ def _insert(
     n_nodes: int,
     depth: int,
 ) -> tuple[int, int]:
-    """Insert the uniques ids (m,), rows of points (cap, dim); room for n_nodes + 2 m nodes is
-    reserved. Returns (node count, depth of the deepest leaf)."""
-    for t in range(len(ids)):
-        u = ids[t]
+    """Insert the uniques order[start:stop] (order (n,) int64; empty: the uniques start ..
+    stop - 1), rows of points (cap, dim); room for n_nodes + 2 (stop - start) nodes is reserved.
+    Returns (node count, depth of the deepest leaf)."""
+    for t in range(start, stop):
+        u = order[t] if len(order) else t
         p = points[u]
         if n_nodes == 0:
             lo[0] = p
@@ -260,7 +264,8 @@ class KdTree:
 
     def extend(self, points: np.ndarray, hi: int) -> None:
         """Insert the uniques size .. hi - 1, rows of points (cap, dim)."""
-        self._insert(points, np.arange(self.size, hi))
+        for start in range(self.size, hi, _CHUNK):
+            self._insert(points, _IN_ORDER, start, min(start + _CHUNK, hi))
         self.size = hi
         if self.depth > depth_limit(hi) and hi >= 2 * self.rebuilt_at:
             self.rebuild(points)
@@ -269,27 +274,31 @@ class KdTree:
         """Insert every unique again, in a shuffled order (a tree of the usual depth)."""
         self.n_nodes = self.depth = 0
         self.rebuilt_at = self.size
-        self._insert(points, np.random.default_rng(self.size).permutation(self.size))
+        order = np.random.default_rng(self.size).permutation(self.size)
+        for start in range(0, self.size, _CHUNK):
+            self._insert(points, order, start, min(start + _CHUNK, self.size))
 
-    def _insert(self, points: np.ndarray, ids: np.ndarray) -> None:
-        for start in range(0, len(ids), _CHUNK):
-            part = ids[start : start + _CHUNK]
-            need = self.n_nodes + 2 * len(part) + 1
+    def _insert(self, points: np.ndarray, order: np.ndarray, start: int, stop: int) -> None:
+        """`_insert` (the kernel) with room reserved for its new nodes."""
+        need = self.n_nodes + 2 * (stop - start) + 1
+        if need > len(self.fill):
             for name in ("lo", "hi", "split_dim", "split_val", "child", "bucket", "fill"):
                 setattr(self, name, _grown(getattr(self, name), need))
-            self.n_nodes, self.depth = _insert(
-                points,
-                part,
-                self.lo,
-                self.hi,
-                self.split_dim,
-                self.split_val,
-                self.child,
-                self.bucket,
-                self.fill,
-                self.n_nodes,
-                self.depth,
-            )
+        self.n_nodes, self.depth = _insert(
+            points,
+            order,
+            start,
+            stop,
+            self.lo,
+            self.hi,
+            self.split_dim,
+            self.split_val,
+            self.child,
+            self.bucket,
+            self.fill,
+            self.n_nodes,
+            self.depth,
+        )
 
     def knn(self, points: np.ndarray, q: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
         """The k nearest uniques (1 <= k <= size) of each query q (r, dim), C-contiguous float64:
