@@ -8,7 +8,7 @@ Structure: a binary tree whose leaves are buckets of at most `LEAF - 1` uniques.
 point descends to its leaf (left when its coordinate on the node's split dimension is below
 the split value) and widens the bounding box of every node on the way; a full leaf splits in
 two along the widest side of its box, at the distinct value nearest its median. No rebuilds:
-insertion costs O(depth), about log2(n / 8) levels for points that do not arrive sorted. A tree
+insertion costs O(depth), about 2 log2(n / 16) levels for points that do not arrive sorted. A tree
 whose depth exceeds `depth_limit` (a stream that arrives sorted along some direction) is rebuilt
 by inserting its points again in a shuffled order, at most once per doubling of its size.
 
@@ -31,7 +31,7 @@ from macob.learning.knn.nearest import fixed_distance
 
 __all__ = ["LEAF", "KdTree", "box_bound", "depth_limit"]
 
-LEAF = 16  # bucket capacity: a leaf holding LEAF uniques splits
+LEAF = 32  # bucket capacity: a leaf holding LEAF uniques splits (scipy's leafsize, best in 12-D)
 _CHUNK = 4096  # uniques inserted per compiled call (room for 2 new nodes each is reserved)
 _IN_ORDER = np.empty(0, dtype=np.int64)  # `_insert`'s order: the uniques' own
 _NO_UID = np.iinfo(np.int64).max
