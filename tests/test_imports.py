@@ -26,6 +26,7 @@ LAZY = {
     ("macob.envs.render", "mujoco.glfw"): "the OpenGL backend chosen at run time",
     ("macob.report.figures", "matplotlib"): "pyplot's backend (Agg) set only to draw a figure",
     ("macob.report.figures", "matplotlib.pyplot"): "pyplot's backend (Agg) set only to draw",
+    ("macob.learning.knn.trees", "sklearn.neighbors"): "scikit-learn: only a comparison backend",
 }
 
 # The downstream end of the data flow (scene -> env -> explorer -> store -> evaluation -> report

@@ -8,7 +8,7 @@ import pytest
 
 from macob.learning.knn import BruteIndex, GrowingIndex
 from macob.learning.knn.distance import distances_coord_major, distances_to
-from macob.learning.knn.nearest import distances_between, distances_of, fixed_distance
+from macob.learning.knn.nearest import distances_between, distances_of, fixed_distance, nearest_of
 from macob.learning.knn.rows import add_rows, rehash, table_size
 from macob.learning.knn.scan import VaryingScan, sq_distances32
 
@@ -47,7 +47,7 @@ def duplicate_heavy(rng, n, dim):
 def test_random_data_equals_brute_force(dim, backend):
     rng = np.random.default_rng(dim)
     pts = rng.uniform(-1, 1, (3000, dim))
-    index = GrowingIndex(dim, backend=backend)
+    index = GrowingIndex(dim, buffer_size=64, backend=backend)
     index.add(pts[:1000])
     for p in pts[1000:]:
         index.add(p)
@@ -56,11 +56,11 @@ def test_random_data_equals_brute_force(dim, backend):
     assert len(index) == 3000 and index.n_unique == 3000
 
 
-@pytest.mark.parametrize("dim, backend", [(2, "auto"), (6, "auto"), (6, "brute"), (6, "tree")])
+@pytest.mark.parametrize("dim, backend", [(2, "auto"), (6, "auto"), (6, "brute"), (6, "sklearn")])
 def test_duplicate_heavy_data_equals_brute_force(dim, backend):
     rng = np.random.default_rng(10 + dim)
     pts = duplicate_heavy(rng, 2000, dim)
-    index = GrowingIndex(dim, backend=backend)
+    index = GrowingIndex(dim, buffer_size=32, backend=backend)
     for p in pts:
         index.add(p)
     assert index.n_unique < 1000
@@ -78,34 +78,34 @@ def test_duplicate_heavy_data_equals_brute_force(dim, backend):
     np.testing.assert_array_equal(idx, np.flatnonzero((pts == 0.3).all(axis=1)))
 
 
-def test_every_insertion_across_leaf_splits():
+def test_every_insertion_across_rebuilds():
     rng = np.random.default_rng(3)
     dim = 3
     pts = duplicate_heavy(rng, 1200, dim)
     pts[::7] = rng.uniform(-1, 1, (len(pts[::7]), dim))
-    index = GrowingIndex(dim)
-    nodes = set()
+    index = GrowingIndex(dim, buffer_size=8)  # a rebuild every few distinct points
+    rebuilds = set()
     for i, p in enumerate(pts):
         index.add(p)
-        nodes.add(index._tree.n_nodes)
+        rebuilds.add((index._a, index._b))
         q = np.vstack([rng.uniform(-1, 1, (2, dim)), rng.integers(-2, 3, (1, dim)) * 0.5])
         assert_brute(index, pts[: i + 1], q, [1, 4] if i % 10 else [1, 4, 25])
-    assert len(nodes) > 20  # the tree's leaves split many times as it grew
+    assert len(rebuilds) > 20  # the big and the mid tree were rebuilt many times
 
 
 def test_insertion_history_does_not_matter():
     rng = np.random.default_rng(4)
     dim = 6
     pts = duplicate_heavy(rng, 1500, dim)
-    one_by_one = GrowingIndex(dim)
+    one_by_one = GrowingIndex(dim, buffer_size=16)
     for p in pts:
         one_by_one.add(p)
-    batch = GrowingIndex(dim)
+    batch = GrowingIndex(dim, buffer_size=16)
     batch.add(pts)
     chunks = GrowingIndex(dim)
     for part in np.array_split(pts, [3, 10, 100, 101, 700]):
         chunks.add(part)
-    backends = [GrowingIndex(dim, backend=b) for b in ("tree", "brute")]
+    backends = [GrowingIndex(dim, backend=b) for b in ("sklearn", "brute")]
     for index in backends:
         index.add(pts)
     queries = np.vstack([rng.normal(size=(40, dim)), pts[:5]])
@@ -178,7 +178,7 @@ def test_signed_zero_is_one_point():
 def test_pickle_round_trip_and_continue():
     rng = np.random.default_rng(5)
     pts = duplicate_heavy(rng, 900, 4)
-    index = GrowingIndex(4)
+    index = GrowingIndex(4, buffer_size=16)
     index.add(pts[:600])
     clone = pickle.loads(pickle.dumps(index))
     for p in pts[600:]:
@@ -205,7 +205,7 @@ def test_neighbourhood_answers_equal_the_index():
     dim = 5
     rest = rng.uniform(-1, 1, (1, dim))
     pts = np.vstack([rng.uniform(-1, 1, (3000, dim)), np.repeat(rest, 50, axis=0)])
-    index = GrowingIndex(dim)
+    index = GrowingIndex(dim, buffer_size=64)
     index.add(pts)
     answered = 0
     for center in np.vstack([rest, rng.uniform(-1, 1, (20, dim))]):
@@ -230,7 +230,7 @@ def test_neighbourhood_nearest_gives_the_index_answer_and_a_true_gap():
     dim = 12
     centres = rng.uniform(-1, 1, (4, dim))
     pts = centres[rng.integers(0, 4, 4000)] + rng.normal(0, 0.05, (4000, dim))
-    index = GrowingIndex(dim)
+    index = GrowingIndex(dim, buffer_size=64)
     index.add(pts)
     answered = refused = 0
     for center in pts[rng.integers(0, len(pts), 30)]:
@@ -390,7 +390,7 @@ def test_row_kernels_equal_their_plain_bodies():
         assert chain[-1] == last[u] and len(chain) == count[u]
 
 
-def test_fixed_distance_is_the_fixed_formula_bit_for_bit():
+def test_nearest_kernel_uses_the_fixed_formula_bit_for_bit():
     rng = np.random.default_rng(35)
     for dim in (1, 2, 3, 6, 12, 40):
         points = rng.normal(size=(300, dim)) * rng.choice([1e-7, 1.0, 1e5], size=(300, 1))
@@ -398,6 +398,13 @@ def test_fixed_distance_is_the_fixed_formula_bit_for_bit():
         ref = distances_to(points - q)
         for distance in (fixed_distance, fixed_distance.py_func):
             np.testing.assert_array_equal([distance(p, q) for p in points], ref)
+        points[[17, 40, 41]] = points[5]  # equal distances, the nearest: the lowest unique wins
+        q = points[5] + 1e-3 * np.abs(points[5]).max()
+        ref = distances_to(points - q)
+        for nearest in (nearest_of, nearest_of.py_func):
+            assert nearest(points, np.array([40, 41, 17]), 18, 300, q) == (ref[17], 17)
+            assert nearest(points, np.array([41, 40]), 42, 300, q) == (ref[40], 40)
+            assert nearest(points, np.empty(0, dtype=np.int64), 0, 300, q) == (ref[5], 5)
 
 
 def test_distance_kernels_use_the_fixed_formula_bit_for_bit():

@@ -14,7 +14,7 @@ from macob.learning.knn import (
     distances_to,
 )
 
-BACKENDS = ("auto", "tree", "brute", "scan")
+BACKENDS = ("auto", "scipy", "sklearn", "brute", "scan")
 
 
 def grow_both(engine: KnnIndex, reference: KnnIndex, batches) -> None:
@@ -93,7 +93,7 @@ def test_the_reference_is_the_definition():
 def test_engine_equals_reference_on_random_data(dim, backend):
     rng = np.random.default_rng(100 + dim)
     points = rng.uniform(-1, 1, (700, dim))
-    engine, reference = GrowingIndex(dim, backend=backend), BruteIndex(dim)
+    engine, reference = GrowingIndex(dim, buffer_size=16, backend=backend), BruteIndex(dim)
     grow_both(engine, reference, np.split(points, [1, 2, 40, 41, 300]))
     queries = np.vstack([rng.uniform(-1.2, 1.2, (12, dim)), points[rng.integers(0, 700, 4)]])
     assert_same_answers(engine, reference, queries, [1, 2, 9, 60])
@@ -104,7 +104,7 @@ def test_engine_equals_reference_on_random_data(dim, backend):
 def test_engine_equals_reference_with_duplicates_and_ties(dim, backend):
     rng = np.random.default_rng(200 + dim)
     points = tied_points(rng, 900, dim)
-    engine, reference = GrowingIndex(dim, backend=backend), BruteIndex(dim)
+    engine, reference = GrowingIndex(dim, buffer_size=8, backend=backend), BruteIndex(dim)
     grow_both(engine, reference, np.split(points, [1, 5, 6, 200, 201, 202, 600]))
     assert engine.n_unique < 700
     assert_same_answers(engine, reference, tied_queries(rng, points, dim), [1, 3, 17, 400])
@@ -116,7 +116,7 @@ def test_engine_equals_reference_at_every_growth_step(backend):
     rng = np.random.default_rng(300)
     dim = 4
     points = tied_points(rng, 240, dim)
-    engine, reference = GrowingIndex(dim, backend=backend), BruteIndex(dim)
+    engine, reference = GrowingIndex(dim, buffer_size=4, backend=backend), BruteIndex(dim)
     for i, batch in enumerate(np.split(points, np.arange(1, 240))):
         grow_both(engine, reference, [batch])
         ks = [1, 5, 300] if i % 20 == 0 else [1, 5]  # k up to above the count
@@ -160,7 +160,7 @@ def test_neighbourhood_answers_from_its_snapshot_and_refuses_after_growth():
     rng = np.random.default_rng(400)
     dim = 3
     points = tied_points(rng, 600, dim)
-    engine, reference = GrowingIndex(dim), BruteIndex(dim)
+    engine, reference = GrowingIndex(dim, buffer_size=16), BruteIndex(dim)
     grow_both(engine, reference, [points])
     centre = points[7]
     nb = engine.neighbourhood(centre, 40)

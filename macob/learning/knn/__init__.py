@@ -1,7 +1,7 @@
 """The exact k-NN engine of the sensorimotor and interest models (spec 3.2).
 
     KnnIndex                      the interface: add, add_many, query, points (a Protocol)
-    GrowingIndex(dim)             the engine: deduplicated points, a compiled k-d tree or a scan
+    GrowingIndex(dim)             the engine: deduplicated points, k-d trees or a scan, exact
     BruteIndex(dim)               the definition, searched in full: the tests' reference
     IndexSnapshot                 a read-only view of a GrowingIndex's stored points
     Neighbourhood                 a frozen local copy around a centre, on a snapshot

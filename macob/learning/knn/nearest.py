@@ -5,10 +5,12 @@ in coordinate order, then the square root, no fused operations, so the values ar
 those of the index. The loops below use it in one compiled call (numba, cached on disk) instead
 of a dozen small numpy calls each:
 
-* `fixed_distance` itself, for the compiled k-d tree's search (`macob.learning.knn.kdtree`);
+* `nearest_of`: the last step of a k = 1 query (the NN inverse and the interest model ask one
+  per iteration): the exact distances of the trees' candidates and of the brute-force buffer,
+  and the nearest with ties to the lowest unique;
 * `distances_of`: the exact distances of candidate rows, one query per row of candidates (the
   candidates of a k-NN query, a neighbourhood's members);
-* `distances_between`: the exact distances of the rows lo .. hi - 1 (a neighbourhood's members).
+* `distances_between`: the exact distances of the rows lo .. hi - 1 (the brute-force buffer).
 
 The Python bodies (`.py_func`) are the readable reference, tested equal.
 """
@@ -20,7 +22,7 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["distances_between", "distances_of", "fixed_distance"]
+__all__ = ["distances_between", "distances_of", "fixed_distance", "nearest_of"]
 
 
 @numba.njit(cache=True)
@@ -32,6 +34,23 @@ def fixed_distance(p: np.ndarray, q: np.ndarray) -> float:
         t = p[j] - q[j]
         acc += t * t
     return math.sqrt(acc)
+
+
+@numba.njit(cache=True)
+def nearest_of(
+    points: np.ndarray, candidates: np.ndarray, lo: int, hi: int, q: np.ndarray
+) -> tuple[float, int]:
+    """(distance, unique) of the nearest to q (dim,) among the uniques `candidates` (c,) int64
+    and lo .. hi - 1, whose rows are in points (cap, dim); ties go to the lowest unique.
+    At least one unique must be given."""
+    best, best_u = math.inf, -1
+    c = len(candidates)
+    for t in range(c + hi - lo):
+        u = candidates[t] if t < c else lo + t - c
+        d = fixed_distance(points[u], q)
+        if d < best or (d == best and u < best_u):
+            best, best_u = d, u
+    return best, best_u
 
 
 @numba.njit(cache=True)
