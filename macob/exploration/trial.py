@@ -38,7 +38,7 @@ from macob.exploration.store import DamagedTrialError, Trial, TrialStore, load_t
 from macob.learning._blas import blas_kernels
 from macob.scene import scene_record
 
-PACKAGES = ("macob", "numpy", "scipy", "mujoco", "dm-control")
+PACKAGES = ("macob", "numpy", "scipy", "scikit-learn", "mujoco", "dm-control")
 # Keys of the configuration that do not change the trial's results. The first N iterations of a
 # trial do not depend on its length, so "iterations" only says how far to go (a longer run
 # continues the stored trial; explore() refuses one shorter than what is stored).
