@@ -12,6 +12,8 @@ from macob import make_env
 from macob.conditions import load_study
 from macob.dmp import N_STEPS
 from macob.envs import contact as contact_env
+from macob.envs import physics
+from macob.envs import servo as servo_module
 from macob.envs.contact import CONTACT_3D, Contact3DEnv, ContactEnv
 from macob.envs.mujoco import SimulationError
 from macob.envs.physics import scene_numeric
@@ -28,6 +30,15 @@ ITEMS = (
     "hookloop3",
 )  # the columns of `moved`
 REST = np.r_[np.zeros(3), 1.0]  # arm at rest, gripper open
+
+
+def readable_servo(monkeypatch) -> None:
+    """Run the speed-limited control steps by `step_servo` (Python per physics step, so a
+    patched `mujoco.mj_step` sees every step) instead of the compiled ramp; the two are
+    bit-identical (tests/test_envs_ramp.py)."""
+    monkeypatch.setattr(servo_module, "step_servo_compiled", physics.step_servo)
+
+
 # 3-D commands that grasp a stick (found by random babbling through mujoco-3d-contact)
 GRASPS_3D = np.array(
     [
@@ -500,6 +511,7 @@ def test_nothing_held_outruns_the_speed_limit(name, tools, monkeypatch):
                 steps.append(None)
 
     motor = tools[0][:20] if env.motor_dim == 12 else GRASPS_3D
+    readable_servo(monkeypatch)
     monkeypatch.setattr(contact_env.mujoco, "mj_step", recording_step)
     fastest = []
     for command in motor:

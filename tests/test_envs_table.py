@@ -4,7 +4,7 @@ with the table top, so no command takes them through it; the speed limit near th
 import mujoco
 import numpy as np
 import pytest
-from test_envs_contact import extreme_commands
+from test_envs_contact import extreme_commands, readable_servo
 
 from macob import make_env
 from macob.envs import physics
@@ -16,7 +16,7 @@ DIP = 0.025
 
 def clearances(env, motor: np.ndarray, monkeypatch) -> np.ndarray:
     """The arm's lowest point above the table top (m) after every physics step of `motor`'s
-    movements, every model the movements run on."""
+    movements, every model the movements run on (the speed-limited steps by `step_servo`)."""
     tables = {id(world.model): table for world, table in env.servo.tables.items()}
     real_step, out = mujoco.mj_step, []
 
@@ -26,6 +26,7 @@ def clearances(env, motor: np.ndarray, monkeypatch) -> np.ndarray:
             mujoco.mj_kinematics(model, data)
             out.append(tables[id(model)](data))
 
+    readable_servo(monkeypatch)
     monkeypatch.setattr(physics.mujoco, "mj_step", recording_step)
     env.execute_many(motor)
     monkeypatch.undo()

@@ -238,6 +238,21 @@ class TableClearance:
         return bool((self.heights(data) <= scale * (self.radii @ np.abs(jump)) + slack).any())
 
 
+def servo_aims(
+    model: mujoco.MjModel, servo: np.ndarray, plan: tuple, first: int = 0, last: int | None = None
+) -> np.ndarray:
+    """The servo aims (last - first, n_joints) rad of physics steps [first, last) (default all)
+    of a speed-limited control step (`step_servo`): step i (0-based) aims at start + (i + 1) /
+    steps * (target - start) plus the ramp's velocity times kv / kp."""
+    start, target, steps = plan
+    last = steps if last is None else last
+    jump = target - start
+    aims = start + np.outer(np.arange(first + 1, last + 1) / steps, jump)
+    lag = -model.actuator_biasprm[servo, 2] / model.actuator_gainprm[servo, 0]  # kv / kp, s
+    aims += lag * jump / (steps * model.opt.timestep)
+    return aims
+
+
 def step_servo(
     model: mujoco.MjModel,
     data: mujoco.MjData,
@@ -259,15 +274,10 @@ def step_servo(
     motion (sum_i |lead_i| radii_i), so an arm the table stops presses with a bounded force
     and, freed, moves on at about the speed limit.
     """
-    start, target, steps = plan
-    last = steps if last is None else last
-    jump = target - start
-    aims = start + np.outer(np.arange(first + 1, last + 1) / steps, jump)
-    lag = -model.actuator_biasprm[servo, 2] / model.actuator_gainprm[servo, 0]  # kv / kp, s
-    aims += lag * jump / (steps * model.opt.timestep)
+    aims = servo_aims(model, servo, plan, first, last)
     joints, controls = _view(joint_qpos), _view(servo)
     qpos, ctrl, step = data.qpos, data.ctrl, mujoco.mj_step
-    lead = np.empty(len(start))
+    lead = np.empty(aims.shape[1])
     for aim in aims:
         q = qpos[joints]
         np.subtract(aim, q, out=lead)

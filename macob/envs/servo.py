@@ -4,8 +4,8 @@ A scene's `speed_limit` numeric (m/s; the 3-D and contact scenes) limits how fas
 where it may touch something: near the table (the planes of its explicit pairs: the 3-D scenes'
 table top) and, in the contact worlds (`tools_touch`), from a movement's first grasp on. Such a
 control step ramps the servo targets over as many physics steps as keep every arm point under
-the limit (`macob.envs.physics.servo_steps`, `step_servo`); the other steps run `substeps`
-plain physics steps.
+the limit (`macob.envs.physics.servo_steps`, `step_servo`, compiled in `macob.envs.ramp`); the
+other steps run `substeps` plain physics steps.
 """
 
 from __future__ import annotations
@@ -20,8 +20,8 @@ from macob.envs.physics import (
     chain_lengths,
     hand_reach,
     servo_steps,
-    step_servo,
 )
+from macob.envs.ramp import step_servo_compiled
 from macob.envs.world import ToolWorld
 from macob.scene import Scene
 
@@ -94,9 +94,9 @@ class Servo:
         self, world: ToolWorld, plan: Plan, held: bool, first: int = 0, last: int | None = None
     ) -> None:
         """Physics steps [first, last) of a speed-limited control step of `world` (`plan` from
-        `plan`)."""
+        `plan`), compiled (`macob.envs.ramp`)."""
         assert self.physics.speed_limit is not None
-        step_servo(
+        step_servo_compiled(
             world.model,
             world.data,
             world.servo,

@@ -1,0 +1,100 @@
+"""The speed-limited control step compiled: `macob.envs.physics.step_servo`'s loop in numba.
+
+A control step under the speed limit runs one physics step per servo aim (hundreds per 3-D
+movement), and `step_servo` spends about as long in Python per step as MuJoCo does in
+`mj_step`. `step_servo_compiled` runs the same loop, the same arithmetic in the same order
+(lead = aim - q; ahead = the sum over joints, in order, of |lead_i| radii_i; lead scaled by
+reach / ahead when ahead > reach; ctrl = q + lead), in a numba kernel that calls the `mj_step`
+of the libmujoco the `mujoco` package loaded (the same library, resolved by name), on the
+model's and data's own memory (`MjModel._address`, `MjData._address`): bit-identical to
+`step_servo` (tests/test_envs_ramp.py), without Python per physics step.
+
+MuJoCo's warnings (a blow-up) are counted in `mjData.warning` as before and raised by the
+caller's `ToolWorld.check`; a MuJoCo *error* (a bug, not a state: e.g. an arena overflow)
+inside the kernel ends the process instead of raising, since no Python frame is there to
+receive it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import llvmlite.binding as llvm
+import mujoco
+import numba
+import numpy as np
+from numba import types
+
+from macob.envs.physics import servo_aims
+
+
+def _libmujoco() -> str:
+    """The path of the libmujoco shared library inside the installed `mujoco` package."""
+    found = sorted(Path(mujoco.__file__).parent.glob("libmujoco.so*")) or sorted(
+        Path(mujoco.__file__).parent.glob("libmujoco*.dylib")
+    )
+    if not found:
+        raise RuntimeError(f"no libmujoco shared library beside {mujoco.__file__}")
+    return str(found[0])
+
+
+llvm.load_library_permanently(_libmujoco())
+_mj_step = types.ExternalFunction("mj_step", types.void(types.uintp, types.uintp))
+
+
+@numba.njit(cache=True)
+def _ramp(
+    model: int,
+    data: int,
+    aims: np.ndarray,
+    qpos: np.ndarray,
+    ctrl: np.ndarray,
+    joints: np.ndarray,
+    controls: np.ndarray,
+    radii: np.ndarray,
+    reach: float,
+) -> None:  # pragma: no cover (compiled; its Python body is `step_servo`'s loop)
+    """One `mj_step` per row of aims (n, n_joints) rad, the servo's ctrl set before each one
+    from the joints' qpos (addresses `joints`, `controls`: (n_joints,) int64)."""
+    n = joints.shape[0]
+    q = np.empty(n)
+    lead = np.empty(n)
+    for a in range(aims.shape[0]):
+        ahead = 0.0
+        for i in range(n):
+            q[i] = qpos[joints[i]]
+            lead[i] = aims[a, i] - q[i]
+            ahead += abs(lead[i]) * radii[i]
+        if ahead > reach:
+            scale = reach / ahead
+            for i in range(n):
+                lead[i] *= scale
+        for i in range(n):
+            ctrl[controls[i]] = q[i] + lead[i]
+        _mj_step(model, data)  # type: ignore[call-overload]
+
+
+def step_servo_compiled(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    servo: np.ndarray,
+    joint_qpos: np.ndarray,
+    plan: tuple,
+    radii: np.ndarray,
+    reach: float,
+    first: int = 0,
+    last: int | None = None,
+) -> None:
+    """`macob.envs.physics.step_servo` (same arguments, same result bit for bit), compiled:
+    physics steps [first, last) (default all) of a speed-limited control step."""
+    _ramp(
+        model._address,
+        data._address,
+        servo_aims(model, servo, plan, first, last),
+        data.qpos,
+        data.ctrl,
+        np.asarray(joint_qpos, dtype=np.int64),
+        np.asarray(servo, dtype=np.int64),
+        np.ascontiguousarray(radii, dtype=float),
+        float(reach),
+    )

@@ -1,0 +1,79 @@
+"""The compiled speed-limited control step (`macob.envs.ramp`) against `step_servo`, bit for bit:
+on the models' states directly, and through whole movements of every speed-limited world."""
+
+import mujoco
+import numpy as np
+import pytest
+from test_envs_contact import GRASPS_3D, readable_servo
+
+from macob import make_env
+from macob.envs import physics
+from macob.envs.probe import tool_commands
+from macob.envs.ramp import step_servo_compiled
+
+LIMITED = ("mujoco-3d", "mujoco-3d-contact", "mujoco-contact")
+
+
+def state(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """The full physics state (qpos, qvel, act, warm start, ctrl, time...) as one array."""
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS | mujoco.mjtState.mjSTATE_CTRL
+    out = np.empty(mujoco.mj_stateSize(model, spec))
+    mujoco.mj_getState(model, data, out, spec)
+    return np.concatenate([out, data.qacc_warmstart, data.qfrc_constraint])
+
+
+@pytest.mark.parametrize("name", LIMITED)
+def test_the_compiled_ramp_is_step_servo_bit_for_bit(name):
+    """From 40 random arm states (the arm pressed into the table among them in 3-D, so the lead
+    is clipped to `reach`), random plans and step ranges: both paths leave the same state."""
+    env = make_env(name, seed=0)
+    rng = np.random.default_rng(5)
+    n = len(env.scene.arm.joints)
+    clipped = 0
+    for world in {id(w): w for w in (env.arm_world, env.world, *env.simulation.worlds)}.values():
+        m = world.model
+        for _ in range(40):
+            datas = [mujoco.MjData(m), mujoco.MjData(m)]
+            start = rng.uniform(-1.0, 1.0, n)
+            target = start + rng.normal(0.0, 0.5, n)
+            steps = int(rng.integers(5, 60))
+            first = int(rng.integers(0, steps))
+            last = int(rng.integers(first + 1, steps + 1))
+            reach = physics.LEAD_STEPS * env.physics.speed_limit * env.physics.timestep
+            reach *= float(rng.choice([1.0, 0.05]))  # (0.05: the lead clipped at most steps)
+            for d in datas:
+                d.qpos[world.joint_qpos] = start
+                d.qvel[:] = 0.0
+                mujoco.mj_forward(m, d)
+            plan = (start, target, steps)
+            args = (world.servo, world.joint_qpos, plan, env.servo.radii, reach, first, last)
+            physics.step_servo(m, datas[0], *args)
+            step_servo_compiled(m, datas[1], *args)
+            np.testing.assert_array_equal(state(m, datas[0]), state(m, datas[1]))
+            aims = physics.servo_aims(m, world.servo, plan, first, last)
+            clipped += int(np.abs(aims[-1] - start) @ env.servo.radii > reach)
+    assert clipped >= 10
+
+
+@pytest.mark.parametrize("name", LIMITED)
+@pytest.mark.parametrize("noise", [0.0, 0.1])
+def test_movements_are_the_readable_paths_bit_for_bit(name, noise, monkeypatch):
+    """Whole movements (random commands, and commands that grasp a stick) of each
+    speed-limited world: the same sensory vectors, trajectories and random stream with the
+    compiled ramp as with `step_servo`."""
+    env = make_env(name, seed=0)
+    if env.scene.dim == 2:
+        random, grasps = tool_commands(30, 10, seed=3)
+    else:
+        random, grasps = np.random.default_rng(2).uniform(-1, 1, (30, env.motor_dim)), GRASPS_3D
+    motor = np.vstack([random, grasps])
+    outputs = []
+    for readable in (False, True):
+        if readable:
+            readable_servo(monkeypatch)
+        env = make_env(name, noise=noise, seed=4)
+        sensory = env.execute_many(motor)
+        trajectory = env.trajectory(grasps[0])
+        outputs.append((sensory, trajectory.joints, trajectory.sensory, env.rng.random()))
+    for compiled, readable in zip(*outputs, strict=True):
+        np.testing.assert_array_equal(compiled, readable)
