@@ -3,8 +3,9 @@
 A control step under the speed limit runs one physics step per servo aim (hundreds per 3-D
 movement), and `step_servo` spends about as long in Python per step as MuJoCo does in
 `mj_step`. `step_servo_compiled` runs the same loop, the same arithmetic in the same order
-(lead = aim - q; ahead = the sum over joints, in order, of |lead_i| radii_i; lead scaled by
-reach / ahead when ahead > reach; ctrl = q + lead), in a numba kernel that calls the `mj_step`
+(the aims of `macob.envs.physics.servo_aims`; lead = aim - q; ahead = the sum over joints, in
+order, of |lead_i| radii_i; lead scaled by reach / ahead when ahead > reach; ctrl = q + lead),
+in a numba kernel that calls the `mj_step`
 of the libmujoco the `mujoco` package loaded (the same library, resolved by name), on the
 model's and data's own memory (`MjModel._address`, `MjData._address`): bit-identical to
 `step_servo` (tests/test_envs_ramp.py), without Python per physics step.
@@ -25,8 +26,6 @@ import numba
 import numpy as np
 from numba import types
 
-from macob.envs.physics import servo_aims
-
 
 def _libmujoco() -> str:
     """The path of the libmujoco shared library inside the installed `mujoco` package."""
@@ -46,7 +45,13 @@ _mj_step = types.ExternalFunction("mj_step", types.void(types.uintp, types.uintp
 def _ramp(
     model: int,
     data: int,
-    aims: np.ndarray,
+    start: np.ndarray,
+    jump: np.ndarray,
+    lag: np.ndarray,
+    steps: int,
+    first: int,
+    last: int,
+    timestep: float,
     qpos: np.ndarray,
     ctrl: np.ndarray,
     joints: np.ndarray,
@@ -54,16 +59,22 @@ def _ramp(
     radii: np.ndarray,
     reach: float,
 ) -> None:  # pragma: no cover (compiled; its Python body is `step_servo`'s loop)
-    """One `mj_step` per row of aims (n, n_joints) rad, the servo's ctrl set before each one
-    from the joints' qpos (addresses `joints`, `controls`: (n_joints,) int64)."""
+    """Physics steps [first, last) of a ramp of `steps` from `start` by `jump` (n_joints,) rad
+    (servo lag (n_joints,) s): one `mj_step` each, the servo's ctrl set before it from its aim
+    (`servo_aims`' arithmetic, in its order) and the joints' qpos (addresses `joints`,
+    `controls`: (n_joints,) int64)."""
     n = joints.shape[0]
+    feed = np.empty(n)
+    for i in range(n):
+        feed[i] = lag[i] * jump[i] / (steps * timestep)
     q = np.empty(n)
     lead = np.empty(n)
-    for a in range(aims.shape[0]):
+    for k in range(first + 1, last + 1):
+        fraction = k / steps
         ahead = 0.0
         for i in range(n):
             q[i] = qpos[joints[i]]
-            lead[i] = aims[a, i] - q[i]
+            lead[i] = (start[i] + fraction * jump[i]) + feed[i] - q[i]
             ahead += abs(lead[i]) * radii[i]
         if ahead > reach:
             scale = reach / ahead
@@ -87,10 +98,19 @@ def step_servo_compiled(
 ) -> None:
     """`macob.envs.physics.step_servo` (same arguments, same result bit for bit), compiled:
     physics steps [first, last) (default all) of a speed-limited control step."""
+    start, target, steps = plan
+    start = np.asarray(start, dtype=float)
+    lag = -model.actuator_biasprm[servo, 2] / model.actuator_gainprm[servo, 0]  # kv / kp, s
     _ramp(
         model._address,
         data._address,
-        servo_aims(model, servo, plan, first, last),
+        start,
+        np.asarray(target, dtype=float) - start,
+        lag,
+        int(steps),
+        int(first),
+        int(steps if last is None else last),
+        float(model.opt.timestep),
         data.qpos,
         data.ctrl,
         np.asarray(joint_qpos, dtype=np.int64),
