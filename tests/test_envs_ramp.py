@@ -9,7 +9,7 @@ from test_envs_contact import GRASPS_3D, readable_servo
 from macob import make_env
 from macob.envs import physics
 from macob.envs.probe import tool_commands
-from macob.envs.ramp import step_servo_compiled
+from macob.envs.ramp import near_verdict, step_servo_compiled
 
 LIMITED = ("mujoco-3d", "mujoco-3d-contact", "mujoco-contact")
 
@@ -77,3 +77,30 @@ def test_movements_are_the_readable_paths_bit_for_bit(name, noise, monkeypatch):
         outputs.append((sensory, trajectory.joints, trajectory.sensory, env.rng.random()))
     for compiled, readable in zip(*outputs, strict=True):
         np.testing.assert_array_equal(compiled, readable)
+
+
+@pytest.mark.parametrize("name", ["mujoco-3d", "mujoco-3d-contact"])
+def test_near_fast_is_near(name, monkeypatch):
+    """`TableClearance.near_fast` answers as `near` on 300 random arm poses and jumps per
+    model, at the servo's scale and slack and at a slack that puts the lowest point on its
+    bound (undecided by the compiled sums: numpy's decide); all three verdicts occur."""
+    env = make_env(name, seed=0)
+    rng = np.random.default_rng(6)
+    verdicts: list[int] = []
+
+    def recorded(*args):
+        verdicts.append(near_verdict(*args))
+        return verdicts[-1]
+
+    monkeypatch.setattr(physics, "near_verdict", recorded)
+    for world, table in env.servo.tables.items():
+        m, d = world.model, mujoco.MjData(world.model)
+        for _ in range(300):
+            d.qpos[world.joint_qpos] = rng.uniform(-np.pi, np.pi, len(world.joint_qpos))
+            mujoco.mj_kinematics(m, d)
+            jump = rng.normal(0.0, 0.3, len(world.joint_qpos))
+            lowered = table.radii @ np.abs(jump)
+            on_bound = float((table.heights(d) - 1.25 * lowered).min())
+            for scale, slack in ((1.25, 0.005), (1.25, on_bound)):
+                assert table.near_fast(d, jump, scale, slack) == table.near(d, jump, scale, slack)
+    assert set(verdicts) == {-1, 0, 1}

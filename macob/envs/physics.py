@@ -37,6 +37,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from macob.envs.ramp import near_verdict
+
 DEFAULT_TIMESTEP = 0.002
 DEFAULT_SUBSTEPS = 5
 SERVO_KP_STEPS = 900.0  # kp = SERVO_KP_STEPS * armature / timestep^2
@@ -236,6 +238,23 @@ class TableClearance:
         """Whether a point's clearance is within scale * (how far the joints' moving by `jump`
         (n_joints,) rad can lower it) + slack (m)."""
         return bool((self.heights(data) <= scale * (self.radii @ np.abs(jump)) + slack).any())
+
+    def near_fast(self, data: mujoco.MjData, jump: np.ndarray, scale: float, slack: float) -> bool:
+        """`near` (the same answer), compiled: numpy's sums only when a point's clearance is
+        within `macob.envs.ramp.NEAR_MARGIN` of its bound (`near_verdict`)."""
+        verdict = near_verdict(
+            data.xpos,
+            data.xmat,
+            self._bodies,
+            self._local,
+            self._margin,
+            self.top,
+            self.radii,
+            np.asarray(jump, dtype=float),
+            float(scale),
+            float(slack),
+        )
+        return self.near(data, jump, scale, slack) if verdict < 0 else bool(verdict)
 
 
 def servo_aims(

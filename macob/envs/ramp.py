@@ -118,3 +118,44 @@ def step_servo_compiled(
         np.ascontiguousarray(radii, dtype=float),
         float(reach),
     )
+
+
+# |clearance - bound| (m) beyond which the compiled sums decide `TableClearance.near` for sure:
+# both sides are sums of a few products of O(1) m and rad, whose rounding (any order) is < 1e-14
+NEAR_MARGIN = 1e-9
+
+
+@numba.njit(cache=True)
+def near_verdict(
+    xpos: np.ndarray,
+    xmat: np.ndarray,
+    bodies: np.ndarray,
+    local: np.ndarray,
+    margin: np.ndarray,
+    top: float,
+    radii: np.ndarray,
+    jump: np.ndarray,
+    scale: float,
+    slack: float,
+) -> int:  # pragma: no cover (compiled; `TableClearance.near` is its readable form)
+    """`TableClearance.near` decided where rounding cannot matter: 1 when a point's clearance
+    is below scale * (radii @ |jump|) + slack by more than NEAR_MARGIN, else 0 when every
+    point's is above it by more than NEAR_MARGIN, else -1 (undecided: a clearance within
+    NEAR_MARGIN of its bound, left to numpy's sums). xpos (nbody, 3), xmat (nbody, 9): the
+    data's; bodies (n_points,) int64, local (n_points, 3) m, margin (n_points,) m, radii
+    (n_points, n_joints) m / rad, jump (n_joints,) rad."""
+    undecided = False
+    for p in range(bodies.shape[0]):
+        b = bodies[p]
+        z = xpos[b, 2] + (
+            xmat[b, 6] * local[p, 0] + xmat[b, 7] * local[p, 1] + xmat[b, 8] * local[p, 2]
+        )
+        lowered = 0.0
+        for i in range(jump.shape[0]):
+            lowered += radii[p, i] * abs(jump[i])
+        gap = (z - margin[p] - top) - (scale * lowered + slack)
+        if gap <= -NEAR_MARGIN:
+            return 1
+        if gap <= NEAR_MARGIN:
+            undecided = True
+    return -1 if undecided else 0

@@ -79,7 +79,7 @@ class Servo:
             return False
         d = world.data
         mujoco.mj_kinematics(world.model, d)
-        return table.near(d, np.pi * target[:-1] - d.qpos[world.joint_qpos], *NEAR_TABLE)
+        return table.near_fast(d, np.pi * target[:-1] - d.qpos[world.joint_qpos], *NEAR_TABLE)
 
     def plan(self, targets: np.ndarray, t: int, held: bool) -> Plan:
         """(start, goal (n_joints,) rad, physics steps) of control step t under the speed
