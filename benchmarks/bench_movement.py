@@ -67,10 +67,14 @@ def profile(name: str, n: int) -> dict:
     import mujoco
 
     from macob import make_env
-    from macob.envs import physics
-    from macob.envs import servo as servo_module
+    from macob.envs import physics, ramp
 
-    servo_module.step_servo_compiled = physics.step_servo
+    def readable(self, plan, radii, reach, first=0, last=None):
+        physics.step_servo(
+            self.model, self.data, self.servo, self.joint_qpos, plan, radii, reach, first, last
+        )
+
+    ramp.Ramp.step = readable
     env = make_env(name, seed=0)
     motor = np.random.default_rng(1).uniform(-1, 1, (n, env.motor_dim))
     real, clock, seen = mujoco.mj_step, time.perf_counter, []

@@ -12,8 +12,7 @@ from macob import make_env
 from macob.conditions import load_study
 from macob.dmp import N_STEPS
 from macob.envs import contact as contact_env
-from macob.envs import physics
-from macob.envs import servo as servo_module
+from macob.envs import physics, ramp
 from macob.envs.contact import CONTACT_3D, Contact3DEnv, ContactEnv
 from macob.envs.mujoco import SimulationError
 from macob.envs.physics import scene_numeric
@@ -36,7 +35,13 @@ def readable_servo(monkeypatch) -> None:
     """Run the speed-limited control steps by `step_servo` (Python per physics step, so a
     patched `mujoco.mj_step` sees every step) instead of the compiled ramp; the two are
     bit-identical (tests/test_envs_ramp.py)."""
-    monkeypatch.setattr(servo_module, "step_servo_compiled", physics.step_servo)
+
+    def step(self, plan, radii, reach, first=0, last=None):
+        physics.step_servo(
+            self.model, self.data, self.servo, self.joint_qpos, plan, radii, reach, first, last
+        )
+
+    monkeypatch.setattr(ramp.Ramp, "step", step)
 
 
 # 3-D commands that grasp a stick (found by random babbling through mujoco-3d-contact)

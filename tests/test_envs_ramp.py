@@ -9,7 +9,7 @@ from test_envs_contact import GRASPS_3D, readable_servo
 from macob import make_env
 from macob.envs import physics
 from macob.envs.probe import tool_commands
-from macob.envs.ramp import near_verdict, step_servo_compiled
+from macob.envs.ramp import near_verdict, ramp_steps, step_servo_compiled
 
 LIMITED = ("mujoco-3d", "mujoco-3d-contact", "mujoco-contact")
 
@@ -104,3 +104,21 @@ def test_near_fast_is_near(name, monkeypatch):
             for scale, slack in ((1.25, 0.005), (1.25, on_bound)):
                 assert table.near_fast(d, jump, scale, slack) == table.near(d, jump, scale, slack)
     assert set(verdicts) == {-1, 0, 1}
+
+
+def test_ramp_steps_is_servo_steps():
+    """The compiled ramp length equals `servo_steps` on 20,000 random jumps and on jumps whose
+    bound lands on an integer number of steps (undecided there: numpy decides)."""
+    settings = physics.PhysicsSettings(speed_limit=10.0)
+    rng = np.random.default_rng(7)
+    radii = np.array([1.4, 1.1, 0.8, 0.35])
+    jumps = rng.normal(0.0, 0.5, (20000, 4)) * rng.choice([1e-3, 1.0], (20000, 1))
+    exact = np.zeros((200, 4))
+    exact[:, 0] = np.arange(1, 201) * 10.0 * 0.002 / radii[0]  # (q = k to rounding)
+    undecided = 0
+    for jump in np.vstack([jumps, exact]):
+        steps = ramp_steps(jump, radii, 10.0, 0.002, 5)
+        undecided += steps < 0
+        if steps >= 0:
+            assert steps == int(physics.servo_steps(jump, radii, settings))
+    assert undecided >= 150

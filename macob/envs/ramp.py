@@ -85,6 +85,47 @@ def _ramp(
         _mj_step(model, data)  # type: ignore[call-overload]
 
 
+class Ramp:
+    """The compiled speed-limited control steps of one world: its model, data, servo actuators
+    and the qpos addresses of its arm joints (`ToolWorld.servo`, `ToolWorld.joint_qpos`), the
+    servo's lag kv / kp (s) read from the model's gains once, here."""
+
+    def __init__(
+        self, model: mujoco.MjModel, data: mujoco.MjData, servo: np.ndarray, joint_qpos: np.ndarray
+    ) -> None:
+        self.model, self.data = model, data
+        self.servo, self.joint_qpos = servo, joint_qpos
+        self._lag = -model.actuator_biasprm[servo, 2] / model.actuator_gainprm[servo, 0]
+        self._joints = np.asarray(joint_qpos, dtype=np.int64)
+        self._controls = np.asarray(servo, dtype=np.int64)
+        self._timestep = float(model.opt.timestep)
+
+    def step(
+        self, plan: tuple, radii: np.ndarray, reach: float, first: int = 0, last: int | None = None
+    ) -> None:
+        """`macob.envs.physics.step_servo` of this world (same plan, radii, reach, steps
+        [first, last)), bit for bit."""
+        start, target, steps = plan
+        start = np.asarray(start, dtype=float)
+        _ramp(
+            self.model._address,
+            self.data._address,
+            start,
+            np.asarray(target, dtype=float) - start,
+            self._lag,
+            int(steps),
+            int(first),
+            int(steps if last is None else last),
+            self._timestep,
+            self.data.qpos,
+            self.data.ctrl,
+            self._joints,
+            self._controls,
+            np.ascontiguousarray(radii, dtype=float),
+            float(reach),
+        )
+
+
 def step_servo_compiled(
     model: mujoco.MjModel,
     data: mujoco.MjData,
@@ -98,26 +139,30 @@ def step_servo_compiled(
 ) -> None:
     """`macob.envs.physics.step_servo` (same arguments, same result bit for bit), compiled:
     physics steps [first, last) (default all) of a speed-limited control step."""
-    start, target, steps = plan
-    start = np.asarray(start, dtype=float)
-    lag = -model.actuator_biasprm[servo, 2] / model.actuator_gainprm[servo, 0]  # kv / kp, s
-    _ramp(
-        model._address,
-        data._address,
-        start,
-        np.asarray(target, dtype=float) - start,
-        lag,
-        int(steps),
-        int(first),
-        int(steps if last is None else last),
-        float(model.opt.timestep),
-        data.qpos,
-        data.ctrl,
-        np.asarray(joint_qpos, dtype=np.int64),
-        np.asarray(servo, dtype=np.int64),
-        np.ascontiguousarray(radii, dtype=float),
-        float(reach),
-    )
+    Ramp(model, data, servo, joint_qpos).step(plan, radii, reach, first, last)
+
+
+# how close (relative) to an integer the compiled ramp length may come before numpy decides
+STEPS_MARGIN = 1e-9
+
+
+@numba.njit(cache=True)
+def ramp_steps(
+    jump: np.ndarray, radii: np.ndarray, speed_limit: float, timestep: float, substeps: int
+) -> int:  # pragma: no cover (compiled; `macob.envs.physics.servo_steps` is its readable form)
+    """`servo_steps` of one control step (jump (n_joints,) rad, radii (n_joints,) m) where
+    rounding cannot matter: max(ceil(q), substeps) for q = sum_i |jump_i| radii_i /
+    (speed_limit * timestep), or -1 (undecided: q within STEPS_MARGIN q of an integer, where
+    the order of the sum could move the ceiling; numpy's `servo_steps` decides)."""
+    bound = 0.0
+    for i in range(jump.shape[0]):
+        bound += abs(jump[i]) * radii[i]
+    q = bound / (speed_limit * timestep)
+    ceiling = np.ceil(q)
+    tol = STEPS_MARGIN * max(q, 1.0)
+    if ceiling - q < tol or q - (ceiling - 1.0) < tol:
+        return -1
+    return max(int(ceiling), substeps)
 
 
 # |clearance - bound| (m) beyond which the compiled sums decide `TableClearance.near` for sure:

@@ -21,7 +21,7 @@ from macob.envs.physics import (
     hand_reach,
     servo_steps,
 )
-from macob.envs.ramp import step_servo_compiled
+from macob.envs.ramp import Ramp, ramp_steps
 from macob.envs.world import ToolWorld
 from macob.scene import Scene
 
@@ -37,8 +37,8 @@ class Servo:
 
     physics: the world's settings (its `speed_limit` None: never limited); model / data: the
     whole scene's (for the arm's reach); tools_touch: the limit binds from a movement's first
-    grasp on (the contact worlds). `watch(world)` makes a world's table known (`tables`) before
-    its control steps ask `limited`.
+    grasp on (the contact worlds). `watch(world)` makes a world's table known (`tables`) and its
+    compiled ramp (`ramps`) before its control steps ask `limited`.
     """
 
     def __init__(
@@ -54,6 +54,7 @@ class Servo:
         self.tools_touch = tools_touch
         self._joints = scene.arm.joints
         self.tables: dict[ToolWorld, TableClearance] = {}
+        self.ramps: dict[ToolWorld, Ramp] = {}
         chain = chain_lengths(model, scene.arm.joints)
         reach = hand_reach(model, data, hand)
         # per joint, a bound on the distance to the farthest point it moves (free, held)
@@ -63,6 +64,7 @@ class Servo:
     def watch(self, world: ToolWorld) -> None:
         """Know the table of `world`'s model (its explicit pairs with world planes)."""
         self.tables[world] = TableClearance(world.model, self._joints)
+        self.ramps[world] = Ramp(world.model, world.data, world.servo, world.joint_qpos)
 
     def limited(self, world: ToolWorld, target: np.ndarray) -> bool:
         """Whether the coming control step of `world` (DMP target (n_joints + 1,), units of pi)
@@ -87,7 +89,13 @@ class Servo:
         one's; `held`: a stick is held (it reaches farther than the hand)."""
         start = np.pi * targets[t - 1, :-1] if t else np.zeros(targets.shape[1] - 1)
         goal = np.pi * targets[t, :-1]
-        steps = servo_steps(goal - start, self.radii_held if held else self.radii, self.physics)
+        radii, physics = self.radii_held if held else self.radii, self.physics
+        assert physics.speed_limit is not None
+        steps = ramp_steps(
+            goal - start, radii, physics.speed_limit, physics.timestep, physics.substeps
+        )
+        if steps < 0:  # (a ramp length on an integer: numpy's sum decides, as it always did)
+            steps = int(servo_steps(goal - start, radii, physics))
         return start, goal, int(steps)
 
     def step(
@@ -96,11 +104,7 @@ class Servo:
         """Physics steps [first, last) of a speed-limited control step of `world` (`plan` from
         `plan`), compiled (`macob.envs.ramp`)."""
         assert self.physics.speed_limit is not None
-        step_servo_compiled(
-            world.model,
-            world.data,
-            world.servo,
-            world.joint_qpos,
+        self.ramps[world].step(
             plan,
             self.radii_held if held else self.radii,
             LEAD_STEPS * self.physics.speed_limit * self.physics.timestep,
