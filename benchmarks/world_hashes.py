@@ -12,6 +12,9 @@ arrays of `trajectory` of a command that grasps, and its frames (`render_frames`
 then the control-step worlds: the dm_control task (`macob.envs.control.load`) and
 `macob/ToolArm-v0` / `macob/ToolArm3D-v0` (`macob.gym.control.ToolArmEnv`), whose 50 actions are
 the DMP targets of a command that grasps a stick. Each value is the SHA-256 of the arrays' bytes.
+Compare runs with the same BLAS threads (`OMP_NUM_THREADS`) and kernels: the reference world's
+`execute_many` rolls its DMPs out by one batched matrix product, whose last bits depend on
+them (a trial runs with one BLAS thread, so its outputs do not).
 """
 
 from __future__ import annotations

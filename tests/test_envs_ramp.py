@@ -7,7 +7,7 @@ import pytest
 from test_envs_contact import GRASPS_3D, readable_servo
 
 from macob import make_env
-from macob.envs import physics
+from macob.envs import physics, servo
 from macob.envs.probe import tool_commands
 from macob.envs.ramp import near_verdict, ramp_steps, step_servo_compiled
 
@@ -122,3 +122,22 @@ def test_ramp_steps_is_servo_steps():
         if steps >= 0:
             assert steps == int(physics.servo_steps(jump, radii, settings))
     assert undecided >= 150
+
+
+@pytest.mark.parametrize("why", ["no library", "self-check fails"])
+def test_without_the_compiled_ramp_a_world_runs_the_readable_servo(why, monkeypatch):
+    """The compiled ramp reaches libmujoco through the bindings' struct addresses: where the
+    library is not found or the self-check on the world's model disagrees, the world runs
+    `step_servo`, with the same movements."""
+    compiled = make_env("mujoco-3d", seed=1)
+    random = np.random.default_rng(5).uniform(-1, 1, (10, compiled.motor_dim))
+    motor = np.vstack([random, GRASPS_3D[:2]])
+    expected = compiled.execute_many(motor)
+    assert compiled.servo.ramps
+    if why == "no library":
+        monkeypatch.setattr(servo, "LOADED", False)
+    else:
+        monkeypatch.setattr(servo.Servo, "_compiled_ramp_agrees", lambda self, world: False)
+    env = make_env("mujoco-3d", seed=1)
+    np.testing.assert_array_equal(env.execute_many(motor), expected)
+    assert env.servo.ramps == {} and env.servo.tables

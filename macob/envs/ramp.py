@@ -30,17 +30,22 @@ import numpy as np
 from numba import types
 
 
-def _libmujoco() -> str:
-    """The path of the libmujoco shared library inside the installed `mujoco` package."""
-    found = sorted(Path(mujoco.__file__).parent.glob("libmujoco.so*")) or sorted(
-        Path(mujoco.__file__).parent.glob("libmujoco*.dylib")
-    )
-    if not found:
-        raise RuntimeError(f"no libmujoco shared library beside {mujoco.__file__}")
-    return str(found[0])
+def _load_libmujoco() -> bool:
+    """Make the libmujoco shared library inside the installed `mujoco` package known to the
+    compiled kernels; False when it is not there or does not load (then `LOADED` is False and
+    the servo runs the readable `step_servo`: `macob.envs.servo`)."""
+    here = Path(mujoco.__file__).parent
+    found = sorted(here.glob("libmujoco.so*")) or sorted(here.glob("libmujoco*.dylib"))
+    if not found or not hasattr(mujoco.MjModel, "_address"):
+        return False
+    try:
+        llvm.load_library_permanently(str(found[0]))
+    except RuntimeError:
+        return False
+    return True
 
 
-llvm.load_library_permanently(_libmujoco())
+LOADED = _load_libmujoco()
 _mj_step = types.ExternalFunction("mj_step", types.void(types.uintp, types.uintp))
 
 

@@ -20,8 +20,9 @@ from macob.envs.physics import (
     chain_lengths,
     hand_reach,
     servo_steps,
+    step_servo,
 )
-from macob.envs.ramp import Ramp, ramp_steps
+from macob.envs.ramp import LOADED, Ramp, ramp_steps
 from macob.envs.world import ToolWorld
 from macob.scene import Scene
 
@@ -64,7 +65,23 @@ class Servo:
     def watch(self, world: ToolWorld) -> None:
         """Know the table of `world`'s model (its explicit pairs with world planes)."""
         self.tables[world] = TableClearance(world.model, self._joints)
-        self.ramps[world] = Ramp(world.model, world.data, world.servo, world.joint_qpos)
+        if LOADED and self._compiled_ramp_agrees(world):
+            self.ramps[world] = Ramp(world.model, world.data, world.servo, world.joint_qpos)
+
+    def _compiled_ramp_agrees(self, world: ToolWorld) -> bool:
+        """The self-check of the compiled ramp on `world`'s model (it calls libmujoco through
+        the bindings' struct addresses, not their API): one ramp from the rest pose, compiled
+        and readable, on two fresh MjData, must leave the same state bit for bit; else this
+        world runs the readable `step_servo`."""
+        m = world.model
+        plan = (np.zeros(len(self._joints)), np.full(len(self._joints), 0.2), 12)
+        reach = LEAD_STEPS * (self.physics.speed_limit or 1.0) * self.physics.timestep
+        a, b = mujoco.MjData(m), mujoco.MjData(m)
+        Ramp(m, a, world.servo, world.joint_qpos).step(plan, self.radii, reach)
+        step_servo(m, b, world.servo, world.joint_qpos, plan, self.radii, reach)
+        return all(
+            np.array_equal(getattr(a, k), getattr(b, k)) for k in ("qpos", "qvel", "ctrl", "time")
+        )
 
     def limited(self, world: ToolWorld, target: np.ndarray) -> bool:
         """Whether the coming control step of `world` (DMP target (n_joints + 1,), units of pi)
@@ -102,12 +119,22 @@ class Servo:
         self, world: ToolWorld, plan: Plan, held: bool, first: int = 0, last: int | None = None
     ) -> None:
         """Physics steps [first, last) of a speed-limited control step of `world` (`plan` from
-        `plan`), compiled (`macob.envs.ramp`)."""
+        `plan`), compiled (`macob.envs.ramp`) where its self-check passed."""
         assert self.physics.speed_limit is not None
-        self.ramps[world].step(
-            plan,
-            self.radii_held if held else self.radii,
-            LEAD_STEPS * self.physics.speed_limit * self.physics.timestep,
-            first,
-            last,
-        )
+        radii = self.radii_held if held else self.radii
+        reach = LEAD_STEPS * self.physics.speed_limit * self.physics.timestep
+        ramp = self.ramps.get(world)
+        if ramp is None:
+            step_servo(
+                world.model,
+                world.data,
+                world.servo,
+                world.joint_qpos,
+                plan,
+                radii,
+                reach,
+                first,
+                last,
+            )
+        else:
+            ramp.step(plan, radii, reach, first, last)
