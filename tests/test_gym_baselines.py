@@ -176,13 +176,13 @@ def test_the_committed_seed_level_tests_of_sac_her_against_the_explorers():
     explorers' at 5,000 movements, exact one-sided Mann-Whitney, as its Reading states."""
     out = baselines.Path(__file__).resolve().parent.parent / "docs" / "results" / "rl-baselines"
     runs = baselines_report.load_runs(out)
-    stated = {"hand": 1 / 56, "stick1": 1 / 56, "magnetic1": 1 / 21, "hookloop1": 1 / 21}
+    stated = {"hand": 1 / 252, "stick1": 1 / 252, "magnetic1": 1 / 252, "hookloop1": 1 / 252}
     for target, floor in stated.items():
         sac = baselines_report.at_budget(runs, "SAC+HER", target, 5000)[0]
         for method in ("RmB", "M-NN-AMB", "M-LWLR-AMB"):
             explorer = baselines_report.at_budget(runs, method, target, 5000)[0]
             p = exact_mann_whitney(explorer, sac).p
-            expected = 1 / 7 if (target, method) == ("hookloop1", "M-NN-AMB") else floor
+            expected = 6 / 252 if (target, method) == ("hookloop1", "M-NN-AMB") else floor
             assert p == pytest.approx(expected, rel=1e-12), (target, method)
     readme = (out / "README.md").read_text()
-    assert "p = 0.018, the floor of that test" in readme and "(p = 0.14:" in readme
+    assert "p = 0.004, the floor of that test" in readme and "(p = 0.024:" in readme
