@@ -4,16 +4,16 @@ honest time left from the start.
 The per-iteration costs are those measured on one core in docs/results/speed.md (2026-12-15,
 one 100,000-iteration trial per architecture, two such trials at a time on the 2 cores and
 nothing else; the flat architectures' on 2026-12-24, after their interest left the critical
-path, and the 3-D worlds' movements after their arm met the table, scaled by the compiled servo
-ramp's same-run ratio: its second sitting). An architecture's cost per iteration is the least-
-squares line through the cost of its 50 windows of 2,000 iterations, given here at 10,000 and
-100,000 points of its database on the reference environment (the line's average over the trial
-is the trial's measured average); a movement's extra cost in each physics backend; the cost of
-one inverse of each exploitation model in the evaluation (none at checkpoint 0, where the model
-is empty). Between and beyond the two sizes the cost per iteration is taken as linear in the
-number of points; an architecture registered outside the paper's seven costs what the paper's
-of the same kind does. A busier machine makes every trial slower (docs/results/speed.md: up to
-1.5 times at a load of 9-10 on 2 cores).
+path, and the 3-D worlds' movements after their arm met the table, scaled by the same-run ratio
+of the compiled servo ramp, 2026-12-24, second sitting). An architecture's cost per iteration
+is the least-squares line through the cost of its 50 windows of 2,000 iterations, given here
+at 10,000 and 100,000 points of its database on the reference environment (the line's average
+over the trial is the trial's measured average); a movement's extra cost in each physics
+backend; the cost of one inverse of each exploitation model in the evaluation (none at
+checkpoint 0, where the model is empty). Between and beyond the two sizes the cost per
+iteration is taken as linear in the number of points; an architecture registered outside the
+paper's seven costs what the paper's of the same kind does. A busier machine makes every trial
+slower (docs/results/speed.md: up to 1.5 times at a load of 9-10 on 2 cores).
 """
 
 from __future__ import annotations
