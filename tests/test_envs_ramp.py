@@ -9,7 +9,7 @@ from test_envs_contact import GRASPS_3D, readable_servo
 from macob import make_env
 from macob.envs import physics, servo
 from macob.envs.probe import tool_commands
-from macob.envs.ramp import near_verdict, ramp_steps, step_servo_compiled
+from macob.envs.ramp import Ramp, near_verdict, ramp_steps
 
 LIMITED = ("mujoco-3d", "mujoco-3d-contact", "mujoco-contact")
 
@@ -46,9 +46,9 @@ def test_the_compiled_ramp_is_step_servo_bit_for_bit(name):
                 d.qvel[:] = 0.0
                 mujoco.mj_forward(m, d)
             plan = (start, target, steps)
-            args = (world.servo, world.joint_qpos, plan, env.servo.radii, reach, first, last)
-            physics.step_servo(m, datas[0], *args)
-            step_servo_compiled(m, datas[1], *args)
+            args = (plan, env.servo.radii, reach, first, last)
+            physics.step_servo(m, datas[0], world.servo, world.joint_qpos, *args)
+            Ramp(m, datas[1], world.servo, world.joint_qpos).step(*args)
             np.testing.assert_array_equal(state(m, datas[0]), state(m, datas[1]))
             aims = physics.servo_aims(m, world.servo, plan, first, last)
             clipped += int(np.abs(aims[-1] - start) @ env.servo.radii > reach)

@@ -3,15 +3,14 @@ the ramp length in numba, each bit-identical to its numpy form (tests/test_envs_
 
 A control step under the speed limit runs one physics step per servo aim (hundreds per 3-D
 movement), and `step_servo` spends about as long in Python per step as MuJoCo does in
-`mj_step`. `Ramp.step` (one `Ramp` per world; `step_servo_compiled` has `step_servo`'s
-signature) runs the same loop, the same arithmetic in the same order (the aims of
-`macob.envs.physics.servo_aims`; lead = aim - q; ahead = the sum over joints, in order, of
-|lead_i| radii_i; lead scaled by reach / ahead when ahead > reach; ctrl = q + lead), in a numba
-kernel that calls the `mj_step` of the libmujoco the `mujoco` package loaded (the same library,
-resolved by name), on the model's and data's own memory (`MjModel._address`,
-`MjData._address`), without Python per physics step. `near_verdict` and `ramp_steps` decide
-`TableClearance.near` and `servo_steps` where rounding cannot matter (a margin of 1e-9) and
-leave the rest to numpy, whose sums they need not reproduce.
+`mj_step`. `Ramp.step` (one `Ramp` per world) runs the same loop, the same arithmetic in the
+same order (the aims of `macob.envs.physics.servo_aims`; lead = aim - q; ahead = the sum over
+joints, in order, of |lead_i| radii_i; lead scaled by reach / ahead when ahead > reach; ctrl =
+q + lead), in a numba kernel that calls the `mj_step` of the libmujoco the `mujoco` package
+loaded (the same library, resolved by name), on the model's and data's own memory
+(`MjModel._address`, `MjData._address`), without Python per physics step. `near_verdict` and
+`ramp_steps` decide `TableClearance.near` and `servo_steps` where rounding cannot matter (a
+margin of 1e-9) and leave the rest to numpy, whose sums they need not reproduce.
 
 MuJoCo's warnings (a blow-up) are counted in `mjData.warning` as before and raised by the
 caller's `ToolWorld.check`; a MuJoCo *error* (a bug, not a state: e.g. an arena overflow)
@@ -132,22 +131,6 @@ class Ramp:
             np.ascontiguousarray(radii, dtype=float),
             float(reach),
         )
-
-
-def step_servo_compiled(
-    model: mujoco.MjModel,
-    data: mujoco.MjData,
-    servo: np.ndarray,
-    joint_qpos: np.ndarray,
-    plan: tuple,
-    radii: np.ndarray,
-    reach: float,
-    first: int = 0,
-    last: int | None = None,
-) -> None:
-    """`macob.envs.physics.step_servo` (same arguments, same result bit for bit), compiled:
-    physics steps [first, last) (default all) of a speed-limited control step."""
-    Ramp(model, data, servo, joint_qpos).step(plan, radii, reach, first, last)
 
 
 # how close (relative) to an integer the compiled ramp length may come before numpy decides
