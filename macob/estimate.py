@@ -5,9 +5,10 @@ The per-iteration costs are those measured on one core in docs/results/speed.md 
 one 100,000-iteration trial per architecture, two such trials at a time on the 2 cores and
 nothing else; the flat architectures' on 2026-12-24, after their interest left the critical
 path, and the 3-D worlds' movements after their arm met the table, scaled by the same-run ratio
-of the compiled servo ramp, 2026-12-24, second sitting). An architecture's cost per iteration
-is the least-squares line through the cost of its 50 windows of 2,000 iterations, given here
-at 10,000 and 100,000 points of its database on the reference environment (the line's average
+of the compiled servo ramp, 2026-12-24, second sitting; the modular NN architectures' by the
+same-run ratio of the compiled k-d tree, 0.73x, third sitting). An architecture's cost per
+iteration is the least-squares line through the cost of its 50 windows of 2,000 iterations, given
+here at 10,000 and 100,000 points of its database on the reference environment (the line's average
 over the trial is the trial's measured average); a movement's extra cost in each physics
 backend; the cost of one inverse of each exploitation model in the evaluation (none at
 checkpoint 0, where the model is empty). Between and beyond the two sizes the cost per
@@ -26,8 +27,8 @@ ARCH_MS = {
     "RmB": (0.075, 0.075),
     "F-NN-RGB": (0.52, 2.08),
     "F-LWLR-RGB": (2.81, 4.53),
-    "M-NN-RMB": (0.30, 0.36),
-    "M-NN-AMB": (0.38, 0.56),
+    "M-NN-RMB": (0.22, 0.26),
+    "M-NN-AMB": (0.28, 0.41),
     "M-LWLR-RMB": (1.62, 2.31),
     "M-LWLR-AMB": (3.44, 3.68),
 }

@@ -42,7 +42,7 @@ def duplicate_heavy(rng, n, dim):
 
 @pytest.mark.parametrize(
     "dim, backend",
-    [(1, "auto"), (2, "auto"), (6, "auto"), (12, "auto"), (6, "brute"), (40, "auto")],
+    [(1, "auto"), (2, "auto"), (6, "auto"), (6, "scipy"), (12, "auto"), (6, "brute"), (40, "auto")],
 )
 def test_random_data_equals_brute_force(dim, backend):
     rng = np.random.default_rng(dim)
@@ -56,7 +56,9 @@ def test_random_data_equals_brute_force(dim, backend):
     assert len(index) == 3000 and index.n_unique == 3000
 
 
-@pytest.mark.parametrize("dim, backend", [(2, "auto"), (6, "auto"), (6, "brute"), (6, "sklearn")])
+@pytest.mark.parametrize(
+    "dim, backend", [(2, "auto"), (6, "auto"), (6, "scipy"), (6, "brute"), (6, "sklearn")]
+)
 def test_duplicate_heavy_data_equals_brute_force(dim, backend):
     rng = np.random.default_rng(10 + dim)
     pts = duplicate_heavy(rng, 2000, dim)
@@ -83,11 +85,11 @@ def test_every_insertion_across_rebuilds():
     dim = 3
     pts = duplicate_heavy(rng, 1200, dim)
     pts[::7] = rng.uniform(-1, 1, (len(pts[::7]), dim))
-    index = GrowingIndex(dim, buffer_size=8)  # a rebuild every few distinct points
+    index = GrowingIndex(dim, buffer_size=8, backend="scipy")  # a rebuild every few uniques
     rebuilds = set()
     for i, p in enumerate(pts):
         index.add(p)
-        rebuilds.add((index._a, index._b))
+        rebuilds.add((index._trees.a, index._trees.b))
         q = np.vstack([rng.uniform(-1, 1, (2, dim)), rng.integers(-2, 3, (1, dim)) * 0.5])
         assert_brute(index, pts[: i + 1], q, [1, 4] if i % 10 else [1, 4, 25])
     assert len(rebuilds) > 20  # the big and the mid tree were rebuilt many times
@@ -105,7 +107,7 @@ def test_insertion_history_does_not_matter():
     chunks = GrowingIndex(dim)
     for part in np.array_split(pts, [3, 10, 100, 101, 700]):
         chunks.add(part)
-    backends = [GrowingIndex(dim, backend=b) for b in ("sklearn", "brute")]
+    backends = [GrowingIndex(dim, backend=b) for b in ("tree", "scipy", "sklearn", "brute")]
     for index in backends:
         index.add(pts)
     queries = np.vstack([rng.normal(size=(40, dim)), pts[:5]])
@@ -175,10 +177,11 @@ def test_signed_zero_is_one_point():
     np.testing.assert_array_equal(d, [1.0, 1.0])
 
 
-def test_pickle_round_trip_and_continue():
+@pytest.mark.parametrize("backend", ["tree", "scipy"])
+def test_pickle_round_trip_and_continue(backend):
     rng = np.random.default_rng(5)
     pts = duplicate_heavy(rng, 900, 4)
-    index = GrowingIndex(4, buffer_size=16)
+    index = GrowingIndex(4, buffer_size=16, backend=backend)
     index.add(pts[:600])
     clone = pickle.loads(pickle.dumps(index))
     for p in pts[600:]:

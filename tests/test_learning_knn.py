@@ -14,7 +14,7 @@ from macob.learning.knn import (
     distances_to,
 )
 
-BACKENDS = ("auto", "scipy", "sklearn", "brute", "scan")
+BACKENDS = ("auto", "tree", "scipy", "sklearn", "brute", "scan")
 
 
 def grow_both(engine: KnnIndex, reference: KnnIndex, batches) -> None:
@@ -110,7 +110,7 @@ def test_engine_equals_reference_with_duplicates_and_ties(dim, backend):
     assert_same_answers(engine, reference, tied_queries(rng, points, dim), [1, 3, 17, 400])
 
 
-@pytest.mark.parametrize("backend", ["auto", "brute", "scan"])
+@pytest.mark.parametrize("backend", ["auto", "scipy", "brute", "scan"])
 def test_engine_equals_reference_at_every_growth_step(backend):
     """Queried after every insertion while the trees (or the scan's copy) are rebuilt."""
     rng = np.random.default_rng(300)

@@ -20,18 +20,20 @@ Structure
   is stored once with its number of copies and a linked list of its insertion indices (found
   and inserted through a hash table by the kernels of `macob.learning.knn.rows`). The "object at
   rest" outcome that repeats tens of thousands of times costs one row.
-* The uniques live in at most two static trees (`macob.learning.knn.trees`: scipy's cKDTree by
-  default; a `big` tree over the oldest uniques and a `mid` tree over more recent ones) plus a
-  brute-force buffer of at most `buffer_size` newest uniques. A full buffer is merged into the
-  mid tree; when the mid tree outgrows ``sqrt(2 * buffer_size * len(big))`` everything is merged
-  into the big tree. Inserts cost O(log n) amortised tree building, a query costs two tree
-  searches and a small brute-force pass.
-* A query asks every part for its nearest uniques, recomputes their distances with the fixed
-  formula and keeps the k best entries. Each part also yields a lower bound on the distance of
-  everything it did not return (the last tree distance shrunk by a relative 1e-12 margin, far
-  larger than the rounding difference between the tree's arithmetic and the fixed formula). When
-  the k-th best distance is not strictly below every bound (ties at the boundary), the query is
-  redone with more candidates, so the answer is exact in all cases.
+* Up to 9 dimensions (a planar world's sensory modules: 6 and 9 coordinates) the uniques live
+  in one compiled k-d tree with insertion (backend "tree", `macob.learning.knn.kdtree.KdTree`):
+  a new unique descends to its leaf, a full leaf splits, nothing is rebuilt. Its search computes
+  the fixed formula itself and returns the k nearest uniques exactly, by (distance, unique);
+  since uniques are numbered in order of first insertion, the k best entries (copies included)
+  are among them, and `macob.learning.knn.ties.select` expands the copies.
+* From 10 to 32 dimensions (the 12-D motor space, whose 32-neighbour fetches by the LWLR inverse
+  scipy's incremental bound serves faster than the compiled tree's box bound) the uniques live
+  in at most two static trees and a brute-force buffer (`macob.learning.knn.forest.StaticTrees`:
+  scipy's cKDTree by default). A query asks every part for its nearest uniques, recomputes their
+  distances with the fixed formula and keeps the k best entries; each part also yields a lower
+  bound on the distance of everything it did not return. When the k-th best distance is not
+  strictly below every bound (ties at the boundary), the query is redone with more candidates,
+  so the answer is exact in all cases.
 * Above 32 dimensions (the 93-D flat outcome space) a tree prunes almost nothing, and the "auto"
   backend scans all distinct points instead ("scan": `macob.learning.knn.scan.VaryingScan`, a
   float32 pass over the coordinates that vary among the stored points with a rigorous rounding
@@ -46,30 +48,31 @@ inverse, whose finite-difference and line-search points are close together).
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from macob.arrays import finite_array
-from macob.learning.knn.distance import REL
+from macob.learning.knn.forest import StaticTrees
 from macob.learning.knn.fullscan import Candidates, blas_candidates, every_point, varying_candidates
-from macob.learning.knn.nearest import distances_between, distances_of, nearest_of
+from macob.learning.knn.kdtree import KdTree
 from macob.learning.knn.neighbourhood import Neighbourhood
 from macob.learning.knn.rows import add_rows, rehash, table_size
 from macob.learning.knn.scan import VaryingScan
 from macob.learning.knn.snapshot import IndexSnapshot
 from macob.learning.knn.ties import select
-from macob.learning.knn.trees import BACKENDS, Tree
+from macob.learning.knn.trees import BACKENDS
 
 __all__ = ["GrowingIndex"]
 
-_NO_CANDIDATES = np.empty(0, dtype=np.int64)
 _INT = np.int32  # stored indices and counts (half the memory of int64; 2**31 points at most)
 # above this dimension a k-d tree prunes little (a uniform goal in the 93-D flat space is far from
 # every stored outcome): the "auto" backend scans instead
 _BRUTE_ABOVE_DIM = 32
+# up to this dimension the "auto" backend is the compiled tree (docs/results/speed.md: faster than
+# scipy's trees in 6-D, slower for the 12-D motor space's 32-neighbour fetches)
+_TREE_MAX_DIM = 9
 _ADD_ROWS = 4096  # rows inserted together (room for as many new uniques is reserved)
 _BRUTE_ROWS = 16  # queries scanned together by the brute backend (memory: rows x n floats)
 
@@ -85,14 +88,22 @@ def _grown(a: np.ndarray, need: int, fill: int = 0) -> np.ndarray:
     return b
 
 
+def _auto_backend(dim: int) -> str:
+    """The "auto" backend of `dim` coordinates (module docstring)."""
+    if dim > _BRUTE_ABOVE_DIM:
+        return "scan"
+    return "tree" if dim <= _TREE_MAX_DIM else "scipy"
+
+
 class GrowingIndex:
     """Exact k-NN over a growing set of points in R^dim (spec 3.2).
 
     dim: number of coordinates. buffer_size: most recent distinct points searched by brute force
-    before they are merged into a tree. backend: "scipy" (cKDTree), "sklearn" (KDTree), "brute"
-    (a float64 BLAS scan with exact re-check; no trees), "scan" (a float32 scan over the varying
-    coordinates with exact re-check; no trees) or "auto" (default: "scan" above 32 dimensions,
-    where trees prune little, else "scipy").
+    before they are merged into a static tree. backend: "tree" (a compiled k-d tree with
+    insertion), "scipy" (static cKDTrees), "sklearn" (static KDTrees), "brute" (a float64 BLAS
+    scan with exact re-check), "scan" (a float32 scan over the varying coordinates with exact
+    re-check) or "auto" (default: "tree" up to 9 dimensions, "scipy" up to 32, "scan" above,
+    where trees prune little).
 
     A `KnnIndex` (`macob.learning.knn.protocol`): `add(x)` with x (dim,) (or (n, dim), as
     `add_many`), `add_many(x)` with x (n, dim); `query(x, k)` -> (distances float64, indices
@@ -105,11 +116,11 @@ class GrowingIndex:
     def __init__(self, dim: int, *, buffer_size: int = 256, backend: str = "auto") -> None:
         if int(dim) != dim or dim < 1:
             raise ValueError(f"GrowingIndex: dim must be a positive integer, got {dim!r}")
-        choices = sorted([*BACKENDS, "brute", "scan", "auto"])
+        choices = sorted([*BACKENDS, "brute", "scan", "tree", "auto"])
         if backend not in choices:
             raise ValueError(f"GrowingIndex: backend must be one of {choices}, got {backend!r}")
         if backend == "auto":
-            backend = "scan" if dim > _BRUTE_ABOVE_DIM else "scipy"
+            backend = _auto_backend(int(dim))
         if buffer_size < 1:
             raise ValueError(f"GrowingIndex: buffer_size must be >= 1, got {buffer_size!r}")
         self.dim = int(dim)
@@ -126,49 +137,29 @@ class GrowingIndex:
         self._uid = np.empty(0, dtype=_INT)  # distinct point of each insertion
         self._sqnorm = np.empty(0)  # squared norm of each distinct point (brute, scan backends)
         self._scan = VaryingScan(self.dim) if backend == "scan" else None
+        self._tree = KdTree(self.dim) if backend == "tree" else None
+        self._trees = StaticTrees(backend, buffer_size) if backend in BACKENDS else None
         self._slots: np.ndarray | None = np.full(table_size(0), -1, dtype=_INT)  # hash table
-        self._big: Tree | None = None  # tree over distinct points [0, _a)
-        self._mid: Tree | None = None  # tree over distinct points [_a, _b)
-        self._reset_trees()
 
     # ------------------------------------------------------------------ structure
 
-    def _reset_trees(self) -> None:
-        self._big = self._mid = None
-        self._a = 0
-        self._b = 0  # brute-force buffer: distinct points [_b, _nu)
-
-    def _build(self, lo: int, hi: int) -> Tree:
-        return BACKENDS[self.backend](self._points[lo:hi])
-
-    def _compact(self) -> None:
-        """Merge the buffer into the mid tree, or everything into the big tree."""
-        if self._scanned:
-            return
-        nu, a = self._nu, self._a
-        mid_cap = max(4 * self.buffer_size, int(math.sqrt(2.0 * self.buffer_size * a)))
-        if nu - a > mid_cap:
-            self._big, self._mid = self._build(0, nu), None
-            self._a = self._b = nu
-        else:
-            self._mid = self._build(a, nu)
-            self._b = nu
-
     @property
     def _scanned(self) -> bool:
-        """Whether queries scan every distinct point (no trees)."""
+        """Whether queries scan every distinct point (no tree)."""
         return self.backend in ("brute", "scan")
 
     def _ensure_trees(self) -> None:
-        if self._slots is None:  # after unpickling: rebuild the hash table, scan and big tree
+        if self._slots is None:  # after unpickling: rebuild the hash table, scan and trees
             self._slots = np.full(table_size(self._nu), -1, dtype=_INT)
             rehash(self._points, self._nu, self._slots)
             if self.backend == "scan":
                 self._scan = VaryingScan(self.dim)
                 self._scan.extend(self._points[: self._nu], self._points[: self._nu])
-            self._reset_trees()
-            if self._nu > self.buffer_size:
-                self._compact()
+            if self.backend == "tree":
+                self._tree = KdTree(self.dim)
+                self._tree.extend(self._points, self._nu)
+            if self._trees is not None:
+                self._trees.rebuild(self._points, self._nu)
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
@@ -183,14 +174,23 @@ class GrowingIndex:
             _sqnorm=self._sqnorm[:nu].copy(),
             _slots=None,
             _scan=None,
-            _big=None,
-            _mid=None,
-            _a=0,
-            _b=0,
+            _tree=None,
         )
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
+        """Restore a pickled state, also one of an older version (its trees in the index itself;
+        its default "scipy" backend up to 9 dimensions now the compiled tree: the same answers)."""
+        if "_big" in state:
+            for key in ("_big", "_mid", "_a", "_b"):
+                del state[key]
+            if state["backend"] == "scipy":
+                state["backend"] = _auto_backend(state["dim"])
+            backend = state["backend"]
+            state["_tree"] = None
+            state["_trees"] = (
+                StaticTrees(backend, state["buffer_size"]) if backend in BACKENDS else None
+            )
         self.__dict__.update(state)
 
     # ------------------------------------------------------------------ sizes
@@ -219,9 +219,10 @@ class GrowingIndex:
         )
         if self._slots is not None:
             total += self._slots.nbytes
-        if self._scan is not None:
-            total += self._scan.nbytes()
-        return total + sum(t.nbytes() for t in (self._big, self._mid) if t is not None)
+        for part in (self._scan, self._tree, self._trees):
+            if part is not None:
+                total += part.nbytes()
+        return total
 
     # ------------------------------------------------------------------ data access
 
@@ -292,8 +293,10 @@ class GrowingIndex:
                 self._sqnorm[nu0 : self._nu] = np.einsum("ij,ij->i", new, new)
             if self._scan is not None:
                 self._scan.extend(new, self._points[: self._nu])
-        if self._nu - self._b > self.buffer_size:
-            self._compact()
+            if self._tree is not None:
+                self._tree.extend(self._points, self._nu)
+        if self._trees is not None:
+            self._trees.grown(self._points, self._nu)
 
     # ------------------------------------------------------------------ queries
 
@@ -301,42 +304,17 @@ class GrowingIndex:
         """Candidate distinct points for queries q (r, dim): (uids (r, c), exact distances (r, c),
         bound (r,)). Every distinct point that is not a candidate is at exact distance >= bound
         (inf when all are candidates)."""
-        if self._scanned:  # every distinct point is examined (macob.learning.knn.fullscan)
-            points = self._points[: self._nu]
-            if self._nu <= kq + 1:
-                return every_point(points, q)
-            if self._scan is not None and self._scan.can_answer(q):
-                return varying_candidates(self._scan, points, q, kq)
-            return blas_candidates(points, self._sqnorm[: self._nu], q, kq)
-        r = len(q)
-        bound = np.full(r, np.inf)
-        us, ds = [], []
-        for tree, lo, size in ((self._big, 0, self._a), (self._mid, self._a, self._b - self._a)):
-            if tree is None or size == 0:
-                continue
-            if size <= kq + 1:
-                u = np.broadcast_to(np.arange(lo, lo + size), (r, size))
-            else:
-                td, ti = tree.query(q, kq + 1)
-                u = ti + lo
-                np.minimum(bound, td[:, -1] * (1.0 - REL), out=bound)
-            us.append(u)
-            ds.append(distances_of(self._points, u, q))
-        nb = self._nu - self._b
-        if nb:
-            d = distances_between(self._points, self._b, self._nu, q)
-            if nb <= 2 * (kq + 1):
-                us.append(np.broadcast_to(np.arange(self._b, self._nu), (r, nb)))
-                ds.append(d)
-            else:
-                part = np.argpartition(d, kq, axis=1)[:, : kq + 1]
-                d = np.take_along_axis(d, part, axis=1)
-                us.append(part + self._b)
-                ds.append(d)
-                np.minimum(bound, d.max(axis=1), out=bound)
-        if len(us) == 1:
-            return us[0], ds[0], bound
-        return np.concatenate(us, axis=1), np.concatenate(ds, axis=1), bound
+        if self._trees is not None:
+            return self._trees.candidates(self._points, self._nu, q, kq)
+        points = self._points[: self._nu]  # every distinct point examined (knn.fullscan) ...
+        if self._nu <= kq + 1:
+            return every_point(points, q)
+        if self._tree is not None:  # ... or the kq + 1 nearest: the others are at least as far
+            d, u = self._tree.knn(self._points, q, kq + 1)
+            return u, d, d[:, -1].copy()
+        if self._scan is not None and self._scan.can_answer(q):
+            return varying_candidates(self._scan, points, q, kq)
+        return blas_candidates(points, self._sqnorm[: self._nu], q, kq)
 
     def _select(
         self, u: np.ndarray, d: np.ndarray, bound: np.ndarray, k: int
@@ -344,38 +322,25 @@ class GrowingIndex:
         """`macob.learning.knn.ties.select` of candidates u (r, c) at exact distances d (r, c)."""
         return select(u, d, bound, k, self._first, self._count, self._next, self._max_count)
 
-    def _nearest(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """`_knn` of one query q (dim,) for k = 1 in fewer numpy calls (the NN inverse and the
-        interest model ask one nearest point per iteration): (dist (1, 1), idx (1, 1)), or None
-        when the general path must decide (a tie at a tree's boundary, a tiny tree)."""
-        found: list[np.ndarray] = []
-        bound = np.inf
-        for tree, lo, size in ((self._big, 0, self._a), (self._mid, self._a, self._b - self._a)):
-            if tree is None or size == 0:
-                continue
-            if size <= 2:
-                return None
-            td, ti = tree.query(q[None], 2)
-            found.append(ti[0] + lo)
-            bound = min(bound, td[0, 1] * (1.0 - REL))
-        if len(found) == 1:
-            candidates = found[0]
-        else:
-            candidates = np.concatenate(found) if found else _NO_CANDIDATES
-        dmin, umin = nearest_of(
-            self._points, candidates.astype(np.int64, copy=False), self._b, self._nu, q
-        )
-        if not dmin < bound:
-            return None
-        return np.array([[dmin]]), np.array([[self._first[umin]]], dtype=np.int64)
+    def _tree_knn(self, q: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Exact k-NN of q (r, dim) by the compiled tree, 1 <= k <= len(self): the k nearest
+        uniques by (distance, unique) hold the k best entries (a unique ahead of an entry's own
+        has an entry ahead of it), so their copies expanded give the answer."""
+        assert self._tree is not None
+        d, u = self._tree.knn(self._points, q, min(k, self._nu))
+        if k == 1 or self._max_count == 1:
+            return d, self._first[u]
+        return self._select(u, d, np.full(len(q), np.inf), k)[:2]
 
     def _knn(self, q: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
         """Exact k-NN of q (r, dim), 1 <= k <= len(self)."""
         self._ensure_trees()
-        if k == 1 and len(q) == 1 and not self._scanned:
-            found = self._nearest(q[0])
+        if self._tree is not None:
+            return self._tree_knn(q, k)
+        if k == 1 and len(q) == 1 and self._trees is not None:
+            found = self._trees.nearest(self._points, self._nu, q[0])
             if found is not None:
-                return found
+                return np.array([[found[0]]]), np.array([[self._first[found[1]]]], dtype=np.int64)
         if self._scanned and len(q) > _BRUTE_ROWS:
             parts = [self._knn(q[i : i + _BRUTE_ROWS], k) for i in range(0, len(q), _BRUTE_ROWS)]
             return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))
