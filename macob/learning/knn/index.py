@@ -70,8 +70,9 @@ _INT = np.int32  # stored indices and counts (half the memory of int64; 2**31 po
 # above this dimension a k-d tree prunes little (a uniform goal in the 93-D flat space is far from
 # every stored outcome): the "auto" backend scans instead
 _BRUTE_ABOVE_DIM = 32
-# up to this dimension the "auto" backend is the compiled tree (docs/results/speed.md: faster than
-# scipy's trees in 6-D, slower for the 12-D motor space's 32-neighbour fetches)
+# up to this dimension the "auto" backend is the compiled tree (docs/results/speed.md: its k = 1
+# queries, the modules' NN inverse and interest model, 3-7x faster than scipy's trees; its
+# 32-neighbour fetches, the LWLR inverse's in the 12-D motor space, up to 1.8x slower)
 _TREE_MAX_DIM = 9
 _ADD_ROWS = 4096  # rows inserted together (room for as many new uniques is reserved)
 _BRUTE_ROWS = 16  # queries scanned together by the brute backend (memory: rows x n floats)
