@@ -130,3 +130,26 @@ def test_what_the_readme_says_of_a_rerun_of_the_tenths_trials(directory):
         assert all(row[k] == tenth[i][k] for k in keys) == same
         if not same:
             assert f"| {i} | {row['seed']} | {quoted(tenth[i])} | {quoted(row)} |" in text
+
+
+def test_the_second_draw_of_the_tenths_lwlr_amb_seeds_is_as_stated():
+    """README: the 10 re-run "gram" trials (the tenth's M-LWLR-AMB seeds on other BLAS kernels)
+    against the tenth's: the median and interval of each draw, and the one-sided exact
+    Mann-Whitney test of "the tenth's draw explores more", with the trial as the unit."""
+    condition = "M-LWLR-AMB/noise-0"
+    again, tenth = trials(CAUSES / "lwlr-amb-gram", condition), trials(TENTH, condition)
+    assert sorted(again) == sorted(tenth) == list(range(10))
+
+    def by_trial(side: dict) -> np.ndarray:
+        spaces = ("magnetic1", "hookloop1")
+        return np.array([[int(side[i][f"cells_{s}"]) for s in spaces] for i in range(10)])
+
+    text = " ".join((CAUSES / "README.md").read_text().split())
+    low_ci, high_ci = median_interval(by_trial(again))
+    median = int(np.median(by_trial(again)))
+    assert f"give a median of {median} cells, interval {int(low_ci)}-{int(high_ci)}" in text
+    assert f"where the tenth's draw gave {int(np.median(by_trial(tenth)))}" in text
+    a = np.array([cells(again[i]) for i in range(10)])
+    t = np.array([cells(tenth[i]) for i in range(10)])
+    p = exact_mann_whitney(a, t).p
+    assert f"one-sided p = {p:.2f}" in text and low_ci < 870 < high_ci
