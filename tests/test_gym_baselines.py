@@ -184,5 +184,31 @@ def test_the_committed_seed_level_tests_of_sac_her_against_the_explorers():
             p = exact_mann_whitney(explorer, sac).p
             expected = 6 / 252 if (target, method) == ("hookloop1", "M-NN-AMB") else floor
             assert p == pytest.approx(expected, rel=1e-12), (target, method)
-    readme = (out / "README.md").read_text()
-    assert "p = 0.004, the floor of that test" in readme and "(p = 0.024:" in readme
+    readme = " ".join((out / "README.md").read_text().split())
+    assert "p = 0.004 is the floor of that test" in readme and "(p = 0.024:" in readme
+
+
+def test_the_committed_seed_level_tests_of_ppo():
+    """The README's tests of PPO with the seed as the unit: above every explorer at 5,000
+    movements (one tie on hookloop1), below SAC + HER on stick1 and the hand, level on the
+    objects; exact one-sided Mann-Whitney, 5 seeds against 5."""
+    out = baselines.Path(__file__).resolve().parent.parent / "docs" / "results" / "rl-baselines"
+    runs = baselines_report.load_runs(out)
+    for target in ("hand", "stick1", "magnetic1", "hookloop1"):
+        ppo, _, seeds = baselines_report.at_budget(runs, "PPO", target, 5000)
+        assert sorted(seeds) == [0, 1, 2, 3, 4]
+        for method in ("RmB", "M-NN-AMB", "M-LWLR-AMB"):
+            explorer = baselines_report.at_budget(runs, method, target, 5000)[0]
+            p = exact_mann_whitney(explorer, ppo).p
+            expected = 5 / 252 if (target, method) == ("hookloop1", "M-NN-AMB") else 1 / 252
+            assert p == pytest.approx(expected, rel=1e-12), (target, method)
+        sac = baselines_report.at_budget(runs, "SAC+HER", target, 5000)[0]
+        p = exact_mann_whitney(ppo, sac).p
+        expected = {"hand": 12 / 252, "stick1": 1 / 252}.get(target)
+        if expected is None:  # both at the rest distance: PPO not below
+            assert p > 0.4, target
+        else:
+            assert p == pytest.approx(expected, rel=1e-12), target
+    readme = " ".join((out / "README.md").read_text().split())
+    assert "except hookloop1 against M-NN-AMB (p = 0.020, the same tie)" in readme
+    assert "PPO is below SAC + HER on stick1 (p = 0.004) and on the hand (p = 0.048)" in readme
