@@ -56,7 +56,8 @@ class StaticTrees:
         return {"backend": self.backend, "buffer_size": self.buffer_size}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__init__(state["backend"], state["buffer_size"])  # type: ignore[misc]
+        self.backend, self.buffer_size = state["backend"], state["buffer_size"]
+        self.reset()
 
     def nbytes(self) -> int:
         """Memory held by the trees, in bytes."""

@@ -125,7 +125,6 @@ class GrowingIndex:
         if buffer_size < 1:
             raise ValueError(f"GrowingIndex: buffer_size must be >= 1, got {buffer_size!r}")
         self.dim = int(dim)
-        self.buffer_size = int(buffer_size)
         self.backend = backend
         self._n = 0  # insertions
         self._nu = 0  # distinct points
@@ -189,9 +188,8 @@ class GrowingIndex:
                 state["backend"] = _auto_backend(state["dim"])
             backend = state["backend"]
             state["_tree"] = None
-            state["_trees"] = (
-                StaticTrees(backend, state["buffer_size"]) if backend in BACKENDS else None
-            )
+            buffer_size = state.pop("buffer_size")
+            state["_trees"] = StaticTrees(backend, buffer_size) if backend in BACKENDS else None
         self.__dict__.update(state)
 
     # ------------------------------------------------------------------ sizes

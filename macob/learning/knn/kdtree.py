@@ -60,6 +60,14 @@ def box_bound(lo: np.ndarray, hi: np.ndarray, q: np.ndarray) -> float:
 
 
 @numba.njit(cache=True)
+def _widen(lo: np.ndarray, hi: np.ndarray, p: np.ndarray) -> None:
+    """Widen the box [lo, hi] (dim,) in place to hold the point p (dim,)."""
+    for j in range(len(p)):
+        lo[j] = min(lo[j], p[j])
+        hi[j] = max(hi[j], p[j])
+
+
+@numba.njit(cache=True)
 def _split(
     points: np.ndarray,
     node: int,
@@ -103,9 +111,7 @@ def _split(
             lo[c] = points[u]
             hi[c] = points[u]
         else:
-            for d in range(points.shape[1]):
-                lo[c, d] = min(lo[c, d], points[u, d])
-                hi[c, d] = max(hi[c, d], points[u, d])
+            _widen(lo[c], hi[c], points[u])
         bucket[c, fill[c]] = u
         fill[c] += 1
     return n_nodes + 2
@@ -141,11 +147,7 @@ def _insert(
             n_nodes = 1
         node, level = 0, 0
         while True:
-            for j in range(len(p)):
-                if p[j] < lo[node, j]:
-                    lo[node, j] = p[j]
-                if p[j] > hi[node, j]:
-                    hi[node, j] = p[j]
+            _widen(lo[node], hi[node], p)
             if child[node, 0] < 0:
                 break
             node = child[node, 0] if p[split_dim[node]] < split_val[node] else child[node, 1]
