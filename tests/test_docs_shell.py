@@ -100,3 +100,9 @@ def test_shell_blocks_run(path, tmp_path):
         f"the shell blocks of {path.name} fail (blocks at "
         f"{', '.join(b.where for b in runnable)}):\n{done.stdout[-2000:]}\n{done.stderr[-3000:]}"
     )
+
+
+def test_ci_runs_the_readme_test_command_as_written():
+    readme = [b.first for b in blocks(ROOT / "README.md") if "pytest" in b.first]
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert len(readme) == 1 and f'"{readme[0]}"' in ci

@@ -212,3 +212,41 @@ def test_the_committed_seed_level_tests_of_ppo():
     readme = " ".join((out / "README.md").read_text().split())
     assert "except hookloop1 against M-NN-AMB (p = 0.020, the same tie)" in readme
     assert "PPO is below SAC + HER on stick1 (p = 0.004) and on the hand (p = 0.048)" in readme
+
+
+def test_a_run_another_process_holds_is_left_to_it_and_done_once_it_is_free(tmp_path):
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    seed0 = baselines.run_file(tmp_path, "RmB", None, 0)
+    seed0.parent.mkdir(parents=True)
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sys, time\n"
+            "from macob.exploration.lock import trial_lock\n"
+            f"with trial_lock({str(seed0)!r}, wait=False):\n"
+            "    print('held', flush=True)\n"
+            "    time.sleep(600)\n",
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+    try:
+        assert holder.stdout.readline() == "held\n"
+        command = [sys.executable, "-m", "macob.gym.baselines", "--out", str(tmp_path)]
+        command += ["--movements", "8", "--seeds", "0", "1", "--goals", "3", "--methods", "RmB"]
+        first = subprocess.run(command, capture_output=True, text=True, env=env, check=True)
+        lines = first.stdout.splitlines()
+        assert lines[0].startswith("RmB all seed 0: left to host ")
+        assert lines[0].endswith(f", PID {holder.pid}") and lines[1].startswith("RmB all seed 1: ")
+        assert not seed0.exists() and baselines.run_file(tmp_path, "RmB", None, 1).is_file()
+    finally:
+        holder.kill()
+        holder.wait()
+    again = subprocess.run(command, capture_output=True, text=True, env=env, check=True)
+    assert (
+        again.stdout.splitlines()[0].startswith("RmB all seed 0: ")
+        and len(again.stdout.splitlines()) == 1
+    )
+    assert json.loads(seed0.read_text())["seed"] == 0

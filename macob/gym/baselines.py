@@ -25,7 +25,10 @@ one 50-step episode). Training is single-threaded (torch 1 thread).
 
 Each run stores DIR/runs/<method>/<target>-seed<k>.json (explorers: <method>/seed<k>.json, every
 target) when it finishes, with its CPU time (s); finished runs are skipped, so the same command
-resumes. Runs go explorers first, then SAC+HER and PPO seed by seed.
+resumes. Runs go explorers first, then SAC+HER and PPO seed by seed. A run is held by an exclusive
+lock (`<run file>.lock`, macob.exploration.lock) while it trains: a second process started on the
+same directory leaves it to its holder and goes on with the next, so processes with overlapping
+seeds or methods never duplicate a run.
 """
 
 from __future__ import annotations
@@ -49,6 +52,7 @@ from macob.atomic import read_json, write_json
 from macob.dmp import N_STEPS
 from macob.envs import Environment, make_env
 from macob.evaluate.competence import LWLR_SETTINGS, checkpoint_iterations, competence_goals
+from macob.exploration.lock import TrialLocked, trial_lock
 from macob.exploration.trial import explore
 from macob.gym.control import ToolArmEnv
 from macob.learning import LWLRModel, NNModel, NotBootstrapped
@@ -297,15 +301,27 @@ def main(argv: Sequence[str] | None = None) -> int:
             continue
         path = run_file(args.out, method, target, seed)
         movements = args.movements if method in EXPLORERS else rl_movements
-        if path.is_file() and read_json(path)["movements"] == movements:
+        if _finished(path, movements):
             continue
         path.parent.mkdir(parents=True, exist_ok=True)
-        result = run(method, target, seed, movements, args.goals)
-        write_json(path, result)
+        try:
+            with trial_lock(path, wait=False):
+                if _finished(path, movements):  # by another process while this one ran others
+                    continue
+                result = run(method, target, seed, movements, args.goals)
+                write_json(path, result)
+        except TrialLocked as locked:
+            print(f"{method} {target or 'all'} seed {seed}: left to {locked.holder}", flush=True)
+            continue
         print(
             f"{method} {target or 'all'} seed {seed}: {result['cpu_seconds']:.0f} CPU s", flush=True
         )
     return 0
+
+
+def _finished(path: Path, movements: int) -> bool:
+    """Whether the run stored at `path` exists with this budget."""
+    return path.is_file() and read_json(path)["movements"] == movements
 
 
 if __name__ == "__main__":
