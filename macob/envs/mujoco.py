@@ -27,6 +27,16 @@ from call to call (and, in 2-D, equal to the reference env's). Animals are the r
 itself (nothing in the physics depends on them). `execute`, `execute_many` and `trajectory`
 take the same path for the same command and consume `env.rng` in the same order (the animals'
 walk, then the stick noise step by step): their results are bit-identical for the same seed.
+
+A movement whose simulation blows up (`SimulationError`: MuJoCo warned of a diverging
+acceleration, or the state is not finite) is simulated again from its start at half the
+timestep with twice the substeps (`MujocoEnv.finer`, the same control steps, the gains and
+solrefs derived from the timestep), its stick-noise draws made again from the same point of
+`env.rng`, up to `REFINEMENTS` times (h / 2, then h / 4); only then is the error raised. Every
+movement that does not blow up is simulated exactly as before (today's trials are unchanged);
+one that does no longer ends its trial. Seen in `mujoco-3d-contact`, where a held stick driven
+into the table with a hook-and-loop object stuck to its end can diverge at h = 2 ms.
+`render_frames` does not refine (it replays the movement at h).
 """
 
 from __future__ import annotations
@@ -59,6 +69,8 @@ __all__ = [
     "ToolWorld",
 ]
 
+REFINEMENTS = 2  # times a blown-up movement is simulated again, each at half the timestep
+
 
 def _hinge_dofs(model: mujoco.MjModel, joints: tuple[str, ...]) -> np.ndarray:
     """The dof addresses (n,) of the arm's joints, which must be hinges or slides."""
@@ -82,7 +94,9 @@ class MujocoEnv(RenderMixin, Environment):
     `model` / `data` / `world` are the whole scene's simulated model (what a dm_control episode
     of `macob.envs.control` steps); movements start on `arm_model`. `simulation` is the
     backend's strategy; `servo` the speed-limited servo. `fast_movements` counts the movements
-    that ran on `arm_model` alone (no grasp), for tests and benchmarks of that path.
+    that ran on `arm_model` alone (no grasp), for tests and benchmarks of that path;
+    `refined_movements` those simulated again at a finer timestep (`finer`) after a blow-up,
+    `refinements` how many times more a movement may be refined (`REFINEMENTS`).
     """
 
     def __init__(
@@ -137,6 +151,9 @@ class MujocoEnv(RenderMixin, Environment):
             self._rest[self._index[name]] = np.asarray(position)[:, None]
         self.rest_handles = {s.name: s.handle for s in scene.sticks}
         self.fast_movements = 0
+        self.refinements = REFINEMENTS
+        self.refined_movements = 0
+        self._finer: MujocoEnv | None = None
         self.servo = Servo(
             scene, self.physics, self.model, self.data, self.world.hand, strategy.tools_touch
         )
@@ -217,9 +234,35 @@ class MujocoEnv(RenderMixin, Environment):
     def _run(self, targets: np.ndarray, record: bool = False) -> Outcome:
         """One movement: the hand (n, dim), {moved item: track (n, dim)}, the stick handles
         {name: (n, dim)} (None: all at rest) and the joints (n, n_joints), at the samples (or
-        every step with `record`), run by the backend's simulation."""
+        every step with `record`), run by the backend's simulation; a movement whose simulation
+        blows up is simulated again by `finer` (module docstring)."""
         keep = np.ones(N_STEPS, dtype=bool) if record else self._sample_step
-        return self.simulation.run(targets, keep.tolist())
+        before = self.rng.bit_generator.state
+        try:
+            return self.simulation.run(targets, keep.tolist())
+        except SimulationError:
+            if self.refinements == 0:
+                raise
+        finer = self.finer()
+        finer.reset_rng(self.rng)  # the stream of this environment, its draws made again
+        self.rng.bit_generator.state = before
+        outcome = finer._run(targets, record)
+        self.refined_movements += 1
+        return outcome
+
+    def finer(self) -> MujocoEnv:
+        """This world with half the timestep and twice the substeps (the same control steps;
+        the derived gains and solrefs follow the timestep), built on first use; it refines
+        once less."""
+        if self._finer is None:
+            physics = replace(
+                self.physics, timestep=self.physics.timestep / 2, substeps=2 * self.physics.substeps
+            )
+            self._finer = MujocoEnv(
+                self.noise, None, self.dmp, self.scene, backend=self.backend, physics=physics
+            )
+            self._finer.refinements = self.refinements - 1
+        return self._finer
 
     def walk(self) -> np.ndarray:
         """The animals' random walks over one movement, (T, n_animals, dim): steps of
