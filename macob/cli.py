@@ -1,4 +1,5 @@
-"""The `macob` command: explore, render, and the study commands evaluate, sweep, report."""
+"""The `macob` command: explore, render, and the study commands evaluate, sweep, report,
+compare."""
 
 from __future__ import annotations
 
@@ -11,7 +12,8 @@ from typing import Any, NoReturn
 import numpy as np
 
 from macob import version
-from macob.cli_inputs import CommandError, check_seeds, parse_motor
+from macob.atomic import write_text
+from macob.cli_inputs import CommandError, check_seeds, parse_motor, security_of
 from macob.envs import BACKENDS, Environment, make_env
 from macob.envs.render import write_png, write_video
 from macob.evaluate.competence import evaluate_trial
@@ -21,9 +23,9 @@ from macob.exploration.config import REGRESSIONS, TrialConfig, default
 from macob.exploration.relink import relink_scene
 from macob.exploration.trial import TrialInterrupted, explore
 from macob.exploration.trialdir import TrialDir, TrialStatus
-from macob.extras import MissingExtra
 from macob.limits import MAX_FPS, MAX_RENDER_SIZE, check_int
 from macob.report import main_summary, write_committed_statistics, write_report
+from macob.report.compare import compare_studies, comparison_csv, comparison_table
 from macob.report.key import with_key
 from macob.slurm import emit_slurm, run_indexed_trial
 from macob.sweep import SweepInterrupted, sweep
@@ -171,7 +173,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             workers=workers,
             scheduler=args.scheduler,
             progress=not args.quiet,
-            security=_security(args),
+            security=security_of(args),
         )
     except SweepInterrupted as interrupted:
         print(f"macob: {interrupted}", file=sys.stderr)
@@ -231,45 +233,21 @@ def _sweep_array(args: argparse.Namespace) -> int:
     return 0
 
 
-def _security(args: argparse.Namespace) -> Any:
-    """A distributed Security from --tls-ca-file / --tls-cert / --tls-key, or None (Dask's
-    configuration, distributed.comm.tls.*, applies)."""
-    files = {
-        "--tls-ca-file": args.tls_ca_file,
-        "--tls-cert": args.tls_cert,
-        "--tls-key": args.tls_key,
-    }
-    if not any(files.values()):
-        return None
-    if args.scheduler is None:
-        raise CommandError("--tls-ca-file, --tls-cert and --tls-key are for --scheduler")
-    if not (args.tls_ca_file and args.tls_cert):
-        raise CommandError(
-            "a TLS scheduler needs --tls-ca-file and --tls-cert (and --tls-key "
-            "unless the key is in the certificate file)"
-        )
-    for option, file in files.items():
-        if file and not Path(file).is_file():
-            raise CommandError(f"{option}: file not found: {file}")
-    try:
-        from distributed.security import Security  # lazy: Dask only for a TLS scheduler
-    except ImportError:
-        raise MissingExtra("cluster", "--scheduler (a Dask cluster)") from None
-
-    return Security(
-        tls_ca_file=args.tls_ca_file,
-        tls_client_cert=args.tls_cert,
-        tls_client_key=args.tls_key,
-        require_encryption=True,
-    )
-
-
 def cmd_report(args: argparse.Namespace) -> int:
     if args.committed:
         print(f"statistics: {write_committed_statistics(args.dir, args.committed)}")
         return 0
     write_report(args.dir, video=not args.no_video)
     print(main_summary(args.dir))
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    rows = compare_studies(args.a, args.b)
+    print(comparison_table(rows, tuple(args.labels)), end="")
+    if args.out:
+        write_text(Path(args.out), comparison_csv(rows))
+        print(f"comparison: {args.out}")
     return 0
 
 
@@ -408,6 +386,17 @@ def build_parser() -> argparse.ArgumentParser:
         "trials.csv (and goal_errors.npz) with its study's conditions file",
     )
     p.set_defaults(func=cmd_report)
+
+    p = commands.add_parser(
+        "compare", help="two studies' conditions side by side, the trial as the unit"
+    )
+    p.add_argument("a", type=_path, help="a report directory (holding trials.csv)")
+    p.add_argument("b", type=_path, help="the report directory it is compared with")
+    p.add_argument(
+        "--labels", nargs=2, default=["A", "B"], metavar=("A", "B"), help="the two studies' names"
+    )
+    p.add_argument("--out", type=_path, help="also write the rows to this CSV file")
+    p.set_defaults(func=cmd_compare)
     return parser
 
 

@@ -1,12 +1,16 @@
 """The values of the `macob` command's arguments, checked: a motor command (--motor, --random)
-and the random seeds; `CommandError` is a user error the CLI reports in one line."""
+the random seeds and the TLS files of a Dask scheduler; `CommandError` is a user error the CLI
+reports in one line."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+
+from macob.extras import MissingExtra
 
 
 class CommandError(Exception):
@@ -73,3 +77,36 @@ def check_seeds(args: argparse.Namespace) -> None:
             raise CommandError(
                 f"--{option} is a random seed: it must be a non-negative integer, got {value}"
             )
+
+
+def security_of(args: argparse.Namespace) -> Any:
+    """A distributed Security from --tls-ca-file / --tls-cert / --tls-key, or None (Dask's
+    configuration, distributed.comm.tls.*, applies)."""
+    files = {
+        "--tls-ca-file": args.tls_ca_file,
+        "--tls-cert": args.tls_cert,
+        "--tls-key": args.tls_key,
+    }
+    if not any(files.values()):
+        return None
+    if args.scheduler is None:
+        raise CommandError("--tls-ca-file, --tls-cert and --tls-key are for --scheduler")
+    if not (args.tls_ca_file and args.tls_cert):
+        raise CommandError(
+            "a TLS scheduler needs --tls-ca-file and --tls-cert (and --tls-key "
+            "unless the key is in the certificate file)"
+        )
+    for option, file in files.items():
+        if file and not Path(file).is_file():
+            raise CommandError(f"{option}: file not found: {file}")
+    try:
+        from distributed.security import Security  # lazy: Dask only for a TLS scheduler
+    except ImportError:
+        raise MissingExtra("cluster", "--scheduler (a Dask cluster)") from None
+
+    return Security(
+        tls_ca_file=args.tls_ca_file,
+        tls_client_cert=args.tls_cert,
+        tls_client_key=args.tls_key,
+        require_encryption=True,
+    )

@@ -1,0 +1,197 @@
+"""Two studies' conditions side by side, the trial as the unit (`macob compare A B`).
+
+A and B are report directories (a sweep directory after `macob report`, or a committed one
+under docs/results/); each condition named in both trials.csv files is compared on three
+measures:
+
+    cells        Table I: the pooled median of the trial's two values (the cells of magnetic1
+                 and hookloop1); the test's value per trial is their mean
+    error_NN     Table II: the median over trials of each trial's median NN error (arm lengths)
+    error_LWLR   the same with LWLR exploitation
+
+Per condition and measure: each study's median with its 95% cluster-bootstrap interval over
+trials (`macob.evaluate.bootstrap`), the ratio A / B of the medians with a percentile interval
+(the two studies' trials resampled independently), and the two-sided exact Mann-Whitney test
+of the trials' values (twice the smaller one-sided p, at most 1; `exact_mann_whitney`), its
+floor at these numbers of trials, and Holm's step-down adjustment over every row of the
+comparison. A difference is claimed only where the adjusted p is below 0.05.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from macob.evaluate.bootstrap import DRAWS, LEVEL, median_interval, resampled_medians
+from macob.evaluate.exploration import TABLE_SPACES
+from macob.evaluate.stats import exact_mann_whitney, format_p, smallest_p
+
+__all__ = [
+    "MEASURES",
+    "Comparison",
+    "compare_studies",
+    "comparison_csv",
+    "comparison_table",
+    "holm",
+]
+
+MEASURES = ("cells", "error_NN", "error_LWLR")
+ALPHA = 0.05
+TRIALS = "trials.csv"
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """One condition and measure of A against B (module docstring); medians, intervals and
+    ratios in the measure's unit (cells, or arm lengths)."""
+
+    condition: str
+    measure: str
+    n_a: int
+    n_b: int
+    median_a: float
+    median_a_ci_low: float
+    median_a_ci_high: float
+    median_b: float
+    median_b_ci_low: float
+    median_b_ci_high: float
+    ratio: float
+    ratio_ci_low: float
+    ratio_ci_high: float
+    p_two_sided: float
+    p_method: str
+    p_floor: float
+    p_holm: float
+    verdict: str
+
+
+def _trials(directory: Path) -> dict[str, list[dict[str, str]]]:
+    """trials.csv's rows by condition, in file order."""
+    path = directory / TRIALS
+    if not path.is_file():
+        raise ValueError(
+            f"{directory}: no {TRIALS} (run `macob report` on a sweep directory first)"
+        )
+    by_condition: dict[str, list[dict[str, str]]] = {}
+    with open(path, newline="") as handle:
+        for row in csv.DictReader(handle):
+            by_condition.setdefault(row["condition"], []).append(row)
+    return by_condition
+
+
+def _values(rows: list[dict[str, str]], measure: str) -> np.ndarray:
+    """(trials, k) values of one measure: k = 2 spaces for cells, 1 for an error."""
+    if measure == "cells":
+        return np.array([[float(r[f"cells_{s}"]) for s in TABLE_SPACES] for r in rows])
+    return np.array([[float(r[f"median_{measure}"])] for r in rows])
+
+
+def _ratio_interval(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """Percentile interval of median(A) / median(B), the two studies resampled independently."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratios = resampled_medians(a, DRAWS, seed=0) / resampled_medians(b, DRAWS, seed=1)
+    tail = 100 * (1 - LEVEL) / 2
+    low, high = np.percentile(ratios, [tail, 100 - tail])
+    return float(low), float(high)
+
+
+def _two_sided(a: np.ndarray, b: np.ndarray) -> tuple[float, str]:
+    less, greater = exact_mann_whitney(a, b), exact_mann_whitney(b, a)
+    return min(1.0, 2 * min(less.p, greater.p)), less.method
+
+
+def holm(p_values: Sequence[float]) -> np.ndarray:
+    """Holm's step-down adjusted p-values of p (m,), each at most 1, in the given order."""
+    p = np.asarray(p_values, dtype=float)
+    order = np.argsort(p, kind="stable")
+    adjusted = np.minimum(1.0, np.maximum.accumulate((len(p) - np.arange(len(p))) * p[order]))
+    out = np.empty_like(p)
+    out[order] = adjusted
+    return out
+
+
+def compare_studies(a: str | Path, b: str | Path) -> list[Comparison]:
+    """Every condition in both A's and B's trials.csv (in A's order) x `MEASURES`."""
+    rows_a, rows_b = _trials(Path(a)), _trials(Path(b))
+    common = [name for name in rows_a if name in rows_b]
+    if not common:
+        raise ValueError(f"{a} and {b} have no condition in common")
+    raw = []
+    for name in common:
+        for measure in MEASURES:
+            va, vb = _values(rows_a[name], measure), _values(rows_b[name], measure)
+            p, method = _two_sided(va.mean(axis=1), vb.mean(axis=1))
+            median_a, median_b = float(np.median(va)), float(np.median(vb))
+            (a_low, a_high), (b_low, b_high) = median_interval(va), median_interval(vb)
+            ratio_low, ratio_high = _ratio_interval(va, vb)
+            raw.append(
+                Comparison(
+                    condition=name,
+                    measure=measure,
+                    n_a=len(va),
+                    n_b=len(vb),
+                    median_a=median_a,
+                    median_a_ci_low=a_low,
+                    median_a_ci_high=a_high,
+                    median_b=median_b,
+                    median_b_ci_low=b_low,
+                    median_b_ci_high=b_high,
+                    ratio=median_a / median_b if median_b else float("nan"),
+                    ratio_ci_low=ratio_low,
+                    ratio_ci_high=ratio_high,
+                    p_two_sided=p,
+                    p_method=method,
+                    p_floor=min(1.0, 2 * smallest_p(len(va), len(vb), exact=True)),
+                    p_holm=float("nan"),
+                    verdict="",
+                )
+            )
+    adjusted = holm([r.p_two_sided for r in raw])
+    out = []
+    for r, p_holm in zip(raw, adjusted, strict=True):
+        verdict = "no difference shown"
+        if p_holm < ALPHA:
+            verdict = "A higher" if r.median_a > r.median_b else "A lower"
+        out.append(replace(r, p_holm=float(p_holm), verdict=verdict))
+    return out
+
+
+def comparison_csv(rows: Sequence[Comparison]) -> str:
+    """The rows as CSV, one column per `Comparison` field."""
+    buffer = io.StringIO()
+    fields = list(Comparison.__dataclass_fields__)
+    writer = csv.DictWriter(buffer, fieldnames=fields, lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow(asdict(row))
+    return buffer.getvalue()
+
+
+def comparison_table(rows: Sequence[Comparison], labels: tuple[str, str] = ("A", "B")) -> str:
+    """The rows as a markdown table: medians [95% intervals], ratio, p (two-sided, Holm)."""
+
+    def number(value: float, measure: str) -> str:
+        return f"{value:.0f}" if measure == "cells" else f"{value:.3f}"
+
+    la, lb = labels
+    lines = [
+        f"| condition | measure | {la}: n, median [95%] | {lb}: n, median [95%] | "
+        f"{la} / {lb} [95%] | p two-sided (floor) | Holm | |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        m = r.measure
+        lines.append(
+            f"| {r.condition} | {m} | {r.n_a}, {number(r.median_a, m)} "
+            f"[{number(r.median_a_ci_low, m)}, {number(r.median_a_ci_high, m)}] | {r.n_b}, "
+            f"{number(r.median_b, m)} [{number(r.median_b_ci_low, m)}, "
+            f"{number(r.median_b_ci_high, m)}] | {r.ratio:.2f} [{r.ratio_ci_low:.2f}, "
+            f"{r.ratio_ci_high:.2f}] | {format_p(r.p_two_sided)} ({format_p(r.p_floor)}) | "
+            f"{format_p(r.p_holm)} | {r.verdict.replace('A ', la + ' ')} |"
+        )
+    return "\n".join(lines) + "\n"
