@@ -88,3 +88,41 @@ def test_the_draws_of_a_failed_attempt_are_made_again_by_the_finer_world(monkeyp
     motor = np.random.default_rng(0).uniform(-1, 1, (20, env.motor_dim))
     assert (env.execute_many(motor) == finer.execute_many(motor)).all()
     assert env.refined_movements == 20 and env.rng.random() == finer.rng.random()
+
+
+def test_a_trial_with_refined_movements_resumes_bit_identically(tmp_path, monkeypatch):
+    """A trial whose movements diverge now and then (here: every one whose targets sum to a
+    multiple of 5 in the sixth decimal, at h = 2 ms) is the same whole, and interrupted and
+    resumed in another environment object (whose finer world is built anew)."""
+    from macob import explore, load_trial
+    from macob.exploration.trial import TrialInterrupted
+
+    run, finer_runs = contact_env.ContactSimulation.run, []
+
+    def sometimes_diverge(self, targets, keep):
+        if self.env.physics.timestep == 0.002 and int(np.abs(targets).sum() * 1e6) % 5 == 0:
+            raise SimulationError("the MuJoCo simulation blew up during a movement")
+        if self.env.physics.timestep == 0.001:
+            finer_runs.append(1)
+        return run(self, targets, keep)
+
+    monkeypatch.setattr(contact_env.ContactSimulation, "run", sometimes_diverge)
+    settings = dict(arch="M-NN-AMB", iterations=120, seed=1, checkpoint_every=50)
+    whole = explore(env="mujoco-contact", noise=0.1, out=tmp_path / "whole", **settings)
+    assert len(finer_runs) > 10
+    env = make_env("mujoco-contact", noise=0.1)
+    calls, execute = {"n": 0}, env.execute
+
+    def interrupted(m):
+        calls["n"] += 1
+        if calls["n"] == 71:
+            raise KeyboardInterrupt
+        return execute(m)
+
+    monkeypatch.setattr(env, "execute", interrupted)
+    with pytest.raises(TrialInterrupted):
+        explore(env=env, out=tmp_path / "cut", **settings)
+    assert load_trial(tmp_path / "cut").iterations == 70
+    resumed = explore(env="mujoco-contact", noise=0.1, out=tmp_path / "cut", **settings)
+    for name in ("motor", "sensory", "module_index", "goals", "interests"):
+        np.testing.assert_array_equal(getattr(whole, name), getattr(resumed, name), err_msg=name)
