@@ -243,7 +243,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    rows = compare_studies(args.a, args.b)
+    rows = compare_studies(args.a, args.b, paired=args.paired)
     print(comparison_table(rows, tuple(args.labels)), end="")
     if args.out:
         write_text(Path(args.out), comparison_csv(rows))
@@ -394,6 +394,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("b", type=_path, help="the report directory it is compared with")
     p.add_argument(
         "--labels", nargs=2, default=["A", "B"], metavar=("A", "B"), help="the two studies' names"
+    )
+    p.add_argument(
+        "--paired",
+        action="store_true",
+        help="only the trials both studies ran with the same seed, tested as pairs",
     )
     p.add_argument("--out", type=_path, help="also write the rows to this CSV file")
     p.set_defaults(func=cmd_compare)

@@ -143,3 +143,53 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path):
     done = run_cli(str(other), str(ROOT / "docs/results/iros2016-tenth"))
     assert done.returncode == 2 and len(done.stderr.splitlines()) == 1
     assert "have no condition in common" in done.stderr
+
+
+def study_with_seeds(directory: Path, condition: str, trials: list[tuple[int, int, int]]) -> Path:
+    """trials.csv of one condition: (seed, cells of magnetic1, cells of hookloop1) per trial."""
+    directory.mkdir(parents=True)
+    arch, noise = condition.split("/noise-")
+    lines = [FIELDS] + [
+        f"{condition},{arch},{noise},{i},{seed},{c1},{c2},0.1,0.2,1.0,1.0"
+        for i, (seed, c1, c2) in enumerate(trials)
+    ]
+    (directory / "trials.csv").write_text("\n".join(lines) + "\n")
+    return directory
+
+
+def brute_paired_two_sided(a, b) -> float:
+    d = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
+    sums = np.array([np.dot(s, d) for s in itertools.product((1, -1), repeat=len(d))])
+    observed = d.sum()
+    tol = 1e-9 * max(1.0, np.abs(d).sum())
+    return min(1.0, 2 * min(np.mean(sums >= observed - tol), np.mean(sums <= observed + tol)))
+
+
+def test_paired_compares_the_same_seeds_as_pairs(tmp_path):
+    a = study_with_seeds(
+        tmp_path / "a",
+        "M-NN-AMB/noise-0",
+        [(5, 600, 620), (9, 500, 540), (7, 700, 650), (3, 410, 430), (11, 800, 790)],
+    )
+    b = study_with_seeds(
+        tmp_path / "b",
+        "M-NN-AMB/noise-0",
+        [(7, 640, 660), (3, 400, 420), (5, 590, 600), (9, 480, 500), (13, 1, 1)],
+    )
+    cells = compare_studies(a, b, paired=True)[0]
+    assert (cells.n_a, cells.n_b) == (4, 4) and cells.p_method == "exact paired"
+    mean_a, mean_b = [610, 520, 675, 420], [595, 490, 650, 410]  # seeds 5, 9, 7, 3
+    assert cells.p_two_sided == pytest.approx(brute_paired_two_sided(mean_b, mean_a))
+    assert cells.p_two_sided == pytest.approx(2 / 16) and cells.p_floor == pytest.approx(2 / 16)
+    same = compare_studies(a, a, paired=True)[0]
+    assert same.p_two_sided == 1.0 and same.ratio_ci_low == same.ratio_ci_high == 1.0
+    unpaired = compare_studies(a, b)[0]
+    assert (unpaired.n_a, unpaired.n_b) == (5, 5) and unpaired.p_method == "exact"
+    done = run_cli(str(a), str(b), "--paired")
+    assert done.returncode == 0 and "| M-NN-AMB/noise-0 | cells | 4, " in done.stdout
+    other = study_with_seeds(tmp_path / "other", "M-NN-AMB/noise-0", [(99, 1, 1)])
+    done = run_cli(str(a), str(other), "--paired")
+    assert done.returncode == 2 and done.stderr.splitlines() == [
+        "macob: error: M-NN-AMB/noise-0: no trial seed in both studies; compare them without "
+        "--paired"
+    ]

@@ -15,6 +15,12 @@ trials (`macob.evaluate.bootstrap`), the ratio A / B of the medians with a perce
 of the trials' values (twice the smaller one-sided p, at most 1; `exact_mann_whitney`), its
 floor at these numbers of trials, and Holm's step-down adjustment over every row of the
 comparison. A difference is claimed only where the adjusted p is below 0.05.
+
+`paired` (`--paired`): for two studies that ran the same seeds in different worlds (the
+rule-based and the contact world; the kinematic tenth and mujoco-100k), only the trials of a
+condition that both ran with the same seed, as pairs: the exact two-sided sign-flip
+permutation test of the pairs' differences (`paired_permutation`, floor 2 / 2^pairs, at most 20
+pairs) and the ratio's interval from the pairs resampled together.
 """
 
 from __future__ import annotations
@@ -29,7 +35,7 @@ import numpy as np
 
 from macob.evaluate.bootstrap import DRAWS, LEVEL, median_interval, resampled_medians
 from macob.evaluate.exploration import TABLE_SPACES
-from macob.evaluate.stats import exact_mann_whitney, format_p, smallest_p
+from macob.evaluate.stats import exact_mann_whitney, format_p, paired_permutation, smallest_p
 
 __all__ = [
     "MEASURES",
@@ -91,18 +97,38 @@ def _values(rows: list[dict[str, str]], measure: str) -> np.ndarray:
     return np.array([[float(r[f"median_{measure}"])] for r in rows])
 
 
-def _ratio_interval(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
-    """Percentile interval of median(A) / median(B), the two studies resampled independently."""
+def _ratio_interval(a: np.ndarray, b: np.ndarray, paired: bool) -> tuple[float, float]:
+    """Percentile interval of median(A) / median(B): the two studies' trials resampled
+    independently, or (paired) the pairs resampled together (the same draws of trial counts)."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        ratios = resampled_medians(a, DRAWS, seed=0) / resampled_medians(b, DRAWS, seed=1)
+        ratios = resampled_medians(a, DRAWS, seed=0) / resampled_medians(
+            b, DRAWS, seed=0 if paired else 1
+        )
     tail = 100 * (1 - LEVEL) / 2
     low, high = np.percentile(ratios, [tail, 100 - tail])
     return float(low), float(high)
 
 
-def _two_sided(a: np.ndarray, b: np.ndarray) -> tuple[float, str]:
+def _two_sided(a: np.ndarray, b: np.ndarray, paired: bool) -> tuple[float, str, float]:
+    """(p, method, floor) of the two-sided exact test of a (n_a,) against b (n_b,): Mann-Whitney,
+    or (paired, a[i] with b[i]) the sign-flip permutation test of the differences."""
+    if paired:
+        less, greater = paired_permutation(a, b), paired_permutation(b, a)
+        return min(1.0, 2 * min(less.p, greater.p)), "exact paired", min(1.0, 2 * 0.5 ** len(a))
     less, greater = exact_mann_whitney(a, b), exact_mann_whitney(b, a)
-    return min(1.0, 2 * min(less.p, greater.p)), less.method
+    floor = min(1.0, 2 * smallest_p(len(a), len(b), exact=True))
+    return min(1.0, 2 * min(less.p, greater.p)), less.method, floor
+
+
+def _paired_rows(
+    rows_a: list[dict[str, str]], rows_b: list[dict[str, str]], name: str
+) -> tuple[list[dict[str, str]], list[dict[str, str]]]:
+    """The trials of one condition that A and B ran with the same seed, as pairs in A's order."""
+    by_seed = {r["seed"]: r for r in rows_b}
+    pairs = [(r, by_seed[r["seed"]]) for r in rows_a if r["seed"] in by_seed]
+    if not pairs:
+        raise ValueError(f"{name}: no trial seed in both studies; compare them without --paired")
+    return [a for a, _ in pairs], [b for _, b in pairs]
 
 
 def holm(p_values: Sequence[float]) -> np.ndarray:
@@ -115,20 +141,24 @@ def holm(p_values: Sequence[float]) -> np.ndarray:
     return out
 
 
-def compare_studies(a: str | Path, b: str | Path) -> list[Comparison]:
-    """Every condition in both A's and B's trials.csv (in A's order) x `MEASURES`."""
+def compare_studies(a: str | Path, b: str | Path, paired: bool = False) -> list[Comparison]:
+    """Every condition in both A's and B's trials.csv (in A's order) x `MEASURES`; `paired`:
+    only the trials both ran with the same seed, as pairs (same seeds, other worlds)."""
     rows_a, rows_b = _trials(Path(a)), _trials(Path(b))
     common = [name for name in rows_a if name in rows_b]
     if not common:
         raise ValueError(f"{a} and {b} have no condition in common")
     raw = []
     for name in common:
+        chosen_a, chosen_b = rows_a[name], rows_b[name]
+        if paired:
+            chosen_a, chosen_b = _paired_rows(chosen_a, chosen_b, name)
         for measure in MEASURES:
-            va, vb = _values(rows_a[name], measure), _values(rows_b[name], measure)
-            p, method = _two_sided(va.mean(axis=1), vb.mean(axis=1))
+            va, vb = _values(chosen_a, measure), _values(chosen_b, measure)
+            p, method, floor = _two_sided(va.mean(axis=1), vb.mean(axis=1), paired)
             median_a, median_b = float(np.median(va)), float(np.median(vb))
             (a_low, a_high), (b_low, b_high) = median_interval(va), median_interval(vb)
-            ratio_low, ratio_high = _ratio_interval(va, vb)
+            ratio_low, ratio_high = _ratio_interval(va, vb, paired)
             raw.append(
                 Comparison(
                     condition=name,
@@ -146,7 +176,7 @@ def compare_studies(a: str | Path, b: str | Path) -> list[Comparison]:
                     ratio_ci_high=ratio_high,
                     p_two_sided=p,
                     p_method=method,
-                    p_floor=min(1.0, 2 * smallest_p(len(va), len(vb), exact=True)),
+                    p_floor=floor,
                     p_holm=float("nan"),
                     verdict="",
                 )
