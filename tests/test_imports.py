@@ -17,7 +17,7 @@ PACKAGE = Path(macob.__file__).parent
 LAZY = {
     ("macob", "importlib"): "importlib.metadata: only for version(), heavier than import macob",
     ("macob.launcher", "macob.cli"): "the start-up imports a Ctrl-C may interrupt",
-    ("macob.cli", "distributed.security"): "distributed: only for a TLS Dask scheduler",
+    ("macob.cli_inputs", "distributed.security"): "distributed: only for a TLS Dask scheduler",
     ("macob.dask_client", "dask"): "distributed: only for a Dask cluster",
     ("macob.dask_client", "distributed"): "distributed: only for a Dask cluster",
     ("macob.sweep", "distributed"): "distributed: only for a Dask cluster",
