@@ -126,3 +126,20 @@ def test_a_trial_with_refined_movements_resumes_bit_identically(tmp_path, monkey
     resumed = explore(env="mujoco-contact", noise=0.1, out=tmp_path / "cut", **settings)
     for name in ("motor", "sensory", "module_index", "goals", "interests"):
         np.testing.assert_array_equal(getattr(whole, name), getattr(resumed, name), err_msg=name)
+
+
+def test_a_diverging_movement_renders_as_the_finer_world_simulates_it():
+    from test_docs import rendering_available
+
+    if not rendering_available():
+        pytest.skip("no headless OpenGL here")
+    env = make_env("mujoco-3d-contact", seed=0)
+    finer = make_env(
+        "mujoco-3d-contact", seed=0, physics=PhysicsSettings(timestep=0.001, substeps=10)
+    )
+    frames = env.render_frames(DIVERGING[1], size=(48, 48))
+    assert (
+        frames.shape == (50, 48, 48, 3)
+        and (frames == finer.render_frames(DIVERGING[1], size=(48, 48))).all()
+    )
+    assert env.rng.random() == finer.rng.random()

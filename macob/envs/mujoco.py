@@ -35,8 +35,8 @@ solrefs derived from the timestep), its stick-noise draws made again from the sa
 `env.rng`, up to `REFINEMENTS` times (h / 2, then h / 4); only then is the error raised. Every
 movement that does not blow up is simulated exactly as before (today's trials are unchanged);
 one that does no longer ends its trial. Seen in `mujoco-3d-contact`, where a held stick driven
-into the table with a hook-and-loop object stuck to its end can diverge at h = 2 ms.
-`render_frames` does not refine (it replays the movement at h).
+into the table with a hook-and-loop object stuck to its end can diverge at h = 2 ms. Rendering
+refines the same way (a contact world's frames are its own simulation of the movement).
 """
 
 from __future__ import annotations
@@ -325,7 +325,16 @@ class MujocoEnv(RenderMixin, Environment):
     def _frames(
         self, m: np.ndarray, size: tuple[int, int], camera: str | None, steps: Sequence[int] | None
     ) -> np.ndarray:
-        return self.simulation.frames(m, size, camera, steps)
+        before = self.rng.bit_generator.state
+        try:
+            return self.simulation.frames(m, size, camera, steps)
+        except SimulationError:
+            if self.refinements == 0:
+                raise
+        finer = self.finer()  # as `_run`: the movement simulated again, its draws made again
+        finer.reset_rng(self.rng)
+        self.rng.bit_generator.state = before
+        return finer._frames(m, size, camera, steps)
 
 
 MUJOCO = Backend(
