@@ -4,6 +4,7 @@
 
 import numpy as np
 import pytest
+from interrupts import interrupt_at
 
 from macob import make_env
 from macob.envs import contact as contact_env
@@ -111,15 +112,7 @@ def test_a_trial_with_refined_movements_resumes_bit_identically(tmp_path, monkey
     whole = explore(env="mujoco-contact", noise=0.1, out=tmp_path / "whole", **settings)
     assert len(finer_runs) > 10
     env = make_env("mujoco-contact", noise=0.1)
-    calls, execute = {"n": 0}, env.execute
-
-    def interrupted(m):
-        calls["n"] += 1
-        if calls["n"] == 71:
-            raise KeyboardInterrupt
-        return execute(m)
-
-    monkeypatch.setattr(env, "execute", interrupted)
+    interrupt_at(env, 71, monkeypatch)
     with pytest.raises(TrialInterrupted):
         explore(env=env, out=tmp_path / "cut", **settings)
     assert load_trial(tmp_path / "cut").iterations == 70

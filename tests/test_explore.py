@@ -9,6 +9,7 @@ import time
 
 import numpy as np
 import pytest
+from interrupts import interrupt_at
 
 from macob import ARCHITECTURES, explore, load_trial, make_env
 from macob.exploration.architectures import Explorer
@@ -76,16 +77,7 @@ def test_interrupt_and_resume_is_bit_identical(arch, tmp_path, monkeypatch):
         arch=arch, iterations=260, seed=2, out=tmp_path / "whole", checkpoint_every=100, noise=0.1
     )
     env = make_env("reference", noise=0.1)
-    calls = {"n": 0}
-    original = env.execute
-
-    def interrupted(m):
-        calls["n"] += 1
-        if calls["n"] == 151:
-            raise KeyboardInterrupt
-        return original(m)
-
-    monkeypatch.setattr(env, "execute", interrupted)
+    interrupt_at(env, 151, monkeypatch)
     with pytest.raises(TrialInterrupted, match="150 iterations saved"):
         explore(
             arch=arch, iterations=260, seed=2, out=tmp_path / "cut", env=env, checkpoint_every=100

@@ -41,10 +41,10 @@ refines the same way (a contact world's frames are its own simulation of the mov
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import mujoco
 import numpy as np
@@ -69,6 +69,7 @@ __all__ = [
     "ToolWorld",
 ]
 
+T = TypeVar("T")
 REFINEMENTS = 2  # times a blown-up movement is simulated again, each at half the timestep
 
 
@@ -236,19 +237,25 @@ class MujocoEnv(RenderMixin, Environment):
         {name: (n, dim)} (None: all at rest) and the joints (n, n_joints), at the samples (or
         every step with `record`), run by the backend's simulation; a movement whose simulation
         blows up is simulated again by `finer` (module docstring)."""
-        keep = np.ones(N_STEPS, dtype=bool) if record else self._sample_step
+        keep = (np.ones(N_STEPS, dtype=bool) if record else self._sample_step).tolist()
+        outcome, refined = self._refined(lambda env: env.simulation.run(targets, keep))
+        self.refined_movements += refined
+        return outcome
+
+    def _refined(self, simulate: Callable[[MujocoEnv], T]) -> tuple[T, bool]:
+        """(simulate(self), False), or, when that blows up, (simulate(finer), True): `finer`
+        (itself refining while it can) run from the point of `env.rng` the attempt started at,
+        so that its draws are made again (module docstring)."""
         before = self.rng.bit_generator.state
         try:
-            return self.simulation.run(targets, keep.tolist())
+            return simulate(self), False
         except SimulationError:
             if self.refinements == 0:
                 raise
         finer = self.finer()
         finer.reset_rng(self.rng)  # the stream of this environment, its draws made again
         self.rng.bit_generator.state = before
-        outcome = finer._run(targets, record)
-        self.refined_movements += 1
-        return outcome
+        return finer._refined(simulate)[0], True
 
     def finer(self) -> MujocoEnv:
         """This world with half the timestep and twice the substeps (the same control steps;
@@ -325,16 +332,7 @@ class MujocoEnv(RenderMixin, Environment):
     def _frames(
         self, m: np.ndarray, size: tuple[int, int], camera: str | None, steps: Sequence[int] | None
     ) -> np.ndarray:
-        before = self.rng.bit_generator.state
-        try:
-            return self.simulation.frames(m, size, camera, steps)
-        except SimulationError:
-            if self.refinements == 0:
-                raise
-        finer = self.finer()  # as `_run`: the movement simulated again, its draws made again
-        finer.reset_rng(self.rng)
-        self.rng.bit_generator.state = before
-        return finer._frames(m, size, camera, steps)
+        return self._refined(lambda env: env.simulation.frames(m, size, camera, steps))[0]
 
 
 MUJOCO = Backend(
