@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import select
 import sys
 from pathlib import Path
 from typing import Any, NoReturn
@@ -405,6 +406,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _stdout_closed() -> bool:
+    """Whether stdout's reader has gone (a pipe without reader polls POLLERR); if so, stdout
+    is pointed at /dev/null so that the interpreter's final flush stays quiet."""
+    poller = select.poll()
+    poller.register(sys.stdout.fileno(), select.POLLOUT)
+    if not any(events & select.POLLERR for _, events in poller.poll(0)):
+        return False
+    os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    return True
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     try:
@@ -421,6 +433,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("macob: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError as error:
+        if not _stdout_closed():
+            print(f"macob: error: {error}", file=sys.stderr)
+            return 2
+        return 141  # the reader of stdout left (`macob compare ... | head`): stop as `cat` does
     except (CommandError, ValueError, OSError, RuntimeError) as error:
         message = str(error).splitlines()[0] if str(error) else type(error).__name__
         print(f"macob: error: {message}", file=sys.stderr)

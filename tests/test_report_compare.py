@@ -193,3 +193,29 @@ def test_paired_compares_the_same_seeds_as_pairs(tmp_path):
         "macob: error: M-NN-AMB/noise-0: no trial seed in both studies; compare them without "
         "--paired"
     ]
+
+
+def test_a_reader_that_leaves_early_ends_the_command_quietly():
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    args = [str(ROOT / "docs/results/mujoco-tenth"), str(ROOT / "docs/results/iros2016-tenth")]
+    child = subprocess.Popen(
+        [sys.executable, "-m", "macob", "compare", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env,
+    )
+    child.stdout.close()  # `| head` gone before the table is printed
+    assert child.wait(timeout=120) == 141
+    assert child.stderr.read() == b""
+    child.stderr.close()
+
+
+def test_a_broken_pipe_elsewhere_is_an_error_line(monkeypatch, capfd):
+    from macob import cli
+
+    def broken(args):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    monkeypatch.setattr(cli, "cmd_compare", broken)
+    assert cli.main(["compare", "a", "b"]) == 2
+    assert capfd.readouterr().err == "macob: error: [Errno 32] Broken pipe\n"
