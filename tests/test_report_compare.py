@@ -219,3 +219,9 @@ def test_a_broken_pipe_elsewhere_is_an_error_line(monkeypatch, capfd):
     monkeypatch.setattr(cli, "cmd_compare", broken)
     assert cli.main(["compare", "a", "b"]) == 2
     assert capfd.readouterr().err == "macob: error: [Errno 32] Broken pipe\n"
+
+
+def test_the_committed_comparison_is_that_of_the_committed_studies():
+    committed = ROOT / "docs/results/mujoco-tenth/against-kinematic.csv"
+    rows = compare_studies(ROOT / "docs/results/mujoco-tenth", ROOT / "docs/results/iros2016-tenth")
+    assert committed.read_text() == comparison_csv(rows)
