@@ -136,3 +136,28 @@ def test_a_diverging_movement_renders_as_the_finer_world_simulates_it():
         and (frames == finer.render_frames(DIVERGING[1], size=(48, 48))).all()
     )
     assert env.rng.random() == finer.rng.random()
+
+
+def test_a_refined_movement_prints_nothing_and_leaves_no_mujoco_log(tmp_path, monkeypatch, capfd):
+    import mujoco
+
+    monkeypatch.chdir(tmp_path)
+    env = make_env("mujoco-3d-contact", seed=0)
+    mine = []
+
+    def handler(message):
+        mine.append(message)
+
+    mujoco.set_mju_user_warning(handler)  # a user's handler, set back after each movement
+    try:
+        env.execute_many(DIVERGING)
+        assert mujoco.get_mju_user_warning() is handler
+    finally:
+        mujoco.set_mju_user_warning(None)
+    assert env.refined_movements == 2 and mine == []
+    assert capfd.readouterr() == ("", "") and list(tmp_path.iterdir()) == []
+    world = env.world  # outside a movement MuJoCo's default printer is back
+    world.data.qvel[:] = 1e20
+    mujoco.mj_step(world.model, world.data)
+    assert "Nan, Inf or huge value in QVEL" in capfd.readouterr().err
+    assert (tmp_path / "MUJOCO_LOG.TXT").exists()

@@ -37,6 +37,8 @@ movement that does not blow up is simulated exactly as before (today's trials ar
 one that does no longer ends its trial. Seen in `mujoco-3d-contact`, where a held stick driven
 into the table with a hook-and-loop object stuck to its end can diverge at h = 2 ms. Rendering
 refines the same way (a contact world's frames are its own simulation of the movement).
+MuJoCo's own warning printer is off while a movement runs (`macob.envs.physics.warnings_counted`):
+a refined movement leaves no "simulation is unstable" lines on stderr and no MUJOCO_LOG.TXT.
 """
 
 from __future__ import annotations
@@ -51,7 +53,13 @@ import numpy as np
 
 from macob.dmp import DEFAULT_VARIANT, N_STEPS
 from macob.envs.base import Backend, Environment, Trajectory
-from macob.envs.physics import PhysicsSettings, SimulationError, physics_settings, scene_numeric
+from macob.envs.physics import (
+    PhysicsSettings,
+    SimulationError,
+    physics_settings,
+    scene_numeric,
+    warnings_counted,
+)
 from macob.envs.prefix import ArmPrefix, Outcome
 from macob.envs.render import RenderMixin
 from macob.envs.rulebased import RuleSimulation
@@ -248,7 +256,8 @@ class MujocoEnv(RenderMixin, Environment):
         so that its draws are made again (module docstring)."""
         before = self.rng.bit_generator.state
         try:
-            return simulate(self), False
+            with warnings_counted():
+                return simulate(self), False
         except SimulationError:
             if self.refinements == 0:
                 raise

@@ -31,6 +31,8 @@ A blow-up (a MuJoCo warning, a non-finite state) raises `SimulationError`; it is
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -54,6 +56,25 @@ WARNINGS = tuple(w for w in mujoco.mjtWarning.__members__ if w != "mjNWARNING")
 
 class SimulationError(ValueError):
     """The simulation blew up (MuJoCo warning or non-finite state): no result is returned."""
+
+
+def _counted_only(message: str) -> None:
+    """MuJoCo's warning handler inside `warnings_counted`: the warning is in mjData.warning."""
+
+
+@contextmanager
+def warnings_counted() -> Iterator[None]:
+    """MuJoCo's own warning output off for the duration (its default prints to stderr and
+    appends to a MUJOCO_LOG.TXT in the working directory): a movement's warnings are counted
+    in mjData.warning, which `ToolWorld.check` turns into `SimulationError` and the MuJoCo
+    environment into a finer simulation. The handler before (MuJoCo's default, or a user's)
+    is set back after. MuJoCo's handler is one per process: threads share it."""
+    before = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(_counted_only)
+    try:
+        yield
+    finally:
+        mujoco.set_mju_user_warning(before)
 
 
 @dataclass(frozen=True)
