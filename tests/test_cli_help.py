@@ -62,7 +62,10 @@ def test_every_option_with_a_default_shows_it():
                 continue
             if action.required or action.default is None or action.default is False:
                 continue
-            assert f"(default: {action.default})" in text, (name, action.dest)
+            shown = action.default
+            if isinstance(shown, list | tuple):  # as the user types it
+                shown = " ".join(map(str, shown))
+            assert f"(default: {shown})" in text, (name, action.dest)
             checked += 1
     assert checked >= 12
 
@@ -79,6 +82,7 @@ def test_every_option_with_a_default_shows_it():
         ("render", "--seed", "0"),
         ("evaluate", "--goals", "1000"),
         ("evaluate", "--models", "NN,LWLR"),
+        ("compare", "--labels", "A B"),
     ],
 )
 def test_named_defaults(command, option, default):
