@@ -553,7 +553,48 @@ def test_the_100k_study_files(file, env, seed):
     }
     tenth = load_study(experiments / "mujoco-tenth.toml")
     assert study.evaluation == tenth.evaluation and study.evaluation.goals == 1000
-    others = [load_study(f) for f in experiments.glob("*.toml") if f.name != file]
+    twins = {"contact-100k.toml": "contact-100k-rules.toml"}  # the same seeds, by design
+    others = [
+        load_study(f) for f in experiments.glob("*.toml") if f.name not in (file, twins.get(file))
+    ]
     assert seed not in {other.seed for other in others}
     taken = {t.seed for other in others for t in other.trials()}
     assert not taken & {t.seed for t in study.trials()}
+
+
+def test_the_contact_studys_rule_based_twin_runs_its_trials_in_the_rules_world():
+    """contact-100k-rules: contact-100k's conditions, trial seeds and evaluation in "mujoco", so
+    that `macob compare --paired` tests the contact physics trial by trial."""
+    experiments = Path(__file__).parents[1] / "experiments"
+    contact = load_study(experiments / "contact-100k.toml")
+    twin = load_study(experiments / "contact-100k-rules.toml")
+    assert [(t.condition.name, t.index, t.seed) for t in twin.trials()] == [
+        (t.condition.name, t.index, t.seed) for t in contact.trials()
+    ]
+    assert {c.env for c in twin.conditions} == {"mujoco"}
+    assert twin.evaluation == contact.evaluation
+    fields = ("arch", "noise", "iterations", "trials", "dmp", "interest_form", "sigma_ratio")
+    for a, b in zip(twin.conditions, contact.conditions, strict=True):
+        assert [getattr(a, f) for f in fields] == [getattr(b, f) for f in fields]
+
+
+def test_a_pairs_trials_are_one_trial_until_its_first_grasp(tmp_path):
+    """The same seed in "mujoco" and "mujoco-contact": every movement before the first that
+    grasps a stick is the same, bit for bit (both run the arm-only model), then they part."""
+    from macob import explore
+
+    trials = [
+        explore(arch="RmB", env=name, iterations=300, seed=11, out=tmp_path / name)
+        for name in ("mujoco", "mujoco-contact")
+    ]
+    env = make_env("mujoco", seed=0)
+    sticks = np.concatenate(
+        [np.arange(env.layout.dim)[env.layout.slice(s)] for s in ("stick1", "stick2")]
+    )
+    rest = env.execute(np.zeros(env.motor_dim))[sticks]
+    grasps = [np.flatnonzero((t.sensory[:, sticks] != rest).any(axis=1)) for t in trials]
+    first = min(g[0] for g in grasps)
+    assert 0 < first < 250
+    np.testing.assert_array_equal(trials[0].motor[: first + 1], trials[1].motor[: first + 1])
+    np.testing.assert_array_equal(trials[0].sensory[:first], trials[1].sensory[:first])
+    assert (trials[0].sensory[first] != trials[1].sensory[first]).any()

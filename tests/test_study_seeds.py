@@ -43,6 +43,7 @@ INDEPENDENT = {
         "contact.toml",
         "mujoco-tenth.toml",
         "contact-100k.toml",
+        "contact-100k-rules.toml",
     ],
     "contact-100k.toml": [
         "iros2016-tenth.toml",
@@ -51,6 +52,16 @@ INDEPENDENT = {
         "tool3d.toml",
         "contact.toml",
         "mujoco-tenth.toml",
+    ],
+    # contact-100k's rule-based twin shares its seeds (tests/test_envs_contact.py), no other's
+    "contact-100k-rules.toml": [
+        "iros2016-tenth.toml",
+        "mujoco-100k.toml",
+        "table1-controls.toml",
+        "tool3d.toml",
+        "contact.toml",
+        "mujoco-tenth.toml",
+        "tool3d-100k.toml",
     ],
     "causes-lwlr-rgb-gram.toml": [
         "iros2016-tenth.toml",
