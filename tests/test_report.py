@@ -142,6 +142,25 @@ def test_goal_errors_npz_reproduces_table2_csv(swept):
         )
 
 
+def test_discoveries_csv_lists_every_trials_first_events(swept):
+    """discoveries.csv: one row per trial of trials.csv, in its order, each event's iteration
+    that of the trial's own database (`trial_discoveries`), empty where it never happened."""
+    from macob.evaluate.discoveries import trial_discoveries
+
+    rows, trials = read_csv(swept / "discoveries.csv"), read_csv(swept / "trials.csv")
+    key = ("condition", "index", "seed")
+    assert [[r[k] for k in key] for r in rows] == [[t[k] for k in key] for t in trials]
+    assert list(rows[0]) == [*key[:1], "architecture", "noise", *key[1:], "hand", "stick",
+                             "object", "interest"]  # fmt: skip
+    for row in rows:
+        found = trial_discoveries(swept / row["condition"] / f"trial-{int(row['index']):03d}")
+        for event in ("hand", "stick", "object", "interest"):
+            value = found.get(event)
+            assert row[event] == ("" if value is None else str(value)), (row, event)
+    assert any(r["interest"] for r in rows if "AMB" in r["architecture"])
+    assert not any(r["interest"] for r in rows if r["architecture"] in ("RmB", "F-NN-RGB"))
+
+
 def test_table1_intervals_are_the_cluster_bootstrap_of_trials_csv(swept):
     from macob.evaluate.bootstrap import median_interval
 

@@ -207,7 +207,7 @@ def test_trial_values_show_every_trial_beside_the_papers_numbers(conditions, plt
 
 def test_discoveries_one_row_per_condition_and_the_papers_story(conditions, plt):
     _, results = conditions
-    found = write.discoveries(results)
+    found = write.discoveries(write.discovery_rows(results))
     assert list(found) == [
         f"{r.condition.arch} ({'No' if r.condition.noise == 0 else 'Yes'})" for r in results
     ]

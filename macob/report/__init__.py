@@ -15,6 +15,8 @@
                               the trial-level exact test first, the pooled test beside it
     exploration_curves.csv    cells vs iterations per condition: median, Q1, Q3
     competence_curves.csv     median error vs iterations per condition and model
+    discoveries.csv           per trial: the iteration of its first hand movement, stick
+                              grasp, object moved (and stick interest over the hand's)
     fig3_end_positions.png    end positions of magnetic1 and hookloop1 over one trial per arch
     fig4_interests.png        interest of every module vs iterations, median over AMB trials
     exploration.png           cells vs iterations per architecture, quartile bands

@@ -12,7 +12,7 @@ from pathlib import Path
 from macob.atomic import read_json, write_json, write_text
 from macob.conditions import load_study
 from macob.evaluate.claims import central_claim_rows, paper_claim_rows
-from macob.evaluate.discoveries import trial_discoveries
+from macob.evaluate.discoveries import EVENTS, INTEREST, trial_discoveries
 from macob.evaluate.samples import ConditionSample
 from macob.report.committed import (
     GOAL_ERRORS,
@@ -46,17 +46,39 @@ from macob.sweep_record import SWEEP_FILE
 
 RATIOS = "paper_ratios.png"
 DISCOVERIES = "discoveries.png"
+DISCOVERY_TABLE = "discoveries.csv"
 
 
-def discoveries(conditions: Sequence[ConditionResult]) -> dict[str, list[dict]]:
-    """{condition label: per trial `trial_discoveries`} of a sweep's `ConditionResult`s."""
-    return {
-        f"{r.condition.arch} ({noise_label(r.condition.noise)})": [
-            trial_discoveries(t.path) for t in r.trials
-        ]
-        for r in conditions
-        if r.trials
-    }
+def discovery_rows(conditions: Sequence[ConditionResult]) -> list[dict]:
+    """One row per finished trial (discoveries.csv): its condition, index and seed, and the
+    first iteration (1-based) of each event of `macob.evaluate.discoveries` (hand, stick,
+    object; interest for an architecture with an interest per module), None (an empty cell)
+    where it never happened."""
+    rows = []
+    for r in conditions:
+        for t in r.trials:
+            found = trial_discoveries(t.path)
+            rows.append(
+                {
+                    "condition": r.condition.name,
+                    "architecture": r.condition.arch,
+                    "noise": r.condition.noise,
+                    "index": t.spec.index,
+                    "seed": t.spec.seed,
+                    **{event: found.get(event) for event in (*EVENTS, INTEREST)},
+                }
+            )
+    return rows
+
+
+def discoveries(rows: Sequence[dict]) -> dict[str, list[dict]]:
+    """{condition label: per trial {event: iteration or None}} of `discovery_rows`, in order
+    (the figure's input)."""
+    found: dict[str, list[dict]] = {}
+    for row in rows:
+        label = f"{row['architecture']} ({noise_label(row['noise'])})"
+        found.setdefault(label, []).append({e: row[e] for e in (*EVENTS, INTEREST)})
+    return found
 
 
 # A researcher's written reading of a study, kept in its directory; the report links it.
@@ -95,11 +117,13 @@ def write_report(out: str | Path, video: bool = True) -> Path:
     files, parts = statistics_files(samples, models)
     replay = replay_rows(conditions)
     c_curves = competence_curve_rows(conditions, models)
+    found = discovery_rows(conditions)
     files.update(
         {
             **({"replay.csv": replay} if replay else {}),
             "exploration_curves.csv": exploration_curve_rows(conditions),
             "competence_curves.csv": c_curves,
+            DISCOVERY_TABLE: found,
         }
     )
     for name, rows in files.items():
@@ -109,7 +133,7 @@ def write_report(out: str | Path, video: bool = True) -> Path:
     figures = {
         "ratios": figure_paper_ratios(parts["t1"], parts["t2"], models, out / RATIOS),
         "trial_values": figure_trial_values(samples, out / "trial_values.png"),
-        "discoveries": figure_discoveries(discoveries(conditions), out / DISCOVERIES),
+        "discoveries": figure_discoveries(discoveries(found), out / DISCOVERIES),
         "fig3": figure_end_positions(conditions, out / "fig3_end_positions.png"),
         "fig4": figure_interests(conditions, out / "fig4_interests.png"),
         "exploration": figure_exploration(conditions, out / "exploration.png"),
