@@ -159,6 +159,15 @@ def test_discoveries_csv_lists_every_trials_first_events(swept):
             assert row[event] == ("" if value is None else str(value)), (row, event)
     assert any(r["interest"] for r in rows if "AMB" in r["architecture"])
     assert not any(r["interest"] for r in rows if r["architecture"] in ("RmB", "F-NN-RGB"))
+    from macob.report.timeline import event_summary
+
+    section = (swept / "report.md").read_text().split("## Discoveries", 1)[1].split("## ", 1)[0]
+    table = [line.split(" | ") for line in section.splitlines() if line.startswith("| ")][1:]
+    for cells, condition in zip(table, dict.fromkeys(r["condition"] for r in rows), strict=True):
+        mine = [r for r in rows if r["condition"] == condition]
+        assert cells[0] == f"| {mine[0]['architecture']}" and cells[2] == str(len(mine))
+        stick = [int(r["stick"]) if r["stick"] else None for r in mine]
+        assert cells[4] == event_summary(stick)
 
 
 def test_table1_intervals_are_the_cluster_bootstrap_of_trials_csv(swept):

@@ -16,6 +16,7 @@ from macob.evaluate import paper
 from macob.report.findings import central_lines, fidelity_lines, paper_lines, picture_lines
 from macob.report.results import ConditionResult
 from macob.report.tables import fmt, md_table, noise_label
+from macob.report.timeline import discovery_lines
 
 CAPTIONS = {
     "fig3": "Fig. 3: end positions of magnetic1 (blue) and hookloop1 (green) at every "
@@ -342,10 +343,12 @@ def report_markdown(
     files: Iterable[str],
     replay: Iterable[dict] = (),
     analysis: str | None = None,
+    discoveries: Sequence[dict] = (),
 ) -> str:
     """The whole of report.md: what the study shows first (the per-architecture picture, the
-    central claim), then Tables I and II, the paper's comparisons and medians, the figures,
-    the video, the run time and the file links.
+    central claim), then Tables I and II, the paper's comparisons and medians, when the trials
+    discovered the tools (`discoveries`: discoveries.csv's rows), the figures, the video, the
+    run time and the file links.
     analysis: the name of a written analysis kept beside the report (linked first), or None."""
     md = study_lines(study, conditions)
     if analysis:
@@ -357,7 +360,7 @@ def report_markdown(
     short = any(c.iterations < paper.PAPER_ITERATIONS for c in study.conditions)
     md += picture_lines(t1, t2, short) + central_lines(central)
     md += table_i_lines(t1) + table_ii_lines(t2, models) + replay_lines(list(replay))
-    md += paper_lines(study, tests) + fidelity_lines(fidelity)
+    md += paper_lines(study, tests) + fidelity_lines(fidelity) + discovery_lines(discoveries)
     md += figure_lines(figures)
     md += ["## Video", "", video_line, ""]
     md += runtime_lines(conditions, history)

@@ -157,6 +157,7 @@ def write_report(out: str | Path, video: bool = True) -> Path:
             files=listed,
             replay=replay,
             analysis=ANALYSIS if (out / ANALYSIS).is_file() else None,
+            discoveries=found,
         ),
     )
     write_json(
