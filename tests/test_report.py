@@ -580,6 +580,8 @@ COMMITTED = {
     "iros2016-tenth": "iros2016-tenth.toml",
     "mujoco100k": "mujoco-100k.toml",
     "table1-controls": "table1-controls.toml",
+    "tool3d": "tool3d.toml",
+    "contact": "contact.toml",
 }
 ROOT = Path(__file__).resolve().parents[1]
 
