@@ -67,7 +67,7 @@ def test_the_section_has_a_row_per_condition_and_the_interest_column_only_when_r
     assert table[0].endswith("| a stick module's interest passes the hand's |")
     assert table[1].split(" | ") == [
         "| RmB", "No", "2", "1.5 (1.2 to 1.8)", "50 (45 to 55)",
-        "> 900 (> 900 to > 900); never: 1", "never (all 2) |",
+        "> 900 (> 900 to > 900); never: 1", "– |",
     ]  # fmt: skip
     assert table[2].split(" | ") == [
         "| M-NN-AMB", "Yes", "1", "1 (1 to 1)", "30 (30 to 30)", "300 (300 to 300)",

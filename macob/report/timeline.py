@@ -7,7 +7,8 @@ Each cell is the median iteration over the condition's trials with its quartiles
 percentiles). A trial that never saw the event counts as later than every trial that did (its
 time is censored at the trial's length): a quartile that falls between such a trial and one that
 did reads "> x" (later than x, by how much unknown), one between two such trials "never", and the
-cell says how many trials never did.
+cell says how many trials never did. The interest crossing of an architecture without a module
+per space (RmB, the flat ones) reads "–".
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from macob.evaluate.discoveries import EVENTS, INTEREST
+from macob.exploration.registry import architecture
 from macob.report.tables import md_table, noise_label
 
 HEADINGS = {
@@ -69,6 +71,12 @@ def event_summary(iterations: Sequence[int | None]) -> str:
     return f"{text}; never: {never}" if never else text
 
 
+def _applies(event: str, row: dict) -> bool:
+    """Whether the row's architecture can see the event: the interest crossing needs a
+    module per sensory space (model babbling); the other events any architecture."""
+    return event != INTEREST or architecture(row["architecture"]).modular
+
+
 def discovery_lines(rows: Sequence[dict]) -> list[str]:
     """The report's section on discoveries.csv `rows` (`macob.report.write.discovery_rows`),
     one table row per condition in order; no section without rows."""
@@ -83,7 +91,10 @@ def discovery_lines(rows: Sequence[dict]) -> list[str]:
             trials[0]["architecture"],
             noise_label(trials[0]["noise"]),
             len(trials),
-            *(event_summary([t[e] for t in trials]) for e in events),
+            *(
+                event_summary([t[e] for t in trials]) if _applies(e, trials[0]) else "–"
+                for e in events
+            ),
         ]
         for trials in conditions.values()
     ]
