@@ -59,7 +59,7 @@ def counts(sweep: Path) -> list[dict]:
     sums of `trial_counts` over its trials (movements, each item, flung)."""
     rows: dict[str, dict] = {}
     for trial in trial_counts(sweep):
-        summed = list(trial)[4:]  # after condition, index, seed, architecture
+        summed = [k for k in trial if k not in ("condition", "index", "seed", "architecture")]
         arch = trial["architecture"]
         row = rows.setdefault(arch, {"architecture": arch, "trials": 0, **dict.fromkeys(summed, 0)})
         row["trials"] += 1

@@ -25,50 +25,29 @@ COMMITTED = {
     "causes/lwlr-rgb-gram": "causes-lwlr-rgb-gram.toml",
     "causes/lwlr-rgb-pinv": "causes-lwlr-rgb-pinv.toml",
 }
+# the committed studies before issue 27's long runs
+EARLIER = [
+    "iros2016-tenth.toml",
+    "mujoco-100k.toml",
+    "table1-controls.toml",
+    "tool3d.toml",
+    "contact.toml",
+]
 # a study meant as independent evidence -> the studies whose seeds it must not share
 INDEPENDENT = {
-    "mujoco-tenth.toml": [
-        "iros2016-tenth.toml",
-        "mujoco-100k.toml",
-        "table1-controls.toml",
-        "tool3d.toml",
-        "contact.toml",
-    ],
+    "mujoco-tenth.toml": EARLIER,
     "table1-controls.toml": ["iros2016-tenth.toml", "mujoco-100k.toml"],
     "tool3d-100k.toml": [
-        "iros2016-tenth.toml",
-        "mujoco-100k.toml",
-        "table1-controls.toml",
-        "tool3d.toml",
-        "contact.toml",
+        *EARLIER,
         "mujoco-tenth.toml",
         "contact-100k.toml",
         "contact-100k-rules.toml",
     ],
-    "contact-100k.toml": [
-        "iros2016-tenth.toml",
-        "mujoco-100k.toml",
-        "table1-controls.toml",
-        "tool3d.toml",
-        "contact.toml",
-        "mujoco-tenth.toml",
-    ],
+    "contact-100k.toml": [*EARLIER, "mujoco-tenth.toml"],
     # contact-100k's rule-based twin shares its seeds (tests/test_envs_contact.py), no other's
-    "contact-100k-rules.toml": [
-        "iros2016-tenth.toml",
-        "mujoco-100k.toml",
-        "table1-controls.toml",
-        "tool3d.toml",
-        "contact.toml",
-        "mujoco-tenth.toml",
-        "tool3d-100k.toml",
-    ],
+    "contact-100k-rules.toml": [*EARLIER, "mujoco-tenth.toml", "tool3d-100k.toml"],
     "causes-lwlr-rgb-gram.toml": [
-        "iros2016-tenth.toml",
-        "mujoco-100k.toml",
-        "table1-controls.toml",
-        "tool3d.toml",
-        "contact.toml",
+        *EARLIER,
         "mujoco-tenth.toml",
         "tool3d-100k.toml",
         "contact-100k.toml",
