@@ -63,12 +63,12 @@ from macob.sweep_progress import (
     ProgressWriter,
     SweepProgress,
     load_average,
+    measured_rate,
     progress_file,
     start_line,
 )
-from macob.sweep_record import append_run, read_trial_record, write_sweep_record
+from macob.sweep_record import TRIAL_RECORD, append_run, read_trial_record, write_sweep_record
 
-TRIAL_RECORD = "sweep.json"
 # what the sweep calls as a trial ends: (label, its summary or None, the error or None)
 Finished = Callable[[str, dict | None, BaseException | None], None]
 POOL_RETRIES = 2  # fresh workers a trial gets when its local worker dies
@@ -266,9 +266,12 @@ def start_progress(
     cluster) and its bar (`SweepProgress`, drawn once), both only when `progress`."""
     estimate = {spec.label: trial_seconds(spec) for spec in specs}
     cores = os.cpu_count() or 1
+    done = {s.label for s in specs} - {s.label for s in pending}
     if progress:
         left = sum(estimate[spec.label] for spec in pending)
-        print(start_line(len(pending), left, workers, load_average(), cores), file=sys.stderr)
+        measured = measured_rate(out, [s for s in specs if s.label in done], estimate)
+        line = start_line(len(pending), left, workers, load_average(), cores, measured)
+        print(line, file=sys.stderr)
     bar = tqdm(
         total=sum(estimate.values()),
         disable=not progress,
@@ -277,9 +280,9 @@ def start_progress(
         smoothing=0,
         bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}{postfix}]",
     )
-    done = {s.label for s in specs} - {s.label for s in pending}
     shown = SweepProgress(bar, out, specs, estimate, done, cores)
     shown.poll()
+    bar.initial = bar.n  # tqdm's rate is (n - initial) / elapsed: this run's work alone
     return shown
 
 

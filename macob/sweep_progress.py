@@ -7,6 +7,8 @@ sweep directory is shared, so this works for Dask workers too); the sweep polls 
 shows "iterations done / total" and "trials done / total" beside a bar filled by the trials'
 estimated CPU time (an LWLR iteration costs ten times an NN one). The load average
 (`os.getloadavg`, processes running or waiting for a core) says whether the workers get whole cores.
+A resumed sweep also says how long its finished trials took against their estimate, so the time
+left is read at the rate this machine has shown.
 """
 
 from __future__ import annotations
@@ -19,7 +21,9 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from macob.atomic import DamagedRecordError
 from macob.conditions import TrialSpec
+from macob.sweep_record import TRIAL_RECORD, read_trial_record
 
 POLL_SECONDS = 2.0
 BUSY_SLOWDOWN = 1.25  # the first line says so when the workers are expected this much slower
@@ -87,29 +91,73 @@ def core_share(load: float, cores: int, workers: int) -> float:
     return min(1.0, cores / (load + workers))
 
 
+def measured_rate(
+    out: Path, finished: list[TrialSpec], estimate: dict[str, float]
+) -> tuple[int, float] | None:
+    """How long the finished trials of a sweep directory took against their estimate: (the
+    number of trials counted, their recorded seconds / their estimated CPU seconds), or None
+    when none counts.
+
+    A trial counts when its record (sweep.json in its directory) has a run that explored it
+    from iteration 0 to its end and evaluated it: an interrupted run records nothing, so a
+    resumed trial's time is partly unknown and it does not count. The recorded seconds are the
+    worker's wall time (explore + evaluate), so the rate holds the machine's load as it was.
+    """
+    counted, seconds, estimated = 0, 0.0, 0.0
+    for spec in finished:
+        try:
+            runs = read_trial_record(Path(out) / spec.path / TRIAL_RECORD).get("runs", [])
+        except (OSError, DamagedRecordError):
+            continue
+        whole = [
+            run
+            for run in runs
+            if run["from_iteration"] == 0
+            and run.get("to_iteration") == spec.condition.iterations
+            and run["evaluate_seconds"] > 0
+        ]
+        if whole:
+            counted += 1
+            seconds += whole[-1]["explore_seconds"] + whole[-1]["evaluate_seconds"]
+            estimated += estimate[spec.label]
+    return (counted, seconds / estimated) if counted and estimated > 0 else None
+
+
 def start_line(
-    trials: int, cpu_seconds: float, workers: int | None, load: float | None, cores: int
+    trials: int,
+    cpu_seconds: float,
+    workers: int | None,
+    load: float | None,
+    cores: int,
+    measured: tuple[int, float] | None = None,
 ) -> str:
     """The sweep's first line: what is left, in CPU time and (locally, workers given) in wall
     time; when the load already on the machine leaves the workers less than a core each (by more
-    than BUSY_SLOWDOWN), by how much that stretches the time."""
+    than BUSY_SLOWDOWN), by how much that stretches the time; when finished trials were
+    measured (`measured_rate`: how many, their rate), the time left at their rate."""
     line = (
         f"{trials} trial(s) to run: about {cpu_duration(cpu_seconds)} (estimated from "
         "docs/results/speed.md)"
     )
-    if workers is None:
-        return line
-    wall = cpu_seconds / workers
-    line += f", about {duration(wall)} on {workers} worker(s)"
-    if load is None:
-        return line
-    share = core_share(load, cores, workers)
-    if 1 / share > BUSY_SLOWDOWN:
+    wall = None
+    if workers is not None:
+        wall = cpu_seconds / workers
+        line += f", about {duration(wall)} on {workers} worker(s)"
+        share = core_share(load, cores, workers) if load is not None else 1.0
+        if 1 / share > BUSY_SLOWDOWN:
+            line += (
+                f"; the machine is busy (load average {load:.1f} on {cores} cores before "
+                f"this sweep): each worker gets about {share:.0%} of a core, so about "
+                f"{duration(wall / share)}"
+            )
+    if measured is not None:
+        counted, rate = measured
         line += (
-            f"; the machine is busy (load average {load:.1f} on {cores} cores before "
-            f"this sweep): each worker gets about {share:.0%} of a core, so about "
-            f"{duration(wall / share)}"
+            f"; the {counted} trial(s) finished here in one run took {rate:.2g} times their "
+            "estimate (a worker's wall time)"
         )
+        if wall is not None:
+            line += f", so about {duration(wall * rate)} at that rate"
     return line
 
 

@@ -17,6 +17,7 @@ from macob.evaluate.competence import evaluation_settings, stored_settings
 from macob.exploration.trialdir import TrialDir, TrialStatus
 
 SWEEP_FILE = "sweep.json"
+TRIAL_RECORD = "sweep.json"  # a trial's record of its runs, in its directory
 CONDITIONS_COPY = "conditions.toml"
 
 
