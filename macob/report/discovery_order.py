@@ -1,0 +1,216 @@
+"""Who discovers the tools first, the trial as the unit: does each active architecture (one
+whose chooser reads interest: M-NN-AMB, M-LWLR-AMB) grasp a stick, move an object and (model
+babbling) let a stick module's interest pass the hand's earlier than each other architecture of
+the study, at the same noise?
+
+The input is a report's discoveries.csv (`macob.report.write.discovery_rows`: per trial the
+first iteration of each event, empty where it never happened). Per (event, noise, active
+architecture, other architecture): each side's median iteration with its quartiles
+(`macob.report.timeline.event_summary`, a trial without the event later than every trial
+with it), the exact one-sided Mann-Whitney p that the active architecture's iterations are
+lower ("earlier") and that they are higher ("later"), with a trial that never saw the event
+ranked after every one that did and tied with the others that never did (`exact_mann_whitney`),
+the floor 1 / C(n1 + n2, n1) at these numbers of trials, and Holm's adjustment of the "earlier"
+p-values over every row, and of the "later" ones. Two active architectures are tested once,
+in the rows' order. The first hand movement is not tested: a random first command moves
+the hand, so it is iteration 1 in every trial of every study so far.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from macob.evaluate.discoveries import INTEREST
+from macob.evaluate.stats import exact_mann_whitney, format_p, smallest_p
+from macob.exploration.registry import architecture
+from macob.report.compare import holm
+from macob.report.tables import md_table, noise_label
+from macob.report.timeline import HEADINGS, event_summary
+
+TESTED = ("stick", "object", INTEREST)
+COLUMNS = ("condition", "architecture", "noise", "index", "seed", "hand", "stick", "object")
+
+
+@dataclass(frozen=True)
+class Order:
+    """One test (module docstring): the event, the noise, the two architectures, their numbers
+    of trials and median iterations (with quartiles, as text), and the p-values."""
+
+    event: str
+    noise: float
+    active: str
+    other: str
+    trials_active: int
+    trials_other: int
+    median_active: str
+    median_other: str
+    p_earlier: float
+    p_later: float
+    p_floor: float
+    p_holm_earlier: float
+    p_holm_later: float
+
+
+def _iteration(text: str, where: str) -> int | None:
+    if text == "":
+        return None
+    try:
+        value = int(text)
+    except ValueError:
+        raise ValueError(
+            f"{where}: expected an iteration count or an empty cell, got {text!r}"
+        ) from None
+    if value < 1:
+        raise ValueError(f"{where}: expected an iteration count >= 1, got {value}")
+    return value
+
+
+def read_discoveries(path: str | Path) -> list[dict]:
+    """The rows of a report's discoveries.csv: condition, architecture, noise (float), index,
+    seed, and per event its first iteration (int) or None. ValueError names a missing column
+    or a bad cell."""
+    path = Path(path)
+    with open(path, newline="") as f:
+        reader = csv.DictReader(f)
+        missing = [c for c in COLUMNS if c not in (reader.fieldnames or [])]
+        if missing:
+            raise ValueError(
+                f"{path}: expected the columns {', '.join(COLUMNS)}; missing {missing}"
+            )
+        rows = []
+        for line, raw in enumerate(reader, start=2):
+            where = f"{path} line {line}"
+            try:
+                noise = float(raw["noise"])
+            except ValueError:
+                raise ValueError(f"{where}: expected a noise level, got {raw['noise']!r}") from None
+            events = ("hand", "stick", "object", *([INTEREST] if INTEREST in raw else []))
+            rows.append(
+                {
+                    "condition": raw["condition"],
+                    "architecture": raw["architecture"],
+                    "noise": noise,
+                    "index": raw["index"],
+                    "seed": raw["seed"],
+                    **{e: _iteration(raw[e] or "", f"{where}, {e}") for e in events},
+                }
+            )
+    return rows
+
+
+def _iterations(trials: Sequence[dict], event: str) -> list[int | None]:
+    return [t.get(event) for t in trials]
+
+
+def _has(event: str, arch: str) -> bool:
+    """Whether `arch` can see `event`: the interest crossing needs a module per space."""
+    return event != INTEREST or architecture(arch).modular
+
+
+def discovery_order(rows: Sequence[dict]) -> list[Order]:
+    """The tests of the module docstring over discoveries.csv `rows`, ordered by event, then
+    the (noise, active architecture) groups and the groups they are tested against in the
+    rows' order; [] when the study has no active architecture."""
+    groups: dict[tuple[float, str], list[dict]] = {}
+    for row in rows:
+        groups.setdefault((row["noise"], row["architecture"]), []).append(row)
+    keys = list(groups)
+    pairs = [
+        (first, second)
+        for i, first in enumerate(keys)
+        if architecture(first[1]).reads_interest
+        for j, second in enumerate(keys)
+        if second[0] == first[0]
+        and j != i
+        and (j > i or not architecture(second[1]).reads_interest)  # two active ones once
+    ]
+    raw = []
+    for event in TESTED:
+        for first, second in pairs:
+            if not _has(event, second[1]):
+                continue
+            a, b = _iterations(groups[first], event), _iterations(groups[second], event)
+            va = np.array([np.inf if v is None else v for v in a], dtype=float)
+            vb = np.array([np.inf if v is None else v for v in b], dtype=float)
+            raw.append(
+                Order(
+                    event,
+                    first[0],
+                    first[1],
+                    second[1],
+                    len(a),
+                    len(b),
+                    event_summary(a),
+                    event_summary(b),
+                    exact_mann_whitney(va, vb).p,
+                    exact_mann_whitney(vb, va).p,
+                    smallest_p(len(a), len(b), exact=True),
+                    np.nan,
+                    np.nan,
+                )
+            )
+    if not raw:
+        return []
+    earlier, later = holm([o.p_earlier for o in raw]), holm([o.p_later for o in raw])
+    return [
+        Order(**{**asdict(o), "p_holm_earlier": float(e), "p_holm_later": float(la)})
+        for o, e, la in zip(raw, earlier, later, strict=True)
+    ]
+
+
+def order_csv(orders: Sequence[Order]) -> str:
+    """The tests as CSV, one row per `Order`, its fields as columns (p-values in full)."""
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow([f.name for f in fields(Order)])
+    for o in orders:
+        writer.writerow(
+            [
+                repr(v) if isinstance(v, float) and f.name.startswith("p_") else v
+                for f, v in zip(fields(Order), asdict(o).values(), strict=True)
+            ]
+        )
+    return out.getvalue()
+
+
+def order_table(orders: Sequence[Order]) -> str:
+    """The tests as a markdown table."""
+    return md_table(
+        [
+            "event",
+            "noise",
+            "active",
+            "median (Q1 to Q3)",
+            "other",
+            "median (Q1 to Q3)",
+            "trials",
+            "p earlier",
+            "p later",
+            "floor",
+            "Holm (earlier)",
+            "Holm (later)",
+        ],
+        [
+            [
+                HEADINGS[o.event],
+                noise_label(o.noise),
+                o.active,
+                o.median_active,
+                o.other,
+                o.median_other,
+                f"{o.trials_active} v {o.trials_other}",
+                format_p(o.p_earlier),
+                format_p(o.p_later),
+                format_p(o.p_floor),
+                format_p(o.p_holm_earlier),
+                format_p(o.p_holm_later),
+            ]
+            for o in orders
+        ],
+    )
