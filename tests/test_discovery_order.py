@@ -169,3 +169,10 @@ def test_the_script_says_what_is_wrong_in_one_line(tmp_path):
     none = _script(tmp_path)
     assert none.returncode == 2 and "no active architecture" in none.stderr
     assert none.stderr.count("\n") == 1
+
+
+@pytest.mark.parametrize("name", ["mujoco-tenth", "table1-controls"])
+def test_committed_discovery_orders_are_what_their_discoveries_give(name):
+    study = ROOT / "docs" / "results" / name
+    computed = order_csv(discovery_order(read_discoveries(study / "discoveries.csv")))
+    assert (study / "discovery_order.csv").read_text() == computed
