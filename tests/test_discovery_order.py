@@ -176,3 +176,11 @@ def test_committed_discovery_orders_are_what_their_discoveries_give(name):
     study = ROOT / "docs" / "results" / name
     computed = order_csv(discovery_order(read_discoveries(study / "discoveries.csv")))
     assert (study / "discovery_order.csv").read_text() == computed
+
+
+def test_a_discoveries_csv_without_the_interest_column_tests_the_other_events_only(tmp_path):
+    rows = [{k: v for k, v in r.items() if k != "interest"} for r in _rows(STUDY)]
+    path = tmp_path / "discoveries.csv"
+    path.write_text(to_csv(rows))
+    orders = discovery_order(read_discoveries(path))
+    assert {o.event for o in orders} == {"stick", "object"} and len(orders) == 12

@@ -131,7 +131,7 @@ def discovery_order(rows: Sequence[dict]) -> list[Order]:
         and (j > i or not architecture(second[1]).reads_interest)  # two active ones once
     ]
     raw = []
-    for event in TESTED:
+    for event in (e for e in TESTED if any(e in row for row in rows)):
         for first, second in pairs:
             if not _has(event, second[1]):
                 continue
