@@ -184,3 +184,31 @@ def test_a_discoveries_csv_without_the_interest_column_tests_the_other_events_on
     path.write_text(to_csv(rows))
     orders = discovery_order(read_discoveries(path))
     assert {o.event for o in orders} == {"stick", "object"} and len(orders) == 12
+
+
+def test_the_reports_paragraph_lists_what_passes_holm_in_either_direction():
+    from macob.report.discovery_order import Order, order_lines
+
+    base = dict(noise=0.0, active="M-NN-AMB", trials_active=7, trials_other=7, p_floor=2.9e-4)
+    orders = [
+        Order("object", other="RmB", median_active="1,386 (1,090 to 1,841.5)",
+              median_other="199 (106 to 320)", p_earlier=1.0, p_later=2.9e-4,
+              p_holm_earlier=1.0, p_holm_later=0.016, **base),
+        Order("stick", other="RmB", median_active="152 (64.5 to 337)",
+              median_other="71 (36 to 86)", p_earlier=0.001, p_later=0.99,
+              p_holm_earlier=0.04, p_holm_later=1.0, **base),
+        Order("stick", other="F-NN-RGB", median_active="1", median_other="2", p_earlier=0.5,
+              p_later=0.5, p_holm_earlier=1.0, p_holm_later=0.05, **base),
+    ]  # fmt: skip
+    lines = order_lines(orders)
+    assert "over the 3 comparisons in each direction. 2 pass at 0.05:" in lines[0]
+    rows = [line for line in "\n".join(lines).splitlines() if line.startswith("| ")][1:]
+    assert rows == [
+        "| first object moved | No | M-NN-AMB | later | RmB | 1,386 (1,090 to 1,841.5) against "
+        "199 (106 to 320) | 7 v 7 | 2.9e-04 | 0.016 |",
+        "| first stick grasp | No | M-NN-AMB | earlier | RmB | 152 (64.5 to 337) against 71 (36 "
+        "to 86) | 7 v 7 | 0.001 | 0.040 |",
+    ]
+    none = order_lines(orders[2:])
+    assert none[0].endswith("None passes at 0.05 (the smallest adjusted p is 0.050).")
+    assert order_lines([]) == []

@@ -162,12 +162,28 @@ def test_discoveries_csv_lists_every_trials_first_events(swept):
     from macob.report.timeline import event_summary
 
     section = (swept / "report.md").read_text().split("## Discoveries", 1)[1].split("## ", 1)[0]
-    table = [line.split(" | ") for line in section.splitlines() if line.startswith("| ")][1:]
+    first = section.split("\n\n| ", 1)[1].split("\n\n", 1)[0]  # the section's first table
+    table = [line.split(" | ") for line in ("| " + first).splitlines()][2:]
     for cells, condition in zip(table, dict.fromkeys(r["condition"] for r in rows), strict=True):
         mine = [r for r in rows if r["condition"] == condition]
         assert cells[0] == f"| {mine[0]['architecture']}" and cells[2] == str(len(mine))
         stick = [int(r["stick"]) if r["stick"] else None for r in mine]
         assert cells[4] == event_summary(stick)
+
+
+def test_the_report_tests_who_discovers_first(swept):
+    """discovery_order.csv is the tests of discoveries.csv, and report.md's Discoveries section
+    says what was tested and what passes (3 trials against 3: Holm cannot pass)."""
+    from macob.report.discovery_order import discovery_order, order_csv, read_discoveries
+
+    orders = discovery_order(read_discoveries(swept / "discoveries.csv"))
+    assert (swept / "discovery_order.csv").read_text() == order_csv(orders)
+    assert {o.active for o in orders} == {"M-NN-AMB"} and len(orders) == 2 * (3 + 3 + 1)
+    text = " ".join((swept / "report.md").read_text().split())
+    section = text.split("## Discoveries", 1)[1].split(" ## ", 1)[0]
+    assert f"Holm's adjustment over the {len(orders)} comparisons in each direction" in section
+    assert "None passes at 0.05" in section
+    assert "[discovery_order.csv](discovery_order.csv)" in text.split("## Files", 1)[1]
 
 
 def test_table1_intervals_are_the_cluster_bootstrap_of_trials_csv(swept):

@@ -17,6 +17,8 @@
     competence_curves.csv     median error vs iterations per condition and model
     discoveries.csv           per trial: the iteration of its first hand movement, stick
                               grasp, object moved (and stick interest over the hand's)
+    discovery_order.csv       whether each active architecture gets there earlier or later
+                              than each other one, exact tests with Holm (with an AMB only)
     fig3_end_positions.png    end positions of magnetic1 and hookloop1 over one trial per arch
     fig4_interests.png        interest of every module vs iterations, median over AMB trials
     exploration.png           cells vs iterations per architecture, quartile bands

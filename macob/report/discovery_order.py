@@ -34,6 +34,7 @@ from macob.report.tables import md_table, noise_label
 from macob.report.timeline import HEADINGS, event_summary
 
 TESTED = ("stick", "object", INTEREST)
+ALPHA = 0.05
 COLUMNS = ("condition", "architecture", "noise", "index", "seed", "hand", "stick", "object")
 
 
@@ -214,3 +215,59 @@ def order_table(orders: Sequence[Order]) -> str:
             for o in orders
         ],
     )
+
+
+ORDER_TABLE = "discovery_order.csv"
+
+
+def order_lines(orders: Sequence[Order]) -> list[str]:
+    """report.md's paragraph on the tests (after the Discoveries table): what was tested, then
+    the comparisons that pass Holm's adjustment in either direction, as a table; nothing
+    without tests."""
+    if not orders:
+        return []
+    passing = [
+        (o, direction, p, holm_p)
+        for o in orders
+        for direction, p, holm_p in (
+            ("earlier", o.p_earlier, o.p_holm_earlier),
+            ("later", o.p_later, o.p_holm_later),
+        )
+        if holm_p < ALPHA
+    ]
+    smallest = min(min(o.p_holm_earlier, o.p_holm_later) for o in orders)
+    lines = [
+        "Whether the active architectures get there first, the trial as the unit "
+        f"([{ORDER_TABLE}]({ORDER_TABLE})): each active architecture against each other one at "
+        "its noise, the exact one-sided Mann-Whitney test that its iterations are earlier and "
+        "that they are later (a trial that never did ranked last), Holm's adjustment over the "
+        f"{len(orders)} comparisons in each direction. "
+        + (
+            f"{len(passing)} pass at 0.05:"
+            if passing
+            else f"None passes at 0.05 (the smallest adjusted p is {format_p(smallest)})."
+        ),
+        "",
+    ]
+    if passing:
+        lines += [
+            md_table(
+                ["event", "noise", "active", "", "other", "medians", "trials", "p", "Holm"],
+                [
+                    [
+                        HEADINGS[o.event],
+                        noise_label(o.noise),
+                        o.active,
+                        direction,
+                        o.other,
+                        f"{o.median_active} against {o.median_other}",
+                        f"{o.trials_active} v {o.trials_other}",
+                        format_p(p),
+                        format_p(holm_p),
+                    ]
+                    for o, direction, p, holm_p in passing
+                ],
+            ),
+            "",
+        ]
+    return lines

@@ -13,6 +13,7 @@ import numpy as np
 
 from macob.conditions import Study
 from macob.evaluate import paper
+from macob.report.discovery_order import Order, order_lines
 from macob.report.findings import central_lines, fidelity_lines, paper_lines, picture_lines
 from macob.report.results import ConditionResult
 from macob.report.tables import fmt, md_table, noise_label
@@ -344,10 +345,12 @@ def report_markdown(
     replay: Iterable[dict] = (),
     analysis: str | None = None,
     discoveries: Sequence[dict] = (),
+    orders: Sequence[Order] = (),
 ) -> str:
     """The whole of report.md: what the study shows first (the per-architecture picture, the
     central claim), then Tables I and II, the paper's comparisons and medians, when the trials
-    discovered the tools (`discoveries`: discoveries.csv's rows), the figures, the video, the
+    discovered the tools (`discoveries`: discoveries.csv's rows; `orders`: their tests,
+    `macob.report.discovery_order`), the figures, the video, the
     run time and the file links.
     analysis: the name of a written analysis kept beside the report (linked first), or None."""
     md = study_lines(study, conditions)
@@ -361,6 +364,7 @@ def report_markdown(
     md += picture_lines(t1, t2, short) + central_lines(central)
     md += table_i_lines(t1) + table_ii_lines(t2, models) + replay_lines(list(replay))
     md += paper_lines(study, tests) + fidelity_lines(fidelity) + discovery_lines(discoveries)
+    md += order_lines(orders)
     md += figure_lines(figures)
     md += ["## Video", "", video_line, ""]
     md += runtime_lines(conditions, history)

@@ -21,6 +21,7 @@ from macob.report.committed import (
     load_samples,
     write_goal_errors,
 )
+from macob.report.discovery_order import ORDER_TABLE, discovery_order, order_csv
 from macob.report.evidence import figure_discoveries, figure_paper_ratios, figure_trial_values
 from macob.report.figures import (
     figure_competence,
@@ -128,7 +129,10 @@ def write_report(out: str | Path, video: bool = True) -> Path:
     )
     for name, rows in files.items():
         write_text(out / name, to_csv(rows))
-    listed = [*files, TRIALS, GOAL_ERRORS]
+    orders = discovery_order(found)
+    if orders:
+        write_text(out / ORDER_TABLE, order_csv(orders))
+    listed = [*files, *([ORDER_TABLE] if orders else []), TRIALS, GOAL_ERRORS]
 
     figures = {
         "ratios": figure_paper_ratios(parts["t1"], parts["t2"], models, out / RATIOS),
@@ -158,6 +162,7 @@ def write_report(out: str | Path, video: bool = True) -> Path:
             replay=replay,
             analysis=ANALYSIS if (out / ANALYSIS).is_file() else None,
             discoveries=found,
+            orders=orders,
         ),
     )
     write_json(
