@@ -212,3 +212,21 @@ def test_the_reports_paragraph_lists_what_passes_holm_in_either_direction():
     none = order_lines(orders[2:])
     assert none[0].endswith("None passes at 0.05 (the smallest adjusted p is 0.050).")
     assert order_lines([]) == []
+
+
+def test_two_conditions_of_one_architecture_and_noise_are_kept_apart_and_named():
+    rows = _rows({("RmB", 0.0): STUDY["RmB", 0.0], ("M-NN-AMB", 0.0): STUDY["M-NN-AMB", 0.0]})
+    rows += [
+        {**r, "condition": "M-NN-AMB-paper/noise-0", "stick": r["stick"] and r["stick"] + 1}
+        for r in _rows({("M-NN-AMB", 0.0): STUDY["M-LWLR-AMB", 0.0]})
+    ]
+    rows = [
+        {**r, "condition": "M-NN-AMB-code/noise-0"} if r["condition"] == "M-NN-AMB/noise-0" else r
+        for r in rows
+    ]
+    stick = [(o.active, o.other) for o in discovery_order(rows) if o.event == "stick"]
+    assert stick == [
+        ("M-NN-AMB-code/noise-0", "RmB"),
+        ("M-NN-AMB-code/noise-0", "M-NN-AMB-paper/noise-0"),
+        ("M-NN-AMB-paper/noise-0", "RmB"),
+    ]

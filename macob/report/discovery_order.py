@@ -28,7 +28,7 @@ import numpy as np
 
 from macob.evaluate.discoveries import INTEREST
 from macob.evaluate.stats import exact_mann_whitney, format_p, smallest_p
-from macob.exploration.registry import architecture
+from macob.exploration.registry import Architecture, architecture
 from macob.report.compare import holm
 from macob.report.tables import md_table, noise_label
 from macob.report.timeline import HEADINGS, event_summary
@@ -109,32 +109,46 @@ def _iterations(trials: Sequence[dict], event: str) -> list[int | None]:
     return [t.get(event) for t in trials]
 
 
-def _has(event: str, arch: str) -> bool:
+def _has(event: str, arch: Architecture) -> bool:
     """Whether `arch` can see `event`: the interest crossing needs a module per space."""
-    return event != INTEREST or architecture(arch).modular
+    return event != INTEREST or arch.modular
+
+
+def _labels(groups: dict[str, list[dict]]) -> dict[str, str]:
+    """How the tables name each condition: its architecture, or its condition name where two
+    conditions of the study share an architecture and a noise level (e.g. two interest forms)."""
+    kinds = [(rows[0]["noise"], rows[0]["architecture"]) for rows in groups.values()]
+    return {
+        name: rows[0]["architecture"] if kinds.count(kind) == 1 else name
+        for (name, rows), kind in zip(groups.items(), kinds, strict=True)
+    }
 
 
 def discovery_order(rows: Sequence[dict]) -> list[Order]:
     """The tests of the module docstring over discoveries.csv `rows`, ordered by event, then
-    the (noise, active architecture) groups and the groups they are tested against in the
-    rows' order; [] when the study has no active architecture."""
-    groups: dict[tuple[float, str], list[dict]] = {}
+    the conditions of active architectures and the conditions at their noise they are tested
+    against, in the rows' order; [] when the study has no active architecture. A condition is
+    named by its architecture (`_labels`)."""
+    groups: dict[str, list[dict]] = {}
     for row in rows:
-        groups.setdefault((row["noise"], row["architecture"]), []).append(row)
+        groups.setdefault(row["condition"], []).append(row)
+    label = _labels(groups)
+    arch = {name: architecture(trials[0]["architecture"]) for name, trials in groups.items()}
+    noise = {name: trials[0]["noise"] for name, trials in groups.items()}
     keys = list(groups)
     pairs = [
         (first, second)
         for i, first in enumerate(keys)
-        if architecture(first[1]).reads_interest
+        if arch[first].reads_interest
         for j, second in enumerate(keys)
-        if second[0] == first[0]
+        if noise[second] == noise[first]
         and j != i
-        and (j > i or not architecture(second[1]).reads_interest)  # two active ones once
+        and (j > i or not arch[second].reads_interest)  # two active ones once
     ]
     raw = []
     for event in (e for e in TESTED if any(e in row for row in rows)):
         for first, second in pairs:
-            if not _has(event, second[1]):
+            if not _has(event, arch[second]):
                 continue
             a, b = _iterations(groups[first], event), _iterations(groups[second], event)
             va = np.array([np.inf if v is None else v for v in a], dtype=float)
@@ -142,9 +156,9 @@ def discovery_order(rows: Sequence[dict]) -> list[Order]:
             raw.append(
                 Order(
                     event,
-                    first[0],
-                    first[1],
-                    second[1],
+                    noise[first],
+                    label[first],
+                    label[second],
                     len(a),
                     len(b),
                     event_summary(a),
