@@ -1,5 +1,5 @@
-"""The `macob` command: explore, render, and the study commands evaluate, sweep, report,
-compare."""
+"""The `macob` command: explore, render, and the study commands evaluate, sweep (macob.cli_sweep),
+report, status, compare."""
 
 from __future__ import annotations
 
@@ -14,7 +14,8 @@ import numpy as np
 
 from macob import version
 from macob.atomic import write_text
-from macob.cli_inputs import CommandError, check_seeds, parse_motor, security_of
+from macob.cli_inputs import CommandError, check_seeds, parse_motor
+from macob.cli_sweep import cmd_sweep
 from macob.envs import BACKENDS, Environment, make_env
 from macob.envs.render import write_png, write_video
 from macob.evaluate.competence import evaluate_trial
@@ -28,8 +29,7 @@ from macob.limits import MAX_FPS, MAX_RENDER_SIZE, check_int
 from macob.report import main_summary, write_committed_statistics, write_report
 from macob.report.compare import compare_studies, comparison_csv, comparison_table
 from macob.report.key import with_key
-from macob.slurm import emit_slurm, run_indexed_trial
-from macob.sweep import SweepInterrupted, sweep
+from macob.sweep_status import status_lines, sweep_status
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -163,85 +163,17 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_sweep(args: argparse.Namespace) -> int:
-    if args.trial is not None or args.emit_slurm is not None:
-        return _sweep_array(args)
-    if args.workers is not None and args.workers < 1:
-        raise CommandError(f"--workers must be >= 1, got {args.workers}")
-    workers = args.workers or os.cpu_count() or 1
-    try:
-        result = sweep(
-            args.file,
-            args.out,
-            workers=workers,
-            scheduler=args.scheduler,
-            progress=not args.quiet,
-            security=security_of(args),
-        )
-    except SweepInterrupted as interrupted:
-        print(f"macob: {interrupted}", file=sys.stderr)
-        return 130
-    ran = len(result.results)
-    meanwhile = (
-        f", {result.meanwhile} finished by another process meanwhile" if result.meanwhile else ""
-    )
-    print(
-        f"{result.done} of {result.total} trials finished in {result.out} ({result.skipped} "
-        f"already done, {ran} run now{meanwhile}, {result.seconds:.0f} s)"
-    )
-    if result.failures:
-        label, message = next(iter(result.failures.items()))
-        raise CommandError(
-            f"{len(result.failures)} trial(s) failed, first {label}: {message}; "
-            "run the same command again to retry them"
-        )
-    print(f"next: macob report {args.out}")
-    return 0
-
-
-def _sweep_array(args: argparse.Namespace) -> int:
-    """`--emit-slurm FILE` (the job array's script) or `--trial INDEX` (one array task)."""
-    given = [
-        o
-        for o, v in (
-            ("--trial", args.trial),
-            ("--emit-slurm", args.emit_slurm),
-            ("--scheduler", args.scheduler),
-            ("--workers", args.workers),
-        )
-        if v is not None
-    ]
-    if len(given) > 1:
-        raise CommandError(
-            f"{given[0]} and {given[1]} do not go together: --emit-slurm writes "
-            "a job array whose tasks each run one --trial"
-        )
-    if args.emit_slurm is not None:
-        indices = emit_slurm(args.file, args.out, args.emit_slurm)
-        print(
-            f"wrote {args.emit_slurm}: a job array of {len(indices)} task(s), one per "
-            f"unfinished trial; submit it with: sbatch {args.emit_slurm}"
-        )
-        return 0
-    spec, summary, ran = run_indexed_trial(args.file, args.out, args.trial)
-    if not ran:
-        print(f"{spec.label} is finished: left alone")
-        return 0
-    cells = " ".join(f"{k} {v}" for k, v in summary["cells"].items())
-    errors = " ".join(f"{k} {v:.3f}" for k, v in summary["competence"].items())
-    print(
-        f"done {spec.label} (trial {args.trial}, seed {spec.seed}, "
-        f"{summary['explore_seconds']:.0f} s): cells {cells}; median error {errors}"
-    )
-    return 0
-
-
 def cmd_report(args: argparse.Namespace) -> int:
     if args.committed:
         print(f"statistics: {write_committed_statistics(args.dir, args.committed)}")
         return 0
     write_report(args.dir, video=not args.no_video)
     print(main_summary(args.dir))
+    return 0
+
+
+def cmd_status(args: argparse.Namespace) -> int:
+    print("\n".join(status_lines(sweep_status(args.dir))))
     return 0
 
 
@@ -389,6 +321,10 @@ def build_parser() -> argparse.ArgumentParser:
         "trials.csv (and goal_errors.npz) with its study's conditions file",
     )
     p.set_defaults(func=cmd_report)
+
+    p = commands.add_parser("status", help="what a sweep directory holds now, and the time left")
+    p.add_argument("dir", type=_path, help="a sweep directory (macob sweep --out DIR)")
+    p.set_defaults(func=cmd_status)
 
     p = commands.add_parser(
         "compare", help="two studies' conditions side by side, the trial as the unit"

@@ -32,7 +32,14 @@ LAZY = {
 # The downstream end of the data flow (scene -> env -> explorer -> store -> evaluation -> report
 # -> sweep -> cli -> the command's launcher): a module may import one of these only from a module
 # later in this list.
-DOWNSTREAM = ("macob.report", "macob.sweep", "macob.slurm", "macob.cli", "macob.launcher")
+DOWNSTREAM = (
+    "macob.report",
+    "macob.sweep",
+    "macob.slurm",
+    "macob.cli_sweep",
+    "macob.cli",
+    "macob.launcher",
+)
 
 
 def module_name(path: Path) -> str:

@@ -74,3 +74,21 @@ def trial_lock(path: Path, wait: bool = True) -> Iterator[None]:
             fcntl.flock(fd, fcntl.LOCK_UN)
     finally:
         os.close(fd)
+
+
+def locked(path: Path) -> bool:
+    """Whether a process holds the lock of trial directory `path` now (a read-only probe: a
+    shared lock tried without waiting and dropped at once; no lock file: False). A writer that
+    asks for the lock in the same microseconds waits for the probe (`trial_lock(wait=True)`, as
+    a sweep's workers do) or, without waiting, is refused as if the trial were busy."""
+    try:
+        fd = os.open(lock_path(path), os.O_RDONLY)
+    except FileNotFoundError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    finally:
+        os.close(fd)  # closing the descriptor drops a shared lock it took
+    return False
