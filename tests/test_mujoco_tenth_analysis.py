@@ -94,13 +94,20 @@ def test_the_analysis_states_the_committed_number_of_trials_and_rounds():
 
 
 def test_the_stated_reading_against_the_kinematic_tenth_holds():
-    """analysis.md: every MuJoCo / kinematic interval on cells and the NN error contains 1, and
-    no row of against-kinematic.csv passes Holm's adjustment."""
+    """analysis.md: every MuJoCo / kinematic interval on cells contains 1, and on the NN error
+    every one but M-NN-RMB's with noise; no row of against-kinematic.csv passes Holm's
+    adjustment."""
     rows = _rows("against-kinematic.csv")
-    for row in rows:
-        if row["measure"] in ("cells", "error_NN"):
-            assert float(row["ratio_ci_low"]) <= 1 <= float(row["ratio_ci_high"]), row
+    excluding = {
+        (r["condition"], r["measure"])
+        for r in rows
+        if r["measure"] in ("cells", "error_NN")
+        and not float(r["ratio_ci_low"]) <= 1 <= float(r["ratio_ci_high"])
+    }
+    assert excluding == {("M-NN-RMB/noise-0.1", "error_NN")}
     assert min(float(r["p_holm"]) for r in rows) >= 0.05
-    assert "every mujoco / kinematic interval, on cells and on the nn error, contains 1" in (
-        " ".join((STUDY / "analysis.md").read_text().split()).lower()
+    text = " ".join((STUDY / "analysis.md").read_text().split())
+    assert (
+        "Every MuJoCo / kinematic interval on cells contains 1, and every one on the NN error "
+        "but M-NN-RMB's with noise" in text
     )
