@@ -266,7 +266,17 @@ def order_lines(orders: Sequence[Order]) -> list[str]:
     if passing:
         lines += [
             md_table(
-                ["event", "noise", "active", "direction", "other", "medians", "trials", "p", "Holm"],
+                [
+                    "event",
+                    "noise",
+                    "active",
+                    "direction",
+                    "other",
+                    "medians",
+                    "trials",
+                    "p",
+                    "Holm",
+                ],
                 [
                     [
                         HEADINGS[o.event],
