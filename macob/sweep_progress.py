@@ -80,9 +80,9 @@ def duration(seconds: float) -> str:
 
 
 def cpu_duration(seconds: float) -> str:
-    """A CPU time in words: "15 CPU-minutes", "49.6 CPU-hours", "3.2 CPU-days"."""
+    """A CPU time in words: "15 CPU-minutes", "1 CPU-minute", "49.6 CPU-hours", "3.2 CPU-days"."""
     value, unit = _scaled(seconds)
-    return f"{value:g} CPU-{unit}"
+    return f"{value:g} CPU-{unit.removesuffix('s') if value == 1 else unit}"
 
 
 def core_share(load: float, cores: int, workers: int) -> float:

@@ -31,6 +31,7 @@ def test_times_are_in_minutes_hours_or_days():
     assert duration(100 * 3600) == "4.2 days"
     assert cpu_duration(15 * 60) == "15 CPU-minutes"
     assert cpu_duration(95 * 60) == "1.6 CPU-hours"
+    assert cpu_duration(70) == "1 CPU-minute" and cpu_duration(20) == "0 CPU-minutes"
 
 
 def test_the_estimate_says_when_the_machine_is_busier_than_its_cores():

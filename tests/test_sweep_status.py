@@ -153,7 +153,7 @@ def test_the_lines_say_what_runs_waits_and_how_long_is_left():
     ]
     quiet = SweepStatus("study", Path("/runs/s"), 28, 20, (1, 2), status.unfinished[2:], 60.0, None)
     assert status_lines(quiet)[0].endswith("(1 to 2 per condition: 1 whole round(s))")
-    assert status_lines(quiet)[-1] == "left: about 1 CPU-minutes by the estimate"
+    assert status_lines(quiet)[-1] == "left: about 1 CPU-minute by the estimate"
 
 
 @pytest.mark.parametrize("where", ["nowhere", "file"])
