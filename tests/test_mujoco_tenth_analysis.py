@@ -94,9 +94,8 @@ def test_the_analysis_states_the_committed_number_of_trials_and_rounds():
 
 
 def test_the_stated_reading_against_the_kinematic_tenth_holds():
-    """analysis.md: every MuJoCo / kinematic interval on cells contains 1, and on the NN error
-    every one but M-NN-RMB's with noise; no row of against-kinematic.csv passes Holm's
-    adjustment."""
+    """analysis.md: every MuJoCo / kinematic interval, on cells and on the NN error, contains 1;
+    no row of against-kinematic.csv passes Holm's adjustment."""
     rows = _rows("against-kinematic.csv")
     excluding = {
         (r["condition"], r["measure"])
@@ -104,10 +103,7 @@ def test_the_stated_reading_against_the_kinematic_tenth_holds():
         if r["measure"] in ("cells", "error_NN")
         and not float(r["ratio_ci_low"]) <= 1 <= float(r["ratio_ci_high"])
     }
-    assert excluding == {("M-NN-RMB/noise-0.1", "error_NN")}
+    assert excluding == set()
     assert min(float(r["p_holm"]) for r in rows) >= 0.05
     text = " ".join((STUDY / "analysis.md").read_text().split())
-    assert (
-        "Every MuJoCo / kinematic interval on cells contains 1, and every one on the NN error "
-        "but M-NN-RMB's with noise" in text
-    )
+    assert "Every MuJoCo / kinematic interval, on cells and on the NN error, contains 1" in text
