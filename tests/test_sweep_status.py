@@ -31,14 +31,18 @@ noise = [0.0]
 """
 
 
-def _status(out):
-    ran = subprocess.run(
-        [sys.executable, "-m", "macob", "status", str(out)],
+def _macob_status(target):
+    return subprocess.run(
+        [sys.executable, "-m", "macob", "status", str(target)],
         capture_output=True,
         text=True,
         env=ENV,
         timeout=120,
     )
+
+
+def _status(out):
+    ran = _macob_status(out)
     assert ran.returncode == 0, ran.stderr
     return ran.stdout.splitlines()
 
@@ -161,12 +165,6 @@ def test_a_directory_that_is_not_a_sweep_is_one_line(tmp_path, where):
     target = tmp_path / where
     if where == "file":
         target.write_text("x")
-    ran = subprocess.run(
-        [sys.executable, "-m", "macob", "status", str(target)],
-        capture_output=True,
-        text=True,
-        env=ENV,
-        timeout=120,
-    )
+    ran = _macob_status(target)
     assert ran.returncode == 2 and ran.stderr.count("\n") == 1 and "Traceback" not in ran.stderr
     assert f"{target} is not a sweep directory" in ran.stderr

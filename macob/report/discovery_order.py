@@ -31,7 +31,7 @@ from macob.evaluate.stats import exact_mann_whitney, format_p, smallest_p
 from macob.exploration.registry import Architecture, architecture
 from macob.report.compare import holm
 from macob.report.tables import md_table, noise_label
-from macob.report.timeline import HEADINGS, event_summary
+from macob.report.timeline import HEADINGS, censored, event_summary
 
 TESTED = ("stick", "object", INTEREST)
 ALPHA = 0.05
@@ -151,8 +151,7 @@ def discovery_order(rows: Sequence[dict]) -> list[Order]:
             if not _has(event, arch[second]):
                 continue
             a, b = _iterations(groups[first], event), _iterations(groups[second], event)
-            va = np.array([np.inf if v is None else v for v in a], dtype=float)
-            vb = np.array([np.inf if v is None else v for v in b], dtype=float)
+            va, vb = censored(a), censored(b)
             raw.append(
                 Order(
                     event,

@@ -56,13 +56,19 @@ def _quantiles(values: np.ndarray) -> list[str]:
     return [_quantile(*v) for v in zip(low, high, linear, strict=True)]
 
 
+def censored(iterations: Sequence[int | None]) -> np.ndarray:
+    """The iterations of an event over trials as floats (n,), inf for a trial that never saw it
+    (later than every trial that did)."""
+    return np.array([np.inf if v is None else v for v in iterations], dtype=float)
+
+
 def event_summary(iterations: Sequence[int | None]) -> str:
     """'median (Q1 to Q3)' of the iterations of an event over trials (None: never, counted as
     later than any; `_quantiles`), then '; never: k' when k trials never saw it; '–' without
     trials."""
     if not iterations:
         return "–"
-    values = np.array([np.inf if v is None else v for v in iterations], dtype=float)
+    values = censored(iterations)
     never = int(np.isinf(values).sum())
     if never == len(values):
         return f"never (all {never})"
