@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from waiting import wait_for
 
 from macob.evaluate.competence import load_competence
 from macob.exploration.store import TrialStore, load_trial
@@ -48,16 +49,6 @@ def _conditions(tmp_path: Path, iterations: int) -> Path:
     path = tmp_path / "faults.toml"
     path.write_text(STUDY.format(iterations=iterations))
     return path
-
-
-def _wait_for(predicate, timeout: float, what: str):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        found = predicate()
-        if found:
-            return found
-        time.sleep(0.02)
-    raise TimeoutError(f"timed out waiting for {what}")
 
 
 def _partial(out: Path, specs) -> list[str]:
@@ -127,10 +118,10 @@ def test_a_killed_worker_costs_one_retry_not_the_sweep(tmp_path, capsys):
     thread = threading.Thread(target=run)
     thread.start()
     try:
-        specs = _wait_for(
+        specs = wait_for(
             lambda: (out / "sweep.json").is_file() and read_sweep(out)[1], 30, "the sweep record"
         )
-        _wait_for(lambda: len(_partial(out, specs)) == 2, 120, "both workers to checkpoint")
+        wait_for(lambda: len(_partial(out, specs)) == 2, 120, "both workers to checkpoint")
         victim = _workers(os.getpid())[0]
         os.kill(victim, signal.SIGKILL)
     finally:
@@ -198,15 +189,15 @@ def test_no_worker_outlives_the_sweep(tmp_path, sig):
     proc = _start_sweep(conditions, out)
     children = []
     try:
-        specs = _wait_for(
+        specs = wait_for(
             lambda: (out / "sweep.json").is_file() and read_sweep(out)[1], 60, "the sweep record"
         )
-        _wait_for(lambda: len(_partial(out, specs)) == 2, 120, "both workers to checkpoint")
+        wait_for(lambda: len(_partial(out, specs)) == 2, 120, "both workers to checkpoint")
         children = _children(proc.pid)
         assert len(_workers(proc.pid)) == 2  # and multiprocessing's resource tracker
         os.kill(proc.pid, sig)  # the main process only, as a batch system or `kill` does
         _, err = proc.communicate(timeout=60)
-        _wait_for(lambda: not any(_alive(c) for c in children), 30, "the workers to leave")
+        wait_for(lambda: not any(_alive(c) for c in children), 30, "the workers to leave")
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -334,14 +325,14 @@ def _seconds_to_leave(conditions: Path, out: Path) -> float:
     worker is gone."""
     proc = _start_sweep(conditions, out)
     try:
-        specs = _wait_for(
+        specs = wait_for(
             lambda: (out / "sweep.json").is_file() and read_sweep(out)[1], 60, "the sweep record"
         )
-        _wait_for(lambda: len(_partial(out, specs)) == 2, 120, "both workers to checkpoint")
+        wait_for(lambda: len(_partial(out, specs)) == 2, 120, "both workers to checkpoint")
         workers = _workers(proc.pid)
         os.kill(proc.pid, signal.SIGKILL)
         killed = time.monotonic()
-        _wait_for(lambda: not any(_alive(w) for w in workers), 60, "the workers to leave")
+        wait_for(lambda: not any(_alive(w) for w in workers), 60, "the workers to leave")
         return time.monotonic() - killed
     finally:
         if proc.poll() is None:

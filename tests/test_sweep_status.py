@@ -5,10 +5,10 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
+from waiting import wait_for
 
 from macob.exploration.lock import locked
 from macob.sweep_status import SweepStatus, Unfinished, status_lines
@@ -47,16 +47,6 @@ def _status(out):
     return ran.stdout.splitlines()
 
 
-def _wait(predicate, timeout, what):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.3)
-    raise AssertionError(f"timed out waiting for {what}")
-
-
 def test_the_status_of_a_running_a_stopped_and_a_finished_sweep(tmp_path):
     study, out = tmp_path / "s.toml", tmp_path / "out"
     study.write_text(STUDY)
@@ -69,7 +59,7 @@ def test_the_status_of_a_running_a_stopped_and_a_finished_sweep(tmp_path):
         start_new_session=True,
     )
     try:
-        running = _wait(
+        running = wait_for(
             lambda: (
                 (out / "sweep.json").is_file()
                 and (lines := _status(out))[1] == "running now: 1"
