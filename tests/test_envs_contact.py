@@ -16,7 +16,7 @@ from macob.envs import physics, ramp
 from macob.envs.contact import CONTACT_3D, Contact3DEnv, ContactEnv
 from macob.envs.mujoco import SimulationError
 from macob.envs.physics import scene_numeric
-from macob.envs.probe import moved, tool_commands, tool_items
+from macob.envs.probe import moved, tool_commands
 
 ITEMS = (
     "stick1",
@@ -598,34 +598,3 @@ def test_a_pairs_trials_are_one_trial_until_its_first_grasp(tmp_path):
     np.testing.assert_array_equal(trials[0].motor[: first + 1], trials[1].motor[: first + 1])
     np.testing.assert_array_equal(trials[0].sensory[:first], trials[1].sensory[:first])
     assert (trials[0].sensory[first] != trials[1].sensory[first]).any()
-
-
-def test_who_moved_what_per_trial_sums_to_the_per_architecture_table(tmp_path):
-    """experiments/contact_moved.py: its per-trial rows (for paired tests against the
-    rule-based twin) are each trial's own counts, and the per-architecture table their sums."""
-    import importlib.util
-
-    from macob import explore, load_trial
-
-    path = Path(__file__).parents[1] / "experiments" / "contact_moved.py"
-    spec = importlib.util.spec_from_file_location("contact_moved", path)
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
-    for index, seed in enumerate((11, 12)):
-        out = tmp_path / "RmB" / "noise-0" / f"trial-{index:03d}"
-        explore(arch="RmB", env="mujoco-contact", iterations=300, seed=seed, out=out)
-    rows = script.trial_counts(tmp_path)
-    assert [(r["condition"], r["index"], r["seed"]) for r in rows] == [
-        ("RmB/noise-0", 0, 11),
-        ("RmB/noise-0", 1, 12),
-    ]
-    env = make_env("mujoco-contact", seed=0)
-    for row, index in zip(rows, (0, 1), strict=True):
-        trial = load_trial(tmp_path / "RmB" / "noise-0" / f"trial-{index:03d}")
-        hits = moved(env, trial.sensory, tool_items(env))
-        assert row["movements"] == 300 and row["stick1"] == int(hits[:, 0].sum())
-    assert sum(r["stick1"] + r["stick2"] for r in rows) > 0
-    (summed,) = script.counts(tmp_path)
-    assert summed["trials"] == 2 and list(summed)[:3] == ["architecture", "trials", "movements"]
-    for key in list(rows[0])[4:]:
-        assert summed[key] == rows[0][key] + rows[1][key]

@@ -44,6 +44,7 @@ __all__ = [
     "comparison_csv",
     "comparison_table",
     "holm",
+    "two_sided",
 ]
 
 MEASURES = ("cells", "error_NN", "error_LWLR")
@@ -109,7 +110,7 @@ def _ratio_interval(a: np.ndarray, b: np.ndarray, paired: bool) -> tuple[float, 
     return float(low), float(high)
 
 
-def _two_sided(a: np.ndarray, b: np.ndarray, paired: bool) -> tuple[float, str, float]:
+def two_sided(a: np.ndarray, b: np.ndarray, paired: bool = False) -> tuple[float, str, float]:
     """(p, method, floor) of the two-sided exact test of a (n_a,) against b (n_b,): Mann-Whitney,
     or (paired, a[i] with b[i]) the sign-flip permutation test of the differences."""
     if paired:
@@ -155,7 +156,7 @@ def compare_studies(a: str | Path, b: str | Path, paired: bool = False) -> list[
             chosen_a, chosen_b = _paired_rows(chosen_a, chosen_b, name)
         for measure in MEASURES:
             va, vb = _values(chosen_a, measure), _values(chosen_b, measure)
-            p, method, floor = _two_sided(va.mean(axis=1), vb.mean(axis=1), paired)
+            p, method, floor = two_sided(va.mean(axis=1), vb.mean(axis=1), paired)
             median_a, median_b = float(np.median(va)), float(np.median(vb))
             (a_low, a_high), (b_low, b_high) = median_interval(va), median_interval(vb)
             ratio_low, ratio_high = _ratio_interval(va, vb, paired)
