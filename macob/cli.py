@@ -27,7 +27,7 @@ from macob.exploration.trial import TrialInterrupted, explore
 from macob.exploration.trialdir import TrialDir, TrialStatus
 from macob.limits import MAX_FPS, MAX_RENDER_SIZE, check_int
 from macob.report import main_summary, write_committed_statistics, write_report
-from macob.report.compare import compare_studies, comparison_csv, comparison_table
+from macob.report.compare import compare_studies, compare_within, comparison_csv, comparison_table
 from macob.report.key import with_key
 from macob.sweep_status import status_lines, sweep_status
 
@@ -178,8 +178,18 @@ def cmd_status(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    rows = compare_studies(args.a, args.b, paired=args.paired)
-    print(comparison_table(rows, tuple(args.labels)), end="")
+    if (args.b is None) != args.within:
+        raise ValueError("compare: give two report directories, or one with --within")
+    if args.within and (args.paired or args.labels is not None):
+        raise ValueError(
+            "compare --within: its pairs are one study's conditions (first vs "
+            "second): --paired and --labels do not apply"
+        )
+    if args.within:
+        rows, labels = compare_within(args.a), ("first", "second")
+    else:
+        rows, labels = compare_studies(args.a, args.b, paired=args.paired), args.labels or "AB"
+    print(comparison_table(rows, tuple(labels)), end="")
     if args.out:
         write_text(Path(args.out), comparison_csv(rows))
         print(f"comparison: {args.out}")
@@ -330,14 +340,17 @@ def build_parser() -> argparse.ArgumentParser:
         "compare", help="two studies' conditions side by side, the trial as the unit"
     )
     p.add_argument("a", type=_path, help="a report directory (holding trials.csv)")
-    p.add_argument("b", type=_path, help="the report directory it is compared with")
-    p.add_argument(
-        "--labels", nargs=2, default=["A", "B"], metavar=("A", "B"), help="the two studies' names"
-    )
+    p.add_argument("b", type=_path, nargs="?", help="the report directory it is compared with")
+    p.add_argument("--labels", nargs=2, metavar=("A", "B"), help="the two studies' names")
     p.add_argument(
         "--paired",
         action="store_true",
         help="only the trials both studies ran with the same seed, tested as pairs",
+    )
+    p.add_argument(
+        "--within",
+        action="store_true",
+        help="A's own conditions, every two at the same noise (which explores most)",
     )
     p.add_argument("--out", type=_path, help="also write the rows to this CSV file")
     p.set_defaults(func=cmd_compare)

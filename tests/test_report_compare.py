@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from macob.report.compare import MEASURES, compare_studies, comparison_csv, holm
+from macob.report.compare import MEASURES, compare_studies, compare_within, comparison_csv, holm
 
 ROOT = Path(__file__).resolve().parents[1]
 FIELDS = "condition,architecture,noise,index,seed,cells_magnetic1,cells_hookloop1,"
@@ -225,3 +225,39 @@ def test_the_committed_comparison_is_that_of_the_committed_studies():
     committed = ROOT / "docs/results/mujoco-tenth/against-kinematic.csv"
     rows = compare_studies(ROOT / "docs/results/mujoco-tenth", ROOT / "docs/results/iros2016-tenth")
     assert committed.read_text() == comparison_csv(rows)
+
+
+def test_within_compares_every_two_conditions_at_one_noise_holm_per_measure(tmp_path):
+    one = study(
+        tmp_path / "one",
+        {
+            "RmB/noise-0": [(70, 72, 0.2, 0.7), (75, 71, 0.21, 0.72), (69, 80, 0.19, 0.69)],
+            "M-NN-AMB/noise-0": [(500, 620, 0.05, 0.09), (480, 700, 0.04, 0.08)],
+            "RmB/noise-0.1": [(60, 61, 0.3, 0.8), (66, 64, 0.31, 0.81)],
+            "M-NN-RMB/noise-0": [(400, 410, 0.06, 0.1), (430, 390, 0.07, 0.11)],
+            "M-NN-AMB/noise-0.1": [(300, 310, 0.09, 0.2), (320, 330, 0.08, 0.21)],
+        },
+    )
+    rows = compare_within(one)
+    pairs = [
+        "RmB/noise-0 vs M-NN-AMB/noise-0",
+        "RmB/noise-0 vs M-NN-RMB/noise-0",
+        "M-NN-AMB/noise-0 vs M-NN-RMB/noise-0",
+        "RmB/noise-0.1 vs M-NN-AMB/noise-0.1",
+    ]
+    assert [(r.condition, r.measure) for r in rows] == [(p, m) for m in MEASURES for p in pairs]
+    amb_rmb = rows[2]
+    assert amb_rmb.median_a == 560 and amb_rmb.median_b == 405  # pooled: 2 trials x 2 spaces
+    assert amb_rmb.p_two_sided == pytest.approx(brute_two_sided([560, 590], [405, 410]))
+    for measure in MEASURES:
+        family = [r for r in rows if r.measure == measure]
+        assert np.allclose([r.p_holm for r in family], holm([r.p_two_sided for r in family]))
+    done = run_cli(str(one), "--within")
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("| condition | measure | first: n, median [95%] | second:")
+    for args in ([str(one)], [str(one), str(one), "--within"], [str(one), "--within", "--paired"]):
+        bad = run_cli(*args)
+        assert bad.returncode == 2 and len(bad.stderr.splitlines()) == 1, args
+    lonely = study(tmp_path / "lonely", {"RmB/noise-0": [(1, 2, 0.1, 0.2)]})
+    bad = run_cli(str(lonely), "--within")
+    assert bad.returncode == 2 and "fewer than two conditions at one noise" in bad.stderr

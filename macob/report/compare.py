@@ -41,6 +41,7 @@ __all__ = [
     "MEASURES",
     "Comparison",
     "compare_studies",
+    "compare_within",
     "comparison_csv",
     "comparison_table",
     "holm",
@@ -144,44 +145,79 @@ def holm(p_values: Sequence[float]) -> np.ndarray:
 
 def compare_studies(a: str | Path, b: str | Path, paired: bool = False) -> list[Comparison]:
     """Every condition in both A's and B's trials.csv (in A's order) x `MEASURES`; `paired`:
-    only the trials both ran with the same seed, as pairs (same seeds, other worlds)."""
+    only the trials both ran with the same seed, as pairs (same seeds, other worlds). Holm's
+    adjustment runs over every row."""
     rows_a, rows_b = _trials(Path(a)), _trials(Path(b))
     common = [name for name in rows_a if name in rows_b]
     if not common:
         raise ValueError(f"{a} and {b} have no condition in common")
-    raw = []
+    sides = []
     for name in common:
         chosen_a, chosen_b = rows_a[name], rows_b[name]
         if paired:
             chosen_a, chosen_b = _paired_rows(chosen_a, chosen_b, name)
-        for measure in MEASURES:
-            va, vb = _values(chosen_a, measure), _values(chosen_b, measure)
-            p, method, floor = two_sided(va.mean(axis=1), vb.mean(axis=1), paired)
-            median_a, median_b = float(np.median(va)), float(np.median(vb))
-            (a_low, a_high), (b_low, b_high) = median_interval(va), median_interval(vb)
-            ratio_low, ratio_high = _ratio_interval(va, vb, paired)
-            raw.append(
-                Comparison(
-                    condition=name,
-                    measure=measure,
-                    n_a=len(va),
-                    n_b=len(vb),
-                    median_a=median_a,
-                    median_a_ci_low=a_low,
-                    median_a_ci_high=a_high,
-                    median_b=median_b,
-                    median_b_ci_low=b_low,
-                    median_b_ci_high=b_high,
-                    ratio=median_a / median_b if median_b else float("nan"),
-                    ratio_ci_low=ratio_low,
-                    ratio_ci_high=ratio_high,
-                    p_two_sided=p,
-                    p_method=method,
-                    p_floor=floor,
-                    p_holm=float("nan"),
-                    verdict="",
-                )
-            )
+        sides.append((name, chosen_a, chosen_b))
+    return _adjusted([_compared(*side, measure, paired) for side in sides for measure in MEASURES])
+
+
+def compare_within(directory: str | Path) -> list[Comparison]:
+    """Every two conditions of one study at the same noise, A before B in trials.csv's order
+    (`condition` "A vs B"), x `MEASURES`, unpaired; Holm's adjustment runs within each measure
+    (each is one question, e.g. which architecture explores most: with 6 trials against 6 the
+    exact floor, 2 / C(12, 6) = 0.0022, survives 21 pairs, not 63)."""
+    rows = _trials(Path(directory))
+    noise = {name: trials[0]["noise"] for name, trials in rows.items()}
+    pairs = [
+        (f"{x} vs {y}", rows[x], rows[y])
+        for i, x in enumerate(rows)
+        for y in list(rows)[i + 1 :]
+        if float(noise[x]) == float(noise[y])
+    ]
+    if not pairs:
+        raise ValueError(f"{directory}: fewer than two conditions at one noise level")
+    out: list[Comparison] = []
+    for measure in MEASURES:
+        out += _adjusted([_compared(*pair, measure, False) for pair in pairs])
+    return out
+
+
+def _compared(
+    name: str,
+    rows_a: list[dict[str, str]],
+    rows_b: list[dict[str, str]],
+    measure: str,
+    paired: bool,
+) -> Comparison:
+    """One row, before Holm's adjustment: A's trials against B's on one measure."""
+    va, vb = _values(rows_a, measure), _values(rows_b, measure)
+    p, method, floor = two_sided(va.mean(axis=1), vb.mean(axis=1), paired)
+    median_a, median_b = float(np.median(va)), float(np.median(vb))
+    (a_low, a_high), (b_low, b_high) = median_interval(va), median_interval(vb)
+    ratio_low, ratio_high = _ratio_interval(va, vb, paired)
+    return Comparison(
+        condition=name,
+        measure=measure,
+        n_a=len(va),
+        n_b=len(vb),
+        median_a=median_a,
+        median_a_ci_low=a_low,
+        median_a_ci_high=a_high,
+        median_b=median_b,
+        median_b_ci_low=b_low,
+        median_b_ci_high=b_high,
+        ratio=median_a / median_b if median_b else float("nan"),
+        ratio_ci_low=ratio_low,
+        ratio_ci_high=ratio_high,
+        p_two_sided=p,
+        p_method=method,
+        p_floor=floor,
+        p_holm=float("nan"),
+        verdict="",
+    )
+
+
+def _adjusted(raw: list[Comparison]) -> list[Comparison]:
+    """The rows with Holm's adjustment over all of them and their verdicts."""
     adjusted = holm([r.p_two_sided for r in raw])
     out = []
     for r, p_holm in zip(raw, adjusted, strict=True):
