@@ -188,7 +188,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if args.within:
         rows, labels = compare_within(args.a), ("first", "second")
     else:
-        rows, labels = compare_studies(args.a, args.b, paired=args.paired), args.labels or "AB"
+        rows, labels = (
+            compare_studies(args.a, args.b, paired=args.paired),
+            args.labels or ("A", "B"),
+        )
     print(comparison_table(rows, tuple(labels)), end="")
     if args.out:
         write_text(Path(args.out), comparison_csv(rows))

@@ -21,6 +21,9 @@ rule-based and the contact world; the kinematic tenth and mujoco-100k), only the
 condition that both ran with the same seed, as pairs: the exact two-sided sign-flip
 permutation test of the pairs' differences (`paired_permutation`, floor 2 / 2^pairs, at most 20
 pairs) and the ratio's interval from the pairs resampled together.
+
+`compare_within` (`macob compare A --within`): one study's own conditions, every two at the same
+noise, the same rows unpaired, Holm's adjustment within each measure.
 """
 
 from __future__ import annotations
