@@ -185,14 +185,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
             "compare --within: its pairs are one study's conditions (first vs "
             "second): --paired and --labels do not apply"
         )
+    first, second = ("first", "second") if args.within else (args.labels or ("A", "B"))
     if args.within:
-        rows, labels = compare_within(args.a), ("first", "second")
+        rows = compare_within(args.a)
     else:
-        rows, labels = (
-            compare_studies(args.a, args.b, paired=args.paired),
-            args.labels or ("A", "B"),
-        )
-    print(comparison_table(rows, tuple(labels)), end="")
+        rows = compare_studies(args.a, args.b, paired=args.paired)
+    print(comparison_table(rows, (first, second)), end="")
     if args.out:
         write_text(Path(args.out), comparison_csv(rows))
         print(f"comparison: {args.out}")
