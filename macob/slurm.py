@@ -28,7 +28,8 @@ from macob.sweep_record import SWEEP_FILE, write_sweep_record
 
 LOGS = "slurm-logs"
 MEMORY = "4G"  # a 100k trial's peak memory is below it: docs/results/speed.md
-TIME_FACTOR = 2  # wall time = twice the longest trial's estimate (a busy node is slower)
+TIME_FACTOR = 4  # wall time = 4 x the longest trial's estimate: a trial beside other work, or in
+# a 3-D world, takes several times its estimate (docs/results/speed.md, sixteenth sitting)
 MIN_MINUTES = 10
 
 

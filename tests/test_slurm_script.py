@@ -62,11 +62,11 @@ def test_array_ranges(indices, expected):
     assert array_ranges(indices) == expected
 
 
-def test_wall_time_is_twice_the_longest_estimate_in_whole_minutes(conditions):
+def test_wall_time_is_four_times_the_longest_estimate_in_whole_minutes(conditions):
     specs = load_study(conditions).trials()
     assert wall_time(specs) == "0:10:00"  # a minute's trials get the floor
     long = load_study(ROOT / "experiments" / "iros2016.toml").trials()
-    minutes = -(-2 * max(trial_seconds(s) for s in long) // 60)
+    minutes = -(-4 * max(trial_seconds(s) for s in long) // 60)
     assert wall_time(long) == f"{int(minutes) // 60}:{int(minutes) % 60:02d}:00"
 
 
