@@ -14,7 +14,9 @@ backend; the cost of one inverse of each exploitation model in the evaluation (n
 checkpoint 0, where the model is empty). Between and beyond the two sizes the cost per
 iteration is taken as linear in the number of points; an architecture registered outside the
 paper's seven costs what the paper's of the same kind does. A busier machine makes every trial
-slower (docs/results/speed.md: up to 1.5 times at a load of 9-10 on 2 cores).
+slower, F-LWLR-RGB most, and a learning architecture's movements in the 3-D worlds, which use the
+tools, cost more than the one movement cost per world says (docs/results/speed.md: how far the
+estimate is off).
 """
 
 from __future__ import annotations
