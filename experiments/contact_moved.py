@@ -74,7 +74,7 @@ def trial_counts(sweep: Path) -> list[dict]:
 
 def counts(sweep: Path) -> list[dict]:
     """One row per architecture (in the paper's order) with finished trials: trials, then the
-    sums of `trial_counts` over its trials (movements, each item, flung)."""
+    sums of `trial_counts` over its trials (movements, each item, objects, flung)."""
     rows: dict[str, dict] = {}
     for trial in trial_counts(sweep):
         summed = [k for k in trial if k not in KEYS]
@@ -176,11 +176,12 @@ def main():
 
 
 def cell(value: object) -> str:
-    """A markdown cell: counts with thousands separators, p-values and medians to 3 figures."""
+    """A markdown cell: counts and medians from 100 on with thousands separators, smaller
+    numbers (p-values) to 3 figures."""
     if isinstance(value, int):
         return f"{value:,}"
     if isinstance(value, float):
-        return f"{value:.3g}"
+        return f"{value:,.0f}" if abs(value) >= 100 else f"{value:.3g}"
     return str(value)
 
 
