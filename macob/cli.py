@@ -342,7 +342,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("a", type=_path, help="a report directory (holding trials.csv)")
     p.add_argument("b", type=_path, nargs="?", help="the report directory it is compared with")
-    p.add_argument("--labels", nargs=2, metavar=("A", "B"), help="the two studies' names")
+    p.add_argument(
+        "--labels", nargs=2, metavar=("A", "B"), help="the two studies' names (default: A B)"
+    )
     p.add_argument(
         "--paired",
         action="store_true",
