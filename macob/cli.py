@@ -185,11 +185,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
             "compare --within: its pairs are one study's conditions (first vs "
             "second): --paired and --labels do not apply"
         )
-    first, second = ("first", "second") if args.within else (args.labels or ("A", "B"))
     if args.within:
-        rows = compare_within(args.a)
+        rows, first, second = compare_within(args.a), "first", "second"
     else:
         rows = compare_studies(args.a, args.b, paired=args.paired)
+        first, second = args.labels or ("A", "B")
     print(comparison_table(rows, (first, second)), end="")
     if args.out:
         write_text(Path(args.out), comparison_csv(rows))

@@ -4,13 +4,13 @@ comparison of two worlds run on the same seeds (the trial pair as the unit), aga
 
 import csv
 import importlib.util
-import itertools
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from oracles import brute_paired_two_sided
 
 from macob import explore, load_trial, make_env
 from macob.envs.probe import moved, tool_items
@@ -69,16 +69,6 @@ def _row(condition, seed, **counts):
     }
 
 
-def brute_paired(a, b):
-    """Two-sided sign-flip p of the differences a - b, by listing every flip."""
-    d = np.asarray(a, float) - np.asarray(b, float)
-    sums = [np.dot(s, d) for s in itertools.product((1, -1), repeat=len(d))]
-    one = min(
-        np.mean([x >= d.sum() - 1e-9 for x in sums]), np.mean([x <= d.sum() + 1e-9 for x in sums])
-    )
-    return min(1.0, 2 * one)
-
-
 def _study(condition, objects, flung=None):
     flung = [0] * len(objects) if flung is None else flung
     return [
@@ -104,11 +94,13 @@ def test_paired_rows_are_brute_force_sign_flips_holm_within_a_measure(script):
     assert amb["pairs"] == 5 and amb["median_contact"] == 40 and amb["median_rules"] == 21
     assert amb["median_difference"] == np.median([20, 12, 21, 28, 13])
     assert amb["p_two_sided"] == pytest.approx(
-        brute_paired([40, 33, 51, 47, 38], [20, 21, 30, 19, 25])
+        brute_paired_two_sided([40, 33, 51, 47, 38], [20, 21, 30, 19, 25])
     )
     assert amb["p_two_sided"] == pytest.approx(2 / 32) and amb["p_floor"] == pytest.approx(2 / 32)
     rmb = rows[0]
-    assert rmb["p_two_sided"] == pytest.approx(brute_paired([9, 7, 8, 12, 6], [8, 7, 9, 10, 6]))
+    assert rmb["p_two_sided"] == pytest.approx(
+        brute_paired_two_sided([9, 7, 8, 12, 6], [8, 7, 9, 10, 6])
+    )
     for family in (rows[:2], rows[2:]):
         p = sorted(r["p_two_sided"] for r in family)
         holm = [min(1.0, 2 * p[0]), min(1.0, max(2 * p[0], p[1]))]

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from oracles import brute_paired_two_sided
 
 from macob.report.compare import MEASURES, compare_studies, compare_within, comparison_csv, holm
 
@@ -155,14 +156,6 @@ def study_with_seeds(directory: Path, condition: str, trials: list[tuple[int, in
     ]
     (directory / "trials.csv").write_text("\n".join(lines) + "\n")
     return directory
-
-
-def brute_paired_two_sided(a, b) -> float:
-    d = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
-    sums = np.array([np.dot(s, d) for s in itertools.product((1, -1), repeat=len(d))])
-    observed = d.sum()
-    tol = 1e-9 * max(1.0, np.abs(d).sum())
-    return min(1.0, 2 * min(np.mean(sums >= observed - tol), np.mean(sums <= observed + tol)))
 
 
 def test_paired_compares_the_same_seeds_as_pairs(tmp_path):
