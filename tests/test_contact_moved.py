@@ -136,10 +136,12 @@ def test_the_paired_command_writes_the_table_and_refuses_bad_input(tmp_path):
     )
     assert objects["verdict"] == "contact more" and float(objects["median_difference"]) == 10
     assert "| RmB | objects | 6 |" in done.stdout
+    written = (tmp_path / "p.csv").read_text()
     for args in ([], ["sweep", "--paired", "a.csv", "b.csv"], ["--paired", "a.csv", "missing.csv"]):
         bad = subprocess.run(
             run + args, cwd=tmp_path, capture_output=True, text=True, env={"PYTHONPATH": str(ROOT)}
         )
         assert bad.returncode == 2 and "Traceback" not in bad.stderr, (args, bad.stderr)
         assert bad.stderr.strip().splitlines()[-1].startswith("contact_moved.py: error:")
-    assert not (tmp_path / "missing.csv").exists()
+    # nothing written: the earlier table is intact, and no default output appeared
+    assert (tmp_path / "p.csv").read_text() == written and not (tmp_path / "docs").exists()
